@@ -1,0 +1,57 @@
+"""A plain-text summary of a plan for people (the CLI prints it)."""
+
+from __future__ import annotations
+
+import math
+
+from solver import Plan
+
+
+def _fmt(x: float | None, digits: int = 3) -> str:
+    if x is None:
+        return "-"
+    if x == math.inf:
+        return "unbounded"
+    return f"{x:.{digits}f}"
+
+
+def _point(p: object) -> str:
+    return "(" + ", ".join(f"{v:g}" for v in p) + ")"  # type: ignore[attr-defined]
+
+
+def summary(plan: Plan, label: str = "") -> str:
+    """Modes, forces, stability and the table of combinations, as text."""
+    lines = []
+    title = plan.scenario.name or "(unnamed scenario)"
+    lines.append(f"{title}{f'  [{label}]' if label else ''}")
+    st = plan.stats
+    lines.append(
+        f"status: {plan.status.value}   stability z = {_fmt(plan.best.stability, 4)}   "
+        f"LPs solved: {st.lp8_solved} x (8), {st.lp5_solved} x (5)   {st.seconds * 1e3:.1f} ms"
+        f"   search: {'exhaustive' if plan.exhaustive else 'pruned'}"
+    )
+    lines.append(f"  {'finger':<7}{'point':<24}{'mode':<10}{'f_com [N]':>10}{'f_max [N]':>10}")
+    for i, f in enumerate(plan.model.fingers):
+        lines.append(
+            f"  {i:<7}{_point(f.point):<24}{plan.best.modes[i].value:<10}"
+            f"{_fmt(plan.best.f_com[i]):>10}{f.f_max:>10.3g}"
+        )
+    for e in plan.equivalent:
+        lines.append("  equivalent: " + "/".join(m.value for m in e.modes)
+                     + "  f_com " + ", ".join(_fmt(f) for f in e.f_com))
+    lines.append("  combinations:")
+    lines.append(f"    {'#':<4}{'modes':<{9 * max(1, plan.model.n) + 2}}{'internal force':<16}{'stability':>10}  f_com / note")
+    for i, c in enumerate(plan.combinations):
+        modes = "/".join(m.value for m in c.modes) or "(no fingers)"
+        note = (
+            f"pruned (adds force fingers to #{c.pruned})" if c.pruned is not None
+            else ", ".join(_fmt(f) for f in c.f_com if f is not None)
+        )
+        if c.lp5_status is not None and c.lp5_status.value != "optimal":
+            note = f"problem (5) {c.lp5_status.value}"
+        mark = "*" if i == plan.best_index else " "
+        lines.append(
+            f"   {mark}{i:<4}{modes:<{9 * max(1, plan.model.n) + 2}}{'yes' if c.internal_force else 'no':<16}"
+            f"{_fmt(c.stability):>10}  {note}"
+        )
+    return "\n".join(lines)

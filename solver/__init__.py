@@ -1,0 +1,29 @@
+"""graspless solver: Maeda & Arai's determination of finger control modes.
+
+Data flows scenario -> contacts -> model -> LPs (8) and (5) -> search -> plan::
+
+    import solver
+    scenario = solver.load_scenario("assets/scenarios/ex1-pinch.json")
+    p = solver.plan(scenario)
+    p.best.modes, p.best.f_com, p.best.stability
+    p.to_dict()          # the graspless-plan/1 file
+"""
+
+from .errors import GrasplessError, PlanFormatError, PostConditionError, ScenarioError, SolverError
+from .lp import LPStatus
+from .model import GraspModel, build_model
+from .modes import Mode
+from .nominal import NominalForces, NominalStatus
+from .plan import PLAN_FORMAT, Choice, Plan, PlanStatus, plan, read_plan
+from .scenario import FORMAT, Scenario, load_scenario
+from .search import Combination, SearchResult, search
+from .tolerances import DEFAULT, Tolerances
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "DEFAULT", "FORMAT", "PLAN_FORMAT", "Choice", "Combination", "GraspModel", "GrasplessError",
+    "LPStatus", "Mode", "NominalForces", "NominalStatus", "Plan", "PlanFormatError", "PlanStatus",
+    "PostConditionError", "Scenario", "ScenarioError", "SearchResult", "SolverError", "Tolerances",
+    "build_model", "load_scenario", "plan", "read_plan", "search",
+]

@@ -1,0 +1,70 @@
+"""Post-conditions of LP solutions: wrench balance and cone membership.
+
+``Tolerances.strict`` turns these on after every solve (the tests do);
+each returns the worst violation so a caller can also just report it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .errors import PostConditionError
+from .lp_stability import StabilityLayout
+from .model import GraspModel
+from .tolerances import Tolerances
+
+FloatArray = NDArray[np.float64]
+
+
+def stability_residuals(
+    model: GraspModel, force: NDArray[np.bool_], x: FloatArray, lay: StabilityLayout
+) -> tuple[float, float]:
+    """Worst wrench residual and worst cone / f_max violation of a problem (5) solution.
+
+    Residual of block j: ||R^(1/2) (Q_known + G_env k_env_j + G_rob k_rob_j) - z l_j||_inf.
+    """
+    z = x[0]
+    f_com = x[1 : lay.first]
+    K = np.stack([x[lay.block(j)] for j in range(lay.N)])  # (N, width)
+    G = np.hstack([model.G_env, model.G_rob])
+    wrench = (model.R_half @ (model.Q_known[:, None] + G @ K.T)).T  # (N, 6)
+    residual = float(np.max(np.abs(wrench - z * model.l))) if lay.N else 0.0
+    k_rob = K[:, model.m_k :].reshape(lay.N, model.n, model.s)
+    normal = np.einsum("jis,is->ji", k_rob, model.rob_edges_normal)  # (N, n)
+    violation = max(0.0, float(-K.min(initial=0.0)))
+    if model.n:
+        violation = max(violation, float(np.max(normal - model.f_max[None, :], initial=0.0)))
+        fi = np.flatnonzero(force)
+        if len(fi):
+            violation = max(violation, float(np.max(np.abs(normal[:, fi] - f_com[None, :]))))
+    return residual, violation
+
+
+def internal_force_residual(model: GraspModel, force: NDArray[np.bool_], x: FloatArray) -> tuple[float, float]:
+    """Wrench residual ||W C k||_inf and |b^T k - 1| of a feasible problem (8) point."""
+    from .lp_internal import internal_force_columns
+
+    G = internal_force_columns(model, force)
+    return float(np.max(np.abs(G @ x), initial=0.0)), abs(float(x.sum()) - 1.0)
+
+
+def check_stability(
+    model: GraspModel, force: NDArray[np.bool_], x: FloatArray, lay: StabilityLayout, tol: Tolerances
+) -> None:
+    """Raise ``PostConditionError`` when a problem (5) solution breaks balance or a cone."""
+    residual, violation = stability_residuals(model, force, x, lay)
+    scale = max(1.0, float(np.linalg.norm(model.R_half @ model.Q_known)), float(np.max(model.f_max, initial=1.0)))
+    if residual > tol.residual * scale * 10.0 or violation > tol.cone * scale * 10.0:
+        raise PostConditionError(
+            f"problem (5) solution breaks a post-condition: residual {residual:.3g}, cone violation {violation:.3g}"
+        )
+
+
+def check_internal_force(model: GraspModel, force: NDArray[np.bool_], x: FloatArray, tol: Tolerances) -> None:
+    """Raise ``PostConditionError`` when a problem (8) point is not an internal force."""
+    residual, normalisation = internal_force_residual(model, force, x)
+    if residual > tol.residual * 10.0 * max(1.0, model.length) or normalisation > 1e-6 or x.min(initial=0.0) < -tol.cone:
+        raise PostConditionError(
+            f"problem (8) point is not an internal force: residual {residual:.3g}, b^T k - 1 = {normalisation:.3g}"
+        )

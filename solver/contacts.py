@@ -1,0 +1,125 @@
+"""Contacts, their states under the desired motion, and friction cones (eq. 1, 2).
+
+Cone convention (spec, "Polyhedral cones"): with inward unit normal n, the
+reference axis is x = (1, 0, 0) of the object frame, or y when |n . x| >= 0.9;
+t1 = normalise(ref - (ref . n) n), t2 = n x t1; edge j is
+normalise(n + mu (cos a_j t1 + sin a_j t2)), a_j = phase + 2 pi j / s.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .errors import ScenarioError
+from .scenario import Scenario
+from .tolerances import DEFAULT, Tolerances
+
+FloatArray = NDArray[np.float64]
+
+
+class ContactState(str, enum.Enum):
+    """State of an environment contact under the desired twist."""
+
+    STATIC = "static"
+    SLIDING = "sliding"
+    DROPPED = "dropped"
+
+
+def tangent_basis(n: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """(t1, t2) of the spec's cone convention for inward unit normal ``n`` (3,)."""
+    ref = np.array([1.0, 0.0, 0.0]) if abs(float(n[0])) < 0.9 else np.array([0.0, 1.0, 0.0])
+    t1 = ref - float(ref @ n) * n
+    t1 /= np.linalg.norm(t1)
+    t2 = np.cross(n, t1)
+    return t1, t2
+
+
+def cone_edges(n: FloatArray, mu: float, s: int, phase_deg: float = 0.0) -> FloatArray:
+    """C_i : (3, s) float, unit edge vectors of the polyhedral friction cone (eq. 1)."""
+    t1, t2 = tangent_basis(n)
+    a = math.radians(phase_deg) + 2.0 * math.pi * np.arange(s) / s
+    edges = n[:, None] + mu * (np.cos(a)[None, :] * t1[:, None] + np.sin(a)[None, :] * t2[:, None])
+    return edges / np.linalg.norm(edges, axis=0, keepdims=True)
+
+
+def sliding_edge(n: FloatArray, mu: float, t: FloatArray) -> FloatArray:
+    """c' : (3, 1) float, the cone edge opposite the unit sliding direction ``t`` (eq. 1)."""
+    c = n - mu * t
+    return (c / np.linalg.norm(c))[:, None]
+
+
+@dataclass(frozen=True, eq=False)
+class EnvContact:
+    """An environment contact with its state and force generators.
+
+    point : (3,) float [m, object frame]; normal : (3,) inward unit;
+    velocity : (3,) float [m/s]; edges : (3, s) static, (3, 1) sliding, (3, 0) dropped.
+    """
+
+    point: FloatArray
+    normal: FloatArray
+    mu: float
+    state: ContactState
+    velocity: FloatArray
+    edges: FloatArray
+
+
+@dataclass(frozen=True, eq=False)
+class FingerContact:
+    """A fingertip contact: point, inward normal, mu, f_max [N], edges C_rob_i : (3, s)."""
+
+    point: FloatArray
+    normal: FloatArray
+    mu: float
+    f_max: float
+    edges: FloatArray
+
+
+def velocity_at(scenario: Scenario, p: FloatArray) -> FloatArray:
+    """Velocity (3,) [m/s] of object point ``p`` under the scenario's twist."""
+    return scenario.linear + np.cross(scenario.angular, p - scenario.about)
+
+
+def env_contacts(scenario: Scenario, tol: Tolerances = DEFAULT) -> tuple[EnvContact, ...]:
+    """Classify every environment contact as static, sliding or dropped.
+
+    Raises ``ScenarioError`` (key ``motion``) when the motion pushes into the
+    environment.
+    """
+    s, phase = scenario.model.cone_edges, scenario.model.cone_phase_deg
+    scale = float(np.linalg.norm(scenario.linear) + np.linalg.norm(scenario.angular) * scenario.body.extent)
+    eps = tol.velocity * scale
+    out = []
+    for i, c in enumerate(scenario.env):
+        v = velocity_at(scenario, c.point)
+        vn = float(v @ c.normal)
+        vt = v - vn * c.normal
+        if vn < -eps:
+            raise ScenarioError(
+                "motion",
+                f"pushes into the environment at contact {i} {np.round(c.point, 6).tolist()} "
+                f"(normal velocity {vn:.3g} m/s)",
+            )
+        if vn > eps:
+            state, edges = ContactState.DROPPED, np.zeros((3, 0))
+        elif np.linalg.norm(vt) > eps:
+            state = ContactState.SLIDING
+            edges = sliding_edge(c.normal, c.mu, vt / np.linalg.norm(vt))
+        else:
+            state, edges = ContactState.STATIC, cone_edges(c.normal, c.mu, s, phase)
+        out.append(EnvContact(c.point, c.normal, c.mu, state, v, edges))
+    return tuple(out)
+
+
+def finger_contacts(scenario: Scenario) -> tuple[FingerContact, ...]:
+    """The fingertip contacts with their friction cones (eq. 2)."""
+    s, phase = scenario.model.cone_edges, scenario.model.cone_phase_deg
+    return tuple(
+        FingerContact(f.point, f.normal, f.mu, f.f_max, cone_edges(f.normal, f.mu, s, phase))
+        for f in scenario.fingers
+    )

@@ -1,0 +1,153 @@
+"""Object geometry: the polyhedron of a scenario and its mass properties.
+
+Shapes of ``graspless-scenario/1`` (box, pyramid, vertex/face mesh, mesh file)
+become a closed triangle mesh with uniform density.  Everything here is in the
+object frame, in metres, kilograms and kg m^2.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import trimesh
+from numpy.typing import NDArray
+
+from .errors import ScenarioError
+from .tolerances import DEFAULT, Tolerances
+
+FloatArray = NDArray[np.float64]
+
+#: Largest number of mesh vertices a scenario may have.
+MAX_VERTICES = 200_000
+#: Largest number of mesh faces a scenario may have.
+MAX_FACES = 400_000
+
+
+@dataclass(frozen=True, eq=False)
+class Body:
+    """A rigid polyhedron with uniform density.
+
+    Attributes
+    ----------
+    vertices : (V, 3) float
+        Mesh vertices in the object frame [m].
+    faces : (F, 3) int
+        Triangles, counter-clockwise seen from outside.
+    face_normals : (F, 3) float
+        Outward unit normals of the triangles.
+    hull_vertices : (H, 3) float
+        Vertices of the convex hull [m].
+    mass : float
+        M [kg].
+    com : (3,) float
+        Centre of mass in the object frame [m].
+    inertia : (3, 3) float
+        J, inertia tensor about the centre of mass, object axes [kg m^2].
+    extent : float
+        Largest edge of the axis-aligned bounding box [m].
+    volume : float
+        [m^3].
+    """
+
+    vertices: FloatArray
+    faces: NDArray[np.int64]
+    face_normals: FloatArray
+    hull_vertices: FloatArray
+    mass: float
+    com: FloatArray
+    inertia: FloatArray
+    extent: float
+    volume: float
+
+    @property
+    def triangles(self) -> FloatArray:
+        """(F, 3, 3) float: the corners of every triangle [m]."""
+        return self.vertices[self.faces]
+
+
+def box_mesh(size: FloatArray) -> trimesh.Trimesh:
+    """A box centred on the origin with edges ``size`` (3,) along the axes."""
+    return trimesh.creation.box(extents=np.asarray(size, dtype=float))
+
+
+def pyramid_mesh(base: FloatArray, height: float) -> trimesh.Trimesh:
+    """A right pyramid: base (a, b) in z = -h/4, apex at (0, 0, 3h/4).
+
+    Its centre of mass is the origin.
+    """
+    a, b = float(base[0]) / 2.0, float(base[1]) / 2.0
+    zb = -height / 4.0
+    points = np.array(
+        [[-a, -b, zb], [a, -b, zb], [a, b, zb], [-a, b, zb], [0.0, 0.0, 0.75 * height]]
+    )
+    faces = np.array([[0, 2, 1], [0, 3, 2], [0, 1, 4], [1, 2, 4], [2, 3, 4], [3, 0, 4]])
+    return trimesh.Trimesh(points, faces, process=False)
+
+
+def body_from_mesh(
+    mesh: trimesh.Trimesh,
+    mass: float,
+    key: str = "object.shape",
+    inertia: FloatArray | None = None,
+    tol: Tolerances = DEFAULT,
+) -> Body:
+    """Check a closed mesh and give it uniform density and mass ``mass``.
+
+    Raises ``ScenarioError`` (naming ``key``) for an open, degenerate or
+    oversized mesh.
+    """
+    if len(mesh.vertices) > MAX_VERTICES:
+        raise ScenarioError(key, f"{len(mesh.vertices)} vertices, more than the limit {MAX_VERTICES}")
+    if len(mesh.faces) > MAX_FACES:
+        raise ScenarioError(key, f"{len(mesh.faces)} faces, more than the limit {MAX_FACES}")
+    if len(mesh.faces) < 4:
+        raise ScenarioError(key, f"a closed mesh needs at least 4 faces, got {len(mesh.faces)}")
+    vertices = np.asarray(mesh.vertices, dtype=float)
+    if not np.all(np.isfinite(vertices)):
+        raise ScenarioError(key, "vertices must be finite numbers")
+    extent = float(np.max(np.ptp(vertices, axis=0)))
+    if not extent > 0.0:
+        raise ScenarioError(key, "zero-size mesh")
+    # Zero-area triangles carry no normal: drop them, they change nothing else.
+    areas = np.asarray(mesh.area_faces)
+    keep = areas > tol.degenerate * extent**2
+    if not np.all(keep):
+        mesh = trimesh.Trimesh(vertices, np.asarray(mesh.faces)[keep], process=False)
+    if not mesh.is_watertight:
+        raise ScenarioError(key, "the mesh is not closed (watertight); every edge must join two faces")
+    if not mesh.is_winding_consistent:
+        raise ScenarioError(key, "the mesh's faces are not consistently oriented")
+    volume = float(mesh.volume)
+    if abs(volume) <= tol.degenerate * extent**3:
+        raise ScenarioError(key, f"zero-volume mesh (volume {volume:.3g} m^3)")
+    if volume < 0.0:  # inside-out: flip every face so normals point outward
+        mesh = trimesh.Trimesh(vertices, np.asarray(mesh.faces)[:, ::-1], process=False)
+        volume = -volume
+    mesh.density = mass / volume
+    com = np.asarray(mesh.center_mass, dtype=float)
+    J = np.asarray(mesh.moment_inertia, dtype=float) if inertia is None else np.asarray(inertia, float)
+    J = 0.5 * (J + J.T)
+    hull = mesh.convex_hull
+    return Body(
+        vertices=np.asarray(mesh.vertices, dtype=float),
+        faces=np.asarray(mesh.faces, dtype=np.int64),
+        face_normals=np.asarray(mesh.face_normals, dtype=float),
+        hull_vertices=np.asarray(hull.vertices, dtype=float),
+        mass=float(mass),
+        com=com,
+        inertia=J,
+        extent=extent,
+        volume=volume,
+    )
+
+
+def closest_faces(body: Body, point: FloatArray) -> tuple[float, FloatArray]:
+    """Distance from ``point`` (3,) to the surface and the distance to each face.
+
+    Returns ``(d_min, d)`` with ``d : (F,) float`` [m].
+    """
+    tri = body.triangles
+    closest = trimesh.triangles.closest_point(tri, np.repeat(point[None, :], len(tri), axis=0))
+    d = np.linalg.norm(closest - point[None, :], axis=1)
+    return float(d.min()), d

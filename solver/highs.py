@@ -1,0 +1,128 @@
+"""The one module that talks to HiGHS (through ``highspy``).
+
+``solve(lp)`` passes a ``LinearProgram`` to HiGHS and maps every model status
+to ``LPStatus``.  HiGHS's "unbounded or infeasible" is never returned as an
+answer: the LP is solved again without presolve, which tells the two apart.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import threading
+import time
+
+import highspy
+import numpy as np
+
+from .errors import SolverError
+from .lp import LinearProgram, LPResult, LPStatus
+from .tolerances import DEFAULT, Tolerances
+
+_MS = highspy.HighsModelStatus
+_STATUS = {
+    _MS.kOptimal: LPStatus.OPTIMAL,
+    _MS.kInfeasible: LPStatus.INFEASIBLE,
+    _MS.kUnbounded: LPStatus.UNBOUNDED,
+    _MS.kTimeLimit: LPStatus.TIME_LIMIT,
+    _MS.kIterationLimit: LPStatus.ITERATION_LIMIT,
+    _MS.kInterrupt: LPStatus.TIME_LIMIT,
+}
+
+
+_banner_lock = threading.Lock()
+_banner_done = False
+
+
+def _quiet_highs() -> highspy.Highs:
+    """``highspy.Highs()`` without the licence banner HiGHS prints to stdout.
+
+    HiGHS writes the banner once per process, at the first construction and
+    before any option can be set; the CLI writes plans to stdout, so that first
+    construction runs with file descriptor 1 pointed at /dev/null.
+    """
+    global _banner_done
+    with _banner_lock:
+        if _banner_done:
+            return highspy.Highs()
+        sys.stdout.flush()
+        saved = os.dup(1)
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        try:
+            os.dup2(devnull, 1)
+            h = highspy.Highs()
+        finally:
+            os.dup2(saved, 1)
+            os.close(saved)
+            os.close(devnull)
+        _banner_done = True
+        return h
+
+
+def new_highs(tol: Tolerances = DEFAULT) -> highspy.Highs:
+    """A silent HiGHS instance with our options."""
+    h = _quiet_highs()
+    h.setOptionValue("output_flag", False)
+    h.setOptionValue("log_to_console", False)
+    h.setOptionValue("time_limit", float(tol.lp_time_limit))
+    return h
+
+
+def _to_highs_lp(lp: LinearProgram) -> highspy.HighsLp:
+    A = lp.A.tocsc()
+    A.sort_indices()
+    out = highspy.HighsLp()
+    out.num_col_ = A.shape[1]
+    out.num_row_ = A.shape[0]
+    inf = highspy.kHighsInf
+    out.col_cost_ = np.asarray(lp.c, dtype=np.float64)
+    out.col_lower_ = np.clip(lp.col_lower, -inf, inf)
+    out.col_upper_ = np.clip(lp.col_upper, -inf, inf)
+    out.row_lower_ = np.clip(lp.row_lower, -inf, inf)
+    out.row_upper_ = np.clip(lp.row_upper, -inf, inf)
+    out.a_matrix_.format_ = highspy.MatrixFormat.kColwise
+    out.a_matrix_.start_ = A.indptr.astype(np.int32)
+    out.a_matrix_.index_ = A.indices.astype(np.int32)
+    out.a_matrix_.value_ = A.data.astype(np.float64)
+    out.sense_ = highspy.ObjSense.kMaximize if lp.maximize else highspy.ObjSense.kMinimize
+    return out
+
+
+def solve(lp: LinearProgram, tol: Tolerances = DEFAULT, highs: highspy.Highs | None = None) -> LPResult:
+    """Solve ``lp`` with HiGHS; never raises for infeasible or unbounded LPs."""
+    h = highs if highs is not None else new_highs(tol)
+    t0 = time.perf_counter()
+    status = h.passModel(_to_highs_lp(lp))
+    if status == highspy.HighsStatus.kError:
+        raise SolverError("HiGHS rejected the LP data")
+    return _run(h, lp, t0)
+
+
+def _run(h: highspy.Highs, lp: LinearProgram, t0: float) -> LPResult:
+    h.run()
+    ms = h.getModelStatus()
+    if ms == _MS.kUnboundedOrInfeasible:
+        h.setOptionValue("presolve", "off")
+        h.clearSolver()
+        h.run()
+        h.setOptionValue("presolve", "choose")
+        ms = h.getModelStatus()
+    status = _STATUS.get(ms, LPStatus.ERROR)
+    if ms == _MS.kUnboundedOrInfeasible:  # still undecided: say so, do not guess
+        status = LPStatus.ERROR
+    info = h.getInfo()
+    seconds = time.perf_counter() - t0
+    if status is LPStatus.OPTIMAL:
+        x = np.asarray(h.getSolution().col_value, dtype=float)
+        obj = float(info.objective_function_value)
+    else:
+        x = np.zeros(lp.shape[1])
+        obj = float("nan")
+    return LPResult(
+        status=status,
+        x=x,
+        objective=obj,
+        iterations=int(info.simplex_iteration_count),
+        seconds=seconds,
+        detail=h.modelStatusToString(ms),
+    )

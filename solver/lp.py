@@ -1,0 +1,85 @@
+"""LP data and results, independent of any solver.
+
+A ``LinearProgram`` is ``optimise c^T x  s.t.  row_lower <= A x <= row_upper,
+col_lower <= x <= col_upper`` with ``A`` a ``scipy.sparse.csc_matrix``.
+Builders (``lp_internal``, ``lp_stability``) return one; ``highs.solve``
+solves it and returns an ``LPResult`` with our own ``LPStatus``.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+from numpy.typing import NDArray
+
+FloatArray = NDArray[np.float64]
+
+
+class LPStatus(str, enum.Enum):
+    """Outcome of one LP, whatever solver ran it."""
+
+    OPTIMAL = "optimal"
+    INFEASIBLE = "infeasible"
+    UNBOUNDED = "unbounded"
+    TIME_LIMIT = "time-limit"
+    ITERATION_LIMIT = "iteration-limit"
+    ERROR = "error"
+
+
+@dataclass(frozen=True, eq=False)
+class LinearProgram:
+    """LP data.  ``A : (rows, cols)`` csc; bounds may be +-inf.
+
+    ``maximize`` flips the sense of ``c``.
+    """
+
+    c: FloatArray
+    A: sp.csc_matrix
+    row_lower: FloatArray
+    row_upper: FloatArray
+    col_lower: FloatArray
+    col_upper: FloatArray
+    maximize: bool = False
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """(rows, cols)."""
+        return (int(self.A.shape[0]), int(self.A.shape[1]))
+
+    def normalised(self) -> LinearProgram:
+        """The same LP with every row scaled to a largest coefficient of 1.
+
+        Row scaling leaves the solution set unchanged.
+        """
+        A = sp.csr_matrix(self.A)
+        big = np.zeros(A.shape[0])
+        if A.nnz:
+            np.maximum.at(big, np.repeat(np.arange(A.shape[0]), np.diff(A.indptr)), np.abs(A.data))
+        scale = np.where(big > 0.0, 1.0 / np.where(big > 0.0, big, 1.0), 1.0)
+        D = sp.diags(scale)
+        with np.errstate(invalid="ignore"):
+            lo = np.where(np.isfinite(self.row_lower), self.row_lower * scale, self.row_lower)
+            hi = np.where(np.isfinite(self.row_upper), self.row_upper * scale, self.row_upper)
+        return LinearProgram(
+            self.c, sp.csc_matrix(D @ A), lo, hi, self.col_lower, self.col_upper, self.maximize
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class LPResult:
+    """Solution of one LP.  ``x`` and ``objective`` are meaningful only when OPTIMAL."""
+
+    status: LPStatus
+    x: FloatArray
+    objective: float
+    iterations: int = 0
+    seconds: float = 0.0
+    detail: str = ""
+
+    @property
+    def ok(self) -> bool:
+        """True when the status is OPTIMAL."""
+        return self.status is LPStatus.OPTIMAL

@@ -1,0 +1,163 @@
+"""The mechanical model of Section II-B: W_env, C_env, W_rob, C_rob, N_rob, Q_known, R.
+
+Built once per scenario; the LP builders read it.  Shapes:
+
+- ``W_env : (6, 3m)``, ``C_env : (3m, m_k)`` (m_k columns: s per static contact,
+  1 per sliding contact), ``W_rob : (6, 3n)``, ``C_rob : (3n, n s)``,
+  ``N_rob : (3n, n)``; their products ``G_env = W_env C_env : (6, m_k)`` and
+  ``G_rob = W_rob C_rob : (6, n s)``.
+- ``Q_known : (6,)`` [N, N m], gravity and the external wrench, object frame,
+  moments about the centre of mass (eq. 3).
+- ``R_half : (6, 6)``, R^(1/2) with ||Q||_R = ||R_half @ Q|| (eq. 6), R from
+  eq. (7) (``inertia``) or I6 (``identity``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .contacts import EnvContact, FingerContact, env_contacts, finger_contacts
+from .errors import ScenarioError
+from .scenario import Scenario
+from .tolerances import DEFAULT, Tolerances
+
+FloatArray = NDArray[np.float64]
+
+
+def skew(p: FloatArray) -> FloatArray:
+    """(3, 3) float: p x I3, the matrix of the cross product with ``p``."""
+    return np.array([[0.0, -p[2], p[1]], [p[2], 0.0, -p[0]], [-p[1], p[0], 0.0]])
+
+
+def wrench_matrix(points: FloatArray) -> FloatArray:
+    """W : (6, 3m) float, [I3 ... I3; p_1 x I3 ... p_m x I3] (Section II-B)."""
+    m = len(points)
+    W = np.zeros((6, 3 * m))
+    for i, p in enumerate(points):
+        W[:3, 3 * i : 3 * i + 3] = np.eye(3)
+        W[3:, 3 * i : 3 * i + 3] = skew(p)
+    return W
+
+
+def block_diag(blocks: list[FloatArray], rows: int = 3) -> FloatArray:
+    """diag(B_1, ..., B_m) for blocks of ``rows`` rows and any number of columns."""
+    cols = sum(b.shape[1] for b in blocks)
+    out = np.zeros((rows * len(blocks), cols))
+    c = 0
+    for i, b in enumerate(blocks):
+        out[rows * i : rows * i + rows, c : c + b.shape[1]] = b
+        c += b.shape[1]
+    return out
+
+
+def scaling_half(scenario: Scenario) -> FloatArray:
+    """R_half : (6, 6) float, the upper Cholesky factor R^(1/2) of R (eq. 6, 7).
+
+    R = L L^T (L lower), so ||Q||_R^2 = Q^T R Q = ||L^T Q||^2 and R^(1/2) = L^T.
+    """
+    if scenario.model.scaling == "identity":
+        return np.eye(6)
+    M, J = scenario.body.mass, scenario.body.inertia
+    try:
+        L = np.linalg.cholesky(M * np.linalg.inv(J))
+    except np.linalg.LinAlgError:
+        raise ScenarioError("object.inertia", "M J^-1 is not positive definite") from None
+    R_half = np.eye(6)
+    R_half[3:, 3:] = L.T
+    return R_half
+
+
+def sphere_vertices(kind: str = "paper-76") -> FloatArray:
+    """l : (N, 6) float, vertices of the polytope circumscribing the unit 6-sphere (eq. 9).
+
+    ``paper-76``: the 12 points k e_i and the 64 points k/sqrt(6) (+-1, ..., +-1),
+    k = 2 sqrt(3 - sqrt(6)).
+    """
+    if kind != "paper-76":
+        raise ScenarioError("model.sphere", f"unknown sphere {kind!r}")
+    k = 2.0 * np.sqrt(3.0 - np.sqrt(6.0))
+    axes = np.vstack([np.eye(6), -np.eye(6)]) * k
+    signs = ((np.arange(64)[:, None] >> np.arange(6)[None, ::-1]) & 1) * -2.0 + 1.0
+    return np.vstack([axes, signs * (k / np.sqrt(6.0))])
+
+
+@dataclass(frozen=True, eq=False)
+class GraspModel:
+    """Everything the LPs need, in the paper's names (see module docstring).
+
+    ``rob_edges_normal : (n, s)``, the normal components n_i^T c_j of each
+    finger's cone edges (the rows of N_rob^T C_rob); ``f_max : (n,)`` [N];
+    ``l : (N, 6)`` sphere vertices; ``length : float`` [m], the object's extent,
+    used to normalise moment rows.
+    """
+
+    env: tuple[EnvContact, ...]
+    fingers: tuple[FingerContact, ...]
+    W_env: FloatArray
+    C_env: FloatArray
+    W_rob: FloatArray
+    C_rob: FloatArray
+    N_rob: FloatArray
+    G_env: FloatArray
+    G_rob: FloatArray
+    rob_edges_normal: FloatArray
+    Q_known: FloatArray
+    R_half: FloatArray
+    f_max: FloatArray
+    l: FloatArray
+    s: int
+    length: float
+
+    @property
+    def n(self) -> int:
+        """Number of fingers."""
+        return len(self.fingers)
+
+    @property
+    def m_k(self) -> int:
+        """Number of environment force coefficients (columns of C_env)."""
+        return int(self.C_env.shape[1])
+
+    def G_finger(self, i: int) -> FloatArray:
+        """(6, s) float: W_rob_i C_rob_i, the wrench of finger i's cone edges."""
+        return self.G_rob[:, i * self.s : (i + 1) * self.s]
+
+
+def build_model(scenario: Scenario, tol: Tolerances = DEFAULT) -> GraspModel:
+    """Assemble the model of eq. (3), (4), (6), (7) for a scenario."""
+    env = tuple(c for c in env_contacts(scenario, tol))
+    active = [c for c in env if c.edges.shape[1] > 0]
+    fingers = finger_contacts(scenario)
+    com = scenario.body.com
+    s = scenario.model.cone_edges
+    W_env = wrench_matrix(np.array([c.point - com for c in active]).reshape(-1, 3))
+    C_env = block_diag([c.edges for c in active]) if active else np.zeros((0, 0))
+    W_rob = wrench_matrix(np.array([f.point - com for f in fingers]).reshape(-1, 3))
+    C_rob = block_diag([f.edges for f in fingers]) if fingers else np.zeros((0, 0))
+    N_rob = block_diag([f.normal[:, None] for f in fingers]) if fingers else np.zeros((0, 0))
+    G_env = W_env @ C_env if active else np.zeros((6, 0))
+    G_rob = W_rob @ C_rob if fingers else np.zeros((6, 0))
+    rob_edges_normal = np.array([f.normal @ f.edges for f in fingers]).reshape(len(fingers), s)
+    weight = scenario.rotation.T @ np.array([0.0, 0.0, -scenario.body.mass * scenario.gravity])
+    Q_known = np.concatenate([weight, np.zeros(3)]) + scenario.external_wrench
+    return GraspModel(
+        env=env,
+        fingers=fingers,
+        W_env=W_env,
+        C_env=C_env,
+        W_rob=W_rob,
+        C_rob=C_rob,
+        N_rob=N_rob,
+        G_env=G_env,
+        G_rob=G_rob,
+        rob_edges_normal=rob_edges_normal,
+        Q_known=Q_known,
+        R_half=scaling_half(scenario),
+        f_max=np.array([f.f_max for f in fingers]),
+        l=sphere_vertices(scenario.model.sphere),
+        s=s,
+        length=scenario.body.extent,
+    )

@@ -1,0 +1,246 @@
+"""Plans: the outcome of a mode determination, and the ``graspless-plan/1`` file.
+
+``plan(scenario)`` builds the model, runs the search, picks ``best`` and its
+``equivalent`` combinations by the spec's rule, and computes the nominal
+contact forces of ``best``.  ``Plan.to_dict()`` is the plan file;
+``read_plan`` reads one back.
+"""
+
+from __future__ import annotations
+
+import enum
+import json
+import math
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import PlanFormatError, ScenarioError
+from .model import GraspModel, build_model
+from .modes import Mode, mask_of
+from .nominal import NominalForces, nominal_forces
+from .scenario import Scenario, load_scenario
+from .search import Combination, SearchStats, search
+from .tolerances import DEFAULT, Tolerances
+
+PLAN_FORMAT = "graspless-plan/1"
+
+
+class PlanStatus(str, enum.Enum):
+    """Status of a plan.  ``time-limit``: an LP hit its time limit, the plan may be incomplete."""
+
+    STABLE = "stable"
+    NO_STABLE_MODE = "no-stable-mode"
+    TIME_LIMIT = "time-limit"
+
+
+@dataclass(frozen=True)
+class Choice:
+    """A combination of modes with its commanded forces [N] and stability value z.
+
+    ``stability`` is None for the ``best`` of a plan with no stable mode;
+    ``math.inf`` when problem (5) is unbounded.
+    """
+
+    modes: tuple[Mode, ...]
+    f_com: tuple[float | None, ...]
+    stability: float | None
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "modes": [m.value for m in self.modes],
+            "f_com": [_num(f) for f in self.f_com],
+            "stability": _num(self.stability),
+            **({"stability_unbounded": True} if self.stability == math.inf else {}),
+        }
+
+
+@dataclass(frozen=True, eq=False)
+class Plan:
+    """The result of ``plan(scenario)``.
+
+    ``best_index`` is the position of ``best`` in ``combinations`` (None when
+    no combination was admissible with a feasible problem (5)).
+    """
+
+    scenario: Scenario
+    model: GraspModel
+    status: PlanStatus
+    best: Choice
+    best_index: int | None
+    equivalent: tuple[Choice, ...]
+    combinations: tuple[Combination, ...]
+    stats: SearchStats
+    exhaustive: bool
+    nominal: NominalForces | None
+
+    @property
+    def stable(self) -> bool:
+        return self.status is PlanStatus.STABLE
+
+    def to_dict(self) -> dict[str, Any]:
+        """The plan file, ``graspless-plan/1``."""
+        combos = []
+        for c in self.combinations:
+            d: dict[str, Any] = {
+                "modes": [m.value for m in c.modes],
+                "internal_force": c.internal_force,
+                "stability": _num(c.stability),
+                "f_com": [_num(f) for f in c.f_com],
+            }
+            if c.stability == math.inf:
+                d["stability_unbounded"] = True
+            if c.pruned is not None:
+                parent = self.combinations[c.pruned]
+                d["pruned"] = {
+                    "superset_of": c.pruned,
+                    "reason": "properties 1 and 2: adds force fingers to the admissible combination "
+                    + "/".join(m.value for m in parent.modes),
+                }
+            if c.lp5_status is not None and c.lp5_status.value != "optimal":
+                d["stability_lp"] = c.lp5_status.value
+            combos.append(d)
+        env = []
+        for i, c in enumerate(self.model.env):
+            e: dict[str, Any] = {
+                "point": _vec(c.point), "normal": _vec(c.normal), "mu": c.mu, "state": c.state.value,
+            }
+            if self.nominal is not None:
+                e["nominal_force"] = _vec(self.nominal.env[i])
+            env.append(e)
+        fingers = []
+        for i, f in enumerate(self.model.fingers):
+            fd: dict[str, Any] = {
+                "point": _vec(f.point), "normal": _vec(f.normal), "mu": f.mu, "f_max": f.f_max,
+                "mode": self.best.modes[i].value, "f_com": _num(self.best.f_com[i]),
+            }
+            if self.nominal is not None:
+                fd["nominal_force"] = _vec(self.nominal.fingers[i])
+            fingers.append(fd)
+        out: dict[str, Any] = {
+            "format": PLAN_FORMAT,
+            "scenario": self.scenario.to_dict(),
+            "status": self.status.value,
+            "best": self.best.to_dict(),
+            "equivalent": [e.to_dict() for e in self.equivalent],
+            "combinations": combos,
+            "contacts": {"environment": env, "fingers": fingers},
+            "solver": {
+                "search": "exhaustive" if self.exhaustive else "pruned",
+                "lp8_solved": self.stats.lp8_solved,
+                "lp5_solved": self.stats.lp5_solved,
+                "seconds": self.stats.seconds,
+                "best_index": self.best_index,
+            },
+        }
+        if self.nominal is not None:
+            out["nominal_forces"] = {
+                "status": self.nominal.status.value,
+                "residual": _num(self.nominal.residual),
+                "frame": "object",
+                "unit": "N",
+            }
+        return out
+
+    def to_json(self, indent: int | None = 2) -> str:
+        """The plan file as JSON text (strict JSON: no NaN or Infinity)."""
+        return json.dumps(self.to_dict(), indent=indent, allow_nan=False)
+
+
+def _num(x: float | None) -> float | None:
+    if x is None or not math.isfinite(x):
+        return None
+    return float(x) + 0.0  # no negative zero in files
+
+
+def _vec(v: np.ndarray) -> list[float]:
+    return [float(x) + 0.0 for x in v]
+
+
+def choose_best(
+    combinations: tuple[Combination, ...], tol: Tolerances = DEFAULT
+) -> tuple[int | None, list[int]]:
+    """Index of ``best`` and of the combinations tying with it (spec's rule).
+
+    Among combinations whose stability is within ``tol.tie`` (relative) of the
+    maximum: fewest force fingers, then first in search order.
+    """
+    solved = [(i, c.stability) for i, c in enumerate(combinations) if c.stability is not None]
+    if not solved:
+        return None, []
+    zmax = max(z for _, z in solved)
+    if zmax == math.inf:
+        tied = [i for i, z in solved if z == math.inf]
+    else:
+        band = tol.tie * max(abs(zmax), 1e-300)
+        tied = [i for i, z in solved if z >= zmax - band]
+    tied.sort(key=lambda i: (combinations[i].n_force, i))
+    return tied[0], tied[1:]
+
+
+def plan(scenario: Scenario, *, exhaustive: bool = False, tol: Tolerances = DEFAULT) -> Plan:
+    """Determine the finger control modes of a scenario (Section III)."""
+    model = build_model(scenario, tol)
+    result = search(model, exhaustive=exhaustive, tol=tol)
+    combos = result.combinations
+    best_i, tied = choose_best(combos, tol)
+    n = model.n
+    nominal = None
+    if best_i is not None and (combos[best_i].stability or 0.0) > tol.stable_z:
+        b = combos[best_i]
+        status = PlanStatus.STABLE
+        best = Choice(b.modes, b.f_com, b.stability)
+        equivalent = tuple(Choice(combos[i].modes, combos[i].f_com, combos[i].stability) for i in tied)
+        f = np.array([np.nan if v is None else v for v in b.f_com], dtype=float)
+        nominal = nominal_forces(model, mask_of(b.modes), f)
+    else:
+        status = PlanStatus.NO_STABLE_MODE
+        if best_i is not None:
+            b = combos[best_i]
+            best = Choice(b.modes, b.f_com, None)
+        else:
+            best = Choice((Mode.POSITION,) * n, (None,) * n, None)
+        equivalent = ()
+    if result.stats.timed_out and status is not PlanStatus.STABLE:
+        status = PlanStatus.TIME_LIMIT
+    return Plan(
+        scenario=scenario,
+        model=model,
+        status=status,
+        best=best,
+        best_index=best_i if status is PlanStatus.STABLE else None,
+        equivalent=equivalent,
+        combinations=combos,
+        stats=result.stats,
+        exhaustive=exhaustive,
+        nominal=nominal,
+    )
+
+
+def read_plan(source: str | os.PathLike[str] | Mapping[str, Any]) -> dict[str, Any]:
+    """Read a plan file (path or parsed dict), check its format and required keys.
+
+    Returns the plan as a dict; its ``scenario`` can be given to
+    ``load_scenario`` to re-plan and compare.
+    """
+    if isinstance(source, Mapping):
+        data = dict(source)
+    else:
+        try:
+            data = json.loads(Path(source).read_text())
+        except (OSError, json.JSONDecodeError) as exc:
+            raise PlanFormatError("file", f"cannot read the plan: {exc}") from None
+    if data.get("format") != PLAN_FORMAT:
+        raise PlanFormatError("format", f"must be {PLAN_FORMAT!r}, got {data.get('format')!r}")
+    for key in ("scenario", "status", "best", "equivalent", "combinations"):
+        if key not in data:
+            raise PlanFormatError(key, "is required")
+    try:
+        load_scenario(data["scenario"])
+    except ScenarioError as exc:
+        raise PlanFormatError(f"scenario.{exc.key}", exc.reason) from None
+    return data

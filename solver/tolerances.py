@@ -1,0 +1,72 @@
+"""The one tolerance object of the solver.
+
+Every numerical threshold used in ``solver/`` lives here, so that a test or a
+batch study can tighten or loosen them in one place.  ``strict`` switches on
+post-condition checks (wrench balance, cone membership) after every LP; the
+test-suite runs with it on.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+
+@dataclass(frozen=True)
+class Tolerances:
+    """Numerical thresholds.
+
+    Attributes
+    ----------
+    on_surface : float
+        A fingertip may lie this far off the surface, relative to the object's
+        largest extent (spec: 1e-3).
+    on_face : float
+        Relative distance under which a point counts as lying on a face (used
+        to tell a face point from an edge or vertex point).
+    floor_height : float
+        Hull vertices within this height of the lowest one, relative to the
+        largest extent, are floor contacts.
+    velocity : float
+        A contact velocity component below this, relative to the motion's
+        scale (|linear| + |angular| * extent), counts as zero.
+    unit_normal : float
+        A given normal may differ from unit length by this much.
+    tie : float
+        Stabilities within this relative distance of the maximum tie (spec:
+        1e-6).
+    residual : float
+        Largest allowed wrench-balance residual of an LP solution, in newtons
+        (or newton-metres), relative to max(1, |Q_known|).
+    cone : float
+        Largest allowed negative cone coefficient or f_max excess of a
+        solution, relative to max(1, f_max).
+    degenerate : float
+        Relative size under which a vector or volume counts as zero.
+    stable_z : float
+        A combination is stable when its z exceeds this (z is dimensionless, eq. 6).
+    lp_time_limit : float
+        Wall-clock limit of one LP, in seconds.
+    strict : bool
+        Check post-conditions after every solve and raise
+        ``PostConditionError`` when one fails.
+    """
+
+    on_surface: float = 1e-3
+    on_face: float = 1e-6
+    floor_height: float = 1e-6
+    velocity: float = 1e-9
+    unit_normal: float = 1e-3
+    tie: float = 1e-6
+    residual: float = 1e-7
+    cone: float = 1e-7
+    degenerate: float = 1e-9
+    stable_z: float = 1e-9
+    lp_time_limit: float = 10.0
+    strict: bool = False
+
+    def with_(self, **changes: object) -> Tolerances:
+        """A copy with some fields changed."""
+        return replace(self, **changes)  # type: ignore[arg-type]
+
+
+DEFAULT = Tolerances()
