@@ -11,13 +11,16 @@ from __future__ import annotations
 import enum
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
 from .errors import ScenarioError
-from .scenario import Scenario
 from .tolerances import DEFAULT, Tolerances
+
+if TYPE_CHECKING:
+    from .scenario import Scenario
 
 FloatArray = NDArray[np.float64]
 

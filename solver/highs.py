@@ -69,7 +69,7 @@ def new_highs(tol: Tolerances = DEFAULT) -> highspy.Highs:
 
 
 def _to_highs_lp(lp: LinearProgram) -> highspy.HighsLp:
-    A = lp.A.tocsc()
+    A = lp.cleaned().A.tocsc()
     A.sort_indices()
     out = highspy.HighsLp()
     out.num_col_ = A.shape[1]

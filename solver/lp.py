@@ -49,12 +49,25 @@ class LinearProgram:
         """(rows, cols)."""
         return (int(self.A.shape[0]), int(self.A.shape[1]))
 
+    def cleaned(self, rel: float = 1e-12) -> LinearProgram:
+        """The same LP without coefficients below ``rel`` times the largest one.
+
+        Such entries are floating-point noise of the assembly (1e-17 from a
+        cross product, a denormal sliding direction); HiGHS would drop them
+        anyway, with a warning.
+        """
+        A = sp.csc_matrix(self.A, copy=True)
+        if A.nnz:
+            A.data[np.abs(A.data) <= rel * np.abs(A.data).max()] = 0.0
+            A.eliminate_zeros()
+        return LinearProgram(self.c, A, self.row_lower, self.row_upper, self.col_lower, self.col_upper, self.maximize)
+
     def normalised(self) -> LinearProgram:
-        """The same LP with every row scaled to a largest coefficient of 1.
+        """The same LP, cleaned, with every row scaled to a largest coefficient of 1.
 
         Row scaling leaves the solution set unchanged.
         """
-        A = sp.csr_matrix(self.A)
+        A = sp.csr_matrix(self.cleaned().A)
         big = np.zeros(A.shape[0])
         if A.nnz:
             np.maximum.at(big, np.repeat(np.arange(A.shape[0]), np.diff(A.indptr)), np.abs(A.data))

@@ -65,8 +65,14 @@ def stability_block(model: GraspModel) -> FloatArray:
     return np.vstack([top, bottom])
 
 
-def build_stability_lp(model: GraspModel, force: NDArray[np.bool_]) -> tuple[LinearProgram, StabilityLayout]:
-    """LP data of problem (5) for mode mask ``force`` (n,) bool."""
+def build_stability_lp(
+    model: GraspModel, force: NDArray[np.bool_], f_com: FloatArray | None = None
+) -> tuple[LinearProgram, StabilityLayout]:
+    """LP data of problem (5) for mode mask ``force`` (n,) bool.
+
+    With ``f_com : (n,) float`` [N] given, the commanded forces of the force
+    fingers are fixed to it instead of being variables (z at a given f_com).
+    """
     n, N = model.n, len(model.l)
     force_idx = np.flatnonzero(force)
     lay = StabilityLayout(len(force_idx), model.m_k, n, model.s, N)
@@ -98,6 +104,10 @@ def build_stability_lp(model: GraspModel, force: NDArray[np.bool_]) -> tuple[Lin
     col_upper = np.full(cols, np.inf)
     col_lower[0] = -np.inf
     col_upper[1 : lay.first] = model.f_max[force_idx]
+    if f_com is not None:
+        fixed = np.asarray(f_com, dtype=float)[force_idx]
+        col_lower[1 : lay.first] = fixed
+        col_upper[1 : lay.first] = fixed
     cost = np.zeros(cols)
     cost[0] = 1.0
     lp = LinearProgram(

@@ -82,7 +82,7 @@ def nominal_forces(model: GraspModel, force: NDArray[np.bool_], f_com: FloatArra
         P, q, A, lo, hi, verbose=False, eps_abs=1e-10, eps_rel=1e-10, polishing=True,
         max_iter=20000, time_limit=5.0,
     )
-    res = solver.solve()
+    res = solver.solve(raise_error=False)
     text = str(res.info.status).lower()
     if "infeasible" in text:
         status = NominalStatus.INFEASIBLE

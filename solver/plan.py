@@ -205,14 +205,14 @@ def plan(scenario: Scenario, *, exhaustive: bool = False, tol: Tolerances = DEFA
         else:
             best = Choice((Mode.POSITION,) * n, (None,) * n, None)
         equivalent = ()
-    if result.stats.timed_out and status is not PlanStatus.STABLE:
+    if result.stats.timed_out:  # some LP stopped at its time limit: the answer may be incomplete
         status = PlanStatus.TIME_LIMIT
     return Plan(
         scenario=scenario,
         model=model,
         status=status,
         best=best,
-        best_index=best_i if status is PlanStatus.STABLE else None,
+        best_index=best_i if nominal is not None else None,
         equivalent=equivalent,
         combinations=combos,
         stats=result.stats,

@@ -33,7 +33,7 @@ MAX_FINGERS = 12
 #: Most explicit environment contacts.
 MAX_CONTACTS = 1000
 #: Largest number of friction-cone edges.
-MAX_CONE_EDGES = 64
+MAX_CONE_EDGES = 128
 #: Where mesh files may live besides the scenario's own folder.
 ASSETS_DIR = Path(__file__).resolve().parent.parent / "assets"
 
@@ -465,7 +465,7 @@ def _build(raw: Mapping[str, Any], base: Path | None, tol: Tolerances) -> Scenar
     md.update(cone_edges=s, cone_phase_deg=phase, sphere=sphere, scaling=scaling)
     data["model"] = md
 
-    return Scenario(
+    scenario = Scenario(
         name=name,
         body=body,
         rotation=rotation,
@@ -480,6 +480,10 @@ def _build(raw: Mapping[str, Any], base: Path | None, tol: Tolerances) -> Scenar
         data=data,
         base_dir=base,
     )
+    from .contacts import env_contacts
+
+    env_contacts(scenario, tol)  # a motion into the environment is bad input
+    return scenario
 
 
 def _finger_normal(body: Body, point: FloatArray, given: Any, key: str, tol: Tolerances) -> FloatArray:

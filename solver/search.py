@@ -98,10 +98,17 @@ def internal_force_possible(model: GraspModel, force: NDArray[np.bool_], tol: To
 
 
 def maximise_stability(
-    model: GraspModel, force: NDArray[np.bool_], tol: Tolerances = DEFAULT
+    model: GraspModel,
+    force: NDArray[np.bool_],
+    tol: Tolerances = DEFAULT,
+    f_com: NDArray[np.float64] | None = None,
 ) -> tuple[LPResult, float | None, tuple[float | None, ...]]:
-    """Solve problem (5) for one combination; returns (result, z, f_com per finger)."""
-    lp, lay = build_stability_lp(model, force)
+    """Solve problem (5) for one combination; returns (result, z, f_com per finger).
+
+    With ``f_com`` (n,) given, the force fingers' commands are fixed to it and
+    z is the stability at that command.
+    """
+    lp, lay = build_stability_lp(model, force, f_com)
     res = _solve(lp, tol)
     none: tuple[float | None, ...] = (None,) * model.n
     if res.status is LPStatus.UNBOUNDED:

@@ -1,0 +1,85 @@
+"""The HiGHS module maps every outcome to our LPStatus; infeasible and unbounded cases."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import scipy.sparse as sp
+
+import solver
+from solver import highs
+from solver.lp import LinearProgram, LPStatus
+from solver.search import maximise_stability
+
+from .helpers import STRICT, box_scenario, plan_of
+
+
+def lp(c, A, lo, hi, cl, cu, maximize=False) -> LinearProgram:  # type: ignore[no-untyped-def]
+    return LinearProgram(np.array(c, float), sp.csc_matrix(np.array(A, float)), np.array(lo, float),
+                         np.array(hi, float), np.array(cl, float), np.array(cu, float), maximize)
+
+
+def test_optimal() -> None:
+    r = highs.solve(lp([1, 1], [[1, 2]], [2], [np.inf], [0, 0], [np.inf, np.inf]))
+    assert r.status is LPStatus.OPTIMAL and r.ok
+    assert r.objective == 1.0 and np.allclose(r.x, [0, 1])
+
+
+def test_infeasible() -> None:
+    r = highs.solve(lp([0, 0], [[1, 1]], [-np.inf], [-1], [0, 0], [np.inf, np.inf]))
+    assert r.status is LPStatus.INFEASIBLE and not r.ok and math.isnan(r.objective)
+
+
+def test_unbounded() -> None:
+    r = highs.solve(lp([1, 0], [[1, -1]], [0], [0], [0, 0], [np.inf, np.inf], maximize=True))
+    assert r.status is LPStatus.UNBOUNDED
+
+
+def test_unbounded_or_infeasible_is_resolved() -> None:
+    # Primal and dual infeasible: presolve would say "unbounded or infeasible".
+    r = highs.solve(lp([-1, -1], [[1, -1], [-1, 1]], [1, 1], [np.inf, np.inf], [0, 0], [np.inf, np.inf]))
+    assert r.status in (LPStatus.INFEASIBLE, LPStatus.UNBOUNDED)
+
+
+def test_stability_infeasible_without_fingers() -> None:
+    """A sliding cuboid with no fingers: no balance at all, problem (5) infeasible."""
+    p = plan_of(box_scenario([2, 2, 1], []))
+    assert p.status is solver.PlanStatus.NO_STABLE_MODE
+    assert len(p.combinations) == 1
+    c = p.combinations[0]
+    assert c.internal_force is False and c.lp5_status is LPStatus.INFEASIBLE and c.stability is None
+    d = p.to_dict()
+    assert d["best"]["stability"] is None and d["combinations"][0]["stability_lp"] == "infeasible"
+
+
+def test_stability_unbounded_between_walls() -> None:
+    """Static contacts on two opposite walls squeeze the box: problem (5) is unbounded
+    (and problem (8) says internal force, so the search never takes it)."""
+    walls = []
+    for y, ny in ((1.0, -1.0), (-1.0, 1.0)):
+        for x in (-0.9, 0.9):
+            for z in (-0.4, 0.4):
+                walls.append({"point": [x, y, z], "normal": [0, ny, 0], "mu": 0.8})
+    d = box_scenario([2, 2, 1], [[1, 0, 0], [-1, 0, 0]], linear=[0, 0, 0])
+    d["environment"] = {"contacts": walls}
+    sc = solver.load_scenario(d)
+    model = solver.build_model(sc)
+    r, z, _ = maximise_stability(model, np.array([False, False]), STRICT)
+    assert r.status is LPStatus.UNBOUNDED and z == math.inf
+    p = solver.plan(sc, tol=STRICT)
+    assert all(c.internal_force for c in p.combinations)
+    assert p.status is solver.PlanStatus.NO_STABLE_MODE
+
+
+def test_time_limit_status() -> None:
+    """An LP that hits its time limit says so; a plan whose LPs time out says time-limit."""
+    from solver.lp_stability import build_stability_lp
+
+    tight = STRICT.with_(lp_time_limit=1e-9)
+    model = solver.build_model(solver.load_scenario(box_scenario([2, 2, 1], [[0, 1, 0], [0, -1, 0]])))
+    r = highs.solve(build_stability_lp(model, np.array([True, False]))[0], tight)
+    assert r.status is LPStatus.TIME_LIMIT
+    p = solver.plan(solver.load_scenario(box_scenario([2, 2, 1], [[0, 1, 0], [0, -1, 0]])), tol=tight)
+    assert p.status is solver.PlanStatus.TIME_LIMIT
+    assert p.to_dict()["status"] == "time-limit"
