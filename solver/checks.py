@@ -25,8 +25,8 @@ def stability_residuals(
     Residual of block j: ||R^(1/2) (Q_known + G_env k_env_j + G_rob k_rob_j) - z l_j||_inf.
     """
     z = x[0]
-    f_com = x[1 : lay.first]
-    K = np.stack([x[lay.block(j)] for j in range(lay.N)])  # (N, width)
+    f_com = x[1 : 1 + lay.n]
+    K = lay.blocks(x)  # (N, width)
     G = np.hstack([model.G_env, model.G_rob])
     wrench = (model.R_half @ (model.Q_known[:, None] + G @ K.T)).T  # (N, 6)
     residual = float(np.max(np.abs(wrench - z * model.l))) if lay.N else 0.0
@@ -37,7 +37,7 @@ def stability_residuals(
         violation = max(violation, float(np.max(normal - model.f_max[None, :], initial=0.0)))
         fi = np.flatnonzero(force)
         if len(fi):
-            violation = max(violation, float(np.max(np.abs(normal[:, fi] - f_com[None, :]))))
+            violation = max(violation, float(np.max(np.abs(normal[:, fi] - f_com[None, fi]))))
     return residual, violation
 
 
@@ -45,7 +45,9 @@ def internal_force_residual(model: GraspModel, force: NDArray[np.bool_], x: Floa
     """Wrench residual ||W C k||_inf and |b^T k - 1| of a feasible problem (8) point."""
     from .lp_internal import internal_force_columns
 
-    G = internal_force_columns(model, force)
+    G = internal_force_columns(model)
+    if np.any(x[model.m_k :].reshape(model.n, model.s)[force] > 0.0):
+        return float("inf"), float("inf")  # a force finger took part
     return float(np.max(np.abs(G @ x), initial=0.0)), abs(float(x.sum()) - 1.0)
 
 

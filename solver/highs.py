@@ -68,6 +68,54 @@ def new_highs(tol: Tolerances = DEFAULT) -> highspy.Highs:
     return h
 
 
+class HighsSession:
+    """One LP kept loaded in HiGHS so that later solves only change bounds.
+
+    After a bound change HiGHS starts from the previous optimal basis (a hot
+    start), which is how the search moves between combinations cheaply.
+    """
+
+    def __init__(self, lp: LinearProgram, tol: Tolerances = DEFAULT, presolve: bool = False) -> None:
+        self.lp = lp
+        self.highs = new_highs(tol)
+        self.highs.setOptionValue("presolve", "on" if presolve else "off")
+        if self.highs.passModel(_to_highs_lp(lp)) == highspy.HighsStatus.kError:
+            raise SolverError("HiGHS rejected the LP data")
+        self._col = (np.array(lp.col_lower, dtype=float), np.array(lp.col_upper, dtype=float))
+        self._row = (np.array(lp.row_lower, dtype=float), np.array(lp.row_upper, dtype=float))
+        self.solves = 0
+
+    def set_bounds(
+        self,
+        col_lower: np.ndarray,
+        col_upper: np.ndarray,
+        row_lower: np.ndarray | None = None,
+        row_upper: np.ndarray | None = None,
+    ) -> None:
+        """Change the bounds that differ from the loaded ones (same shapes as the LP's)."""
+        inf = highspy.kHighsInf
+        idx = np.flatnonzero((col_lower != self._col[0]) | (col_upper != self._col[1]))
+        if len(idx):
+            self.highs.changeColsBounds(
+                len(idx), idx.astype(np.int32),
+                np.clip(col_lower[idx], -inf, inf), np.clip(col_upper[idx], -inf, inf),
+            )
+            self._col = (np.array(col_lower, dtype=float), np.array(col_upper, dtype=float))
+        if row_lower is not None and row_upper is not None:
+            idx = np.flatnonzero((row_lower != self._row[0]) | (row_upper != self._row[1]))
+            if len(idx):
+                self.highs.changeRowsBounds(
+                    len(idx), idx.astype(np.int32),
+                    np.clip(row_lower[idx], -inf, inf), np.clip(row_upper[idx], -inf, inf),
+                )
+                self._row = (np.array(row_lower, dtype=float), np.array(row_upper, dtype=float))
+
+    def solve(self) -> LPResult:
+        """Solve with the current bounds."""
+        self.solves += 1
+        return _run(self.highs, self.lp, time.perf_counter())
+
+
 def _to_highs_lp(lp: LinearProgram) -> highspy.HighsLp:
     A = lp.cleaned().A.tocsc()
     A.sort_indices()

@@ -12,11 +12,14 @@ is unbounded.  Its feasible set is a cone, so it is unbounded exactly when the
 
 has a solution.  We pose that feasibility problem (objective 0), so the solver
 never has to tell "unbounded" from "infeasible": FEASIBLE means excessive
-internal force is possible.  Force-controlled fingers drop out (A_pos zeroes
-their columns and b_rob_i = 0), so only position fingers get columns.
+internal force is possible.
 
-Columns: ``[k_env (m_k), k_rob_i (s) for each position finger i]``.
-Rows: 6 wrench rows (moment rows divided by the object's extent), 1 row b^T k = 1.
+One structure serves every combination: the columns are
+``[k_env (m_k), k_rob_1 (s), ..., k_rob_n (s)]``; a force finger's columns get
+the upper bound 0 (A_pos zeroes them and b_rob_i = 0), so moving between
+combinations changes bounds only and HiGHS can hot-start.
+Rows: the 6 wrench rows (each scaled to a largest coefficient of 1), then
+b^T k = 1.
 """
 
 from __future__ import annotations
@@ -28,11 +31,25 @@ from numpy.typing import NDArray
 from .lp import LinearProgram
 from .model import GraspModel
 
+FloatArray = NDArray[np.float64]
 
-def internal_force_columns(model: GraspModel, force: NDArray[np.bool_]) -> NDArray[np.float64]:
-    """(6, m_k + n_pos s) float: [W_env C_env, W_rob_i C_rob_i for position fingers i]."""
-    blocks = [model.G_env] + [model.G_finger(i) for i in range(model.n) if not force[i]]
-    return np.hstack(blocks)
+
+def internal_force_columns(model: GraspModel, force: NDArray[np.bool_] | None = None) -> FloatArray:
+    """(6, m_k + n s) float: [W_env C_env, W_rob_1 C_rob_1, ..., W_rob_n C_rob_n], force fingers zeroed."""
+    G = np.hstack([model.G_env, model.G_rob])
+    if force is not None:
+        G = G.copy()
+        for i in np.flatnonzero(force):
+            G[:, model.m_k + i * model.s : model.m_k + (i + 1) * model.s] = 0.0
+    return G
+
+
+def internal_force_bounds(model: GraspModel, force: NDArray[np.bool_]) -> tuple[FloatArray, FloatArray]:
+    """Column bounds (lower, upper) of problem (8) for mode mask ``force`` (n,) bool."""
+    upper = np.full(model.m_k + model.n * model.s, np.inf)
+    for i in np.flatnonzero(force):
+        upper[model.m_k + i * model.s : model.m_k + (i + 1) * model.s] = 0.0
+    return np.zeros_like(upper), upper
 
 
 def build_internal_force_lp(model: GraspModel, force: NDArray[np.bool_]) -> LinearProgram:
@@ -40,16 +57,13 @@ def build_internal_force_lp(model: GraspModel, force: NDArray[np.bool_]) -> Line
 
     Feasible <=> excessive internal force is possible for this combination.
     """
-    G = internal_force_columns(model, force).copy()
-    G[3:, :] /= model.length  # moment rows in newtons, like the force rows
+    G = internal_force_columns(model)
+    big = np.abs(G).max(axis=1)
+    G = G / np.where(big > 0.0, big, 1.0)[:, None]
     cols = G.shape[1]
     A = sp.csc_matrix(np.vstack([G, np.ones((1, cols))]))
     rhs = np.concatenate([np.zeros(6), [1.0]])
+    lower, upper = internal_force_bounds(model, force)
     return LinearProgram(
-        c=np.zeros(cols),
-        A=A,
-        row_lower=rhs,
-        row_upper=rhs.copy(),
-        col_lower=np.zeros(cols),
-        col_upper=np.full(cols, np.inf),
+        c=np.zeros(cols), A=A, row_lower=rhs, row_upper=rhs.copy(), col_lower=lower, col_upper=upper
     )

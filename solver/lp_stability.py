@@ -8,9 +8,15 @@ For a combination of modes (A_force), with N sphere vertices l_j (eq. 9):
          N_rob^T A_force C_rob k_rob_j = f_com                                   (force fingers)
          k_env_j, k_rob_j >= 0                                                   (5)
 
-Columns: ``[z, f_com_i (force fingers, 0 <= f_com_i <= f_max_i), x_1, ..., x_N]``
-with ``x_j = [k_env_j (m_k), k_rob_j (n s)]``.
-Rows per vertex j: 6 wrench rows, then one normal-force row per finger.
+One structure serves every combination, so the search changes bounds only:
+
+- columns ``[z, f_com_1, ..., f_com_n, x_1, ..., x_N]`` with
+  ``x_j = [k_env_j (m_k), k_rob_j (n s)]``;
+- rows per vertex j: 6 wrench rows (each scaled by a positive constant, which
+  leaves the solution set unchanged), then one row
+  ``n_i^T C_rob_i k_rob_ij - f_com_i`` per finger;
+- a force finger: ``0 <= f_com_i <= f_max_i`` and its rows ``= 0``;
+  a position finger: ``f_com_i = 0`` and its rows ``<= f_max_i``.
 """
 
 from __future__ import annotations
@@ -31,11 +37,10 @@ FloatArray = NDArray[np.float64]
 class StabilityLayout:
     """Where the variables of problem (5) sit in x.
 
-    ``z`` index 0; ``f_com`` indices ``1 .. 1 + n_force``; block j starts at
+    ``z`` index 0; ``f_com_i`` index ``1 + i``; block j starts at
     ``first + j * width`` with ``width = m_k + n s``.
     """
 
-    n_force: int
     m_k: int
     n: int
     s: int
@@ -43,26 +48,100 @@ class StabilityLayout:
 
     @property
     def first(self) -> int:
-        return 1 + self.n_force
+        return 1 + self.n
 
     @property
     def width(self) -> int:
         return self.m_k + self.n * self.s
+
+    @property
+    def rows_per_block(self) -> int:
+        return 6 + self.n
 
     def block(self, j: int) -> slice:
         """Slice of x holding [k_env_j, k_rob_j]."""
         start = self.first + j * self.width
         return slice(start, start + self.width)
 
+    def blocks(self, x: FloatArray) -> FloatArray:
+        """(N, width) float: every block of a solution x."""
+        return x[self.first :].reshape(self.N, self.width)
+
+
+def layout_of(model: GraspModel) -> StabilityLayout:
+    return StabilityLayout(model.m_k, model.n, model.s, len(model.l))
+
+
+def wrench_row_scale(model: GraspModel) -> FloatArray:
+    """(6,) float: 1 / largest coefficient of each wrench row of R^(1/2) [G_env, G_rob]."""
+    top = model.R_half @ np.hstack([model.G_env, model.G_rob])
+    big = np.maximum(np.abs(top).max(axis=1, initial=0.0), np.abs(model.l).max(axis=0))
+    return 1.0 / np.where(big > 0.0, big, 1.0)
+
 
 def stability_block(model: GraspModel) -> FloatArray:
-    """(6 + n, m_k + n s) float: one vertex's rows [R^(1/2) G_env, R^(1/2) G_rob; 0, N_rob^T C_rob]."""
+    """(6 + n, m_k + n s) float: one vertex's rows [D R^(1/2) G_env, D R^(1/2) G_rob; 0, N_rob^T C_rob].
+
+    D = diag(wrench_row_scale).
+    """
     n, s, m_k = model.n, model.s, model.m_k
-    top = model.R_half @ np.hstack([model.G_env, model.G_rob])
+    top = wrench_row_scale(model)[:, None] * (model.R_half @ np.hstack([model.G_env, model.G_rob]))
     bottom = np.zeros((n, m_k + n * s))
     for i in range(n):
         bottom[i, m_k + i * s : m_k + (i + 1) * s] = model.rob_edges_normal[i]
     return np.vstack([top, bottom])
+
+
+def stability_bounds(
+    model: GraspModel, force: NDArray[np.bool_], f_com: FloatArray | None = None
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """(col_lower, col_upper, row_lower, row_upper) of problem (5) for mode mask ``force``.
+
+    With ``f_com : (n,)`` [N] given, the force fingers' commands are fixed to it.
+    """
+    lay = layout_of(model)
+    n, N = model.n, lay.N
+    cols = lay.first + N * lay.width
+    col_lower = np.zeros(cols)
+    col_upper = np.full(cols, np.inf)
+    col_lower[0] = -np.inf
+    col_upper[1 : 1 + n] = np.where(force, model.f_max, 0.0)
+    if f_com is not None:
+        fixed = np.where(force, np.nan_to_num(np.asarray(f_com, dtype=float)), 0.0)
+        col_lower[1 : 1 + n] = fixed
+        col_upper[1 : 1 + n] = fixed
+    rhs_w = -wrench_row_scale(model) * (model.R_half @ model.Q_known)
+    lo_b = np.concatenate([rhs_w, np.where(force, 0.0, -np.inf)])
+    hi_b = np.concatenate([rhs_w, np.where(force, 0.0, model.f_max)])
+    return col_lower, col_upper, np.tile(lo_b, N), np.tile(hi_b, N)
+
+
+def stability_matrix(model: GraspModel) -> sp.csc_matrix:
+    """The constraint matrix of problem (5), assembled column by column in numpy."""
+    lay = layout_of(model)
+    n, N, rb, w = model.n, lay.N, lay.rows_per_block, lay.width
+    B = stability_block(model)
+    d = wrench_row_scale(model)
+    Bn = B != 0.0
+    nnz_col = Bn.sum(axis=0)  # (w,)
+    rows_in_block = np.nonzero(Bn.T)[1]  # column-major row indices, length nnz(B)
+    vals_in_block = B.T[Bn.T]
+    # z column: -d_r l_j,r in wrench row r of block j
+    z_rows = (np.arange(N)[:, None] * rb + np.arange(6)[None, :]).reshape(-1)
+    z_vals = (-model.l * d[None, :]).reshape(-1)
+    keep = z_vals != 0.0
+    z_rows, z_vals = z_rows[keep], z_vals[keep]
+    # f_com_i column: -1 in finger row i of every block
+    f_rows = [np.arange(N) * rb + 6 + i for i in range(n)]
+    # block columns
+    nnzB = len(rows_in_block)
+    blk_rows = (np.tile(rows_in_block, N) + np.repeat(np.arange(N) * rb, nnzB)).astype(np.int64)
+    blk_vals = np.tile(vals_in_block, N)
+    indices = np.concatenate([z_rows, *f_rows, blk_rows]).astype(np.int32)
+    data = np.concatenate([z_vals, *[-np.ones(N)] * n, blk_vals])
+    counts = np.concatenate([[len(z_rows)], np.full(n, N), np.tile(nnz_col, N)])
+    indptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int32)
+    return sp.csc_matrix((data, indices, indptr), shape=(N * rb, lay.first + N * w))
 
 
 def build_stability_lp(
@@ -73,50 +152,13 @@ def build_stability_lp(
     With ``f_com : (n,) float`` [N] given, the commanded forces of the force
     fingers are fixed to it instead of being variables (z at a given f_com).
     """
-    n, N = model.n, len(model.l)
-    force_idx = np.flatnonzero(force)
-    lay = StabilityLayout(len(force_idx), model.m_k, n, model.s, N)
-    B = sp.coo_matrix(stability_block(model))
-    rows_b = 6 + n
-    # Block diagonal part: kron(I_N, B) shifted right by `first` columns.
-    blocks = sp.kron(sp.identity(N, format="coo"), B, format="coo")
-    r = [blocks.row]
-    c = [blocks.col + lay.first]
-    v = [blocks.data]
-    # z column: -l_j in the 6 wrench rows of block j.
-    jj = np.repeat(np.arange(N), 6)
-    r.append(jj * rows_b + np.tile(np.arange(6), N))
-    c.append(np.zeros(6 * N, dtype=np.int64))
-    v.append(-model.l.reshape(-1))
-    # f_com columns: -1 in the normal-force row of each force finger, every block.
-    for q, i in enumerate(force_idx):
-        r.append(np.arange(N) * rows_b + 6 + i)
-        c.append(np.full(N, 1 + q, dtype=np.int64))
-        v.append(-np.ones(N))
-    cols = lay.first + N * lay.width
-    A = sp.csc_matrix(
-        (np.concatenate(v), (np.concatenate(r), np.concatenate(c))), shape=(N * rows_b, cols)
-    )
-    rhs_w = -model.R_half @ model.Q_known
-    lo_b = np.concatenate([rhs_w, np.where(force, 0.0, -np.inf)])
-    hi_b = np.concatenate([rhs_w, np.where(force, 0.0, model.f_max)])
-    col_lower = np.zeros(cols)
-    col_upper = np.full(cols, np.inf)
-    col_lower[0] = -np.inf
-    col_upper[1 : lay.first] = model.f_max[force_idx]
-    if f_com is not None:
-        fixed = np.asarray(f_com, dtype=float)[force_idx]
-        col_lower[1 : lay.first] = fixed
-        col_upper[1 : lay.first] = fixed
-    cost = np.zeros(cols)
+    lay = layout_of(model)
+    A = stability_matrix(model)
+    col_lower, col_upper, row_lower, row_upper = stability_bounds(model, force, f_com)
+    cost = np.zeros(A.shape[1])
     cost[0] = 1.0
     lp = LinearProgram(
-        c=cost,
-        A=A,
-        row_lower=np.tile(lo_b, N),
-        row_upper=np.tile(hi_b, N),
-        col_lower=col_lower,
-        col_upper=col_upper,
-        maximize=True,
+        c=cost, A=A, row_lower=row_lower, row_upper=row_upper,
+        col_lower=col_lower, col_upper=col_upper, maximize=True,
     )
     return lp, lay

@@ -28,8 +28,8 @@ from . import highs
 from .checks import check_internal_force, check_stability
 from .errors import SolverError
 from .lp import LPResult, LPStatus
-from .lp_internal import build_internal_force_lp
-from .lp_stability import build_stability_lp
+from .lp_internal import build_internal_force_lp, internal_force_bounds
+from .lp_stability import build_stability_lp, layout_of, stability_bounds
 from .model import GraspModel
 from .modes import Mode, modes_of, search_order
 from .tolerances import DEFAULT, Tolerances
@@ -82,19 +82,62 @@ class SearchResult:
     stats: SearchStats
 
 
-def _solve(lp, tol: Tolerances) -> LPResult:  # type: ignore[no-untyped-def]
-    res = highs.solve(lp, tol)
+def _checked(res: LPResult, shape: tuple[int, int]) -> LPResult:
     if res.status is LPStatus.ERROR:
-        raise SolverError(f"HiGHS could not solve an LP of shape {lp.shape}: {res.detail}")
+        raise SolverError(f"HiGHS could not solve an LP of shape {shape}: {res.detail}")
     return res
+
+
+class CombinationSolver:
+    """Problems (8) and (5) of one model, each loaded once into HiGHS.
+
+    Moving between combinations changes bounds only, so every solve after the
+    first of its kind hot-starts from the previous basis.
+    """
+
+    def __init__(self, model: GraspModel, tol: Tolerances = DEFAULT) -> None:
+        self.model = model
+        self.tol = tol
+        self._lp8: highs.HighsSession | None = None
+        self._lp5: highs.HighsSession | None = None
+        self.layout = layout_of(model)
+
+    def internal_force(self, force: NDArray[np.bool_]) -> LPResult:
+        """Problem (8): OPTIMAL (feasible) means excessive internal force is possible."""
+        m = self.model
+        if self._lp8 is None:
+            self._lp8 = highs.HighsSession(build_internal_force_lp(m, force), self.tol)
+        else:
+            self._lp8.set_bounds(*internal_force_bounds(m, force))
+        res = _checked(self._lp8.solve(), self._lp8.lp.shape)
+        if self.tol.strict and res.ok:
+            check_internal_force(m, force, res.x, self.tol)
+        return res
+
+    def stability(
+        self, force: NDArray[np.bool_], f_com: NDArray[np.float64] | None = None
+    ) -> tuple[LPResult, float | None, tuple[float | None, ...]]:
+        """Problem (5): (result, z, f_com per finger); ``f_com`` given fixes the commands."""
+        m = self.model
+        if self._lp5 is None:
+            self._lp5 = highs.HighsSession(build_stability_lp(m, force, f_com)[0], self.tol)
+        else:
+            self._lp5.set_bounds(*stability_bounds(m, force, f_com))
+        res = _checked(self._lp5.solve(), self._lp5.lp.shape)
+        none: tuple[float | None, ...] = (None,) * m.n
+        if res.status is LPStatus.UNBOUNDED:
+            return res, math.inf, none
+        if not res.ok:
+            return res, None, none
+        if self.tol.strict:
+            check_stability(m, force, res.x, self.layout, self.tol)
+        f_com_out = tuple(float(res.x[1 + i]) + 0.0 if force[i] else None for i in range(m.n))
+        return res, float(res.x[0]), f_com_out
 
 
 def internal_force_possible(model: GraspModel, force: NDArray[np.bool_], tol: Tolerances = DEFAULT) -> LPResult:
     """Solve problem (8) for one combination: OPTIMAL (feasible) means internal force is possible."""
-    res = _solve(build_internal_force_lp(model, force).normalised(), tol)
-    if tol.strict and res.ok:
-        check_internal_force(model, force, res.x, tol)
-    return res
+    return CombinationSolver(model, tol).internal_force(force)
 
 
 def maximise_stability(
@@ -108,18 +151,7 @@ def maximise_stability(
     With ``f_com`` (n,) given, the force fingers' commands are fixed to it and
     z is the stability at that command.
     """
-    lp, lay = build_stability_lp(model, force, f_com)
-    res = _solve(lp, tol)
-    none: tuple[float | None, ...] = (None,) * model.n
-    if res.status is LPStatus.UNBOUNDED:
-        return res, math.inf, none
-    if not res.ok:
-        return res, None, none
-    if tol.strict:
-        check_stability(model, force, res.x, lay, tol)
-    f = iter(res.x[1 : lay.first])
-    f_com = tuple(float(next(f)) if fi else None for fi in force)
-    return res, float(res.x[0]), f_com
+    return CombinationSolver(model, tol).stability(force, f_com)
 
 
 def search(model: GraspModel, *, exhaustive: bool = False, tol: Tolerances = DEFAULT) -> SearchResult:
@@ -128,6 +160,7 @@ def search(model: GraspModel, *, exhaustive: bool = False, tol: Tolerances = DEF
     n8 = n5 = 0
     timed_out = False
     admissible: list[tuple[int, NDArray[np.bool_]]] = []
+    lps = CombinationSolver(model, tol)
     out: list[Combination] = []
     for idx, mask_t in enumerate(search_order(model.n)):
         force = np.array(mask_t, dtype=bool)
@@ -138,7 +171,7 @@ def search(model: GraspModel, *, exhaustive: bool = False, tol: Tolerances = DEF
             if parent is not None:
                 out.append(Combination(modes, False, None, none, None, None, pruned=parent))
                 continue
-        r8 = internal_force_possible(model, force, tol)
+        r8 = lps.internal_force(force)
         n8 += 1
         if r8.status is LPStatus.TIME_LIMIT:
             timed_out = True
@@ -147,7 +180,7 @@ def search(model: GraspModel, *, exhaustive: bool = False, tol: Tolerances = DEF
         if r8.ok:
             out.append(Combination(modes, True, None, none, r8.status, None))
             continue
-        r5, z, f_com = maximise_stability(model, force, tol)
+        r5, z, f_com = lps.stability(force)
         n5 += 1
         timed_out |= r5.status is LPStatus.TIME_LIMIT
         out.append(Combination(modes, False, z, f_com, r8.status, r5.status))

@@ -8,7 +8,7 @@ import pytest
 import solver
 from solver.contacts import cone_edges, sliding_edge, tangent_basis
 from solver.lp_internal import build_internal_force_lp
-from solver.lp_stability import build_stability_lp, stability_block
+from solver.lp_stability import build_stability_lp, stability_block, wrench_row_scale
 from solver.model import scaling_half, skew, sphere_vertices, wrench_matrix
 
 from .helpers import SCENARIOS
@@ -93,9 +93,12 @@ def test_internal_force_lp_is_feasibility_form(pinch: solver.GraspModel) -> None
     assert np.all(lp.c == 0.0)
     assert np.allclose(lp.row_lower, [0, 0, 0, 0, 0, 0, 1]) and np.allclose(lp.row_upper, lp.row_lower)
     assert np.allclose(lp.A.toarray()[6], 1.0)  # b^T k = 1
+    assert np.allclose(np.abs(lp.A.toarray()[:6]).max(axis=1), 1.0)  # wrench rows normalised
     assert np.all(lp.col_lower == 0.0) and np.all(np.isinf(lp.col_upper))
-    # a force finger drops out (A_pos zeroes it, b_rob_i = 0)
-    assert build_internal_force_lp(pinch, np.array([True, False])).shape == (7, 4 + 6)
+    # a force finger drops out (A_pos zeroes it, b_rob_i = 0): its columns are fixed at 0
+    lp_f = build_internal_force_lp(pinch, np.array([True, False]))
+    assert np.all(lp_f.col_upper[4:10] == 0.0) and np.all(np.isinf(lp_f.col_upper[10:]))
+    assert (lp_f.A != lp.A).nnz == 0  # the same structure for every combination
 
 
 def test_stability_lp_structure(pinch: solver.GraspModel) -> None:
@@ -103,21 +106,42 @@ def test_stability_lp_structure(pinch: solver.GraspModel) -> None:
     lp, lay = build_stability_lp(pinch, force)
     N, n, s, m_k = 76, 2, 6, 4
     assert lp.maximize and lp.c[0] == 1.0 and np.count_nonzero(lp.c) == 1
-    assert lp.shape == (N * (6 + n), 1 + 1 + N * (m_k + n * s))
-    assert lay.first == 2 and lay.width == m_k + n * s
+    assert lp.shape == (N * (6 + n), 1 + n + N * (m_k + n * s))
+    assert lay.first == 3 and lay.width == m_k + n * s
     A = lp.A.tocsr()
+    d = wrench_row_scale(pinch)
     B = stability_block(pinch)
+    assert np.allclose(B[:6], d[:, None] * (pinch.R_half @ np.hstack([pinch.G_env, pinch.G_rob])))
     j = 17
     rows = slice(j * (6 + n), (j + 1) * (6 + n))
     assert np.allclose(A[rows, lay.block(j)].toarray(), B)
-    assert np.allclose(A[rows, 0].toarray()[:6, 0], -pinch.l[j])   # z l_j moved left
-    assert A[rows, 1].toarray()[6, 0] == -1.0                       # f_com of finger 0
+    assert np.allclose(A[rows, 0].toarray()[:6, 0], -d * pinch.l[j])  # z l_j moved left
+    assert A[rows, 1].toarray()[6, 0] == -1.0  # f_com_0 in finger 0's row
+    assert A[rows, 2].toarray()[7, 0] == -1.0  # f_com_1 in finger 1's row
     assert A[rows, 1].toarray()[7, 0] == 0.0
     lo, hi = lp.row_lower[rows], lp.row_upper[rows]
-    assert np.allclose(lo[:6], -pinch.R_half @ pinch.Q_known) and np.allclose(hi[:6], lo[:6])
-    assert lo[6] == 0.0 and hi[6] == 0.0       # force finger: normal = f_com
+    assert np.allclose(lo[:6], -d * (pinch.R_half @ pinch.Q_known)) and np.allclose(hi[:6], lo[:6])
+    assert lo[6] == 0.0 and hi[6] == 0.0  # force finger: normal = f_com
     assert lo[7] == -np.inf and hi[7] == 10.0  # position finger: normal <= f_max
-    assert lp.col_lower[0] == -np.inf and lp.col_upper[1] == 10.0
+    assert lp.col_lower[0] == -np.inf
+    assert (lp.col_lower[1], lp.col_upper[1]) == (0.0, 10.0)  # free command of the force finger
+    assert (lp.col_lower[2], lp.col_upper[2]) == (0.0, 0.0)  # position finger: f_com = 0
+    # the matrix is the same for every combination; only bounds change
+    other, _ = build_stability_lp(pinch, np.array([False, True]))
+    assert (other.A != lp.A).nnz == 0
+    # the numpy assembly equals a scipy kron assembly
+    import scipy.sparse as sp
+
+    ref = sp.hstack([
+        sp.csc_matrix(np.kron(np.ones((N, 1)), np.vstack([np.zeros((6, 1)), np.zeros((n, 1))]))
+                      - np.concatenate([np.hstack([d * pinch.l[q], np.zeros(n)]) for q in range(N)])[:, None]),
+        sp.csc_matrix(np.kron(np.ones((N, 1)), np.vstack([np.zeros((6, n)), -np.eye(n)]))),
+        sp.kron(sp.identity(N), sp.csc_matrix(B)),
+    ]).toarray()
+    assert np.allclose(lp.A.toarray(), ref)
+    # fixing f_com fixes the column
+    fixed, _ = build_stability_lp(pinch, force, np.array([7.5, np.nan]))
+    assert (fixed.col_lower[1], fixed.col_upper[1]) == (7.5, 7.5)
 
 
 def test_normalised_rows_keep_solution_set(pinch: solver.GraspModel) -> None:
