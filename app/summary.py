@@ -40,7 +40,8 @@ def summary(plan: Plan, label: str = "") -> str:
         lines.append("  equivalent: " + "/".join(m.value for m in e.modes)
                      + "  f_com " + ", ".join(_fmt(f) for f in e.f_com))
     lines.append("  combinations:")
-    lines.append(f"    {'#':<4}{'modes':<{9 * max(1, plan.model.n) + 2}}{'internal force':<16}{'stability':>10}  f_com / note")
+    width = 9 * max(1, plan.model.n) + 2
+    lines.append(f"    {'#':<4}{'modes':<{width}}{'internal force':<16}{'stability':>10}  f_com / note")
     for i, c in enumerate(plan.combinations):
         modes = "/".join(m.value for m in c.modes) or "(no fingers)"
         note = (
@@ -51,7 +52,7 @@ def summary(plan: Plan, label: str = "") -> str:
             note = f"problem (5) {c.lp5_status.value}"
         mark = "*" if i == plan.best_index else " "
         lines.append(
-            f"   {mark}{i:<4}{modes:<{9 * max(1, plan.model.n) + 2}}{'yes' if c.internal_force else 'no':<16}"
+            f"   {mark}{i:<4}{modes:<{width}}{'yes' if c.internal_force else 'no':<16}"
             f"{_fmt(c.stability):>10}  {note}"
         )
     return "\n".join(lines)

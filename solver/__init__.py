@@ -16,7 +16,7 @@ from .modes import Mode
 from .nominal import NominalForces, NominalStatus
 from .plan import PLAN_FORMAT, Choice, Plan, PlanStatus, plan, read_plan
 from .scenario import FORMAT, Scenario, load_scenario
-from .search import Combination, SearchResult, search
+from .search import Combination, SearchResult, WarmStart, search
 from .tolerances import DEFAULT, Tolerances
 
 __version__ = "0.1.0"
@@ -24,6 +24,6 @@ __version__ = "0.1.0"
 __all__ = [
     "DEFAULT", "FORMAT", "PLAN_FORMAT", "Choice", "Combination", "GraspModel", "GrasplessError",
     "LPStatus", "Mode", "NominalForces", "NominalStatus", "Plan", "PlanFormatError", "PlanStatus",
-    "PostConditionError", "Scenario", "ScenarioError", "SearchResult", "SolverError", "Tolerances",
+    "PostConditionError", "Scenario", "ScenarioError", "SearchResult", "SolverError", "Tolerances", "WarmStart",
     "build_model", "load_scenario", "plan", "read_plan", "search",
 ]

@@ -41,12 +41,17 @@ def stability_residuals(
     return residual, violation
 
 
-def internal_force_residual(model: GraspModel, force: NDArray[np.bool_], x: FloatArray) -> tuple[float, float]:
-    """Wrench residual ||W C k||_inf and |b^T k - 1| of a feasible problem (8) point."""
+def internal_force_residual(
+    model: GraspModel, force: NDArray[np.bool_], x: FloatArray, cone: float = 1e-7
+) -> tuple[float, float]:
+    """Wrench residual ||W C k||_inf and |b^T k - 1| of a feasible problem (8) point.
+
+    A force finger's coefficients must be zero (within ``cone``), else both are inf.
+    """
     from .lp_internal import internal_force_columns
 
     G = internal_force_columns(model)
-    if np.any(x[model.m_k :].reshape(model.n, model.s)[force] > 0.0):
+    if np.any(x[model.m_k :].reshape(model.n, model.s)[force] > cone):
         return float("inf"), float("inf")  # a force finger took part
     return float(np.max(np.abs(G @ x), initial=0.0)), abs(float(x.sum()) - 1.0)
 
@@ -65,8 +70,9 @@ def check_stability(
 
 def check_internal_force(model: GraspModel, force: NDArray[np.bool_], x: FloatArray, tol: Tolerances) -> None:
     """Raise ``PostConditionError`` when a problem (8) point is not an internal force."""
-    residual, normalisation = internal_force_residual(model, force, x)
-    if residual > tol.residual * 10.0 * max(1.0, model.length) or normalisation > 1e-6 or x.min(initial=0.0) < -tol.cone:
+    residual, normalisation = internal_force_residual(model, force, x, tol.cone)
+    bad_balance = residual > tol.residual * 10.0 * max(1.0, model.length)
+    if bad_balance or normalisation > 1e-6 or x.min(initial=0.0) < -tol.cone:
         raise PostConditionError(
             f"problem (8) point is not an internal force: residual {residual:.3g}, b^T k - 1 = {normalisation:.3g}"
         )

@@ -25,7 +25,7 @@ if TYPE_CHECKING:
 FloatArray = NDArray[np.float64]
 
 
-class ContactState(str, enum.Enum):
+class ContactState(enum.StrEnum):
     """State of an environment contact under the desired twist."""
 
     STATIC = "static"

@@ -14,6 +14,7 @@ import time
 
 import highspy
 import numpy as np
+import scipy.sparse as sp
 
 from .errors import SolverError
 from .lp import LinearProgram, LPResult, LPStatus
@@ -79,8 +80,7 @@ class HighsSession:
         self.lp = lp
         self.highs = new_highs(tol)
         self.highs.setOptionValue("presolve", "on" if presolve else "off")
-        if self.highs.passModel(_to_highs_lp(lp)) == highspy.HighsStatus.kError:
-            raise SolverError("HiGHS rejected the LP data")
+        _pass_model(self.highs, lp.cleaned())
         self._col = (np.array(lp.col_lower, dtype=float), np.array(lp.col_upper, dtype=float))
         self._row = (np.array(lp.row_lower, dtype=float), np.array(lp.row_upper, dtype=float))
         self.solves = 0
@@ -104,11 +104,19 @@ class HighsSession:
         if row_lower is not None and row_upper is not None:
             idx = np.flatnonzero((row_lower != self._row[0]) | (row_upper != self._row[1]))
             if len(idx):
-                self.highs.changeRowsBounds(
+                self.highs.changeRowsBounds(  # type: ignore[attr-defined]
                     len(idx), idx.astype(np.int32),
                     np.clip(row_lower[idx], -inf, inf), np.clip(row_upper[idx], -inf, inf),
                 )
                 self._row = (np.array(row_lower, dtype=float), np.array(row_upper, dtype=float))
+
+    def basis(self) -> highspy.HighsBasis:
+        """The current basis (after a solve: the optimal one)."""
+        return self.highs.getBasis()
+
+    def start_from(self, basis: highspy.HighsBasis) -> None:
+        """Start the next solve from ``basis`` (of an LP with the same shape)."""
+        self.highs.setBasis(basis)
 
     def solve(self) -> LPResult:
         """Solve with the current bounds."""
@@ -116,44 +124,58 @@ class HighsSession:
         return _run(self.highs, self.lp, time.perf_counter())
 
 
-def _to_highs_lp(lp: LinearProgram) -> highspy.HighsLp:
-    A = lp.cleaned().A.tocsc()
-    A.sort_indices()
-    out = highspy.HighsLp()
-    out.num_col_ = A.shape[1]
-    out.num_row_ = A.shape[0]
+def _pass_model(h: highspy.Highs, lp: LinearProgram) -> None:
+    """Load ``lp`` into ``h`` through the array interface (no per-element conversion)."""
+    A = lp.A if isinstance(lp.A, sp.csc_matrix) else sp.csc_matrix(lp.A)
+    if not A.has_sorted_indices:
+        A = A.sorted_indices()
     inf = highspy.kHighsInf
-    out.col_cost_ = np.asarray(lp.c, dtype=np.float64)
-    out.col_lower_ = np.clip(lp.col_lower, -inf, inf)
-    out.col_upper_ = np.clip(lp.col_upper, -inf, inf)
-    out.row_lower_ = np.clip(lp.row_lower, -inf, inf)
-    out.row_upper_ = np.clip(lp.row_upper, -inf, inf)
-    out.a_matrix_.format_ = highspy.MatrixFormat.kColwise
-    out.a_matrix_.start_ = A.indptr.astype(np.int32)
-    out.a_matrix_.index_ = A.indices.astype(np.int32)
-    out.a_matrix_.value_ = A.data.astype(np.float64)
-    out.sense_ = highspy.ObjSense.kMaximize if lp.maximize else highspy.ObjSense.kMinimize
-    return out
+    sense = highspy.ObjSense.kMaximize if lp.maximize else highspy.ObjSense.kMinimize
+    status = h.passModel(
+        int(A.shape[1]), int(A.shape[0]), int(A.nnz),
+        int(highspy.MatrixFormat.kColwise), int(sense), 0.0,
+        np.ascontiguousarray(lp.c, dtype=np.float64),
+        np.clip(lp.col_lower, -inf, inf), np.clip(lp.col_upper, -inf, inf),
+        np.clip(lp.row_lower, -inf, inf), np.clip(lp.row_upper, -inf, inf),
+        A.indptr.astype(np.int32, copy=False), A.indices.astype(np.int32, copy=False),
+        A.data.astype(np.float64, copy=False), np.zeros(A.shape[1], dtype=np.int32),
+    )
+    if status == highspy.HighsStatus.kError:
+        raise SolverError("HiGHS rejected the LP data")
 
 
 def solve(lp: LinearProgram, tol: Tolerances = DEFAULT, highs: highspy.Highs | None = None) -> LPResult:
     """Solve ``lp`` with HiGHS; never raises for infeasible or unbounded LPs."""
     h = highs if highs is not None else new_highs(tol)
     t0 = time.perf_counter()
-    status = h.passModel(_to_highs_lp(lp))
-    if status == highspy.HighsStatus.kError:
-        raise SolverError("HiGHS rejected the LP data")
+    _pass_model(h, lp.cleaned())
     return _run(h, lp, t0)
 
 
 def _run(h: highspy.Highs, lp: LinearProgram, t0: float) -> LPResult:
     h.run()
     ms = h.getModelStatus()
+    if ms not in _STATUS and ms != _MS.kUnboundedOrInfeasible:
+        # Numerical trouble ("unknown", a solve error): solve again from
+        # scratch, with presolve, then with the interior-point solver (which
+        # settles the nearly degenerate infeasible LPs simplex gives up on).
+        _, presolve = h.getOptionValue("presolve")
+        for option, method in ((presolve, "simplex"), ("on", "simplex"), ("choose", "ipm")):
+            h.setOptionValue("presolve", option)
+            h.setOptionValue("solver", method)
+            h.clearSolver()
+            h.run()
+            ms = h.getModelStatus()
+            if ms in _STATUS:
+                break
+        h.setOptionValue("presolve", presolve)
+        h.setOptionValue("solver", "choose")
     if ms == _MS.kUnboundedOrInfeasible:
+        _, presolve = h.getOptionValue("presolve")
         h.setOptionValue("presolve", "off")
         h.clearSolver()
         h.run()
-        h.setOptionValue("presolve", "choose")
+        h.setOptionValue("presolve", presolve)
         ms = h.getModelStatus()
     status = _STATUS.get(ms, LPStatus.ERROR)
     if ms == _MS.kUnboundedOrInfeasible:  # still undecided: say so, do not guess

@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 FloatArray = NDArray[np.float64]
 
 
-class LPStatus(str, enum.Enum):
+class LPStatus(enum.StrEnum):
     """Outcome of one LP, whatever solver ran it."""
 
     OPTIMAL = "optimal"

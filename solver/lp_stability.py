@@ -17,6 +17,12 @@ One structure serves every combination, so the search changes bounds only:
   ``n_i^T C_rob_i k_rob_ij - f_com_i`` per finger;
 - a force finger: ``0 <= f_com_i <= f_max_i`` and its rows ``= 0``;
   a position finger: ``f_com_i = 0`` and its rows ``<= f_max_i``.
+
+z gets the bound ``z >= 0``.  This changes no optimum: the vertex set of
+eq. (9) is symmetric (l is a vertex iff -l is), so z is feasible iff -z is,
+and the feasible z form an interval [-a, a].  Without equilibrium (z = 0
+infeasible) the LP is infeasible; the bound spares HiGHS a free column,
+which made it end in "unknown" on such LPs.
 """
 
 from __future__ import annotations
@@ -102,9 +108,8 @@ def stability_bounds(
     lay = layout_of(model)
     n, N = model.n, lay.N
     cols = lay.first + N * lay.width
-    col_lower = np.zeros(cols)
+    col_lower = np.zeros(cols)  # z >= 0: see the module docstring
     col_upper = np.full(cols, np.inf)
-    col_lower[0] = -np.inf
     col_upper[1 : 1 + n] = np.where(force, model.f_max, 0.0)
     if f_com is not None:
         fixed = np.where(force, np.nan_to_num(np.asarray(f_com, dtype=float)), 0.0)

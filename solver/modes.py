@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 
-class Mode(str, enum.Enum):
+class Mode(enum.StrEnum):
     """Control mode of one finger."""
 
     POSITION = "position"

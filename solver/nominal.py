@@ -27,7 +27,7 @@ from .model import GraspModel, block_diag
 FloatArray = NDArray[np.float64]
 
 
-class NominalStatus(str, enum.Enum):
+class NominalStatus(enum.StrEnum):
     """Outcome of the nominal-force QP."""
 
     SOLVED = "solved"

@@ -24,13 +24,13 @@ from .model import GraspModel, build_model
 from .modes import Mode, mask_of
 from .nominal import NominalForces, nominal_forces
 from .scenario import Scenario, load_scenario
-from .search import Combination, SearchStats, search
+from .search import Combination, SearchStats, WarmStart, search
 from .tolerances import DEFAULT, Tolerances
 
 PLAN_FORMAT = "graspless-plan/1"
 
 
-class PlanStatus(str, enum.Enum):
+class PlanStatus(enum.StrEnum):
     """Status of a plan.  ``time-limit``: an LP hit its time limit, the plan may be incomplete."""
 
     STABLE = "stable"
@@ -105,9 +105,10 @@ class Plan:
                 d["stability_lp"] = c.lp5_status.value
             combos.append(d)
         env = []
-        for i, c in enumerate(self.model.env):
+        for i, contact in enumerate(self.model.env):
             e: dict[str, Any] = {
-                "point": _vec(c.point), "normal": _vec(c.normal), "mu": c.mu, "state": c.state.value,
+                "point": _vec(contact.point), "normal": _vec(contact.normal), "mu": contact.mu,
+                "state": contact.state.value,
             }
             if self.nominal is not None:
                 e["nominal_force"] = _vec(self.nominal.env[i])
@@ -182,10 +183,17 @@ def choose_best(
     return tied[0], tied[1:]
 
 
-def plan(scenario: Scenario, *, exhaustive: bool = False, tol: Tolerances = DEFAULT) -> Plan:
-    """Determine the finger control modes of a scenario (Section III)."""
+def plan(
+    scenario: Scenario, *, exhaustive: bool = False, tol: Tolerances = DEFAULT, warm: WarmStart | None = None
+) -> Plan:
+    """Determine the finger control modes of a scenario (Section III).
+
+    ``warm``: a ``WarmStart`` kept by the caller across similar scenarios (the
+    web planner keeps one per browser, so each drag starts from the previous
+    optimum); ``None`` solves from scratch.
+    """
     model = build_model(scenario, tol)
-    result = search(model, exhaustive=exhaustive, tol=tol)
+    result = search(model, exhaustive=exhaustive, tol=tol, warm=warm)
     combos = result.combinations
     best_i, tied = choose_best(combos, tol)
     n = model.n

@@ -88,6 +88,32 @@ def _checked(res: LPResult, shape: tuple[int, int]) -> LPResult:
     return res
 
 
+class WarmStart:
+    """Optimal bases of earlier solves, to start similar LPs from (a drag moves the optimum little).
+
+    Keyed by the LP's kind, shape and mode mask; only used when the shapes
+    match.  Not thread-safe: give each session (each browser) its own.
+    The values found are the same as without it (the optimum of an LP does
+    not depend on the start), except that where an LP has several optimal
+    f_com, another of them may be reported.
+    """
+
+    def __init__(self, capacity: int = 4096) -> None:
+        self._bases: dict[tuple[object, ...], object] = {}
+        self.capacity = capacity
+        self.hits = 0
+
+    def get(self, key: tuple[object, ...]) -> object | None:
+        b = self._bases.get(key)
+        self.hits += b is not None
+        return b
+
+    def put(self, key: tuple[object, ...], basis: object) -> None:
+        if len(self._bases) >= self.capacity and key not in self._bases:
+            self._bases.pop(next(iter(self._bases)))
+        self._bases[key] = basis
+
+
 class CombinationSolver:
     """Problems (8) and (5) of one model, each loaded once into HiGHS.
 
@@ -95,9 +121,10 @@ class CombinationSolver:
     first of its kind hot-starts from the previous basis.
     """
 
-    def __init__(self, model: GraspModel, tol: Tolerances = DEFAULT) -> None:
+    def __init__(self, model: GraspModel, tol: Tolerances = DEFAULT, warm: WarmStart | None = None) -> None:
         self.model = model
         self.tol = tol
+        self.warm = warm
         self._lp8: highs.HighsSession | None = None
         self._lp5: highs.HighsSession | None = None
         self.layout = layout_of(model)
@@ -123,7 +150,12 @@ class CombinationSolver:
             self._lp5 = highs.HighsSession(build_stability_lp(m, force, f_com)[0], self.tol)
         else:
             self._lp5.set_bounds(*stability_bounds(m, force, f_com))
+        key = ("lp5", self._lp5.lp.shape, tuple(bool(f) for f in force))
+        if self.warm is not None and (basis := self.warm.get(key)) is not None:
+            self._lp5.start_from(basis)  # type: ignore[arg-type]
         res = _checked(self._lp5.solve(), self._lp5.lp.shape)
+        if self.warm is not None and res.ok:
+            self.warm.put(key, self._lp5.basis())
         none: tuple[float | None, ...] = (None,) * m.n
         if res.status is LPStatus.UNBOUNDED:
             return res, math.inf, none
@@ -154,13 +186,19 @@ def maximise_stability(
     return CombinationSolver(model, tol).stability(force, f_com)
 
 
-def search(model: GraspModel, *, exhaustive: bool = False, tol: Tolerances = DEFAULT) -> SearchResult:
-    """Determine every combination's admissibility and stability (Section III-D)."""
+def search(
+    model: GraspModel, *, exhaustive: bool = False, tol: Tolerances = DEFAULT, warm: WarmStart | None = None
+) -> SearchResult:
+    """Determine every combination's admissibility and stability (Section III-D).
+
+    ``warm`` carries optimal bases from earlier searches of similar models
+    (see ``WarmStart``); without it every search starts cold.
+    """
     t0 = time.perf_counter()
     n8 = n5 = 0
     timed_out = False
     admissible: list[tuple[int, NDArray[np.bool_]]] = []
-    lps = CombinationSolver(model, tol)
+    lps = CombinationSolver(model, tol, warm)
     out: list[Combination] = []
     for idx, mask_t in enumerate(search_order(model.n)):
         force = np.array(mask_t, dtype=bool)

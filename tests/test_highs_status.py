@@ -83,3 +83,16 @@ def test_time_limit_status() -> None:
     p = solver.plan(solver.load_scenario(box_scenario([2, 2, 1], [[0, 1, 0], [0, -1, 0]])), tol=tight)
     assert p.status is solver.PlanStatus.TIME_LIMIT
     assert p.to_dict()["status"] == "time-limit"
+
+
+def test_nearly_degenerate_infeasible_lp_is_settled() -> None:
+    """Found by hypothesis: two weak fingers 3e-8 m apart on a tumbling box. HiGHS's
+    simplex ends in "unknown" on problem (5); the fallback (interior point) says
+    infeasible, as the straightforward baseline does."""
+    d = box_scenario([3.0, 1.5, 1.0], [[1.5, 0.0, 0.0], [1.5, 0.0, 2.9802322387695312e-08]], mu_env=0.5)
+    d["motion"] = {"angular": [0, 1, 0], "about": [1.5, 0, -0.5]}
+    d["finger_defaults"] = {"mu": 1.0, "f_max": 1.0}
+    d["model"] = {"cone_edges": 4}
+    p = plan_of(d, exhaustive=True)
+    assert p.status is solver.PlanStatus.NO_STABLE_MODE
+    assert all(c.lp5_status in (None, LPStatus.INFEASIBLE) for c in p.combinations)

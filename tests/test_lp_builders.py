@@ -123,7 +123,7 @@ def test_stability_lp_structure(pinch: solver.GraspModel) -> None:
     assert np.allclose(lo[:6], -d * (pinch.R_half @ pinch.Q_known)) and np.allclose(hi[:6], lo[:6])
     assert lo[6] == 0.0 and hi[6] == 0.0  # force finger: normal = f_com
     assert lo[7] == -np.inf and hi[7] == 10.0  # position finger: normal <= f_max
-    assert lp.col_lower[0] == -np.inf
+    assert lp.col_lower[0] == 0.0 and lp.col_upper[0] == np.inf  # z >= 0 (eq. 9 is symmetric)
     assert (lp.col_lower[1], lp.col_upper[1]) == (0.0, 10.0)  # free command of the force finger
     assert (lp.col_lower[2], lp.col_upper[2]) == (0.0, 0.0)  # position finger: f_com = 0
     # the matrix is the same for every combination; only bounds change

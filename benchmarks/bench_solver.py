@@ -1,0 +1,87 @@
+"""Benchmark: solver.plan against the straightforward baseline, alternating in one process.
+
+    python benchmarks/bench_solver.py [--repeats 15] [--quick]
+
+Prints, for the seven paper scenarios and generated scenarios with 2, 4, 6
+and 8 fingers: the median wall time of a full determination (scenario already
+read; model, LPs and search included; plan() also computes the nominal
+forces), the ratio baseline / solver, the geometric mean of the ratios on the
+paper scenarios, and the LP counts.  Not a test: the machine is shared and
+noisy, so only ratios measured in the same run mean something.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import statistics
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+import numpy as np  # noqa: E402
+
+import solver  # noqa: E402
+from benchmarks.baseline import baseline_plan  # noqa: E402
+from benchmarks.cases import PAPER, generated  # noqa: E402
+
+
+def machine() -> str:
+    cpu = "unknown CPU"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}"
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--repeats", type=int, default=15)
+    ap.add_argument("--quick", action="store_true", help="3 repeats, for a smoke run")
+    args = ap.parse_args()
+    repeats = 3 if args.quick else args.repeats
+    cases = [(p.stem, solver.load_scenario(p)) for p in PAPER]
+    cases += [(f"gen-{n}", solver.load_scenario(generated(n))) for n in (2, 4, 6, 8)]
+    print(f"machine: {machine()}")
+    print(f"repeats: {repeats} (alternating solver / baseline)")
+    print(f"{'case':<14}{'solver ms':>10}{'baseline ms':>12}{'ratio':>8}   LPs solver (8)/(5)   baseline (8)/(5)  same")
+    ratios = {}
+    for name, sc in cases:
+        solver.plan(sc)
+        baseline_plan(sc)  # warm up imports and caches
+        ts, tb = [], []
+        for _ in range(repeats):
+            t = time.perf_counter()
+            p = solver.plan(sc)
+            ts.append(time.perf_counter() - t)
+            t = time.perf_counter()
+            b = baseline_plan(sc)
+            tb.append(time.perf_counter() - t)
+        ms, mb = statistics.median(ts) * 1e3, statistics.median(tb) * 1e3
+        ratios[name] = mb / ms
+        z = p.best.stability or 0.0
+        same = (b.stability is None and not p.stable) or (
+            p.stable
+            and b.stability is not None
+            and abs(b.stability - z) <= 1e-6 * abs(b.stability)
+            and b.modes == tuple(m.value for m in p.best.modes)
+        )
+        print(
+            f"{name:<14}{ms:>10.2f}{mb:>12.2f}{mb / ms:>8.1f}   "
+            f"{p.stats.lp8_solved:>8}/{p.stats.lp5_solved:<10}{b.lp8:>8}/{b.lp5:<8}  {'yes' if same else 'NO'}"
+        )
+    paper = [ratios[p.stem] for p in PAPER]
+    print(f"geometric mean of the ratio, paper scenarios: {float(np.exp(np.mean(np.log(paper)))):.2f}x")
+    print(f"geometric mean of the ratio, all cases: {float(np.exp(np.mean(np.log(list(ratios.values()))))):.2f}x")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

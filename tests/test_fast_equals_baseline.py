@@ -1,0 +1,53 @@
+"""The fast path (one LP structure per model, hot starts, warm starts) moves no result:
+it equals the straightforward exhaustive solve of benchmarks/baseline.py."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from hypothesis import HealthCheck, given, settings
+
+import solver
+from benchmarks.baseline import baseline_plan
+
+from .helpers import SCENARIOS, STRICT
+from .strategies import scenarios
+
+
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(scenarios(n_min=2, n_max=3))
+def test_fast_equals_straightforward_exhaustive(data: dict[str, Any]) -> None:
+    sc = solver.load_scenario(data)
+    fast = solver.plan(sc, tol=STRICT)
+    ref = baseline_plan(sc, exhaustive=True)
+    if ref.stability is None:
+        assert not fast.stable
+        return
+    assert fast.stable
+    assert math.isclose(fast.best.stability or 0.0, ref.stability, rel_tol=1e-6, abs_tol=1e-9)
+    assert tuple(m.value for m in fast.best.modes) == ref.modes
+    # every combination the baseline solved: same internal-force answer and the same z
+    full = solver.plan(sc, exhaustive=True, tol=STRICT)
+    for c in full.combinations:
+        internal, z = ref.combos[tuple(c.force)]
+        assert c.internal_force == internal
+        if z is None or c.stability is None:
+            assert z is None and c.stability is None
+        else:
+            assert math.isclose(c.stability, z, rel_tol=1e-6, abs_tol=1e-9)
+
+
+def test_warm_start_moves_no_result() -> None:
+    """A drag: the finger of the pinch example sweeps its face; warm and cold agree."""
+    sc = solver.load_scenario(SCENARIOS / "ex1-pinch.json")
+    warm = solver.WarmStart()
+    for x, z in zip(np.linspace(-0.8, 0.8, 12), np.linspace(-0.3, 0.3, 12)):
+        moved = sc.with_finger(0, [x, 1.0, z])
+        cold = solver.plan(moved, tol=STRICT)
+        hot = solver.plan(moved, tol=STRICT, warm=warm)
+        assert cold.status == hot.status
+        assert cold.best.modes == hot.best.modes
+        assert math.isclose(cold.best.stability or 0, hot.best.stability or 0, rel_tol=1e-9, abs_tol=1e-12)
+    assert warm.hits > 0
