@@ -79,8 +79,8 @@ def nominal_forces(model: GraspModel, force: NDArray[np.bool_], f_com: FloatArra
     P, q, A, lo, hi = build_nominal_qp(model, force, np.nan_to_num(f_com))
     solver = osqp.OSQP()
     solver.setup(
-        P, q, A, lo, hi, verbose=False, eps_abs=1e-10, eps_rel=1e-10, polishing=True,
-        max_iter=20000, time_limit=5.0,
+        P, q, A, lo, hi, verbose=False, eps_abs=1e-9, eps_rel=1e-9, polishing=True,
+        max_iter=10000, time_limit=5.0,
     )
     res = solver.solve(raise_error=False)
     text = str(res.info.status).lower()

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -29,7 +29,8 @@ from .checks import check_internal_force, check_stability
 from .errors import SolverError
 from .lp import LPResult, LPStatus
 from .lp_internal import build_internal_force_lp, internal_force_bounds
-from .lp_stability import build_stability_lp, layout_of, stability_bounds
+from . import vertex_generation as vg
+from .lp_stability import build_stability_lp, layout_of, stability_bounds, wrench_row_scale
 from .model import GraspModel
 from .modes import Mode, modes_of, search_order
 from .tolerances import DEFAULT, Tolerances
@@ -121,10 +122,15 @@ class CombinationSolver:
     first of its kind hot-starts from the previous basis.
     """
 
-    def __init__(self, model: GraspModel, tol: Tolerances = DEFAULT, warm: WarmStart | None = None) -> None:
+    def __init__(
+        self, model: GraspModel, tol: Tolerances = DEFAULT, warm: WarmStart | None = None, generation: bool = True
+    ) -> None:
         self.model = model
         self.tol = tol
         self.warm = warm
+        self.generation = generation
+        self._vertices: dict[tuple[bool, ...], NDArray[np.int64]] = {}
+        self._last_vertices: NDArray[np.int64] | None = None
         self._lp8: highs.HighsSession | None = None
         self._lp5: highs.HighsSession | None = None
         self.layout = layout_of(model)
@@ -144,18 +150,83 @@ class CombinationSolver:
     def stability(
         self, force: NDArray[np.bool_], f_com: NDArray[np.float64] | None = None
     ) -> tuple[LPResult, float | None, tuple[float | None, ...]]:
-        """Problem (5): (result, z, f_com per finger); ``f_com`` given fixes the commands."""
+        """Problem (5): (result, z, f_com per finger); ``f_com`` given fixes the commands.
+
+        Solved by constraint generation over the sphere vertices
+        (``vertex_generation``); the result's ``x`` is a solution of the full
+        problem (5), every block included.
+        """
         m = self.model
-        if self._lp5 is None:
-            self._lp5 = highs.HighsSession(build_stability_lp(m, force, f_com)[0], self.tol)
-        else:
-            self._lp5.set_bounds(*stability_bounds(m, force, f_com))
-        key = ("lp5", self._lp5.lp.shape, tuple(bool(f) for f in force))
-        if self.warm is not None and (basis := self.warm.get(key)) is not None:
-            self._lp5.start_from(basis)  # type: ignore[arg-type]
-        res = _checked(self._lp5.solve(), self._lp5.lp.shape)
-        if self.warm is not None and res.ok:
-            self.warm.put(key, self._lp5.basis())
+        if not self.generation:
+            return self._stability_full(force, f_com)
+        N = len(m.l)
+        mask_key = tuple(bool(f) for f in force)
+        J = self._vertices.get(mask_key)
+        if J is None and self.warm is not None:
+            J = self.warm.get(("J", m.n, m.m_k, m.s, mask_key))  # type: ignore[assignment]
+        if J is None:
+            J = self._last_vertices if self._last_vertices is not None else vg.INITIAL
+        J = np.asarray(J, dtype=np.int64)
+        iterations, t0 = 0, time.perf_counter()
+        cert_key = ("cert", m.n, m.m_k, m.s, mask_key)
+        stored = self.warm.get(cert_key) if self.warm is not None else None
+        previous: NDArray[np.float64] | None = None
+        if stored is not None:
+            previous = np.asarray(stored)[np.setdiff1d(np.arange(N), J)]
+        while True:
+            reduced = vg.restricted(m, J)
+            lp, lay = build_stability_lp(reduced, force, f_com)
+            key = ("lp5", lp.shape, mask_key)
+            session = highs.HighsSession(lp, self.tol)
+            if self.warm is not None and (basis := self.warm.get(key)) is not None:
+                session.start_from(basis)  # type: ignore[arg-type]
+            res = _checked(session.solve(), lp.shape)
+            iterations += res.iterations
+            if res.status is LPStatus.UNBOUNDED and len(J) < N:
+                J = np.arange(N)  # the relaxation may be unbounded where (5) is not
+                continue
+            if not res.ok:
+                return self._finish(force, replace(res, iterations=iterations), None)
+            z = float(res.x[0])
+            f = res.x[1 : 1 + m.n].copy()
+            others = np.setdiff1d(np.arange(N), J)
+            d = wrench_row_scale(reduced)
+            seeds = vg.with_slacks(m, force, lay.blocks(res.x))
+            ok, K = vg.certify(m, force, z, f, d, others, seeds, J, previous)
+            if ok.all():
+                break
+            newJ = np.union1d(J, others[~ok])
+            keep = ~np.isin(others, newJ)
+            # certificates of the vertices still outside J, as first guesses next round
+            nxt = np.setdiff1d(np.arange(N), newJ)
+            previous = np.zeros((len(nxt), K.shape[1]))
+            previous[np.searchsorted(nxt, others[keep])] = K[keep]
+            J = newJ
+        if self.warm is not None:
+            self.warm.put(key, session.basis())
+            self.warm.put(("J", m.n, m.m_k, m.s, mask_key), J)
+            all_blocks = np.zeros((N, K.shape[1]))
+            all_blocks[J] = seeds
+            all_blocks[others] = K
+            self.warm.put(cert_key, all_blocks)
+        self._vertices[mask_key] = J
+        self._last_vertices = J
+        # The full solution: blocks in J from the LP, the others from their certificates.
+        full = layout_of(m)
+        x = np.zeros(full.first + N * full.width)
+        x[: full.first] = res.x[: full.first]
+        blocks = np.zeros((N, full.width))
+        blocks[J] = lay.blocks(res.x)
+        blocks[others] = K[:, : full.width]
+        x[full.first :] = blocks.reshape(-1)
+        # the LP's row scale differs from the full model's: rescale nothing, the blocks are coefficients
+        out = LPResult(LPStatus.OPTIMAL, x, z, iterations, time.perf_counter() - t0, f"{len(J)} of {N} vertices")
+        return self._finish(force, out, z)
+
+    def _finish(
+        self, force: NDArray[np.bool_], res: LPResult, z: float | None
+    ) -> tuple[LPResult, float | None, tuple[float | None, ...]]:
+        m = self.model
         none: tuple[float | None, ...] = (None,) * m.n
         if res.status is LPStatus.UNBOUNDED:
             return res, math.inf, none
@@ -165,6 +236,23 @@ class CombinationSolver:
             check_stability(m, force, res.x, self.layout, self.tol)
         f_com_out = tuple(float(res.x[1 + i]) + 0.0 if force[i] else None for i in range(m.n))
         return res, float(res.x[0]), f_com_out
+
+    def _stability_full(
+        self, force: NDArray[np.bool_], f_com: NDArray[np.float64] | None = None
+    ) -> tuple[LPResult, float | None, tuple[float | None, ...]]:
+        """Problem (5) with every vertex block in one LP (no constraint generation)."""
+        m = self.model
+        if self._lp5 is None:
+            self._lp5 = highs.HighsSession(build_stability_lp(m, force, f_com)[0], self.tol)
+        else:
+            self._lp5.set_bounds(*stability_bounds(m, force, f_com))
+        key = ("lp5-full", self._lp5.lp.shape, tuple(bool(f) for f in force))
+        if self.warm is not None and (basis := self.warm.get(key)) is not None:
+            self._lp5.start_from(basis)  # type: ignore[arg-type]
+        res = _checked(self._lp5.solve(), self._lp5.lp.shape)
+        if self.warm is not None and res.ok:
+            self.warm.put(key, self._lp5.basis())
+        return self._finish(force, res, float(res.x[0]) if res.ok else None)
 
 
 def internal_force_possible(model: GraspModel, force: NDArray[np.bool_], tol: Tolerances = DEFAULT) -> LPResult:

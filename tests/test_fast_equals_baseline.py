@@ -51,3 +51,26 @@ def test_warm_start_moves_no_result() -> None:
         assert cold.best.modes == hot.best.modes
         assert math.isclose(cold.best.stability or 0, hot.best.stability or 0, rel_tol=1e-9, abs_tol=1e-12)
     assert warm.hits > 0
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(scenarios(n_min=2, n_max=3))
+def test_vertex_generation_equals_full_lp(data: dict[str, Any]) -> None:
+    """Constraint generation over the sphere vertices gives the full problem (5)'s z,
+    and its assembled solution passes the strict balance and cone checks."""
+    import itertools
+
+    from solver.search import CombinationSolver
+
+    model = solver.build_model(solver.load_scenario(data))
+    gen = CombinationSolver(model, STRICT, generation=True)
+    full = CombinationSolver(model, STRICT, generation=False)
+    for mask in itertools.product([False, True], repeat=model.n):
+        f = np.array(mask)
+        r1, z1, _ = gen.stability(f)
+        r2, z2, _ = full.stability(f)
+        assert r1.status == r2.status
+        if z1 is None or z2 is None:
+            assert z1 is z2
+        else:
+            assert math.isclose(z1, z2, rel_tol=1e-7, abs_tol=1e-9)
