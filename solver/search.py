@@ -25,11 +25,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import highs
+from . import vertex_generation as vg
 from .checks import check_internal_force, check_stability
 from .errors import SolverError
 from .lp import LPResult, LPStatus
 from .lp_internal import build_internal_force_lp, internal_force_bounds
-from . import vertex_generation as vg
 from .lp_stability import build_stability_lp, layout_of, stability_bounds, wrench_row_scale
 from .model import GraspModel
 from .modes import Mode, modes_of, search_order
