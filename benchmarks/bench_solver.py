@@ -80,7 +80,45 @@ def main() -> int:
     paper = [ratios[p.stem] for p in PAPER]
     print(f"geometric mean of the ratio, paper scenarios: {float(np.exp(np.mean(np.log(paper)))):.2f}x")
     print(f"geometric mean of the ratio, all cases: {float(np.exp(np.mean(np.log(list(ratios.values()))))):.2f}x")
+    print()
+    print("drag: finger 0 sweeps its face in 20 steps; solver with a WarmStart (as the web planner) vs baseline")
+    print(f"{'case':<14}{'warm ms':>10}{'cold ms':>10}{'baseline ms':>12}{'ratio':>8}")
+    drag_ratios = []
+    for p in PAPER:
+        sc = solver.load_scenario(p)
+        seq = drag_sequence(sc, 20)
+        warm = solver.WarmStart()
+        tw, tc, tb = [], [], []
+        for _ in range(max(1, repeats // 5)):
+            for moved in seq:
+                t = time.perf_counter()
+                solver.plan(moved, warm=warm)
+                tw.append(time.perf_counter() - t)
+                t = time.perf_counter()
+                solver.plan(moved)
+                tc.append(time.perf_counter() - t)
+                t = time.perf_counter()
+                baseline_plan(moved)
+                tb.append(time.perf_counter() - t)
+        mw, mc, mb = (statistics.median(x) * 1e3 for x in (tw, tc, tb))
+        drag_ratios.append(mb / mw)
+        print(f"{p.stem:<14}{mw:>10.2f}{mc:>10.2f}{mb:>12.2f}{mb / mw:>8.1f}")
+    print(f"geometric mean of the drag ratio (warm vs baseline): {float(np.exp(np.mean(np.log(drag_ratios)))):.2f}x")
     return 0
+
+
+def drag_sequence(sc: solver.Scenario, steps: int) -> list[solver.Scenario]:
+    """Finger 0 moved along its face (first tangent of its cone basis), +-4 % of the object's size."""
+    from solver.contacts import tangent_basis
+
+    f = sc.fingers[0]
+    t1, t2 = tangent_basis(f.normal)
+    out = []
+    for k in range(steps):
+        a = 2 * np.pi * k / steps
+        offset = 0.04 * sc.body.extent * (np.cos(a) * t1 + 0.5 * np.sin(a) * t2)
+        out.append(sc.with_finger(0, f.point + offset))
+    return out
 
 
 if __name__ == "__main__":
