@@ -1,0 +1,314 @@
+"""The control panel of one browser: every GUI handle is created here, in ``Panel.__init__``.
+
+The panel shows the plan (status, stability, modes and commanded forces,
+the table of combinations, solve time), the parameters of the scenario, and
+the file buttons.  Wiring the handles to actions is the session's job
+(``app.server``); ``Panel.sync`` writes a solved scenario back into the
+inputs, ``Panel.show`` writes the results.
+"""
+
+from __future__ import annotations
+
+import html
+import math
+from typing import Any
+
+import viser
+
+from solver import Mode, PlanStatus
+from solver.contacts import ContactState
+
+from . import view as V
+from .state import MAX_FINGERS, MIN_FINGERS, MOTION_KINDS, FloorEdge, MotionView, Solved, no_stable_reason
+
+MOTION_LABELS = {
+    "slide": "slide along the floor",
+    "tumble": "tumble about an edge",
+    "still": "stay still",
+    "custom": "custom twist",
+}
+LABEL_TO_MOTION = {v: k for k, v in MOTION_LABELS.items()}
+SHAPES = ("box", "pyramid", "mesh")
+SENSES = ("+ (a → b)", "− (b → a)")
+NO_EDGE = "(no edge: fewer than two contacts)"
+
+
+def fmt_z(z: float | None) -> str:
+    """Stability with 4 significant digits."""
+    if z is None:
+        return "–"
+    if z == math.inf:
+        return "unbounded"
+    return f"{z:.4g}"
+
+
+def fmt_num(x: float | None, digits: int = 3) -> str:
+    if x is None:
+        return "–"
+    return f"{x:.{digits}g}"
+
+
+def fmt_point(p: Any) -> str:
+    return "(" + ", ".join(f"{round(float(v), 3) + 0.0:g}" for v in p) + ")"
+
+
+def _chip(color: V.Color, shape: str = "circle") -> str:
+    radius = "50%" if shape == "circle" else "2px"
+    return (f'<span style="display:inline-block;width:0.8em;height:0.8em;border-radius:{radius};'
+            f'background:{V.hex_color(color)};vertical-align:-0.08em;margin-right:0.3em"></span>')
+
+
+_TABLE = 'style="width:100%;border-collapse:collapse;font-size:0.82em;margin-top:0.3em"'
+_TH = 'style="text-align:left;border-bottom:1px solid #ccd;padding:2px 4px;font-weight:600"'
+_TD = 'style="padding:2px 4px;border-bottom:1px solid #eef"'
+
+
+def results_html(solved: Solved, note: str = "") -> str:
+    """Status, stability, per-finger modes/forces, contacts and timing of a solved scenario."""
+    plan = solved.plan
+    if plan.status is PlanStatus.STABLE:
+        badge, bg = "stable", "#2ca02c"
+    elif plan.status is PlanStatus.TIME_LIMIT:
+        badge, bg = "time limit", "#d69e00"
+    else:
+        badge, bg = "no stable mode", V.hex_color(V.UNSTABLE_COLOR)
+    name = html.escape(solved.scenario.name or solved.name)
+    parts = [
+        '<div style="font-size:0.9em;line-height:1.35">',
+        f'<div style="color:#556;margin-bottom:0.25em" data-testid="scenario-name">{name}</div>',
+        '<div style="display:flex;align-items:baseline;gap:0.6em">',
+        f'<span data-testid="status" data-status="{plan.status.value}" style="background:{bg};color:white;'
+        f'border-radius:4px;padding:1px 7px;font-weight:600">{badge}</span>',
+        f'<span>stability z = <b data-testid="stability" style="font-size:1.25em">{fmt_z(plan.best.stability)}</b>'
+        "</span></div>",
+    ]
+    if not plan.stable:
+        parts.append(f'<div style="color:#a02;margin-top:0.3em" data-testid="reason">'
+                     f"{html.escape(no_stable_reason(plan))}</div>")
+    parts.append(f"<table {_TABLE}><tr><th {_TH}>finger</th><th {_TH}>mode</th><th {_TH}>f_com / f_max [N]</th>"
+                 f"<th {_TH}>point</th></tr>")
+    for i, f in enumerate(plan.model.fingers):
+        mode = plan.best.modes[i] if plan.stable else None
+        color = V.UNSTABLE_COLOR if mode is None else (V.FORCE_COLOR if mode is Mode.FORCE else V.POSITION_COLOR)
+        mode_text = "–" if mode is None else mode.value
+        fc = plan.best.f_com[i] if plan.stable else None
+        force = f"{fc:.3f} / {f.f_max:g}" if fc is not None else f"– / {f.f_max:g}"
+        parts.append(
+            f"<tr><td {_TD}>{_chip(color)}{i}</td>"
+            f'<td {_TD}><span data-testid="mode-{i}">{mode_text}</span></td>'
+            f'<td {_TD}><span data-testid="fcom-{i}">{force}</span></td>'
+            f'<td {_TD}><span data-testid="point-{i}">{fmt_point(f.point)}</span></td></tr>'
+        )
+    parts.append("</table>")
+    if plan.equivalent:
+        eq = "; ".join("/".join(m.value for m in e.modes) for e in plan.equivalent)
+        parts.append(f'<div style="font-size:0.82em;color:#556;margin-top:0.2em">equivalent: {html.escape(eq)}</div>')
+    counts = {s: sum(c.state is s for c in plan.model.env) for s in ContactState}
+    env = ", ".join(f"{counts[s]} {s.value}" for s in ContactState if counts[s])
+    st = plan.stats
+    parts.append(
+        f'<div style="font-size:0.8em;color:#556;margin-top:0.35em">environment contacts: {env or "none"}<br>'
+        f'<span data-testid="solve-time">solve {st.seconds * 1e3:.1f} ms</span> '
+        f"(LPs: {st.lp8_solved} × (8), {st.lp5_solved} × (5); load + plan {solved.seconds * 1e3:.1f} ms)"
+        f"{'<br>' + html.escape(note) if note else ''}</div></div>"
+    )
+    return "".join(parts)
+
+
+def combinations_html(solved: Solved) -> str:
+    plan = solved.plan
+    rows = [f'<div style="max-height:260px;overflow-y:auto"><table {_TABLE} data-testid="combinations">'
+            f"<tr><th {_TH}>#</th><th {_TH}>modes</th><th {_TH}>internal force</th><th {_TH}>z</th>"
+            f"<th {_TH}>f_com / note</th></tr>"]
+    for k, c in enumerate(plan.combinations):
+        modes = " ".join(
+            f'<span style="color:{V.hex_color(V.FORCE_COLOR if m is Mode.FORCE else V.POSITION_COLOR)};'
+            f'font-weight:600">{"F" if m is Mode.FORCE else "P"}</span>' for m in c.modes) or "–"
+        if c.pruned is not None:
+            note = f"pruned (superset of #{c.pruned})"
+        elif c.lp5_status is not None and c.lp5_status.value != "optimal":
+            note = f"(5) {c.lp5_status.value}"
+        else:
+            note = ", ".join(f"{f:.3g}" for f in c.f_com if f is not None)
+        best = k == plan.best_index
+        style = ' style="background:#eef6ee;font-weight:600"' if best else ""
+        rows.append(
+            f"<tr{style}><td {_TD}>{k}{' ★' if best else ''}</td><td {_TD}>{modes}</td>"
+            f"<td {_TD}>{'yes' if c.internal_force else 'no'}</td><td {_TD}>{fmt_z(c.stability)}</td>"
+            f"<td {_TD}>{html.escape(note)}</td></tr>"
+        )
+    rows.append("</table></div>")
+    rows.append('<div style="font-size:0.75em;color:#667;margin-top:0.2em">P position, F force; ★ best. '
+                "Internal force: problem (8) — two position fingers could squeeze the object. "
+                "Pruned: adds force fingers to an admissible combination, so it cannot be better.</div>")
+    return "".join(rows)
+
+
+def legend_html() -> str:
+    items = [
+        (_chip(V.POSITION_COLOR), "fingertip, <b>position</b>-controlled"),
+        (_chip(V.FORCE_COLOR), "fingertip, <b>force</b>-controlled; the thick arrow is f_com, "
+                               "the grey bar behind it f_max"),
+        (_chip(V.UNSTABLE_COLOR), "fingertip, <b>no stable combination</b>"),
+        (_chip(V.STATIC_COLOR, "square"), "static contact: friction cone"),
+        (_chip(V.SLIDING_COLOR, "square"), "sliding contact: its single cone edge c′"),
+        (_chip(V.DROPPED_COLOR), "dropped contact (separates)"),
+        (_chip(V.NOMINAL_COLOR, "square"), "nominal contact forces on the object"),
+        (_chip(V.MOTION_COLOR, "square"), "desired motion (arrow: translation; line + arc: rotation axis)"),
+        (_chip(V.GRAVITY_COLOR, "square"), "gravity at the centre of mass (black dot)"),
+    ]
+    body = "".join(f'<div style="margin:1px 0">{c}{t}</div>' for c, t in items)
+    return (f'<div style="font-size:0.8em;line-height:1.3">{body}<div style="color:#667;margin-top:0.3em">'
+            "Drag a fingertip sphere to slide it over the surface (onto any face you can see); "
+            "the plan is re-solved as you drag. Cones and force arrows act on the object.</div></div>")
+
+
+class Panel:
+    """All GUI handles of one browser."""
+
+    def __init__(self, gui: viser.GuiApi, presets: list[str], initial_preset: str) -> None:
+        self.gui = gui
+        self.presets = list(presets)
+        gui.add_markdown("**graspless** — finger control modes for graspless manipulation")
+        options = self.presets + ([initial_preset] if initial_preset not in self.presets else [])
+        self.preset = gui.add_dropdown("Preset", options, initial_value=initial_preset,
+                                       hint="the paper's examples (assets/scenarios)")
+        with gui.add_folder("Plan", expand_by_default=True):
+            self.results = gui.add_html("<i>solving…</i>")
+        with gui.add_folder("Combinations", expand_by_default=True):
+            self.combinations = gui.add_html("")
+
+        tabs = gui.add_tab_group()
+        with tabs.add_tab("Object"):
+            self.shape = gui.add_dropdown("Shape", SHAPES, initial_value="box")
+            self.box = gui.add_vector3("Box a, b, c [m]", (2.0, 2.0, 1.0), min=(1e-3, 1e-3, 1e-3), step=0.05)
+            self.pyramid_base = gui.add_vector2("Base a, b [m]", (2.0, 2.0), min=(1e-3, 1e-3), step=0.05,
+                                                visible=False)
+            self.pyramid_height = gui.add_number("Height h [m]", 2.0, min=1e-3, step=0.05, visible=False)
+            self.mesh_info = gui.add_markdown("", visible=False)
+            self.upload_mesh = gui.add_upload_button("Upload mesh (STL, OBJ, PLY)", icon=viser.Icon.UPLOAD,
+                                                     mime_type=".stl,.obj,.ply")
+            self.mass = gui.add_number("Mass [kg]", 1.0, min=1e-6, step=0.1)
+            self.tilt_axis = gui.add_vector3("Tilt axis", (0.0, 1.0, 0.0), step=0.1,
+                                             hint="rotation of the object relative to the world")
+            self.tilt_angle = gui.add_slider("Tilt angle [deg]", min=-180.0, max=180.0, step=0.5, initial_value=0.0)
+        with tabs.add_tab("Motion"):
+            self.motion = gui.add_dropdown("Motion", [MOTION_LABELS[k] for k in MOTION_KINDS],
+                                           initial_value=MOTION_LABELS["slide"])
+            self.slide = gui.add_vector3("Direction (world)", (-1.0, 0.0, 0.0), step=0.1,
+                                         hint="velocity of the object, world frame [m/s]; only its direction matters")
+            self.edge = gui.add_dropdown("Edge", [NO_EDGE], visible=False,
+                                         hint="edges of the floor contacts, object frame")
+            self.sense = gui.add_dropdown("Sense", SENSES, visible=False,
+                                          hint="rotation about the edge, right-handed along a → b or b → a")
+            self.linear = gui.add_vector3("Linear [m/s]", (0.0, 0.0, 0.0), step=0.1, visible=False,
+                                          hint="object frame")
+            self.angular = gui.add_vector3("Angular [rad/s]", (0.0, 0.0, 0.0), step=0.1, visible=False,
+                                           hint="object frame")
+            self.about = gui.add_vector3("About point [m]", (0.0, 0.0, 0.0), step=0.05, visible=False,
+                                         hint="object frame")
+        with tabs.add_tab("Friction"):
+            self.env_mu = gui.add_number("Environment μ", 0.2, min=0.0, step=0.05)
+            self.finger_mu = gui.add_number("Finger μ", 0.5, min=0.0, step=0.05, hint="applies to every finger")
+            self.f_max = gui.add_number("Finger f_max [N]", 10.0, min=1e-3, step=0.5,
+                                        hint="upper limit of each finger's normal force")
+            self.cone_edges = gui.add_slider("Cone edges s", min=3, max=24, step=1, initial_value=6,
+                                             hint="edges of each polyhedral friction cone")
+            self.gravity = gui.add_number("Gravity g [m/s²]", 9.8, min=0.0, step=0.1)
+        with tabs.add_tab("Fingers"):
+            self.finger = gui.add_dropdown("Finger", ["0", "1"], initial_value="0")
+            self.finger_point = gui.add_vector3("Point (object frame)", (0.0, 0.0, 0.0), step=0.05,
+                                                hint="type a point on the surface, or drag the sphere")
+            self.add_finger = gui.add_button("Add finger", icon=viser.Icon.PLUS,
+                                             hint=f"{MIN_FINGERS} to {MAX_FINGERS} fingers")
+            self.remove_finger = gui.add_button("Remove selected finger", icon=viser.Icon.TRASH, color="red")
+        with tabs.add_tab("Files"):
+            self.export_plan = gui.add_button("Export plan", icon=viser.Icon.DOWNLOAD,
+                                              hint="downloads NAME.plan.json (graspless-plan/1)")
+            self.save_scenario = gui.add_button("Save scenario", icon=viser.Icon.DEVICE_FLOPPY,
+                                                hint="downloads NAME.json as edited (graspless-scenario/1)")
+            self.upload_scenario = gui.add_upload_button("Upload scenario (JSON)", icon=viser.Icon.UPLOAD,
+                                                         mime_type=".json,application/json")
+            self.reset_view = gui.add_button("Reset view", icon=viser.Icon.FOCUS_CENTERED)
+        with gui.add_folder("Legend", expand_by_default=True):
+            gui.add_html(legend_html())
+
+    # ---- writing results
+
+    def show(self, solved: Solved, note: str = "") -> None:
+        self.results.content = results_html(solved, note)
+        self.combinations.content = combinations_html(solved)
+
+    def set_preset_label(self, label: str) -> None:
+        opts = self.presets + ([label] if label not in self.presets else [])
+        if tuple(self.preset.options) != tuple(opts):
+            self.preset.options = opts
+        put(self.preset, label)
+
+    # ---- writing parameters
+
+    def sync(self, solved: Solved, edges: list[FloorEdge], motion: MotionView, selected: int) -> None:
+        """Write the solved scenario's parameters into the inputs (fires no actions: client is None)."""
+        d = solved.data
+        sc = solved.scenario
+        shape = d["object"]["shape"]
+        kind = "box" if "box" in shape else "pyramid" if "pyramid" in shape else "mesh"
+        put(self.shape, kind)
+        self.box.visible = kind == "box"
+        self.pyramid_base.visible = self.pyramid_height.visible = kind == "pyramid"
+        self.mesh_info.visible = kind == "mesh"
+        if kind == "box":
+            put(self.box, tuple(float(v) for v in shape["box"]))
+        elif kind == "pyramid":
+            put(self.pyramid_base, tuple(float(v) for v in shape["pyramid"]["base"]))
+            put(self.pyramid_height, float(shape["pyramid"]["height"]))
+        else:
+            src = shape.get("mesh") or "vertices/faces in the scenario"
+            self.mesh_info.content = (f"mesh: `{src}`, {len(sc.body.faces)} triangles, "
+                                      f"extent {sc.body.extent:.3g} m")
+        put(self.mass, float(sc.body.mass))
+        rot = d.get("pose", {}).get("rotation", {})
+        put(self.tilt_axis, tuple(float(v) for v in rot.get("axis", (0.0, 1.0, 0.0))))
+        put(self.tilt_angle, float(max(-180.0, min(180.0, rot.get("angle_deg", 0.0)))))
+
+        put(self.motion, MOTION_LABELS[motion.kind])
+        put(self.slide, motion.slide_world)
+        labels = [e.label for e in edges] or [NO_EDGE]
+        if tuple(self.edge.options) != tuple(labels):
+            self.edge.options = labels
+        put(self.edge, labels[motion.edge] if 0 <= motion.edge < len(labels) else labels[0])
+        put(self.sense, SENSES[0] if motion.sense >= 0 else SENSES[1])
+        put(self.linear, motion.linear)
+        put(self.angular, motion.angular)
+        put(self.about, motion.about)
+        self.show_motion_inputs(motion.kind)
+
+        env = d["environment"]
+        mu_env = env["floor"]["mu"] if "floor" in env else (env["contacts"][0]["mu"] if env.get("contacts") else 0.0)
+        put(self.env_mu, float(mu_env))
+        fd = d.get("finger_defaults", {})
+        put(self.finger_mu, float(fd.get("mu", 0.5)))
+        put(self.f_max, float(fd.get("f_max", 10.0)))
+        put(self.cone_edges, int(sc.model.cone_edges))
+        put(self.gravity, float(sc.gravity))
+
+        n = sc.n
+        opts = [str(i) for i in range(n)] or ["0"]
+        if tuple(self.finger.options) != tuple(opts):
+            self.finger.options = opts
+        sel = min(max(selected, 0), max(n - 1, 0))
+        put(self.finger, str(sel))
+        if n:
+            put(self.finger_point, tuple(round(float(v), 6) for v in sc.fingers[sel].point))
+        self.add_finger.disabled = n >= MAX_FINGERS
+        self.remove_finger.disabled = n <= MIN_FINGERS
+
+    def show_motion_inputs(self, kind: str) -> None:
+        self.slide.visible = kind == "slide"
+        self.edge.visible = self.sense.visible = kind == "tumble"
+        self.linear.visible = self.angular.visible = self.about.visible = kind == "custom"
+
+
+def put(handle: Any, value: Any) -> None:
+    """Set a GUI input's value from the program (its callbacks see ``event.client is None``)."""
+    handle.value = value
