@@ -15,6 +15,8 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
 
+from .tolerances import DEFAULT
+
 FloatArray = NDArray[np.float64]
 
 
@@ -49,7 +51,7 @@ class LinearProgram:
         """(rows, cols)."""
         return (int(self.A.shape[0]), int(self.A.shape[1]))
 
-    def cleaned(self, rel: float = 1e-12) -> LinearProgram:
+    def cleaned(self, rel: float = DEFAULT.matrix_noise) -> LinearProgram:
         """The same LP without coefficients below ``rel`` times the largest one.
 
         Such entries are floating-point noise of the assembly (1e-17 from a

@@ -23,6 +23,7 @@ import scipy.sparse as sp
 from numpy.typing import NDArray
 
 from .model import GraspModel, block_diag
+from .tolerances import DEFAULT, Tolerances
 
 FloatArray = NDArray[np.float64]
 
@@ -48,7 +49,7 @@ class NominalForces:
 
 
 def build_nominal_qp(
-    model: GraspModel, force: NDArray[np.bool_], f_com: FloatArray, eps: float = 1e-9
+    model: GraspModel, force: NDArray[np.bool_], f_com: FloatArray, eps: float = DEFAULT.qp_regularisation
 ) -> tuple[sp.csc_matrix, FloatArray, sp.csc_matrix, FloatArray, FloatArray]:
     """OSQP data (P, q, A, l, u) of the nominal-force QP; ``f_com : (n,)`` (ignored for position fingers)."""
     m_k, n, s = model.m_k, model.n, model.s
@@ -74,12 +75,14 @@ def _active(model: GraspModel) -> list[int]:
     return [i for i, c in enumerate(model.env) if c.edges.shape[1] > 0]
 
 
-def nominal_forces(model: GraspModel, force: NDArray[np.bool_], f_com: FloatArray) -> NominalForces:
+def nominal_forces(
+    model: GraspModel, force: NDArray[np.bool_], f_com: FloatArray, tol: Tolerances = DEFAULT
+) -> NominalForces:
     """Solve the nominal-force QP for one combination with OSQP."""
-    P, q, A, lo, hi = build_nominal_qp(model, force, np.nan_to_num(f_com))
+    P, q, A, lo, hi = build_nominal_qp(model, force, np.nan_to_num(f_com), tol.qp_regularisation)
     solver = osqp.OSQP()
     solver.setup(
-        P, q, A, lo, hi, verbose=False, eps_abs=1e-9, eps_rel=1e-9, polishing=True,
+        P, q, A, lo, hi, verbose=False, eps_abs=tol.qp_eps, eps_rel=tol.qp_eps, polishing=True,
         max_iter=10000, time_limit=5.0,
     )
     res = solver.solve(raise_error=False)

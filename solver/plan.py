@@ -204,7 +204,7 @@ def plan(
         best = Choice(b.modes, b.f_com, b.stability)
         equivalent = tuple(Choice(combos[i].modes, combos[i].f_com, combos[i].stability) for i in tied)
         f = np.array([np.nan if v is None else v for v in b.f_com], dtype=float)
-        nominal = nominal_forces(model, mask_of(b.modes), f)
+        nominal = nominal_forces(model, mask_of(b.modes), f, tol)
     else:
         status = PlanStatus.NO_STABLE_MODE
         if best_i is not None:

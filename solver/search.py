@@ -192,7 +192,7 @@ class CombinationSolver:
             others = np.setdiff1d(np.arange(N), J)
             d = wrench_row_scale(reduced)
             seeds = vg.with_slacks(m, force, lay.blocks(res.x))
-            ok, K = vg.certify(m, force, z, f, d, others, seeds, J, previous)
+            ok, K = vg.certify(m, force, z, f, d, others, seeds, J, previous, self.tol)
             if ok.all():
                 break
             newJ = np.union1d(J, others[~ok])

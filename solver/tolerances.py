@@ -44,6 +44,17 @@ class Tolerances:
         Relative size under which a vector or volume counts as zero.
     stable_z : float
         A combination is stable when its z exceeds this (z is dimensionless, eq. 6).
+    certificate : float
+        A vertex block of problem (5) counts as feasible when its least-squares
+        residual is below this, relative to max(1, |b_j|) (vertex_generation).
+    support : float
+        Coefficients above this count as part of a solution's support.
+    matrix_noise : float
+        LP coefficients below this, relative to the largest one, are dropped.
+    qp_eps : float
+        OSQP's absolute and relative tolerance for the nominal forces.
+    qp_regularisation : float
+        eps of the nominal-force objective's eps ||k||^2 (makes it strictly convex).
     lp_time_limit : float
         Wall-clock limit of one LP, in seconds.
     strict : bool
@@ -61,6 +72,11 @@ class Tolerances:
     cone: float = 1e-7
     degenerate: float = 1e-9
     stable_z: float = 1e-9
+    certificate: float = 1e-10
+    support: float = 1e-12
+    matrix_noise: float = 1e-12
+    qp_eps: float = 1e-9
+    qp_regularisation: float = 1e-9
     lp_time_limit: float = 10.0
     strict: bool = False
 

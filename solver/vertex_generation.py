@@ -30,6 +30,7 @@ from scipy.optimize import nnls
 
 from .lp_stability import stability_block, wrench_row_scale
 from .model import GraspModel
+from .tolerances import DEFAULT, Tolerances
 
 FloatArray = NDArray[np.float64]
 
@@ -116,7 +117,7 @@ def certify(
     seeds: FloatArray,
     seed_vertices: NDArray[np.int64],
     previous: FloatArray | None = None,
-    tol: float = 1e-10,
+    tol: Tolerances = DEFAULT,
 ) -> tuple[NDArray[np.bool_], FloatArray]:
     """Certify vertex blocks at (z, f_com).
 
@@ -137,20 +138,20 @@ def certify(
     K = np.zeros((len(vertices), width))
     attempts = []
     if previous is not None:
-        attempts.append(previous > 1e-12)
+        attempts.append(previous > tol.support)
     if len(seeds):
         nearest = np.argmax(model.l[vertices] @ model.l[seed_vertices].T, axis=1)
-        attempts.append(seeds[nearest] > 1e-12)
+        attempts.append(seeds[nearest] > tol.support)
     for supports in attempts:
         todo = np.flatnonzero(~ok)
         if not len(todo):
             break
-        good, X = _try_supports(Bt, b[todo], supports[todo], scale[todo], tol)
+        good, X = _try_supports(Bt, b[todo], supports[todo], scale[todo], tol.certificate)
         K[todo[good]] = X[good]
         ok[todo[good]] = True
     for q in np.flatnonzero(~ok):
         x, r = nnls(Bt, b[q], maxiter=50 * width)
-        if r <= tol * scale[q]:
+        if r <= tol.certificate * scale[q]:
             ok[q] = True
             K[q] = x
     return ok, K
