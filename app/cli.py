@@ -10,10 +10,11 @@ from pathlib import Path
 
 import solver
 from solver import GrasplessError, ScenarioError
+from solver.scenario import ASSETS_DIR
 
 from .summary import summary
 
-DEFAULT_SCENARIO = Path(__file__).resolve().parent.parent / "assets" / "scenarios" / "ex1-pinch.json"
+DEFAULT_SCENARIO = ASSETS_DIR / "scenarios" / "ex1-pinch.json"
 
 
 def _atomic_write(path: Path, text: str) -> None:

@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .errors import ScenarioError
+from .geometry import robust_norm
 from .tolerances import DEFAULT, Tolerances
 
 if TYPE_CHECKING:
@@ -42,18 +43,29 @@ def tangent_basis(n: FloatArray) -> tuple[FloatArray, FloatArray]:
     return t1, t2
 
 
+def _toward(n: FloatArray, mu: float, d: FloatArray) -> FloatArray:
+    """normalise(n + mu d) for unit n and unit columns d ⟂ n, without overflow for huge mu.
+
+    For mu > 1 it is computed as normalise(n / mu + d), the same direction.
+    """
+    v = n[:, None] + mu * d if mu <= 1.0 else n[:, None] / mu + d
+    return v / np.linalg.norm(v, axis=0, keepdims=True)
+
+
 def cone_edges(n: FloatArray, mu: float, s: int, phase_deg: float = 0.0) -> FloatArray:
-    """C_i : (3, s) float, unit edge vectors of the polyhedral friction cone (eq. 1)."""
+    """C_i : (3, s) float, unit edge vectors of the polyhedral friction cone (eq. 1).
+
+    The phase is taken modulo 360 degrees first, so that a huge phase does not
+    swamp the 2 pi j / s steps between the edges.
+    """
     t1, t2 = tangent_basis(n)
-    a = math.radians(phase_deg) + 2.0 * math.pi * np.arange(s) / s
-    edges = n[:, None] + mu * (np.cos(a)[None, :] * t1[:, None] + np.sin(a)[None, :] * t2[:, None])
-    return edges / np.linalg.norm(edges, axis=0, keepdims=True)
+    a = math.radians(math.fmod(phase_deg, 360.0)) + 2.0 * math.pi * np.arange(s) / s
+    return _toward(n, mu, np.cos(a)[None, :] * t1[:, None] + np.sin(a)[None, :] * t2[:, None])
 
 
 def sliding_edge(n: FloatArray, mu: float, t: FloatArray) -> FloatArray:
     """c' : (3, 1) float, the cone edge opposite the unit sliding direction ``t`` (eq. 1)."""
-    c = n - mu * t
-    return (c / np.linalg.norm(c))[:, None]
+    return _toward(n, mu, -t[:, None])
 
 
 @dataclass(frozen=True, eq=False)
@@ -95,7 +107,7 @@ def env_contacts(scenario: Scenario, tol: Tolerances = DEFAULT) -> tuple[EnvCont
     environment.
     """
     s, phase = scenario.model.cone_edges, scenario.model.cone_phase_deg
-    scale = float(np.linalg.norm(scenario.linear) + np.linalg.norm(scenario.angular) * scenario.body.extent)
+    scale = robust_norm(scenario.linear) + robust_norm(scenario.angular) * scenario.body.extent
     eps = tol.velocity * scale
     out = []
     for i, c in enumerate(scenario.env):
@@ -108,11 +120,13 @@ def env_contacts(scenario: Scenario, tol: Tolerances = DEFAULT) -> tuple[EnvCont
                 f"pushes into the environment at contact {i} {np.round(c.point, 6).tolist()} "
                 f"(normal velocity {vn:.3g} m/s)",
             )
+        speed_t = robust_norm(vt)
         if vn > eps:
             state, edges = ContactState.DROPPED, np.zeros((3, 0))
-        elif np.linalg.norm(vt) > eps:
+        elif speed_t > eps:
             state = ContactState.SLIDING
-            edges = sliding_edge(c.normal, c.mu, vt / np.linalg.norm(vt))
+            t = vt / float(np.max(np.abs(vt)))
+            edges = sliding_edge(c.normal, c.mu, t / np.linalg.norm(t))
         else:
             state, edges = ContactState.STATIC, cone_edges(c.normal, c.mu, s, phase)
         out.append(EnvContact(c.point, c.normal, c.mu, state, v, edges))

@@ -22,6 +22,10 @@ FloatArray = NDArray[np.float64]
 MAX_VERTICES = 200_000
 #: Largest number of mesh faces a scenario may have.
 MAX_FACES = 400_000
+#: Largest magnitude of any coordinate or length [m] (vertices, box and pyramid sizes, points).
+MAX_COORDINATE = 1e6
+#: Smallest object: its largest bounding-box edge [m].
+MIN_EXTENT = 1e-6
 
 
 @dataclass(frozen=True, eq=False)
@@ -95,25 +99,40 @@ def body_from_mesh(
     """Check a closed mesh and give it uniform density and mass ``mass``.
 
     Raises ``ScenarioError`` (naming ``key``) for an open, degenerate or
-    oversized mesh.
+    oversized mesh, or one beyond ``MAX_COORDINATE`` / below ``MIN_EXTENT``.
+    Zero-area faces are dropped (they carry no normal); a mesh that is then no
+    longer closed is refused.  Self-intersection is not detected: such a mesh
+    gets the mass properties of its signed volume, or is refused when that
+    volume is zero.
     """
     if len(mesh.vertices) > MAX_VERTICES:
-        raise ScenarioError(key, f"{len(mesh.vertices)} vertices, more than the limit {MAX_VERTICES}")
+        raise ScenarioError(key, f"{len(mesh.vertices)} vertices, more than the limit MAX_VERTICES = {MAX_VERTICES}")
     if len(mesh.faces) > MAX_FACES:
-        raise ScenarioError(key, f"{len(mesh.faces)} faces, more than the limit {MAX_FACES}")
+        raise ScenarioError(key, f"{len(mesh.faces)} faces, more than the limit MAX_FACES = {MAX_FACES}")
     if len(mesh.faces) < 4:
         raise ScenarioError(key, f"a closed mesh needs at least 4 faces, got {len(mesh.faces)}")
     vertices = np.asarray(mesh.vertices, dtype=float)
     if not np.all(np.isfinite(vertices)):
         raise ScenarioError(key, "vertices must be finite numbers")
+    reach = float(np.max(np.abs(vertices)))
+    if reach > MAX_COORDINATE:
+        raise ScenarioError(key, f"a vertex coordinate is {reach:g} m, more than the limit MAX_COORDINATE = "
+                            f"{MAX_COORDINATE:g} m")
     extent = float(np.max(np.ptp(vertices, axis=0)))
     if not extent > 0.0:
         raise ScenarioError(key, "zero-size mesh")
+    if extent < MIN_EXTENT:
+        raise ScenarioError(key, f"the object is {extent:g} m across, less than the limit MIN_EXTENT = "
+                            f"{MIN_EXTENT:g} m")
     # Zero-area triangles carry no normal: drop them, they change nothing else.
     areas = np.asarray(mesh.area_faces)
     keep = areas > tol.degenerate * extent**2
     if not np.all(keep):
+        if mesh.is_watertight and abs(float(mesh.volume)) <= tol.degenerate * extent**3:
+            raise ScenarioError(key, f"zero-volume mesh (volume {float(mesh.volume):.3g} m^3)")
         mesh = trimesh.Trimesh(vertices, np.asarray(mesh.faces)[keep], process=False)
+        if not mesh.is_watertight:
+            raise ScenarioError(key, "the mesh is not closed (watertight) without its zero-area faces")
     if not mesh.is_watertight:
         raise ScenarioError(key, "the mesh is not closed (watertight); every edge must join two faces")
     if not mesh.is_winding_consistent:
@@ -128,7 +147,10 @@ def body_from_mesh(
     com = np.asarray(mesh.center_mass, dtype=float)
     J = np.asarray(mesh.moment_inertia, dtype=float) if inertia is None else np.asarray(inertia, float)
     J = 0.5 * (J + J.T)
-    hull = mesh.convex_hull
+    try:
+        hull = mesh.convex_hull
+    except Exception as exc:  # qhull on nearly flat input
+        raise ScenarioError(key, f"no convex hull: {str(exc)[:200]}") from None
     return Body(
         vertices=np.asarray(mesh.vertices, dtype=float),
         faces=np.asarray(mesh.faces, dtype=np.int64),
@@ -140,6 +162,14 @@ def body_from_mesh(
         extent=extent,
         volume=volume,
     )
+
+
+def robust_norm(v: FloatArray) -> float:
+    """|v| without overflow or underflow for finite ``v`` (1e300 or 1e-300 components)."""
+    big = float(np.max(np.abs(v), initial=0.0))
+    if not big > 0.0:
+        return 0.0
+    return big * float(np.linalg.norm(v / big))
 
 
 def closest_faces(body: Body, point: FloatArray) -> tuple[float, FloatArray]:

@@ -121,6 +121,8 @@ class HighsSession:
     def solve(self) -> LPResult:
         """Solve with the current bounds."""
         self.solves += 1
+        if self.lp.shape[1] == 0:
+            return _empty(self.lp, self._row)
         return _run(self.highs, self.lp, time.perf_counter())
 
 
@@ -144,8 +146,18 @@ def _pass_model(h: highspy.Highs, lp: LinearProgram) -> None:
         raise SolverError("HiGHS rejected the LP data")
 
 
+def _empty(lp: LinearProgram, rows: tuple[np.ndarray, np.ndarray] | None = None) -> LPResult:
+    """An LP without columns (HiGHS would say "empty"): every row's activity is 0."""
+    lo, hi = rows if rows is not None else (lp.row_lower, lp.row_upper)
+    feasible = bool(np.all(lo <= 0.0) and np.all(hi >= 0.0))
+    status = LPStatus.OPTIMAL if feasible else LPStatus.INFEASIBLE
+    return LPResult(status, np.zeros(0), 0.0 if feasible else float("nan"), 0, 0.0, "no columns")
+
+
 def solve(lp: LinearProgram, tol: Tolerances = DEFAULT, highs: highspy.Highs | None = None) -> LPResult:
     """Solve ``lp`` with HiGHS; never raises for infeasible or unbounded LPs."""
+    if lp.shape[1] == 0:
+        return _empty(lp)
     h = highs if highs is not None else new_highs(tol)
     t0 = time.perf_counter()
     _pass_model(h, lp.cleaned())
@@ -159,17 +171,27 @@ def _run(h: highspy.Highs, lp: LinearProgram, t0: float) -> LPResult:
         # Numerical trouble ("unknown", a solve error): solve again from
         # scratch, with presolve, then with the interior-point solver (which
         # settles the nearly degenerate infeasible LPs simplex gives up on).
+        # Last resorts, found on nearly coincident fingertips: the primal
+        # simplex, and interior point without crossover.
         _, presolve = h.getOptionValue("presolve")
-        for option, method in ((presolve, "simplex"), ("on", "simplex"), ("choose", "ipm")):
-            h.setOptionValue("presolve", option)
-            h.setOptionValue("solver", method)
+        attempts = (
+            {"presolve": presolve, "solver": "simplex"},
+            {"presolve": "on", "solver": "simplex"},
+            {"presolve": "choose", "solver": "ipm"},
+            {"presolve": "off", "solver": "simplex", "simplex_strategy": 4},
+            {"presolve": "choose", "solver": "ipm", "run_crossover": "off"},
+        )
+        defaults = {"presolve": presolve, "solver": "choose", "simplex_strategy": 1, "run_crossover": "on"}
+        for options in attempts:
+            for name, value in {**defaults, **options}.items():
+                h.setOptionValue(name, value)
             h.clearSolver()
             h.run()
             ms = h.getModelStatus()
             if ms in _STATUS:
                 break
-        h.setOptionValue("presolve", presolve)
-        h.setOptionValue("solver", "choose")
+        for name, value in defaults.items():
+            h.setOptionValue(name, value)
     if ms == _MS.kUnboundedOrInfeasible:
         _, presolve = h.getOptionValue("presolve")
         h.setOptionValue("presolve", "off")

@@ -58,7 +58,7 @@ def build_internal_force_lp(model: GraspModel, force: NDArray[np.bool_]) -> Line
     Feasible <=> excessive internal force is possible for this combination.
     """
     G = internal_force_columns(model)
-    big = np.abs(G).max(axis=1)
+    big = np.abs(G).max(axis=1, initial=0.0)
     G = G / np.where(big > 0.0, big, 1.0)[:, None]
     cols = G.shape[1]
     A = sp.csc_matrix(np.vstack([G, np.ones((1, cols))]))
