@@ -174,14 +174,16 @@ def _run(h: highspy.Highs, lp: LinearProgram, t0: float) -> LPResult:
         # Last resorts, found on nearly coincident fingertips: the primal
         # simplex, and interior point without crossover.
         _, presolve = h.getOptionValue("presolve")
-        attempts = (
-            {"presolve": presolve, "solver": "simplex"},
+        attempts: tuple[dict[str, str | int], ...] = (
+            {"presolve": str(presolve), "solver": "simplex"},
             {"presolve": "on", "solver": "simplex"},
             {"presolve": "choose", "solver": "ipm"},
             {"presolve": "off", "solver": "simplex", "simplex_strategy": 4},
             {"presolve": "choose", "solver": "ipm", "run_crossover": "off"},
         )
-        defaults = {"presolve": presolve, "solver": "choose", "simplex_strategy": 1, "run_crossover": "on"}
+        defaults: dict[str, str | int] = {
+            "presolve": str(presolve), "solver": "choose", "simplex_strategy": 1, "run_crossover": "on",
+        }
         for options in attempts:
             for name, value in {**defaults, **options}.items():
                 h.setOptionValue(name, value)

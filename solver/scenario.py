@@ -43,6 +43,8 @@ import json
 import math
 import os
 import reprlib
+import threading
+from collections import OrderedDict
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -554,6 +556,46 @@ def load_scenario(
     return _build(raw, base, tol)
 
 
+_BODY_CACHE: OrderedDict[str, Body] = OrderedDict()
+_BODY_CACHE_LOCK = threading.Lock()
+#: Bodies kept for reuse (a drag re-reads the same object many times a second).
+BODY_CACHE_SIZE = 16
+
+
+def _cached_body(
+    shape: Mapping[str, Any], base: Path | None, mass: float, inertia: FloatArray | None, tol: Tolerances
+) -> Body:
+    """The checked body of a shape, reused while the shape, mass, inertia and mesh file are unchanged.
+
+    Only the checked, frozen result is cached; a shape that fails is read again
+    (and fails again) each time.  The key holds the shape's JSON, and for a mesh
+    file its resolved path, size and modification time.
+    """
+    try:
+        text = json.dumps(shape, sort_keys=True, allow_nan=False)
+    except (TypeError, ValueError):
+        text = None  # not plain JSON data: no caching, let the checks speak
+    if text is None or len(text) > 1_000_000:
+        return body_from_mesh(_shape_mesh(shape, base), mass, "object.shape", inertia, tol)
+    file_part = ""
+    if "mesh" in shape:
+        path = _resolve_mesh_path(shape["mesh"], base)
+        st = path.stat()
+        file_part = f"{path}|{st.st_size}|{st.st_mtime_ns}"
+    key = "|".join([text, file_part, repr(mass), repr(None if inertia is None else inertia.tolist()), repr(tol)])
+    with _BODY_CACHE_LOCK:
+        body = _BODY_CACHE.get(key)
+        if body is not None:
+            _BODY_CACHE.move_to_end(key)
+            return body
+    body = body_from_mesh(_shape_mesh(shape, base), mass, "object.shape", inertia, tol)
+    with _BODY_CACHE_LOCK:
+        _BODY_CACHE[key] = body
+        while len(_BODY_CACHE) > BODY_CACHE_SIZE:
+            _BODY_CACHE.popitem(last=False)
+    return body
+
+
 def _build(raw: Mapping[str, Any], base: Path | None, tol: Tolerances) -> Scenario:
     raw = _mapping(raw, "file")
     check_json_data(raw)
@@ -583,8 +625,7 @@ def _build(raw: Mapping[str, Any], base: Path | None, tol: Tolerances) -> Scenar
         scale = float(np.max(np.abs(inertia)))
         if not np.allclose(inertia, inertia.T, rtol=1e-6, atol=1e-12 * scale):
             raise ScenarioError("object.inertia", "must be symmetric")
-    mesh = _shape_mesh(shape, base)
-    body = body_from_mesh(mesh, mass, "object.shape", inertia, tol)
+    body = _cached_body(shape, base, mass, inertia, tol)
     eig = np.linalg.eigvalsh(body.inertia)
     if not eig[0] > 1e-9 * max(eig[-1], 0.0) or not eig[-1] > 0:
         raise ScenarioError("object.inertia", f"must be positive definite (eigenvalues {eig.round(12).tolist()})")

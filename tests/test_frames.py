@@ -69,3 +69,24 @@ def test_identity_scaling_and_phase_options() -> None:
     d["model"]["cone_phase_deg"] = 30.0
     q = solver.plan(solver.load_scenario(d), tol=STRICT)
     assert q.best.stability != pytest.approx(p.best.stability, rel=1e-6)  # the phase is part of the model
+
+
+def test_body_cache_sees_a_changed_mesh_file(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """Bodies are reused between loads (a drag), but a rewritten mesh file is read again."""
+    import json
+    import os
+
+    d = asset("ex1-pinch")
+    d["object"]["shape"] = {"mesh": "box.stl"}
+    (tmp_path / "s.json").write_text(json.dumps(d))
+    trimesh.creation.box(extents=[2, 2, 1]).export(tmp_path / "box.stl")
+    a = solver.load_scenario(tmp_path / "s.json")
+    b = solver.load_scenario(tmp_path / "s.json")
+    assert a.body is b.body  # reused
+    trimesh.creation.box(extents=[2, 2, 1.5]).export(tmp_path / "box.stl")
+    st = (tmp_path / "box.stl").stat()
+    os.utime(tmp_path / "box.stl", ns=(st.st_atime_ns, st.st_mtime_ns + 10**9))
+    c = solver.load_scenario(tmp_path / "s.json")
+    assert c.body is not a.body and c.body.volume == pytest.approx(6.0)
+    moved = a.with_finger(0, [0.2, 1.0, 0.1])
+    assert moved.body is a.body or moved.body.volume == pytest.approx(4.0)
