@@ -88,5 +88,4 @@ def test_body_cache_sees_a_changed_mesh_file(tmp_path) -> None:  # type: ignore[
     os.utime(tmp_path / "box.stl", ns=(st.st_atime_ns, st.st_mtime_ns + 10**9))
     c = solver.load_scenario(tmp_path / "s.json")
     assert c.body is not a.body and c.body.volume == pytest.approx(6.0)
-    moved = a.with_finger(0, [0.2, 1.0, 0.1])
-    assert moved.body is a.body or moved.body.volume == pytest.approx(4.0)
+    assert solver.load_scenario(tmp_path / "s.json").body is c.body  # and cached again
