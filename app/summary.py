@@ -12,7 +12,8 @@ def _fmt(x: float | None, digits: int = 3) -> str:
         return "-"
     if x == math.inf:
         return "unbounded"
-    return f"{x:.{digits}f}"
+    text = f"{x:.{digits}f}"
+    return text[1:] if text.startswith("-") and float(text) == 0.0 else text  # no "-0.000"
 
 
 def _point(p: object) -> str:

@@ -79,6 +79,9 @@ MAX_FINGERS = 12
 MAX_CONTACTS = 1000
 #: Largest number of friction-cone edges.
 MAX_CONE_EDGES = 128
+#: Most force coefficients per sphere vertex in problem (5) (static contacts x s + sliding
+#: contacts + fingers x s): bounds the LP size, so no scenario can tie the server up for long.
+MAX_BLOCK_COLUMNS = 2048
 #: Deepest nesting of objects and lists in a scenario.
 MAX_DEPTH = 64
 #: Most values (numbers, strings, lists, objects) in a scenario: a bound on the work of reading it.
@@ -789,7 +792,14 @@ def _build(raw: Mapping[str, Any], base: Path | None, tol: Tolerances) -> Scenar
     )
     from .contacts import env_contacts
 
-    env_contacts(scenario, tol)  # a motion into the environment is bad input
+    contacts = env_contacts(scenario, tol)  # a motion into the environment is bad input
+    columns = sum(c.edges.shape[1] for c in contacts) + len(fingers) * s
+    if columns > MAX_BLOCK_COLUMNS:
+        raise ScenarioError(
+            "model.cone_edges",
+            f"{len(contacts)} environment contacts and {len(fingers)} fingers with {s} cone edges give {columns} "
+            f"force coefficients per sphere vertex, more than the limit MAX_BLOCK_COLUMNS = {MAX_BLOCK_COLUMNS}",
+        )
     return scenario
 
 

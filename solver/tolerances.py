@@ -43,7 +43,8 @@ class Tolerances:
     degenerate : float
         Relative size under which a vector or volume counts as zero.
     stable_z : float
-        A combination is stable when its z exceeds this (z is dimensionless, eq. 6).
+        A combination is stable when its z exceeds this.  z is measured in the
+        norm of eq. (6): newtons for the force part (so it scales with forces).
     certificate : float
         A vertex block of problem (5) counts as feasible when its least-squares
         residual is below this, relative to max(1, |b_j|) (vertex_generation).

@@ -184,3 +184,13 @@ def test_defaults_filled_in() -> None:
     assert out["model"] == {"cone_edges": 6, "cone_phase_deg": 0.0, "sphere": "paper-76", "scaling": "inertia"}
     assert out["fingers"][0]["mu"] == 0.5 and out["fingers"][0]["f_max"] == 10.0
     assert out["motion"]["about"] == [0.0, 0.0, 0.0]
+
+
+def test_lp_size_is_bounded() -> None:
+    """1000 static contacts x 128 cone edges would make problem (5) ~10M columns: refused up front."""
+    d = pinch()
+    d["motion"] = {}
+    d["model"]["cone_edges"] = 128
+    d["environment"] = {"contacts": [{"point": [x, y, -0.5], "normal": [0, 0, 1], "mu": 0.2}
+                                     for x in (-1, 1) for y in (-1, 1)] * 5}
+    expect(d, "model.cone_edges", "MAX_BLOCK_COLUMNS = 2048")
