@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import html
 import math
+import threading
 from typing import Any
 
 import viser
@@ -168,6 +169,11 @@ class Panel:
 
     def __init__(self, gui: viser.GuiApi, presets: list[str], initial_preset: str) -> None:
         self.gui = gui
+        #: inputs the browser has just changed, whose callbacks have not run yet (id -> count): ``sync``
+        #: leaves them alone, or a re-solve finishing meanwhile would overwrite the user's new value
+        #: before the callback reads it
+        self.held: dict[int, int] = {}
+        self._held_lock = threading.Lock()
         self.presets = list(presets)
         gui.add_markdown("**graspless** — finger control modes for graspless manipulation")
         options = self.presets + ([initial_preset] if initial_preset not in self.presets else [])
@@ -243,7 +249,26 @@ class Panel:
         opts = self.presets + ([label] if label not in self.presets else [])
         if tuple(self.preset.options) != tuple(opts):
             self.preset.options = opts
-        put(self.preset, label)
+        self.put(self.preset, label)
+
+    # ---- inputs in flight
+
+    def hold(self, handle: Any) -> None:
+        with self._held_lock:
+            self.held[id(handle)] = self.held.get(id(handle), 0) + 1
+
+    def release(self, handle: Any) -> None:
+        with self._held_lock:
+            n = self.held.get(id(handle), 0) - 1
+            if n > 0:
+                self.held[id(handle)] = n
+            else:
+                self.held.pop(id(handle), None)
+
+    def put(self, handle: Any, value: Any) -> None:
+        """``put``, unless the browser's own new value of ``handle`` is still waiting for its callback."""
+        if id(handle) not in self.held:
+            put(handle, value)
 
     # ---- writing parameters
 
@@ -253,53 +278,53 @@ class Panel:
         sc = solved.scenario
         shape = d["object"]["shape"]
         kind = "box" if "box" in shape else "pyramid" if "pyramid" in shape else "mesh"
-        put(self.shape, kind)
+        self.put(self.shape, kind)
         self.box.visible = kind == "box"
         self.pyramid_base.visible = self.pyramid_height.visible = kind == "pyramid"
         self.mesh_info.visible = kind == "mesh"
         if kind == "box":
-            put(self.box, tuple(float(v) for v in shape["box"]))
+            self.put(self.box, tuple(float(v) for v in shape["box"]))
         elif kind == "pyramid":
-            put(self.pyramid_base, tuple(float(v) for v in shape["pyramid"]["base"]))
-            put(self.pyramid_height, float(shape["pyramid"]["height"]))
+            self.put(self.pyramid_base, tuple(float(v) for v in shape["pyramid"]["base"]))
+            self.put(self.pyramid_height, float(shape["pyramid"]["height"]))
         else:
             src = shape.get("mesh") or "vertices/faces in the scenario"
             self.mesh_info.content = (f"mesh: `{src}`, {len(sc.body.faces)} triangles, "
                                       f"extent {sc.body.extent:.3g} m")
-        put(self.mass, float(sc.body.mass))
+        self.put(self.mass, float(sc.body.mass))
         rot = d.get("pose", {}).get("rotation", {})
-        put(self.tilt_axis, tuple(float(v) for v in rot.get("axis", (0.0, 1.0, 0.0))))
-        put(self.tilt_angle, float(max(-180.0, min(180.0, rot.get("angle_deg", 0.0)))))
+        self.put(self.tilt_axis, tuple(float(v) for v in rot.get("axis", (0.0, 1.0, 0.0))))
+        self.put(self.tilt_angle, float(max(-180.0, min(180.0, rot.get("angle_deg", 0.0)))))
 
-        put(self.motion, MOTION_LABELS[motion.kind])
-        put(self.slide, motion.slide_world)
+        self.put(self.motion, MOTION_LABELS[motion.kind])
+        self.put(self.slide, motion.slide_world)
         labels = [e.label for e in edges] or [NO_EDGE]
         if tuple(self.edge.options) != tuple(labels):
             self.edge.options = labels
-        put(self.edge, labels[motion.edge] if 0 <= motion.edge < len(labels) else labels[0])
-        put(self.sense, SENSES[0] if motion.sense >= 0 else SENSES[1])
-        put(self.linear, motion.linear)
-        put(self.angular, motion.angular)
-        put(self.about, motion.about)
+        self.put(self.edge, labels[motion.edge] if 0 <= motion.edge < len(labels) else labels[0])
+        self.put(self.sense, SENSES[0] if motion.sense >= 0 else SENSES[1])
+        self.put(self.linear, motion.linear)
+        self.put(self.angular, motion.angular)
+        self.put(self.about, motion.about)
         self.show_motion_inputs(motion.kind)
 
         env = d["environment"]
         mu_env = env["floor"]["mu"] if "floor" in env else (env["contacts"][0]["mu"] if env.get("contacts") else 0.0)
-        put(self.env_mu, float(mu_env))
+        self.put(self.env_mu, float(mu_env))
         fd = d.get("finger_defaults", {})
-        put(self.finger_mu, float(fd.get("mu", 0.5)))
-        put(self.f_max, float(fd.get("f_max", 10.0)))
-        put(self.cone_edges, int(sc.model.cone_edges))
-        put(self.gravity, float(sc.gravity))
+        self.put(self.finger_mu, float(fd.get("mu", 0.5)))
+        self.put(self.f_max, float(fd.get("f_max", 10.0)))
+        self.put(self.cone_edges, int(sc.model.cone_edges))
+        self.put(self.gravity, float(sc.gravity))
 
         n = sc.n
         opts = [str(i) for i in range(n)] or ["0"]
         if tuple(self.finger.options) != tuple(opts):
             self.finger.options = opts
         sel = min(max(selected, 0), max(n - 1, 0))
-        put(self.finger, str(sel))
+        self.put(self.finger, str(sel))
         if n:
-            put(self.finger_point, tuple(round(float(v), 6) for v in sc.fingers[sel].point))
+            self.put(self.finger_point, tuple(round(float(v), 6) for v in sc.fingers[sel].point))
         self.add_finger.disabled = n >= MAX_FINGERS
         self.remove_finger.disabled = n <= MIN_FINGERS
 

@@ -279,15 +279,23 @@ class SceneView:
         r = self._sizes.finger_radius if self._sizes else 0.0
         return np.asarray(point, float) - r * np.asarray(normal, float)
 
-    def move_finger(self, i: int, point: FloatArray, normal: FloatArray) -> bool:
-        """Put fingertip ``i``'s sphere at ``point`` at once (while the plan is being re-solved)."""
-        with self.lock:
+    def move_finger(self, i: int, point: FloatArray, normal: FloatArray, *, blocking: bool = True) -> bool:
+        """Put fingertip ``i``'s sphere at ``point`` at once (while the plan is being re-solved).
+
+        ``blocking=False`` (the drag handler, on the event loop): if a draw holds
+        the lock, do nothing and return False -- the re-solved draw moves it.
+        """
+        if not self.lock.acquire(blocking=blocking):
+            return False
+        try:
             node = self.retained.nodes.get(f"/object/fingers/{i}/sphere")
             if node is None:
                 return False
             pos = self.finger_sphere_center(point, normal)
             self.retained._set(node, position=pos)
             return True
+        finally:
+            self.lock.release()
 
     def draw(self, solved: Solved, dragging: int | None = None) -> None:
         """Draw the whole scene for ``solved`` (call inside ``client.atomic()``)."""
@@ -318,10 +326,14 @@ class SceneView:
             R.arrows("/object/gravity", np.array([[body.com, g_end]]), V.GRAVITY_COLOR, **thin)
             R.label("/object/gravity/label", f"Mg = {body.mass * sc.gravity:.3g} N", g_end, anchor="top-center")
 
-        # force scale: the weight is drawn 0.6 L long
+        # force scale: the weight is drawn 0.6 L long -- but no force arrow longer than 4 x 0.6 L (a 1e-300 kg
+        # object pinched with 10 N would otherwise draw arrows beyond float32, i.e. infinitely long)
         weight = body.mass * sc.gravity
-        fmax_all = [float(np.linalg.norm(f)) for f in (plan.nominal.env if plan.nominal is not None else [])]
-        ref = weight if weight > 0 else max(fmax_all + [1.0])
+        forces = [] if plan.nominal is None else [*plan.nominal.env, *plan.nominal.fingers]
+        largest = max([float(np.linalg.norm(f)) for f in forces] + [0.0])
+        ref = max(weight, largest / 4.0)
+        if not (math.isfinite(ref) and ref > 0.0):
+            ref = 1.0
         per_newton = 0.6 * S.L / ref
 
         # environment contacts

@@ -21,6 +21,7 @@ import shutil
 import tempfile
 import threading
 import time
+import weakref
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -33,19 +34,37 @@ import solver
 from solver import GrasplessError, Plan, Scenario, ScenarioError
 from solver.geometry import closest_faces
 from solver.raycast import RayHit, raycast, to_object_frame
-from solver.scenario import load_mesh_bytes, parse_scenario_json
+from solver.scenario import ASSETS_DIR as SOLVER_ASSETS_DIR
+from solver.scenario import MAX_FILE_BYTES, load_mesh_bytes, parse_scenario_json
 
 from .view import Pose, fibonacci_directions, object_pose
 
 FloatArray = NDArray[np.float64]
 
-ASSETS_DIR = Path(__file__).resolve().parent.parent / "assets"
+ASSETS_DIR = SOLVER_ASSETS_DIR
 PRESET_DIR = ASSETS_DIR / "scenarios"
 MIN_FINGERS = 2
+#: Most fingers in the planner (added with the button, or in an uploaded scenario): at most 2^8 combinations.
 MAX_FINGERS = 8
 MESH_TYPES = ("stl", "obj", "ply")
-#: Largest upload accepted (scenario JSON or mesh), bytes.
-MAX_UPLOAD_BYTES = 32 * 1024 * 1024
+
+# ---- what a browser may upload: the one place these limits are set.
+#
+# A scenario (JSON, or a plan file carrying one) or a mesh (STL, OBJ, PLY) of
+# more than MAX_UPLOAD_BYTES is refused before it is parsed, and the server
+# stops buffering a transfer that announces or exceeds it (app.server).  The
+# limit is below the solver's own MAX_FILE_BYTES: a mesh at that size (about
+# 330 000 triangles) takes some 15 s to read, solve and draw, and every drag
+# re-reads it; at 8 MiB a binary STL has about 170 000 triangles.
+#
+# An uploaded scenario's ``object.shape.mesh`` must be a relative path without
+# ``..`` to an STL, OBJ or PLY file in the browser's own upload folder (the
+# meshes it uploaded) or in the assets folder (``solver.scenario.ASSETS_DIR``):
+# never an absolute path, never another browser's folder, never through a
+# symbolic link that leads out (see ``confine_mesh_path``).
+MAX_UPLOAD_BYTES = min(8 * 1024 * 1024, MAX_FILE_BYTES)
+#: Mesh files kept in one browser's upload folder (older ones not in use are deleted).
+MAX_UPLOAD_FILES = 4
 #: Digits kept of a dragged fingertip's coordinates (the saved scenario stays readable).
 POINT_DIGITS = 6
 
@@ -68,6 +87,76 @@ def file_stem(name: str) -> str:
         base = Path(base).stem
     safe = re.sub(r"[^A-Za-z0-9._-]+", "_", base).strip("._")
     return safe or "scenario"
+
+
+def _mib(n: int) -> str:
+    return f"{n / (1024 * 1024):g} MiB"
+
+
+def upload_limit_error(key: str, what: str, size: int) -> ScenarioError:
+    """The error for an upload over ``MAX_UPLOAD_BYTES`` (it names the limit)."""
+    return ScenarioError(key, f"the {what} is {size} bytes ({_mib(size)}), more than the planner's upload limit "
+                              f"MAX_UPLOAD_BYTES = {MAX_UPLOAD_BYTES} bytes ({_mib(MAX_UPLOAD_BYTES)})")
+
+
+def check_upload_size(key: str, what: str, size: int) -> None:
+    """Raise ``ScenarioError`` (naming ``MAX_UPLOAD_BYTES``) for an upload that is too big to parse."""
+    if size > MAX_UPLOAD_BYTES:
+        raise upload_limit_error(key, what, size)
+
+
+def mesh_roots(upload_dir: Path) -> tuple[Path, Path]:
+    """Where an uploaded scenario's mesh may be: the browser's upload folder, then the assets folder."""
+    return upload_dir, SOLVER_ASSETS_DIR
+
+
+def confine_mesh_path(data: Any, upload_dir: Path) -> Path:
+    """The folder an uploaded scenario's ``object.shape.mesh`` is read from (its ``base_dir``).
+
+    The path must be relative, without ``..``, name an STL, OBJ or PLY file,
+    and resolve (symbolic links followed) inside the browser's upload folder
+    or the assets folder, where the file must exist; the upload folder is
+    looked at first.  Anything else raises ``ScenarioError`` with key
+    ``object.shape.mesh`` -- before the solver opens any file.  A scenario
+    without a mesh file gets the upload folder.
+    """
+    key = "object.shape.mesh"
+    obj = data.get("object") if isinstance(data, dict) else None
+    shape = obj.get("shape") if isinstance(obj, dict) else None
+    if not isinstance(shape, dict) or "mesh" not in shape:
+        return upload_dir
+    rel = shape["mesh"]
+    if not isinstance(rel, str) or not rel.strip():
+        raise ScenarioError(key, "must be the name of a mesh file you uploaded, or a path in assets/")
+    shown = repr(rel if len(rel) <= 80 else rel[:77] + "...")
+    if "\x00" in rel or len(rel) > 255:
+        raise ScenarioError(key, f"{shown} is not a usable file name")
+    posix = rel.replace("\\", "/")
+    if posix.startswith("/") or re.match(r"^[A-Za-z]:", posix):
+        raise ScenarioError(key, f"{shown} is an absolute path: an uploaded scenario may only name a mesh you "
+                                 "uploaded or one in assets/")
+    parts = [p for p in posix.split("/") if p not in ("", ".")]
+    if ".." in parts:
+        raise ScenarioError(key, f"{shown} contains '..': an uploaded scenario may only name a mesh you "
+                                 "uploaded or one in assets/")
+    if not parts or Path(parts[-1]).suffix.lower().lstrip(".") not in MESH_TYPES:
+        raise ScenarioError(key, f"{shown} is not an STL, OBJ or PLY file")
+    for root in mesh_roots(upload_dir):
+        try:
+            top = root.resolve()
+            candidate = top.joinpath(*parts)
+            if not (candidate.exists() or candidate.is_symlink()):
+                continue
+            target = candidate.resolve()
+        except (OSError, RuntimeError) as exc:  # symlink loop, name too long, permissions
+            raise ScenarioError(key, f"cannot open {shown}: {type(exc).__name__}") from None
+        if not target.is_relative_to(top):
+            raise ScenarioError(key, f"{shown} is a link that leads out of the allowed folders")
+        if not target.is_file():
+            raise ScenarioError(key, f"{shown} is not a regular file")
+        return root
+    raise ScenarioError(key, f"{shown} is neither a mesh you uploaded nor a file in assets/ "
+                             "(upload the mesh first, or save scenarios with the mesh inlined)")
 
 
 @dataclass(frozen=True, eq=False)
@@ -257,8 +346,15 @@ class PlannerState:
         #: LP bases of earlier solves of this browser; only one solve at a time uses it
         self.warm = solver.WarmStart()
         self._uploads = 0
+        #: only one upload of this browser is read at a time (a second one meanwhile is refused)
+        self.upload_lock = threading.Lock()
+        #: the upload folder is this state's own (created here, deleted by ``close``, or when the state is
+        #: garbage-collected or the interpreter exits) unless one was given
         self._own_upload_dir = upload_dir is None
         self.upload_dir = upload_dir if upload_dir is not None else Path(tempfile.mkdtemp(prefix="graspless-upload-"))
+        self._cleanup = (weakref.finalize(self, shutil.rmtree, str(self.upload_dir), True)
+                         if self._own_upload_dir else None)
+        self.closed = False
 
     # ---- construction and lifetime
 
@@ -268,9 +364,10 @@ class PlannerState:
         return cls(sc.to_dict(), sc.base_dir, file_stem(path.name), upload_dir)
 
     def close(self) -> None:
-        """Delete this browser's upload folder."""
-        if self._own_upload_dir:
-            shutil.rmtree(self.upload_dir, ignore_errors=True)
+        """Delete this browser's upload folder (if it is this state's own); later uploads are refused."""
+        self.closed = True
+        if self._cleanup is not None:
+            self._cleanup()
 
     # ---- solving
 
@@ -331,10 +428,11 @@ class PlannerState:
             self.version += 1
             return self.version
 
-    def replace(self, data: dict[str, Any], base_dir: Path | None, name: str) -> int:
-        """Start over from another scenario (preset or upload)."""
+    def replace(self, data: dict[str, Any], base_dir: Path | None, name: str, *, fresh: bool = False) -> int:
+        """Start over from another scenario (preset or upload).  ``fresh``: ``data`` is a copy we may keep."""
+        data = data if fresh else copy.deepcopy(data)  # outside the lock: it may hold a big mesh
         with self.lock:
-            self.data = copy.deepcopy(data)
+            self.data = data
             self.base_dir = base_dir
             self.name = name
             self.hints = {}
@@ -347,73 +445,127 @@ class PlannerState:
         if path is None:
             raise ScenarioError("preset", f"no preset named {stem!r}")
         sc = solver.load_scenario(path)
-        return self.replace(sc.to_dict(), sc.base_dir, stem)
+        return self.replace(sc.to_dict(), sc.base_dir, stem, fresh=True)
+
+    def _upload_slot(self) -> None:
+        if self.closed:
+            raise ScenarioError("file", "this browser's session has ended")
+        if not self.upload_lock.acquire(blocking=False):
+            raise ScenarioError("file", "another upload of this browser is still being read; try again when it is done")
 
     def upload_scenario(self, filename: str, content: bytes) -> int:
-        """A scenario file from the browser; mesh paths in it resolve in this browser's upload folder."""
-        if len(content) > MAX_UPLOAD_BYTES:
-            raise ScenarioError("file", f"{len(content)} bytes, more than the limit {MAX_UPLOAD_BYTES}")
-        data = parse_scenario_json(content)
-        if data.get("format") == solver.PLAN_FORMAT and isinstance(data.get("scenario"), dict):
-            data = data["scenario"]  # a plan file: open its scenario
-        sc = solver.load_scenario(data, base_dir=self.upload_dir)
-        return self.replace(sc.to_dict(), self.upload_dir, file_stem(filename))
+        """A scenario (or plan) file from the browser.
+
+        Refused before parsing beyond ``MAX_UPLOAD_BYTES``; more than
+        ``MAX_FINGERS`` fingers are refused; its mesh file, if any, must be one
+        this browser uploaded or one in assets/ (``confine_mesh_path``).
+        """
+        check_upload_size("file", "scenario file", len(content))
+        self._upload_slot()
+        try:
+            data = parse_scenario_json(content)
+            if data.get("format") == solver.PLAN_FORMAT and isinstance(data.get("scenario"), dict):
+                data = data["scenario"]  # a plan file: open its scenario
+            fingers = data.get("fingers")
+            if isinstance(fingers, list) and len(fingers) > MAX_FINGERS:
+                raise ScenarioError("fingers", f"{len(fingers)} fingers, more than the planner's limit "
+                                               f"MAX_FINGERS = {MAX_FINGERS}")
+            base = confine_mesh_path(data, self.upload_dir)
+            sc = solver.load_scenario(data, base_dir=base)
+            return self.replace(sc.to_dict(), base, file_stem(filename), fresh=True)
+        finally:
+            self.upload_lock.release()
 
     def upload_mesh(self, filename: str, content: bytes) -> int:
-        """A mesh file (STL, OBJ, PLY) becomes the object; fingers are carried over onto it."""
+        """A mesh file (STL, OBJ, PLY) becomes the object; fingers are carried over onto it.
+
+        Refused before parsing beyond ``MAX_UPLOAD_BYTES``.  The file is kept in
+        this browser's upload folder (at most ``MAX_UPLOAD_FILES`` of them).
+        """
         ext = Path(filename).suffix.lower().lstrip(".")
         if ext not in MESH_TYPES:
-            raise ScenarioError("object.shape.mesh", f"{filename!r}: upload an STL, OBJ or PLY file")
-        if len(content) > MAX_UPLOAD_BYTES:
-            raise ScenarioError("object.shape.mesh", f"{len(content)} bytes, more than the limit {MAX_UPLOAD_BYTES}")
-        mesh = load_mesh_bytes(content, ext)  # fails early on unreadable files
-        self._uploads += 1
-        safe = f"{file_stem(filename)}-{self._uploads}.{ext}"
-        (self.upload_dir / safe).write_bytes(content)
-        with self.lock:
-            base_before = self.base_dir
-            self.base_dir = self.upload_dir
+            raise ScenarioError("object.shape.mesh", f"{filename[:80]!r}: upload an STL, OBJ or PLY file")
+        check_upload_size("object.shape.mesh", "mesh file", len(content))
+        self._upload_slot()
+        try:
+            mesh = load_mesh_bytes(content, ext)  # fails early on unreadable files
+            with self.lock:
+                self._uploads += 1
+                safe = f"{file_stem(filename)[:64]}-{self._uploads}.{ext}"
+            path = self.upload_dir / safe
             try:
-                v = self.set_shape({"mesh": safe})
+                path.write_bytes(content)
+            except OSError as exc:
+                raise ScenarioError("object.shape.mesh", f"could not store the upload: {exc.strerror or exc}") from None
+            try:
+                v = self._set_shape({"mesh": safe}, self.upload_dir, (safe, len(mesh.faces)))
             except BaseException:
-                self.base_dir = base_before
+                path.unlink(missing_ok=True)
                 raise
-            self.uploaded_mesh = (safe, len(mesh.faces))
+            self._prune_uploads()
             return v
+        finally:
+            self.upload_lock.release()
+
+    def _prune_uploads(self) -> None:
+        """Delete uploaded meshes beyond the newest ``MAX_UPLOAD_FILES`` that no scenario here refers to."""
+        with self.lock:
+            keep = {self.data.get("object", {}).get("shape", {}).get("mesh")}
+            if self.good is not None:
+                keep.add(self.good.data.get("object", {}).get("shape", {}).get("mesh"))
+        try:
+            files = sorted((p for p in self.upload_dir.iterdir() if p.is_file()), key=lambda p: p.stat().st_mtime_ns)
+        except OSError:
+            return
+        for p in files[:-MAX_UPLOAD_FILES]:
+            if p.name not in keep:
+                p.unlink(missing_ok=True)
 
     def set_shape(self, shape: dict[str, Any]) -> int:
         """New object shape; each fingertip moves to the corresponding point of the new surface."""
+        with self.lock:
+            base, uploaded = self.base_dir, self.uploaded_mesh
+        return self._set_shape(shape, base, uploaded)
+
+    def _set_shape(self, shape: dict[str, Any], base: Path | None, uploaded: tuple[str, int] | None) -> int:
         good = self._require_good()
         with self.lock:
+            version = self.version
             data = copy_data(self.data)
-            old = good.scenario
-            data["object"] = {**data["object"], "shape": shape}
-            data["object"].pop("inertia", None)
-            probe = {**data, "fingers": []}
-            new = solver.load_scenario(probe, base_dir=self.base_dir)
-            old_shape = old.to_dict()["object"]["shape"]
-            points = [self._carry_point(f.point, old, old_shape, new, shape) for f in old.fingers]
-            fingers = []
-            hints: dict[int, list[float]] = {}
-            for i, (f, p) in enumerate(zip(data["fingers"], points)):
-                f = {k: v for k, v in f.items() if k != "normal"}
-                f["point"] = _round_point(p)
-                fingers.append(f)
-                hints[i] = surface_normal_hint(new, p)
-            data["fingers"] = fingers
-            self.data, self.hints = data, hints
+        # Outside the lock: reading the new shape may take seconds (a big mesh), and the drag
+        # handler, which runs on the server's event loop, must never wait for it.
+        old = good.scenario
+        data["object"] = {**data["object"], "shape": shape}
+        data["object"].pop("inertia", None)
+        new = solver.load_scenario({**data, "fingers": []}, base_dir=base)
+        old_shape = old.to_dict()["object"]["shape"]
+        fingers = []
+        hints: dict[int, list[float]] = {}
+        for i, f in enumerate(data["fingers"]):
+            p = self._carry_point(np.asarray(f["point"], dtype=float), old, old_shape, new, shape)
+            f = {k: v for k, v in f.items() if k != "normal"}
+            f["point"] = _round_point(p)
+            fingers.append(f)
+            hints[i] = surface_normal_hint(new, p)
+        data["fingers"] = fingers
+        with self.lock:
+            if self.version != version:
+                raise ScenarioError("object.shape", "the scenario changed while the new shape was being read; "
+                                                    "try again")
+            self.data, self.hints, self.base_dir, self.uploaded_mesh = data, hints, base, uploaded
             self.version += 1
-            # A tumble about a floor edge of the old shape: the nearest floor edge of the new one.
-            old_edges = floor_edges(old, good.pose)
-            if classify_motion(old, good.pose, old_edges).kind == "tumble":
-                edges = floor_edges(new, object_pose(new))
-                if edges:
-                    about = np.asarray(old.about, dtype=float)
-                    edge = min(edges, key=lambda e: float(np.linalg.norm(e.midpoint - about)))
-                    sense = 1 if float(np.asarray(old.angular) @ edge.axis) >= 0 else -1
-                    return self.set_tumble(edge, sense, auto=True)
-                return self.set_still()
-            return self.version
+            v = self.version
+        # A tumble about a floor edge of the old shape: the nearest floor edge of the new one.
+        old_edges = floor_edges(old, good.pose)
+        if classify_motion(old, good.pose, old_edges).kind == "tumble":
+            edges = floor_edges(new, object_pose(new))
+            if edges:
+                about = np.asarray(old.about, dtype=float)
+                edge = min(edges, key=lambda e: float(np.linalg.norm(e.midpoint - about)))
+                sense = 1 if float(np.asarray(old.angular) @ edge.axis) >= 0 else -1
+                return self.set_tumble(edge, sense, auto=True)
+            return self.set_still()
+        return v
 
     @staticmethod
     def _carry_point(p: FloatArray, old: Scenario, old_shape: dict[str, Any], new: Scenario,
@@ -552,26 +704,30 @@ class PlannerState:
         good = self._require_good()
         with self.lock:
             n = len(self.data["fingers"])
-            if n >= MAX_FINGERS:
-                raise ScenarioError("fingers", f"at most {MAX_FINGERS} fingers in the planner")
-            body = good.scenario.body
-            up = good.pose.up_in_object()
             existing = np.array([f["point"] for f in self.data["fingers"]], dtype=float).reshape(-1, 3)
-            best: tuple[float, RayHit] | None = None
-            for d in fibonacci_directions(96):
-                hit = raycast(body.com, d, body.vertices, body.faces, body.face_normals)
-                if not hit.hit or float(-hit.normal @ up) < -0.5:  # a face looking down: under the object
-                    continue
-                height = float((hit.point - body.com) @ up)
-                if height < -0.45 * body.extent:
-                    continue
-                gap = float(np.min(np.linalg.norm(existing - hit.point, axis=1))) if len(existing) else math.inf
-                if best is None or gap > best[0]:
-                    best = (gap, hit)
-            if best is None:
-                raise ScenarioError("fingers", "found no free spot on the surface for another finger")
-            hit = best[1]
-            f: dict[str, Any] = {"point": _round_point(hit.point)}
+        if n >= MAX_FINGERS:
+            raise ScenarioError("fingers", f"at most MAX_FINGERS = {MAX_FINGERS} fingers in the planner")
+        # 96 ray casts: outside the lock (a big mesh takes a while)
+        body = good.scenario.body
+        up = good.pose.up_in_object()
+        best: tuple[float, RayHit] | None = None
+        for d in fibonacci_directions(96):
+            hit = raycast(body.com, d, body.vertices, body.faces, body.face_normals)
+            if not hit.hit or float(-hit.normal @ up) < -0.5:  # a face looking down: under the object
+                continue
+            height = float((hit.point - body.com) @ up)
+            if height < -0.45 * body.extent:
+                continue
+            gap = float(np.min(np.linalg.norm(existing - hit.point, axis=1))) if len(existing) else math.inf
+            if best is None or gap > best[0]:
+                best = (gap, hit)
+        if best is None:
+            raise ScenarioError("fingers", "found no free spot on the surface for another finger")
+        hit = best[1]
+        f: dict[str, Any] = {"point": _round_point(hit.point)}
+        with self.lock:
+            if len(self.data["fingers"]) != n:
+                raise ScenarioError("fingers", "the fingers changed while a spot was being found; try again")
             self.hints[n] = [float(v) for v in hit.normal]
 
             def fn(d: dict[str, Any]) -> None:
@@ -582,7 +738,7 @@ class PlannerState:
         with self.lock:
             n = len(self.data["fingers"])
             if n <= MIN_FINGERS:
-                raise ScenarioError("fingers", f"the planner keeps at least {MIN_FINGERS} fingers")
+                raise ScenarioError("fingers", f"the planner keeps at least MIN_FINGERS = {MIN_FINGERS} fingers")
             if not 0 <= i < n:
                 raise ScenarioError(f"fingers[{i}]", f"no finger {i} (there are {n})")
             self.hints = {(k if k < i else k - 1): v for k, v in self.hints.items() if k != i}
@@ -594,10 +750,13 @@ class PlannerState:
     # ---- downloads
 
     def _standalone(self, scenario_dict: dict[str, Any], scenario: Scenario) -> dict[str, Any]:
-        """Inline an uploaded mesh as vertices/faces, so the file stands alone."""
+        """Inline a mesh file (uploaded or from assets/) as vertices/faces, so the download stands alone.
+
+        (A path would not survive the trip: an uploaded scenario may only name
+        meshes of its browser's upload folder or assets/, without ``..``.)
+        """
         shape = scenario_dict.get("object", {}).get("shape", {})
-        mesh = self.good.uploaded_mesh if self.good is not None else None
-        if mesh is not None and shape.get("mesh") == mesh[0]:
+        if isinstance(shape, dict) and "mesh" in shape:
             out = copy.deepcopy(scenario_dict)
             out["object"]["shape"] = {
                 "vertices": [[float(v) for v in p] for p in scenario.body.vertices],

@@ -4,6 +4,10 @@
 While a job runs, further requests overwrite one pending slot, so a burst of
 drag updates costs one solve for the newest position, never a queue; the
 last request (e.g. the end of a drag) is always run.
+
+``route`` (optional) picks the executor for each job when it is started, so a
+browser whose solves have become slow can be moved to a pool of its own and
+never hold up the others (see ``app.server``).
 """
 
 from __future__ import annotations
@@ -27,8 +31,10 @@ class LatestOnly(Generic[R]):
     """
 
     def __init__(self, executor: Executor, fn: Callable[[R], None],
-                 merge: Callable[[R, R], R] | None = None) -> None:
+                 merge: Callable[[R, R], R] | None = None, route: Callable[[], Executor] | None = None) -> None:
         self._executor = executor
+        self._route = route
+        self._current: Executor = executor
         self._fn = fn
         self._merge = merge
         self._lock = threading.Lock()
@@ -54,11 +60,27 @@ class LatestOnly(Generic[R]):
             if self._running:
                 return
             self._running = True
+        self._start()
+
+    def _pick(self) -> Executor:
+        if self._route is None:
+            return self._executor
         try:
-            self._executor.submit(self._drain)
+            return self._route()
+        except Exception:
+            log.exception("routing failed")
+            return self._executor
+
+    def _start(self) -> None:
+        """Submit the drain loop (``_running`` is set); on a shut-down executor, give up quietly."""
+        ex = self._pick()
+        try:
+            self._current = ex
+            ex.submit(self._drain)
         except RuntimeError:  # executor shut down
             with self._lock:
                 self._running = False
+                self._pending, self._has_pending = None, False
                 self._idle.notify_all()
 
     def _drain(self) -> None:
@@ -79,6 +101,10 @@ class LatestOnly(Generic[R]):
             finally:
                 with self._lock:
                     self.ran += 1
+                    move = self._has_pending and not self._closed and self._route is not None
+            if move and self._pick() is not self._current:
+                self._start()  # the next job belongs to another pool: hand over (still _running)
+                return
 
     def busy(self) -> bool:
         with self._lock:
