@@ -66,6 +66,9 @@ def new_highs(tol: Tolerances = DEFAULT) -> highspy.Highs:
     h.setOptionValue("output_flag", False)
     h.setOptionValue("log_to_console", False)
     h.setOptionValue("time_limit", float(tol.lp_time_limit))
+    # One thread: the same pivots, so the same answer, whatever else the machine is doing.
+    h.setOptionValue("parallel", "off")
+    h.setOptionValue("threads", 1)
     return h
 
 
