@@ -64,24 +64,6 @@ class LinearProgram:
             A.eliminate_zeros()
         return LinearProgram(self.c, A, self.row_lower, self.row_upper, self.col_lower, self.col_upper, self.maximize)
 
-    def normalised(self) -> LinearProgram:
-        """The same LP, cleaned, with every row scaled to a largest coefficient of 1.
-
-        Row scaling leaves the solution set unchanged.
-        """
-        A = sp.csr_matrix(self.cleaned().A)
-        big = np.zeros(A.shape[0])
-        if A.nnz:
-            np.maximum.at(big, np.repeat(np.arange(A.shape[0]), np.diff(A.indptr)), np.abs(A.data))
-        scale = np.where(big > 0.0, 1.0 / np.where(big > 0.0, big, 1.0), 1.0)
-        D = sp.diags(scale)
-        with np.errstate(invalid="ignore"):
-            lo = np.where(np.isfinite(self.row_lower), self.row_lower * scale, self.row_lower)
-            hi = np.where(np.isfinite(self.row_upper), self.row_upper * scale, self.row_upper)
-        return LinearProgram(
-            self.c, sp.csc_matrix(D @ A), lo, hi, self.col_lower, self.col_upper, self.maximize
-        )
-
 
 @dataclass(frozen=True, eq=False)
 class LPResult:

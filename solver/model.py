@@ -128,7 +128,7 @@ class GraspModel:
 
 def build_model(scenario: Scenario, tol: Tolerances = DEFAULT) -> GraspModel:
     """Assemble the model of eq. (3), (4), (6), (7) for a scenario."""
-    env = tuple(c for c in env_contacts(scenario, tol))
+    env = env_contacts(scenario, tol)
     active = [c for c in env if c.edges.shape[1] > 0]
     fingers = finger_contacts(scenario)
     com = scenario.body.com

@@ -22,7 +22,7 @@ import osqp
 import scipy.sparse as sp
 from numpy.typing import NDArray
 
-from .model import GraspModel, block_diag
+from .model import GraspModel
 from .tolerances import DEFAULT, Tolerances
 
 FloatArray = NDArray[np.float64]
@@ -115,4 +115,4 @@ def nominal_forces(
     return NominalForces(status, env, fingers, residual)
 
 
-__all__ = ["NominalForces", "NominalStatus", "build_nominal_qp", "nominal_forces", "block_diag"]
+__all__ = ["NominalForces", "NominalStatus", "build_nominal_qp", "nominal_forces"]

@@ -309,11 +309,6 @@ def _mapping(value: Any, key: str) -> Mapping[str, Any]:
     return value
 
 
-def _only(d: Mapping[str, Any], allowed: set[str], key: str) -> None:
-    # Unknown keys are allowed (the format is extensible); only types of known keys are checked.
-    del d, allowed, key
-
-
 def check_json_data(value: Any, key: str = "") -> None:
     """Raise ``ScenarioError`` unless ``value`` is JSON data a plan file can carry back.
 

@@ -28,7 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import nnls
 
-from .lp_stability import stability_block, wrench_row_scale
+from .lp_stability import stability_block
 from .model import GraspModel
 from .tolerances import DEFAULT, Tolerances
 
@@ -166,4 +166,4 @@ def with_slacks(model: GraspModel, force: NDArray[np.bool_], K: FloatArray) -> F
     return np.hstack([K, slack])
 
 
-__all__ = ["INITIAL", "block_generators", "block_rhs", "certify", "restricted", "wrench_row_scale", "with_slacks"]
+__all__ = ["INITIAL", "block_generators", "block_rhs", "certify", "restricted", "with_slacks"]

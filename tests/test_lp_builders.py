@@ -142,13 +142,3 @@ def test_stability_lp_structure(pinch: solver.GraspModel) -> None:
     # fixing f_com fixes the column
     fixed, _ = build_stability_lp(pinch, force, np.array([7.5, np.nan]))
     assert (fixed.col_lower[1], fixed.col_upper[1]) == (7.5, 7.5)
-
-
-def test_normalised_rows_keep_solution_set(pinch: solver.GraspModel) -> None:
-    lp = build_internal_force_lp(pinch, np.array([False, False]))
-    nl = lp.normalised()
-    A = nl.A.toarray()
-    assert np.allclose(np.abs(A).max(axis=1), 1.0)
-    x = np.random.default_rng(0).random(lp.shape[1])
-    ratio = (nl.A @ x) / (lp.A @ x)
-    assert np.allclose(ratio, 1.0 / np.abs(lp.A.toarray()).max(axis=1))
