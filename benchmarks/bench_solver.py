@@ -3,10 +3,12 @@
     python benchmarks/bench_solver.py [--repeats 15] [--quick]
 
 Prints, for the seven paper scenarios and generated scenarios with 2, 4, 6
-and 8 fingers: the median wall time of a full determination (scenario already
-read; model, LPs and search included; plan() also computes the nominal
-forces), the ratio baseline / solver, the geometric mean of the ratios on the
-paper scenarios, and the LP counts.  Not a test: the machine is shared and
+and 8 fingers: the median wall time of a full determination (``solver.plan``
+of a scenario already read: model, problems (8) and (5), search, best), the
+ratio baseline / solver, the geometric mean of the ratios on the paper
+scenarios, the LP counts, and - apart - the median time of the nominal
+contact forces (a QP the paper does not have; ``Plan.nominal`` computes it
+on first use, the baseline has nothing like it).  Not a test: the machine is shared and
 noisy, so only ratios measured in the same run mean something.
 """
 
@@ -51,16 +53,22 @@ def main() -> int:
     cases += [(f"gen-{n}", solver.load_scenario(generated(n))) for n in (2, 4, 6, 8)]
     print(f"machine: {machine()}")
     print(f"repeats: {repeats} (alternating solver / baseline)")
-    print(f"{'case':<14}{'solver ms':>10}{'baseline ms':>12}{'ratio':>8}   LPs solver (8)/(5)   baseline (8)/(5)  same")
+    print(
+        f"{'case':<14}{'solver ms':>10}{'baseline ms':>12}{'ratio':>8}   (8)/(5) decided   baseline (8)/(5)  same"
+        f"{'nominal ms':>12}"
+    )
     ratios = {}
     for name, sc in cases:
         solver.plan(sc)
         baseline_plan(sc)  # warm up imports and caches
-        ts, tb = [], []
+        ts, tb, tn = [], [], []
         for _ in range(repeats):
             t = time.perf_counter()
             p = solver.plan(sc)
             ts.append(time.perf_counter() - t)
+            t = time.perf_counter()
+            _ = p.nominal
+            tn.append(time.perf_counter() - t)
             t = time.perf_counter()
             b = baseline_plan(sc)
             tb.append(time.perf_counter() - t)
@@ -75,7 +83,8 @@ def main() -> int:
         )
         print(
             f"{name:<14}{ms:>10.2f}{mb:>12.2f}{mb / ms:>8.1f}   "
-            f"{p.stats.lp8_solved:>8}/{p.stats.lp5_solved:<10}{b.lp8:>8}/{b.lp5:<8}  {'yes' if same else 'NO'}"
+            f"{p.stats.lp8_solved:>8}/{p.stats.lp5_solved:<10}{b.lp8:>8}/{b.lp5:<8}  {'yes' if same else 'NO ':<3}"
+            f"{statistics.median(tn) * 1e3:>12.2f}"
         )
     paper = [ratios[p.stem] for p in PAPER]
     print(f"geometric mean of the ratio, paper scenarios: {float(np.exp(np.mean(np.log(paper)))):.2f}x")

@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .errors import ScenarioError
-from .geometry import robust_norm
+from .geometry import cross3, robust_norm
 from .tolerances import DEFAULT, Tolerances
 
 if TYPE_CHECKING:
@@ -39,7 +39,7 @@ def tangent_basis(n: FloatArray) -> tuple[FloatArray, FloatArray]:
     ref = np.array([1.0, 0.0, 0.0]) if abs(float(n[0])) < 0.9 else np.array([0.0, 1.0, 0.0])
     t1 = ref - float(ref @ n) * n
     t1 /= np.linalg.norm(t1)
-    t2 = np.cross(n, t1)
+    t2 = cross3(n, t1)
     return t1, t2
 
 
@@ -97,7 +97,7 @@ class FingerContact:
 
 def velocity_at(scenario: Scenario, p: FloatArray) -> FloatArray:
     """Velocity (3,) [m/s] of object point ``p`` under the scenario's twist."""
-    return scenario.linear + np.cross(scenario.angular, p - scenario.about)
+    return scenario.linear + cross3(scenario.angular, p - scenario.about)
 
 
 def env_contacts(scenario: Scenario, tol: Tolerances = DEFAULT) -> tuple[EnvContact, ...]:

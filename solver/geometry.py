@@ -164,6 +164,13 @@ def body_from_mesh(
     )
 
 
+def cross3(a: FloatArray, b: FloatArray) -> FloatArray:
+    """a x b of two (3,) vectors: the products and differences of ``np.cross``, without its overhead."""
+    a0, a1, a2 = float(a[0]), float(a[1]), float(a[2])
+    b0, b1, b2 = float(b[0]), float(b[1]), float(b[2])
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+
+
 def robust_norm(v: FloatArray) -> float:
     """|v| without overflow or underflow for finite ``v`` (1e300 or 1e-300 components)."""
     big = float(np.max(np.abs(v), initial=0.0))

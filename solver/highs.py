@@ -18,6 +18,7 @@ import scipy.sparse as sp
 
 from .errors import SolverError
 from .lp import LinearProgram, LPResult, LPStatus
+from .lp_stability import VertexBlocks
 from .tolerances import DEFAULT, Tolerances
 
 _MS = highspy.HighsModelStatus
@@ -60,11 +61,32 @@ def _quiet_highs() -> highspy.Highs:
         return h
 
 
+_pool_lock = threading.Lock()
+_pool: list[highspy.Highs] = []
+#: Idle HiGHS instances kept for reuse (constructing one costs about 50 us, a search needs two).
+POOL_SIZE = 16
+
+
+def _release(h: highspy.Highs) -> None:
+    """Give an instance back to the pool (its model cleared; options are set again when reused)."""
+    try:
+        h.clearModel()
+    except Exception:  # noqa: BLE001 - interpreter shutdown
+        return
+    with _pool_lock:
+        if len(_pool) < POOL_SIZE:
+            _pool.append(h)
+
+
 def new_highs(tol: Tolerances = DEFAULT) -> highspy.Highs:
-    """A silent HiGHS instance with our options."""
-    h = _quiet_highs()
+    """A silent HiGHS instance with our options (a pooled one when available)."""
+    with _pool_lock:
+        h = _pool.pop() if _pool else None
+    if h is None:
+        h = _quiet_highs()
     h.setOptionValue("output_flag", False)
     h.setOptionValue("log_to_console", False)
+    h.setOptionValue("simplex_dual_edge_weight_strategy", -1)  # HiGHS's default (a session may change it)
     h.setOptionValue("time_limit", float(tol.lp_time_limit))
     # One thread: the same pivots, so the same answer, whatever else the machine is doing.
     h.setOptionValue("parallel", "off")
@@ -77,16 +99,72 @@ class HighsSession:
 
     After a bound change HiGHS starts from the previous optimal basis (a hot
     start), which is how the search moves between combinations cheaply.
+    The HiGHS instance goes back to a pool when the session is dropped.
     """
 
     def __init__(self, lp: LinearProgram, tol: Tolerances = DEFAULT, presolve: bool = False) -> None:
         self.lp = lp
         self.highs = new_highs(tol)
+        self._released = False
         self.highs.setOptionValue("presolve", "on" if presolve else "off")
         _pass_model(self.highs, lp.cleaned())
         self._col = (np.array(lp.col_lower, dtype=float), np.array(lp.col_upper, dtype=float))
         self._row = (np.array(lp.row_lower, dtype=float), np.array(lp.row_upper, dtype=float))
+        self.shape = lp.shape
         self.solves = 0
+
+    def set_option(self, name: str, value: bool | int | float | str) -> None:
+        """Set a HiGHS option of this session's instance (reset when the instance is reused)."""
+        self.highs.setOptionValue(name, value)
+
+    def close(self) -> None:
+        """Give the HiGHS instance back (the session cannot solve afterwards)."""
+        if not self._released:
+            self._released = True
+            _release(self.highs)
+
+    def __del__(self) -> None:
+        if not getattr(self, "_released", True):
+            self.close()
+
+    def append(self, blocks: VertexBlocks) -> None:
+        """Add rows, then columns (``VertexBlocks`` data); the basis is kept, so the next solve hot-starts."""
+        if blocks.first_row != self.shape[0]:
+            raise SolverError(f"blocks start at row {blocks.first_row}, the LP has {self.shape[0]} rows")
+        inf = highspy.kHighsInf
+        h = self.highs
+        status = h.addRows(
+            blocks.n_rows, np.clip(blocks.row_lower, -inf, inf), np.clip(blocks.row_upper, -inf, inf),
+            len(blocks.row_index), blocks.row_starts, blocks.row_index, blocks.row_value,
+        )
+        if status != highspy.HighsStatus.kError:
+            status = h.addCols(
+                blocks.n_cols, np.zeros(blocks.n_cols), blocks.col_lower, np.clip(blocks.col_upper, -inf, inf),
+                len(blocks.col_index), blocks.col_starts, blocks.col_index, blocks.col_value,
+            )
+        if status == highspy.HighsStatus.kError:
+            raise SolverError("HiGHS rejected the appended rows or columns")
+        self._row = (np.concatenate([self._row[0], blocks.row_lower]), np.concatenate([self._row[1], blocks.row_upper]))
+        self._col = (np.concatenate([self._col[0], blocks.col_lower]), np.concatenate([self._col[1], blocks.col_upper]))
+        self.shape = (self.shape[0] + blocks.n_rows, self.shape[1] + blocks.n_cols)
+
+    def change_bounds(
+        self,
+        cols: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+        rows: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+    ) -> None:
+        """Set the bounds of some columns and rows: ``(indices, lower, upper)`` each."""
+        inf = highspy.kHighsInf
+        if cols is not None and len(cols[0]):
+            idx = np.asarray(cols[0], dtype=np.int32)
+            self.highs.changeColsBounds(len(idx), idx, np.clip(cols[1], -inf, inf), np.clip(cols[2], -inf, inf))
+            self._col[0][idx], self._col[1][idx] = cols[1], cols[2]
+        if rows is not None and len(rows[0]):
+            idx = np.asarray(rows[0], dtype=np.int32)
+            self.highs.changeRowsBounds(  # type: ignore[attr-defined]
+                len(idx), idx, np.clip(rows[1], -inf, inf), np.clip(rows[2], -inf, inf)
+            )
+            self._row[0][idx], self._row[1][idx] = rows[1], rows[2]
 
     def set_bounds(
         self,
@@ -123,10 +201,12 @@ class HighsSession:
 
     def solve(self) -> LPResult:
         """Solve with the current bounds."""
+        if self._released:
+            raise SolverError("this HiGHS session is closed")
         self.solves += 1
-        if self.lp.shape[1] == 0:
+        if self.shape[1] == 0:
             return _empty(self.lp, self._row)
-        return _run(self.highs, self.lp, time.perf_counter())
+        return _run(self.highs, self.shape, time.perf_counter())
 
 
 def _pass_model(h: highspy.Highs, lp: LinearProgram) -> None:
@@ -164,10 +244,13 @@ def solve(lp: LinearProgram, tol: Tolerances = DEFAULT, highs: highspy.Highs | N
     h = highs if highs is not None else new_highs(tol)
     t0 = time.perf_counter()
     _pass_model(h, lp.cleaned())
-    return _run(h, lp, t0)
+    out = _run(h, lp.shape, t0)
+    if highs is None:
+        _release(h)
+    return out
 
 
-def _run(h: highspy.Highs, lp: LinearProgram, t0: float) -> LPResult:
+def _run(h: highspy.Highs, shape: tuple[int, int], t0: float) -> LPResult:
     h.run()
     ms = h.getModelStatus()
     if ms not in _STATUS and ms != _MS.kUnboundedOrInfeasible:
@@ -209,11 +292,15 @@ def _run(h: highspy.Highs, lp: LinearProgram, t0: float) -> LPResult:
         status = LPStatus.ERROR
     info = h.getInfo()
     seconds = time.perf_counter() - t0
+    y = np.zeros(0)
     if status is LPStatus.OPTIMAL:
-        x = np.asarray(h.getSolution().col_value, dtype=float)
+        sol = h.getSolution()
+        x = np.asarray(sol.col_value, dtype=float)
+        if sol.dual_valid:
+            y = np.asarray(sol.row_dual, dtype=float)
         obj = float(info.objective_function_value)
     else:
-        x = np.zeros(lp.shape[1])
+        x = np.zeros(shape[1])
         obj = float("nan")
     return LPResult(
         status=status,
@@ -222,4 +309,5 @@ def _run(h: highspy.Highs, lp: LinearProgram, t0: float) -> LPResult:
         iterations=int(info.simplex_iteration_count),
         seconds=seconds,
         detail=h.modelStatusToString(ms),
+        row_dual=y,
     )

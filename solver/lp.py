@@ -9,7 +9,7 @@ solves it and returns an ``LPResult`` with our own ``LPStatus``.
 from __future__ import annotations
 
 import enum
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
@@ -67,7 +67,10 @@ class LinearProgram:
 
 @dataclass(frozen=True, eq=False)
 class LPResult:
-    """Solution of one LP.  ``x`` and ``objective`` are meaningful only when OPTIMAL."""
+    """Solution of one LP.  ``x``, ``objective`` and ``row_dual`` are meaningful only when OPTIMAL.
+
+    ``row_dual`` (rows,) are the solver's row duals (empty where not asked for).
+    """
 
     status: LPStatus
     x: FloatArray
@@ -75,6 +78,7 @@ class LPResult:
     iterations: int = 0
     seconds: float = 0.0
     detail: str = ""
+    row_dual: FloatArray = field(default_factory=lambda: np.zeros(0))
 
     @property
     def ok(self) -> bool:

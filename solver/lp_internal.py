@@ -27,9 +27,11 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
+from scipy.optimize import nnls
 
-from .lp import LinearProgram
+from .lp import LinearProgram, LPResult, LPStatus
 from .model import GraspModel
+from .tolerances import DEFAULT, Tolerances
 
 FloatArray = NDArray[np.float64]
 
@@ -52,16 +54,62 @@ def internal_force_bounds(model: GraspModel, force: NDArray[np.bool_]) -> tuple[
     return np.zeros_like(upper), upper
 
 
+def scaled_internal_force_rows(model: GraspModel) -> FloatArray:
+    """(7, m_k + n s) float: the rows of problem (8)'s feasibility form, wrench rows scaled to a largest
+    coefficient of 1, then b^T k (all ones)."""
+    G = internal_force_columns(model)
+    big = np.abs(G).max(axis=1, initial=0.0)
+    G = G / np.where(big > 0.0, big, 1.0)[:, None]
+    return np.vstack([G, np.ones((1, G.shape[1]))])
+
+
+def decide_by_certificate(model: GraspModel, force: NDArray[np.bool_], tol: Tolerances = DEFAULT) -> LPResult | None:
+    """Decide problem (8) without an LP when a certificate settles it; None when it does not.
+
+    Non-negative least squares on the feasibility form A k = e (e = [0, ..., 0, 1]),
+    the force fingers' columns left out:
+
+    - residual <= ``tol.certificate``: k is a feasible point (OPTIMAL, x = k);
+    - otherwise y = e - A k* is a Farkas vector.  Every feasible k has sum 1
+      (the last row), so y^T e = y^T A k <= max(A^T y, 0); the problem is
+      INFEASIBLE when y^T e - max(A^T y, 0) > ``tol.farkas`` |y|_1, a margin
+      that also rules out points within HiGHS's feasibility tolerance, so the
+      answer is the one the LP would give.
+
+    Anything in between (a nearly feasible problem) is left to the LP.
+    """
+    A = scaled_internal_force_rows(model)
+    cols = np.ones(A.shape[1], dtype=bool)
+    for i in np.flatnonzero(force):
+        cols[model.m_k + i * model.s : model.m_k + (i + 1) * model.s] = False
+    e = np.zeros(A.shape[0])
+    e[-1] = 1.0
+    Ac = A[:, cols]
+    if Ac.shape[1] == 0:
+        return LPResult(LPStatus.INFEASIBLE, np.zeros(A.shape[1]), float("nan"), 0, 0.0, "no columns")
+    try:
+        k, r = nnls(Ac, e, maxiter=50 * Ac.shape[1])
+    except RuntimeError:  # iteration limit: no certificate
+        return None
+    if r <= tol.certificate:
+        x = np.zeros(A.shape[1])
+        x[cols] = k
+        return LPResult(LPStatus.OPTIMAL, x, 0.0, 0, 0.0, "feasible point (NNLS)")
+    y = e - Ac @ k
+    gap = float(y @ e) - max(float((Ac.T @ y).max()), 0.0)
+    if gap > tol.farkas * float(np.abs(y).sum()):
+        return LPResult(LPStatus.INFEASIBLE, np.zeros(A.shape[1]), float("nan"), 0, 0.0, "Farkas certificate (NNLS)")
+    return None
+
+
 def build_internal_force_lp(model: GraspModel, force: NDArray[np.bool_]) -> LinearProgram:
     """LP data of the feasibility form of problem (8) for mode mask ``force`` (n,) bool.
 
     Feasible <=> excessive internal force is possible for this combination.
     """
-    G = internal_force_columns(model)
-    big = np.abs(G).max(axis=1, initial=0.0)
-    G = G / np.where(big > 0.0, big, 1.0)[:, None]
-    cols = G.shape[1]
-    A = sp.csc_matrix(np.vstack([G, np.ones((1, cols))]))
+    rows = scaled_internal_force_rows(model)
+    cols = rows.shape[1]
+    A = sp.csc_matrix(rows)
     rhs = np.concatenate([np.zeros(6), [1.0]])
     lower, upper = internal_force_bounds(model, force)
     return LinearProgram(

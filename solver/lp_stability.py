@@ -35,6 +35,7 @@ from numpy.typing import NDArray
 
 from .lp import LinearProgram
 from .model import GraspModel
+from .tolerances import DEFAULT
 
 FloatArray = NDArray[np.float64]
 
@@ -147,6 +148,168 @@ def stability_matrix(model: GraspModel) -> sp.csc_matrix:
     counts = np.concatenate([[len(z_rows)], np.full(n, N), np.tile(nnz_col, N)])
     indptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int32)
     return sp.csc_matrix((data, indices, indptr), shape=(N * rb, lay.first + N * w))
+
+
+def finger_row_bounds(model: GraspModel, force: NDArray[np.bool_]) -> tuple[FloatArray, FloatArray]:
+    """(lower, upper) (n,) of one block's finger rows: ``= 0`` (force finger) or ``<= f_max`` (position)."""
+    return np.where(force, 0.0, -np.inf), np.where(force, 0.0, model.f_max)
+
+
+def command_bounds(
+    model: GraspModel, force: NDArray[np.bool_], f_com: FloatArray | None = None
+) -> tuple[FloatArray, FloatArray]:
+    """(lower, upper) (n,) [N] of the f_com columns: ``[0, f_max]`` (force), ``0`` (position), or fixed."""
+    if f_com is not None:
+        fixed = np.where(force, np.nan_to_num(np.asarray(f_com, dtype=float)), 0.0)
+        return fixed, fixed.copy()
+    return np.zeros(model.n), np.where(force, model.f_max, 0.0)
+
+
+def relaxation_start(model: GraspModel, force: NDArray[np.bool_]) -> LinearProgram:
+    """Problem (5) without any vertex block: the columns ``[z, f_com_1..n]`` and no rows.
+
+    ``vertex_blocks`` appends the blocks of the vertices that the constraint
+    generation of ``vertex_generation`` takes in.
+    """
+    n = model.n
+    lo_f, hi_f = command_bounds(model, force)
+    cost = np.zeros(1 + n)
+    cost[0] = 1.0
+    return LinearProgram(
+        c=cost, A=sp.csc_matrix((0, 1 + n)), row_lower=np.zeros(0), row_upper=np.zeros(0),
+        col_lower=np.concatenate([[0.0], lo_f]), col_upper=np.concatenate([[np.inf], hi_f]), maximize=True,
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class VertexBlocks:
+    """Rows and columns that append the blocks of some vertices to a (partial) problem (5).
+
+    The new rows (``rows_per_block`` per vertex, in the order of ``vertices``)
+    have entries in the shared columns ``[z, f_com]`` (``row_*``: CSR arrays of
+    a ``(k rb, 1 + n)`` matrix) and in the new block columns (``col_*``: CSC
+    arrays of a ``(first_row + k rb, k width)`` matrix, row indices counted
+    from the LP's first row).  Together: exactly those vertices' rows and
+    columns of ``stability_matrix``.  Plain arrays, no scipy.sparse objects:
+    they go straight to the solver.
+    """
+
+    vertices: NDArray[np.int64]
+    first_row: int
+    row_lower: FloatArray
+    row_upper: FloatArray
+    row_starts: NDArray[np.int32]
+    row_index: NDArray[np.int32]
+    row_value: FloatArray
+    col_lower: FloatArray
+    col_upper: FloatArray
+    col_starts: NDArray[np.int32]
+    col_index: NDArray[np.int32]
+    col_value: FloatArray
+
+    @property
+    def n_rows(self) -> int:
+        return len(self.row_lower)
+
+    @property
+    def n_cols(self) -> int:
+        return len(self.col_lower)
+
+    def rows_matrix(self, n_shared: int) -> sp.csr_matrix:
+        """(k rb, n_shared) the new rows' entries in the shared columns (for tests)."""
+        starts = np.concatenate([self.row_starts, [len(self.row_index)]])
+        return sp.csr_matrix((self.row_value, self.row_index, starts), shape=(self.n_rows, n_shared))
+
+    def cols_matrix(self) -> sp.csc_matrix:
+        """(first_row + k rb, k width) the new columns (for tests)."""
+        starts = np.concatenate([self.col_starts, [len(self.col_index)]])
+        shape = (self.first_row + self.n_rows, self.n_cols)
+        return sp.csc_matrix((self.col_value, self.col_index, starts), shape=shape)
+
+
+@dataclass(frozen=True, eq=False)
+class BlockPattern:
+    """What every vertex block of one model shares (computed once per model, see ``block_pattern``).
+
+    ``rhs_w`` (6,) the wrench rows' right-hand side; ``z_coef`` (N, 6) column
+    z's coefficients -d_r l_jr of every vertex; ``rows_in_block`` /
+    ``values`` / ``nnz_col``: one block's columns B in CSC form (row indices
+    within the block).
+    """
+
+    n: int
+    rows_per_block: int
+    width: int
+    rhs_w: FloatArray
+    z_coef: FloatArray
+    rows_in_block: NDArray[np.int64]
+    values: FloatArray
+    nnz_col: NDArray[np.int64]
+
+
+def block_pattern(model: GraspModel, noise: float = DEFAULT.matrix_noise) -> BlockPattern:
+    """The shared data of the vertex blocks; coefficients below ``noise`` times the largest are dropped
+    (as ``LinearProgram.cleaned`` does for the whole problem)."""
+    d = wrench_row_scale(model)
+    B = stability_block(model)
+    z_coef = -model.l * d[None, :]
+    big = max(float(np.abs(B).max(initial=0.0)), float(np.abs(z_coef).max(initial=0.0)), 1.0)
+    B[np.abs(B) <= noise * big] = 0.0
+    z_coef[np.abs(z_coef) <= noise * big] = 0.0
+    Bn = B != 0.0
+    return BlockPattern(
+        n=model.n,
+        rows_per_block=6 + model.n,
+        width=int(B.shape[1]),
+        rhs_w=-d * (model.R_half @ model.Q_known),
+        z_coef=z_coef,
+        rows_in_block=np.nonzero(Bn.T)[1],
+        values=B.T[Bn.T],
+        nnz_col=Bn.sum(axis=0),
+    )
+
+
+def vertex_blocks(
+    model: GraspModel, vertices: NDArray[np.int64], force: NDArray[np.bool_], first_row: int,
+    noise: float = DEFAULT.matrix_noise, pattern: BlockPattern | None = None,
+) -> VertexBlocks:
+    """LP data of the blocks of ``vertices`` (k,) for mode mask ``force``, rows from ``first_row`` on.
+
+    ``pattern``: ``block_pattern(model, noise)`` if already computed.
+    """
+    pat = pattern if pattern is not None else block_pattern(model, noise)
+    n, rb = pat.n, pat.rows_per_block
+    vertices = np.asarray(vertices, dtype=np.int64)
+    k = len(vertices)
+    lo_f, hi_f = finger_row_bounds(model, force)
+    # rows: wrench row r has -d_r l_jr in column 0 (z); finger row i has -1 in column 1 + i (f_com_i)
+    shared3 = np.zeros((k, rb, 1 + n))
+    shared3[:, :6, 0] = pat.z_coef[vertices]
+    shared3[:, 6 + np.arange(n), 1 + np.arange(n)] = -1.0
+    shared = shared3.reshape(k * rb, 1 + n)
+    nz = shared != 0.0
+    row_index = np.nonzero(nz)[1].astype(np.int32)
+    row_starts = np.concatenate([[0], np.cumsum(nz.sum(axis=1))[:-1]]).astype(np.int32)
+    # columns: block q's columns are B's, moved down to rows first_row + q rb
+    offsets = first_row + np.arange(k) * rb
+    nnz = len(pat.rows_in_block)
+    col_index = (np.tile(pat.rows_in_block, k) + np.repeat(offsets, nnz)).astype(np.int32)
+    col_starts = np.concatenate([[0], np.cumsum(np.tile(pat.nnz_col, k))[:-1]]).astype(np.int32)
+    width = k * pat.width
+    return VertexBlocks(
+        vertices=vertices,
+        first_row=first_row,
+        row_lower=np.tile(np.concatenate([pat.rhs_w, lo_f]), k),
+        row_upper=np.tile(np.concatenate([pat.rhs_w, hi_f]), k),
+        row_starts=row_starts,
+        row_index=row_index,
+        row_value=shared[nz],
+        col_lower=np.zeros(width),
+        col_upper=np.full(width, np.inf),
+        col_starts=col_starts,
+        col_index=col_index,
+        col_value=np.tile(pat.values, k),
+    )
 
 
 def build_stability_lp(

@@ -14,6 +14,7 @@ Built once per scenario; the LP builders read it.  Shapes:
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -70,18 +71,25 @@ def scaling_half(scenario: Scenario) -> FloatArray:
     return R_half
 
 
+@functools.lru_cache(maxsize=4)
+def _sphere_vertices(kind: str) -> FloatArray:
+    if kind != "paper-76":
+        raise ScenarioError("model.sphere", f"unknown sphere {kind!r}")
+    k = 2.0 * np.sqrt(3.0 - np.sqrt(6.0))
+    axes = np.vstack([np.eye(6), -np.eye(6)]) * k
+    signs = ((np.arange(64)[:, None] >> np.arange(6)[None, ::-1]) & 1) * -2.0 + 1.0
+    out = np.vstack([axes, signs * (k / np.sqrt(6.0))])
+    out.setflags(write=False)
+    return out
+
+
 def sphere_vertices(kind: str = "paper-76") -> FloatArray:
     """l : (N, 6) float, vertices of the polytope circumscribing the unit 6-sphere (eq. 9).
 
     ``paper-76``: the 12 points k e_i and the 64 points k/sqrt(6) (+-1, ..., +-1),
     k = 2 sqrt(3 - sqrt(6)).
     """
-    if kind != "paper-76":
-        raise ScenarioError("model.sphere", f"unknown sphere {kind!r}")
-    k = 2.0 * np.sqrt(3.0 - np.sqrt(6.0))
-    axes = np.vstack([np.eye(6), -np.eye(6)]) * k
-    signs = ((np.arange(64)[:, None] >> np.arange(6)[None, ::-1]) & 1) * -2.0 + 1.0
-    return np.vstack([axes, signs * (k / np.sqrt(6.0))])
+    return _sphere_vertices(kind)  # read-only, shared
 
 
 @dataclass(frozen=True, eq=False)

@@ -1,8 +1,9 @@
 """Plans: the outcome of a mode determination, and the ``graspless-plan/1`` file.
 
-``plan(scenario)`` builds the model, runs the search, picks ``best`` and its
-``equivalent`` combinations by the spec's rule, and computes the nominal
-contact forces of ``best``.  ``Plan.to_dict()`` is the plan file;
+``plan(scenario)`` builds the model, runs the search and picks ``best`` and
+its ``equivalent`` combinations by the spec's rule.  The nominal contact
+forces of ``best`` (a QP, not part of the paper's determination) are computed
+when first asked for (``Plan.nominal``, the plan file, the planner's arrows).  ``Plan.to_dict()`` is the plan file;
 ``read_plan`` reads one back.
 """
 
@@ -13,7 +14,8 @@ import json
 import math
 import os
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -64,7 +66,8 @@ class Plan:
     """The result of ``plan(scenario)``.
 
     ``best_index`` is the position of ``best`` in ``combinations`` (None when
-    no combination was admissible with a feasible problem (5)).
+    the plan is not stable).  ``nominal``: the nominal contact forces of a
+    stable plan's ``best`` (None otherwise), computed on first access.
     """
 
     scenario: Scenario
@@ -76,7 +79,16 @@ class Plan:
     combinations: tuple[Combination, ...]
     stats: SearchStats
     exhaustive: bool
-    nominal: NominalForces | None
+    tol: Tolerances = field(default=DEFAULT, repr=False)
+
+    @cached_property
+    def nominal(self) -> NominalForces | None:
+        """Nominal contact forces of ``best`` (``solver.nominal``), None unless a stable best exists."""
+        if self.best_index is None:
+            return None
+        b = self.combinations[self.best_index]
+        f = np.array([np.nan if v is None else v for v in b.f_com], dtype=float)
+        return nominal_forces(self.model, mask_of(b.modes), f, self.tol)
 
     @property
     def stable(self) -> bool:
@@ -197,14 +209,13 @@ def plan(
     combos = result.combinations
     best_i, tied = choose_best(combos, tol)
     n = model.n
-    nominal = None
-    if best_i is not None and (combos[best_i].stability or 0.0) > tol.stable_z:
+    stable_best = best_i is not None and (combos[best_i].stability or 0.0) > tol.stable_z
+    if stable_best:
+        assert best_i is not None
         b = combos[best_i]
         status = PlanStatus.STABLE
         best = Choice(b.modes, b.f_com, b.stability)
         equivalent = tuple(Choice(combos[i].modes, combos[i].f_com, combos[i].stability) for i in tied)
-        f = np.array([np.nan if v is None else v for v in b.f_com], dtype=float)
-        nominal = nominal_forces(model, mask_of(b.modes), f, tol)
     else:
         status = PlanStatus.NO_STABLE_MODE
         if best_i is not None:
@@ -220,12 +231,12 @@ def plan(
         model=model,
         status=status,
         best=best,
-        best_index=best_i if nominal is not None else None,
+        best_index=best_i if stable_best else None,
         equivalent=equivalent,
         combinations=combos,
         stats=result.stats,
         exhaustive=exhaustive,
-        nominal=nominal,
+        tol=tol,
     )
 
 

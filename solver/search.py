@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -29,8 +29,8 @@ from . import vertex_generation as vg
 from .checks import check_internal_force, check_stability
 from .errors import SolverError
 from .lp import LPResult, LPStatus
-from .lp_internal import build_internal_force_lp, internal_force_bounds
-from .lp_stability import build_stability_lp, layout_of, stability_bounds, wrench_row_scale
+from .lp_internal import build_internal_force_lp, decide_by_certificate, internal_force_bounds
+from .lp_stability import build_stability_lp, layout_of, stability_bounds
 from .model import GraspModel
 from .modes import Mode, modes_of, search_order
 from .tolerances import DEFAULT, Tolerances
@@ -123,21 +123,36 @@ class CombinationSolver:
     """
 
     def __init__(
-        self, model: GraspModel, tol: Tolerances = DEFAULT, warm: WarmStart | None = None, generation: bool = True
+        self,
+        model: GraspModel,
+        tol: Tolerances = DEFAULT,
+        warm: WarmStart | None = None,
+        generation: bool = True,
+        certificates: bool = True,
     ) -> None:
         self.model = model
+        self.certificates = certificates
         self.tol = tol
         self.warm = warm
         self.generation = generation
-        self._vertices: dict[tuple[bool, ...], NDArray[np.int64]] = {}
-        self._last_vertices: NDArray[np.int64] | None = None
+        self._generation: vg.VertexGeneration | None = None
         self._lp8: highs.HighsSession | None = None
         self._lp5: highs.HighsSession | None = None
         self.layout = layout_of(model)
 
     def internal_force(self, force: NDArray[np.bool_]) -> LPResult:
-        """Problem (8): OPTIMAL (feasible) means excessive internal force is possible."""
+        """Problem (8): OPTIMAL (feasible) means excessive internal force is possible.
+
+        A certificate (``lp_internal.decide_by_certificate``) settles most
+        combinations; the LP, loaded once and hot-started, settles the rest.
+        """
         m = self.model
+        if self.certificates:
+            res = decide_by_certificate(m, force, self.tol)
+            if res is not None:
+                if self.tol.strict and res.ok:
+                    check_internal_force(m, force, res.x, self.tol)
+                return res
         if self._lp8 is None:
             self._lp8 = highs.HighsSession(build_internal_force_lp(m, force), self.tol)
         else:
@@ -153,75 +168,16 @@ class CombinationSolver:
         """Problem (5): (result, z, f_com per finger); ``f_com`` given fixes the commands.
 
         Solved by constraint generation over the sphere vertices
-        (``vertex_generation``); the result's ``x`` is a solution of the full
-        problem (5), every block included.
+        (``vertex_generation``, one loaded relaxation for every combination);
+        the result's ``x`` is a solution of the full problem (5), every block
+        included.
         """
-        m = self.model
         if not self.generation:
             return self._stability_full(force, f_com)
-        N = len(m.l)
-        mask_key = tuple(bool(f) for f in force)
-        J = self._vertices.get(mask_key)
-        if J is None and self.warm is not None:
-            J = self.warm.get(("J", m.n, m.m_k, m.s, mask_key))  # type: ignore[assignment]
-        if J is None:
-            J = self._last_vertices if self._last_vertices is not None else vg.INITIAL
-        J = np.asarray(J, dtype=np.int64)
-        iterations, t0 = 0, time.perf_counter()
-        cert_key = ("cert", m.n, m.m_k, m.s, mask_key)
-        stored = self.warm.get(cert_key) if self.warm is not None else None
-        previous: NDArray[np.float64] | None = None
-        if stored is not None:
-            previous = np.asarray(stored)[np.setdiff1d(np.arange(N), J)]
-        while True:
-            reduced = vg.restricted(m, J)
-            lp, lay = build_stability_lp(reduced, force, f_com)
-            key = ("lp5", lp.shape, mask_key)
-            session = highs.HighsSession(lp, self.tol)
-            if self.warm is not None and (basis := self.warm.get(key)) is not None:
-                session.start_from(basis)  # type: ignore[arg-type]
-            res = _checked(session.solve(), lp.shape)
-            iterations += res.iterations
-            if res.status is LPStatus.UNBOUNDED and len(J) < N:
-                J = np.arange(N)  # the relaxation may be unbounded where (5) is not
-                continue
-            if not res.ok:
-                return self._finish(force, replace(res, iterations=iterations), None)
-            z = float(res.x[0])
-            f = res.x[1 : 1 + m.n].copy()
-            others = np.setdiff1d(np.arange(N), J)
-            d = wrench_row_scale(reduced)
-            seeds = vg.with_slacks(m, force, lay.blocks(res.x))
-            ok, K = vg.certify(m, force, z, f, d, others, seeds, J, previous, self.tol)
-            if ok.all():
-                break
-            newJ = np.union1d(J, others[~ok])
-            keep = ~np.isin(others, newJ)
-            # certificates of the vertices still outside J, as first guesses next round
-            nxt = np.setdiff1d(np.arange(N), newJ)
-            previous = np.zeros((len(nxt), K.shape[1]))
-            previous[np.searchsorted(nxt, others[keep])] = K[keep]
-            J = newJ
-        if self.warm is not None:
-            self.warm.put(key, session.basis())
-            self.warm.put(("J", m.n, m.m_k, m.s, mask_key), J)
-            all_blocks = np.zeros((N, K.shape[1]))
-            all_blocks[J] = seeds
-            all_blocks[others] = K
-            self.warm.put(cert_key, all_blocks)
-        self._vertices[mask_key] = J
-        self._last_vertices = J
-        # The full solution: blocks in J from the LP, the others from their certificates.
-        full = layout_of(m)
-        x = np.zeros(full.first + N * full.width)
-        x[: full.first] = res.x[: full.first]
-        blocks = np.zeros((N, full.width))
-        blocks[J] = lay.blocks(res.x)
-        blocks[others] = K[:, : full.width]
-        x[full.first :] = blocks.reshape(-1)
-        # the LP's row scale differs from the full model's: rescale nothing, the blocks are coefficients
-        out = LPResult(LPStatus.OPTIMAL, x, z, iterations, time.perf_counter() - t0, f"{len(J)} of {N} vertices")
-        return self._finish(force, out, z)
+        if self._generation is None:
+            self._generation = vg.VertexGeneration(self.model, self.tol, self.warm)
+        res = self._generation.solve(force, f_com)
+        return self._finish(force, res, float(res.x[0]) if res.ok else None)
 
     def _finish(
         self, force: NDArray[np.bool_], res: LPResult, z: float | None
@@ -249,7 +205,11 @@ class CombinationSolver:
         key = ("lp5-full", self._lp5.lp.shape, tuple(bool(f) for f in force))
         if self.warm is not None and (basis := self.warm.get(key)) is not None:
             self._lp5.start_from(basis)  # type: ignore[arg-type]
-        res = _checked(self._lp5.solve(), self._lp5.lp.shape)
+        res = self._lp5.solve()
+        if res.status is LPStatus.ERROR and vg.no_equilibrium(m, force, f_com, self.tol):
+            res = LPResult(LPStatus.INFEASIBLE, np.zeros(0), float("nan"), res.iterations, res.seconds,
+                           "no equilibrium (Farkas certificate)")
+        res = _checked(res, self._lp5.lp.shape)
         if self.warm is not None and res.ok:
             self.warm.put(key, self._lp5.basis())
         return self._finish(force, res, float(res.x[0]) if res.ok else None)

@@ -50,6 +50,15 @@ class Tolerances:
         residual is below this, relative to max(1, |b_j|) (vertex_generation).
     support : float
         Coefficients above this count as part of a solution's support.
+    farkas : float
+        Problem (8) is infeasible without an LP when a Farkas vector y shows
+        a gap y^T e - max(A^T y, 0) above farkas * |y|_1 (a margin far above
+        HiGHS's feasibility tolerance); see ``lp_internal.decide_by_certificate``.
+    cut : float
+        A Farkas vector rho counts as a cut of the vertex blocks when
+        B^T rho <= cut * max|B|, and flags a block b when rho^T b > cut *
+        max(1, |b|).  Cuts only choose which vertices the constraint
+        generation takes in; no answer rests on them.
     matrix_noise : float
         LP coefficients below this, relative to the largest one, are dropped.
     qp_eps : float
@@ -75,6 +84,8 @@ class Tolerances:
     stable_z: float = 1e-9
     certificate: float = 1e-10
     support: float = 1e-12
+    farkas: float = 1e-6
+    cut: float = 1e-9
     matrix_noise: float = 1e-12
     qp_eps: float = 1e-9
     qp_regularisation: float = 1e-9

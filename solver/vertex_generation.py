@@ -1,52 +1,83 @@
 """Constraint generation over the sphere vertices of problem (5).
 
 Problem (5) has one block of rows and columns per vertex l_j of eq. (9), and
-only a few of the N = 76 blocks bind at the optimum.  So the search solves
-(5) over a subset J of the vertices (a relaxation: its z_J is an upper bound
-of z), then *certifies* every other vertex at the relaxed optimum (z_J,
-f_com_J): vertex j is certified when its block alone is feasible,
+only one to three of the N = 76 blocks bind at the optimum.  So
+``VertexGeneration`` keeps problem (5) over a *subset* J of the vertices
+loaded in HiGHS (a relaxation: its optimum z_J bounds z from above) and
+*certifies* every other vertex at the relaxed optimum (z_J, f_com_J):
+vertex j is certified when its block alone is feasible,
 
     k_j >= 0,   B k_j = b_j(z_J, f_com_J)
 
 (B: one vertex's rows of (5), with a slack column for each position finger's
-f_max row; b_j: the block's right-hand side with z and f_com moved right).
-When every vertex is certified, (z_J, f_com_J, k_1, ..., k_N) is feasible for
-the full problem, so z_J = z exactly; otherwise the uncertified vertices join
-J and the relaxation is solved again.
+f_max row; b_j = b_0(f_com) + z [D l_j; 0], D the wrench-row scale).  When
+every vertex outside J is certified, (z_J, f_com_J, k_1, ..., k_N) is
+feasible for the full problem, so z_J = z exactly and the assembled solution
+is a solution of (5).  Otherwise some uncertified vertices join J - their
+rows and columns are appended to the loaded LP, whose basis HiGHS keeps, so
+the next solve is a hot start - and the relaxation is solved again.  J only
+grows, and one loaded LP serves every combination of a search (moving
+between combinations changes bounds only), so each vertex that ever bound
+stays in for the next combination.
 
-Certification is numpy and ``scipy.optimize.nnls`` (a block is feasible iff
-the non-negative least-squares residual is zero): first a batched least
-squares on the supports of blocks already solved, then NNLS for the rest.
-No HiGHS call happens here.
+Certification (``Certifier``, numpy and ``scipy.optimize.nnls``, no LP):
+
+- *supports*: a library of column sets that solved some block before (from
+  the relaxation's own blocks and from earlier certificates); for each, one
+  least-squares solve on those columns answers every pending vertex at once;
+  an answer counts only when it is non-negative with residual at most
+  ``tol.certificate`` times max(1, |b_j|);
+- *NNLS* for a vertex no support answers: zero residual is a certificate,
+  and otherwise the residual rho = b_j - B k* of the NNLS optimum satisfies
+  B^T rho <= 0 and rho^T b_j > 0 (the NNLS optimality conditions), a Farkas
+  *cut*: every vertex with rho^T b > 0 is infeasible too.  The relaxation's
+  row duals give such cuts as well.  Cuts only choose which vertices join J
+  (the most violated vertex of each cut); correctness never rests on them,
+  since only certified vertices stay outside J.
+
+A ``WarmStart`` carries J, the relaxation's basis and the support libraries
+from one search to the next (a drag), so a re-solve starts where the last one
+ended.
 """
 
 from __future__ import annotations
 
-from dataclasses import replace
+import time
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import nnls
 
-from .lp_stability import stability_block
+from . import highs
+from .errors import SolverError
+from .lp import LPResult, LPStatus
+from .lp_stability import (
+    block_pattern,
+    command_bounds,
+    finger_row_bounds,
+    layout_of,
+    relaxation_start,
+    stability_block,
+    vertex_blocks,
+    wrench_row_scale,
+)
 from .model import GraspModel
 from .tolerances import DEFAULT, Tolerances
 
 FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
 
-#: The first vertices tried: the 12 axis vertices k (+-e_i) of eq. (9).
+#: The first vertices taken in: the 12 axis vertices k (+-e_i) of eq. (9).
 INITIAL = np.arange(12)
 
-
-def restricted(model: GraspModel, vertices: NDArray[np.int64]) -> GraspModel:
-    """The model with only some sphere vertices (the relaxation of problem (5))."""
-    return replace(model, l=model.l[vertices])
+#: At most this many supports are kept per mode mask (most recent first).
+SUPPORT_LIBRARY = 32
 
 
 def block_generators(model: GraspModel, force: NDArray[np.bool_], d: FloatArray) -> FloatArray:
     """(6 + n, m_k + n s + n_pos) float: one block's matrix B plus a slack column per position finger.
 
-    ``d`` (6,) is the wrench-row scale of the LP the solution came from.
+    ``d`` (6,) is the wrench-row scale of the LP the blocks belong to.
     """
     n = model.n
     top = d[:, None] * (model.R_half @ np.hstack([model.G_env, model.G_rob]))
@@ -59,7 +90,7 @@ def block_generators(model: GraspModel, force: NDArray[np.bool_], d: FloatArray)
 
 
 def block_rhs(
-    model: GraspModel, force: NDArray[np.bool_], z: float, f_com: FloatArray, d: FloatArray, vertices: NDArray[np.int64]
+    model: GraspModel, force: NDArray[np.bool_], z: float, f_com: FloatArray, d: FloatArray, vertices: IntArray
 ) -> FloatArray:
     """(len(vertices), 6 + n) float: b_j of each vertex block at (z, f_com)."""
     w = -d * (model.R_half @ model.Q_known)
@@ -68,97 +99,8 @@ def block_rhs(
     return np.hstack([top, np.broadcast_to(fingers, (len(vertices), model.n))])
 
 
-def _try_supports(
-    Bt: FloatArray, b: FloatArray, supports: NDArray[np.bool_], scale: FloatArray, tol: float
-) -> tuple[NDArray[np.bool_], FloatArray]:
-    """Batched least squares of each block j on its own column support.
-
-    ``supports`` (J, width) bool.  The support columns are gathered into
-    (J, rows, p) (p: the largest support, padded with zero columns) and the
-    normal equations solved in one batched call.  A wrong answer there only
-    sends the block on to NNLS: every solution is verified by its residual.
-    Returns which blocks are solved with x >= 0 and residual <= tol * scale,
-    and the solutions (J, width).
-    """
-    J, width = supports.shape
-    X = np.zeros((J, width))
-    sizes = supports.sum(axis=1)
-    p = int(sizes.max(initial=0))
-    if p == 0:
-        return np.zeros(J, dtype=bool), X
-    # column indices of each support, padded with -1
-    order = np.argsort(~supports, axis=1, kind="stable")[:, :p]
-    valid = np.arange(p)[None, :] < sizes[:, None]
-    A = Bt.T[np.where(valid, order, 0)]  # (J, p, rows)
-    A = np.where(valid[:, :, None], A, 0.0)
-    M = np.einsum("jpr,jqr->jpq", A, A) + np.where(valid, 0.0, 1.0)[:, :, None] * np.eye(p)[None]
-    rhs = np.einsum("jpr,jr->jp", A, b)
-    try:
-        y = np.linalg.solve(M, rhs[:, :, None])[:, :, 0]
-    except np.linalg.LinAlgError:
-        return np.zeros(J, dtype=bool), X
-    y = np.where(valid, y, 0.0)
-    rows = np.repeat(np.arange(J), p)
-    cols = order.reshape(-1)
-    keep = valid.reshape(-1)
-    X[rows[keep], cols[keep]] = y.reshape(-1)[keep]
-    resid = np.linalg.norm(X @ Bt.T - b, axis=1)
-    good = np.all(np.isfinite(X), axis=1) & (X.min(axis=1) >= 0.0) & (resid <= tol * scale) & (sizes > 0)
-    return good, X
-
-
-def certify(
-    model: GraspModel,
-    force: NDArray[np.bool_],
-    z: float,
-    f_com: FloatArray,
-    d: FloatArray,
-    vertices: NDArray[np.int64],
-    seeds: FloatArray,
-    seed_vertices: NDArray[np.int64],
-    previous: FloatArray | None = None,
-    tol: Tolerances = DEFAULT,
-) -> tuple[NDArray[np.bool_], FloatArray]:
-    """Certify vertex blocks at (z, f_com).
-
-    Returns ``(ok, K)``: ``ok`` (len(vertices),) bool and ``K`` (len(vertices),
-    m_k + n s + n_pos) the certified blocks' coefficients with slacks (rows of
-    uncertified ones are zero).  Each block first tries, by batched least
-    squares, the support (the positive coefficients) of its own ``previous``
-    certificate (len(vertices), width) if given, then that of the seed (a
-    solved block of ``seed_vertices``) whose vertex is nearest; NNLS settles
-    the rest.  A block counts as feasible when its residual is at most ``tol``
-    times max(1, |b_j|).
-    """
-    Bt = block_generators(model, force, d)
-    width = Bt.shape[1]
-    b = block_rhs(model, force, z, f_com, d, vertices)
-    scale = np.maximum(1.0, np.linalg.norm(b, axis=1))
-    ok = np.zeros(len(vertices), dtype=bool)
-    K = np.zeros((len(vertices), width))
-    attempts = []
-    if previous is not None:
-        attempts.append(previous > tol.support)
-    if len(seeds):
-        nearest = np.argmax(model.l[vertices] @ model.l[seed_vertices].T, axis=1)
-        attempts.append(seeds[nearest] > tol.support)
-    for supports in attempts:
-        todo = np.flatnonzero(~ok)
-        if not len(todo):
-            break
-        good, X = _try_supports(Bt, b[todo], supports[todo], scale[todo], tol.certificate)
-        K[todo[good]] = X[good]
-        ok[todo[good]] = True
-    for q in np.flatnonzero(~ok):
-        x, r = nnls(Bt, b[q], maxiter=50 * width)
-        if r <= tol.certificate * scale[q]:
-            ok[q] = True
-            K[q] = x
-    return ok, K
-
-
 def with_slacks(model: GraspModel, force: NDArray[np.bool_], K: FloatArray) -> FloatArray:
-    """Blocks ``K`` (S, m_k + n s) with their position-finger slacks appended (for seeds)."""
+    """Blocks ``K`` (S, m_k + n s) with their position-finger slacks appended (columns of ``block_generators``)."""
     n_cols = model.m_k + model.n * model.s
     k_rob = K[:, model.m_k : n_cols].reshape(len(K), model.n, model.s)
     normal = np.einsum("jis,is->ji", k_rob, model.rob_edges_normal)
@@ -166,4 +108,383 @@ def with_slacks(model: GraspModel, force: NDArray[np.bool_], K: FloatArray) -> F
     return np.hstack([K, slack])
 
 
-__all__ = ["INITIAL", "block_generators", "block_rhs", "certify", "restricted", "with_slacks"]
+def no_equilibrium(
+    model: GraspModel, force: NDArray[np.bool_], f_com: FloatArray | None = None, tol: Tolerances = DEFAULT
+) -> bool:
+    """True when a Farkas certificate shows that problem (5) is infeasible (no equilibrium at z = 0).
+
+    z = 0 is feasible whenever any z is (the feasible z form an interval
+    [-a, a], see ``lp_stability``), and at z = 0 every vertex block is the
+    same system: k >= 0, the force fingers' commands f_i in [0, f_max_i]
+    (or fixed to ``f_com``), A x = b.  NNLS gives the residual y = b - A x*;
+    with u = y / |y|, the problem is infeasible when |y| > ``tol.farkas``
+    max(1, |b|_inf) and A^T u <= ``tol.support`` max|A|: then u^T b = |y|
+    while u^T A x <= 1e-12 max|A| sum(x), so every solution would need
+    coefficients summing to 1e6 times the problem's largest value.  Used when
+    HiGHS cannot decide a problem (5): a definite answer where there is one,
+    never a guess.
+    """
+    d = wrench_row_scale(model)
+    B = block_generators(model, force, d)
+    rows = B.shape[0]
+    fi = np.flatnonzero(force) if f_com is None else np.zeros(0, dtype=np.int64)
+    q = len(fi)
+    A = np.zeros((rows + q, B.shape[1] + 2 * q))
+    A[:rows, : B.shape[1]] = B
+    for c, i in enumerate(fi):
+        A[6 + i, B.shape[1] + c] = -1.0  # n_i^T C_i k_i - f_i = 0
+        A[rows + c, B.shape[1] + c] = 1.0  # f_i + t_i = f_max_i
+        A[rows + c, B.shape[1] + q + c] = 1.0
+    fingers = np.where(force, 0.0 if f_com is None else np.nan_to_num(np.asarray(f_com, dtype=float)), model.f_max)
+    b = np.concatenate([-d * (model.R_half @ model.Q_known), fingers, model.f_max[fi]])
+    if A.shape[1] == 0:
+        return bool(np.abs(b).max(initial=0.0) > 0.0)
+    try:
+        x, r = nnls(A, b, maxiter=50 * A.shape[1])
+    except RuntimeError:
+        return False
+    if not r > tol.farkas * max(float(np.abs(b).max(initial=0.0)), 1.0):
+        return False
+    u = (b - A @ x) / r
+    big = max(float(np.abs(A).max(initial=0.0)), 1.0)
+    return float((A.T @ u).max(initial=0.0)) <= tol.support * big and float(u @ b) > 0.5 * r
+
+
+class Certifier:
+    """Feasibility of vertex blocks ``B k = b, k >= 0`` for one mode mask (``B``: ``block_generators``).
+
+    Keeps what it learns across calls: supports that solved a block, and
+    Farkas cuts.  See the module docstring.
+    """
+
+    def __init__(self, B: FloatArray, tol: Tolerances = DEFAULT, supports: list[IntArray] | None = None) -> None:
+        self.B = B
+        self.tol = tol
+        self.rows, self.width = B.shape
+        r, cap = self.rows, SUPPORT_LIBRARY
+        # the support library, a ring of ``cap`` slots: columns (-1 padded), column block A = B[:, idx]
+        # zero-padded, and least-squares solver P = (A^T A)^-1 A^T (zero where the columns are dependent)
+        self._cols = np.full((cap, r), -1, dtype=np.int64)
+        self._A = np.zeros((cap, r, r))
+        self._P = np.zeros((cap, r, r))
+        self._dirty = np.zeros(cap, dtype=bool)  # P not yet computed
+        self._slots: dict[bytes, int] = {}
+        self._count = 0
+        self._next = 0
+        self.cuts = np.zeros((0, self.rows))
+        self._big = max(float(np.abs(B).max(initial=0.0)), 1.0)
+        self.nnls_calls = 0
+        self._yield = 2  # blocks the last new support answered (steers trying new supports)
+        for idx in supports or []:
+            if len(idx) and int(np.max(idx)) < self.width:
+                self._remember(np.asarray(idx, dtype=np.int64))
+
+    @property
+    def supports(self) -> list[IntArray]:
+        """The column sets in the library."""
+        return [c[c >= 0] for c in self._cols[: self._count]]
+
+    def _remember(self, idx: IntArray) -> int | None:
+        """Put a support in the library (at most ``rows`` columns); its slot, None when not kept."""
+        key = idx.tobytes()
+        if key in self._slots:
+            return self._slots[key]
+        p = len(idx)
+        if not 0 < p <= self.rows:
+            return None
+        q = self._next
+        old = self._cols[q]
+        if q < self._count:
+            self._slots.pop(old[old >= 0].tobytes(), None)
+        self._cols[q] = -1
+        self._cols[q, :p] = idx
+        self._A[q] = 0.0
+        self._A[q, :, :p] = self.B[:, idx]
+        self._dirty[q] = True
+        self._slots[key] = q
+        self._next = (q + 1) % len(self._cols)
+        self._count = max(self._count, q + 1)
+        return q
+
+    def add_support(self, x: FloatArray) -> int | None:
+        """Remember the support (coefficients above ``tol.support``) of a solved block ``x`` (width,); its slot."""
+        return self._remember(np.flatnonzero(x > self.tol.support))
+
+    def add_cut(self, rho: FloatArray) -> bool:
+        """Keep ``rho`` or ``-rho`` (rows,) as a cut if it satisfies B^T rho <= 0 (within ``tol.cut``)."""
+        s = float(np.abs(rho).max(initial=0.0))
+        if not s > 0.0 or not np.isfinite(s):
+            return False
+        for r in (rho / s, -rho / s):
+            if float((self.B.T @ r).max(initial=0.0)) <= self.tol.cut * self._big:
+                self.cuts = np.vstack([self.cuts, r])
+                return True
+        return False
+
+    def violation(self, b: FloatArray) -> FloatArray:
+        """(u, K) rho_c^T b_j of every cut for blocks ``b`` (u, rows); > 0 flags an infeasible block."""
+        return b @ self.cuts.T
+
+    def _flagged(self, b: FloatArray, scale: FloatArray, cuts: FloatArray) -> NDArray[np.bool_]:
+        if not len(cuts):
+            return np.zeros(len(b), dtype=bool)
+        return (b @ cuts.T).max(axis=1) > self.tol.cut * scale
+
+    def _solvers(self) -> None:
+        """Compute P of the slots added since the last call, in one batched solve."""
+        q = np.flatnonzero(self._dirty)
+        if not len(q):
+            return
+        A = self._A[q]
+        At = np.transpose(A, (0, 2, 1))
+        pad = (self._cols[q] < 0).astype(float)  # identity on padding: M stays regular, P's padding rows 0
+        M = At @ A + pad[:, :, None] * np.eye(self.rows)[None]
+        try:
+            P = np.linalg.solve(M, At)
+        except np.linalg.LinAlgError:
+            P = np.zeros_like(A)
+            for k in range(len(q)):
+                try:
+                    P[k] = np.linalg.solve(M[k], At[k])
+                except np.linalg.LinAlgError:
+                    pass
+        P[~np.all(np.isfinite(P), axis=(1, 2))] = 0.0
+        self._P[q] = P
+        self._dirty[q] = False
+
+    def _try_library(
+        self, b: FloatArray, scale: FloatArray, only: int | None = None
+    ) -> tuple[NDArray[np.bool_], FloatArray]:
+        """Every block of ``b`` (t, rows) solved on every support in the library (or on slot ``only``).
+
+        One batched product for all: Y = P b, certified where Y >= 0 and
+        |A Y - b| <= ``tol.certificate`` max(1, |b|); the first support that
+        certifies a block gives its coefficients.  Returns (certified (t,), K (t, width)).
+        """
+        K = np.zeros((len(b), self.width))
+        if not self._count or not len(b):
+            return np.zeros(len(b), dtype=bool), K
+        self._solvers()
+        sl = slice(0, self._count) if only is None else slice(only, only + 1)
+        P, A, cols = self._P[sl], self._A[sl], self._cols[sl]
+        Y = P @ b.T  # (L, r, t)
+        Y[(Y < 0.0) & (Y >= -self.tol.support * scale)] = 0.0
+        residual = np.abs(A @ Y - b.T).max(axis=1)  # (L, t)
+        # NaN compares false: a non-finite answer certifies nothing
+        good = (Y.min(axis=1) >= 0.0) & (residual <= self.tol.certificate * scale)
+        ok = good.any(axis=0)
+        which = np.argmax(good, axis=0)
+        t = np.flatnonzero(ok)
+        for q in np.unique(which[t]):
+            sel = t[which[t] == q]
+            c = cols[q]
+            keep = c >= 0
+            K[sel[:, None], c[keep][None, :]] = Y[q][keep][:, sel].T
+        return ok, K
+
+    def certify(
+        self, b: FloatArray, stop_at_cut: bool = False
+    ) -> tuple[NDArray[np.bool_], FloatArray, NDArray[np.bool_]]:
+        """Certify blocks ``b`` (u, rows).
+
+        Returns ``(ok, K, infeasible)``: ``ok`` (u,) certified, ``K`` (u, width)
+        their coefficients (zero rows elsewhere), ``infeasible`` (u,) shown
+        infeasible by NNLS or flagged by a cut.  Every block ends in exactly
+        one of ``ok`` and ``infeasible`` - unless ``stop_at_cut``, which
+        returns as soon as some block is known infeasible (the caller only
+        wants to know which vertices to take in).
+        """
+        u = len(b)
+        scale = np.maximum(1.0, np.abs(b).max(axis=1, initial=0.0))
+        ok = np.zeros(u, dtype=bool)
+        K = np.zeros((u, self.width))
+        bad = self._flagged(b, scale, self.cuts)
+        if stop_at_cut and bad.any():
+            return ok, K, bad
+        todo = np.flatnonzero(~bad)
+        good, Kt = self._try_library(b[todo], scale[todo])
+        ok[todo[good]] = True
+        K[todo[good]] = Kt[good]
+        while True:
+            todo = np.flatnonzero(~ok & ~bad)
+            if not len(todo):
+                break
+            q = int(todo[0])
+            if self.width == 0:
+                x, r = np.zeros(0), float(np.linalg.norm(b[q]))
+            else:
+                x, r = nnls(self.B, b[q], maxiter=50 * self.width)
+                self.nnls_calls += 1
+            if r <= self.tol.certificate * scale[q]:
+                ok[q] = True
+                K[q] = x
+                slot = self.add_support(x)
+                rest = todo[1:]
+                # try the new support on the rest, while supports keep answering several blocks each
+                if len(rest) and slot is not None and self._yield >= 2:
+                    good, Kr = self._try_library(b[rest], scale[rest], only=slot)
+                    ok[rest[good]] = True
+                    K[rest[good]] = Kr[good]
+                    self._yield = int(good.sum())
+                else:
+                    self._yield += 1
+            else:
+                bad[q] = True
+                if self.add_cut(b[q] - self.B @ x):
+                    bad |= ~ok & self._flagged(b, scale, self.cuts[-1:])
+                if stop_at_cut:
+                    break
+        return ok, K, bad
+
+
+class VertexGeneration:
+    """Problem (5) of one model by constraint generation; one loaded LP for every combination.
+
+    Not thread-safe (one per search).  ``solve(force)`` returns the result of
+    the *full* problem (5): its ``x`` holds every vertex block.
+    """
+
+    def __init__(self, model: GraspModel, tol: Tolerances = DEFAULT, warm: object | None = None) -> None:
+        self.model = model
+        self.tol = tol
+        self.warm = warm  # a search.WarmStart (duck-typed: get / put)
+        self.layout = layout_of(model)
+        self.N = len(model.l)
+        self.d = wrench_row_scale(model)
+        self._pattern = block_pattern(model, tol.matrix_noise)
+        self.J: list[int] = []
+        self._session: highs.HighsSession | None = None
+        self._certifiers: dict[tuple[bool, ...], Certifier] = {}
+        self._dims = (model.n, model.m_k, model.s, self.N)
+        n = model.n
+        self._dl = np.hstack([model.l * self.d[None, :], np.zeros((self.N, n))])  # b_j = b_0 + z dl_j
+
+    # -- the loaded relaxation -------------------------------------------------------------
+
+    def _take_in(self, vertices: list[int], force: NDArray[np.bool_]) -> None:
+        assert self._session is not None
+        blocks = vertex_blocks(self.model, np.asarray(vertices, dtype=np.int64), force, self._session.shape[0],
+                               pattern=self._pattern)
+        self._session.append(blocks)
+        self.J.extend(int(j) for j in vertices)
+
+    def _start(self, force: NDArray[np.bool_]) -> None:
+        self._session = highs.HighsSession(relaxation_start(self.model, force), self.tol)
+        # Devex pricing: measured faster than HiGHS's default choice on these small, growing LPs
+        self._session.set_option("simplex_dual_edge_weight_strategy", 1)
+        first: list[int] = [int(j) for j in INITIAL]
+        if self.warm is not None:
+            stored = self.warm.get(("J", self._dims))  # type: ignore[attr-defined]
+            if stored is not None:
+                first = list(stored)  # type: ignore[call-overload]
+        self._take_in(first, force)
+        if self.warm is not None:
+            basis = self.warm.get(("basis", self._dims, tuple(self.J)))  # type: ignore[attr-defined]
+            if basis is not None:
+                self._session.start_from(basis)  # type: ignore[arg-type]
+
+    def _set_mask(self, force: NDArray[np.bool_], f_com: FloatArray | None) -> None:
+        assert self._session is not None
+        n, rb = self.model.n, self.layout.rows_per_block
+        lo, hi = command_bounds(self.model, force, f_com)
+        lo_r, hi_r = finger_row_bounds(self.model, force)
+        q = len(self.J)
+        rows = (np.arange(q)[:, None] * rb + 6 + np.arange(n)[None, :]).reshape(-1)
+        self._session.change_bounds(
+            cols=(np.arange(1, 1 + n), lo, hi),
+            rows=(rows, np.tile(lo_r, q), np.tile(hi_r, q)),
+        )
+
+    def _certifier(self, force: NDArray[np.bool_]) -> Certifier:
+        key = tuple(bool(f) for f in force)
+        c = self._certifiers.get(key)
+        if c is None:
+            stored = self.warm.get(("supports", self._dims, key)) if self.warm is not None else None  # type: ignore[attr-defined]
+            c = Certifier(block_generators(self.model, force, self.d), self.tol, stored)  # type: ignore[arg-type]
+            self._certifiers[key] = c
+        return c
+
+    # -- one combination -------------------------------------------------------------------
+
+    def solve(self, force: NDArray[np.bool_], f_com: FloatArray | None = None) -> LPResult:
+        """Problem (5) for mode mask ``force`` (n,) bool; with ``f_com`` (n,) [N] the commands are fixed."""
+        m, lay = self.model, self.layout
+        n, N, w = m.n, self.N, lay.width
+        t0 = time.perf_counter()
+        if self._session is None:
+            self._start(force)
+        assert self._session is not None
+        self._set_mask(force, f_com)
+        cert = self._certifier(force)
+        iterations = 0
+        while True:
+            res = self._session.solve()
+            iterations += res.iterations
+            if res.status is LPStatus.ERROR:
+                if no_equilibrium(m, force, f_com, self.tol):
+                    return LPResult(LPStatus.INFEASIBLE, np.zeros(0), float("nan"), iterations,
+                                    time.perf_counter() - t0, "no equilibrium (Farkas certificate)")
+                raise SolverError(f"HiGHS could not solve problem (5) over {len(self.J)} vertices: {res.detail}")
+            if res.status is LPStatus.UNBOUNDED and len(self.J) < N:
+                # the relaxation may be unbounded where (5) is not: take every vertex in
+                self._take_in([j for j in range(N) if j not in set(self.J)], force)
+                continue
+            if not res.ok:
+                return LPResult(res.status, np.zeros(0), res.objective, iterations, time.perf_counter() - t0,
+                                f"{res.detail} ({len(self.J)} of {N} vertices)")
+            z = float(res.x[0])
+            f = res.x[1 : 1 + n]
+            blocks = res.x[lay.first :].reshape(len(self.J), w)
+            for k in with_slacks(m, force, blocks):
+                cert.add_support(k)
+            if len(res.row_dual) == len(self.J) * lay.rows_per_block:
+                duals = res.row_dual.reshape(len(self.J), lay.rows_per_block)
+                for y in duals[np.abs(duals).max(axis=1, initial=0.0) > 0.0]:
+                    cert.add_cut(y)
+            inside = np.zeros(N, dtype=bool)
+            inside[self.J] = True
+            others = np.flatnonzero(~inside)
+            b0 = np.concatenate([-self.d * (m.R_half @ m.Q_known), np.where(force, f, m.f_max)])
+            b = b0[None, :] + z * self._dl[others]
+            ok, K, bad = cert.certify(b, stop_at_cut=True)
+            if ok.all():
+                break
+            self._take_in(self._next_vertices(cert, b, ok, bad, others), force)
+        self._remember(force)
+        x = np.zeros(lay.first + N * w)
+        x[: lay.first] = res.x[: lay.first]
+        full = np.zeros((N, w))
+        full[self.J] = blocks
+        full[others] = K[:, :w]
+        x[lay.first :] = full.reshape(-1)
+        return LPResult(LPStatus.OPTIMAL, x, z, iterations, time.perf_counter() - t0, f"{len(self.J)} of {N} vertices")
+
+    def _next_vertices(
+        self, cert: Certifier, b: FloatArray, ok: NDArray[np.bool_], bad: NDArray[np.bool_], others: IntArray
+    ) -> list[int]:
+        """The vertices to take in: the most violated uncertified vertex of each cut, else those shown
+        infeasible, else every uncertified one."""
+        scale = np.maximum(1.0, np.abs(b).max(axis=1, initial=0.0))
+        chosen: set[int] = set()
+        if len(cert.cuts):
+            V = cert.violation(b) - self.tol.cut * scale[:, None]
+            V[ok] = -np.inf
+            best = np.argmax(V, axis=0)
+            chosen = {int(others[j]) for c, j in enumerate(best) if V[j, c] > 0.0}
+        if not chosen:
+            chosen = {int(j) for j in others[bad if bad.any() else ~ok]}
+        return sorted(chosen)
+
+    def _remember(self, force: NDArray[np.bool_]) -> None:
+        if self.warm is None or self._session is None:
+            return
+        put = self.warm.put  # type: ignore[attr-defined]
+        put(("J", self._dims), tuple(self.J))
+        put(("basis", self._dims, tuple(self.J)), self._session.basis())
+        key = tuple(bool(f) for f in force)
+        put(("supports", self._dims, key), list(self._certifiers[key].supports))
+
+
+__all__ = [
+    "INITIAL", "Certifier", "VertexGeneration", "block_generators", "block_rhs", "no_equilibrium", "with_slacks",
+]

@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 import pytest
 import trimesh
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import HealthCheck, assume, example, given, settings
 from hypothesis import strategies as st
 
 import solver
@@ -360,6 +360,11 @@ def finger_point(V: np.ndarray, F: np.ndarray, where: str, k: int) -> list[float
     st.sampled_from(CORRUPTIONS), st.integers(0, 1000),
     st.lists(st.tuples(st.sampled_from(FINGER_SPOTS), st.integers(0, 1000), st.booleans()), max_size=3),
     st.sampled_from([[-1, 0, 0], [0, 0, 0], [0, 1, 0], [0, 0, 1]]),
+)
+@example(  # found by hypothesis: coincident fingertips with different normals; HiGHS ends in "unknown"
+    # on problem (5) whatever its options, and a Farkas certificate shows there is no equilibrium
+    kind="wedge", points=[[0.0, 0.0, 0.0]] * 4, how="zero-area-face", k=0,
+    fingers=[("edge-mid", 1, True), ("near-edge", 205, False), ("near-edge", 205, True)], linear=[-1, 0, 0],
 )
 def test_hostile_meshes(kind: str, points: list[list[float]], how: str, k: int,
                         fingers: list[tuple[str, int, bool]], linear: list[float]) -> None:
