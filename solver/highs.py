@@ -84,9 +84,10 @@ def new_highs(tol: Tolerances = DEFAULT) -> highspy.Highs:
         h = _pool.pop() if _pool else None
     if h is None:
         h = _quiet_highs()
+    else:
+        h.resetOptions()  # a pooled instance: whatever its last session set goes
     h.setOptionValue("output_flag", False)
     h.setOptionValue("log_to_console", False)
-    h.setOptionValue("simplex_dual_edge_weight_strategy", -1)  # HiGHS's default (a session may change it)
     h.setOptionValue("time_limit", float(tol.lp_time_limit))
     # One thread: the same pivots, so the same answer, whatever else the machine is doing.
     h.setOptionValue("parallel", "off")
@@ -107,7 +108,7 @@ class HighsSession:
         self.highs = new_highs(tol)
         self._released = False
         self.highs.setOptionValue("presolve", "on" if presolve else "off")
-        _pass_model(self.highs, lp.cleaned())
+        _pass_model(self.highs, lp.cleaned() if lp.A.nnz else lp)
         self._col = (np.array(lp.col_lower, dtype=float), np.array(lp.col_upper, dtype=float))
         self._row = (np.array(lp.row_lower, dtype=float), np.array(lp.row_upper, dtype=float))
         self.shape = lp.shape
@@ -267,8 +268,9 @@ def _run(h: highspy.Highs, shape: tuple[int, int], t0: float) -> LPResult:
             {"presolve": "off", "solver": "simplex", "simplex_strategy": 4},
             {"presolve": "choose", "solver": "ipm", "run_crossover": "off"},
         )
-        defaults: dict[str, str | int] = {
+        defaults: dict[str, str | int | float] = {
             "presolve": str(presolve), "solver": "choose", "simplex_strategy": 1, "run_crossover": "on",
+            "dual_simplex_cost_perturbation_multiplier": 1.0, "primal_simplex_bound_perturbation_multiplier": 1.0,
         }
         for options in attempts:
             for name, value in {**defaults, **options}.items():

@@ -90,10 +90,13 @@ def _checked(res: LPResult, shape: tuple[int, int]) -> LPResult:
 
 
 class WarmStart:
-    """Optimal bases of earlier solves, to start similar LPs from (a drag moves the optimum little).
+    """What earlier searches learnt, to start similar ones from (a drag moves the optimum little).
 
-    Keyed by the LP's kind, shape and mode mask; only used when the shapes
-    match.  Not thread-safe: give each session (each browser) its own.
+    Holds the vertex set of the constraint generation, the relaxation's
+    optimal basis and the support libraries of the certificates
+    (``vertex_generation``), and the full problem (5)'s bases; keyed by the
+    model's dimensions (and mode mask), only used when they match.  Not
+    thread-safe: give each session (each browser) its own.
     The values found are the same as without it (the optimum of an LP does
     not depend on the start), except that where an LP has several optimal
     f_com, another of them may be reported.

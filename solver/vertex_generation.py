@@ -103,7 +103,7 @@ def with_slacks(model: GraspModel, force: NDArray[np.bool_], K: FloatArray) -> F
     """Blocks ``K`` (S, m_k + n s) with their position-finger slacks appended (columns of ``block_generators``)."""
     n_cols = model.m_k + model.n * model.s
     k_rob = K[:, model.m_k : n_cols].reshape(len(K), model.n, model.s)
-    normal = np.einsum("jis,is->ji", k_rob, model.rob_edges_normal)
+    normal = (k_rob * model.rob_edges_normal[None]).sum(axis=2)  # (S, n) normal force of each finger
     slack = np.maximum(model.f_max[None, ~force] - normal[:, ~force], 0.0)
     return np.hstack([K, slack])
 
@@ -184,9 +184,14 @@ class Certifier:
         """The column sets in the library."""
         return [c[c >= 0] for c in self._cols[: self._count]]
 
-    def _remember(self, idx: IntArray) -> int | None:
+    def _key(self, idx: IntArray) -> bytes:
+        mask = np.zeros(self.width, dtype=bool)
+        mask[idx] = True
+        return np.packbits(mask).tobytes()
+
+    def _remember(self, idx: IntArray, key: bytes | None = None) -> int | None:
         """Put a support in the library (at most ``rows`` columns); its slot, None when not kept."""
-        key = idx.tobytes()
+        key = self._key(idx) if key is None else key
         if key in self._slots:
             return self._slots[key]
         p = len(idx)
@@ -195,7 +200,7 @@ class Certifier:
         q = self._next
         old = self._cols[q]
         if q < self._count:
-            self._slots.pop(old[old >= 0].tobytes(), None)
+            self._slots.pop(self._key(old[old >= 0]), None)
         self._cols[q] = -1
         self._cols[q, :p] = idx
         self._A[q] = 0.0
@@ -209,6 +214,15 @@ class Certifier:
     def add_support(self, x: FloatArray) -> int | None:
         """Remember the support (coefficients above ``tol.support``) of a solved block ``x`` (width,); its slot."""
         return self._remember(np.flatnonzero(x > self.tol.support))
+
+    def add_supports(self, X: FloatArray) -> None:
+        """Remember the supports of solved blocks ``X`` (S, width)."""
+        masks = X > self.tol.support
+        keys = np.packbits(masks, axis=1)
+        for q in range(len(X)):
+            key = keys[q].tobytes()
+            if key not in self._slots:
+                self._remember(np.flatnonzero(masks[q]), key)
 
     def add_cut(self, rho: FloatArray) -> bool:
         """Keep ``rho`` or ``-rho`` (rows,) as a cut if it satisfies B^T rho <= 0 (within ``tol.cut``)."""
@@ -273,13 +287,13 @@ class Certifier:
         # NaN compares false: a non-finite answer certifies nothing
         good = (Y.min(axis=1) >= 0.0) & (residual <= self.tol.certificate * scale)
         ok = good.any(axis=0)
-        which = np.argmax(good, axis=0)
         t = np.flatnonzero(ok)
-        for q in np.unique(which[t]):
-            sel = t[which[t] == q]
-            c = cols[q]
+        if len(t):
+            q = np.argmax(good[:, t], axis=0)  # the first support that certifies block t
+            c = cols[q]  # (|t|, r)
+            vals = Y[q, :, t]  # (|t|, r)
             keep = c >= 0
-            K[sel[:, None], c[keep][None, :]] = Y[q][keep][:, sel].T
+            K[np.broadcast_to(t[:, None], c.shape)[keep], c[keep]] = vals[keep]
         return ok, K
 
     def certify(
@@ -370,8 +384,13 @@ class VertexGeneration:
 
     def _start(self, force: NDArray[np.bool_]) -> None:
         self._session = highs.HighsSession(relaxation_start(self.model, force), self.tol)
-        # Devex pricing: measured faster than HiGHS's default choice on these small, growing LPs
+        # Measured on these small, growing LPs: Devex pricing beats HiGHS's default choice, and without
+        # the simplex's cost / bound perturbations a hot start after new blocks or bounds takes a few
+        # pivots instead of a perturb-and-clean-up pass.  (HiGHS's retries after numerical trouble
+        # switch the perturbations back on: ``highs._run``.)
         self._session.set_option("simplex_dual_edge_weight_strategy", 1)
+        self._session.set_option("dual_simplex_cost_perturbation_multiplier", 0.0)
+        self._session.set_option("primal_simplex_bound_perturbation_multiplier", 0.0)
         first: list[int] = [int(j) for j in INITIAL]
         if self.warm is not None:
             stored = self.warm.get(("J", self._dims))  # type: ignore[attr-defined]
@@ -435,8 +454,7 @@ class VertexGeneration:
             z = float(res.x[0])
             f = res.x[1 : 1 + n]
             blocks = res.x[lay.first :].reshape(len(self.J), w)
-            for k in with_slacks(m, force, blocks):
-                cert.add_support(k)
+            cert.add_supports(with_slacks(m, force, blocks))
             if len(res.row_dual) == len(self.J) * lay.rows_per_block:
                 duals = res.row_dual.reshape(len(self.J), lay.rows_per_block)
                 for y in duals[np.abs(duals).max(axis=1, initial=0.0) > 0.0]:

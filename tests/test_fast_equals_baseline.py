@@ -7,7 +7,7 @@ import math
 from typing import Any
 
 import numpy as np
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 
 import solver
 from benchmarks.baseline import baseline_plan
@@ -53,14 +53,34 @@ def test_warm_start_moves_no_result() -> None:
     assert warm.hits > 0
 
 
+COINCIDENT = {  # found by hypothesis: three coincident fingertips; the full LP (5) stalls in HiGHS for seconds
+    "format": "graspless-scenario/1",
+    "object": {"shape": {"box": [1.6, 0.9, 2.310879903853567]}, "mass": 1 / 3},
+    "environment": {"floor": {"mu": 0.05}},
+    "motion": {"linear": [-0.9810056345174016, -0.19397923869607847, 0.0]},
+    "gravity": 9.8,
+    "fingers": [
+        {"point": [0.8, 4.5e-10, 0.6890281955297947], "mu": 0.5963340581921095, "f_max": 13.702454747553375},
+        {"point": [0.8, 4.5e-10, 0.6890281955297947], "mu": 0.773395898296303, "f_max": 5.15402907947108},
+        {"point": [0.8, 4.5e-10, 0.6890281955297947], "mu": 0.5884275936945982, "f_max": 16.73010810940201},
+    ],
+    "model": {"cone_edges": 4},
+}
+
+
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(scenarios(n_min=2, n_max=3))
+@example(COINCIDENT)
 def test_vertex_generation_equals_full_lp(data: dict[str, Any]) -> None:
     """Constraint generation over the sphere vertices gives the full problem (5)'s z,
-    and its assembled solution passes the strict balance and cone checks."""
+    and its assembled solution passes the strict balance and cone checks.  Where the full LP
+    runs into its time limit (HiGHS stalls on some degenerate infeasible LPs), the generation's
+    answer must be "infeasible" with a Farkas certificate of no equilibrium."""
     import itertools
 
+    from solver.lp import LPStatus
     from solver.search import CombinationSolver
+    from solver.vertex_generation import no_equilibrium
 
     model = solver.build_model(solver.load_scenario(data))
     gen = CombinationSolver(model, STRICT, generation=True)
@@ -69,6 +89,9 @@ def test_vertex_generation_equals_full_lp(data: dict[str, Any]) -> None:
         f = np.array(mask)
         r1, z1, _ = gen.stability(f)
         r2, z2, _ = full.stability(f)
+        if r2.status is LPStatus.TIME_LIMIT:
+            assert r1.status is LPStatus.INFEASIBLE and no_equilibrium(model, f, None, STRICT)
+            continue
         assert r1.status == r2.status
         if z1 is None or z2 is None:
             assert z1 is z2
