@@ -110,7 +110,7 @@ def results_html(solved: Solved, note: str = "") -> str:
     parts.append(
         f'<div style="font-size:0.8em;color:#556;margin-top:0.35em">environment contacts: {env or "none"}<br>'
         f'<span data-testid="solve-time">solve {st.seconds * 1e3:.1f} ms</span> '
-        f"(LPs: {st.lp8_solved} × (8), {st.lp5_solved} × (5); load + plan {solved.seconds * 1e3:.1f} ms)"
+        f"(problems decided: {st.lp8_solved} × (8), {st.lp5_solved} × (5); load + plan {solved.seconds * 1e3:.1f} ms)"
         f"{'<br>' + html.escape(note) if note else ''}</div></div>"
     )
     return "".join(parts)

@@ -28,7 +28,7 @@ def summary(plan: Plan, label: str = "") -> str:
     st = plan.stats
     lines.append(
         f"status: {plan.status.value}   stability z = {_fmt(plan.best.stability, 4)}   "
-        f"LPs solved: {st.lp8_solved} x (8), {st.lp5_solved} x (5)   {st.seconds * 1e3:.1f} ms"
+        f"problems decided: {st.lp8_solved} x (8), {st.lp5_solved} x (5)   {st.seconds * 1e3:.1f} ms"
         f"   search: {'exhaustive' if plan.exhaustive else 'pruned'}"
     )
     lines.append(f"  {'finger':<7}{'point':<24}{'mode':<10}{'f_com [N]':>10}{'f_max [N]':>10}")

@@ -125,8 +125,11 @@ class HighsSession:
             _release(self.highs)
 
     def __del__(self) -> None:
-        if not getattr(self, "_released", True):
-            self.close()
+        try:
+            if not getattr(self, "_released", True):
+                self.close()
+        except Exception:  # noqa: BLE001 - interpreter shutdown: nothing to give back to
+            pass
 
     def append(self, blocks: VertexBlocks) -> None:
         """Add rows, then columns (``VertexBlocks`` data); the basis is kept, so the next solve hot-starts."""

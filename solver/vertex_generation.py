@@ -70,7 +70,7 @@ IntArray = NDArray[np.int64]
 #: The first vertices taken in: the 12 axis vertices k (+-e_i) of eq. (9).
 INITIAL = np.arange(12)
 
-#: At most this many supports are kept per mode mask (most recent first).
+#: At most this many supports are kept per mode mask (a ring: the oldest goes first).
 SUPPORT_LIBRARY = 32
 
 
@@ -370,8 +370,6 @@ class VertexGeneration:
         self._session: highs.HighsSession | None = None
         self._certifiers: dict[tuple[bool, ...], Certifier] = {}
         self._dims = (model.n, model.m_k, model.s, self.N)
-        n = model.n
-        self._dl = np.hstack([model.l * self.d[None, :], np.zeros((self.N, n))])  # b_j = b_0 + z dl_j
 
     # -- the loaded relaxation -------------------------------------------------------------
 
@@ -462,8 +460,7 @@ class VertexGeneration:
             inside = np.zeros(N, dtype=bool)
             inside[self.J] = True
             others = np.flatnonzero(~inside)
-            b0 = np.concatenate([-self.d * (m.R_half @ m.Q_known), np.where(force, f, m.f_max)])
-            b = b0[None, :] + z * self._dl[others]
+            b = block_rhs(m, force, z, f, self.d, others)
             ok, K, bad = cert.certify(b, stop_at_cut=True)
             if ok.all():
                 break
