@@ -74,15 +74,21 @@ INITIAL = np.arange(12)
 SUPPORT_LIBRARY = 32
 
 
-def block_generators(model: GraspModel, force: NDArray[np.bool_], d: FloatArray) -> FloatArray:
+def block_generators(
+    model: GraspModel, force: NDArray[np.bool_], d: FloatArray, block: FloatArray | None = None
+) -> FloatArray:
     """(6 + n, m_k + n s + n_pos) float: one block's matrix B plus a slack column per position finger.
 
-    ``d`` (6,) is the wrench-row scale of the LP the blocks belong to.
+    ``d`` (6,) is the wrench-row scale of the LP the blocks belong to; ``block``:
+    ``stability_block(model)`` if already computed (its wrench rows are scaled by
+    ``wrench_row_scale(model)``, which must be ``d``).
     """
     n = model.n
-    top = d[:, None] * (model.R_half @ np.hstack([model.G_env, model.G_rob]))
-    B = stability_block(model)
-    B[:6] = top
+    if block is None:
+        B = stability_block(model)
+        B[:6] = d[:, None] * (model.R_half @ np.hstack([model.G_env, model.G_rob]))
+    else:
+        B = block
     slack = np.zeros((6 + n, int(np.count_nonzero(~force))))
     for q, i in enumerate(np.flatnonzero(~force)):
         slack[6 + i, q] = 1.0
@@ -297,9 +303,10 @@ class Certifier:
         return ok, K
 
     def certify(
-        self, b: FloatArray, stop_at_cut: bool = False
+        self, b: FloatArray, stop_at_cut: bool = False, seeds: FloatArray | None = None
     ) -> tuple[NDArray[np.bool_], FloatArray, NDArray[np.bool_]]:
-        """Certify blocks ``b`` (u, rows).
+        """Certify blocks ``b`` (u, rows); ``seeds`` (S, width): solved blocks whose supports join the
+        library before it is tried (skipped when a cut already settles the call).
 
         Returns ``(ok, K, infeasible)``: ``ok`` (u,) certified, ``K`` (u, width)
         their coefficients (zero rows elsewhere), ``infeasible`` (u,) shown
@@ -315,6 +322,8 @@ class Certifier:
         bad = self._flagged(b, scale, self.cuts)
         if stop_at_cut and bad.any():
             return ok, K, bad
+        if seeds is not None:
+            self.add_supports(seeds)
         todo = np.flatnonzero(~bad)
         good, Kt = self._try_library(b[todo], scale[todo])
         ok[todo[good]] = True
@@ -366,6 +375,7 @@ class VertexGeneration:
         self.N = len(model.l)
         self.d = wrench_row_scale(model)
         self._pattern = block_pattern(model, tol.matrix_noise)
+        self._block = stability_block(model)  # wrench rows scaled by self.d
         self.J: list[int] = []
         self._session: highs.HighsSession | None = None
         self._certifiers: dict[tuple[bool, ...], Certifier] = {}
@@ -417,7 +427,7 @@ class VertexGeneration:
         c = self._certifiers.get(key)
         if c is None:
             stored = self.warm.get(("supports", self._dims, key)) if self.warm is not None else None  # type: ignore[attr-defined]
-            c = Certifier(block_generators(self.model, force, self.d), self.tol, stored)  # type: ignore[arg-type]
+            c = Certifier(block_generators(self.model, force, self.d, self._block), self.tol, stored)  # type: ignore[arg-type]
             self._certifiers[key] = c
         return c
 
@@ -452,7 +462,6 @@ class VertexGeneration:
             z = float(res.x[0])
             f = res.x[1 : 1 + n]
             blocks = res.x[lay.first :].reshape(len(self.J), w)
-            cert.add_supports(with_slacks(m, force, blocks))
             if len(res.row_dual) == len(self.J) * lay.rows_per_block:
                 duals = res.row_dual.reshape(len(self.J), lay.rows_per_block)
                 for y in duals[np.abs(duals).max(axis=1, initial=0.0) > 0.0]:
@@ -461,7 +470,7 @@ class VertexGeneration:
             inside[self.J] = True
             others = np.flatnonzero(~inside)
             b = block_rhs(m, force, z, f, self.d, others)
-            ok, K, bad = cert.certify(b, stop_at_cut=True)
+            ok, K, bad = cert.certify(b, stop_at_cut=True, seeds=with_slacks(m, force, blocks))
             if ok.all():
                 break
             self._take_in(self._next_vertices(cert, b, ok, bad, others), force)
