@@ -33,7 +33,9 @@ Certification (``Certifier``, numpy and ``scipy.optimize.nnls``, no LP):
   *cut*: every vertex with rho^T b > 0 is infeasible too.  The relaxation's
   row duals give such cuts as well.  Cuts only choose which vertices join J
   (the most violated vertex of each cut); correctness never rests on them,
-  since only certified vertices stay outside J.
+  since only certified vertices stay outside J.  A round that a cut already
+  settles stops there: its certificates would be thrown away with (z_J,
+  f_com_J) anyway, so only the last round certifies every vertex.
 
 A ``WarmStart`` carries J, the relaxation's basis and the support libraries
 from one search to the next (a drag), so a re-solve starts where the last one
