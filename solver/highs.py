@@ -88,7 +88,7 @@ def new_highs(tol: Tolerances = DEFAULT) -> highspy.Highs:
         h.resetOptions()  # a pooled instance: whatever its last session set goes
     h.setOptionValue("output_flag", False)
     h.setOptionValue("log_to_console", False)
-    h.setOptionValue("time_limit", float(tol.lp_time_limit))
+    # time_limit is set before every run (``_run``): HiGHS compares it with the instance's cumulative run time
     # One thread: the same pivots, so the same answer, whatever else the machine is doing.
     h.setOptionValue("parallel", "off")
     h.setOptionValue("threads", 1)
@@ -106,6 +106,7 @@ class HighsSession:
     def __init__(self, lp: LinearProgram, tol: Tolerances = DEFAULT, presolve: bool = False) -> None:
         self.lp = lp
         self.highs = new_highs(tol)
+        self.time_limit = float(tol.lp_time_limit)
         self._released = False
         self.highs.setOptionValue("presolve", "on" if presolve else "off")
         _pass_model(self.highs, lp.cleaned() if lp.A.nnz else lp)
@@ -178,22 +179,13 @@ class HighsSession:
         row_upper: np.ndarray | None = None,
     ) -> None:
         """Change the bounds that differ from the loaded ones (same shapes as the LP's)."""
-        inf = highspy.kHighsInf
-        idx = np.flatnonzero((col_lower != self._col[0]) | (col_upper != self._col[1]))
-        if len(idx):
-            self.highs.changeColsBounds(
-                len(idx), idx.astype(np.int32),
-                np.clip(col_lower[idx], -inf, inf), np.clip(col_upper[idx], -inf, inf),
-            )
-            self._col = (np.array(col_lower, dtype=float), np.array(col_upper, dtype=float))
+        ci = np.flatnonzero((col_lower != self._col[0]) | (col_upper != self._col[1]))
+        cols = (ci, col_lower[ci], col_upper[ci])
+        rows = None
         if row_lower is not None and row_upper is not None:
-            idx = np.flatnonzero((row_lower != self._row[0]) | (row_upper != self._row[1]))
-            if len(idx):
-                self.highs.changeRowsBounds(  # type: ignore[attr-defined]
-                    len(idx), idx.astype(np.int32),
-                    np.clip(row_lower[idx], -inf, inf), np.clip(row_upper[idx], -inf, inf),
-                )
-                self._row = (np.array(row_lower, dtype=float), np.array(row_upper, dtype=float))
+            ri = np.flatnonzero((row_lower != self._row[0]) | (row_upper != self._row[1]))
+            rows = (ri, row_lower[ri], row_upper[ri])
+        self.change_bounds(cols, rows)
 
     def basis(self) -> highspy.HighsBasis:
         """The current basis (after a solve: the optimal one)."""
@@ -210,7 +202,7 @@ class HighsSession:
         self.solves += 1
         if self.shape[1] == 0:
             return _empty(self.lp, self._row)
-        return _run(self.highs, self.shape, time.perf_counter())
+        return _run(self.highs, self.shape, time.perf_counter(), self.time_limit)
 
 
 def _pass_model(h: highspy.Highs, lp: LinearProgram) -> None:
@@ -248,14 +240,25 @@ def solve(lp: LinearProgram, tol: Tolerances = DEFAULT, highs: highspy.Highs | N
     h = highs if highs is not None else new_highs(tol)
     t0 = time.perf_counter()
     _pass_model(h, lp.cleaned())
-    out = _run(h, lp.shape, t0)
+    out = _run(h, lp.shape, t0, float(tol.lp_time_limit))
     if highs is None:
         _release(h)
     return out
 
 
-def _run(h: highspy.Highs, shape: tuple[int, int], t0: float) -> LPResult:
+def _timed_run(h: highspy.Highs, seconds: float) -> None:
+    """``h.run()`` with ``seconds`` for this run alone.
+
+    HiGHS checks ``time_limit`` against the instance's *cumulative* run time
+    (``getRunTime``), so a reused instance would otherwise run out of time
+    for good once its solves add up to the limit.
+    """
+    h.setOptionValue("time_limit", h.getRunTime() + seconds)
     h.run()
+
+
+def _run(h: highspy.Highs, shape: tuple[int, int], t0: float, seconds: float) -> LPResult:
+    _timed_run(h, seconds)
     ms = h.getModelStatus()
     if ms not in _STATUS and ms != _MS.kUnboundedOrInfeasible:
         # Numerical trouble ("unknown", a solve error): solve again from
@@ -279,7 +282,7 @@ def _run(h: highspy.Highs, shape: tuple[int, int], t0: float) -> LPResult:
             for name, value in {**defaults, **options}.items():
                 h.setOptionValue(name, value)
             h.clearSolver()
-            h.run()
+            _timed_run(h, seconds)
             ms = h.getModelStatus()
             if ms in _STATUS:
                 break
@@ -289,7 +292,7 @@ def _run(h: highspy.Highs, shape: tuple[int, int], t0: float) -> LPResult:
         _, presolve = h.getOptionValue("presolve")
         h.setOptionValue("presolve", "off")
         h.clearSolver()
-        h.run()
+        _timed_run(h, seconds)
         h.setOptionValue("presolve", presolve)
         ms = h.getModelStatus()
     status = _STATUS.get(ms, LPStatus.ERROR)

@@ -10,9 +10,10 @@ import scipy.sparse as sp
 import solver
 from solver import highs
 from solver.lp import LinearProgram, LPStatus
+from solver.lp_internal import build_internal_force_lp
 from solver.search import maximise_stability
 
-from .helpers import STRICT, box_scenario, plan_of
+from .helpers import SCENARIOS, STRICT, box_scenario, plan_of
 
 
 def lp(c, A, lo, hi, cl, cu, maximize=False) -> LinearProgram:  # type: ignore[no-untyped-def]
@@ -83,6 +84,22 @@ def test_time_limit_status() -> None:
     p = solver.plan(solver.load_scenario(box_scenario([2, 2, 1], [[0, 1, 0], [0, -1, 0]])), tol=tight)
     assert p.status is solver.PlanStatus.TIME_LIMIT
     assert p.to_dict()["status"] == "time-limit"
+
+
+def test_time_limit_is_per_lp_on_reused_instances() -> None:
+    """HiGHS compares time_limit with an instance's cumulative run time, and instances are pooled:
+    each LP must still get the whole limit.  With a 20 ms limit, 60 plans in a row (far more than
+    20 ms of HiGHS time on the same pooled instances) all stay stable."""
+    sc = solver.load_scenario(SCENARIOS / "ex1-pinch.json")
+    tol = STRICT.with_(lp_time_limit=0.02)
+    spent = 0.0
+    for _ in range(60):
+        p = solver.plan(sc, tol=tol)
+        assert p.status is solver.PlanStatus.STABLE
+        spent += p.stats.seconds
+    assert spent > 0.02
+    r = highs.solve(build_internal_force_lp(solver.build_model(sc), np.array([False, True])), tol)
+    assert r.status is not LPStatus.TIME_LIMIT
 
 
 def test_nearly_degenerate_infeasible_lp_is_settled() -> None:
