@@ -206,6 +206,7 @@ def solve_data(data: dict[str, Any], base_dir: Path | None, hints: dict[int, lis
     t0 = time.perf_counter()
     scenario, used = load_with_hints(data, base_dir, hints)
     plan = solver.plan(scenario, warm=warm)
+    _ = plan.nominal  # the page draws the nominal forces: computed here, in the solve, not while drawing
     return Solved(used, scenario, plan, object_pose(scenario), time.perf_counter() - t0, base_dir)
 
 
