@@ -2,9 +2,10 @@
 
 ``plan(scenario)`` builds the model, runs the search and picks ``best`` and
 its ``equivalent`` combinations by the spec's rule.  The nominal contact
-forces of ``best`` (a QP, not part of the paper's determination) are computed
-when first asked for (``Plan.nominal``, the plan file, the planner's arrows).  ``Plan.to_dict()`` is the plan file;
-``read_plan`` reads one back.
+forces of ``best`` (a QP, not part of the paper's determination) are
+computed when first asked for: ``Plan.nominal``, the plan file, the
+planner's arrows.  ``Plan.to_dict()`` is the plan file; ``read_plan`` reads
+one back.
 """
 
 from __future__ import annotations
@@ -209,21 +210,18 @@ def plan(
     combos = result.combinations
     best_i, tied = choose_best(combos, tol)
     n = model.n
-    stable_best = best_i is not None and (combos[best_i].stability or 0.0) > tol.stable_z
-    if stable_best:
-        assert best_i is not None
-        b = combos[best_i]
+    top = combos[best_i] if best_i is not None else None
+    if top is not None and (top.stability or 0.0) > tol.stable_z:
         status = PlanStatus.STABLE
-        best = Choice(b.modes, b.f_com, b.stability)
+        best = Choice(top.modes, top.f_com, top.stability)
         equivalent = tuple(Choice(combos[i].modes, combos[i].f_com, combos[i].stability) for i in tied)
+        best_index = best_i
     else:
         status = PlanStatus.NO_STABLE_MODE
-        if best_i is not None:
-            b = combos[best_i]
-            best = Choice(b.modes, b.f_com, None)
-        else:
-            best = Choice((Mode.POSITION,) * n, (None,) * n, None)
+        no_mode = Choice((Mode.POSITION,) * n, (None,) * n, None)
+        best = Choice(top.modes, top.f_com, None) if top is not None else no_mode
         equivalent = ()
+        best_index = None
     if result.stats.timed_out:  # some LP stopped at its time limit: the answer may be incomplete
         status = PlanStatus.TIME_LIMIT
     return Plan(
@@ -231,7 +229,7 @@ def plan(
         model=model,
         status=status,
         best=best,
-        best_index=best_i if stable_best else None,
+        best_index=best_index,
         equivalent=equivalent,
         combinations=combos,
         stats=result.stats,
