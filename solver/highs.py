@@ -17,8 +17,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .errors import SolverError
-from .lp import LinearProgram, LPResult, LPStatus
-from .lp_stability import VertexBlocks
+from .lp import LinearProgram, LPAppend, LPResult, LPStatus
 from .tolerances import DEFAULT, Tolerances
 
 _MS = highspy.HighsModelStatus
@@ -132,8 +131,8 @@ class HighsSession:
         except Exception:  # noqa: BLE001 - interpreter shutdown: nothing to give back to
             pass
 
-    def append(self, blocks: VertexBlocks) -> None:
-        """Add rows, then columns (``VertexBlocks`` data); the basis is kept, so the next solve hot-starts."""
+    def append(self, blocks: LPAppend) -> None:
+        """Add rows, then columns (``LPAppend`` data); the basis is kept, so the next solve hot-starts."""
         if blocks.first_row != self.shape[0]:
             raise SolverError(f"blocks start at row {blocks.first_row}, the LP has {self.shape[0]} rows")
         inf = highspy.kHighsInf

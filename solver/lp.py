@@ -66,6 +66,50 @@ class LinearProgram:
 
 
 @dataclass(frozen=True, eq=False)
+class LPAppend:
+    """Rows, then columns, to append to a loaded LP (plain arrays, no scipy.sparse: they go straight
+    to the solver).
+
+    The new rows have entries in the LP's existing columns (``row_*``: CSR
+    arrays of a ``(n_rows, existing columns)`` matrix); the new columns have
+    entries in every row, old and new (``col_*``: CSC arrays of a
+    ``(first_row + n_rows, n_cols)`` matrix).  ``first_row``: the LP's row
+    count before the append.
+    """
+
+    first_row: int
+    row_lower: FloatArray
+    row_upper: FloatArray
+    row_starts: NDArray[np.int32]
+    row_index: NDArray[np.int32]
+    row_value: FloatArray
+    col_lower: FloatArray
+    col_upper: FloatArray
+    col_starts: NDArray[np.int32]
+    col_index: NDArray[np.int32]
+    col_value: FloatArray
+
+    @property
+    def n_rows(self) -> int:
+        return len(self.row_lower)
+
+    @property
+    def n_cols(self) -> int:
+        return len(self.col_lower)
+
+    def rows_matrix(self, n_existing: int) -> sp.csr_matrix:
+        """(n_rows, n_existing) the new rows' entries in the existing columns."""
+        starts = np.concatenate([self.row_starts, [len(self.row_index)]])
+        return sp.csr_matrix((self.row_value, self.row_index, starts), shape=(self.n_rows, n_existing))
+
+    def cols_matrix(self) -> sp.csc_matrix:
+        """(first_row + n_rows, n_cols) the new columns."""
+        starts = np.concatenate([self.col_starts, [len(self.col_index)]])
+        shape = (self.first_row + self.n_rows, self.n_cols)
+        return sp.csc_matrix((self.col_value, self.col_index, starts), shape=shape)
+
+
+@dataclass(frozen=True, eq=False)
 class LPResult:
     """Solution of one LP.  ``x``, ``objective`` and ``row_dual`` are meaningful only when OPTIMAL.
 

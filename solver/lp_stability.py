@@ -33,7 +33,7 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
 
-from .lp import LinearProgram
+from .lp import LinearProgram, LPAppend
 from .model import GraspModel
 from .tolerances import DEFAULT
 
@@ -182,52 +182,6 @@ def relaxation_start(model: GraspModel, force: NDArray[np.bool_]) -> LinearProgr
 
 
 @dataclass(frozen=True, eq=False)
-class VertexBlocks:
-    """Rows and columns that append the blocks of some vertices to a (partial) problem (5).
-
-    The new rows (``rows_per_block`` per vertex, in the order of ``vertices``)
-    have entries in the shared columns ``[z, f_com]`` (``row_*``: CSR arrays of
-    a ``(k rb, 1 + n)`` matrix) and in the new block columns (``col_*``: CSC
-    arrays of a ``(first_row + k rb, k width)`` matrix, row indices counted
-    from the LP's first row).  Together: exactly those vertices' rows and
-    columns of ``stability_matrix``.  Plain arrays, no scipy.sparse objects:
-    they go straight to the solver.
-    """
-
-    vertices: NDArray[np.int64]
-    first_row: int
-    row_lower: FloatArray
-    row_upper: FloatArray
-    row_starts: NDArray[np.int32]
-    row_index: NDArray[np.int32]
-    row_value: FloatArray
-    col_lower: FloatArray
-    col_upper: FloatArray
-    col_starts: NDArray[np.int32]
-    col_index: NDArray[np.int32]
-    col_value: FloatArray
-
-    @property
-    def n_rows(self) -> int:
-        return len(self.row_lower)
-
-    @property
-    def n_cols(self) -> int:
-        return len(self.col_lower)
-
-    def rows_matrix(self, n_shared: int) -> sp.csr_matrix:
-        """(k rb, n_shared) the new rows' entries in the shared columns (for tests)."""
-        starts = np.concatenate([self.row_starts, [len(self.row_index)]])
-        return sp.csr_matrix((self.row_value, self.row_index, starts), shape=(self.n_rows, n_shared))
-
-    def cols_matrix(self) -> sp.csc_matrix:
-        """(first_row + k rb, k width) the new columns (for tests)."""
-        starts = np.concatenate([self.col_starts, [len(self.col_index)]])
-        shape = (self.first_row + self.n_rows, self.n_cols)
-        return sp.csc_matrix((self.col_value, self.col_index, starts), shape=shape)
-
-
-@dataclass(frozen=True, eq=False)
 class BlockPattern:
     """What every vertex block of one model shares (computed once per model, see ``block_pattern``).
 
@@ -272,8 +226,13 @@ def block_pattern(model: GraspModel, noise: float = DEFAULT.matrix_noise) -> Blo
 def vertex_blocks(
     model: GraspModel, vertices: NDArray[np.int64], force: NDArray[np.bool_], first_row: int,
     noise: float = DEFAULT.matrix_noise, pattern: BlockPattern | None = None,
-) -> VertexBlocks:
+) -> LPAppend:
     """LP data of the blocks of ``vertices`` (k,) for mode mask ``force``, rows from ``first_row`` on.
+
+    The new rows (``rows_per_block`` per vertex, in the order of ``vertices``)
+    have entries in the shared columns ``[z, f_com]`` and in the new block
+    columns; together exactly those vertices' rows and columns of
+    ``stability_matrix``.
 
     ``pattern``: ``block_pattern(model, noise)`` if already computed.
     """
@@ -296,8 +255,7 @@ def vertex_blocks(
     col_index = (np.tile(pat.rows_in_block, k) + np.repeat(offsets, nnz)).astype(np.int32)
     col_starts = np.concatenate([[0], np.cumsum(np.tile(pat.nnz_col, k))[:-1]]).astype(np.int32)
     width = k * pat.width
-    return VertexBlocks(
-        vertices=vertices,
+    return LPAppend(
         first_row=first_row,
         row_lower=np.tile(np.concatenate([pat.rhs_w, lo_f]), k),
         row_upper=np.tile(np.concatenate([pat.rhs_w, hi_f]), k),

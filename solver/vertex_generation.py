@@ -248,9 +248,7 @@ class Certifier:
         return b @ self.cuts.T
 
     def _flagged(self, b: FloatArray, scale: FloatArray, cuts: FloatArray) -> NDArray[np.bool_]:
-        if not len(cuts):
-            return np.zeros(len(b), dtype=bool)
-        return (b @ cuts.T).max(axis=1) > self.tol.cut * scale
+        return (b @ cuts.T).max(axis=1, initial=-np.inf) > self.tol.cut * scale
 
     def _solvers(self) -> None:
         """Compute P of the slots added since the last call, in one batched solve."""
