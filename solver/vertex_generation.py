@@ -101,10 +101,11 @@ def block_rhs(
     model: GraspModel, force: NDArray[np.bool_], z: float, f_com: FloatArray, d: FloatArray, vertices: IntArray
 ) -> FloatArray:
     """(len(vertices), 6 + n) float: b_j of each vertex block at (z, f_com)."""
-    w = -d * (model.R_half @ model.Q_known)
-    top = w[None, :] + d[None, :] * model.l[vertices] * z
-    fingers = np.where(force, f_com, model.f_max)
-    return np.hstack([top, np.broadcast_to(fingers, (len(vertices), model.n))])
+    out = np.empty((len(vertices), 6 + model.n))
+    np.multiply(model.l[vertices], d * z, out=out[:, :6])
+    out[:, :6] -= d * (model.R_half @ model.Q_known)
+    out[:, 6:] = np.where(force, f_com, model.f_max)
+    return out
 
 
 def with_slacks(model: GraspModel, force: NDArray[np.bool_], K: FloatArray) -> FloatArray:
@@ -219,10 +220,6 @@ class Certifier:
         self._count = max(self._count, q + 1)
         return q
 
-    def add_support(self, x: FloatArray) -> int | None:
-        """Remember the support (coefficients above ``tol.support``) of a solved block ``x`` (width,); its slot."""
-        return self._remember(np.flatnonzero(x > self.tol.support))
-
     def add_supports(self, X: FloatArray) -> None:
         """Remember the supports of solved blocks ``X`` (S, width)."""
         masks = X > self.tol.support
@@ -234,14 +231,23 @@ class Certifier:
 
     def add_cut(self, rho: FloatArray) -> bool:
         """Keep ``rho`` or ``-rho`` (rows,) as a cut if it satisfies B^T rho <= 0 (within ``tol.cut``)."""
-        s = float(np.abs(rho).max(initial=0.0))
-        if not s > 0.0 or not np.isfinite(s):
-            return False
-        for r in (rho / s, -rho / s):
-            if float((self.B.T @ r).max(initial=0.0)) <= self.tol.cut * self._big:
-                self.cuts = np.vstack([self.cuts, r])
-                return True
-        return False
+        return bool(self.add_cuts(rho[None, :]))
+
+    def add_cuts(self, Y: FloatArray) -> int:
+        """``add_cut`` for every row of ``Y`` (t, rows) at once; how many were kept."""
+        s = np.abs(Y).max(axis=1, initial=0.0)
+        Y = Y[(s > 0.0) & np.isfinite(s)]
+        if not len(Y):
+            return 0
+        Y = Y / np.abs(Y).max(axis=1, keepdims=True)
+        G = Y @ self.B  # (t, width): B^T y of each
+        limit = self.tol.cut * self._big
+        plus = G.max(axis=1, initial=0.0) <= limit
+        minus = ~plus & ((-G).max(axis=1, initial=0.0) <= limit)
+        kept = np.vstack([Y[plus], -Y[minus]])
+        if len(kept):
+            self.cuts = np.vstack([self.cuts, kept])
+        return len(kept)
 
     def violation(self, b: FloatArray) -> FloatArray:
         """(u, K) rho_c^T b_j of every cut for blocks ``b`` (u, rows); > 0 flags an infeasible block."""
@@ -302,6 +308,23 @@ class Certifier:
             K[np.broadcast_to(t[:, None], c.shape)[keep], c[keep]] = vals[keep]
         return ok, K
 
+    def _try_basis(
+        self, idx: IntArray, b: FloatArray, scale: FloatArray
+    ) -> tuple[NDArray[np.bool_], FloatArray]:
+        """``_try_library`` for one square support ``idx`` (rows,): one LAPACK solve, no library bookkeeping."""
+        A = self.B[:, idx]
+        K = np.zeros((len(b), self.width))
+        try:
+            Y = np.linalg.solve(A, b.T)  # (r, t)
+        except np.linalg.LinAlgError:
+            return np.zeros(len(b), dtype=bool), K
+        Y[(Y < 0.0) & (Y >= -self.tol.support * scale)] = 0.0
+        residual = np.abs(A @ Y - b.T).max(axis=0)
+        # NaN compares false: a non-finite answer certifies nothing
+        good = (Y.min(axis=0) >= 0.0) & (residual <= self.tol.certificate * scale)
+        K[np.ix_(good, idx)] = Y[:, good].T
+        return good, K
+
     def certify(
         self, b: FloatArray, stop_at_cut: bool = False, seeds: FloatArray | None = None
     ) -> tuple[NDArray[np.bool_], FloatArray, NDArray[np.bool_]]:
@@ -341,11 +364,15 @@ class Certifier:
             if r <= self.tol.certificate * scale[q]:
                 ok[q] = True
                 K[q] = x
-                slot = self.add_support(x)
+                support = np.flatnonzero(x > self.tol.support)
+                slot = self._remember(support)
                 rest = todo[1:]
                 # try the new support on the rest, while supports keep answering several blocks each
-                if len(rest) and slot is not None and self._yield >= 2:
-                    good, Kr = self._try_library(b[rest], scale[rest], only=slot)
+                if len(rest) and slot is not None and (self._yield >= 2 or len(support) == self.rows):
+                    if len(support) == self.rows:
+                        good, Kr = self._try_basis(support, b[rest], scale[rest])
+                    else:
+                        good, Kr = self._try_library(b[rest], scale[rest], only=slot)
                     ok[rest[good]] = True
                     K[rest[good]] = Kr[good]
                     self._yield = int(good.sum())
@@ -463,9 +490,7 @@ class VertexGeneration:
             f = res.x[1 : 1 + n]
             blocks = res.x[lay.first :].reshape(len(self.J), w)
             if len(res.row_dual) == len(self.J) * lay.rows_per_block:
-                duals = res.row_dual.reshape(len(self.J), lay.rows_per_block)
-                for y in duals[np.abs(duals).max(axis=1, initial=0.0) > 0.0]:
-                    cert.add_cut(y)
+                cert.add_cuts(res.row_dual.reshape(len(self.J), lay.rows_per_block))
             inside = np.zeros(N, dtype=bool)
             inside[self.J] = True
             others = np.flatnonzero(~inside)

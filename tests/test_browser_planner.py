@@ -163,11 +163,11 @@ def test_planner_in_a_real_browser(tmp_path: Path) -> None:
                 assert 0 < sx < cam.image_width and 0 < tx < cam.image_width
                 page.mouse.move(sx, sy)
                 page.mouse.down()
-                steps = 14
+                steps = 40  # about 2 s at the browser's drag rate: enough events for a 95th percentile
                 for k in range(1, steps + 1):
                     a = k / steps
                     page.mouse.move(sx + a * (tx - sx), sy + a * (ty - sy))
-                    page.wait_for_timeout(70)
+                    page.wait_for_timeout(50)
                 page.wait_for_timeout(150)
                 page.mouse.up()
                 deadline = time.monotonic() + 10
@@ -188,7 +188,7 @@ def test_planner_in_a_real_browser(tmp_path: Path) -> None:
 
                 lat = np.array(session.latencies) * 1e3
                 mov = np.array(session.move_latencies) * 1e3
-                assert len(lat) >= 2, "the drag should have produced several re-solved updates"
+                assert len(lat) >= 10, "the drag should have produced many re-solved updates"
                 print(f"drag: {len(mov)} drag events, {len(lat)} re-solved scene updates, "
                       f"{session.worker.coalesced} coalesced")
                 print(f"drag latency (event -> re-solved scene sent): p50 {np.percentile(lat, 50):.1f} ms, "

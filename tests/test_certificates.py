@@ -96,6 +96,40 @@ def test_certifier_feasible_and_infeasible_blocks() -> None:
     assert (b_up @ rho).max() > 0.0  # it separates some block from the cone
 
 
+def test_certifier_fast_paths_agree_with_nnls() -> None:
+    """Cuts kept in one batch are those kept one at a time; a square support's solve certifies
+    exactly the blocks inside its simplicial cone, each with B k = b, k >= 0."""
+    from scipy.optimize import nnls
+
+    model = solver.build_model(solver.load_scenario(SCENARIOS / "ex2-top-side.json"))
+    force = np.array([False, False])
+    d = wrench_row_scale(model)
+    B = block_generators(model, force, d)
+    z = VertexGeneration(model, STRICT).solve(force).x[0]
+    b = block_rhs(model, force, z, np.zeros(model.n), d, np.arange(76))
+    found = Certifier(B, STRICT)
+    found.certify(block_rhs(model, force, 1.5 * z, np.zeros(model.n), d, np.arange(76)))
+    assert len(found.cuts) >= 2
+    rng = np.random.default_rng(7)
+    Y = np.vstack([rng.normal(size=(20, B.shape[0])), 3.0 * found.cuts, -found.cuts, np.zeros((1, B.shape[0]))])
+    one = Certifier(B, STRICT)
+    kept_one = [one.add_cut(y) for y in Y]
+    many = Certifier(B, STRICT)
+    assert many.add_cuts(Y) == sum(kept_one) >= 2 * len(found.cuts)
+    assert np.allclose(np.sort(many.cuts, axis=0), np.sort(one.cuts, axis=0), rtol=0, atol=1e-15)
+    rows = B.shape[0]
+    x, r = nnls(B, b[0])
+    support = np.flatnonzero(x > STRICT.support)
+    assert r < 1e-9 and len(support) == rows  # the test needs a basis
+    scale = np.maximum(1.0, np.abs(b).max(axis=1))
+    good, K = Certifier(B, STRICT)._try_basis(support, b, scale)
+    assert good[0] and 0 < good.sum() < len(b)  # it answers some blocks, not all
+    assert np.abs(K[good] @ B.T - b[good]).max() <= 1e-9 and K.min() >= 0.0
+    assert not K[~good].any()
+    inside = np.linalg.solve(B[:, support], b.T).min(axis=0) >= -1e-12
+    assert np.array_equal(good, inside)
+
+
 def _lp8_status(model: solver.GraspModel, force: np.ndarray) -> LPStatus:
     lp = build_internal_force_lp(model, force)
     lo, hi = internal_force_bounds(model, force)
