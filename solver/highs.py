@@ -31,6 +31,15 @@ _STATUS = {
 }
 
 
+if highspy.kHighsInf != float("inf"):  # bounds are passed as they are: +-inf must be HiGHS's infinity
+    raise ImportError(f"highspy's infinity is {highspy.kHighsInf}, not IEEE inf")
+
+
+def _f64(a: np.ndarray) -> np.ndarray:
+    """``a`` as contiguous float64 (no copy when it already is)."""
+    return np.ascontiguousarray(a, dtype=np.float64)
+
+
 _banner_lock = threading.Lock()
 _banner_done = False
 
@@ -135,15 +144,14 @@ class HighsSession:
         """Add rows, then columns (``LPAppend`` data); the basis is kept, so the next solve hot-starts."""
         if blocks.first_row != self.shape[0]:
             raise SolverError(f"blocks start at row {blocks.first_row}, the LP has {self.shape[0]} rows")
-        inf = highspy.kHighsInf
         h = self.highs
         status = h.addRows(
-            blocks.n_rows, np.clip(blocks.row_lower, -inf, inf), np.clip(blocks.row_upper, -inf, inf),
+            blocks.n_rows, _f64(blocks.row_lower), _f64(blocks.row_upper),
             len(blocks.row_index), blocks.row_starts, blocks.row_index, blocks.row_value,
         )
         if status != highspy.HighsStatus.kError:
             status = h.addCols(
-                blocks.n_cols, np.zeros(blocks.n_cols), blocks.col_lower, np.clip(blocks.col_upper, -inf, inf),
+                blocks.n_cols, np.zeros(blocks.n_cols), _f64(blocks.col_lower), _f64(blocks.col_upper),
                 len(blocks.col_index), blocks.col_starts, blocks.col_index, blocks.col_value,
             )
         if status == highspy.HighsStatus.kError:
@@ -158,15 +166,14 @@ class HighsSession:
         rows: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
     ) -> None:
         """Set the bounds of some columns and rows: ``(indices, lower, upper)`` each."""
-        inf = highspy.kHighsInf
         if cols is not None and len(cols[0]):
             idx = np.asarray(cols[0], dtype=np.int32)
-            self.highs.changeColsBounds(len(idx), idx, np.clip(cols[1], -inf, inf), np.clip(cols[2], -inf, inf))
+            self.highs.changeColsBounds(len(idx), idx, _f64(cols[1]), _f64(cols[2]))
             self._col[0][idx], self._col[1][idx] = cols[1], cols[2]
         if rows is not None and len(rows[0]):
             idx = np.asarray(rows[0], dtype=np.int32)
             self.highs.changeRowsBounds(  # type: ignore[attr-defined]
-                len(idx), idx, np.clip(rows[1], -inf, inf), np.clip(rows[2], -inf, inf)
+                len(idx), idx, _f64(rows[1]), _f64(rows[2])
             )
             self._row[0][idx], self._row[1][idx] = rows[1], rows[2]
 
@@ -209,14 +216,13 @@ def _pass_model(h: highspy.Highs, lp: LinearProgram) -> None:
     A = lp.A if isinstance(lp.A, sp.csc_matrix) else sp.csc_matrix(lp.A)
     if not A.has_sorted_indices:
         A = A.sorted_indices()
-    inf = highspy.kHighsInf
     sense = highspy.ObjSense.kMaximize if lp.maximize else highspy.ObjSense.kMinimize
     status = h.passModel(
         int(A.shape[1]), int(A.shape[0]), int(A.nnz),
         int(highspy.MatrixFormat.kColwise), int(sense), 0.0,
         np.ascontiguousarray(lp.c, dtype=np.float64),
-        np.clip(lp.col_lower, -inf, inf), np.clip(lp.col_upper, -inf, inf),
-        np.clip(lp.row_lower, -inf, inf), np.clip(lp.row_upper, -inf, inf),
+        _f64(lp.col_lower), _f64(lp.col_upper),
+        _f64(lp.row_lower), _f64(lp.row_upper),
         A.indptr.astype(np.int32, copy=False), A.indices.astype(np.int32, copy=False),
         A.data.astype(np.float64, copy=False), np.zeros(A.shape[1], dtype=np.int32),
     )

@@ -81,22 +81,22 @@ def layout_of(model: GraspModel) -> StabilityLayout:
 
 def wrench_row_scale(model: GraspModel) -> FloatArray:
     """(6,) float: 1 / largest coefficient of each wrench row of R^(1/2) [G_env, G_rob]."""
-    top = model.R_half @ np.hstack([model.G_env, model.G_rob])
+    top = model.R_half_G
     big = np.maximum(np.abs(top).max(axis=1, initial=0.0), np.abs(model.l).max(axis=0))
     return 1.0 / np.where(big > 0.0, big, 1.0)
 
 
-def stability_block(model: GraspModel) -> FloatArray:
+def stability_block(model: GraspModel, d: FloatArray | None = None) -> FloatArray:
     """(6 + n, m_k + n s) float: one vertex's rows [D R^(1/2) G_env, D R^(1/2) G_rob; 0, N_rob^T C_rob].
 
-    D = diag(wrench_row_scale).
+    D = diag(d), ``d``: ``wrench_row_scale(model)`` (computed when not given).
     """
     n, s, m_k = model.n, model.s, model.m_k
-    top = wrench_row_scale(model)[:, None] * (model.R_half @ np.hstack([model.G_env, model.G_rob]))
-    bottom = np.zeros((n, m_k + n * s))
+    B = np.zeros((6 + n, m_k + n * s))
+    np.multiply((wrench_row_scale(model) if d is None else d)[:, None], model.R_half_G, out=B[:6])
     for i in range(n):
-        bottom[i, m_k + i * s : m_k + (i + 1) * s] = model.rob_edges_normal[i]
-    return np.vstack([top, bottom])
+        B[6 + i, m_k + i * s : m_k + (i + 1) * s] = model.rob_edges_normal[i]
+    return B
 
 
 def stability_bounds(
@@ -201,11 +201,16 @@ class BlockPattern:
     nnz_col: NDArray[np.int64]
 
 
-def block_pattern(model: GraspModel, noise: float = DEFAULT.matrix_noise) -> BlockPattern:
+def block_pattern(
+    model: GraspModel, noise: float = DEFAULT.matrix_noise, d: FloatArray | None = None, block: FloatArray | None = None
+) -> BlockPattern:
     """The shared data of the vertex blocks; coefficients below ``noise`` times the largest are dropped
-    (as ``LinearProgram.cleaned`` does for the whole problem)."""
-    d = wrench_row_scale(model)
-    B = stability_block(model)
+    (as ``LinearProgram.cleaned`` does for the whole problem).
+
+    ``d``, ``block``: ``wrench_row_scale(model)`` and ``stability_block(model, d)`` if already computed.
+    """
+    d = wrench_row_scale(model) if d is None else d
+    B = stability_block(model, d) if block is None else block.copy()
     z_coef = -model.l * d[None, :]
     big = max(float(np.abs(B).max(initial=0.0)), float(np.abs(z_coef).max(initial=0.0)), 1.0)
     B[np.abs(B) <= noise * big] = 0.0

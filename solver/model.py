@@ -129,6 +129,14 @@ class GraspModel:
         """Number of environment force coefficients (columns of C_env)."""
         return int(self.C_env.shape[1])
 
+    @functools.cached_property
+    def R_half_G(self) -> FloatArray:
+        """(6, m_k + n s) float: R^(1/2) [G_env, G_rob], every cone edge's wrench in the norm of eq. (6)
+        (computed once, read-only)."""
+        a = self.R_half @ np.hstack([self.G_env, self.G_rob])
+        a.flags.writeable = False
+        return a
+
     def G_finger(self, i: int) -> FloatArray:
         """(6, s) float: W_rob_i C_rob_i, the wrench of finger i's cone edges."""
         return self.G_rob[:, i * self.s : (i + 1) * self.s]

@@ -87,8 +87,7 @@ def block_generators(
     """
     n = model.n
     if block is None:
-        B = stability_block(model)
-        B[:6] = d[:, None] * (model.R_half @ np.hstack([model.G_env, model.G_rob]))
+        B = stability_block(model, d)
     else:
         B = block
     slack = np.zeros((6 + n, int(np.count_nonzero(~force))))
@@ -401,8 +400,8 @@ class VertexGeneration:
         self.layout = layout_of(model)
         self.N = len(model.l)
         self.d = wrench_row_scale(model)
-        self._pattern = block_pattern(model, tol.matrix_noise)
-        self._block = stability_block(model)  # wrench rows scaled by self.d
+        self._block = stability_block(model, self.d)  # wrench rows scaled by self.d
+        self._pattern = block_pattern(model, tol.matrix_noise, self.d, self._block)
         self.J: list[int] = []
         self._session: highs.HighsSession | None = None
         self._certifiers: dict[tuple[bool, ...], Certifier] = {}
