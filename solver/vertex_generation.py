@@ -235,10 +235,10 @@ class Certifier:
     def add_cuts(self, Y: FloatArray) -> int:
         """``add_cut`` for every row of ``Y`` (t, rows) at once; how many were kept."""
         s = np.abs(Y).max(axis=1, initial=0.0)
-        Y = Y[(s > 0.0) & np.isfinite(s)]
-        if not len(Y):
+        usable = (s > 0.0) & np.isfinite(s)
+        if not usable.any():
             return 0
-        Y = Y / np.abs(Y).max(axis=1, keepdims=True)
+        Y = Y[usable] / s[usable, None]
         G = Y @ self.B  # (t, width): B^T y of each
         limit = self.tol.cut * self._big
         plus = G.max(axis=1, initial=0.0) <= limit
@@ -293,11 +293,8 @@ class Certifier:
         sl = slice(0, self._count) if only is None else slice(only, only + 1)
         P, A, cols = self._P[sl], self._A[sl], self._cols[sl]
         Y = P @ b.T  # (L, r, t)
-        Y[(Y < 0.0) & (Y >= -self.tol.support * scale)] = 0.0
-        residual = np.abs(A @ Y - b.T).max(axis=1)  # (L, t)
-        # NaN compares false: a non-finite answer certifies nothing
-        good = (Y.min(axis=1) >= 0.0) & (residual <= self.tol.certificate * scale)
-        ok = good.any(axis=0)
+        good = self._accepted(A, Y, b, scale)  # (L, t)
+        ok: NDArray[np.bool_] = np.asarray(good.any(axis=0))
         t = np.flatnonzero(ok)
         if len(t):
             q = np.argmax(good[:, t], axis=0)  # the first support that certifies block t
@@ -317,12 +314,19 @@ class Certifier:
             Y = np.linalg.solve(A, b.T)  # (r, t)
         except np.linalg.LinAlgError:
             return np.zeros(len(b), dtype=bool), K
-        Y[(Y < 0.0) & (Y >= -self.tol.support * scale)] = 0.0
-        residual = np.abs(A @ Y - b.T).max(axis=0)
-        # NaN compares false: a non-finite answer certifies nothing
-        good = (Y.min(axis=0) >= 0.0) & (residual <= self.tol.certificate * scale)
+        good = self._accepted(A, Y, b, scale)
         K[np.ix_(good, idx)] = Y[:, good].T
         return good, K
+
+    def _accepted(
+        self, A: FloatArray, Y: NDArray[np.floating], b: FloatArray, scale: FloatArray
+    ) -> NDArray[np.bool_]:
+        """Which columns of ``Y`` (..., r, t) certify blocks ``b`` (t, rows) on supports ``A`` (..., rows, r):
+        Y >= 0 (tiny negatives set to 0 in place) and |A Y - b| <= ``tol.certificate`` max(1, |b|)."""
+        Y[(Y < 0.0) & (Y >= -self.tol.support * scale)] = 0.0
+        residual = np.abs(A @ Y - b.T).max(axis=-2)
+        # NaN compares false: a non-finite answer certifies nothing
+        return (Y.min(axis=-2) >= 0.0) & (residual <= self.tol.certificate * scale)
 
     def certify(
         self, b: FloatArray, stop_at_cut: bool = False, seeds: FloatArray | None = None
@@ -367,8 +371,9 @@ class Certifier:
                 slot = self._remember(support)
                 rest = todo[1:]
                 # try the new support on the rest, while supports keep answering several blocks each
-                if len(rest) and slot is not None and (self._yield >= 2 or len(support) == self.rows):
-                    if len(support) == self.rows:
+                basis = len(support) == self.rows  # a basis is cheap to try (one solve)
+                if len(rest) and slot is not None and (basis or self._yield >= 2):
+                    if basis:
                         good, Kr = self._try_basis(support, b[rest], scale[rest])
                     else:
                         good, Kr = self._try_library(b[rest], scale[rest], only=slot)
