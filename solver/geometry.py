@@ -7,6 +7,7 @@ object frame, in metres, kilograms and kg m^2.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -172,11 +173,12 @@ def cross3(a: FloatArray, b: FloatArray) -> FloatArray:
 
 
 def robust_norm(v: FloatArray) -> float:
-    """|v| without overflow or underflow for finite ``v`` (1e300 or 1e-300 components)."""
-    big = float(np.max(np.abs(v), initial=0.0))
-    if not big > 0.0:
-        return 0.0
-    return big * float(np.linalg.norm(v / big))
+    """|v| without overflow or underflow for finite ``v`` (1e300 or 1e-300 components); 0.0 for NaN.
+
+    ``math.hypot`` scales internally, and costs a tenth of numpy's norm on a 3-vector.
+    """
+    r = math.hypot(*np.ravel(v).tolist())
+    return r if r > 0.0 else 0.0
 
 
 def closest_faces(body: Body, point: FloatArray) -> tuple[float, FloatArray]:

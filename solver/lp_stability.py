@@ -27,6 +27,7 @@ which made it end in "unknown" on such LPs.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -165,6 +166,12 @@ def command_bounds(
     return np.zeros(model.n), np.where(force, model.f_max, 0.0)
 
 
+@functools.lru_cache(maxsize=64)
+def _no_rows(cols: int) -> sp.csc_matrix:
+    """An empty (0, cols) matrix, shared (scipy takes tens of microseconds to build one; nobody edits it)."""
+    return sp.csc_matrix((0, cols))
+
+
 def relaxation_start(model: GraspModel, force: NDArray[np.bool_]) -> LinearProgram:
     """Problem (5) without any vertex block: the columns ``[z, f_com_1..n]`` and no rows.
 
@@ -176,7 +183,7 @@ def relaxation_start(model: GraspModel, force: NDArray[np.bool_]) -> LinearProgr
     cost = np.zeros(1 + n)
     cost[0] = 1.0
     return LinearProgram(
-        c=cost, A=sp.csc_matrix((0, 1 + n)), row_lower=np.zeros(0), row_upper=np.zeros(0),
+        c=cost, A=_no_rows(1 + n), row_lower=np.zeros(0), row_upper=np.zeros(0),
         col_lower=np.concatenate([[0.0], lo_f]), col_upper=np.concatenate([[np.inf], hi_f]), maximize=True,
     )
 
@@ -185,20 +192,32 @@ def relaxation_start(model: GraspModel, force: NDArray[np.bool_]) -> LinearProgr
 class BlockPattern:
     """What every vertex block of one model shares (computed once per model, see ``block_pattern``).
 
-    ``rhs_w`` (6,) the wrench rows' right-hand side; ``z_coef`` (N, 6) column
-    z's coefficients -d_r l_jr of every vertex; ``rows_in_block`` /
-    ``values`` / ``nnz_col``: one block's columns B in CSC form (row indices
-    within the block).
+    ``rhs_w`` (6,) the wrench rows' right-hand side.  Rows: each row of a
+    block has at most one entry in the shared columns, in column
+    ``row_column`` (rows_per_block,) (0 = z for a wrench row, 1 + i = f_com_i
+    for finger row i), with value ``row_value`` (N, rows_per_block) of each
+    vertex (-d_r l_jr, or -1; 0 where there is none).  Columns, CSC arrays of
+    the blocks of vertices 0..N-1 stacked (the first k blocks are any k
+    blocks, moved down by ``first_row``): ``col_index`` (rows within the
+    stack), ``col_starts``, ``col_value``; ``nnz`` entries per block.
+    All arrays are read-only.
     """
 
     n: int
     rows_per_block: int
     width: int
+    nnz: int
     rhs_w: FloatArray
-    z_coef: FloatArray
-    rows_in_block: NDArray[np.int64]
-    values: FloatArray
-    nnz_col: NDArray[np.int64]
+    row_column: NDArray[np.int32]
+    row_value: FloatArray
+    col_index: NDArray[np.int32]
+    col_starts: NDArray[np.int32]
+    col_value: FloatArray
+
+    @property
+    def z_coef(self) -> FloatArray:
+        """(N, 6) column z's coefficients -d_r l_jr of every vertex."""
+        return self.row_value[:, :6]
 
 
 def block_pattern(
@@ -211,21 +230,33 @@ def block_pattern(
     """
     d = wrench_row_scale(model) if d is None else d
     B = stability_block(model, d) if block is None else block.copy()
+    n, N = model.n, len(model.l)
+    rb = 6 + n
     z_coef = -model.l * d[None, :]
     big = max(float(np.abs(B).max(initial=0.0)), float(np.abs(z_coef).max(initial=0.0)), 1.0)
     B[np.abs(B) <= noise * big] = 0.0
     z_coef[np.abs(z_coef) <= noise * big] = 0.0
+    row_value = np.hstack([z_coef, np.full((N, n), -1.0)])
     Bn = B != 0.0
-    return BlockPattern(
-        n=model.n,
-        rows_per_block=6 + model.n,
+    rows_in_block = np.nonzero(Bn.T)[1]
+    nnz = len(rows_in_block)
+    col_index = (np.tile(rows_in_block, N) + np.repeat(np.arange(N) * rb, nnz)).astype(np.int32)
+    col_starts = np.concatenate([[0], np.cumsum(np.tile(Bn.sum(axis=0), N))[:-1]]).astype(np.int32)
+    out = BlockPattern(
+        n=n,
+        rows_per_block=rb,
         width=int(B.shape[1]),
+        nnz=nnz,
         rhs_w=-d * (model.R_half @ model.Q_known),
-        z_coef=z_coef,
-        rows_in_block=np.nonzero(Bn.T)[1],
-        values=B.T[Bn.T],
-        nnz_col=Bn.sum(axis=0),
+        row_column=np.concatenate([np.zeros(6), 1 + np.arange(n)]).astype(np.int32),
+        row_value=row_value,
+        col_index=col_index,
+        col_starts=col_starts,
+        col_value=np.tile(B.T[Bn.T], N),
     )
+    for a in (out.rhs_w, out.row_column, out.row_value, out.col_index, out.col_starts, out.col_value):
+        a.flags.writeable = False
+    return out
 
 
 def vertex_blocks(
@@ -242,23 +273,17 @@ def vertex_blocks(
     ``pattern``: ``block_pattern(model, noise)`` if already computed.
     """
     pat = pattern if pattern is not None else block_pattern(model, noise)
-    n, rb = pat.n, pat.rows_per_block
     vertices = np.asarray(vertices, dtype=np.int64)
     k = len(vertices)
     lo_f, hi_f = finger_row_bounds(model, force)
-    # rows: wrench row r has -d_r l_jr in column 0 (z); finger row i has -1 in column 1 + i (f_com_i)
-    shared3 = np.zeros((k, rb, 1 + n))
-    shared3[:, :6, 0] = pat.z_coef[vertices]
-    shared3[:, 6 + np.arange(n), 1 + np.arange(n)] = -1.0
-    shared = shared3.reshape(k * rb, 1 + n)
-    nz = shared != 0.0
-    row_index = np.nonzero(nz)[1].astype(np.int32)
-    row_starts = np.concatenate([[0], np.cumsum(nz.sum(axis=1))[:-1]]).astype(np.int32)
-    # columns: block q's columns are B's, moved down to rows first_row + q rb
-    offsets = first_row + np.arange(k) * rb
-    nnz = len(pat.rows_in_block)
-    col_index = (np.tile(pat.rows_in_block, k) + np.repeat(offsets, nnz)).astype(np.int32)
-    col_starts = np.concatenate([[0], np.cumsum(np.tile(pat.nnz_col, k))[:-1]]).astype(np.int32)
+    # rows: at most one entry each, in column pat.row_column
+    vals = pat.row_value[vertices].reshape(-1)
+    nz = vals != 0.0
+    row_index = np.tile(pat.row_column, k)[nz]
+    row_starts = np.zeros(k * pat.rows_per_block, dtype=np.int32)
+    np.cumsum(nz[:-1], out=row_starts[1:])
+    # columns: the first k blocks of the stack are the same as any k blocks, moved down to first_row
+    m = k * pat.nnz
     width = k * pat.width
     return LPAppend(
         first_row=first_row,
@@ -266,12 +291,12 @@ def vertex_blocks(
         row_upper=np.tile(np.concatenate([pat.rhs_w, hi_f]), k),
         row_starts=row_starts,
         row_index=row_index,
-        row_value=shared[nz],
+        row_value=vals[nz],
         col_lower=np.zeros(width),
         col_upper=np.full(width, np.inf),
-        col_starts=col_starts,
-        col_index=col_index,
-        col_value=np.tile(pat.values, k),
+        col_starts=pat.col_starts[:width],
+        col_index=pat.col_index[:m] + np.int32(first_row),
+        col_value=pat.col_value[:m],
     )
 
 

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from . import cutting_plane as cp
 from . import highs
 from . import vertex_generation as vg
 from .checks import check_internal_force, check_stability
@@ -139,6 +140,7 @@ class CombinationSolver:
         self.warm = warm
         self.generation = generation
         self._generation: vg.VertexGeneration | None = None
+        self._cutting: cp.CuttingPlane | None = None
         self._lp8: highs.HighsSession | None = None
         self._lp5: highs.HighsSession | None = None
         self.layout = layout_of(model)
@@ -177,9 +179,13 @@ class CombinationSolver:
         """
         if not self.generation:
             return self._stability_full(force, f_com)
-        if self._generation is None:
-            self._generation = vg.VertexGeneration(self.model, self.tol, self.warm)
-        res = self._generation.solve(force, f_com)
+        if self._cutting is None:
+            self._cutting = cp.CuttingPlane(self.model, self.tol, self.warm)
+        res = self._cutting.solve(force, f_com)
+        if not res.ok:  # not settled by cutting planes: constraint generation decides
+            if self._generation is None:
+                self._generation = vg.VertexGeneration(self.model, self.tol, self.warm)
+            res = self._generation.solve(force, f_com)
         return self._finish(force, res, float(res.x[0]) if res.ok else None)
 
     def _finish(

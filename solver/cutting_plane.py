@@ -1,0 +1,431 @@
+"""Problem (5) by cutting planes in (z, f_com): no LP over the vertex blocks at all.
+
+For one mode mask every vertex block j of problem (5) is the same system
+
+    B k = b_j(z, f) = c_0 + F f + z a_j,   k >= 0,
+
+with B = ``block_generators`` (one block's rows, plus a slack column per
+position finger), c_0 the z = 0, f = 0 right-hand side, F f the force
+fingers' commands in their finger rows and a_j = [D l_j; 0] (D the
+wrench-row scale).  Only (z, f) couple the blocks.  Farkas: a vector rho
+with B^T rho <= 0 makes every feasible block satisfy rho^T b_j <= 0, so
+
+    z h(rho) + rho_F^T f <= -rho^T c_0,   h(rho) = max_j rho^T a_j >= 0,     (cut)
+
+holds at every feasible (z, f) of problem (5) (z >= 0, see ``lp_stability``;
+h >= 0 because the vertex set is symmetric).  ``CuttingPlane`` is Kelley's
+method on these cuts:
+
+1. the *master*: maximise z over the cuts found so far, 0 <= f <= f_max
+   (closed form for at most one free command, else a HiGHS LP of 1 + n
+   columns);
+2. at its optimum (z, f), every block is checked by dual simplex pivots
+   (``BlockBases``, all 76 blocks at once in numpy, each from the basis it
+   ended in last time): a block with a non-negative basic solution is
+   *certified*; a block whose leaving row has no entering column gives
+   y = e_p^T B_b^-1 with B^T y >= 0 and y^T b < 0, so rho = -y is a cut -
+   and a facet of cone(B), since 7 basic columns lie on its hyperplane.
+3. Stop when every block is certified: (z, f, k_1..k_N) is feasible, so
+   z <= z*, and z is the master's optimum over valid cuts, so z >= z*.
+
+Facet cuts make this converge in one to three rounds on the paper's
+scenarios.  The first round probes at a large z (every block infeasible), so
+that the master starts bounded.  Whatever the method cannot settle (a block
+neither certified nor cut after ``PIVOTS`` pivots and NNLS, a master without
+a cut bounding z, ``ROUNDS`` rounds, a numerically singular basis) ends in a
+status other than OPTIMAL, and the caller solves the combination by
+``vertex_generation`` instead.  So an OPTIMAL answer here always carries its
+proof: the certified blocks and the cuts.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import scipy.linalg
+from numpy.typing import NDArray
+from scipy.optimize import nnls
+
+from . import highs
+from .lp import LPAppend, LPResult, LPStatus
+from .lp_stability import layout_of, relaxation_start, stability_block, wrench_row_scale
+from .model import GraspModel
+from .tolerances import DEFAULT, Tolerances
+from .vertex_generation import block_generators, block_rhs
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
+
+#: Dual simplex pivots per block and check before the block is left to NNLS.
+PIVOTS = 12
+
+#: Rounds of the cutting-plane method before the combination is handed to ``vertex_generation``.
+ROUNDS = 20
+
+#: The first probe: z = PROBE max(1, |c_0|); multiplied by PROBE while no cut bounds z (at most PROBE_TRIES times).
+PROBE = 100.0
+PROBE_TRIES = 3
+
+#: With a warm start, the first probe is at PROBE_WARM times the last optimum.
+PROBE_WARM = 1.05
+
+#: Pivots per block at a probe: enough for some cuts that bound z; blocks still open there get no NNLS.
+PROBE_PIVOTS = 6
+
+
+def initial_basis(B: FloatArray, b: FloatArray, tol: Tolerances = DEFAULT) -> IntArray | None:
+    """(rows,) columns of B forming a regular basis that contains the NNLS support for ``b`` (None when B
+    has not full row rank).
+
+    The support is completed by pivoted QR of the other columns, projected off its span.
+    """
+    rows, cols = B.shape
+    if cols < rows:
+        return None
+    try:
+        x, _ = nnls(B, b, maxiter=50 * cols)
+    except RuntimeError:
+        x = np.zeros(cols)
+    support = np.flatnonzero(x > tol.support)  # NNLS keeps its passive columns independent
+    if len(support) > rows:
+        support = np.zeros(0, dtype=np.int64)
+    need = rows - len(support)
+    if need:
+        rest = np.setdiff1d(np.arange(cols), support)
+        M = B[:, rest]
+        if len(support):
+            Q, _ = np.linalg.qr(B[:, support])
+            M = M - Q @ (Q.T @ M)
+        _, R, piv = scipy.linalg.qr(M, mode="economic", pivoting=True)
+        diag = np.abs(np.diag(R))[:need]
+        if len(diag) < need or not diag.min(initial=np.inf) > 1e-9 * max(float(np.abs(B).max()), 1.0):
+            return None
+        support = np.concatenate([support, rest[piv[:need]]])
+    return np.sort(support).astype(np.int64)
+
+
+def _regular(inverse: NDArray[np.floating], A: NDArray[np.floating]) -> NDArray[np.bool_]:
+    """(k,) which of the (k, r, r) ``inverse`` really invert ``A`` (a numerically regular basis)."""
+    err = np.abs(inverse @ A - np.eye(A.shape[-1])).max(axis=(1, 2))
+    return np.asarray(err < 1e-9)  # NaN: not regular
+
+
+class BlockBases:
+    """Batched dual simplex on ``B k = b_j, k >= 0`` for N blocks, each keeping its own basis between calls.
+
+    ``B`` (rows, width); every block starts from ``basis`` (rows,) (regular).
+    """
+
+    def __init__(self, B: FloatArray, basis: IntArray, N: int, tol: Tolerances = DEFAULT,
+                 bases: IntArray | None = None) -> None:
+        self.B = B
+        self.tol = tol
+        self.rows, self.width = B.shape
+        self.big = max(float(np.abs(B).max(initial=0.0)), 1.0)
+        self.basis = np.tile(np.asarray(basis, dtype=np.int64), (N, 1))
+        self.inverse = np.tile(np.linalg.inv(B[:, basis]), (N, 1, 1))
+        self.regular = _regular(self.inverse[:1], B[:, basis][None])[0]
+        self.pivots = 0
+        if bases is not None and bases.shape == self.basis.shape and int(bases.max(initial=0)) < self.width:
+            # a warm start: each block from the basis it ended in last time, where that basis is regular here
+            A = B[:, bases].transpose(1, 0, 2)
+            try:
+                inv = np.linalg.inv(A)
+            except np.linalg.LinAlgError:
+                return
+            good = _regular(inv, A)
+            self.basis[good] = bases[good]
+            self.inverse[good] = inv[good]
+
+    def check(
+        self, b: FloatArray, scale: FloatArray, pivots: int = PIVOTS
+    ) -> tuple[NDArray[np.bool_], FloatArray, FloatArray]:
+        """Certify or cut every block ``b`` (N, rows); ``scale`` (N,) = max(1, |b_j|).
+
+        Returns (ok (N,), K (N, width), rays (N, rows)): K the coefficients of
+        the certified blocks (B K_j = b_j within ``tol.certificate`` scale_j,
+        K_j >= 0), rays the cut rho (B^T rho <= 0, rho^T b_j > 0) of the
+        blocks shown infeasible, zero rows elsewhere.  A block neither
+        certified nor cut after ``PIVOTS`` pivots has zero rows in both.
+        """
+        B, tol = self.B, self.tol
+        N = len(b)
+        ok = np.zeros(N, dtype=bool)
+        K = np.zeros((N, self.width))
+        rays = np.zeros((N, self.rows))
+        basis = self.basis
+        idx = np.arange(N)
+        inv, bl, sc = self.inverse, b, scale
+        for rnd in range(pivots + 1):
+            a = np.arange(len(idx))
+            x = (inv @ bl[:, :, None])[:, :, 0]
+            x[(x < 0.0) & (x >= -tol.support * sc[:, None])] = 0.0
+            p = np.argmin(x, axis=1)
+            xp = x[a, p]
+            done = xp >= 0.0
+            if done.any():
+                f = np.flatnonzero(done)
+                g = idx[f]
+                Ab = B[:, basis[g]].transpose(1, 0, 2)  # (|f|, rows, rows): each basis's columns
+                residual = np.abs((Ab @ x[f][:, :, None])[:, :, 0] - bl[f]).max(axis=1)
+                good = residual <= tol.certificate * sc[f]  # NaN compares false: not certified
+                ok[g[good]] = True
+                K[g[good][:, None], basis[g[good]]] = x[f[good]]
+                self.inverse[g] = inv[f]
+                keep = ~done  # a non-negative answer that fails the residual test stays open
+                idx, inv, x, bl, sc, p, xp = idx[keep], inv[keep], x[keep], bl[keep], sc[keep], p[keep], xp[keep]
+                if not len(idx):
+                    break
+                a = np.arange(len(idx))
+            y = inv[a, p]  # (a, rows): row p of each basis inverse
+            alpha = y @ B  # (a, width): row p of the tableau
+            enter = alpha < -(tol.cut * self.big * np.abs(y).max(axis=1))[:, None]
+            none = ~enter.any(axis=1)
+            if none.any():
+                rays[idx[none]] = -y[none]
+                self.inverse[idx[none]] = inv[none]
+                keep = ~none
+                idx, inv, bl, sc = idx[keep], inv[keep], bl[keep], sc[keep]
+                p, alpha, enter = p[keep], alpha[keep], enter[keep]
+                if not len(idx):
+                    break
+                a = np.arange(len(idx))
+            if rnd == pivots:
+                break
+            # the entering column: the largest pivot among those that raise x_p
+            q = np.argmin(np.where(enter, alpha, 0.0), axis=1)
+            basis[idx, p] = q
+            d = (inv @ B.T[q][:, :, None])[:, :, 0]  # (a, rows): the entering column in the old basis
+            pivot_row = inv[a, p] / d[a, p][:, None]
+            inv = inv - d[:, :, None] * pivot_row[:, None, :]
+            inv[a, p] = pivot_row
+            self.pivots += len(idx)
+        if len(idx):
+            self.inverse[idx] = inv
+        return ok, K, rays
+
+
+def master_peak(
+    c: FloatArray, s: FloatArray, lo: float, hi: float
+) -> tuple[float, float]:
+    """max over f in [lo, hi] of phi(f) = min_e (c_e + s_e f), and the leftmost f attaining it.
+
+    A walk from lo along the concave, piecewise linear phi: at f the slope to
+    the right is the least slope of the lines attaining the minimum; while it
+    is positive, move to the next crossing of a line with a smaller slope.
+    """
+    f = lo
+    scale = max(float(np.abs(c).max(initial=0.0)), float(np.abs(s).max(initial=0.0)) * max(abs(lo), abs(hi), 1.0), 1.0)
+    for _ in range(len(c) + 2):
+        v = c + s * f
+        m = float(v.min())
+        active = v <= m + 1e-13 * scale
+        slope = float(s[active].min())
+        if slope <= 0.0 or f >= hi:
+            return m, f
+        lower = s < slope
+        if not lower.any():
+            return float((c + s * hi).min()), hi
+        step = float(((v[lower] - m) / (slope - s[lower])).min())
+        f = min(f + max(step, 0.0), hi)
+    return float((c + s * f).min()), f
+
+
+class CuttingPlane:
+    """Problem (5) of one model by cutting planes in (z, f_com); per mode mask the blocks' bases are kept.
+
+    ``solve(force, f_com)`` returns an ``LPResult`` like
+    ``VertexGeneration.solve``: OPTIMAL with ``x`` holding every vertex block,
+    or another status when the method could not settle the combination
+    (see the module docstring), which the caller then hands on.
+    """
+
+    def __init__(self, model: GraspModel, tol: Tolerances = DEFAULT, warm: object | None = None) -> None:
+        self.model = model
+        self.tol = tol
+        self.warm = warm  # a search.WarmStart (duck-typed: get / put): the blocks' bases and the optimum
+        self._dims = (model.n, model.m_k, model.s, len(model.l))
+        self.layout = layout_of(model)
+        self.N = len(model.l)
+        self.d = wrench_row_scale(model)
+        self._block = stability_block(model, self.d)
+        self._lz = model.l * self.d[None, :]  # (N, 6): a_j's wrench rows
+        self._bases: dict[tuple[bool, ...], BlockBases | None] = {}
+        self.rounds = 0
+
+    def _bases_for(self, force: NDArray[np.bool_], B: FloatArray, b_eq: FloatArray) -> BlockBases | None:
+        key = tuple(bool(f) for f in force)
+        if key not in self._bases:
+            basis = initial_basis(B, b_eq, self.tol)
+            stored = self._stored(key)
+            bases = None if basis is None else BlockBases(
+                B, basis, self.N, self.tol, None if stored is None else stored[0])
+            self._bases[key] = bases if bases is not None and bases.regular else None
+        return self._bases[key]
+
+    def _stored(self, key: tuple[bool, ...]) -> tuple[IntArray, float] | None:
+        if self.warm is None:
+            return None
+        got = self.warm.get(("cutting-plane", self._dims, key))  # type: ignore[attr-defined]
+        return got  # type: ignore[no-any-return]
+
+    def _remember(self, key: tuple[bool, ...], bases: BlockBases, z: float) -> None:
+        if self.warm is not None:
+            self.warm.put(("cutting-plane", self._dims, key), (bases.basis.copy(), z))  # type: ignore[attr-defined]
+
+    def solve(self, force: NDArray[np.bool_], f_com: FloatArray | None = None) -> LPResult:
+        """Problem (5) for mode mask ``force`` (n,) bool; with ``f_com`` (n,) [N] the commands are fixed."""
+        t0 = time.perf_counter()
+        m, tol, lay = self.model, self.tol, self.layout
+        n, N, w = m.n, self.N, lay.width
+        force = np.asarray(force, dtype=bool)
+        fixed = f_com is not None
+        f = np.where(force, np.nan_to_num(np.asarray(f_com, dtype=float)) if fixed else m.f_max / 2.0, 0.0)
+        free = np.flatnonzero(force) if not fixed else np.zeros(0, dtype=np.int64)
+        B = block_generators(m, force, self.d, self._block)
+        c0 = block_rhs(m, force, 0.0, np.zeros(n), self.d, np.zeros(1, dtype=np.int64))[0]
+        c0[6:][force] = 0.0
+        vertices = np.arange(N)
+
+        def fail(status: LPStatus, why: str) -> LPResult:
+            return LPResult(status, np.zeros(0), float("nan"), 0, time.perf_counter() - t0, f"cutting planes: {why}")
+
+        bases = self._bases_for(force, B, block_rhs(m, force, 0.0, f, self.d, vertices[:1])[0])
+        if bases is None:
+            return fail(LPStatus.ERROR, "no regular basis")
+        cuts = np.zeros((0, B.shape[0]))
+        H = r_e = np.zeros(0)
+        G = np.zeros((0, len(free)))
+        fixed_force = force & fixed  # commands given: they move to the cuts' right-hand side
+        session: highs.HighsSession | None = None
+        done_rows = 0
+        key = tuple(bool(v) for v in force)
+        stored = self._stored(key)
+        # the first probe: a little above the last optimum of a similar model, else far out
+        far = PROBE * max(1.0, float(np.abs(c0).max()))
+        z = PROBE_WARM * stored[1] if stored is not None and stored[1] > 0.0 else far
+        probing, tries = True, 0
+        pivots0 = bases.pivots
+        for rnd in range(ROUNDS):
+            if time.perf_counter() - t0 > tol.lp_time_limit:  # the limit of one LP holds for the whole method
+                return fail(LPStatus.TIME_LIMIT, f"time limit after {rnd} rounds")
+            self.rounds += 1
+            b = block_rhs(m, force, z, f, self.d, vertices)
+            scale = np.maximum(1.0, np.abs(b).max(axis=1))
+            ok, K, rays = bases.check(b, scale, PROBE_PIVOTS if probing else PIVOTS)
+            found = np.abs(rays).max(axis=1) > 0.0
+            new = [rays[found]]
+            # left open by the pivots: NNLS decides (at a probe only when the pivots found no cut)
+            for j in np.flatnonzero(~ok & ~found) if not probing or not found.any() else ():
+                try:
+                    xj, res_j = nnls(B, b[j], maxiter=50 * B.shape[1])
+                except RuntimeError:
+                    return fail(LPStatus.ERROR, "NNLS did not converge")
+                if res_j <= tol.certificate * scale[j]:
+                    ok[j], K[j] = True, xj
+                else:
+                    new.append((b[j] - B @ xj)[None, :])
+            if ok.all():
+                if probing:  # every block holds at the probe: z* is larger still
+                    if tries == PROBE_TRIES:
+                        return fail(LPStatus.ERROR, "every probe is feasible (z unbounded?)")
+                    tries += 1
+                    z *= PROBE
+                    continue
+                x = np.zeros(lay.first + N * w)
+                x[0] = z
+                x[1 : 1 + n] = f
+                x[lay.first :] = K[:, :w].reshape(-1)
+                self._remember(key, bases, z)
+                return LPResult(LPStatus.OPTIMAL, x, z, bases.pivots - pivots0, time.perf_counter() - t0,
+                                f"cutting planes: {rnd + 1} rounds, {len(cuts)} cuts")
+            Y = np.vstack(new)
+            if not len(Y):
+                return fail(LPStatus.ERROR, "blocks neither certified nor cut")
+            Y = Y / np.abs(Y).max(axis=1, keepdims=True)
+            Y = Y[(Y @ B).max(axis=1, initial=0.0) <= tol.cut * bases.big]  # keep only valid cuts
+            if not len(Y):
+                return fail(LPStatus.ERROR, "no valid cut")
+            cuts = np.vstack([cuts, Y])
+            H = np.concatenate([H, (Y[:, :6] @ self._lz.T).max(axis=1)])
+            r_e = np.concatenate([r_e, -(Y @ c0) - Y[:, 6:][:, fixed_force] @ f[fixed_force]])
+            G = np.vstack([G, Y[:, 6 + free]])
+            if not (H > tol.cut).any():  # no cut bounds z yet
+                if not probing or tries == PROBE_TRIES:
+                    return fail(LPStatus.ERROR, "no cut bounds z")
+                tries += 1
+                z *= PROBE
+                continue
+            probing = False
+            # the master: max z  s.t.  z h_e + g_e^T f_free <= r_e,  0 <= f_free <= f_max
+            if len(free) <= 1:
+                out = self._master_closed(H, G, r_e, free, m.f_max, tol.cut)
+            else:
+                if session is None:
+                    session = highs.HighsSession(relaxation_start(m, force), tol)
+                out = self._master_lp(session, H[done_rows:], G[done_rows:], r_e[done_rows:], free, n)
+                done_rows = len(H)
+            if out is None:
+                return fail(LPStatus.INFEASIBLE, "the cuts admit no z >= 0")
+            z, f_free = out
+            f = f.copy()
+            f[free] = f_free
+        return fail(LPStatus.ITERATION_LIMIT, f"{ROUNDS} rounds")
+
+    @staticmethod
+    def _master_closed(
+        H: FloatArray, G: FloatArray, r: FloatArray, free: IntArray, f_max: FloatArray, flat_below: float
+    ) -> tuple[float, FloatArray] | None:
+        """The master with at most one free command, in closed form (None when infeasible).
+
+        A cut with h_e <= ``flat_below`` is used as g_e f <= r_e (it implies that, as z h_e >= 0).
+        """
+        lo, hi = (0.0, float(f_max[free[0]])) if len(free) else (0.0, 0.0)
+        g = G[:, 0] if len(free) else np.zeros(len(H))
+        flat = H <= flat_below
+        # cuts without z bound the command alone: g f <= r
+        for ge, re in zip(g[flat], r[flat]):
+            if ge > 0.0:
+                hi = min(hi, re / ge)
+            elif ge < 0.0:
+                lo = max(lo, re / ge)
+            elif re < 0.0:
+                return None
+        if lo > hi:
+            return None
+        steep = ~flat
+        if not steep.any():
+            return None
+        c = r[steep] / H[steep]
+        z, f = master_peak(c, -g[steep] / H[steep], lo, hi)
+        if not z >= -flat_below * max(1.0, float(np.abs(c).max())):
+            return None
+        z = max(z, 0.0)  # a rounding below the bound z >= 0 (the blocks are checked there all the same)
+        return z, np.array([f]) if len(free) else np.zeros(0)
+
+    @staticmethod
+    def _master_lp(
+        session: highs.HighsSession, H: FloatArray, G: FloatArray, r: FloatArray, free: IntArray, n: int
+    ) -> tuple[float, FloatArray] | None:
+        """The master as a HiGHS LP over [z, f_com_1..n] (the new cuts appended as rows)."""
+        coef = np.zeros((len(H), 1 + n))
+        coef[:, 0] = H
+        coef[:, 1 + free] = G
+        nz = coef != 0.0
+        starts = np.zeros(len(H), dtype=np.int32)
+        np.cumsum(nz.sum(axis=1)[:-1], out=starts[1:])
+        session.append(LPAppend(
+            first_row=session.shape[0], row_lower=np.full(len(H), -np.inf), row_upper=r,
+            row_starts=starts, row_index=np.nonzero(nz)[1].astype(np.int32), row_value=coef[nz],
+            col_lower=np.zeros(0), col_upper=np.zeros(0), col_starts=np.zeros(0, dtype=np.int32),
+            col_index=np.zeros(0, dtype=np.int32), col_value=np.zeros(0),
+        ))
+        res = session.solve()
+        if not res.ok:
+            return None
+        lo, hi = session.lp.col_lower[1 + free], session.lp.col_upper[1 + free]
+        return max(float(res.x[0]), 0.0), np.clip(res.x[1 + free], lo, hi)  # HiGHS keeps bounds to 1e-7
+
+
+__all__ = ["PIVOTS", "ROUNDS", "BlockBases", "CuttingPlane", "initial_basis", "master_peak"]

@@ -1,0 +1,163 @@
+"""Problem (5) by cutting planes: the same z as the full LP, valid certificates and cuts, an exact master,
+and the hand-over to constraint generation where the method cannot settle a combination."""
+
+from __future__ import annotations
+
+import itertools
+import math
+from typing import Any
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import solver
+from solver import cutting_plane as cp
+from solver import highs
+from solver.checks import check_stability
+from solver.lp import LPStatus
+from solver.lp_stability import build_stability_lp, layout_of, stability_block, wrench_row_scale
+from solver.vertex_generation import block_generators, block_rhs
+
+from .helpers import SCENARIOS, STRICT
+from .strategies import scenarios
+
+PAPER = sorted(SCENARIOS.glob("ex*.json"))
+GENERATED = {
+    "format": "graspless-scenario/1",
+    "object": {"shape": {"box": [2, 2, 1]}, "mass": 1.0},
+    "environment": {"floor": {"mu": 0.2}},
+    "motion": {"linear": [-1, 0, 0]},
+    "finger_defaults": {"mu": 0.5, "f_max": 10.0},
+    "fingers": [{"point": p} for p in ([1, 0.5, 0], [0, 1, 0], [0, -1, 0], [1, -0.5, 0])],
+}
+
+
+def _full(model: solver.GraspModel, force: np.ndarray) -> tuple[LPStatus, float]:
+    lp, _ = build_stability_lp(model, force)
+    res = highs.solve(lp, STRICT)
+    return res.status, res.objective
+
+
+def _compare(model: solver.GraspModel) -> int:
+    """Every mask: an OPTIMAL cutting-plane answer is the full LP's z, with a feasible x; returns how many."""
+    settled = 0
+    planes = cp.CuttingPlane(model, STRICT)
+    for mask in itertools.product([False, True], repeat=model.n):
+        force = np.array(mask)
+        res = planes.solve(force)
+        status, z = _full(model, force)
+        if res.ok:
+            settled += 1
+            assert status is LPStatus.OPTIMAL
+            assert math.isclose(res.objective, z, rel_tol=1e-7, abs_tol=1e-9)
+            check_stability(model, force, res.x, layout_of(model), STRICT)  # every block, wrench balance, cones
+        else:
+            assert res.status is not LPStatus.OPTIMAL  # handed on, never a wrong answer
+    return settled
+
+
+@pytest.mark.parametrize("path", PAPER, ids=lambda p: p.stem)
+def test_cutting_planes_equal_the_full_lp_paper(path: Any) -> None:
+    model = solver.build_model(solver.load_scenario(path))
+    assert _compare(model) >= 3  # at most one mask per paper scenario is handed on
+
+
+def test_cutting_planes_equal_the_full_lp_four_fingers() -> None:
+    model = solver.build_model(solver.load_scenario(GENERATED))
+    assert _compare(model) == 16
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(scenarios(n_min=1, n_max=3))
+def test_cutting_planes_equal_the_full_lp(data: dict[str, Any]) -> None:
+    model = solver.build_model(solver.load_scenario(data))
+    _compare(model)
+
+
+def test_fixed_commands() -> None:
+    """With f_com given, z is the full LP's with those commands."""
+    model = solver.build_model(solver.load_scenario(SCENARIOS / "ex1-pinch.json"))
+    force = np.array([True, False])
+    for f in (2.0, 6.0, 10.0):
+        f_com = np.array([f, np.nan])
+        res = cp.CuttingPlane(model, STRICT).solve(force, f_com)
+        lp, _ = build_stability_lp(model, force, f_com)
+        ref = highs.solve(lp, STRICT)
+        assert res.ok and ref.ok
+        assert math.isclose(res.objective, ref.objective, rel_tol=1e-7)
+        assert res.x[1] == f
+
+
+def test_block_bases_certificates_and_cuts() -> None:
+    """Certified blocks solve B k = b, k >= 0; every ray is a Farkas cut of its block; each block is one
+    of the two (or open); a far-out z is refuted for every block."""
+    model = solver.build_model(solver.load_scenario(SCENARIOS / "ex2-pinch.json"))
+    force = np.array([True, False])
+    d = wrench_row_scale(model)
+    B = block_generators(model, force, d, stability_block(model, d))
+    f = np.where(force, 8.0, 0.0)
+    basis = cp.initial_basis(B, block_rhs(model, force, 0.0, f, d, np.zeros(1, dtype=np.int64))[0], STRICT)
+    assert basis is not None
+    bases = cp.BlockBases(B, basis, len(model.l), STRICT)
+    big = max(float(np.abs(B).max()), 1.0)
+    for z in (0.5, 2.0, 2.6, 50.0):
+        b = block_rhs(model, force, z, f, d, np.arange(len(model.l)))
+        scale = np.maximum(1.0, np.abs(b).max(axis=1))
+        ok, K, rays = bases.check(b, scale)
+        cut = np.abs(rays).max(axis=1) > 0
+        assert not (ok & cut).any()
+        assert (K[ok] >= 0).all()
+        assert np.abs(K[ok] @ B.T - b[ok]).max(initial=0.0) <= STRICT.certificate * scale.max()
+        rho = rays[cut] / np.abs(rays[cut]).max(axis=1, keepdims=True)
+        assert (rho @ B).max(initial=0.0) <= STRICT.cut * big
+        assert ((rho * b[cut]).sum(axis=1) > 0).all()
+        if z == 50.0:
+            assert cut.all()
+        if z == 0.5:
+            assert ok.all()
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    st.lists(st.tuples(st.floats(-5, 5), st.floats(-5, 5)), min_size=1, max_size=12),
+    st.floats(0, 3), st.floats(0, 3),
+)
+def test_master_peak_is_the_maximum(lines: list[tuple[float, float]], lo: float, width: float) -> None:
+    """The walk finds max over [lo, hi] of min_e (c_e + s_e f): no grid point is higher."""
+    c = np.array([a for a, _ in lines])
+    s = np.array([b for _, b in lines])
+    hi = lo + width
+    z, f = cp.master_peak(c, s, lo, hi)
+    assert lo <= f <= hi
+    assert math.isclose(z, float((c + s * f).min()), rel_tol=1e-12, abs_tol=1e-12)
+    grid = np.linspace(lo, hi, 401)
+    best = (c[None, :] + s[None, :] * grid[:, None]).min(axis=1).max()
+    assert z >= best - 1e-9 * max(1.0, abs(best))
+
+
+def test_handed_on_to_constraint_generation(monkeypatch: pytest.MonkeyPatch) -> None:
+    """When cutting planes cannot settle a combination (here: no round allowed), the search's answers
+    are those of constraint generation, the same as before."""
+    sc = solver.load_scenario(SCENARIOS / "ex3-pinch-x.json")
+    before = solver.plan(sc, tol=STRICT)
+    monkeypatch.setattr(cp, "ROUNDS", 0)
+    res = cp.CuttingPlane(solver.build_model(sc), STRICT).solve(np.array([True, False]))
+    assert res.status is LPStatus.ITERATION_LIMIT
+    after = solver.plan(sc, tol=STRICT)
+    assert after.best.modes == before.best.modes
+    for a, b in zip(after.combinations, before.combinations):
+        assert (a.stability is None) == (b.stability is None)
+        if a.stability is not None and b.stability is not None:
+            assert math.isclose(a.stability, b.stability, rel_tol=1e-9)
+
+
+def test_infeasible_is_handed_on() -> None:
+    """Without equilibrium the master has no z >= 0; that is reported as INFEASIBLE, not OPTIMAL, and the
+    search's verdict (no stable mode) comes from constraint generation."""
+    model = solver.build_model(solver.load_scenario({**GENERATED, "fingers": GENERATED["fingers"][:2]}))
+    for mask in itertools.product([False, True], repeat=2):
+        force = np.array(mask)
+        assert not cp.CuttingPlane(model, STRICT).solve(force).ok
+        assert _full(model, force)[0] is LPStatus.INFEASIBLE
