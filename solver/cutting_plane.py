@@ -180,25 +180,25 @@ class BlockBases:
                 a = np.arange(len(idx))
             y = inv[a, p]  # (a, rows): row p of each basis inverse
             alpha = y @ B  # (a, width): row p of the tableau
-            enter = alpha < -(tol.cut * self.big * np.abs(y).max(axis=1))[:, None]
-            none = ~enter.any(axis=1)
+            # the entering column: the largest pivot among those that raise x_p (alpha_q < 0); none: a ray
+            q = np.argmin(alpha, axis=1)
+            none = alpha[a, q] >= -tol.cut * self.big * np.abs(y).max(axis=1)
             if none.any():
                 rays[idx[none]] = -y[none]
                 self.inverse[idx[none]] = inv[none]
                 keep = ~none
-                idx, inv, bl, sc = idx[keep], inv[keep], bl[keep], sc[keep]
-                p, alpha, enter = p[keep], alpha[keep], enter[keep]
+                idx, inv, bl, sc, p, q = idx[keep], inv[keep], bl[keep], sc[keep], p[keep], q[keep]
                 if not len(idx):
                     break
                 a = np.arange(len(idx))
             if rnd == pivots:
                 break
-            # the entering column: the largest pivot among those that raise x_p
-            q = np.argmin(np.where(enter, alpha, 0.0), axis=1)
             basis[idx, p] = q
             d = (inv @ B.T[q][:, :, None])[:, :, 0]  # (a, rows): the entering column in the old basis
             pivot_row = inv[a, p] / d[a, p][:, None]
-            inv = inv - d[:, :, None] * pivot_row[:, None, :]
+            if inv is self.inverse:
+                inv = inv.copy()  # the stored inverses change only where a block ends
+            inv -= d[:, :, None] * pivot_row[:, None, :]
             inv[a, p] = pivot_row
             self.pivots += len(idx)
         if len(idx):
