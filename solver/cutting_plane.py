@@ -139,7 +139,7 @@ class BlockBases:
             self.inverse[good] = inv[good]
 
     def check(
-        self, b: FloatArray, scale: FloatArray, pivots: int = PIVOTS
+        self, b: FloatArray, scale: FloatArray, pivots: int = PIVOTS, keep: bool = True
     ) -> tuple[NDArray[np.bool_], FloatArray, FloatArray]:
         """Certify or cut every block ``b`` (N, rows); ``scale`` (N,) = max(1, |b_j|).
 
@@ -147,8 +147,16 @@ class BlockBases:
         the certified blocks (B K_j = b_j within ``tol.certificate`` scale_j,
         K_j >= 0), rays the cut rho (B^T rho <= 0, rho^T b_j > 0) of the
         blocks shown infeasible, zero rows elsewhere.  A block neither
-        certified nor cut after ``PIVOTS`` pivots has zero rows in both.
+        certified nor cut after ``pivots`` pivots has zero rows in both.  With
+        ``keep`` False the blocks keep the bases they had (after a probe far
+        out: its bases are a poor start near the optimum, measured).
         """
+        if not keep:
+            saved = self.basis.copy(), self.inverse.copy()
+            try:
+                return self.check(b, scale, pivots)
+            finally:
+                self.basis, self.inverse = saved
         B, tol = self.B, self.tol
         N = len(b)
         ok = np.zeros(N, dtype=bool)
@@ -313,7 +321,7 @@ class CuttingPlane:
             self.rounds += 1
             b = block_rhs(m, force, z, f, self.d, vertices)
             scale = np.maximum(1.0, np.abs(b).max(axis=1))
-            ok, K, rays = bases.check(b, scale, PROBE_PIVOTS if probing else PIVOTS)
+            ok, K, rays = bases.check(b, scale, PROBE_PIVOTS, keep=False) if probing else bases.check(b, scale)
             found = np.abs(rays).max(axis=1) > 0.0
             new = [rays[found]]
             # left open by the pivots: NNLS decides (at a probe only when the pivots found no cut)
