@@ -92,12 +92,14 @@ def initial_basis(B: FloatArray, b: FloatArray, tol: Tolerances = DEFAULT) -> In
         support = np.zeros(0, dtype=np.int64)
     need = rows - len(support)
     if need:
-        rest = np.setdiff1d(np.arange(cols), support)
+        others = np.ones(cols, dtype=bool)
+        others[support] = False
+        rest = np.flatnonzero(others)
         M = B[:, rest]
         if len(support):
             Q, _ = np.linalg.qr(B[:, support])
             M = M - Q @ (Q.T @ M)
-        _, R, piv = scipy.linalg.qr(M, mode="economic", pivoting=True)
+        _, R, piv = scipy.linalg.qr(M, mode="economic", pivoting=True, check_finite=False)
         diag = np.abs(np.diag(R))[:need]
         if len(diag) < need or not diag.min(initial=np.inf) > 1e-9 * max(float(np.abs(B).max()), 1.0):
             return None
