@@ -67,9 +67,6 @@ ROUNDS = 20
 PROBE = 100.0
 PROBE_TRIES = 3
 
-#: With a warm start, the first probe is at PROBE_WARM times the last optimum.
-PROBE_WARM = 1.05
-
 #: Pivots per block at a probe: enough for some cuts that bound z; blocks still open there get no NNLS.
 PROBE_PIVOTS = 6
 
@@ -268,21 +265,20 @@ class CuttingPlane:
         key = tuple(bool(f) for f in force)
         if key not in self._bases:
             basis = initial_basis(B, b_eq, self.tol)
-            stored = self._stored(key)
-            bases = None if basis is None else BlockBases(
-                B, basis, self.N, self.tol, None if stored is None else stored[0])
+            bases = None if basis is None else BlockBases(B, basis, self.N, self.tol, self._stored(key))
             self._bases[key] = bases if bases is not None and bases.regular else None
         return self._bases[key]
 
-    def _stored(self, key: tuple[bool, ...]) -> tuple[IntArray, float] | None:
+    def _stored(self, key: tuple[bool, ...]) -> IntArray | None:
+        """The blocks' bases at the last optimum of a model of the same dimensions (a warm start)."""
         if self.warm is None:
             return None
         got = self.warm.get(("cutting-plane", self._dims, key))  # type: ignore[attr-defined]
         return got  # type: ignore[no-any-return]
 
-    def _remember(self, key: tuple[bool, ...], bases: BlockBases, z: float) -> None:
+    def _remember(self, key: tuple[bool, ...], bases: BlockBases) -> None:
         if self.warm is not None:
-            self.warm.put(("cutting-plane", self._dims, key), (bases.basis.copy(), z))  # type: ignore[attr-defined]
+            self.warm.put(("cutting-plane", self._dims, key), bases.basis.copy())  # type: ignore[attr-defined]
 
     def solve(self, force: NDArray[np.bool_], f_com: FloatArray | None = None) -> LPResult:
         """Problem (5) for mode mask ``force`` (n,) bool; with ``f_com`` (n,) [N] the commands are fixed."""
@@ -311,10 +307,9 @@ class CuttingPlane:
         session: highs.HighsSession | None = None
         done_rows = 0
         key = tuple(bool(v) for v in force)
-        stored = self._stored(key)
-        # the first probe: a little above the last optimum of a similar model, else far out
-        far = PROBE * max(1.0, float(np.abs(c0).max()))
-        z = PROBE_WARM * stored[1] if stored is not None and stored[1] > 0.0 else far
+        # the first probe: far out, so that every block gives a cut (a probe just above the last
+        # optimum of a warm start gives few, and the rounds after it take longer: measured)
+        z = PROBE * max(1.0, float(np.abs(c0).max()))
         probing, tries = True, 0
         pivots0 = bases.pivots
         for rnd in range(ROUNDS):
@@ -347,7 +342,7 @@ class CuttingPlane:
                 x[0] = z
                 x[1 : 1 + n] = f
                 x[lay.first :] = K[:, :w].reshape(-1)
-                self._remember(key, bases, z)
+                self._remember(key, bases)
                 return LPResult(LPStatus.OPTIMAL, x, z, bases.pivots - pivots0, time.perf_counter() - t0,
                                 f"cutting planes: {rnd + 1} rounds, {len(cuts)} cuts")
             Y = np.vstack(new)
