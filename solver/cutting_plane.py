@@ -28,9 +28,13 @@ method on these cuts:
 3. Stop when every block is certified: (z, f, k_1..k_N) is feasible, so
    z <= z*, and z is the master's optimum over valid cuts, so z >= z*.
 
-Facet cuts make this converge in one to three rounds on the paper's
-scenarios.  The first round probes at a large z (every block infeasible), so
-that the master starts bounded.  Whatever the method cannot settle (a block
+Facet cuts make this converge fast: on the paper's scenarios the first
+master optimum is within 0.3 % of z*, and one or two more rounds end it.  The
+first round *probes* at a large z (every block infeasible, at most
+``PROBE_PIVOTS`` pivots each, the blocks' bases left as they were), so that
+the master starts bounded.  A ``WarmStart`` carries the blocks' final bases
+to the next search of a model of the same dimensions (a drag); the cuts are
+the model's own and are not carried.  Whatever the method cannot settle (a block
 neither certified nor cut after ``PIVOTS`` pivots and NNLS, a master without
 a cut bounding z, ``ROUNDS`` rounds, a numerically singular basis) ends in a
 status other than OPTIMAL, and the caller solves the combination by

@@ -35,11 +35,14 @@ def skew(p: FloatArray) -> FloatArray:
 
 def wrench_matrix(points: FloatArray) -> FloatArray:
     """W : (6, 3m) float, [I3 ... I3; p_1 x I3 ... p_m x I3] (Section II-B)."""
-    m = len(points)
+    P = np.asarray(points, dtype=float).reshape(-1, 3)
+    m = len(P)
+    S = np.zeros((m, 3, 3))  # skew(p_i) of every point at once
+    S[:, 0, 1], S[:, 0, 2], S[:, 1, 2] = -P[:, 2], P[:, 1], -P[:, 0]
+    S[:, 1, 0], S[:, 2, 0], S[:, 2, 1] = P[:, 2], -P[:, 1], P[:, 0]
     W = np.zeros((6, 3 * m))
-    for i, p in enumerate(points):
-        W[:3, 3 * i : 3 * i + 3] = np.eye(3)
-        W[3:, 3 * i : 3 * i + 3] = skew(p)
+    W[:3] = np.tile(np.eye(3), m)
+    W[3:] = S.transpose(1, 0, 2).reshape(3, 3 * m)
     return W
 
 

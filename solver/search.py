@@ -172,10 +172,11 @@ class CombinationSolver:
     ) -> tuple[LPResult, float | None, tuple[float | None, ...]]:
         """Problem (5): (result, z, f_com per finger); ``f_com`` given fixes the commands.
 
-        Solved by constraint generation over the sphere vertices
-        (``vertex_generation``, one loaded relaxation for every combination);
-        the result's ``x`` is a solution of the full problem (5), every block
-        included.
+        Solved by cutting planes in (z, f_com) (``cutting_plane``); a
+        combination that method cannot settle goes to constraint generation
+        over the sphere vertices (``vertex_generation``, one loaded relaxation
+        for every such combination).  Either way the result's ``x`` is a
+        solution of the full problem (5), every block included.
         """
         if not self.generation:
             return self._stability_full(force, f_com)

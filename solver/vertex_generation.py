@@ -1,5 +1,8 @@
 """Constraint generation over the sphere vertices of problem (5).
 
+The search tries ``cutting_plane`` first; the combinations it cannot settle
+(no regular start basis, no equilibrium, a block left open, ...) come here.
+
 Problem (5) has one block of rows and columns per vertex l_j of eq. (9), and
 only one to three of the N = 76 blocks bind at the optimum.  So
 ``VertexGeneration`` keeps problem (5) over a *subset* J of the vertices
