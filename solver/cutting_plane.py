@@ -29,7 +29,8 @@ method on these cuts:
    z <= z*, and z is the master's optimum over valid cuts, so z >= z*.
 
 Facet cuts make this converge fast: on the paper's scenarios the first
-master optimum is within 0.3 % of z*, and one or two more rounds end it.  The
+master optimum is z* itself in half of the combinations and within 5 % in
+the others, and one or two more checks end it.  The
 first round *probes* at a large z (every block infeasible, at most
 ``PROBE_PIVOTS`` pivots each, the blocks' bases left as they were), so that
 the master starts bounded.  A ``WarmStart`` carries the blocks' final bases
