@@ -24,7 +24,8 @@ method on these cuts:
    ended in last time): a block with a non-negative basic solution is
    *certified*; a block whose leaving row has no entering column gives
    y = e_p^T B_b^-1 with B^T y >= 0 and y^T b < 0, so rho = -y is a cut -
-   and a facet of cone(B), since 7 basic columns lie on its hyperplane.
+   and a facet of cone(B), since the other rows - 1 basic columns (linearly
+   independent) lie on its hyperplane.
 3. Stop when every block is certified: (z, f, k_1..k_N) is feasible, so
    z <= z*, and z is the master's optimum over valid cuts, so z >= z*.
 
@@ -128,8 +129,12 @@ class BlockBases:
         self.rows, self.width = B.shape
         self.big = max(float(np.abs(B).max(initial=0.0)), 1.0)
         self.basis = np.tile(np.asarray(basis, dtype=np.int64), (N, 1))
-        self.inverse = np.tile(np.linalg.inv(B[:, basis]), (N, 1, 1))
-        self.regular = _regular(self.inverse[:1], B[:, basis][None])[0]
+        try:
+            start = np.linalg.inv(B[:, basis])
+        except np.linalg.LinAlgError:
+            start = np.full((self.rows, self.rows), np.nan)
+        self.inverse = np.tile(start, (N, 1, 1))
+        self.regular = bool(_regular(start[None], B[:, basis][None])[0])  # False: the caller hands on
         self.pivots = 0
         if bases is not None and bases.shape == self.basis.shape and int(bases.max(initial=0)) < self.width:
             # a warm start: each block from the basis it ended in last time, where that basis is regular here
@@ -185,8 +190,8 @@ class BlockBases:
                 ok[g[good]] = True
                 K[g[good][:, None], basis[g[good]]] = x[f[good]]
                 self.inverse[g] = inv[f]
-                keep = ~done  # a non-negative answer that fails the residual test stays open
-                idx, inv, x, bl, sc, p, xp = idx[keep], inv[keep], x[keep], bl[keep], sc[keep], p[keep], xp[keep]
+                stay = ~done  # a non-negative answer that fails the residual test is left to the caller (NNLS)
+                idx, inv, x, bl, sc, p, xp = idx[stay], inv[stay], x[stay], bl[stay], sc[stay], p[stay], xp[stay]
                 if not len(idx):
                     break
                 a = np.arange(len(idx))
@@ -198,8 +203,8 @@ class BlockBases:
             if none.any():
                 rays[idx[none]] = -y[none]
                 self.inverse[idx[none]] = inv[none]
-                keep = ~none
-                idx, inv, bl, sc, p, q = idx[keep], inv[keep], bl[keep], sc[keep], p[keep], q[keep]
+                stay = ~none
+                idx, inv, bl, sc, p, q = idx[stay], inv[stay], bl[stay], sc[stay], p[stay], q[stay]
                 if not len(idx):
                     break
                 a = np.arange(len(idx))
@@ -256,7 +261,7 @@ class CuttingPlane:
     def __init__(self, model: GraspModel, tol: Tolerances = DEFAULT, warm: object | None = None) -> None:
         self.model = model
         self.tol = tol
-        self.warm = warm  # a search.WarmStart (duck-typed: get / put): the blocks' bases and the optimum
+        self.warm = warm  # a search.WarmStart (duck-typed: get / put): the blocks' bases at the last optimum
         self._dims = (model.n, model.m_k, model.s, len(model.l))
         self.layout = layout_of(model)
         self.N = len(model.l)
