@@ -214,11 +214,6 @@ class BlockPattern:
     col_starts: NDArray[np.int32]
     col_value: FloatArray
 
-    @property
-    def z_coef(self) -> FloatArray:
-        """(N, 6) column z's coefficients -d_r l_jr of every vertex."""
-        return self.row_value[:, :6]
-
 
 def block_pattern(
     model: GraspModel, noise: float = DEFAULT.matrix_noise, d: FloatArray | None = None, block: FloatArray | None = None
