@@ -24,7 +24,7 @@ from .helpers import SCENARIOS, STRICT
 from .strategies import scenarios
 
 PAPER = sorted(SCENARIOS.glob("ex*.json"))
-GENERATED = {
+GENERATED: dict[str, Any] = {
     "format": "graspless-scenario/1",
     "object": {"shape": {"box": [2, 2, 1]}, "mass": 1.0},
     "environment": {"floor": {"mu": 0.2}},
