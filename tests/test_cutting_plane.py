@@ -154,10 +154,14 @@ def test_handed_on_to_constraint_generation(monkeypatch: pytest.MonkeyPatch) -> 
 
 
 def test_infeasible_is_handed_on() -> None:
-    """Without equilibrium the master has no z >= 0; that is reported as INFEASIBLE, not OPTIMAL, and the
-    search's verdict (no stable mode) comes from constraint generation."""
-    model = solver.build_model(solver.load_scenario({**GENERATED, "fingers": GENERATED["fingers"][:2]}))
+    """Without equilibrium the master has no z >= 0: never reported OPTIMAL; the search's verdict (no stable
+    mode) then comes from constraint generation."""
+    sc = solver.load_scenario({**GENERATED, "fingers": GENERATED["fingers"][:2]})
+    model = solver.build_model(sc)
     for mask in itertools.product([False, True], repeat=2):
         force = np.array(mask)
         assert not cp.CuttingPlane(model, STRICT).solve(force).ok
         assert _full(model, force)[0] is LPStatus.INFEASIBLE
+    plan = solver.plan(sc, tol=STRICT)
+    assert not plan.stable
+    assert all(c.stability is None for c in plan.combinations)
