@@ -55,10 +55,16 @@ from scipy.optimize import nnls
 
 from . import highs
 from .lp import LPAppend, LPResult, LPStatus
-from .lp_stability import layout_of, relaxation_start, stability_block, wrench_row_scale
+from .lp_stability import (
+    block_generators,
+    block_rhs,
+    layout_of,
+    relaxation_start,
+    stability_block,
+    wrench_row_scale,
+)
 from .model import GraspModel
 from .tolerances import DEFAULT, Tolerances
-from .vertex_generation import block_generators, block_rhs
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]

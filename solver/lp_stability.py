@@ -39,6 +39,7 @@ from .model import GraspModel
 from .tolerances import DEFAULT
 
 FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
 
 
 @dataclass(frozen=True)
@@ -164,6 +165,37 @@ def command_bounds(
         fixed = np.where(force, np.nan_to_num(np.asarray(f_com, dtype=float)), 0.0)
         return fixed, fixed.copy()
     return np.zeros(model.n), np.where(force, model.f_max, 0.0)
+
+
+def block_generators(
+    model: GraspModel, force: NDArray[np.bool_], d: FloatArray, block: FloatArray | None = None
+) -> FloatArray:
+    """(6 + n, m_k + n s + n_pos) float: one block's matrix B plus a slack column per position finger.
+
+    ``d`` (6,) is the wrench-row scale of the LP the blocks belong to; ``block``:
+    ``stability_block(model)`` if already computed (its wrench rows are scaled by
+    ``wrench_row_scale(model)``, which must be ``d``).
+    """
+    n = model.n
+    if block is None:
+        B = stability_block(model, d)
+    else:
+        B = block
+    slack = np.zeros((6 + n, int(np.count_nonzero(~force))))
+    for q, i in enumerate(np.flatnonzero(~force)):
+        slack[6 + i, q] = 1.0
+    return np.hstack([B, slack])
+
+
+def block_rhs(
+    model: GraspModel, force: NDArray[np.bool_], z: float, f_com: FloatArray, d: FloatArray, vertices: IntArray
+) -> FloatArray:
+    """(len(vertices), 6 + n) float: b_j of each vertex block at (z, f_com)."""
+    out = np.empty((len(vertices), 6 + model.n))
+    np.multiply(model.l[vertices], d * z, out=out[:, :6])
+    out[:, :6] -= d * (model.R_half @ model.Q_known)
+    out[:, 6:] = np.where(force, f_com, model.f_max)
+    return out
 
 
 @functools.lru_cache(maxsize=64)

@@ -57,7 +57,9 @@ from . import highs
 from .errors import SolverError
 from .lp import LPResult, LPStatus
 from .lp_stability import (
+    block_generators,
     block_pattern,
+    block_rhs,
     command_bounds,
     finger_row_bounds,
     layout_of,
@@ -77,37 +79,6 @@ INITIAL = np.arange(12)
 
 #: At most this many supports are kept per mode mask (a ring: the oldest goes first).
 SUPPORT_LIBRARY = 32
-
-
-def block_generators(
-    model: GraspModel, force: NDArray[np.bool_], d: FloatArray, block: FloatArray | None = None
-) -> FloatArray:
-    """(6 + n, m_k + n s + n_pos) float: one block's matrix B plus a slack column per position finger.
-
-    ``d`` (6,) is the wrench-row scale of the LP the blocks belong to; ``block``:
-    ``stability_block(model)`` if already computed (its wrench rows are scaled by
-    ``wrench_row_scale(model)``, which must be ``d``).
-    """
-    n = model.n
-    if block is None:
-        B = stability_block(model, d)
-    else:
-        B = block
-    slack = np.zeros((6 + n, int(np.count_nonzero(~force))))
-    for q, i in enumerate(np.flatnonzero(~force)):
-        slack[6 + i, q] = 1.0
-    return np.hstack([B, slack])
-
-
-def block_rhs(
-    model: GraspModel, force: NDArray[np.bool_], z: float, f_com: FloatArray, d: FloatArray, vertices: IntArray
-) -> FloatArray:
-    """(len(vertices), 6 + n) float: b_j of each vertex block at (z, f_com)."""
-    out = np.empty((len(vertices), 6 + model.n))
-    np.multiply(model.l[vertices], d * z, out=out[:, :6])
-    out[:, :6] -= d * (model.R_half @ model.Q_known)
-    out[:, 6:] = np.where(force, f_com, model.f_max)
-    return out
 
 
 def with_slacks(model: GraspModel, force: NDArray[np.bool_], K: FloatArray) -> FloatArray:

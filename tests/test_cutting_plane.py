@@ -17,8 +17,14 @@ from solver import cutting_plane as cp
 from solver import highs
 from solver.checks import check_stability
 from solver.lp import LPStatus
-from solver.lp_stability import build_stability_lp, layout_of, stability_block, wrench_row_scale
-from solver.vertex_generation import block_generators, block_rhs
+from solver.lp_stability import (
+    block_generators,
+    block_rhs,
+    build_stability_lp,
+    layout_of,
+    stability_block,
+    wrench_row_scale,
+)
 
 from .helpers import SCENARIOS, STRICT
 from .strategies import scenarios
