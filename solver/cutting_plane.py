@@ -141,6 +141,7 @@ class BlockBases:
             start = np.full((self.rows, self.rows), np.nan)
         self.inverse = np.tile(start, (N, 1, 1))
         self.regular = bool(_regular(start[None], B[:, basis][None])[0])  # False: the caller hands on
+        self._BT = np.ascontiguousarray(B.T)[:, :, None]  # (width, rows, 1): the columns, for batched products
         self.pivots = 0
         if bases is not None and bases.shape == self.basis.shape and int(bases.max(initial=0)) < self.width:
             # a warm start: each block from the basis it ended in last time, where that basis is regular here
@@ -165,6 +166,11 @@ class BlockBases:
         certified nor cut after ``pivots`` pivots has zero rows in both.  With
         ``keep`` False the blocks keep the bases they had (after a probe far
         out: its bases are a poor start near the optimum, measured).
+
+        The loop is written for numpy's per-call cost (blocks of 8 x 8): no
+        reduction along a short axis (an argmax and a gather instead), the
+        pivot element and row reused, and the residual test of the certified
+        blocks done once at the end.
         """
         if not keep:
             saved = self.basis.copy(), self.inverse.copy()
@@ -172,60 +178,81 @@ class BlockBases:
                 return self.check(b, scale, pivots)
             finally:
                 self.basis, self.inverse = saved
-        B, tol = self.B, self.tol
+        B, BT = self.B, self._BT
         N = len(b)
-        ok = np.zeros(N, dtype=bool)
-        K = np.zeros((N, self.width))
-        rays = np.zeros((N, self.rows))
         basis = self.basis
         idx = np.arange(N)
-        inv, bl, sc = self.inverse, b, scale
+        inv, bl = self.inverse, b
+        floor = -self.tol.support * scale  # basic values above this count as non-negative
+        ray_scale = -self.tol.cut * self.big
+        ended: list[IntArray] = []  # blocks out of the loop, with their inverses
+        ended_inv: list[FloatArray] = []
+        cert: list[IntArray] = []  # blocks with a non-negative basic solution, and that solution
+        cert_x: list[FloatArray] = []
+        ray_idx: list[IntArray] = []
+        ray_y: list[FloatArray] = []
         for rnd in range(pivots + 1):
-            a = np.arange(len(idx))
+            a = idx if rnd == 0 else np.arange(len(idx))
             x = (inv @ bl[:, :, None])[:, :, 0]
-            x[(x < 0.0) & (x >= -tol.support * sc[:, None])] = 0.0
-            p = np.argmin(x, axis=1)
+            p = x.argmin(axis=1)
             xp = x[a, p]
-            done = xp >= 0.0
-            if done.any():
-                f = np.flatnonzero(done)
-                g = idx[f]
-                Ab = B[:, basis[g]].transpose(1, 0, 2)  # (|f|, rows, rows): each basis's columns
-                residual = np.abs((Ab @ x[f][:, :, None])[:, :, 0] - bl[f]).max(axis=1)
-                good = residual <= tol.certificate * sc[f]  # NaN compares false: not certified
-                ok[g[good]] = True
-                K[g[good][:, None], basis[g[good]]] = x[f[good]]
-                self.inverse[g] = inv[f]
-                stay = ~done  # a non-negative answer that fails the residual test is left to the caller (NNLS)
-                idx, inv, x, bl, sc, p, xp = idx[stay], inv[stay], x[stay], bl[stay], sc[stay], p[stay], xp[stay]
+            done = xp >= floor
+            if np.count_nonzero(done):
+                cert.append(idx[done])
+                cert_x.append(x[done])
+                ended.append(idx[done])
+                ended_inv.append(inv[done])
+                stay = ~done
+                idx, inv, bl, floor, p = idx[stay], inv[stay], bl[stay], floor[stay], p[stay]
                 if not len(idx):
                     break
                 a = np.arange(len(idx))
             y = inv[a, p]  # (a, rows): row p of each basis inverse
             alpha = y @ B  # (a, width): row p of the tableau
             # the entering column: the largest pivot among those that raise x_p (alpha_q < 0); none: a ray
-            q = np.argmin(alpha, axis=1)
-            none = alpha[a, q] >= -tol.cut * self.big * np.abs(y).max(axis=1)
-            if none.any():
-                rays[idx[none]] = -y[none]
-                self.inverse[idx[none]] = inv[none]
+            q = alpha.argmin(axis=1)
+            pivot = alpha[a, q]
+            ay = np.abs(y)
+            none = pivot >= ray_scale * ay[a, ay.argmax(axis=1)]
+            if np.count_nonzero(none):
+                ray_idx.append(idx[none])
+                ray_y.append(y[none])
+                ended.append(idx[none])
+                ended_inv.append(inv[none])
                 stay = ~none
-                idx, inv, bl, sc, p, q = idx[stay], inv[stay], bl[stay], sc[stay], p[stay], q[stay]
+                idx, inv, bl, floor, p, q, y, pivot = (
+                    idx[stay], inv[stay], bl[stay], floor[stay], p[stay], q[stay], y[stay], pivot[stay])
                 if not len(idx):
                     break
                 a = np.arange(len(idx))
             if rnd == pivots:
                 break
             basis[idx, p] = q
-            d = (inv @ B.T[q][:, :, None])[:, :, 0]  # (a, rows): the entering column in the old basis
-            pivot_row = inv[a, p] / d[a, p][:, None]
-            if inv is self.inverse:
-                inv = inv.copy()  # the stored inverses change only where a block ends
-            inv -= d[:, :, None] * pivot_row[:, None, :]
-            inv[a, p] = pivot_row
+            d = (inv @ BT[q])[:, :, 0]  # (a, rows): the entering column in the old basis
+            row = y / pivot[:, None]
+            inv -= np.einsum("ni,nj->nij", d, row)
+            inv[a, p] = row
             self.pivots += len(idx)
         if len(idx):
-            self.inverse[idx] = inv
+            ended.append(idx)
+            ended_inv.append(inv)
+        if ended:
+            self.inverse[np.concatenate(ended)] = np.concatenate(ended_inv)
+        ok = np.zeros(N, dtype=bool)
+        K = np.zeros((N, self.width))
+        rays = np.zeros((N, self.rows))
+        if ray_idx:
+            rays[np.concatenate(ray_idx)] = -np.concatenate(ray_y)
+        if cert:
+            g = np.concatenate(cert)
+            xg = np.maximum(np.concatenate(cert_x), 0.0)
+            Ab = B[:, basis[g]].transpose(1, 0, 2)  # (|g|, rows, rows): each basis's columns
+            err = np.abs((Ab @ xg[:, :, None])[:, :, 0] - b[g])
+            residual = err[np.arange(len(g)), err.argmax(axis=1)]
+            good = residual <= self.tol.certificate * scale[g]  # NaN compares false: not certified
+            g = g[good]  # a non-negative answer that fails the residual test is left to the caller (NNLS)
+            ok[g] = True
+            K[g[:, None], basis[g]] = xg[good]
         return ok, K, rays
 
 
