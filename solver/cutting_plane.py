@@ -47,6 +47,8 @@ proof: the certified blocks and the cuts.
 from __future__ import annotations
 
 import time
+from collections.abc import Generator, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
@@ -166,94 +168,149 @@ class BlockBases:
         certified nor cut after ``pivots`` pivots has zero rows in both.  With
         ``keep`` False the blocks keep the bases they had (after a probe far
         out: its bases are a poor start near the optimum, measured).
-
-        The loop is written for numpy's per-call cost (blocks of 8 x 8): no
-        reduction along a short axis (an argmax and a gather instead), the
-        pivot element and row reused, and the residual test of the certified
-        blocks done once at the end.
         """
+        return check_together([self], [b], [scale], pivots, keep)[0][:3]
+
+
+def check_together(
+    groups: Sequence[BlockBases], bs: Sequence[FloatArray], scales: Sequence[FloatArray],
+    pivots: int = PIVOTS, keep: bool = True,
+) -> list[tuple[NDArray[np.bool_], FloatArray, FloatArray, NDArray[np.bool_]]]:
+    """``BlockBases.check`` of several groups (mode masks with the same B shape) in one loop of pivots.
+
+    The loop's cost is mostly numpy's per-call cost, nearly the same for 76
+    blocks as for 152, so masks checked together share it.  It is written
+    for that cost: no reduction along a short axis (an argmax and a gather
+    instead), the pivot element and row reused, the residual test of the
+    certified blocks once at the end.
+    """
+    first = groups[0]
+    tol, rows, width = first.tol, first.rows, first.width
+    Ns = [len(b) for b in bs]
+    if len(groups) == 1:
+        one = True
+        B, BT = first.B, first._BT
         if not keep:
-            saved = self.basis.copy(), self.inverse.copy()
-            try:
-                return self.check(b, scale, pivots)
-            finally:
-                self.basis, self.inverse = saved
-        B, BT = self.B, self._BT
-        N = len(b)
-        basis = self.basis
-        idx = np.arange(N)
-        inv, bl = self.inverse, b
-        floor = -self.tol.support * scale  # basic values above this count as non-negative
-        ray_scale = -self.tol.cut * self.big
-        ended: list[IntArray] = []  # blocks out of the loop, with their inverses
-        ended_inv: list[FloatArray] = []
-        cert: list[IntArray] = []  # blocks with a non-negative basic solution, and that solution
-        cert_x: list[FloatArray] = []
-        ray_idx: list[IntArray] = []
-        ray_y: list[FloatArray] = []
-        for rnd in range(pivots + 1):
-            a = idx if rnd == 0 else np.arange(len(idx))
-            x = (inv @ bl[:, :, None])[:, :, 0]
-            p = x.argmin(axis=1)
-            xp = x[a, p]
-            done = xp >= floor
-            if np.count_nonzero(done):
-                cert.append(idx[done])
-                cert_x.append(x[done])
-                ended.append(idx[done])
-                ended_inv.append(inv[done])
-                stay = ~done
-                idx, inv, bl, floor, p = idx[stay], inv[stay], bl[stay], floor[stay], p[stay]
-                if not len(idx):
-                    break
-                a = np.arange(len(idx))
-            y = inv[a, p]  # (a, rows): row p of each basis inverse
-            alpha = y @ B  # (a, width): row p of the tableau
-            # the entering column: the largest pivot among those that raise x_p (alpha_q < 0); none: a ray
-            q = alpha.argmin(axis=1)
-            pivot = alpha[a, q]
-            ay = np.abs(y)
-            none = pivot >= ray_scale * ay[a, ay.argmax(axis=1)]
-            if np.count_nonzero(none):
-                ray_idx.append(idx[none])
-                ray_y.append(y[none])
-                ended.append(idx[none])
-                ended_inv.append(inv[none])
-                stay = ~none
-                idx, inv, bl, floor, p, q, y, pivot = (
-                    idx[stay], inv[stay], bl[stay], floor[stay], p[stay], q[stay], y[stay], pivot[stay])
-                if not len(idx):
-                    break
-                a = np.arange(len(idx))
-            if rnd == pivots:
+            basis, inverse = first.basis.copy(), first.inverse.copy()
+        else:
+            basis, inverse = first.basis, first.inverse
+        b_all, scale = bs[0], scales[0]
+        ray_floor: FloatArray | float = -tol.cut * first.big
+    else:
+        one = False
+        if any(g.B.shape != first.B.shape for g in groups):
+            raise ValueError("check_together: the groups' B differ in shape")
+        Bs = np.stack([g.B for g in groups])  # (G, rows, width)
+        BTs = np.stack([g._BT for g in groups])  # (G, width, rows, 1)
+        basis = np.concatenate([g.basis for g in groups])
+        inverse = np.concatenate([g.inverse for g in groups])
+        b_all, scale = np.concatenate(bs), np.concatenate(scales)
+        owner_all = np.repeat(np.arange(len(groups)), Ns)
+        ray_floor = -tol.cut * np.repeat([g.big for g in groups], Ns)
+    N = len(b_all)
+    idx = np.arange(N)
+    inv, bl = inverse, b_all
+    floor = -tol.support * scale  # basic values above this count as non-negative
+    owner = None if one else owner_all
+    ended: list[IntArray] = []  # blocks out of the loop, with their inverses
+    ended_inv: list[FloatArray] = []
+    ended_rnd: list[int] = []  # the round each group of ended blocks left in: their pivots
+    made = 0
+    cert: list[IntArray] = []  # blocks with a non-negative basic solution, and that solution
+    cert_x: list[FloatArray] = []
+    ray_idx: list[IntArray] = []
+    ray_y: list[FloatArray] = []
+    for rnd in range(pivots + 1):
+        a = idx if rnd == 0 else np.arange(len(idx))
+        x = (inv @ bl[:, :, None])[:, :, 0]
+        p = x.argmin(axis=1)
+        xp = x[a, p]
+        done = xp >= floor
+        if np.count_nonzero(done):
+            cert.append(idx[done])
+            cert_x.append(x[done])
+            ended.append(idx[done])
+            ended_inv.append(inv[done])
+            ended_rnd.append(rnd)
+            stay = ~done
+            idx, inv, bl, floor, p = idx[stay], inv[stay], bl[stay], floor[stay], p[stay]
+            if owner is not None:
+                owner, ray_floor = owner[stay], ray_floor[stay]  # type: ignore[index]
+            if not len(idx):
                 break
-            basis[idx, p] = q
-            d = (inv @ BT[q])[:, :, 0]  # (a, rows): the entering column in the old basis
-            row = y / pivot[:, None]
-            inv -= np.einsum("ni,nj->nij", d, row)
-            inv[a, p] = row
-            self.pivots += len(idx)
-        if len(idx):
-            ended.append(idx)
-            ended_inv.append(inv)
-        if ended:
-            self.inverse[np.concatenate(ended)] = np.concatenate(ended_inv)
-        ok = np.zeros(N, dtype=bool)
-        K = np.zeros((N, self.width))
-        rays = np.zeros((N, self.rows))
-        if ray_idx:
-            rays[np.concatenate(ray_idx)] = -np.concatenate(ray_y)
-        if cert:
-            g = np.concatenate(cert)
-            xg = np.maximum(np.concatenate(cert_x), 0.0)
+            a = np.arange(len(idx))
+        y = inv[a, p]  # (a, rows): row p of each basis inverse
+        alpha = y @ B if owner is None else (y @ Bs)[owner, a]  # (a, width): row p of the tableau
+        # the entering column: the largest pivot among those that raise x_p (alpha_q < 0); none: a ray
+        q = alpha.argmin(axis=1)
+        pivot = alpha[a, q]
+        ay = np.abs(y)
+        none = pivot >= ray_floor * ay[a, ay.argmax(axis=1)]
+        if np.count_nonzero(none):
+            ray_idx.append(idx[none])
+            ray_y.append(y[none])
+            ended.append(idx[none])
+            ended_inv.append(inv[none])
+            ended_rnd.append(rnd)
+            stay = ~none
+            idx, inv, bl, floor, p, q, y, pivot = (
+                idx[stay], inv[stay], bl[stay], floor[stay], p[stay], q[stay], y[stay], pivot[stay])
+            if owner is not None:
+                owner, ray_floor = owner[stay], ray_floor[stay]  # type: ignore[index]
+            if not len(idx):
+                break
+            a = np.arange(len(idx))
+        if rnd == pivots:
+            break
+        basis[idx, p] = q
+        d = ((inv @ BT[q]) if owner is None else (inv @ BTs[owner, q]))[:, :, 0]  # the entering column
+        row = y / pivot[:, None]
+        inv -= np.einsum("ni,nj->nij", d, row)
+        inv[a, p] = row
+        made += len(idx)
+    if len(idx):
+        ended.append(idx)
+        ended_inv.append(inv)
+        ended_rnd.append(pivots)
+    if ended:
+        left = np.concatenate(ended)
+        inverse[left] = np.concatenate(ended_inv)
+    ok = np.zeros(N, dtype=bool)
+    K = np.zeros((N, width))
+    rays = np.zeros((N, rows))
+    cut = np.zeros(N, dtype=bool)
+    if ray_idx:
+        got = np.concatenate(ray_idx)
+        rays[got] = -np.concatenate(ray_y)
+        cut[got] = True
+    if cert:
+        g = np.concatenate(cert)
+        xg = np.maximum(np.concatenate(cert_x), 0.0)
+        if one:
             Ab = B[:, basis[g]].transpose(1, 0, 2)  # (|g|, rows, rows): each basis's columns
-            err = np.abs((Ab @ xg[:, :, None])[:, :, 0] - b[g])
-            residual = err[np.arange(len(g)), err.argmax(axis=1)]
-            good = residual <= self.tol.certificate * scale[g]  # NaN compares false: not certified
-            g = g[good]  # a non-negative answer that fails the residual test is left to the caller (NNLS)
-            ok[g] = True
-            K[g[:, None], basis[g]] = xg[good]
-        return ok, K, rays
+        else:
+            Ab = BTs[owner_all[g][:, None], basis[g], :, 0].transpose(0, 2, 1)
+        err = np.abs((Ab @ xg[:, :, None])[:, :, 0] - b_all[g])
+        residual = err[np.arange(len(g)), err.argmax(axis=1)]
+        good = residual <= tol.certificate * scale[g]  # NaN compares false: not certified
+        g = g[good]  # a non-negative answer that fails the residual test is left to the caller (NNLS)
+        ok[g] = True
+        K[g[:, None], basis[g]] = xg[good]
+    if one:
+        first.pivots += made
+        return [(ok, K, rays, cut)]
+    per_block = np.repeat(ended_rnd, [len(e) for e in ended])  # a block ended in round r made r pivots
+    per_group = np.bincount(owner_all[left], weights=per_block, minlength=len(groups))
+    out = []
+    start = 0
+    for grp, n, made_g in zip(groups, Ns, per_group):
+        grp.pivots += int(made_g)
+        sl = slice(start, start + n)
+        if keep:
+            grp.basis, grp.inverse = basis[sl], inverse[sl]
+        out.append((ok[sl], K[sl], rays[sl], cut[sl]))
+        start += n
+    return out
 
 
 def master_peak(
@@ -280,6 +337,20 @@ def master_peak(
         step = float(((v[lower] - m) / (slope - s[lower])).min())
         f = min(f + max(step, 0.0), hi)
     return float((c + s * f).min()), f
+
+
+@dataclass(frozen=True)
+class _Ask:
+    """One check a mask's run needs: its blocks' bases, right-hand sides (N, rows), scales (N,), the pivots."""
+
+    bases: BlockBases
+    b: FloatArray
+    scale: FloatArray
+    pivots: int
+    keep: bool
+
+
+_Answer = tuple[NDArray[np.bool_], FloatArray, FloatArray, NDArray[np.bool_]]
 
 
 class CuttingPlane:
@@ -325,22 +396,75 @@ class CuttingPlane:
 
     def solve(self, force: NDArray[np.bool_], f_com: FloatArray | None = None) -> LPResult:
         """Problem (5) for mode mask ``force`` (n,) bool; with ``f_com`` (n,) [N] the commands are fixed."""
+        return self.solve_many([force], [f_com])[0]
+
+    def solve_many(
+        self, forces: Sequence[NDArray[np.bool_]], f_coms: Sequence[FloatArray | None] | None = None
+    ) -> list[LPResult]:
+        """``solve`` for several mode masks at once: their checks run together (``check_together``).
+
+        Each mask's answer is the one ``solve`` gives it alone; only the
+        loops of pivots are shared (masks with B of the same shape, as on one
+        level of the search, with pivots of the same kind).
+        """
+        runs = [self._run(np.asarray(force, dtype=bool), fc)
+                for force, fc in zip(forces, f_coms if f_coms is not None else [None] * len(forces))]
+        results: list[LPResult | None] = [None] * len(runs)
+        asks: dict[int, _Ask] = {}
+
+        def advance(i: int, answer: _Answer | None) -> None:
+            try:
+                asks[i] = runs[i].send(answer) if answer is not None else next(runs[i])
+            except StopIteration as stop:
+                results[i] = stop.value
+
+        for i in range(len(runs)):
+            advance(i, None)
+        if len(runs) == 1:  # alone: no batches to form
+            while asks:
+                ask = asks.pop(0)
+                advance(0, check_together([ask.bases], [ask.b], [ask.scale], ask.pivots, ask.keep)[0])
+        while asks:
+            batches: dict[tuple[int, bool, tuple[int, ...]], list[int]] = {}
+            for i, ask in asks.items():
+                shared = batches.setdefault((ask.pivots, ask.keep, ask.bases.B.shape), [])
+                if any(asks[j].bases is ask.bases for j in shared):  # one mask asked twice: not in one loop
+                    batches[(ask.pivots, ask.keep, (i,))] = [i]
+                else:
+                    shared.append(i)
+            pending: dict[int, _Ask] = dict(asks)
+            answers: dict[int, _Answer] = {}
+            asks.clear()
+            for members in batches.values():
+                outs = check_together([pending[i].bases for i in members], [pending[i].b for i in members],
+                                      [pending[i].scale for i in members], pending[members[0]].pivots,
+                                      pending[members[0]].keep)
+                answers.update(zip(members, outs))
+            for i in sorted(answers):
+                advance(i, answers[i])
+        return [r for r in results if r is not None]
+
+    def _run(self, force: NDArray[np.bool_], f_com: FloatArray | None) -> Generator[_Ask, _Answer, LPResult]:
+        """The method for one mask; yields each check it needs (``solve_many`` runs them) and returns the result."""
         t0 = time.perf_counter()
         m, tol, lay = self.model, self.tol, self.layout
         n, N, w = m.n, self.N, lay.width
-        force = np.asarray(force, dtype=bool)
         fixed = f_com is not None
         f = np.where(force, np.nan_to_num(np.asarray(f_com, dtype=float)) if fixed else m.f_max / 2.0, 0.0)
         free = np.flatnonzero(force) if not fixed else np.zeros(0, dtype=np.int64)
         B = block_generators(m, force, self.d, self._block)
         c0 = block_rhs(m, force, 0.0, np.zeros(n), self.d, np.zeros(1, dtype=np.int64))[0]
         c0[6:][force] = 0.0
-        vertices = np.arange(N)
+        rows = np.arange(N)
+        A = np.zeros((N, len(c0)))  # b_j = c_0 + F f + z a_j: the a_j
+        A[:, :6] = self._lz
+        c_f = c0.copy()  # c_0 + F f
+        c_f[6:][force] = f[force]
 
         def fail(status: LPStatus, why: str) -> LPResult:
             return LPResult(status, np.zeros(0), float("nan"), 0, time.perf_counter() - t0, f"cutting planes: {why}")
 
-        bases = self._bases_for(force, B, block_rhs(m, force, 0.0, f, self.d, vertices[:1])[0])
+        bases = self._bases_for(force, B, c_f.copy())  # the blocks' z = 0 right-hand side
         if bases is None:
             return fail(LPStatus.ERROR, "no regular basis")
         cuts = np.zeros((0, B.shape[0]))
@@ -359,10 +483,12 @@ class CuttingPlane:
             if time.perf_counter() - t0 > tol.lp_time_limit:  # the limit of one LP holds for the whole method
                 return fail(LPStatus.TIME_LIMIT, f"time limit after {rnd} rounds")
             self.rounds += 1
-            b = block_rhs(m, force, z, f, self.d, vertices)
-            scale = np.maximum(1.0, np.abs(b).max(axis=1))
-            ok, K, rays = bases.check(b, scale, PROBE_PIVOTS, keep=False) if probing else bases.check(b, scale)
-            found = np.abs(rays).max(axis=1) > 0.0
+            b = A * z
+            b += c_f
+            ab = np.abs(b)
+            scale = np.maximum(1.0, ab[rows, ab.argmax(axis=1)])
+            ok, K, rays, found = yield (_Ask(bases, b, scale, PROBE_PIVOTS, False) if probing
+                                        else _Ask(bases, b, scale, PIVOTS, True))
             new = [rays[found]]
             # left open by the pivots: NNLS decides (at a probe only when the pivots found no cut)
             for j in np.flatnonzero(~ok & ~found) if not probing or not found.any() else ():
@@ -391,12 +517,16 @@ class CuttingPlane:
             Y = np.vstack(new)
             if not len(Y):
                 return fail(LPStatus.ERROR, "blocks neither certified nor cut")
-            Y = Y / np.abs(Y).max(axis=1, keepdims=True)
-            Y = Y[(Y @ B).max(axis=1, initial=0.0) <= tol.cut * bases.big]  # keep only valid cuts
+            at = np.arange(len(Y))
+            aY = np.abs(Y)
+            Y = Y / aY[at, aY.argmax(axis=1)][:, None]
+            YB = Y @ B
+            Y = Y[YB[at, YB.argmax(axis=1)] <= tol.cut * bases.big]  # keep only valid cuts
             if not len(Y):
                 return fail(LPStatus.ERROR, "no valid cut")
             cuts = np.vstack([cuts, Y])
-            H = np.concatenate([H, (Y[:, :6] @ self._lz.T).max(axis=1)])
+            YA = Y[:, :6] @ self._lz.T  # (cuts, N)
+            H = np.concatenate([H, YA[np.arange(len(Y)), YA.argmax(axis=1)]])
             r_e = np.concatenate([r_e, -(Y @ c0) - Y[:, 6:][:, fixed_force] @ f[fixed_force]])
             G = np.vstack([G, Y[:, 6 + free]])
             if not (H > tol.cut).any():  # no cut bounds z yet
@@ -419,6 +549,7 @@ class CuttingPlane:
             z, f_free = out
             f = f.copy()
             f[free] = f_free
+            c_f[6:][free] = f_free
         return fail(LPStatus.ITERATION_LIMIT, f"{ROUNDS} rounds")
 
     @staticmethod

@@ -178,16 +178,29 @@ class CombinationSolver:
         for every such combination).  Either way the result's ``x`` is a
         solution of the full problem (5), every block included.
         """
+        return self.stability_many([force], [f_com])[0]
+
+    def stability_many(
+        self, forces: list[NDArray[np.bool_]], f_coms: list[NDArray[np.float64] | None] | None = None
+    ) -> list[tuple[LPResult, float | None, tuple[float | None, ...]]]:
+        """``stability`` for several combinations: the cutting planes check their blocks together.
+
+        Each answer is the one ``stability`` gives alone (a level of the
+        search shares only the loops of pivots, see ``cutting_plane.check_together``).
+        """
+        f_coms = f_coms if f_coms is not None else [None] * len(forces)
         if not self.generation:
-            return self._stability_full(force, f_com)
+            return [self._stability_full(force, fc) for force, fc in zip(forces, f_coms)]
         if self._cutting is None:
             self._cutting = cp.CuttingPlane(self.model, self.tol, self.warm)
-        res = self._cutting.solve(force, f_com)
-        if not res.ok:  # not settled by cutting planes: constraint generation decides
-            if self._generation is None:
-                self._generation = vg.VertexGeneration(self.model, self.tol, self.warm)
-            res = self._generation.solve(force, f_com)
-        return self._finish(force, res, float(res.x[0]) if res.ok else None)
+        out = []
+        for force, fc, res in zip(forces, f_coms, self._cutting.solve_many(forces, f_coms)):
+            if not res.ok:  # not settled by cutting planes: constraint generation decides
+                if self._generation is None:
+                    self._generation = vg.VertexGeneration(self.model, self.tol, self.warm)
+                res = self._generation.solve(force, fc)
+            out.append(self._finish(force, res, float(res.x[0]) if res.ok else None))
+        return out
 
     def _finish(
         self, force: NDArray[np.bool_], res: LPResult, z: float | None
@@ -257,28 +270,40 @@ def search(
     timed_out = False
     admissible: list[tuple[int, NDArray[np.bool_]]] = []
     lps = CombinationSolver(model, tol, warm)
-    out: list[Combination] = []
-    for idx, mask_t in enumerate(search_order(model.n)):
-        force = np.array(mask_t, dtype=bool)
-        modes = modes_of(force)
-        none: tuple[float | None, ...] = (None,) * model.n
-        if not exhaustive:
-            parent = next((i for i, a in admissible if np.all(force[a])), None)
-            if parent is not None:
-                out.append(Combination(modes, False, None, none, None, None, pruned=parent))
+    order = list(search_order(model.n))
+    out: list[Combination | None] = [None] * len(order)
+    none: tuple[float | None, ...] = (None,) * model.n
+    # level by level (no combination prunes another of its own level): problem (8) for each, then
+    # problem (5) for the admissible ones together
+    for level in range(model.n + 1):
+        stable: list[tuple[int, NDArray[np.bool_], LPStatus]] = []
+        for idx, mask_t in enumerate(order):
+            if sum(mask_t) != level:
                 continue
-        r8 = lps.internal_force(force)
-        n8 += 1
-        if r8.status is LPStatus.TIME_LIMIT:
-            timed_out = True
-            out.append(Combination(modes, True, None, none, r8.status, None))
+            force = np.array(mask_t, dtype=bool)
+            modes = modes_of(force)
+            if not exhaustive:
+                parent = next((i for i, a in admissible if np.all(force[a])), None)
+                if parent is not None:
+                    out[idx] = Combination(modes, False, None, none, None, None, pruned=parent)
+                    continue
+            r8 = lps.internal_force(force)
+            n8 += 1
+            if r8.status is LPStatus.TIME_LIMIT:
+                timed_out = True
+                out[idx] = Combination(modes, True, None, none, r8.status, None)
+                continue
+            if r8.ok:
+                out[idx] = Combination(modes, True, None, none, r8.status, None)
+                continue
+            stable.append((idx, force, r8.status))
+        if not stable:
             continue
-        if r8.ok:
-            out.append(Combination(modes, True, None, none, r8.status, None))
-            continue
-        r5, z, f_com = lps.stability(force)
-        n5 += 1
-        timed_out |= r5.status is LPStatus.TIME_LIMIT
-        out.append(Combination(modes, False, z, f_com, r8.status, r5.status))
-        admissible.append((idx, force))
-    return SearchResult(tuple(out), SearchStats(n8, n5, time.perf_counter() - t0, timed_out))
+        for (idx, force, s8), (r5, z, f_com) in zip(stable, lps.stability_many([f for _, f, _ in stable])):
+            n5 += 1
+            timed_out |= r5.status is LPStatus.TIME_LIMIT
+            out[idx] = Combination(modes_of(force), False, z, f_com, s8, r5.status)
+            admissible.append((idx, force))
+    combos = tuple(c for c in out if c is not None)
+    assert len(combos) == len(order)
+    return SearchResult(combos, SearchStats(n8, n5, time.perf_counter() - t0, timed_out))

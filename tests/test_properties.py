@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 import solver
 from solver import highs
 from solver.checks import stability_residuals
-from solver.lp_stability import build_stability_lp
+from solver.lp_stability import build_stability_lp, wrench_row_scale
 from solver.search import internal_force_possible, maximise_stability
 
 from .helpers import SCENARIOS, STRICT
@@ -152,8 +152,15 @@ def test_swapping_fingers_permutes_plan(data: dict[str, Any], draw: Any) -> None
 @SETTINGS
 @given(scenarios())
 def test_residuals(data: dict[str, Any]) -> None:
-    """The LP's contact forces balance the wrench (residual below 1e-7) and stay in their cones."""
+    """The LP's contact forces balance the wrench and stay in their cones, to HiGHS's tolerance.
+
+    HiGHS keeps each row within its feasibility tolerance, 1e-7, in the LP's
+    own rows, whose wrench rows are scaled by d = ``wrench_row_scale``: so
+    the wrench residual is below 1e-7 / min(d).  (A case hypothesis
+    found: row violation 9.7e-8, wrench residual 1.59e-7 with min(d) = 0.61.)
+    """
     model = solver.build_model(solver.load_scenario(data))
+    bound = 1e-7 / float(wrench_row_scale(model).min())
     for mask in all_masks(model.n):
         f = np.array(mask)
         lp, lay = build_stability_lp(model, f)
@@ -161,7 +168,7 @@ def test_residuals(data: dict[str, Any]) -> None:
         if not r.ok:
             continue
         residual, violation = stability_residuals(model, f, r.x, lay)
-        assert residual < 1e-7
+        assert residual < bound
         assert violation < 1e-7
 
 
