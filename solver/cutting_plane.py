@@ -120,8 +120,8 @@ def initial_basis(B: FloatArray, b: FloatArray, tol: Tolerances = DEFAULT) -> In
 
 def _regular(inverse: NDArray[np.floating], A: NDArray[np.floating]) -> NDArray[np.bool_]:
     """(k,) which of the (k, r, r) ``inverse`` really invert ``A`` (a numerically regular basis)."""
-    err = np.abs(inverse @ A - np.eye(A.shape[-1])).max(axis=(1, 2))
-    return np.asarray(err < 1e-9)  # NaN: not regular
+    err = np.abs(inverse @ A - np.eye(A.shape[-1])).reshape(len(A), -1)
+    return np.asarray(err[np.arange(len(A)), err.argmax(axis=1)] < 1e-9)  # NaN: not regular
 
 
 class BlockBases:
@@ -136,13 +136,16 @@ class BlockBases:
         self.tol = tol
         self.rows, self.width = B.shape
         self.big = max(float(np.abs(B).max(initial=0.0)), 1.0)
-        self.basis = np.tile(np.asarray(basis, dtype=np.int64), (N, 1))
+        self.basis = np.empty((N, self.rows), dtype=np.int64)
+        self.basis[:] = basis
+        Bb = B[:, basis]
         try:
-            start = np.linalg.inv(B[:, basis])
+            start = np.linalg.inv(Bb)
         except np.linalg.LinAlgError:
             start = np.full((self.rows, self.rows), np.nan)
-        self.inverse = np.tile(start, (N, 1, 1))
-        self.regular = bool(_regular(start[None], B[:, basis][None])[0])  # False: the caller hands on
+        self.inverse = np.empty((N, self.rows, self.rows))
+        self.inverse[:] = start
+        self.regular = bool(_regular(start[None], Bb[None])[0])  # False: the caller hands on
         self._BT = np.ascontiguousarray(B.T)[:, :, None]  # (width, rows, 1): the columns, for batched products
         self.pivots = 0
         if bases is not None and bases.shape == self.basis.shape and int(bases.max(initial=0)) < self.width:
@@ -467,7 +470,7 @@ class CuttingPlane:
         bases = self._bases_for(force, B, c_f.copy())  # the blocks' z = 0 right-hand side
         if bases is None:
             return fail(LPStatus.ERROR, "no regular basis")
-        cuts = np.zeros((0, B.shape[0]))
+        n_cuts = 0
         H = r_e = np.zeros(0)
         G = np.zeros((0, len(free)))
         fixed_force = force & fixed  # commands given: they move to the cuts' right-hand side
@@ -513,8 +516,8 @@ class CuttingPlane:
                 x[lay.first :] = K[:, :w].reshape(-1)
                 self._remember(key, bases)
                 return LPResult(LPStatus.OPTIMAL, x, z, bases.pivots - pivots0, time.perf_counter() - t0,
-                                f"cutting planes: {rnd + 1} rounds, {len(cuts)} cuts")
-            Y = np.vstack(new)
+                                f"cutting planes: {rnd + 1} rounds, {n_cuts} cuts")
+            Y = new[0] if len(new) == 1 else np.vstack(new)
             if not len(Y):
                 return fail(LPStatus.ERROR, "blocks neither certified nor cut")
             at = np.arange(len(Y))
@@ -524,10 +527,13 @@ class CuttingPlane:
             Y = Y[YB[at, YB.argmax(axis=1)] <= tol.cut * bases.big]  # keep only valid cuts
             if not len(Y):
                 return fail(LPStatus.ERROR, "no valid cut")
-            cuts = np.vstack([cuts, Y])
+            n_cuts += len(Y)
             YA = Y[:, :6] @ self._lz.T  # (cuts, N)
             H = np.concatenate([H, YA[np.arange(len(Y)), YA.argmax(axis=1)]])
-            r_e = np.concatenate([r_e, -(Y @ c0) - Y[:, 6:][:, fixed_force] @ f[fixed_force]])
+            r_new = -(Y @ c0)
+            if fixed:
+                r_new -= Y[:, 6:][:, fixed_force] @ f[fixed_force]
+            r_e = np.concatenate([r_e, r_new])
             G = np.vstack([G, Y[:, 6 + free]])
             if not (H > tol.cut).any():  # no cut bounds z yet
                 if not probing or tries == PROBE_TRIES:

@@ -63,7 +63,9 @@ def scaled_internal_force_rows(model: GraspModel) -> FloatArray:
     return np.vstack([G, np.ones((1, G.shape[1]))])
 
 
-def decide_by_certificate(model: GraspModel, force: NDArray[np.bool_], tol: Tolerances = DEFAULT) -> LPResult | None:
+def decide_by_certificate(
+    model: GraspModel, force: NDArray[np.bool_], tol: Tolerances = DEFAULT, rows: FloatArray | None = None
+) -> LPResult | None:
     """Decide problem (8) without an LP when a certificate settles it; None when it does not.
 
     Non-negative least squares on the feasibility form A k = e (e = [0, ..., 0, 1]),
@@ -77,8 +79,9 @@ def decide_by_certificate(model: GraspModel, force: NDArray[np.bool_], tol: Tole
       answer is the one the LP would give.
 
     Anything in between (a nearly feasible problem) is left to the LP.
+    ``rows``: ``scaled_internal_force_rows(model)`` if already computed (a search asks once per model).
     """
-    A = scaled_internal_force_rows(model)
+    A = scaled_internal_force_rows(model) if rows is None else rows
     cols = np.ones(A.shape[1], dtype=bool)
     for i in np.flatnonzero(force):
         cols[model.m_k + i * model.s : model.m_k + (i + 1) * model.s] = False

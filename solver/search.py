@@ -30,7 +30,12 @@ from . import vertex_generation as vg
 from .checks import check_internal_force, check_stability
 from .errors import SolverError
 from .lp import LPResult, LPStatus
-from .lp_internal import build_internal_force_lp, decide_by_certificate, internal_force_bounds
+from .lp_internal import (
+    build_internal_force_lp,
+    decide_by_certificate,
+    internal_force_bounds,
+    scaled_internal_force_rows,
+)
 from .lp_stability import build_stability_lp, layout_of, stability_bounds
 from .model import GraspModel
 from .modes import Mode, modes_of, search_order
@@ -142,6 +147,7 @@ class CombinationSolver:
         self._generation: vg.VertexGeneration | None = None
         self._cutting: cp.CuttingPlane | None = None
         self._lp8: highs.HighsSession | None = None
+        self._lp8_rows: NDArray[np.float64] | None = None
         self._lp5: highs.HighsSession | None = None
         self.layout = layout_of(model)
 
@@ -153,7 +159,9 @@ class CombinationSolver:
         """
         m = self.model
         if self.certificates:
-            res = decide_by_certificate(m, force, self.tol)
+            if self._lp8_rows is None:
+                self._lp8_rows = scaled_internal_force_rows(m)
+            res = decide_by_certificate(m, force, self.tol, self._lp8_rows)
             if res is not None:
                 if self.tol.strict and res.ok:
                     check_internal_force(m, force, res.x, self.tol)
