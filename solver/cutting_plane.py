@@ -463,6 +463,13 @@ class CuttingPlane:
         A[:, :6] = self._lz
         c_f = c0.copy()  # c_0 + F f
         c_f[6:][force] = f[force]
+        # a cut rho's numbers in one product rho^T [B | a_1..a_N | -c_0 | F_free | F_fixed]: its validity
+        # (B^T rho <= 0), h = max_j rho^T a_j, the right-hand side and the free commands' coefficients
+        fixed_force = force & fixed  # commands given: they move to the cuts' right-hand side
+        width = B.shape[1]
+        unit = np.eye(len(c0))[:, 6:]
+        cut_terms = np.hstack([B, A.T, -c0[:, None] - unit[:, fixed_force] @ f[fixed_force][:, None], unit[:, free]])
+        h_cols = slice(width, width + N)
 
         def fail(status: LPStatus, why: str) -> LPResult:
             return LPResult(status, np.zeros(0), float("nan"), 0, time.perf_counter() - t0, f"cutting planes: {why}")
@@ -473,7 +480,6 @@ class CuttingPlane:
         n_cuts = 0
         H = r_e = np.zeros(0)
         G = np.zeros((0, len(free)))
-        fixed_force = force & fixed  # commands given: they move to the cuts' right-hand side
         session: highs.HighsSession | None = None
         done_rows = 0
         key = tuple(bool(v) for v in force)
@@ -522,19 +528,17 @@ class CuttingPlane:
                 return fail(LPStatus.ERROR, "blocks neither certified nor cut")
             at = np.arange(len(Y))
             aY = np.abs(Y)
-            Y = Y / aY[at, aY.argmax(axis=1)][:, None]
-            YB = Y @ B
-            Y = Y[YB[at, YB.argmax(axis=1)] <= tol.cut * bases.big]  # keep only valid cuts
-            if not len(Y):
+            P = Y @ cut_terms
+            P /= aY[at, aY.argmax(axis=1)][:, None]  # each cut scaled to max |rho_i| = 1
+            PB = P[:, :width]
+            P = P[PB[at, PB.argmax(axis=1)] <= tol.cut * bases.big]  # keep only valid cuts
+            if not len(P):
                 return fail(LPStatus.ERROR, "no valid cut")
-            n_cuts += len(Y)
-            YA = Y[:, :6] @ self._lz.T  # (cuts, N)
-            H = np.concatenate([H, YA[np.arange(len(Y)), YA.argmax(axis=1)]])
-            r_new = -(Y @ c0)
-            if fixed:
-                r_new -= Y[:, 6:][:, fixed_force] @ f[fixed_force]
-            r_e = np.concatenate([r_e, r_new])
-            G = np.vstack([G, Y[:, 6 + free]])
+            n_cuts += len(P)
+            PA = P[:, h_cols]
+            H = np.concatenate([H, PA[np.arange(len(P)), PA.argmax(axis=1)]])
+            r_e = np.concatenate([r_e, P[:, width + N]])
+            G = np.vstack([G, P[:, width + N + 1 :]])
             if not (H > tol.cut).any():  # no cut bounds z yet
                 if not probing or tries == PROBE_TRIES:
                     return fail(LPStatus.ERROR, "no cut bounds z")
