@@ -406,9 +406,10 @@ class CuttingPlane:
     ) -> list[LPResult]:
         """``solve`` for several mode masks at once: their checks run together (``check_together``).
 
-        Each mask's answer is the one ``solve`` gives it alone; only the
-        loops of pivots are shared (masks with B of the same shape, as on one
-        level of the search, with pivots of the same kind).
+        Each mask's answer is the one ``solve`` gives it alone (up to
+        rounding: the products are grouped differently); only the loops of
+        pivots are shared (masks with B of the same shape, as on one level of
+        the search, with pivots of the same kind).
         """
         runs = [self._run(np.asarray(force, dtype=bool), fc)
                 for force, fc in zip(forces, f_coms if f_coms is not None else [None] * len(forces))]

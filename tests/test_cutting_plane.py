@@ -171,3 +171,60 @@ def test_infeasible_is_handed_on() -> None:
     plan = solver.plan(sc, tol=STRICT)
     assert not plan.stable
     assert all(c.stability is None for c in plan.combinations)
+
+
+def _levels(n: int) -> list[list[np.ndarray]]:
+    return [[np.array([i in c for i in range(n)]) for c in itertools.combinations(range(n), k)] for k in range(n + 1)]
+
+
+@pytest.mark.parametrize("data", [SCENARIOS / "ex2-pinch.json", SCENARIOS / "ex3-pinch-y.json", GENERATED],
+                         ids=["ex2-pinch", "ex3-pinch-y", "four-fingers"])
+def test_masks_solved_together_as_alone(data: Any) -> None:
+    """``solve_many`` on each level of the search gives every mask the answer ``solve`` gives it alone:
+    the same status, z and commands up to rounding (the loops of pivots are shared, nothing else; the
+    products are grouped differently), and a solution that passes the strict checks."""
+    model = solver.build_model(solver.load_scenario(data))
+    for level in _levels(model.n):
+        together = cp.CuttingPlane(model, STRICT).solve_many(level)
+        alone = [cp.CuttingPlane(model, STRICT).solve(force) for force in level]
+        assert len(together) == len(level)
+        for force, a, b in zip(level, together, alone):
+            assert a.status is b.status
+            if a.ok:
+                assert math.isclose(a.objective, b.objective, rel_tol=1e-12)
+                n = model.n
+                np.testing.assert_allclose(a.x[: 1 + n], b.x[: 1 + n], rtol=1e-12, atol=1e-12)
+                check_stability(model, force, a.x, layout_of(model), STRICT)  # a block's k may differ (degenerate)
+
+
+def test_check_together_equals_each_check() -> None:
+    """Two masks' blocks checked in one loop: the same certificates, cuts, bases and pivot counts as
+    each mask's check alone (so the joint loop cannot mix up whose B a block has), and every block's
+    stored inverse inverts its basis."""
+    model = solver.build_model(solver.load_scenario(SCENARIOS / "ex2-pinch.json"))
+    d = wrench_row_scale(model)
+    N = len(model.l)
+    groups, inputs = [], []
+    for force in (np.array([True, False]), np.array([False, True])):
+        B = block_generators(model, force, d, stability_block(model, d))
+        f = np.where(force, 8.0, 0.0)
+        basis = cp.initial_basis(B, block_rhs(model, force, 0.0, f, d, np.zeros(1, dtype=np.int64))[0], STRICT)
+        assert basis is not None
+        groups.append(cp.BlockBases(B, basis, N, STRICT))
+        inputs.append([block_rhs(model, force, z, f, d, np.arange(N)) for z in (2.0, 2.6, 50.0)])
+    assert not np.array_equal(groups[0].B, groups[1].B)
+    twins = [cp.BlockBases(g.B, g.basis[0], N, STRICT) for g in groups]
+    for step in range(3):
+        bs = [inp[step] for inp in inputs]
+        scales = [np.maximum(1.0, np.abs(b).max(axis=1)) for b in bs]
+        joint = cp.check_together(groups, bs, scales, cp.PIVOTS, keep=step != 2)
+        for g, twin, b, sc, out in zip(groups, twins, bs, scales, joint):
+            ok, K, rays = twin.check(b, sc, cp.PIVOTS, keep=step != 2)
+            np.testing.assert_array_equal(out[0], ok)
+            np.testing.assert_array_equal(out[3], np.abs(rays).max(axis=1) > 0)
+            np.testing.assert_allclose(out[1], K, rtol=0, atol=1e-12)
+            np.testing.assert_allclose(out[2], rays, rtol=0, atol=1e-12)
+            np.testing.assert_array_equal(g.basis, twin.basis)
+            assert g.pivots == twin.pivots
+            A = g.B[:, g.basis].transpose(1, 0, 2)  # every block keeps the inverse of its basis
+            assert np.abs(g.inverse @ A - np.eye(A.shape[1])).max() < 1e-8
