@@ -149,15 +149,22 @@ class BlockBases:
         self._BT = np.ascontiguousarray(B.T)[:, :, None]  # (width, rows, 1): the columns, for batched products
         self.pivots = 0
         if bases is not None and bases.shape == self.basis.shape and int(bases.max(initial=0)) < self.width:
-            # a warm start: each block from the basis it ended in last time, where that basis is regular here
-            A = B[:, bases].transpose(1, 0, 2)
+            # a warm start: each block from the basis it ended in last time, where that basis is regular
+            # here; the blocks share a few bases (about 10 of 76): each distinct one is inverted once
+            if float(self.width) ** self.rows < 2.0**62:
+                key = bases @ (self.width ** np.arange(self.rows, dtype=np.int64))  # exact: base-width digits
+                _, first, back = np.unique(key, return_index=True, return_inverse=True)
+                distinct = bases[first]
+            else:
+                distinct, back = bases, np.arange(N)
+            A = B[:, distinct].transpose(1, 0, 2)
             try:
                 inv = np.linalg.inv(A)
             except np.linalg.LinAlgError:
                 return
-            good = _regular(inv, A)
+            good = _regular(inv, A)[back]
             self.basis[good] = bases[good]
-            self.inverse[good] = inv[good]
+            self.inverse[good] = inv[back[good]]
 
     def check(
         self, b: FloatArray, scale: FloatArray, pivots: int = PIVOTS, keep: bool = True
