@@ -99,13 +99,12 @@ def main() -> int:
         warm = solver.WarmStart()
         tw, tc, tb = [], [], []
         for _ in range(max(1, repeats // 5)):
-            for moved in seq:
-                t = time.perf_counter()
-                solver.plan(moved, warm=warm)
-                tw.append(time.perf_counter() - t)
-                t = time.perf_counter()
-                solver.plan(moved)
-                tc.append(time.perf_counter() - t)
+            for k, moved in enumerate(seq):
+                # warm and cold take turns to run first, right after the baseline's large LPs
+                for use in ((warm, None) if k % 2 == 0 else (None, warm)):
+                    t = time.perf_counter()
+                    solver.plan(moved, warm=use)
+                    (tw if use is not None else tc).append(time.perf_counter() - t)
                 t = time.perf_counter()
                 baseline_plan(moved)
                 tb.append(time.perf_counter() - t)
