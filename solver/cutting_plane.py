@@ -124,6 +124,32 @@ def _regular(inverse: NDArray[np.floating], A: NDArray[np.floating]) -> NDArray[
     return np.asarray(err[np.arange(len(A)), err.argmax(axis=1)] < 1e-9)  # NaN: not regular
 
 
+def _inverses(B: FloatArray, bases: IntArray) -> tuple[FloatArray, NDArray[np.bool_]]:
+    """(inverses (N, rows, rows), regular (N,)) of the bases ``bases`` (N, rows) of B (NaN where singular).
+
+    Blocks share a few bases (about 10 of 76 at an optimum): each distinct one is inverted once.
+    """
+    N, rows = bases.shape
+    width = B.shape[1]
+    if float(width) ** rows < 2.0**62:
+        key = bases @ (width ** np.arange(rows, dtype=np.int64))  # exact: the basis in base-width digits
+        _, first, back = np.unique(key, return_index=True, return_inverse=True)
+        distinct = bases[first]
+    else:
+        distinct, back = bases, np.arange(N)
+    A = B[:, distinct].transpose(1, 0, 2)
+    try:
+        inv = np.asarray(np.linalg.inv(A), dtype=np.float64)
+    except np.linalg.LinAlgError:  # an exactly singular one: the others one by one
+        inv = np.full(A.shape, np.nan)
+        for i, Ai in enumerate(A):
+            try:
+                inv[i] = np.linalg.inv(Ai)
+            except np.linalg.LinAlgError:
+                pass  # NaN: not regular
+    return inv[back], _regular(inv, A)[back]
+
+
 class BlockBases:
     """Batched dual simplex on ``B k = b_j, k >= 0`` for N blocks, each keeping its own basis between calls.
 
@@ -149,22 +175,29 @@ class BlockBases:
         self._BT = np.ascontiguousarray(B.T)[:, :, None]  # (width, rows, 1): the columns, for batched products
         self.pivots = 0
         if bases is not None and bases.shape == self.basis.shape and int(bases.max(initial=0)) < self.width:
-            # a warm start: each block from the basis it ended in last time, where that basis is regular
-            # here; the blocks share a few bases (about 10 of 76): each distinct one is inverted once
-            if float(self.width) ** self.rows < 2.0**62:
-                key = bases @ (self.width ** np.arange(self.rows, dtype=np.int64))  # exact: base-width digits
-                _, first, back = np.unique(key, return_index=True, return_inverse=True)
-                distinct = bases[first]
-            else:
-                distinct, back = bases, np.arange(N)
-            A = B[:, distinct].transpose(1, 0, 2)
-            try:
-                inv = np.linalg.inv(A)
-            except np.linalg.LinAlgError:
-                return
-            good = _regular(inv, A)[back]
+            # a warm start: each block from the basis it ended in last time, where that basis is regular here
+            inv, good = _inverses(B, bases)
             self.basis[good] = bases[good]
-            self.inverse[good] = inv[back[good]]
+            self.inverse[good] = inv[good]
+
+    @classmethod
+    def stored(cls, B: FloatArray, bases: IntArray, tol: Tolerances = DEFAULT) -> BlockBases | None:
+        """Every block from its stored basis (a warm start), or None unless all of them are regular here
+        (then the caller starts from ``initial_basis``, warm where it can)."""
+        if bases.ndim != 2 or bases.shape[1] != B.shape[0] or int(bases.max(initial=0)) >= B.shape[1]:
+            return None
+        inv, good = _inverses(B, bases)
+        if not good.all():
+            return None
+        out = cls.__new__(cls)
+        out.B, out.tol = B, tol
+        out.rows, out.width = B.shape
+        out.big = max(float(np.abs(B).max(initial=0.0)), 1.0)
+        out.basis, out.inverse = bases.copy(), inv
+        out.regular = True
+        out._BT = np.ascontiguousarray(B.T)[:, :, None]
+        out.pivots = 0
+        return out
 
     def check(
         self, b: FloatArray, scale: FloatArray, pivots: int = PIVOTS, keep: bool = True
@@ -388,8 +421,13 @@ class CuttingPlane:
     def _bases_for(self, force: NDArray[np.bool_], B: FloatArray, b_eq: FloatArray) -> BlockBases | None:
         key = tuple(bool(f) for f in force)
         if key not in self._bases:
+            stored = self._stored(key)
+            warm = None if stored is None or len(stored) != self.N else BlockBases.stored(B, stored, self.tol)
+            if warm is not None:  # every block warm: no start basis needed
+                self._bases[key] = warm
+                return warm
             basis = initial_basis(B, b_eq, self.tol)
-            bases = None if basis is None else BlockBases(B, basis, self.N, self.tol, self._stored(key))
+            bases = None if basis is None else BlockBases(B, basis, self.N, self.tol, stored)
             self._bases[key] = bases if bases is not None and bases.regular else None
         return self._bases[key]
 

@@ -228,3 +228,35 @@ def test_check_together_equals_each_check() -> None:
             assert g.pivots == twin.pivots
             A = g.B[:, g.basis].transpose(1, 0, 2)  # every block keeps the inverse of its basis
             assert np.abs(g.inverse @ A - np.eye(A.shape[1])).max() < 1e-8
+
+
+def test_stored_bases_start_every_block_or_none() -> None:
+    """A warm start: the stored bases of a drag's last optimum start every block (inverses that invert
+    them) only when all are regular; a singular one sends the mask to the start basis, warm elsewhere."""
+    model = solver.build_model(solver.load_scenario(SCENARIOS / "ex1-pinch.json"))
+    force = np.array([True, False])
+    warm = solver.WarmStart()
+    first = cp.CuttingPlane(model, STRICT, warm).solve(force)
+    assert first.ok
+    d = wrench_row_scale(model)
+    key = ("cutting-plane", (model.n, model.m_k, model.s, len(model.l)), (True, False))
+    stored = warm.get(key)
+    assert isinstance(stored, np.ndarray)
+    B = block_generators(model, force, d, stability_block(model, d))
+    bases = cp.BlockBases.stored(B, stored, STRICT)
+    assert bases is not None and bases.regular
+    np.testing.assert_array_equal(bases.basis, stored)
+    A = B[:, stored].transpose(1, 0, 2)
+    assert np.abs(bases.inverse @ A - np.eye(A.shape[1])).max() < 1e-9
+    again = cp.CuttingPlane(model, STRICT, warm).solve(force)
+    assert again.ok and math.isclose(again.objective, first.objective, rel_tol=1e-12)
+    assert again.iterations < first.iterations  # started at the optimum's bases
+    bad = stored.copy()
+    bad[0, 1] = bad[0, 0]  # a repeated column: singular
+    assert cp.BlockBases.stored(B, bad, STRICT) is None
+    start = cp.initial_basis(B, block_rhs(model, force, 0.0, np.where(force, 5.0, 0.0), d,
+                                          np.zeros(1, dtype=np.int64))[0], STRICT)
+    assert start is not None
+    mixed = cp.BlockBases(B, start, len(model.l), STRICT, bad)
+    np.testing.assert_array_equal(mixed.basis[0], start)
+    np.testing.assert_array_equal(mixed.basis[1:], stored[1:])
