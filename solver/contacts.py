@@ -9,6 +9,7 @@ normalise(n + mu (cos a_j t1 + sin a_j t2)), a_j = phase + 2 pi j / s.
 from __future__ import annotations
 
 import enum
+import functools
 import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -36,9 +37,10 @@ class ContactState(enum.StrEnum):
 
 def tangent_basis(n: FloatArray) -> tuple[FloatArray, FloatArray]:
     """(t1, t2) of the spec's cone convention for inward unit normal ``n`` (3,)."""
-    ref = np.array([1.0, 0.0, 0.0]) if abs(float(n[0])) < 0.9 else np.array([0.0, 1.0, 0.0])
-    t1 = ref - float(ref @ n) * n
-    t1 /= np.linalg.norm(t1)
+    axis = 0 if abs(float(n[0])) < 0.9 else 1
+    t1 = -float(n[axis]) * n  # ref - (ref . n) n, ref the unit vector of ``axis`` (ref . n = n[axis] exactly)
+    t1[axis] += 1.0
+    t1 /= math.sqrt(float(t1.dot(t1)))  # what np.linalg.norm computes
     t2 = cross3(n, t1)
     return t1, t2
 
@@ -49,7 +51,7 @@ def _toward(n: FloatArray, mu: float, d: FloatArray) -> FloatArray:
     For mu > 1 it is computed as normalise(n / mu + d), the same direction.
     """
     v = n[:, None] + mu * d if mu <= 1.0 else n[:, None] / mu + d
-    return v / np.linalg.norm(v, axis=0, keepdims=True)
+    return v / np.sqrt((v * v).sum(axis=0, keepdims=True))  # np.linalg.norm(v, axis=0), without its overhead
 
 
 def cone_edges(n: FloatArray, mu: float, s: int, phase_deg: float = 0.0) -> FloatArray:
@@ -59,8 +61,18 @@ def cone_edges(n: FloatArray, mu: float, s: int, phase_deg: float = 0.0) -> Floa
     swamp the 2 pi j / s steps between the edges.
     """
     t1, t2 = tangent_basis(n)
+    cos, sin = _cos_sin(int(s), float(phase_deg))
+    return _toward(n, mu, cos[None, :] * t1[:, None] + sin[None, :] * t2[:, None])
+
+
+@functools.lru_cache(maxsize=64)
+def _cos_sin(s: int, phase_deg: float) -> tuple[FloatArray, FloatArray]:
+    """cos a_j, sin a_j (s,) of the cone edges' angles a_j = phase + 2 pi j / s (read-only, shared)."""
     a = math.radians(math.fmod(phase_deg, 360.0)) + 2.0 * math.pi * np.arange(s) / s
-    return _toward(n, mu, np.cos(a)[None, :] * t1[:, None] + np.sin(a)[None, :] * t2[:, None])
+    cos, sin = np.cos(a), np.sin(a)
+    cos.setflags(write=False)
+    sin.setflags(write=False)
+    return cos, sin
 
 
 def sliding_edge(n: FloatArray, mu: float, t: FloatArray) -> FloatArray:
