@@ -357,20 +357,33 @@ def check_together(
 
 
 def master_peak(
-    c: FloatArray, s: FloatArray, lo: float, hi: float
+    c: FloatArray, s: FloatArray, lo: float, hi: float, start: float | None = None
 ) -> tuple[float, float]:
     """max over f in [lo, hi] of phi(f) = min_e (c_e + s_e f), and the leftmost f attaining it.
 
-    A walk from lo along the concave, piecewise linear phi: at f the slope to
-    the right is the least slope of the lines attaining the minimum; while it
-    is positive, move to the next crossing of a line with a smaller slope.
+    A walk along the concave, piecewise linear phi from ``start`` (lo when
+    None; the last master's f is a good one): at f the slope to the right is
+    the least slope of the lines attaining the minimum; while it is positive,
+    move right to the next crossing of a line with a smaller slope.  Where
+    phi does not rise to the right of ``start``, walk left instead while it
+    does not fall to the left (the leftmost maximiser).
     """
-    f = lo
+    with np.errstate(over="ignore"):  # a step past hi or lo may overflow to inf: it is clipped
+        return _walk(c, s, lo, hi, start)
+
+
+def _walk(c: FloatArray, s: FloatArray, lo: float, hi: float, start: float | None) -> tuple[float, float]:
     scale = max(float(np.abs(c).max(initial=0.0)), float(np.abs(s).max(initial=0.0)) * max(abs(lo), abs(hi), 1.0), 1.0)
+    eps = 1e-13 * scale
+    f = lo if start is None else min(max(float(start), lo), hi)
+    if f > lo:
+        v = c + s * f
+        if float(s[v <= float(v.min()) + eps].min()) <= 0.0:
+            return _walk_left(c, s, lo, f, eps)
     for _ in range(len(c) + 2):
         v = c + s * f
         m = float(v.min())
-        active = v <= m + 1e-13 * scale
+        active = v <= m + eps
         slope = float(s[active].min())
         if slope <= 0.0 or f >= hi:
             return m, f
@@ -379,6 +392,23 @@ def master_peak(
             return float((c + s * hi).min()), hi
         step = float(((v[lower] - m) / (slope - s[lower])).min())
         f = min(f + max(step, 0.0), hi)
+    return float((c + s * f).min()), f
+
+
+def _walk_left(c: FloatArray, s: FloatArray, lo: float, f: float, eps: float) -> tuple[float, float]:
+    """``master_peak`` from a point where phi does not rise to the right: left while it does not fall."""
+    for _ in range(len(c) + 2):
+        v = c + s * f
+        m = float(v.min())
+        active = v <= m + eps
+        slope = float(s[active].max())  # the slope to the left
+        if slope > 0.0 or f <= lo:
+            return m, f
+        higher = s > slope
+        if not higher.any():
+            return float((c + s * lo).min()), lo
+        step = float(((v[higher] - m) / (s[higher] - slope)).min())
+        f = max(f - max(step, 0.0), lo)
     return float((c + s * f).min()), f
 
 
@@ -594,7 +624,7 @@ class CuttingPlane:
             probing = False
             # the master: max z  s.t.  z h_e + g_e^T f_free <= r_e,  0 <= f_free <= f_max
             if len(free) <= 1:
-                out = self._master_closed(H, G, r_e, free, m.f_max, tol.cut)
+                out = self._master_closed(H, G, r_e, free, m.f_max, tol.cut, f[free])
             else:
                 if session is None:
                     session = highs.HighsSession(relaxation_start(m, force), tol)
@@ -610,11 +640,13 @@ class CuttingPlane:
 
     @staticmethod
     def _master_closed(
-        H: FloatArray, G: FloatArray, r: FloatArray, free: IntArray, f_max: FloatArray, flat_below: float
+        H: FloatArray, G: FloatArray, r: FloatArray, free: IntArray, f_max: FloatArray, flat_below: float,
+        start: FloatArray | None = None,
     ) -> tuple[float, FloatArray] | None:
         """The master with at most one free command, in closed form (None when infeasible).
 
         A cut with h_e <= ``flat_below`` is used as g_e f <= r_e (it implies that, as z h_e >= 0).
+        ``start`` (the free command's last value) is where ``master_peak`` starts its walk.
         """
         lo, hi = (0.0, float(f_max[free[0]])) if len(free) else (0.0, 0.0)
         g = G[:, 0] if len(free) else np.zeros(len(H))
@@ -633,7 +665,8 @@ class CuttingPlane:
         if not steep.any():
             return None
         c = r[steep] / H[steep]
-        z, f = master_peak(c, -g[steep] / H[steep], lo, hi)
+        f0 = float(start[0]) if start is not None and len(start) else None
+        z, f = master_peak(c, -g[steep] / H[steep], lo, hi, f0)
         if not z >= -flat_below * max(1.0, float(np.abs(c).max())):
             return None
         z = max(z, 0.0)  # a rounding below the bound z >= 0 (the blocks are checked there all the same)

@@ -125,22 +125,33 @@ def test_block_bases_certificates_and_cuts() -> None:
             assert ok.all()
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=300, deadline=None)
 @given(
     st.lists(st.tuples(st.floats(-5, 5), st.floats(-5, 5)), min_size=1, max_size=12),
-    st.floats(0, 3), st.floats(0, 3),
+    st.floats(0, 3), st.floats(0, 3), st.none() | st.floats(-1, 7),
+    st.booleans(),
 )
-def test_master_peak_is_the_maximum(lines: list[tuple[float, float]], lo: float, width: float) -> None:
-    """The walk finds max over [lo, hi] of min_e (c_e + s_e f): no grid point is higher."""
+def test_master_peak_is_the_maximum(
+    lines: list[tuple[float, float]], lo: float, width: float, start: float | None, flat: bool
+) -> None:
+    """The walk finds max over [lo, hi] of min_e (c_e + s_e f): no grid point is higher; from any start
+    (inside, outside, on a plateau) the same peak and the leftmost f attaining it."""
     c = np.array([a for a, _ in lines])
     s = np.array([b for _, b in lines])
+    if flat:  # a plateau: the top line level
+        s[int(np.argmax(c))] = 0.0
     hi = lo + width
-    z, f = cp.master_peak(c, s, lo, hi)
+    z, f = cp.master_peak(c, s, lo, hi, start)
     assert lo <= f <= hi
     assert math.isclose(z, float((c + s * f).min()), rel_tol=1e-12, abs_tol=1e-12)
     grid = np.linspace(lo, hi, 401)
-    best = (c[None, :] + s[None, :] * grid[:, None]).min(axis=1).max()
-    assert z >= best - 1e-9 * max(1.0, abs(best))
+    phi = (c[None, :] + s[None, :] * grid[:, None]).min(axis=1)
+    best = phi.max()
+    tol = 1e-9 * max(1.0, abs(best))
+    assert z >= best - tol
+    z0, f0 = cp.master_peak(c, s, lo, hi)  # from lo: the leftmost f attaining the peak
+    assert math.isclose(z, z0, rel_tol=1e-9, abs_tol=1e-9)
+    assert math.isclose(f, f0, rel_tol=1e-9, abs_tol=1e-9)
 
 
 def test_handed_on_to_constraint_generation(monkeypatch: pytest.MonkeyPatch) -> None:
