@@ -55,7 +55,7 @@ def main() -> int:
     print(f"repeats: {repeats} (alternating solver / baseline)")
     print(
         f"{'case':<14}{'solver ms':>10}{'baseline ms':>12}{'ratio':>8}   (8)/(5) decided   baseline (8)/(5)  same"
-        f"{'nominal ms':>12}"
+        f"{'nominal ms':>12}  (5) by c.g."
     )
     ratios = {}
     for name, sc in cases:
@@ -84,7 +84,7 @@ def main() -> int:
         print(
             f"{name:<14}{ms:>10.2f}{mb:>12.2f}{mb / ms:>8.1f}   "
             f"{p.stats.lp8_solved:>8}/{p.stats.lp5_solved:<10}{b.lp8:>8}/{b.lp5:<8}  {'yes' if same else 'NO ':<3}"
-            f"{statistics.median(tn) * 1e3:>12.2f}"
+            f"{statistics.median(tn) * 1e3:>12.2f}  {p.stats.lp5_by_generation:>11}"
         )
     paper = [ratios[p.stem] for p in PAPER]
     print(f"geometric mean of the ratio, paper scenarios: {float(np.exp(np.mean(np.log(paper)))):.2f}x")

@@ -630,6 +630,13 @@ class CuttingPlane:
                     session = highs.HighsSession(relaxation_start(m, force), tol)
                 out = self._master_lp(session, H[done_rows:], G[done_rows:], r_e[done_rows:], free, n)
                 done_rows = len(H)
+                if out is not None:
+                    # HiGHS keeps the cuts to its feasibility tolerance (1e-7): a block refuted by less
+                    # would give the same cut again and again (seen on 8 fingers).  So z goes onto the
+                    # cuts exactly at HiGHS's command (a z the blocks may still refute is cut further).
+                    steep = H > tol.cut
+                    on_cuts = float(((r_e - G @ out[1])[steep] / H[steep]).min())
+                    out = (max(min(out[0], on_cuts), 0.0), out[1])
             if out is None:
                 return fail(LPStatus.INFEASIBLE, "the cuts admit no z >= 0")
             z, f_free = out

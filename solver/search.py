@@ -73,12 +73,17 @@ class Combination:
 
 @dataclass(frozen=True)
 class SearchStats:
-    """LPs solved of each kind and the wall time of the search [s]."""
+    """LPs solved of each kind and the wall time of the search [s].
+
+    ``lp5_by_generation``: how many of the problems (5) cutting planes could
+    not settle, so that constraint generation decided them (see ``stability``).
+    """
 
     lp8_solved: int
     lp5_solved: int
     seconds: float
     timed_out: bool
+    lp5_by_generation: int = 0
 
 
 @dataclass(frozen=True)
@@ -148,6 +153,7 @@ class CombinationSolver:
         self._cutting: cp.CuttingPlane | None = None
         self._lp8: highs.HighsSession | None = None
         self._lp8_rows: NDArray[np.float64] | None = None
+        self.handed_on = 0  # problems (5) that cutting planes handed to constraint generation
         self._lp5: highs.HighsSession | None = None
         self.layout = layout_of(model)
 
@@ -204,6 +210,7 @@ class CombinationSolver:
         out = []
         for force, fc, res in zip(forces, f_coms, self._cutting.solve_many(forces, f_coms)):
             if not res.ok:  # not settled by cutting planes: constraint generation decides
+                self.handed_on += 1
                 if self._generation is None:
                     self._generation = vg.VertexGeneration(self.model, self.tol, self.warm)
                 res = self._generation.solve(force, fc)
@@ -314,4 +321,4 @@ def search(
             admissible.append((idx, force))
     combos = tuple(c for c in out if c is not None)
     assert len(combos) == len(order)
-    return SearchResult(combos, SearchStats(n8, n5, time.perf_counter() - t0, timed_out))
+    return SearchResult(combos, SearchStats(n8, n5, time.perf_counter() - t0, timed_out, lps.handed_on))

@@ -13,6 +13,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import solver
+from benchmarks.cases import generated
 from solver import cutting_plane as cp
 from solver import highs
 from solver.checks import check_stability
@@ -163,6 +164,9 @@ def test_handed_on_to_constraint_generation(monkeypatch: pytest.MonkeyPatch) -> 
     res = cp.CuttingPlane(solver.build_model(sc), STRICT).solve(np.array([True, False]))
     assert res.status is LPStatus.ITERATION_LIMIT
     after = solver.plan(sc, tol=STRICT)
+    assert before.stats.lp5_by_generation == 0
+    assert after.stats.lp5_by_generation == after.stats.lp5_solved > 0
+    assert after.to_dict()["solver"]["lp5_by_constraint_generation"] == after.stats.lp5_by_generation
     assert after.best.modes == before.best.modes
     for a, b in zip(after.combinations, before.combinations):
         assert (a.stability is None) == (b.stability is None)
@@ -271,3 +275,13 @@ def test_stored_bases_start_every_block_or_none() -> None:
     mixed = cp.BlockBases(B, start, len(model.l), STRICT, bad)
     np.testing.assert_array_equal(mixed.basis[0], start)
     np.testing.assert_array_equal(mixed.basis[1:], stored[1:])
+
+
+@pytest.mark.parametrize("n", [4, 6, 8])
+def test_generated_searches_settled_by_cutting_planes(n: int) -> None:
+    """The benchmark's generated scenarios need no constraint generation.  On 8 fingers the HiGHS master
+    (several free commands) once kept returning a point a block refuted by less than HiGHS's tolerance,
+    until the round limit: z is now put exactly onto the cuts at the master's command."""
+    plan = solver.plan(solver.load_scenario(generated(n)), tol=STRICT)
+    assert plan.stats.lp5_solved > 0
+    assert plan.stats.lp5_by_generation == 0
