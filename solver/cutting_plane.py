@@ -27,7 +27,10 @@ method on these cuts:
    and a facet of cone(B), since the other rows - 1 basic columns (linearly
    independent) lie on its hyperplane.
 3. Stop when every block is certified: (z, f, k_1..k_N) is feasible, so
-   z <= z*, and z is the master's optimum over valid cuts, so z >= z*.
+   z <= z*, and z is the master's optimum over valid cuts, so z >= z*
+   (with the HiGHS master, to its feasibility tolerance: its z is put
+   exactly onto the cuts at its f, else a block refuted by less than that
+   tolerance would return the same cut for ever).
 
 Facet cuts make this converge fast: on the paper's scenarios the first
 master optimum is z* itself in half of the combinations and within 5 % in
