@@ -448,6 +448,12 @@ class CuttingPlane:
         self.d = wrench_row_scale(model)
         self._block = stability_block(model, self.d)
         self._lz = model.l * self.d[None, :]  # (N, 6): a_j's wrench rows
+        rows = 6 + model.n
+        self._A = np.zeros((self.N, rows))  # b_j = c_0 + F f + z a_j: the a_j
+        self._A[:, :6] = self._lz
+        # the z = 0, f = 0 right-hand side with every finger position-controlled (f_max in its row)
+        self._c_pos = block_rhs(model, np.zeros(model.n, dtype=bool), 0.0, np.zeros(model.n), self.d,
+                                np.zeros(1, dtype=np.int64))[0]
         self._bases: dict[tuple[bool, ...], BlockBases | None] = {}
         self.rounds = 0
 
@@ -535,11 +541,10 @@ class CuttingPlane:
         f = np.where(force, np.nan_to_num(np.asarray(f_com, dtype=float)) if fixed else m.f_max / 2.0, 0.0)
         free = np.flatnonzero(force) if not fixed else np.zeros(0, dtype=np.int64)
         B = block_generators(m, force, self.d, self._block)
-        c0 = block_rhs(m, force, 0.0, np.zeros(n), self.d, np.zeros(1, dtype=np.int64))[0]
-        c0[6:][force] = 0.0
+        c0 = self._c_pos.copy()
+        c0[6:][force] = 0.0  # a force finger's row: its command, in F f
         rows = np.arange(N)
-        A = np.zeros((N, len(c0)))  # b_j = c_0 + F f + z a_j: the a_j
-        A[:, :6] = self._lz
+        A = self._A
         c_f = c0.copy()  # c_0 + F f
         c_f[6:][force] = f[force]
         # a cut rho's numbers in one product rho^T [B | a_1..a_N | -c_0 | F_free | F_fixed]: its validity

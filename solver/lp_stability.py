@@ -181,10 +181,11 @@ def block_generators(
         B = stability_block(model, d)
     else:
         B = block
-    slack = np.zeros((6 + n, int(np.count_nonzero(~force))))
-    for q, i in enumerate(np.flatnonzero(~force)):
-        slack[6 + i, q] = 1.0
-    return np.hstack([B, slack])
+    position = np.flatnonzero(~force)
+    out = np.zeros((6 + n, B.shape[1] + len(position)))
+    out[:, : B.shape[1]] = B
+    out[6 + position, B.shape[1] + np.arange(len(position))] = 1.0  # slack of each position finger's row
+    return out
 
 
 def block_rhs(

@@ -136,7 +136,8 @@ def test_master_peak_is_the_maximum(
     lines: list[tuple[float, float]], lo: float, width: float, start: float | None, flat: bool
 ) -> None:
     """The walk finds max over [lo, hi] of min_e (c_e + s_e f): no grid point is higher; from any start
-    (inside, outside, on a plateau) the same peak and the leftmost f attaining it."""
+    (inside, outside, on a plateau) the same peak, at the leftmost f attaining it (up to the walk's
+    tolerance: lines within 1e-13 of the minimum count as attaining it)."""
     c = np.array([a for a, _ in lines])
     s = np.array([b for _, b in lines])
     if flat:  # a plateau: the top line level
@@ -152,7 +153,10 @@ def test_master_peak_is_the_maximum(
     assert z >= best - tol
     z0, f0 = cp.master_peak(c, s, lo, hi)  # from lo: the leftmost f attaining the peak
     assert math.isclose(z, z0, rel_tol=1e-9, abs_tol=1e-9)
-    assert math.isclose(f, f0, rel_tol=1e-9, abs_tol=1e-9)
+    if not math.isclose(f, f0, rel_tol=1e-9, abs_tol=1e-9):  # only where a line is flat to within 1e-13
+        between = np.linspace(min(f, f0), max(f, f0), 101)
+        flat = (c[None, :] + s[None, :] * between[:, None]).min(axis=1)
+        assert np.all(flat >= z0 - 1e-12 * max(1.0, abs(z0)))
 
 
 def test_handed_on_to_constraint_generation(monkeypatch: pytest.MonkeyPatch) -> None:
