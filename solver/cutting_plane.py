@@ -59,6 +59,7 @@ from numpy.typing import NDArray
 from scipy.optimize import nnls
 
 from . import highs
+from .errors import SolverError
 from .lp import LPAppend, LPResult, LPStatus
 from .lp_stability import (
     block_generators,
@@ -161,10 +162,7 @@ class BlockBases:
 
     def __init__(self, B: FloatArray, basis: IntArray, N: int, tol: Tolerances = DEFAULT,
                  bases: IntArray | None = None) -> None:
-        self.B = B
-        self.tol = tol
-        self.rows, self.width = B.shape
-        self.big = max(float(np.abs(B).max(initial=0.0)), 1.0)
+        self._share(B, tol)
         self.basis = np.empty((N, self.rows), dtype=np.int64)
         self.basis[:] = basis
         Bb = B[:, basis]
@@ -175,8 +173,6 @@ class BlockBases:
         self.inverse = np.empty((N, self.rows, self.rows))
         self.inverse[:] = start
         self.regular = bool(_regular(start[None], Bb[None])[0])  # False: the caller hands on
-        self._BT = np.ascontiguousarray(B.T)[:, :, None]  # (width, rows, 1): the columns, for batched products
-        self.pivots = 0
         if bases is not None and bases.shape == self.basis.shape and int(bases.max(initial=0)) < self.width:
             # a warm start: each block from the basis it ended in last time, where that basis is regular here
             inv, good = _inverses(B, bases)
@@ -193,14 +189,18 @@ class BlockBases:
         if not good.all():
             return None
         out = cls.__new__(cls)
-        out.B, out.tol = B, tol
-        out.rows, out.width = B.shape
-        out.big = max(float(np.abs(B).max(initial=0.0)), 1.0)
+        out._share(B, tol)
         out.basis, out.inverse = bases.copy(), inv
         out.regular = True
-        out._BT = np.ascontiguousarray(B.T)[:, :, None]
-        out.pivots = 0
         return out
+
+    def _share(self, B: FloatArray, tol: Tolerances) -> None:
+        """What every block shares: B, its shape and scale, its columns for batched products."""
+        self.B, self.tol = B, tol
+        self.rows, self.width = B.shape
+        self.big = max(float(np.abs(B).max(initial=0.0)), 1.0)
+        self._BT = np.ascontiguousarray(B.T)[:, :, None]  # (width, rows, 1)
+        self.pivots = 0
 
     def check(
         self, b: FloatArray, scale: FloatArray, pivots: int = PIVOTS, keep: bool = True
@@ -224,11 +224,12 @@ def check_together(
 ) -> list[tuple[NDArray[np.bool_], FloatArray, FloatArray, NDArray[np.bool_]]]:
     """``BlockBases.check`` of several groups (mode masks with the same B shape) in one loop of pivots.
 
-    The loop's cost is mostly numpy's per-call cost, nearly the same for 76
-    blocks as for 152, so masks checked together share it.  It is written
-    for that cost: no reduction along a short axis (an argmax and a gather
-    instead), the pivot element and row reused, the residual test of the
-    certified blocks once at the end.
+    A round is some twenty numpy calls on small arrays: one on 152 blocks
+    costs about 1.8x one on 76, so masks checked together share part of it.
+    The loop is written for numpy's per-call cost: no reduction along a
+    short axis (an argmax and a gather instead), the pivot element and row
+    reused, the residual test of the certified blocks once at the end.
+    Raises ``SolverError`` when the groups' B differ in shape.
     """
     first = groups[0]
     tol, rows, width = first.tol, first.rows, first.width
@@ -241,18 +242,19 @@ def check_together(
         else:
             basis, inverse = first.basis, first.inverse
         b_all, scale = bs[0], scales[0]
-        ray_floor: FloatArray | float = -tol.cut * first.big
+        ray_floor: FloatArray | float = -tol.cut * first.big  # one group: one scalar
     else:
         one = False
         if any(g.B.shape != first.B.shape for g in groups):
-            raise ValueError("check_together: the groups' B differ in shape")
+            raise SolverError(f"check_together: the groups' B differ in shape {[g.B.shape for g in groups]}")
         Bs = np.stack([g.B for g in groups])  # (G, rows, width)
         BTs = np.stack([g._BT for g in groups])  # (G, width, rows, 1)
         basis = np.concatenate([g.basis for g in groups])
         inverse = np.concatenate([g.inverse for g in groups])
         b_all, scale = np.concatenate(bs), np.concatenate(scales)
         owner_all = np.repeat(np.arange(len(groups)), Ns)
-        ray_floor = -tol.cut * np.repeat([g.big for g in groups], Ns)
+        ray_floors = -tol.cut * np.repeat([g.big for g in groups], Ns)  # per block, kept with ``owner``
+        ray_floor = ray_floors
     N = len(b_all)
     idx = np.arange(N)
     inv, bl = inverse, b_all
@@ -281,7 +283,8 @@ def check_together(
             stay = ~done
             idx, inv, bl, floor, p = idx[stay], inv[stay], bl[stay], floor[stay], p[stay]
             if owner is not None:
-                owner, ray_floor = owner[stay], ray_floor[stay]  # type: ignore[index]
+                owner, ray_floors = owner[stay], ray_floors[stay]
+                ray_floor = ray_floors
             if not len(idx):
                 break
             a = np.arange(len(idx))
@@ -302,7 +305,8 @@ def check_together(
             idx, inv, bl, floor, p, q, y, pivot = (
                 idx[stay], inv[stay], bl[stay], floor[stay], p[stay], q[stay], y[stay], pivot[stay])
             if owner is not None:
-                owner, ray_floor = owner[stay], ray_floor[stay]  # type: ignore[index]
+                owner, ray_floors = owner[stay], ray_floors[stay]
+                ray_floor = ray_floors
             if not len(idx):
                 break
             a = np.arange(len(idx))
@@ -530,7 +534,10 @@ class CuttingPlane:
                 answers.update(zip(members, outs))
             for i in sorted(answers):
                 advance(i, answers[i])
-        return [r for r in results if r is not None]
+        done = [r for r in results if r is not None]
+        if len(done) != len(runs):
+            raise SolverError("cutting planes: a run ended without a result")
+        return done
 
     def _run(self, force: NDArray[np.bool_], f_com: FloatArray | None) -> Generator[_Ask, _Answer, LPResult]:
         """The method for one mask; yields each check it needs (``solve_many`` runs them) and returns the result."""
@@ -547,8 +554,8 @@ class CuttingPlane:
         A = self._A
         c_f = c0.copy()  # c_0 + F f
         c_f[6:][force] = f[force]
-        # a cut rho's numbers in one product rho^T [B | a_1..a_N | -c_0 | F_free | F_fixed]: its validity
-        # (B^T rho <= 0), h = max_j rho^T a_j, the right-hand side and the free commands' coefficients
+        # a cut rho's numbers in one product rho^T [B | a_1..a_N | -(c_0 + F_fixed f_fixed) | F_free]: its
+        # validity (B^T rho <= 0), h = max_j rho^T a_j, the right-hand side, the free commands' coefficients
         fixed_force = force & fixed  # commands given: they move to the cuts' right-hand side
         width = B.shape[1]
         unit = np.eye(len(c0))[:, 6:]

@@ -1,8 +1,11 @@
 """The search over mode combinations (Section III-D) with the two monotonicity properties.
 
 Order: all fingers position-controlled first, then more and more
-force-controlled fingers (``modes.search_order``).  For each combination,
-problem (8) decides admissibility; problem (5) gives z and f_com.
+force-controlled fingers (``modes.search_order``), one level (number of
+force fingers) at a time: problem (8) decides each combination's
+admissibility, then problem (5) gives z and f_com of the level's admissible
+combinations, solved together (``CombinationSolver.stability_many``; no
+combination prunes another of its own level).
 
 Pruning (skipped unless ``exhaustive``): once a set A of force fingers is
 admissible, every superset S of A
@@ -291,7 +294,7 @@ def search(
     # level by level (no combination prunes another of its own level): problem (8) for each, then
     # problem (5) for the admissible ones together
     for level in range(model.n + 1):
-        stable: list[tuple[int, NDArray[np.bool_], LPStatus]] = []
+        admitted: list[tuple[int, NDArray[np.bool_], LPStatus]] = []
         for idx, mask_t in enumerate(order):
             if sum(mask_t) != level:
                 continue
@@ -311,10 +314,10 @@ def search(
             if r8.ok:
                 out[idx] = Combination(modes, True, None, none, r8.status, None)
                 continue
-            stable.append((idx, force, r8.status))
-        if not stable:
+            admitted.append((idx, force, r8.status))
+        if not admitted:
             continue
-        for (idx, force, s8), (r5, z, f_com) in zip(stable, lps.stability_many([f for _, f, _ in stable])):
+        for (idx, force, s8), (r5, z, f_com) in zip(admitted, lps.stability_many([f for _, f, _ in admitted])):
             n5 += 1
             timed_out |= r5.status is LPStatus.TIME_LIMIT
             out[idx] = Combination(modes_of(force), False, z, f_com, s8, r5.status)

@@ -17,6 +17,7 @@ from benchmarks.cases import generated
 from solver import cutting_plane as cp
 from solver import highs
 from solver.checks import check_stability
+from solver.errors import SolverError
 from solver.lp import LPStatus
 from solver.lp_stability import (
     block_generators,
@@ -289,3 +290,19 @@ def test_generated_searches_settled_by_cutting_planes(n: int) -> None:
     plan = solver.plan(solver.load_scenario(generated(n)), tol=STRICT)
     assert plan.stats.lp5_solved > 0
     assert plan.stats.lp5_by_generation == 0
+
+
+def test_check_together_refuses_groups_of_other_shapes() -> None:
+    """Masks of different levels (another number of slack columns) cannot share a loop: our own error."""
+    model = solver.build_model(solver.load_scenario(SCENARIOS / "ex1-pinch.json"))
+    d = wrench_row_scale(model)
+    N = len(model.l)
+    groups, bs = [], []
+    for force in (np.array([True, False]), np.array([False, False])):
+        B = block_generators(model, force, d, stability_block(model, d))
+        basis = cp.initial_basis(B, block_rhs(model, force, 0.0, np.zeros(2), d, np.zeros(1, dtype=np.int64))[0])
+        assert basis is not None
+        groups.append(cp.BlockBases(B, basis, N, STRICT))
+        bs.append(block_rhs(model, force, 1.0, np.zeros(2), d, np.arange(N)))
+    with pytest.raises(SolverError, match="differ in shape"):
+        cp.check_together(groups, bs, [np.ones(N), np.ones(N)])
