@@ -268,6 +268,13 @@ def check_together(
     cert_x: list[FloatArray] = []
     ray_idx: list[IntArray] = []
     ray_y: list[FloatArray] = []
+
+    def leave(which: NDArray[np.bool_]) -> None:
+        """The blocks ``which`` (of those in the loop) end this round: keep their inverses and pivots."""
+        ended.append(idx[which])
+        ended_inv.append(inv[which])
+        ended_rnd.append(rnd)
+
     for rnd in range(pivots + 1):
         a = idx if rnd == 0 else np.arange(len(idx))
         x = (inv @ bl[:, :, None])[:, :, 0]
@@ -277,9 +284,7 @@ def check_together(
         if np.count_nonzero(done):
             cert.append(idx[done])
             cert_x.append(x[done])
-            ended.append(idx[done])
-            ended_inv.append(inv[done])
-            ended_rnd.append(rnd)
+            leave(done)
             stay = ~done
             idx, inv, bl, floor, p = idx[stay], inv[stay], bl[stay], floor[stay], p[stay]
             if owner is not None:
@@ -298,9 +303,7 @@ def check_together(
         if np.count_nonzero(none):
             ray_idx.append(idx[none])
             ray_y.append(y[none])
-            ended.append(idx[none])
-            ended_inv.append(inv[none])
-            ended_rnd.append(rnd)
+            leave(none)
             stay = ~none
             idx, inv, bl, floor, p, q, y, pivot = (
                 idx[stay], inv[stay], bl[stay], floor[stay], p[stay], q[stay], y[stay], pivot[stay])

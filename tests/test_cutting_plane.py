@@ -42,6 +42,15 @@ GENERATED: dict[str, Any] = {
 }
 
 
+def _start(model: solver.GraspModel, force: np.ndarray, f: np.ndarray) -> cp.BlockBases:
+    """Every block of mask ``force`` at its start basis (the NNLS support at z = 0, commands ``f``)."""
+    d = wrench_row_scale(model)
+    B = block_generators(model, force, d, stability_block(model, d))
+    basis = cp.initial_basis(B, block_rhs(model, force, 0.0, f, d, np.zeros(1, dtype=np.int64))[0], STRICT)
+    assert basis is not None
+    return cp.BlockBases(B, basis, len(model.l), STRICT)
+
+
 def _full(model: solver.GraspModel, force: np.ndarray) -> tuple[LPStatus, float]:
     lp, _ = build_stability_lp(model, force)
     res = highs.solve(lp, STRICT)
@@ -226,11 +235,8 @@ def test_check_together_equals_each_check() -> None:
     N = len(model.l)
     groups, inputs = [], []
     for force in (np.array([True, False]), np.array([False, True])):
-        B = block_generators(model, force, d, stability_block(model, d))
         f = np.where(force, 8.0, 0.0)
-        basis = cp.initial_basis(B, block_rhs(model, force, 0.0, f, d, np.zeros(1, dtype=np.int64))[0], STRICT)
-        assert basis is not None
-        groups.append(cp.BlockBases(B, basis, N, STRICT))
+        groups.append(_start(model, force, f))
         inputs.append([block_rhs(model, force, z, f, d, np.arange(N)) for z in (2.0, 2.6, 50.0)])
     assert not np.array_equal(groups[0].B, groups[1].B)
     twins = [cp.BlockBases(g.B, g.basis[0], N, STRICT) for g in groups]
@@ -299,10 +305,7 @@ def test_check_together_refuses_groups_of_other_shapes() -> None:
     N = len(model.l)
     groups, bs = [], []
     for force in (np.array([True, False]), np.array([False, False])):
-        B = block_generators(model, force, d, stability_block(model, d))
-        basis = cp.initial_basis(B, block_rhs(model, force, 0.0, np.zeros(2), d, np.zeros(1, dtype=np.int64))[0])
-        assert basis is not None
-        groups.append(cp.BlockBases(B, basis, N, STRICT))
+        groups.append(_start(model, force, np.zeros(2)))
         bs.append(block_rhs(model, force, 1.0, np.zeros(2), d, np.arange(N)))
     with pytest.raises(SolverError, match="differ in shape"):
         cp.check_together(groups, bs, [np.ones(N), np.ones(N)])
