@@ -86,7 +86,9 @@ PROBE = 100.0
 PROBE_TRIES = 3
 
 #: Pivots per block at a probe: enough for some cuts that bound z; blocks still open there get no NNLS.
-PROBE_PIVOTS = 6
+#: 5 (measured against 6: ex2-pinch and ex2-top-side 5 % faster, generated 4 fingers 6 % faster, 6 and 8
+#: fingers 6-9 % slower; 2-4 made ex2-pinch slower).
+PROBE_PIVOTS = 5
 
 
 def initial_basis(B: FloatArray, b: FloatArray, tol: Tolerances = DEFAULT) -> IntArray | None:
