@@ -563,8 +563,12 @@ class CuttingPlane:
         # validity (B^T rho <= 0), h = max_j rho^T a_j, the right-hand side, the free commands' coefficients
         fixed_force = force & fixed  # commands given: they move to the cuts' right-hand side
         width = B.shape[1]
-        unit = np.eye(len(c0))[:, 6:]
-        cut_terms = np.hstack([B, A.T, -c0[:, None] - unit[:, fixed_force] @ f[fixed_force][:, None], unit[:, free]])
+        cut_terms = np.zeros((len(c0), width + N + 1 + len(free)))
+        cut_terms[:, :width] = B
+        cut_terms[:, width : width + N] = self._A.T
+        cut_terms[:, width + N] = -c0
+        cut_terms[6 + np.flatnonzero(fixed_force), width + N] -= f[fixed_force]
+        cut_terms[6 + free, width + N + 1 + np.arange(len(free))] = 1.0
         h_cols = slice(width, width + N)
 
         def fail(status: LPStatus, why: str) -> LPResult:
@@ -596,7 +600,8 @@ class CuttingPlane:
                                         else _Ask(bases, b, scale, PIVOTS, True))
             new = [rays[found]]
             # left open by the pivots: NNLS decides (at a probe only when the pivots found no cut)
-            for j in np.flatnonzero(~ok & ~found) if not probing or not found.any() else ():
+            left_open = ~(ok | found)
+            for j in np.flatnonzero(left_open) if left_open.any() and not (probing and found.any()) else ():
                 try:
                     xj, res_j = nnls(B, b[j], maxiter=50 * B.shape[1])
                 except RuntimeError:
@@ -634,7 +639,7 @@ class CuttingPlane:
             PA = P[:, h_cols]
             H = np.concatenate([H, PA[np.arange(len(P)), PA.argmax(axis=1)]])
             r_e = np.concatenate([r_e, P[:, width + N]])
-            G = np.vstack([G, P[:, width + N + 1 :]])
+            G = np.concatenate([G, P[:, width + N + 1 :]])
             if not (H > tol.cut).any():  # no cut bounds z yet
                 if not probing or tries == PROBE_TRIES:
                     return fail(LPStatus.ERROR, "no cut bounds z")
@@ -678,22 +683,24 @@ class CuttingPlane:
         lo, hi = (0.0, float(f_max[free[0]])) if len(free) else (0.0, 0.0)
         g = G[:, 0] if len(free) else np.zeros(len(H))
         flat = H <= flat_below
-        # cuts without z bound the command alone: g f <= r
-        for ge, re in zip(g[flat], r[flat]):
-            if ge > 0.0:
-                hi = min(hi, re / ge)
-            elif ge < 0.0:
-                lo = max(lo, re / ge)
-            elif re < 0.0:
+        if flat.any():
+            # cuts without z bound the command alone: g f <= r
+            for ge, re in zip(g[flat], r[flat]):
+                if ge > 0.0:
+                    hi = min(hi, re / ge)
+                elif ge < 0.0:
+                    lo = max(lo, re / ge)
+                elif re < 0.0:
+                    return None
+            if lo > hi:
                 return None
-        if lo > hi:
-            return None
-        steep = ~flat
-        if not steep.any():
-            return None
-        c = r[steep] / H[steep]
+            steep = ~flat
+            if not steep.any():
+                return None
+            H, g, r = H[steep], g[steep], r[steep]
+        c = r / H
         f0 = float(start[0]) if start is not None and len(start) else None
-        z, f = master_peak(c, -g[steep] / H[steep], lo, hi, f0)
+        z, f = master_peak(c, -g / H, lo, hi, f0)
         if not z >= -flat_below * max(1.0, float(np.abs(c).max())):
             return None
         z = max(z, 0.0)  # a rounding below the bound z >= 0 (the blocks are checked there all the same)
