@@ -464,7 +464,6 @@ class CuttingPlane:
         self._c_pos = block_rhs(model, np.zeros(model.n, dtype=bool), 0.0, np.zeros(model.n), self.d,
                                 np.zeros(1, dtype=np.int64))[0]
         self._bases: dict[tuple[bool, ...], BlockBases | None] = {}
-        self.rounds = 0
 
     def _bases_for(self, force: NDArray[np.bool_], B: FloatArray, b_eq: FloatArray) -> BlockBases | None:
         key = tuple(bool(f) for f in force)
@@ -591,7 +590,6 @@ class CuttingPlane:
         for rnd in range(ROUNDS):
             if time.perf_counter() - t0 > tol.lp_time_limit:  # the limit of one LP holds for the whole method
                 return fail(LPStatus.TIME_LIMIT, f"time limit after {rnd} rounds")
-            self.rounds += 1
             b = A * z
             b += c_f
             ab = np.abs(b)
