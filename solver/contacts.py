@@ -51,7 +51,7 @@ def _toward(n: FloatArray, mu: float, d: FloatArray) -> FloatArray:
     For mu > 1 it is computed as normalise(n / mu + d), the same direction.
     """
     v = n[:, None] + mu * d if mu <= 1.0 else n[:, None] / mu + d
-    return v / np.sqrt((v * v).sum(axis=0, keepdims=True))  # np.linalg.norm(v, axis=0), without its overhead
+    return v / np.sqrt(np.add.reduce(v * v, axis=0, keepdims=True))  # np.linalg.norm(v, axis=0), without its overhead
 
 
 def cone_edges(n: FloatArray, mu: float, s: int, phase_deg: float = 0.0) -> FloatArray:

@@ -49,9 +49,10 @@ proof: the certified blocks and the cuts.
 
 from __future__ import annotations
 
+import functools
 import time
 from collections.abc import Generator, Sequence
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import scipy.linalg
@@ -104,14 +105,14 @@ def initial_basis(B: FloatArray, b: FloatArray, tol: Tolerances = DEFAULT) -> In
         x, _ = nnls(B, b, maxiter=50 * cols)
     except RuntimeError:
         x = np.zeros(cols)
-    support = np.flatnonzero(x > tol.support)  # NNLS keeps its passive columns independent
+    support = (x > tol.support).nonzero()[0]  # NNLS keeps its passive columns independent
     if len(support) > rows:
         support = np.zeros(0, dtype=np.int64)
     need = rows - len(support)
     if need:
         others = np.ones(cols, dtype=bool)
         others[support] = False
-        rest = np.flatnonzero(others)
+        rest = others.nonzero()[0]
         M = B[:, rest]
         if len(support):
             Q, _ = np.linalg.qr(B[:, support])
@@ -121,12 +122,22 @@ def initial_basis(B: FloatArray, b: FloatArray, tol: Tolerances = DEFAULT) -> In
         if len(diag) < need or not diag.min(initial=np.inf) > 1e-9 * max(float(np.abs(B).max()), 1.0):
             return None
         support = np.concatenate([support, rest[piv[:need]]])
-    return np.sort(support).astype(np.int64)
+    support = support.astype(np.int64)
+    support.sort()
+    return support
+
+
+@functools.lru_cache(maxsize=16)
+def _eye(rows: int) -> FloatArray:
+    """The identity (rows, rows), shared (read-only)."""
+    eye = np.eye(rows)
+    eye.setflags(write=False)
+    return eye
 
 
 def _regular(inverse: NDArray[np.floating], A: NDArray[np.floating]) -> NDArray[np.bool_]:
     """(k,) which of the (k, r, r) ``inverse`` really invert ``A`` (a numerically regular basis)."""
-    err = np.abs(inverse @ A - np.eye(A.shape[-1])).reshape(len(A), -1)
+    err = np.abs(inverse @ A - _eye(A.shape[-1])).reshape(len(A), -1)
     return np.asarray(err[np.arange(len(A)), err.argmax(axis=1)] < 1e-9)  # NaN: not regular
 
 
@@ -156,15 +167,42 @@ def _inverses(B: FloatArray, bases: IntArray) -> tuple[FloatArray, NDArray[np.bo
     return inv[back], _regular(inv, A)[back]
 
 
+class Columns:
+    """The columns ``P`` (rows, W) that every mask's B of one model is taken from (B = P[:, columns]).
+
+    P = ``block_generators`` with every finger position-controlled: the
+    block's columns and every finger's slack column; a mask's B has the
+    block's columns and the slack columns of its position fingers.  Groups
+    of one ``Columns`` are checked together on P itself (``check_together``),
+    each barred from the columns its B lacks.
+    """
+
+    def __init__(self, model: GraspModel, d: FloatArray, block: FloatArray) -> None:
+        self.P = block_generators(model, np.zeros(model.n, dtype=bool), d, block)
+        self.PT = np.ascontiguousarray(self.P.T)[:, :, None]  # (W, rows, 1)
+        self._core = block.shape[1]
+
+    def of(self, force: NDArray[np.bool_]) -> tuple[Columns, IntArray]:
+        """``within`` for mask ``force``: its B = ``block_generators(model, force, ...)`` = P[:, columns]."""
+        return self, np.concatenate([np.arange(self._core), self._core + (~force).nonzero()[0]])
+
+
+#: One group's answer of a check: ok (N,), K, rays (N, rows), cut (N,), the group's columns in K (see
+#: ``_check_together``).
+_Answer = tuple[NDArray[np.bool_], FloatArray, FloatArray, NDArray[np.bool_], IntArray | None]
+
+
 class BlockBases:
     """Batched dual simplex on ``B k = b_j, k >= 0`` for N blocks, each keeping its own basis between calls.
 
-    ``B`` (rows, width); every block starts from ``basis`` (rows,) (regular).
+    ``B`` (rows, width); every block starts from ``basis`` (rows,) (regular).  ``within``:
+    ``(Columns, columns)`` with B = P[:, columns] (columns increasing), when B is one of several taken
+    from the same columns (the masks of one model); else B is its own.
     """
 
     def __init__(self, B: FloatArray, basis: IntArray, N: int, tol: Tolerances = DEFAULT,
-                 bases: IntArray | None = None) -> None:
-        self._share(B, tol)
+                 bases: IntArray | None = None, within: tuple[Columns, IntArray] | None = None) -> None:
+        self._share(B, tol, within)
         self.basis = np.empty((N, self.rows), dtype=np.int64)
         self.basis[:] = basis
         Bb = B[:, basis]
@@ -174,7 +212,7 @@ class BlockBases:
             start = np.full((self.rows, self.rows), np.nan)
         self.inverse = np.empty((N, self.rows, self.rows))
         self.inverse[:] = start
-        self.regular = bool(_regular(start[None], Bb[None])[0])  # False: the caller hands on
+        self.regular = bool(np.abs(start @ Bb - _eye(self.rows)).max() < 1e-9)  # as ``_regular``; False: handed on
         if bases is not None and bases.shape == self.basis.shape and int(bases.max(initial=0)) < self.width:
             # a warm start: each block from the basis it ended in last time, where that basis is regular here
             inv, good = _inverses(B, bases)
@@ -182,7 +220,8 @@ class BlockBases:
             self.inverse[good] = inv[good]
 
     @classmethod
-    def stored(cls, B: FloatArray, bases: IntArray, tol: Tolerances = DEFAULT) -> BlockBases | None:
+    def stored(cls, B: FloatArray, bases: IntArray, tol: Tolerances = DEFAULT,
+               within: tuple[Columns, IntArray] | None = None) -> BlockBases | None:
         """Every block from its stored basis (a warm start), or None unless all of them are regular here
         (then the caller starts from ``initial_basis``, warm where it can)."""
         if bases.ndim != 2 or bases.shape[1] != B.shape[0] or int(bases.max(initial=0)) >= B.shape[1]:
@@ -191,16 +230,16 @@ class BlockBases:
         if not good.all():
             return None
         out = cls.__new__(cls)
-        out._share(B, tol)
+        out._share(B, tol, within)
         out.basis, out.inverse = bases.copy(), inv
         out.regular = True
         return out
 
-    def _share(self, B: FloatArray, tol: Tolerances) -> None:
+    def _share(self, B: FloatArray, tol: Tolerances, within: tuple[Columns, IntArray] | None) -> None:
         """What every block shares: B, its shape and scale, its columns for batched products."""
-        self.B, self.tol = B, tol
+        self.B, self.tol, self.within = B, tol, within
         self.rows, self.width = B.shape
-        self.big = max(float(np.abs(B).max(initial=0.0)), 1.0)
+        self.big = max(float(np.maximum.reduce(np.abs(B), axis=None, initial=0.0)), 1.0)
         self._BT = np.ascontiguousarray(B.T)[:, :, None]  # (width, rows, 1)
         self.pivots = 0
 
@@ -217,28 +256,36 @@ class BlockBases:
         ``keep`` False the blocks keep the bases they had (after a probe far
         out: its bases are a poor start near the optimum, measured).
         """
-        return check_together([self], [b], [scale], pivots, keep)[0][:3]
+        ok, K, rays, _ = check_together([self], [b], [scale], pivots, keep)[0]
+        return ok, K, rays
 
 
-def check_together(
+def _check_together(
     groups: Sequence[BlockBases], bs: Sequence[FloatArray], scales: Sequence[FloatArray],
     pivots: int = PIVOTS, keep: bool = True,
-) -> list[tuple[NDArray[np.bool_], FloatArray, FloatArray, NDArray[np.bool_]]]:
-    """``BlockBases.check`` of several groups (mode masks with the same B shape) in one loop of pivots.
+) -> list[_Answer]:
+    """``BlockBases.check`` of several groups (mode masks with B of as many rows) in one loop of pivots.
+
+    Per group (ok, K, rays, cut, columns): K in the loop's columns, the group's
+    own columns being K[:, columns] (columns None: K is in them already).
 
     A round is some twenty numpy calls on small arrays: one on 152 blocks
     costs about 1.8x one on 76, so masks checked together share part of it.
-    The loop is written for numpy's per-call cost: no reduction along a
-    short axis (an argmax and a gather instead), the pivot element and row
-    reused, the residual test of the certified blocks once at the end.
-    Raises ``SolverError`` when the groups' B differ in shape.
+    Groups taken from the same ``Columns`` pivot on its P, each barred from
+    the columns its B lacks (others: on their B side by side); the pivots
+    are those each group makes alone.  The loop is written for numpy's
+    per-call cost: no reduction along a short axis (an argmax and a gather
+    instead), the pivot element and row reused, the residual test of the
+    certified blocks once at the end.  Raises ``SolverError`` when the
+    groups' B differ in rows.
     """
     first = groups[0]
-    tol, rows, width = first.tol, first.rows, first.width
+    tol, rows = first.tol, first.rows
     Ns = [len(b) for b in bs]
+    cols: list[IntArray] = []
     if len(groups) == 1:
         one = True
-        B, BT = first.B, first._BT
+        P, PT = first.B, first._BT
         if not keep:
             basis, inverse = first.basis.copy(), first.inverse.copy()
         else:
@@ -247,18 +294,29 @@ def check_together(
         ray_floor: FloatArray | float = -tol.cut * first.big  # one group: one scalar
     else:
         one = False
-        if any(g.B.shape != first.B.shape for g in groups):
-            raise SolverError(f"check_together: the groups' B differ in shape {[g.B.shape for g in groups]}")
-        Bs = np.stack([g.B for g in groups])  # (G, rows, width)
-        BTs = np.stack([g._BT for g in groups])  # (G, width, rows, 1)
-        basis = np.concatenate([g.basis for g in groups])
+        if any(g.rows != rows for g in groups):
+            raise SolverError(f"check_together: the groups' B differ in rows {[g.B.shape for g in groups]}")
+        shared = first.within[0] if first.within is not None else None
+        if shared is not None and all(g.within is not None and g.within[0] is shared for g in groups):
+            P, PT = shared.P, shared.PT
+            cols = [g.within[1] for g in groups]  # type: ignore[index]
+        else:  # each its own B: side by side
+            P = np.concatenate([g.B for g in groups], axis=1)
+            PT = np.ascontiguousarray(P.T)[:, :, None]
+            ends = np.cumsum([g.width for g in groups])
+            cols = [np.arange(e - g.width, e) for g, e in zip(groups, ends)]
+        bar = np.full((len(groups), P.shape[1]), np.inf)  # +inf: a column the group's B lacks
+        for i, c in enumerate(cols):
+            bar[i, c] = 0.0
+        basis = np.concatenate([c[g.basis] for g, c in zip(groups, cols)])
         inverse = np.concatenate([g.inverse for g in groups])
         b_all, scale = np.concatenate(bs), np.concatenate(scales)
-        owner_all = np.repeat(np.arange(len(groups)), Ns)
-        ray_floors = -tol.cut * np.repeat([g.big for g in groups], Ns)  # per block, kept with ``owner``
+        owner_all = np.arange(len(groups)).repeat(Ns)  # the array methods: no Python layer
+        ray_floors = (-tol.cut * np.array([g.big for g in groups]))[owner_all]  # per block, kept with ``owner``
         ray_floor = ray_floors
     N = len(b_all)
-    idx = np.arange(N)
+    every = np.arange(N)
+    idx = every
     inv, bl = inverse, b_all
     floor = -tol.support * scale  # basic values above this count as non-negative
     owner = None if one else owner_all
@@ -274,11 +332,12 @@ def check_together(
     def leave(which: NDArray[np.bool_]) -> None:
         """The blocks ``which`` (of those in the loop) end this round: keep their inverses and pivots."""
         ended.append(idx[which])
-        ended_inv.append(inv[which])
+        if keep:
+            ended_inv.append(inv[which])
         ended_rnd.append(rnd)
 
     for rnd in range(pivots + 1):
-        a = idx if rnd == 0 else np.arange(len(idx))
+        a = every[: len(idx)]  # 0 .. blocks in the loop - 1
         x = (inv @ bl[:, :, None])[:, :, 0]
         p = x.argmin(axis=1)
         xp = x[a, p]
@@ -294,9 +353,11 @@ def check_together(
                 ray_floor = ray_floors
             if not len(idx):
                 break
-            a = np.arange(len(idx))
+            a = every[: len(idx)]
         y = inv[a, p]  # (a, rows): row p of each basis inverse
-        alpha = y @ B if owner is None else (y @ Bs)[owner, a]  # (a, width): row p of the tableau
+        alpha = y @ P  # (a, W): row p of the tableau
+        if owner is not None:
+            alpha += bar[owner]  # never a column of another group
         # the entering column: the largest pivot among those that raise x_p (alpha_q < 0); none: a ray
         q = alpha.argmin(axis=1)
         pivot = alpha[a, q]
@@ -314,11 +375,11 @@ def check_together(
                 ray_floor = ray_floors
             if not len(idx):
                 break
-            a = np.arange(len(idx))
+            a = every[: len(idx)]
         if rnd == pivots:
             break
         basis[idx, p] = q
-        d = ((inv @ BT[q]) if owner is None else (inv @ BTs[owner, q]))[:, :, 0]  # the entering column
+        d = (inv @ PT[q])[:, :, 0]  # the entering column
         row = y / pivot[:, None]
         inv -= np.einsum("ni,nj->nij", d, row)
         inv[a, p] = row
@@ -327,11 +388,11 @@ def check_together(
         ended.append(idx)
         ended_inv.append(inv)
         ended_rnd.append(pivots)
-    if ended:
-        left = np.concatenate(ended)
+    left = np.concatenate(ended)
+    if keep:  # else the bases stay as they were
         inverse[left] = np.concatenate(ended_inv)
     ok = np.zeros(N, dtype=bool)
-    K = np.zeros((N, width))
+    K = np.zeros((N, P.shape[1]))
     rays = np.zeros((N, rows))
     cut = np.zeros(N, dtype=bool)
     if ray_idx:
@@ -340,32 +401,42 @@ def check_together(
         cut[got] = True
     if cert:
         g = np.concatenate(cert)
-        xg = np.maximum(np.concatenate(cert_x), 0.0)
-        if one:
-            Ab = B[:, basis[g]].transpose(1, 0, 2)  # (|g|, rows, rows): each basis's columns
-        else:
-            Ab = BTs[owner_all[g][:, None], basis[g], :, 0].transpose(0, 2, 1)
-        err = np.abs((Ab @ xg[:, :, None])[:, :, 0] - b_all[g])
+        Kg = np.zeros((len(g), P.shape[1]))
+        Kg[np.arange(len(g))[:, None], basis[g]] = np.maximum(np.concatenate(cert_x), 0.0)
+        err = np.abs(Kg @ P.T - b_all[g])
         residual = err[np.arange(len(g)), err.argmax(axis=1)]
         good = residual <= tol.certificate * scale[g]  # NaN compares false: not certified
-        g = g[good]  # a non-negative answer that fails the residual test is left to the caller (NNLS)
-        ok[g] = True
-        K[g[:, None], basis[g]] = xg[good]
+        ok[g[good]] = True  # a non-negative answer that fails the residual test is left to the caller (NNLS)
+        K[g[good]] = Kg[good]
     if one:
         first.pivots += made
-        return [(ok, K, rays, cut)]
-    per_block = np.repeat(ended_rnd, [len(e) for e in ended])  # a block ended in round r made r pivots
+        return [(ok, K, rays, cut, None)]
+    per_block = np.array(ended_rnd).repeat([len(e) for e in ended])  # a block ended in round r made r pivots
     per_group = np.bincount(owner_all[left], weights=per_block, minlength=len(groups))
-    out = []
+    out: list[_Answer] = []
     start = 0
-    for grp, n, made_g in zip(groups, Ns, per_group):
+    for grp, n, made_g, c in zip(groups, Ns, per_group, cols):
         grp.pivots += int(made_g)
         sl = slice(start, start + n)
         if keep:
-            grp.basis, grp.inverse = basis[sl], inverse[sl]
-        out.append((ok[sl], K[sl], rays[sl], cut[sl]))
+            local = np.empty(P.shape[1], dtype=np.int64)
+            local[c] = np.arange(len(c))
+            grp.basis, grp.inverse = local[basis[sl]], inverse[sl]
+        out.append((ok[sl], K[sl], rays[sl], cut[sl], c))
         start += n
     return out
+
+
+def check_together(
+    groups: Sequence[BlockBases], bs: Sequence[FloatArray], scales: Sequence[FloatArray],
+    pivots: int = PIVOTS, keep: bool = True,
+) -> list[tuple[NDArray[np.bool_], FloatArray, FloatArray, NDArray[np.bool_]]]:
+    """``BlockBases.check`` of several groups in one loop of pivots: per group (ok, K, rays, cut).
+
+    See ``_check_together``; K here is in each group's own columns (N, width).
+    """
+    return [(ok, K if cols is None else K[:, cols], rays, cut)
+            for ok, K, rays, cut, cols in _check_together(groups, bs, scales, pivots, keep)]
 
 
 def master_peak(
@@ -380,53 +451,71 @@ def master_peak(
     phi does not rise to the right of ``start``, walk left instead while it
     does not fall to the left (the leftmost maximiser).
     """
-    with np.errstate(over="ignore"):  # a step past hi or lo may overflow to inf: it is clipped
-        return _walk(c, s, lo, hi, start)
+    return _walk(c, s, lo, hi, start)
+
+
+#: The least slope difference a step divides by: a line not attaining the minimum is above it by more than
+#: 1e-13, so its crossing is then beyond 1e277, past any bound (and the division cannot overflow).
+_TINY = 1e-290
 
 
 def _walk(c: FloatArray, s: FloatArray, lo: float, hi: float, start: float | None) -> tuple[float, float]:
-    scale = max(float(np.abs(c).max(initial=0.0)), float(np.abs(s).max(initial=0.0)) * max(abs(lo), abs(hi), 1.0), 1.0)
+    # ufunc reductions called directly (the array methods add a Python layer; this runs every round)
+    top, low = np.maximum.reduce, np.minimum.reduce
+    scale = max(float(top(np.abs(c), initial=0.0)), float(top(np.abs(s), initial=0.0)) * max(abs(lo), abs(hi), 1.0),
+                1.0)
     eps = 1e-13 * scale
     f = lo if start is None else min(max(float(start), lo), hi)
-    if f > lo:
-        v = c + s * f
-        if float(s[v <= float(v.min()) + eps].min()) <= 0.0:
-            return _walk_left(c, s, lo, f, eps)
+    v = c + s * f
+    m = float(low(v))
+    slopes = s[v <= m + eps]  # of the lines attaining the minimum
+    if f > lo and float(low(slopes)) <= 0.0:
+        return _walk_left(c, s, lo, f, eps, v, m, slopes)
     for _ in range(len(c) + 2):
-        v = c + s * f
-        m = float(v.min())
-        active = v <= m + eps
-        slope = float(s[active].min())
+        slope = float(low(slopes))  # the slope to the right
         if slope <= 0.0 or f >= hi:
             return m, f
         lower = s < slope
-        if not lower.any():
-            return float((c + s * hi).min()), hi
-        step = float(((v[lower] - m) / (slope - s[lower])).min())
+        s_lower = s[lower]
+        if not len(s_lower):
+            return float(low(c + s * hi)), hi
+        step = float(low((v[lower] - m) / np.maximum(slope - s_lower, _TINY)))
         f = min(f + max(step, 0.0), hi)
-    return float((c + s * f).min()), f
-
-
-def _walk_left(c: FloatArray, s: FloatArray, lo: float, f: float, eps: float) -> tuple[float, float]:
-    """``master_peak`` from a point where phi does not rise to the right: left while it does not fall."""
-    for _ in range(len(c) + 2):
         v = c + s * f
-        m = float(v.min())
-        active = v <= m + eps
-        slope = float(s[active].max())  # the slope to the left
+        m = float(low(v))
+        slopes = s[v <= m + eps]
+    return m, f
+
+
+def _walk_left(c: FloatArray, s: FloatArray, lo: float, f: float, eps: float, v: FloatArray, m: float,
+               slopes: FloatArray) -> tuple[float, float]:
+    """``master_peak`` from a point where phi does not rise to the right: left while it does not fall.
+
+    ``v`` = c + s f, ``m`` its minimum and ``slopes`` those of the lines attaining it, at the start f.
+    """
+    top, low = np.maximum.reduce, np.minimum.reduce
+    for _ in range(len(c) + 2):
+        slope = float(top(slopes))  # the slope to the left
         if slope > 0.0 or f <= lo:
             return m, f
         higher = s > slope
-        if not higher.any():
-            return float((c + s * lo).min()), lo
-        step = float(((v[higher] - m) / (s[higher] - slope)).min())
+        s_higher = s[higher]
+        if not len(s_higher):
+            return float(low(c + s * lo)), lo
+        step = float(low((v[higher] - m) / np.maximum(s_higher - slope, _TINY)))
         f = max(f - max(step, 0.0), lo)
-    return float((c + s * f).min()), f
+        v = c + s * f
+        m = float(low(v))
+        slopes = s[v <= m + eps]
+    return m, f
 
 
-@dataclass(frozen=True)
-class _Ask:
-    """One check a mask's run needs: its blocks' bases, right-hand sides (N, rows), scales (N,), the pivots."""
+class _Ask(NamedTuple):
+    """One check a mask's run needs: its blocks' bases, right-hand sides (N, rows), scales (N,), the pivots.
+
+    A named tuple, not a frozen dataclass (a message inside the method, made every round: a third of the
+    time).
+    """
 
     bases: BlockBases
     b: FloatArray
@@ -435,7 +524,6 @@ class _Ask:
     keep: bool
 
 
-_Answer = tuple[NDArray[np.bool_], FloatArray, FloatArray, NDArray[np.bool_]]
 
 
 class CuttingPlane:
@@ -464,17 +552,20 @@ class CuttingPlane:
         self._c_pos = block_rhs(model, np.zeros(model.n, dtype=bool), 0.0, np.zeros(model.n), self.d,
                                 np.zeros(1, dtype=np.int64))[0]
         self._bases: dict[tuple[bool, ...], BlockBases | None] = {}
+        self._columns = Columns(model, self.d, self._block)  # every mask's B is taken from these
 
     def _bases_for(self, force: NDArray[np.bool_], B: FloatArray, b_eq: FloatArray) -> BlockBases | None:
         key = tuple(bool(f) for f in force)
         if key not in self._bases:
+            within = self._columns.of(force)
             stored = self._stored(key)
-            warm = None if stored is None or len(stored) != self.N else BlockBases.stored(B, stored, self.tol)
+            warm = (None if stored is None or len(stored) != self.N
+                    else BlockBases.stored(B, stored, self.tol, within))
             if warm is not None:  # every block warm: no start basis needed
                 self._bases[key] = warm
                 return warm
             basis = initial_basis(B, b_eq, self.tol)
-            bases = None if basis is None else BlockBases(B, basis, self.N, self.tol, stored)
+            bases = None if basis is None else BlockBases(B, basis, self.N, self.tol, stored, within)
             self._bases[key] = bases if bases is not None and bases.regular else None
         return self._bases[key]
 
@@ -519,11 +610,13 @@ class CuttingPlane:
         if len(runs) == 1:  # alone: no batches to form
             while asks:
                 ask = asks.pop(0)
-                advance(0, check_together([ask.bases], [ask.b], [ask.scale], ask.pivots, ask.keep)[0])
+                advance(0, _check_together([ask.bases], [ask.b], [ask.scale], ask.pivots, ask.keep)[0])
         while asks:
-            batches: dict[tuple[int, bool, tuple[int, ...]], list[int]] = {}
+            batches: dict[tuple[object, ...], list[int]] = {}
             for i, ask in asks.items():
-                shared = batches.setdefault((ask.pivots, ask.keep, ask.bases.B.shape), [])
+                within = ask.bases.within  # masks of one model: one loop on their shared columns
+                shared = batches.setdefault((ask.pivots, ask.keep, ask.bases.rows,
+                                             id(within[0]) if within is not None else id(ask.bases)), [])
                 if any(asks[j].bases is ask.bases for j in shared):  # one mask asked twice: not in one loop
                     batches[(ask.pivots, ask.keep, (i,))] = [i]
                 else:
@@ -532,7 +625,7 @@ class CuttingPlane:
             answers: dict[int, _Answer] = {}
             asks.clear()
             for members in batches.values():
-                outs = check_together([pending[i].bases for i in members], [pending[i].b for i in members],
+                outs = _check_together([pending[i].bases for i in members], [pending[i].b for i in members],
                                       [pending[i].scale for i in members], pending[members[0]].pivots,
                                       pending[members[0]].keep)
                 answers.update(zip(members, outs))
@@ -550,7 +643,7 @@ class CuttingPlane:
         n, N, w = m.n, self.N, lay.width
         fixed = f_com is not None
         f = np.where(force, np.nan_to_num(np.asarray(f_com, dtype=float)) if fixed else m.f_max / 2.0, 0.0)
-        free = np.flatnonzero(force) if not fixed else np.zeros(0, dtype=np.int64)
+        free = force.nonzero()[0] if not fixed else np.zeros(0, dtype=np.int64)
         B = block_generators(m, force, self.d, self._block)
         c0 = self._c_pos.copy()
         c0[6:][force] = 0.0  # a force finger's row: its command, in F f
@@ -566,7 +659,8 @@ class CuttingPlane:
         cut_terms[:, :width] = B
         cut_terms[:, width : width + N] = self._A.T
         cut_terms[:, width + N] = -c0
-        cut_terms[6 + np.flatnonzero(fixed_force), width + N] -= f[fixed_force]
+        if fixed:
+            cut_terms[6 + np.flatnonzero(fixed_force), width + N] -= f[fixed_force]
         cut_terms[6 + free, width + N + 1 + np.arange(len(free))] = 1.0
         h_cols = slice(width, width + N)
 
@@ -585,7 +679,7 @@ class CuttingPlane:
         # the first probe: far out, so that every block gives a cut (a probe just above the last
         # optimum of a warm start gives few, and the rounds after it take longer: measured)
         z = PROBE * max(1.0, float(np.abs(c0).max()))
-        probing, tries = True, 0
+        probing, tries, bounded = True, 0, False
         pivots0 = bases.pivots
         for rnd in range(ROUNDS):
             if time.perf_counter() - t0 > tol.lp_time_limit:  # the limit of one LP holds for the whole method
@@ -594,21 +688,24 @@ class CuttingPlane:
             b += c_f
             ab = np.abs(b)
             scale = np.maximum(1.0, ab[rows, ab.argmax(axis=1)])
-            ok, K, rays, found = yield (_Ask(bases, b, scale, PROBE_PIVOTS, False) if probing
-                                        else _Ask(bases, b, scale, PIVOTS, True))
+            ok, K, rays, found, in_K = yield (_Ask(bases, b, scale, PROBE_PIVOTS, False) if probing
+                                              else _Ask(bases, b, scale, PIVOTS, True))
+            n_found = np.count_nonzero(found)
             new = [rays[found]]
             # left open by the pivots: NNLS decides (at a probe only when the pivots found no cut)
-            left_open = ~(ok | found)
-            for j in np.flatnonzero(left_open) if left_open.any() and not (probing and found.any()) else ():
+            settled = ok | found
+            open_ = () if np.count_nonzero(settled) == N or (probing and n_found) else (~settled).nonzero()[0]
+            for j in open_:
                 try:
                     xj, res_j = nnls(B, b[j], maxiter=50 * B.shape[1])
                 except RuntimeError:
                     return fail(LPStatus.ERROR, "NNLS did not converge")
                 if res_j <= tol.certificate * scale[j]:
-                    ok[j], K[j] = True, xj
+                    ok[j] = True
+                    K[j, slice(None) if in_K is None else in_K] = xj
                 else:
                     new.append((b[j] - B @ xj)[None, :])
-            if ok.all():
+            if np.count_nonzero(ok) == N:
                 if probing:  # every block holds at the probe: z* is larger still
                     if tries == PROBE_TRIES:
                         return fail(LPStatus.ERROR, "every probe is feasible (z unbounded?)")
@@ -618,7 +715,7 @@ class CuttingPlane:
                 x = np.zeros(lay.first + N * w)
                 x[0] = z
                 x[1 : 1 + n] = f
-                x[lay.first :] = K[:, :w].reshape(-1)
+                x[lay.first :] = (K if in_K is None else K[:, in_K[:w]])[:, :w].reshape(-1)
                 self._remember(key, bases)
                 return LPResult(LPStatus.OPTIMAL, x, z, bases.pivots - pivots0, time.perf_counter() - t0,
                                 f"cutting planes: {rnd + 1} rounds, {n_cuts} cuts")
@@ -630,15 +727,20 @@ class CuttingPlane:
             P = Y @ cut_terms
             P /= aY[at, aY.argmax(axis=1)][:, None]  # each cut scaled to max |rho_i| = 1
             PB = P[:, :width]
-            P = P[PB[at, PB.argmax(axis=1)] <= tol.cut * bases.big]  # keep only valid cuts
-            if not len(P):
-                return fail(LPStatus.ERROR, "no valid cut")
-            n_cuts += len(P)
+            valid = PB[at, PB.argmax(axis=1)] <= tol.cut * bases.big
+            n_valid = int(np.count_nonzero(valid))
+            if n_valid < len(P):  # keep only valid cuts
+                if not n_valid:
+                    return fail(LPStatus.ERROR, "no valid cut")
+                P, at = P[valid], at[:n_valid]
+            n_cuts += n_valid
             PA = P[:, h_cols]
-            H = np.concatenate([H, PA[np.arange(len(P)), PA.argmax(axis=1)]])
+            h_new = PA[at, PA.argmax(axis=1)]
+            H = np.concatenate([H, h_new])
             r_e = np.concatenate([r_e, P[:, width + N]])
             G = np.concatenate([G, P[:, width + N + 1 :]])
-            if not (H > tol.cut).any():  # no cut bounds z yet
+            bounded = bounded or float(np.maximum.reduce(h_new)) > tol.cut
+            if not bounded:  # no cut bounds z yet
                 if not probing or tries == PROBE_TRIES:
                     return fail(LPStatus.ERROR, "no cut bounds z")
                 tries += 1
@@ -680,8 +782,8 @@ class CuttingPlane:
         """
         lo, hi = (0.0, float(f_max[free[0]])) if len(free) else (0.0, 0.0)
         g = G[:, 0] if len(free) else np.zeros(len(H))
-        flat = H <= flat_below
-        if flat.any():
+        if float(np.minimum.reduce(H, initial=np.inf)) <= flat_below:
+            flat = H <= flat_below
             # cuts without z bound the command alone: g f <= r
             for ge, re in zip(g[flat], r[flat]):
                 if ge > 0.0:
@@ -699,7 +801,7 @@ class CuttingPlane:
         c = r / H
         f0 = float(start[0]) if start is not None and len(start) else None
         z, f = master_peak(c, -g / H, lo, hi, f0)
-        if not z >= -flat_below * max(1.0, float(np.abs(c).max())):
+        if not z >= 0.0 and not z >= -flat_below * max(1.0, float(np.abs(c).max())):
             return None
         z = max(z, 0.0)  # a rounding below the bound z >= 0 (the blocks are checked there all the same)
         return z, np.array([f]) if len(free) else np.zeros(0)
@@ -728,4 +830,4 @@ class CuttingPlane:
         return max(float(res.x[0]), 0.0), np.clip(res.x[1 + free], lo, hi)  # HiGHS keeps bounds to 1e-7
 
 
-__all__ = ["PIVOTS", "ROUNDS", "BlockBases", "CuttingPlane", "initial_basis", "master_peak"]
+__all__ = ["PIVOTS", "ROUNDS", "BlockBases", "Columns", "CuttingPlane", "initial_basis", "master_peak"]

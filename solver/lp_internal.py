@@ -82,9 +82,9 @@ def decide_by_certificate(
     ``rows``: ``scaled_internal_force_rows(model)`` if already computed (a search asks once per model).
     """
     A = scaled_internal_force_rows(model) if rows is None else rows
-    cols = np.ones(A.shape[1], dtype=bool)
-    for i in np.flatnonzero(force):
-        cols[model.m_k + i * model.s : model.m_k + (i + 1) * model.s] = False
+    cols = np.empty(A.shape[1], dtype=bool)  # the columns left in: the environment's, the position fingers'
+    cols[: model.m_k] = True
+    cols[model.m_k :] = (~force).repeat(model.s)
     e = np.zeros(A.shape[0])
     e[-1] = 1.0
     Ac = A[:, cols]

@@ -181,7 +181,7 @@ def block_generators(
         B = stability_block(model, d)
     else:
         B = block
-    position = np.flatnonzero(~force)
+    position = (~force).nonzero()[0]
     out = np.zeros((6 + n, B.shape[1] + len(position)))
     out[:, : B.shape[1]] = B
     out[6 + position, B.shape[1] + np.arange(len(position))] = 1.0  # slack of each position finger's row

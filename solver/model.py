@@ -33,6 +33,10 @@ def skew(p: FloatArray) -> FloatArray:
     return np.array([[0.0, -p[2], p[1]], [p[2], 0.0, -p[0]], [-p[1], p[0], 0.0]])
 
 
+_EYE3 = np.eye(3)
+_EYE3.setflags(write=False)
+
+
 def wrench_matrix(points: FloatArray) -> FloatArray:
     """W : (6, 3m) float, [I3 ... I3; p_1 x I3 ... p_m x I3] (Section II-B)."""
     P = np.asarray(points, dtype=float).reshape(-1, 3)
@@ -41,7 +45,7 @@ def wrench_matrix(points: FloatArray) -> FloatArray:
     S[:, 0, 1], S[:, 0, 2], S[:, 1, 2] = -P[:, 2], P[:, 1], -P[:, 0]
     S[:, 1, 0], S[:, 2, 0], S[:, 2, 1] = P[:, 2], -P[:, 1], P[:, 0]
     W = np.zeros((6, 3 * m))
-    W[:3] = np.tile(np.eye(3), m)
+    W[:3].reshape(3, m, 3)[...] = _EYE3[:, None, :]  # I3 ... I3
     W[3:] = S.transpose(1, 0, 2).reshape(3, 3 * m)
     return W
 
@@ -62,15 +66,24 @@ def scaling_half(scenario: Scenario) -> FloatArray:
 
     R = L L^T (L lower), so ||Q||_R^2 = Q^T R Q = ||L^T Q||^2 and R^(1/2) = L^T.
     """
-    if scenario.model.scaling == "identity":
-        return np.eye(6)
-    M, J = scenario.body.mass, scenario.body.inertia
-    try:
-        L = np.linalg.cholesky(M * np.linalg.inv(J))
-    except np.linalg.LinAlgError:
-        raise ScenarioError("object.inertia", "M J^-1 is not positive definite") from None
-    R_half = np.eye(6)
-    R_half[3:, 3:] = L.T
+    J = np.asarray(scenario.body.inertia, dtype=float)
+    return _scaling_half(scenario.model.scaling, float(scenario.body.mass), J.tobytes())
+
+
+@functools.lru_cache(maxsize=64)
+def _scaling_half(scaling: str, M: float, J_bytes: bytes) -> FloatArray:
+    """``scaling_half`` of one body (read-only, shared: a drag plans the same body again and again)."""
+    if scaling == "identity":
+        R_half = np.eye(6)
+    else:
+        J = np.frombuffer(J_bytes).reshape(3, 3)
+        try:
+            L = np.linalg.cholesky(M * np.linalg.inv(J))
+        except np.linalg.LinAlgError:
+            raise ScenarioError("object.inertia", "M J^-1 is not positive definite") from None
+        R_half = np.eye(6)
+        R_half[3:, 3:] = L.T
+    R_half.setflags(write=False)
     return R_half
 
 

@@ -286,7 +286,7 @@ def search(
     t0 = time.perf_counter()
     n8 = n5 = 0
     timed_out = False
-    admissible: list[tuple[int, NDArray[np.bool_]]] = []
+    admissible: list[tuple[int, tuple[int, ...]]] = []  # (index, force fingers) of the admissible ones
     lps = CombinationSolver(model, tol, warm)
     order = list(search_order(model.n))
     out: list[Combination | None] = [None] * len(order)
@@ -294,14 +294,14 @@ def search(
     # level by level (no combination prunes another of its own level): problem (8) for each, then
     # problem (5) for the admissible ones together
     for level in range(model.n + 1):
-        admitted: list[tuple[int, NDArray[np.bool_], LPStatus]] = []
+        admitted: list[tuple[int, NDArray[np.bool_], LPStatus, tuple[Mode, ...]]] = []
         for idx, mask_t in enumerate(order):
             if sum(mask_t) != level:
                 continue
             force = np.array(mask_t, dtype=bool)
-            modes = modes_of(force)
+            modes = modes_of(mask_t)  # the tuple of bools: faster to walk than the array
             if not exhaustive:
-                parent = next((i for i, a in admissible if np.all(force[a])), None)
+                parent = next((i for i, a in admissible if all(mask_t[j] for j in a)), None)
                 if parent is not None:
                     out[idx] = Combination(modes, False, None, none, None, None, pruned=parent)
                     continue
@@ -314,14 +314,16 @@ def search(
             if r8.ok:
                 out[idx] = Combination(modes, True, None, none, r8.status, None)
                 continue
-            admitted.append((idx, force, r8.status))
+            admitted.append((idx, force, r8.status, modes))
         if not admitted:
             continue
-        for (idx, force, s8), (r5, z, f_com) in zip(admitted, lps.stability_many([f for _, f, _ in admitted])):
+        for (idx, force, s8, modes), (r5, z, f_com) in zip(
+            admitted, lps.stability_many([f for _, f, _, _ in admitted])
+        ):
             n5 += 1
             timed_out |= r5.status is LPStatus.TIME_LIMIT
-            out[idx] = Combination(modes_of(force), False, z, f_com, s8, r5.status)
-            admissible.append((idx, force))
+            out[idx] = Combination(modes, False, z, f_com, s8, r5.status)
+            admissible.append((idx, tuple(int(j) for j in force.nonzero()[0])))  # its force fingers
     combos = tuple(c for c in out if c is not None)
     assert len(combos) == len(order)
     return SearchResult(combos, SearchStats(n8, n5, time.perf_counter() - t0, timed_out, lps.handed_on))

@@ -42,13 +42,18 @@ GENERATED: dict[str, Any] = {
 }
 
 
-def _start(model: solver.GraspModel, force: np.ndarray, f: np.ndarray) -> cp.BlockBases:
-    """Every block of mask ``force`` at its start basis (the NNLS support at z = 0, commands ``f``)."""
+def _start(model: solver.GraspModel, force: np.ndarray, f: np.ndarray,
+           columns: cp.Columns | None = None) -> cp.BlockBases:
+    """Every block of mask ``force`` at its start basis (the NNLS support at z = 0, commands ``f``);
+    with ``columns``, B is known as taken from them (as ``CuttingPlane`` builds it)."""
     d = wrench_row_scale(model)
     B = block_generators(model, force, d, stability_block(model, d))
     basis = cp.initial_basis(B, block_rhs(model, force, 0.0, f, d, np.zeros(1, dtype=np.int64))[0], STRICT)
     assert basis is not None
-    return cp.BlockBases(B, basis, len(model.l), STRICT)
+    within = None if columns is None else columns.of(force)
+    if within is not None:
+        np.testing.assert_array_equal(columns.P[:, within[1]], B)  # type: ignore[union-attr]
+    return cp.BlockBases(B, basis, len(model.l), STRICT, within=within)
 
 
 def _full(model: solver.GraspModel, force: np.ndarray) -> tuple[LPStatus, float]:
@@ -226,19 +231,22 @@ def test_masks_solved_together_as_alone(data: Any) -> None:
                 check_stability(model, force, a.x, layout_of(model), STRICT)  # a block's k may differ (degenerate)
 
 
-def test_check_together_equals_each_check() -> None:
-    """Two masks' blocks checked in one loop: the same certificates, cuts, bases and pivot counts as
-    each mask's check alone (so the joint loop cannot mix up whose B a block has), and every block's
-    stored inverse inverts its basis."""
+@pytest.mark.parametrize("shared", [True, False], ids=["shared-columns", "side-by-side"])
+def test_check_together_equals_each_check(shared: bool) -> None:
+    """Three masks' blocks (two levels: B of two widths) checked in one loop: the same certificates,
+    cuts, bases and pivot counts as each mask's check alone (so the joint loop cannot mix up whose B a
+    block has, nor let a block pivot on a column its B lacks), and every block's stored inverse inverts
+    its basis.  Both ways of a joint loop: on the model's shared columns, and on the B side by side."""
     model = solver.build_model(solver.load_scenario(SCENARIOS / "ex2-pinch.json"))
     d = wrench_row_scale(model)
     N = len(model.l)
+    columns = cp.Columns(model, d, stability_block(model, d)) if shared else None
     groups, inputs = [], []
-    for force in (np.array([True, False]), np.array([False, True])):
+    for force in (np.array([True, False]), np.array([False, True]), np.array([False, False])):
         f = np.where(force, 8.0, 0.0)
-        groups.append(_start(model, force, f))
+        groups.append(_start(model, force, f, columns))
         inputs.append([block_rhs(model, force, z, f, d, np.arange(N)) for z in (2.0, 2.6, 50.0)])
-    assert not np.array_equal(groups[0].B, groups[1].B)
+    assert not np.array_equal(groups[0].B, groups[1].B) and groups[2].width > groups[0].width
     twins = [cp.BlockBases(g.B, g.basis[0], N, STRICT) for g in groups]
     for step in range(3):
         bs = [inp[step] for inp in inputs]
@@ -298,14 +306,14 @@ def test_generated_searches_settled_by_cutting_planes(n: int) -> None:
     assert plan.stats.lp5_by_generation == 0
 
 
-def test_check_together_refuses_groups_of_other_shapes() -> None:
-    """Masks of different levels (another number of slack columns) cannot share a loop: our own error."""
-    model = solver.build_model(solver.load_scenario(SCENARIOS / "ex1-pinch.json"))
-    d = wrench_row_scale(model)
-    N = len(model.l)
+def test_check_together_refuses_groups_of_other_rows() -> None:
+    """Blocks of models with another number of fingers (B of other rows) cannot share a loop: our own error."""
     groups, bs = [], []
-    for force in (np.array([True, False]), np.array([False, False])):
-        groups.append(_start(model, force, np.zeros(2)))
-        bs.append(block_rhs(model, force, 1.0, np.zeros(2), d, np.arange(N)))
-    with pytest.raises(SolverError, match="differ in shape"):
-        cp.check_together(groups, bs, [np.ones(N), np.ones(N)])
+    for data in (SCENARIOS / "ex1-pinch.json", GENERATED):
+        model = solver.build_model(solver.load_scenario(data))
+        d = wrench_row_scale(model)
+        force = np.zeros(model.n, dtype=bool)
+        groups.append(_start(model, force, np.zeros(model.n)))
+        bs.append(block_rhs(model, force, 1.0, np.zeros(model.n), d, np.arange(len(model.l))))
+    with pytest.raises(SolverError, match="differ in rows"):
+        cp.check_together(groups, bs, [np.ones(len(b)) for b in bs])
