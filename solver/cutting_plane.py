@@ -329,13 +329,17 @@ def _check_together(
     ray_idx: list[IntArray] = []
     ray_y: list[FloatArray] = []
 
-    def leave(which: NDArray[np.bool_]) -> None:
-        """The blocks ``which`` (of those in the loop) end this round: keep their inverses and pivots."""
-        ended.append(idx[which])
+    def leave(which: IntArray) -> IntArray:
+        """The blocks ``which`` (positions in the loop) end this round: keep their inverses and pivots;
+        returns their indices."""
+        gone = idx.take(which)
+        ended.append(gone)
         if keep:
-            ended_inv.append(inv[which])
+            ended_inv.append(inv.take(which, axis=0))
         ended_rnd.append(rnd)
+        return gone
 
+    # the loop's arrays shrink with ``take`` at integer positions (boolean masks: twice the time on 3-d ones)
     for rnd in range(pivots + 1):
         a = every[: len(idx)]  # 0 .. blocks in the loop - 1
         x = (inv @ bl[:, :, None])[:, :, 0]
@@ -343,13 +347,13 @@ def _check_together(
         xp = x[a, p]
         done = xp >= floor
         if np.count_nonzero(done):
-            cert.append(idx[done])
-            cert_x.append(x[done])
-            leave(done)
-            stay = ~done
-            idx, inv, bl, floor, p = idx[stay], inv[stay], bl[stay], floor[stay], p[stay]
+            out_i, in_i = done.nonzero()[0], (~done).nonzero()[0]
+            cert.append(leave(out_i))
+            cert_x.append(x.take(out_i, axis=0))
+            idx, inv, bl, floor, p = (idx.take(in_i), inv.take(in_i, axis=0), bl.take(in_i, axis=0),
+                                      floor.take(in_i), p.take(in_i))
             if owner is not None:
-                owner, ray_floors = owner[stay], ray_floors[stay]
+                owner, ray_floors = owner.take(in_i), ray_floors.take(in_i)
                 ray_floor = ray_floors
             if not len(idx):
                 break
@@ -361,17 +365,21 @@ def _check_together(
         # the entering column: the largest pivot among those that raise x_p (alpha_q < 0); none: a ray
         q = alpha.argmin(axis=1)
         pivot = alpha[a, q]
+        # a ray where the pivot is above ray_floor max|y|; first screened with the largest |y| of all
+        # (a superset of the rays; the exact test only when it is not empty)
         ay = np.abs(y)
-        none = pivot >= ray_floor * ay[a, ay.argmax(axis=1)]
+        none = pivot >= ray_floor * float(np.maximum.reduce(ay, axis=None))
         if np.count_nonzero(none):
-            ray_idx.append(idx[none])
-            ray_y.append(y[none])
-            leave(none)
-            stay = ~none
+            none = pivot >= ray_floor * ay[a, ay.argmax(axis=1)]
+        if np.count_nonzero(none):
+            out_i, in_i = none.nonzero()[0], (~none).nonzero()[0]
+            ray_idx.append(leave(out_i))
+            ray_y.append(y.take(out_i, axis=0))
             idx, inv, bl, floor, p, q, y, pivot = (
-                idx[stay], inv[stay], bl[stay], floor[stay], p[stay], q[stay], y[stay], pivot[stay])
+                idx.take(in_i), inv.take(in_i, axis=0), bl.take(in_i, axis=0), floor.take(in_i), p.take(in_i),
+                q.take(in_i), y.take(in_i, axis=0), pivot.take(in_i))
             if owner is not None:
-                owner, ray_floors = owner[stay], ray_floors[stay]
+                owner, ray_floors = owner.take(in_i), ray_floors.take(in_i)
                 ray_floor = ray_floors
             if not len(idx):
                 break
@@ -406,8 +414,9 @@ def _check_together(
         err = np.abs(Kg @ P.T - b_all[g])
         residual = err[np.arange(len(g)), err.argmax(axis=1)]
         good = residual <= tol.certificate * scale[g]  # NaN compares false: not certified
-        ok[g[good]] = True  # a non-negative answer that fails the residual test is left to the caller (NNLS)
-        K[g[good]] = Kg[good]
+        fine = good.nonzero()[0]
+        ok[g.take(fine)] = True  # a non-negative answer that fails the residual test is left to the caller (NNLS)
+        K[g.take(fine)] = Kg.take(fine, axis=0)
     if one:
         first.pivots += made
         return [(ok, K, rays, cut, None)]
@@ -691,7 +700,7 @@ class CuttingPlane:
             ok, K, rays, found, in_K = yield (_Ask(bases, b, scale, PROBE_PIVOTS, False) if probing
                                               else _Ask(bases, b, scale, PIVOTS, True))
             n_found = np.count_nonzero(found)
-            new = [rays[found]]
+            new = [rays.take(found.nonzero()[0], axis=0)]
             # left open by the pivots: NNLS decides (at a probe only when the pivots found no cut)
             settled = ok | found
             open_ = () if np.count_nonzero(settled) == N or (probing and n_found) else (~settled).nonzero()[0]
