@@ -57,7 +57,6 @@ from typing import NamedTuple
 import numpy as np
 import scipy.linalg
 from numpy.typing import NDArray
-from scipy.optimize import nnls
 
 from . import highs
 from .errors import SolverError
@@ -71,6 +70,7 @@ from .lp_stability import (
     wrench_row_scale,
 )
 from .model import GraspModel
+from .nnls import nnls
 from .tolerances import DEFAULT, Tolerances
 
 FloatArray = NDArray[np.float64]

@@ -27,10 +27,10 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
-from scipy.optimize import nnls
 
 from .lp import LinearProgram, LPResult, LPStatus
 from .model import GraspModel
+from .nnls import nnls
 from .tolerances import DEFAULT, Tolerances
 
 FloatArray = NDArray[np.float64]
@@ -82,12 +82,13 @@ def decide_by_certificate(
     ``rows``: ``scaled_internal_force_rows(model)`` if already computed (a search asks once per model).
     """
     A = scaled_internal_force_rows(model) if rows is None else rows
-    cols = np.empty(A.shape[1], dtype=bool)  # the columns left in: the environment's, the position fingers'
-    cols[: model.m_k] = True
-    cols[model.m_k :] = (~force).repeat(model.s)
+    keep = np.empty(A.shape[1], dtype=bool)  # the columns left in: the environment's, the position fingers'
+    keep[: model.m_k] = True
+    keep[model.m_k :] = (~force).repeat(model.s)
+    cols = keep.nonzero()[0]
     e = np.zeros(A.shape[0])
     e[-1] = 1.0
-    Ac = A[:, cols]
+    Ac = A.take(cols, axis=1)
     if Ac.shape[1] == 0:
         return LPResult(LPStatus.INFEASIBLE, np.zeros(A.shape[1]), float("nan"), 0, 0.0, "no columns")
     try:

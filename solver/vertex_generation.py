@@ -51,7 +51,6 @@ import time
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import nnls
 
 from . import highs
 from .errors import SolverError
@@ -69,6 +68,7 @@ from .lp_stability import (
     wrench_row_scale,
 )
 from .model import GraspModel
+from .nnls import nnls
 from .tolerances import DEFAULT, Tolerances
 
 FloatArray = NDArray[np.float64]
