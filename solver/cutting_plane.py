@@ -448,6 +448,44 @@ def check_together(
             for ok, K, rays, cut, cols in _check_together(groups, bs, scales, pivots, keep)]
 
 
+def master_vertex(
+    session: highs.HighsSession, H: FloatArray, G: FloatArray, r: FloatArray, free: IntArray
+) -> tuple[float, FloatArray] | None:
+    """The vertex of the HiGHS master's optimal basis, solved for in float64: (z, f_free), or None.
+
+    The session holds max z s.t. z H_e + G_e f_free <= r_e (every cut, in
+    order), z >= 0 and the commands' bounds.  Its nonbasic columns sit on a
+    bound and its nonbasic rows hold with equality; those rows give the basic
+    columns.  None when they do not (a singular system), or when the vertex
+    breaks a cut or a bound by more than rounding (HiGHS's basis is then
+    feasible only to its tolerance).
+    """
+    col_status, rows = session.basis_status()
+    cols = np.concatenate([[0], 1 + free])
+    status = col_status[cols]
+    if len(rows) != len(H):
+        return None
+    lo, hi = session.lp.col_lower[cols], session.lp.col_upper[cols]
+    basic = status == highs.BasisStatus.BASIC
+    u = np.where(status == highs.BasisStatus.UPPER, hi, np.where(status == highs.BasisStatus.LOWER, lo, 0.0))
+    A = np.column_stack([H, G])
+    tight = (rows != highs.BasisStatus.BASIC).nonzero()[0]
+    if len(tight) != int(np.count_nonzero(basic)) or not np.isfinite(u[~basic]).all():
+        return None
+    if len(tight):
+        At = A[tight]
+        try:
+            u[basic] = np.linalg.solve(At[:, basic], r[tight] - At[:, ~basic] @ u[~basic])
+        except np.linalg.LinAlgError:
+            return None
+    scale = max(1.0, float(np.abs(r).max(initial=0.0)), float(np.abs(u).max(initial=0.0)))
+    room = 1e-12 * scale  # rounding
+    if float((A @ u - r).max(initial=-np.inf)) > room or (u < lo - room).any() or (u > hi + room).any():
+        return None
+    u = np.clip(u, lo, hi)
+    return max(float(u[0]), 0.0), u[1:]
+
+
 def master_peak(
     c: FloatArray, s: FloatArray, lo: float, hi: float, start: float | None = None
 ) -> tuple[float, float]:
@@ -689,6 +727,7 @@ class CuttingPlane:
         # optimum of a warm start gives few, and the rounds after it take longer: measured)
         z = PROBE * max(1.0, float(np.abs(c0).max()))
         probing, tries, bounded = True, 0, False
+        settled_master = True  # the last master's optimum is exact (closed form, or HiGHS's vertex solved for)
         pivots0 = bases.pivots
         for rnd in range(ROUNDS):
             if time.perf_counter() - t0 > tol.lp_time_limit:  # the limit of one LP holds for the whole method
@@ -721,6 +760,8 @@ class CuttingPlane:
                     tries += 1
                     z *= PROBE
                     continue
+                if not settled_master:  # feasible, but z is not known to be the master's optimum
+                    return fail(LPStatus.ERROR, "the HiGHS master's vertex could not be solved for exactly")
                 x = np.zeros(lay.first + N * w)
                 x[0] = z
                 x[1 : 1 + n] = f
@@ -762,15 +803,21 @@ class CuttingPlane:
             else:
                 if session is None:
                     session = highs.HighsSession(relaxation_start(m, force), tol)
+                    session.set_option("primal_feasibility_tolerance", tol.master)
+                    session.set_option("dual_feasibility_tolerance", tol.master)
                 out = self._master_lp(session, H[done_rows:], G[done_rows:], r_e[done_rows:], free, n)
                 done_rows = len(H)
                 if out is not None:
-                    # HiGHS keeps the cuts to its feasibility tolerance (1e-7): a block refuted by less
-                    # would give the same cut again and again (seen on 8 fingers).  So z goes onto the
-                    # cuts exactly at HiGHS's command (a z the blocks may still refute is cut further).
-                    steep = H > tol.cut
-                    on_cuts = float(((r_e - G @ out[1])[steep] / H[steep]).min())
-                    out = (max(min(out[0], on_cuts), 0.0), out[1])
+                    # HiGHS keeps the cuts and bounds to its feasibility tolerance (1e-7), which can be
+                    # much of a small z: its basis's vertex, solved for exactly, is the master's optimum
+                    exact = master_vertex(session, H, G, r_e, free)
+                    if exact is not None:
+                        out = exact
+                    else:  # no exact vertex: z onto the cuts at HiGHS's command, and no claim of optimality
+                        steep = H > tol.cut
+                        on_cuts = float(((r_e - G @ out[1])[steep] / H[steep]).min())
+                        out = (max(min(out[0], on_cuts), 0.0), out[1])
+                    settled_master = exact is not None
             if out is None:
                 return fail(LPStatus.INFEASIBLE, "the cuts admit no z >= 0")
             z, f_free = out
@@ -839,4 +886,4 @@ class CuttingPlane:
         return max(float(res.x[0]), 0.0), np.clip(res.x[1 + free], lo, hi)  # HiGHS keeps bounds to 1e-7
 
 
-__all__ = ["PIVOTS", "ROUNDS", "BlockBases", "Columns", "CuttingPlane", "initial_basis", "master_peak"]
+__all__ = ["PIVOTS", "ROUNDS", "BlockBases", "Columns", "CuttingPlane", "initial_basis", "master_peak", "master_vertex"]

@@ -7,6 +7,7 @@ answer: the LP is solved again without presolve, which tells the two apart.
 
 from __future__ import annotations
 
+import enum
 import os
 import sys
 import threading
@@ -29,6 +30,23 @@ _STATUS = {
     _MS.kIterationLimit: LPStatus.ITERATION_LIMIT,
     _MS.kInterrupt: LPStatus.TIME_LIMIT,
 }
+
+
+class BasisStatus(enum.IntEnum):
+    """Where a column or row of a basis is: on its lower or upper bound, basic, or nonbasic at zero."""
+
+    LOWER = 0
+    BASIC = 1
+    UPPER = 2
+    ZERO = 3
+    NONBASIC = 4
+
+
+_BS = highspy.HighsBasisStatus
+_BASIS = {int(_BS.kLower): BasisStatus.LOWER, int(_BS.kBasic): BasisStatus.BASIC, int(_BS.kUpper): BasisStatus.UPPER,
+          int(_BS.kZero): BasisStatus.ZERO, int(_BS.kNonbasic): BasisStatus.NONBASIC}
+if any(k != int(v) for k, v in _BASIS.items()):  # the codes are passed through as they are
+    raise ImportError(f"highspy's basis statuses changed: {_BASIS}")
 
 
 if highspy.kHighsInf != float("inf"):  # bounds are passed as they are: +-inf must be HiGHS's infinity
@@ -196,6 +214,12 @@ class HighsSession:
     def basis(self) -> highspy.HighsBasis:
         """The current basis (after a solve: the optimal one)."""
         return self.highs.getBasis()
+
+    def basis_status(self) -> tuple[np.ndarray, np.ndarray]:
+        """(columns, rows) of the current basis as ``BasisStatus`` codes (int arrays)."""
+        b = self.highs.getBasis()
+        return (np.fromiter(map(int, b.col_status), dtype=np.int64, count=len(b.col_status)),
+                np.fromiter(map(int, b.row_status), dtype=np.int64, count=len(b.row_status)))
 
     def start_from(self, basis: highspy.HighsBasis) -> None:
         """Start the next solve from ``basis`` (of an LP with the same shape)."""

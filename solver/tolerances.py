@@ -59,6 +59,12 @@ class Tolerances:
         B^T rho <= cut * max|B|, and flags a block b when rho^T b > cut *
         max(1, |b|).  Cuts only choose which vertices the constraint
         generation takes in; no answer rests on them.
+    master : float
+        HiGHS's primal and dual feasibility tolerance for the cutting planes'
+        master LP (several free commands; HiGHS's smallest).  Its default
+        1e-7 lets a new cut stay broken by up to that, which can be much of a
+        small z; the master's vertex is then solved for exactly
+        (``cutting_plane.master_vertex``).
     matrix_noise : float
         LP coefficients below this, relative to the largest one, are dropped.
     qp_eps : float
@@ -86,6 +92,7 @@ class Tolerances:
     support: float = 1e-12
     farkas: float = 1e-6
     cut: float = 1e-9
+    master: float = 1e-10
     matrix_noise: float = 1e-12
     qp_eps: float = 1e-9
     qp_regularisation: float = 1e-9

@@ -98,6 +98,47 @@ def test_cutting_planes_equal_the_full_lp(data: dict[str, Any]) -> None:
     _compare(model)
 
 
+SMALL_Z: dict[str, Any] = {  # found by hypothesis: both fingers force-controlled, z = 2.5e-5
+    "format": "graspless-scenario/1",
+    "object": {"shape": {"box": [1.3125, 1.25, 2.5]}, "mass": 1.0},
+    "environment": {"floor": {"mu": 0.25}},
+    "motion": {"linear": [0.9999999981373549, 6.103515621210439e-05, 0.0]},
+    "gravity": 9.8,
+    "fingers": [{"point": [-0.65625, 0.0, 0.0], "mu": 1.0, "f_max": 2.0},
+                {"point": [-0.65625, -0.3125, 0.0], "mu": 1.0, "f_max": 1.0}],
+    "model": {"cone_edges": 8},
+}
+
+
+def test_small_z_with_the_highs_master() -> None:
+    """Two free commands (the HiGHS master) and z = 2.5e-5.  At HiGHS's default tolerance (1e-7) a new
+    cut stayed broken by 8e-8 at HiGHS's point, and z put onto the cuts there came out 0.3 % low while
+    every block held.  The master now runs at ``tol.master`` and its vertex is solved for exactly: the
+    full LP's z; and without an exact vertex the method makes no claim (constraint generation decides)."""
+    model = solver.build_model(solver.load_scenario(SMALL_Z))
+    force = np.array([True, True])
+    res = cp.CuttingPlane(model, STRICT).solve(force)
+    status, z = _full(model, force)
+    assert res.ok and status is LPStatus.OPTIMAL
+    assert math.isclose(res.objective, z, rel_tol=1e-9)
+    check_stability(model, force, res.x, layout_of(model), STRICT)
+
+
+def test_no_exact_master_vertex_no_claim(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Where the HiGHS master's vertex cannot be solved for, the combination is not called optimal: the
+    search hands it to constraint generation, which gives the full LP's z."""
+    model = solver.build_model(solver.load_scenario(SMALL_Z))
+    force = np.array([True, True])
+    monkeypatch.setattr(cp, "master_vertex", lambda *args: None)
+    res = cp.CuttingPlane(model, STRICT).solve(force)
+    assert res.status is LPStatus.ERROR and "exactly" in res.detail
+    plan = solver.plan(solver.load_scenario(SMALL_Z), tol=STRICT, exhaustive=True)
+    both = next(c for c in plan.combinations if c.n_force == 2)
+    assert plan.stats.lp5_by_generation >= 1
+    _, z = _full(model, force)
+    assert both.stability is not None and math.isclose(both.stability, z, rel_tol=1e-9)
+
+
 def test_fixed_commands() -> None:
     """With f_com given, z is the full LP's with those commands."""
     model = solver.build_model(solver.load_scenario(SCENARIOS / "ex1-pinch.json"))
