@@ -18,7 +18,8 @@ method on these cuts:
 
 1. the *master*: maximise z over the cuts found so far, 0 <= f <= f_max
    (closed form for at most one free command, else a HiGHS LP of 1 + n
-   columns);
+   columns at feasibility tolerance ``tol.master``, whose optimal basis's
+   vertex is then solved for exactly: ``master_vertex``);
 2. at its optimum (z, f), every block is checked by dual simplex pivots
    (``BlockBases``, all 76 blocks at once in numpy, each from the basis it
    ended in last time): a block with a non-negative basic solution is
@@ -27,10 +28,11 @@ method on these cuts:
    and a facet of cone(B), since the other rows - 1 basic columns (linearly
    independent) lie on its hyperplane.
 3. Stop when every block is certified: (z, f, k_1..k_N) is feasible, so
-   z <= z*, and z is the master's optimum over valid cuts, so z >= z*
-   (with the HiGHS master, to its feasibility tolerance: its z is put
-   exactly onto the cuts at its f, else a block refuted by less than that
-   tolerance would return the same cut for ever).
+   z <= z*, and z is the master's optimum over valid cuts, so z >= z*.
+   (HiGHS keeps rows only to its tolerance, which can be much of a small
+   z, or leave a block refuted by less than it returning the same cut for
+   ever: hence the exact vertex.  Where it cannot be solved for, z is put
+   onto the cuts at HiGHS's command and no optimum is claimed.)
 
 Facet cuts make this converge fast: on the paper's scenarios the first
 master optimum is z* itself in half of the combinations and within 5 % in
@@ -41,7 +43,8 @@ the master starts bounded.  A ``WarmStart`` carries the blocks' final bases
 to the next search of a model of the same dimensions (a drag); the cuts are
 the model's own and are not carried.  Whatever the method cannot settle (a block
 neither certified nor cut after ``PIVOTS`` pivots and NNLS, a master without
-a cut bounding z, ``ROUNDS`` rounds, a numerically singular basis) ends in a
+a cut bounding z or without an exact vertex, ``ROUNDS`` rounds, a numerically
+singular basis) ends in a
 status other than OPTIMAL, and the caller solves the combination by
 ``vertex_generation`` instead.  So an OPTIMAL answer here always carries its
 proof: the certified blocks and the cuts.
