@@ -371,7 +371,7 @@ def _check_together(
         # a ray where the pivot is above ray_floor max|y|; first screened with the largest |y| of all
         # (a superset of the rays; the exact test only when it is not empty)
         ay = np.abs(y)
-        none = pivot >= ray_floor * float(np.maximum.reduce(ay, axis=None))
+        none = pivot >= ray_floor * float(np.maximum.reduce(ay, axis=None, initial=0.0))
         if np.count_nonzero(none):
             none = pivot >= ray_floor * ay[a, ay.argmax(axis=1)]
         if np.count_nonzero(none):
@@ -399,8 +399,8 @@ def _check_together(
         ended.append(idx)
         ended_inv.append(inv)
         ended_rnd.append(pivots)
-    left = np.concatenate(ended)
-    if keep:  # else the bases stay as they were
+    left = np.concatenate(ended) if ended else np.zeros(0, dtype=np.int64)  # none: no blocks at all
+    if keep and ended_inv:  # else the bases stay as they were
         inverse[left] = np.concatenate(ended_inv)
     ok = np.zeros(N, dtype=bool)
     K = np.zeros((N, P.shape[1]))

@@ -358,3 +358,18 @@ def test_check_together_refuses_groups_of_other_rows() -> None:
         bs.append(block_rhs(model, force, 1.0, np.zeros(model.n), d, np.arange(len(model.l))))
     with pytest.raises(SolverError, match="differ in rows"):
         cp.check_together(groups, bs, [np.ones(len(b)) for b in bs])
+
+
+def test_check_of_no_blocks() -> None:
+    """A check of no blocks (alone, together, keeping bases or not) answers with empty arrays."""
+    model = solver.build_model(solver.load_scenario(SCENARIOS / "ex1-pinch.json"))
+    force = np.array([True, False])
+    groups = [_start(model, force, np.zeros(2)) for _ in range(2)]
+    for g in groups:  # no blocks at all
+        g.basis, g.inverse = g.basis[:0], g.inverse[:0]
+    rows, width = groups[0].rows, groups[0].width
+    for keep in (True, False):
+        ok, K, rays = groups[0].check(np.zeros((0, rows)), np.zeros(0), keep=keep)
+        assert ok.shape == (0,) and K.shape == (0, width) and rays.shape == (0, rows)
+        for out in cp.check_together(groups, [np.zeros((0, rows))] * 2, [np.zeros(0)] * 2, keep=keep):
+            assert [a.shape for a in out] == [(0,), (0, width), (0, rows), (0,)]
