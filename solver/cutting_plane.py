@@ -768,7 +768,7 @@ class CuttingPlane:
                 x = np.zeros(lay.first + N * w)
                 x[0] = z
                 x[1 : 1 + n] = f
-                x[lay.first :] = (K if in_K is None else K[:, in_K[:w]])[:, :w].reshape(-1)
+                x[lay.first :] = (K[:, :w] if in_K is None else K[:, in_K[:w]]).reshape(-1)  # the block's columns
                 self._remember(key, bases)
                 return LPResult(LPStatus.OPTIMAL, x, z, bases.pivots - pivots0, time.perf_counter() - t0,
                                 f"cutting planes: {rnd + 1} rounds, {n_cuts} cuts")

@@ -43,10 +43,8 @@ class BasisStatus(enum.IntEnum):
 
 
 _BS = highspy.HighsBasisStatus
-_BASIS = {int(_BS.kLower): BasisStatus.LOWER, int(_BS.kBasic): BasisStatus.BASIC, int(_BS.kUpper): BasisStatus.UPPER,
-          int(_BS.kZero): BasisStatus.ZERO, int(_BS.kNonbasic): BasisStatus.NONBASIC}
-if any(k != int(v) for k, v in _BASIS.items()):  # the codes are passed through as they are
-    raise ImportError(f"highspy's basis statuses changed: {_BASIS}")
+if [int(_BS.kLower), int(_BS.kBasic), int(_BS.kUpper), int(_BS.kZero), int(_BS.kNonbasic)] != list(BasisStatus):
+    raise ImportError("highspy's basis statuses are not BasisStatus's codes")  # they are passed through as they are
 
 
 if highspy.kHighsInf != float("inf"):  # bounds are passed as they are: +-inf must be HiGHS's infinity
