@@ -61,14 +61,13 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import NDArray
 
-from . import highs
+from . import master
 from .errors import SolverError
-from .lp import LPAppend, LPResult, LPStatus
+from .lp import LPResult, LPStatus
 from .lp_stability import (
     block_generators,
     block_rhs,
     layout_of,
-    relaxation_start,
     stability_block,
     wrench_row_scale,
 )
@@ -451,115 +450,6 @@ def check_together(
             for ok, K, rays, cut, cols in _check_together(groups, bs, scales, pivots, keep)]
 
 
-def master_vertex(
-    session: highs.HighsSession, H: FloatArray, G: FloatArray, r: FloatArray, free: IntArray
-) -> tuple[float, FloatArray] | None:
-    """The vertex of the HiGHS master's optimal basis, solved for in float64: (z, f_free), or None.
-
-    The session holds max z s.t. z H_e + G_e f_free <= r_e (every cut, in
-    order), z >= 0 and the commands' bounds.  Its nonbasic columns sit on a
-    bound and its nonbasic rows hold with equality; those rows give the basic
-    columns.  None when they do not (a singular system), or when the vertex
-    breaks a cut or a bound by more than rounding (HiGHS's basis is then
-    feasible only to its tolerance).
-    """
-    col_status, rows = session.basis_status()
-    cols = np.concatenate([[0], 1 + free])
-    status = col_status[cols]
-    if len(rows) != len(H):
-        return None
-    lo, hi = session.lp.col_lower[cols], session.lp.col_upper[cols]
-    basic = status == highs.BasisStatus.BASIC
-    u = np.where(status == highs.BasisStatus.UPPER, hi, np.where(status == highs.BasisStatus.LOWER, lo, 0.0))
-    A = np.column_stack([H, G])
-    tight = (rows != highs.BasisStatus.BASIC).nonzero()[0]
-    if len(tight) != int(np.count_nonzero(basic)) or not np.isfinite(u[~basic]).all():
-        return None
-    if len(tight):
-        At = A[tight]
-        try:
-            u[basic] = np.linalg.solve(At[:, basic], r[tight] - At[:, ~basic] @ u[~basic])
-        except np.linalg.LinAlgError:
-            return None
-    scale = max(1.0, float(np.abs(r).max(initial=0.0)), float(np.abs(u).max(initial=0.0)))
-    room = 1e-12 * scale  # rounding
-    if float((A @ u - r).max(initial=-np.inf)) > room or (u < lo - room).any() or (u > hi + room).any():
-        return None
-    u = np.clip(u, lo, hi)
-    return max(float(u[0]), 0.0), u[1:]
-
-
-def master_peak(
-    c: FloatArray, s: FloatArray, lo: float, hi: float, start: float | None = None
-) -> tuple[float, float]:
-    """max over f in [lo, hi] of phi(f) = min_e (c_e + s_e f), and the leftmost f attaining it.
-
-    A walk along the concave, piecewise linear phi from ``start`` (lo when
-    None; the last master's f is a good one): at f the slope to the right is
-    the least slope of the lines attaining the minimum; while it is positive,
-    move right to the next crossing of a line with a smaller slope.  Where
-    phi does not rise to the right of ``start``, walk left instead while it
-    does not fall to the left (the leftmost maximiser).
-    """
-    return _walk(c, s, lo, hi, start)
-
-
-#: The least slope difference a step divides by: a line not attaining the minimum is above it by more than
-#: 1e-13, so its crossing is then beyond 1e277, past any bound (and the division cannot overflow).
-_TINY = 1e-290
-
-
-def _walk(c: FloatArray, s: FloatArray, lo: float, hi: float, start: float | None) -> tuple[float, float]:
-    # ufunc reductions called directly (the array methods add a Python layer; this runs every round)
-    top, low = np.maximum.reduce, np.minimum.reduce
-    scale = max(float(top(np.abs(c), initial=0.0)), float(top(np.abs(s), initial=0.0)) * max(abs(lo), abs(hi), 1.0),
-                1.0)
-    eps = 1e-13 * scale
-    f = lo if start is None else min(max(float(start), lo), hi)
-    v = c + s * f
-    m = float(low(v))
-    slopes = s[v <= m + eps]  # of the lines attaining the minimum
-    if f > lo and float(low(slopes)) <= 0.0:
-        return _walk_left(c, s, lo, f, eps, v, m, slopes)
-    for _ in range(len(c) + 2):
-        slope = float(low(slopes))  # the slope to the right
-        if slope <= 0.0 or f >= hi:
-            return m, f
-        lower = s < slope
-        s_lower = s[lower]
-        if not len(s_lower):
-            return float(low(c + s * hi)), hi
-        step = float(low((v[lower] - m) / np.maximum(slope - s_lower, _TINY)))
-        f = min(f + max(step, 0.0), hi)
-        v = c + s * f
-        m = float(low(v))
-        slopes = s[v <= m + eps]
-    return m, f
-
-
-def _walk_left(c: FloatArray, s: FloatArray, lo: float, f: float, eps: float, v: FloatArray, m: float,
-               slopes: FloatArray) -> tuple[float, float]:
-    """``master_peak`` from a point where phi does not rise to the right: left while it does not fall.
-
-    ``v`` = c + s f, ``m`` its minimum and ``slopes`` those of the lines attaining it, at the start f.
-    """
-    top, low = np.maximum.reduce, np.minimum.reduce
-    for _ in range(len(c) + 2):
-        slope = float(top(slopes))  # the slope to the left
-        if slope > 0.0 or f <= lo:
-            return m, f
-        higher = s > slope
-        s_higher = s[higher]
-        if not len(s_higher):
-            return float(low(c + s * lo)), lo
-        step = float(low((v[higher] - m) / np.maximum(s_higher - slope, _TINY)))
-        f = max(f - max(step, 0.0), lo)
-        v = c + s * f
-        m = float(low(v))
-        slopes = s[v <= m + eps]
-    return m, f
-
-
 class _Ask(NamedTuple):
     """One check a mask's run needs: its blocks' bases, right-hand sides (N, rows), scales (N,), the pivots.
 
@@ -723,14 +613,13 @@ class CuttingPlane:
         n_cuts = 0
         H = r_e = np.zeros(0)
         G = np.zeros((0, len(free)))
-        session: highs.HighsSession | None = None
-        done_rows = 0
+        several: master.SeveralCommands | None = None  # the master of two or more free commands
         key = tuple(bool(v) for v in force)
         # the first probe: far out, so that every block gives a cut (a probe just above the last
         # optimum of a warm start gives few, and the rounds after it take longer: measured)
         z = PROBE * max(1.0, float(np.abs(c0).max()))
         probing, tries, bounded = True, 0, False
-        settled_master = True  # the last master's optimum is exact (closed form, or HiGHS's vertex solved for)
+        settled_master = True  # the last master's optimum is exact (``master``)
         pivots0 = bases.pivots
         for rnd in range(ROUNDS):
             if time.perf_counter() - t0 > tol.lp_time_limit:  # the limit of one LP holds for the whole method
@@ -802,25 +691,11 @@ class CuttingPlane:
             probing = False
             # the master: max z  s.t.  z h_e + g_e^T f_free <= r_e,  0 <= f_free <= f_max
             if len(free) <= 1:
-                out = self._master_closed(H, G, r_e, free, m.f_max, tol.cut, f[free])
+                out = master.closed_form(H, G, r_e, free, m.f_max, tol.cut, f[free])
             else:
-                if session is None:
-                    session = highs.HighsSession(relaxation_start(m, force), tol)
-                    session.set_option("primal_feasibility_tolerance", tol.master)
-                    session.set_option("dual_feasibility_tolerance", tol.master)
-                out = self._master_lp(session, H[done_rows:], G[done_rows:], r_e[done_rows:], free, n)
-                done_rows = len(H)
-                if out is not None:
-                    # HiGHS keeps the cuts and bounds to its feasibility tolerance (1e-7), which can be
-                    # much of a small z: its basis's vertex, solved for exactly, is the master's optimum
-                    exact = master_vertex(session, H, G, r_e, free)
-                    if exact is not None:
-                        out = exact
-                    else:  # no exact vertex: z onto the cuts at HiGHS's command, and no claim of optimality
-                        steep = H > tol.cut
-                        on_cuts = float(((r_e - G @ out[1])[steep] / H[steep]).min())
-                        out = (max(min(out[0], on_cuts), 0.0), out[1])
-                    settled_master = exact is not None
+                if several is None:
+                    several = master.SeveralCommands(m, force, free, tol)
+                out, settled_master = several.solve(H, G, r_e)
             if out is None:
                 return fail(LPStatus.INFEASIBLE, "the cuts admit no z >= 0")
             z, f_free = out
@@ -829,64 +704,5 @@ class CuttingPlane:
             c_f[6:][free] = f_free
         return fail(LPStatus.ITERATION_LIMIT, f"{ROUNDS} rounds")
 
-    @staticmethod
-    def _master_closed(
-        H: FloatArray, G: FloatArray, r: FloatArray, free: IntArray, f_max: FloatArray, flat_below: float,
-        start: FloatArray | None = None,
-    ) -> tuple[float, FloatArray] | None:
-        """The master with at most one free command, in closed form (None when infeasible).
 
-        A cut with h_e <= ``flat_below`` is used as g_e f <= r_e (it implies that, as z h_e >= 0).
-        ``start`` (the free command's last value) is where ``master_peak`` starts its walk.
-        """
-        lo, hi = (0.0, float(f_max[free[0]])) if len(free) else (0.0, 0.0)
-        g = G[:, 0] if len(free) else np.zeros(len(H))
-        if float(np.minimum.reduce(H, initial=np.inf)) <= flat_below:
-            flat = H <= flat_below
-            # cuts without z bound the command alone: g f <= r
-            for ge, re in zip(g[flat], r[flat]):
-                if ge > 0.0:
-                    hi = min(hi, re / ge)
-                elif ge < 0.0:
-                    lo = max(lo, re / ge)
-                elif re < 0.0:
-                    return None
-            if lo > hi:
-                return None
-            steep = ~flat
-            if not steep.any():
-                return None
-            H, g, r = H[steep], g[steep], r[steep]
-        c = r / H
-        f0 = float(start[0]) if start is not None and len(start) else None
-        z, f = master_peak(c, -g / H, lo, hi, f0)
-        if not z >= 0.0 and not z >= -flat_below * max(1.0, float(np.abs(c).max())):
-            return None
-        z = max(z, 0.0)  # a rounding below the bound z >= 0 (the blocks are checked there all the same)
-        return z, np.array([f]) if len(free) else np.zeros(0)
-
-    @staticmethod
-    def _master_lp(
-        session: highs.HighsSession, H: FloatArray, G: FloatArray, r: FloatArray, free: IntArray, n: int
-    ) -> tuple[float, FloatArray] | None:
-        """The master as a HiGHS LP over [z, f_com_1..n] (the new cuts appended as rows)."""
-        coef = np.zeros((len(H), 1 + n))
-        coef[:, 0] = H
-        coef[:, 1 + free] = G
-        nz = coef != 0.0
-        starts = np.zeros(len(H), dtype=np.int32)
-        np.cumsum(nz.sum(axis=1)[:-1], out=starts[1:])
-        session.append(LPAppend(
-            first_row=session.shape[0], row_lower=np.full(len(H), -np.inf), row_upper=r,
-            row_starts=starts, row_index=np.nonzero(nz)[1].astype(np.int32), row_value=coef[nz],
-            col_lower=np.zeros(0), col_upper=np.zeros(0), col_starts=np.zeros(0, dtype=np.int32),
-            col_index=np.zeros(0, dtype=np.int32), col_value=np.zeros(0),
-        ))
-        res = session.solve()
-        if not res.ok:
-            return None
-        lo, hi = session.lp.col_lower[1 + free], session.lp.col_upper[1 + free]
-        return max(float(res.x[0]), 0.0), np.clip(res.x[1 + free], lo, hi)  # HiGHS keeps bounds to 1e-7
-
-
-__all__ = ["PIVOTS", "ROUNDS", "BlockBases", "Columns", "CuttingPlane", "initial_basis", "master_peak", "master_vertex"]
+__all__ = ["PIVOTS", "ROUNDS", "BlockBases", "Columns", "CuttingPlane", "initial_basis"]

@@ -64,7 +64,12 @@ class Tolerances:
         master LP (several free commands; HiGHS's smallest).  Its default
         1e-7 lets a new cut stay broken by up to that, which can be much of a
         small z; the master's vertex is then solved for exactly
-        (``cutting_plane.master_vertex``).
+        (``master.master_vertex``).
+    rounding : float
+        What float64 rounding leaves of a small system solved for exactly:
+        the master's vertex keeps every row and bound to this, relative to
+        max(1, |r|, |u|), and its duals are >= -rounding max(1, |lambda|)
+        (``master``).
     matrix_noise : float
         LP coefficients below this, relative to the largest one, are dropped.
     qp_eps : float
@@ -93,6 +98,7 @@ class Tolerances:
     farkas: float = 1e-6
     cut: float = 1e-9
     master: float = 1e-10
+    rounding: float = 1e-12
     matrix_noise: float = 1e-12
     qp_eps: float = 1e-9
     qp_regularisation: float = 1e-9

@@ -10,12 +10,11 @@ from typing import Any
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
 
 import solver
 from benchmarks.cases import generated
 from solver import cutting_plane as cp
-from solver import highs
+from solver import highs, master
 from solver.checks import check_stability
 from solver.errors import SolverError
 from solver.lp import LPStatus
@@ -110,11 +109,20 @@ SMALL_Z: dict[str, Any] = {  # found by hypothesis: both fingers force-controlle
 }
 
 
-def test_small_z_with_the_highs_master() -> None:
-    """Two free commands (the HiGHS master) and z = 2.5e-5.  At HiGHS's default tolerance (1e-7) a new
+def _no_dual_simplex(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Every dual simplex master gives no answer: ``SeveralCommands`` goes on in HiGHS."""
+    monkeypatch.setattr(master.DualSimplex, "solve", lambda self, *a, **k: master.MasterResult(
+        LPStatus.ITERATION_LIMIT, float("nan"), np.zeros(self.k), 0, "patched"))
+
+
+@pytest.mark.parametrize("way", ["dual-simplex", "highs"])
+def test_small_z_with_an_exact_master(way: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Two free commands and z = 2.5e-5.  With a HiGHS master at its default tolerance (1e-7) a new
     cut stayed broken by 8e-8 at HiGHS's point, and z put onto the cuts there came out 0.3 % low while
-    every block held.  The master now runs at ``tol.master`` and its vertex is solved for exactly: the
-    full LP's z; and without an exact vertex the method makes no claim (constraint generation decides)."""
+    every block held.  Either master now gives an exact vertex (the dual simplex's, checked; HiGHS's at
+    ``tol.master``, solved for): the full LP's z."""
+    if way == "highs":
+        _no_dual_simplex(monkeypatch)
     model = solver.build_model(solver.load_scenario(SMALL_Z))
     force = np.array([True, True])
     res = cp.CuttingPlane(model, STRICT).solve(force)
@@ -125,11 +133,13 @@ def test_small_z_with_the_highs_master() -> None:
 
 
 def test_no_exact_master_vertex_no_claim(monkeypatch: pytest.MonkeyPatch) -> None:
-    """Where the HiGHS master's vertex cannot be solved for, the combination is not called optimal: the
-    search hands it to constraint generation, which gives the full LP's z."""
+    """Where neither master gives an exact vertex (the dual simplex no answer, HiGHS's vertex not solved
+    for), the combination is not called optimal: the search hands it to constraint generation, which
+    gives the full LP's z."""
     model = solver.build_model(solver.load_scenario(SMALL_Z))
     force = np.array([True, True])
-    monkeypatch.setattr(cp, "master_vertex", lambda *args: None)
+    _no_dual_simplex(monkeypatch)
+    monkeypatch.setattr(master, "master_vertex", lambda *args: None)
     res = cp.CuttingPlane(model, STRICT).solve(force)
     assert res.status is LPStatus.ERROR and "exactly" in res.detail
     plan = solver.plan(solver.load_scenario(SMALL_Z), tol=STRICT, exhaustive=True)
@@ -180,39 +190,6 @@ def test_block_bases_certificates_and_cuts() -> None:
             assert cut.all()
         if z == 0.5:
             assert ok.all()
-
-
-@settings(max_examples=300, deadline=None)
-@given(
-    st.lists(st.tuples(st.floats(-5, 5), st.floats(-5, 5)), min_size=1, max_size=12),
-    st.floats(0, 3), st.floats(0, 3), st.none() | st.floats(-1, 7),
-    st.booleans(),
-)
-def test_master_peak_is_the_maximum(
-    lines: list[tuple[float, float]], lo: float, width: float, start: float | None, flat: bool
-) -> None:
-    """The walk finds max over [lo, hi] of min_e (c_e + s_e f): no grid point is higher; from any start
-    (inside, outside, on a plateau) the same peak, at the leftmost f attaining it (up to the walk's
-    tolerance: lines within 1e-13 of the minimum count as attaining it)."""
-    c = np.array([a for a, _ in lines])
-    s = np.array([b for _, b in lines])
-    if flat:  # a plateau: the top line level
-        s[int(np.argmax(c))] = 0.0
-    hi = lo + width
-    z, f = cp.master_peak(c, s, lo, hi, start)
-    assert lo <= f <= hi
-    assert math.isclose(z, float((c + s * f).min()), rel_tol=1e-12, abs_tol=1e-12)
-    grid = np.linspace(lo, hi, 401)
-    phi = (c[None, :] + s[None, :] * grid[:, None]).min(axis=1)
-    best = phi.max()
-    tol = 1e-9 * max(1.0, abs(best))
-    assert z >= best - tol
-    z0, f0 = cp.master_peak(c, s, lo, hi)  # from lo: the leftmost f attaining the peak
-    assert math.isclose(z, z0, rel_tol=1e-9, abs_tol=1e-9)
-    if not math.isclose(f, f0, rel_tol=1e-9, abs_tol=1e-9):  # only where a line is flat to within 1e-13
-        between = np.linspace(min(f, f0), max(f, f0), 101)
-        flat = (c[None, :] + s[None, :] * between[:, None]).min(axis=1)
-        assert np.all(flat >= z0 - 1e-12 * max(1.0, abs(z0)))
 
 
 def test_handed_on_to_constraint_generation(monkeypatch: pytest.MonkeyPatch) -> None:
