@@ -17,9 +17,10 @@ h >= 0 because the vertex set is symmetric).  ``CuttingPlane`` is Kelley's
 method on these cuts:
 
 1. the *master*: maximise z over the cuts found so far, 0 <= f <= f_max
-   (closed form for at most one free command, else a HiGHS LP of 1 + n
-   columns at feasibility tolerance ``tol.master``, whose optimal basis's
-   vertex is then solved for exactly: ``master_vertex``);
+   (``master``: closed form for at most one free command, else a dense dual
+   simplex whose vertex is solved for and checked, or where it gives no
+   answer a HiGHS LP at feasibility tolerance ``tol.master`` whose optimal
+   basis's vertex is then solved for exactly);
 2. at its optimum (z, f), every block is checked by dual simplex pivots
    (``BlockBases``, all 76 blocks at once in numpy, each from the basis it
    ended in last time): a block with a non-negative basic solution is
@@ -31,7 +32,7 @@ method on these cuts:
    z <= z*, and z is the master's optimum over valid cuts, so z >= z*.
    (HiGHS keeps rows only to its tolerance, which can be much of a small
    z, or leave a block refuted by less than it returning the same cut for
-   ever: hence the exact vertex.  Where it cannot be solved for, z is put
+   ever: hence the exact vertex.  Where none can be solved for, z is put
    onto the cuts at HiGHS's command and no optimum is claimed.)
 
 Facet cuts make this converge fast: on the paper's scenarios the first
@@ -48,6 +49,12 @@ singular basis) ends in a
 status other than OPTIMAL, and the caller solves the combination by
 ``vertex_generation`` instead.  So an OPTIMAL answer here always carries its
 proof: the certified blocks and the cuts.
+
+Mode masks that a symmetry of the model maps onto each other (``symmetry``:
+a pinch and its mirror image, checked on problem (5)'s own rows) have the
+same z: of each such pair on a level only the first is solved, and the
+other takes its answer mapped, each of its blocks checked as a certificate
+again (``CuttingPlane._mirror``; solved as usual where one fails).
 """
 
 from __future__ import annotations
@@ -61,7 +68,7 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import NDArray
 
-from . import master
+from . import master, symmetry
 from .errors import SolverError
 from .lp import LPResult, LPStatus
 from .lp_stability import (
@@ -73,6 +80,7 @@ from .lp_stability import (
 )
 from .model import GraspModel
 from .nnls import nnls
+from .symmetry import Symmetry
 from .tolerances import DEFAULT, Tolerances
 
 FloatArray = NDArray[np.float64]
@@ -493,6 +501,8 @@ class CuttingPlane:
                                 np.zeros(1, dtype=np.int64))[0]
         self._bases: dict[tuple[bool, ...], BlockBases | None] = {}
         self._columns = Columns(model, self.d, self._block)  # every mask's B is taken from these
+        self._candidates: tuple[symmetry.Candidate, ...] | None = None  # the model's symmetries: when asked
+        self._verified: dict[int, Symmetry | None] = {}
 
     def _bases_for(self, force: NDArray[np.bool_], B: FloatArray, b_eq: FloatArray) -> BlockBases | None:
         key = tuple(bool(f) for f in force)
@@ -532,10 +542,86 @@ class CuttingPlane:
         Each mask's answer is the one ``solve`` gives it alone (up to
         rounding: the products are grouped differently); only the loops of
         pivots are shared (masks with B of the same shape, as on one level of
-        the search, with pivots of the same kind).
+        the search, with pivots of the same kind).  A mask that a symmetry of
+        the model maps another one onto (``symmetry``: a pinch and its mirror
+        image) takes that one's answer, mapped and checked (``_mirror``).
         """
-        runs = [self._run(np.asarray(force, dtype=bool), fc)
-                for force, fc in zip(forces, f_coms if f_coms is not None else [None] * len(forces))]
+        masks = [np.asarray(force, dtype=bool) for force in forces]
+        given = list(f_coms) if f_coms is not None else [None] * len(masks)
+        images = self._images(masks) if len(masks) > 1 and all(fc is None for fc in given) else {}
+        first = [i for i in range(len(masks)) if i not in images]
+        out = dict(zip(first, self._drive([self._run(masks[i], given[i]) for i in first])))
+        for i, (j, sym) in images.items():
+            mirrored = self._mirror(masks[j], out[j], masks[i], sym)
+            out[i] = mirrored if mirrored is not None else self._drive([self._run(masks[i], None)])[0]
+        return [out[i] for i in range(len(masks))]
+
+    def _images(self, masks: list[NDArray[np.bool_]]) -> dict[int, tuple[int, Symmetry]]:
+        """{i: (j, symmetry)}: mask i is the image of mask j (itself no image) by a symmetry of the model
+        (``symmetry.verify``: each candidate verified once per model, and only when asked)."""
+        if self._candidates is None:
+            self._candidates = symmetry.candidates(self.model)
+        if not self._candidates:
+            return {}
+        keys = [tuple(bool(v) for v in m) for m in masks]
+        out: dict[int, tuple[int, Symmetry]] = {}
+        for i, key in enumerate(keys):
+            for j in range(i):
+                if j in out or keys[j] == key:
+                    continue
+                for c in self._candidates:
+                    if tuple(keys[j][c.fingers.index(f)] for f in range(len(key))) != key:
+                        continue
+                    if c.index not in self._verified:
+                        self._verified[c.index] = symmetry.verify(self.model, self._columns.P, self.d, c)
+                    sym = self._verified[c.index]
+                    if sym is not None:
+                        out[i] = (j, sym)
+                        break
+                if i in out:
+                    break
+        return out
+
+    def _mirror(self, source: NDArray[np.bool_], answer: LPResult, image: NDArray[np.bool_], sym: Symmetry
+                ) -> LPResult | None:
+        """Mask ``image``'s answer from ``source``'s: OPTIMAL with x mapped, or None (then it is solved).
+
+        x' has z, f'[fingers[i]] = f[i], and block vertices[j] holding block j's coefficients in the
+        mapped columns.  Problem (5) of the image is that of the source with its rows, columns and
+        vertices permuted (``symmetry``: P, c_0 and the vertices mapped onto themselves to 1e-12 of
+        their scale), so it has the same optimum z; x' is checked as a certificate of every block
+        (wrench and force rows to ``tol.certificate``, position rows within f_max), and None is given
+        where it is not one, or where the source has no OPTIMAL answer.
+        """
+        if answer.status is not LPStatus.OPTIMAL:
+            return None
+        t0 = time.perf_counter()
+        m, lay, N, tol = self.model, self.layout, self.N, self.tol
+        n, w, first = m.n, lay.width, lay.first
+        f = np.empty(n)
+        f[sym.fingers] = answer.x[1 : 1 + n]
+        K = np.empty((N, w))
+        K[:, sym.columns[:w]] = answer.x[first:].reshape(N, w)  # the block columns map onto themselves
+        K = K.take(sym.back_vertices, axis=0)  # block vertices[j] is block j's image
+        z = float(answer.x[0])
+        b = self._A * z
+        b[:, :6] += self._c_pos[:6]
+        b[:, 6:] = np.where(image, f, m.f_max)
+        r = b - K @ self._block.T  # (N, rows): what B K leaves of b_j
+        ab = np.abs(b)
+        room = tol.certificate * np.maximum(1.0, ab[np.arange(N), ab.argmax(axis=1)])
+        equal = np.concatenate([np.ones(6, dtype=bool), image])  # wrench and force rows: =; position rows: <=
+        if (np.abs(r[:, equal]) > room[:, None]).any() or (r[:, ~equal] < -room[:, None]).any():
+            return None
+        x = np.empty_like(answer.x)
+        x[0] = z
+        x[1 : 1 + n] = np.where(image, f, 0.0)
+        x[first:] = K.reshape(-1)
+        return LPResult(LPStatus.OPTIMAL, x, answer.objective, 0, time.perf_counter() - t0,
+                        "cutting planes: the mirror image of another mask's answer (a symmetry of the model)")
+
+    def _drive(self, runs: list[Generator[_Ask, _Answer, LPResult]]) -> list[LPResult]:
+        """Run the methods of several masks to their ends, their checks batched."""
         results: list[LPResult | None] = [None] * len(runs)
         asks: dict[int, _Ask] = {}
 
