@@ -526,9 +526,10 @@ class CuttingPlane:
         got = self.warm.get(("cutting-plane", self._dims, key))  # type: ignore[attr-defined]
         return got  # type: ignore[no-any-return]
 
-    def _remember(self, key: tuple[bool, ...], bases: BlockBases) -> None:
+    def _remember(self, key: tuple[bool, ...], basis: IntArray) -> None:
+        """Keep the blocks' bases (N, rows) of mask ``key`` at its optimum for the next search (a warm start)."""
         if self.warm is not None:
-            self.warm.put(("cutting-plane", self._dims, key), bases.basis.copy())  # type: ignore[attr-defined]
+            self.warm.put(("cutting-plane", self._dims, key), basis.copy())  # type: ignore[attr-defined]
 
     def solve(self, force: NDArray[np.bool_], f_com: FloatArray | None = None) -> LPResult:
         """Problem (5) for mode mask ``force`` (n,) bool; with ``f_com`` (n,) [N] the commands are fixed."""
@@ -617,6 +618,14 @@ class CuttingPlane:
         x[0] = z
         x[1 : 1 + n] = np.where(image, f, 0.0)
         x[first:] = K.reshape(-1)
+        bases = self._bases.get(tuple(bool(v) for v in source))
+        if self.warm is not None and bases is not None:  # the image's bases for the next search (a drag)
+            mine, theirs = self._columns.of(source)[1], self._columns.of(image)[1]
+            local = np.full(self._columns.P.shape[1], -1, dtype=np.int64)
+            local[theirs] = np.arange(len(theirs))
+            mapped = local[sym.columns[mine[bases.basis]]].take(sym.back_vertices, axis=0)
+            if int(mapped.min(initial=0)) >= 0:
+                self._remember(tuple(bool(v) for v in image), mapped)
         return LPResult(LPStatus.OPTIMAL, x, answer.objective, 0, time.perf_counter() - t0,
                         "cutting planes: the mirror image of another mask's answer (a symmetry of the model)")
 
@@ -744,7 +753,7 @@ class CuttingPlane:
                 x[0] = z
                 x[1 : 1 + n] = f
                 x[lay.first :] = (K[:, :w] if in_K is None else K[:, in_K[:w]]).reshape(-1)  # the block's columns
-                self._remember(key, bases)
+                self._remember(key, bases.basis)
                 return LPResult(LPStatus.OPTIMAL, x, z, bases.pivots - pivots0, time.perf_counter() - t0,
                                 f"cutting planes: {rnd + 1} rounds, {n_cuts} cuts")
             Y = new[0] if len(new) == 1 else np.vstack(new)

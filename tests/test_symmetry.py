@@ -188,3 +188,17 @@ def test_plans_with_and_without_symmetries(monkeypatch: pytest.MonkeyPatch) -> N
             if a.stability is not None and b.stability is not None:
                 assert math.isclose(a.stability, b.stability, rel_tol=1e-9, abs_tol=1e-12)
                 np.testing.assert_allclose([f or 0.0 for f in a.f_com], [f or 0.0 for f in b.f_com], atol=1e-7)
+
+
+def test_a_mirrored_answer_leaves_warm_bases() -> None:
+    """With a ``WarmStart`` the mirrored mask leaves its blocks' bases (the other's, mapped) for the next
+    search: solved alone from them, it has the same z in fewer pivots than cold."""
+    model = _model(SCENARIOS / "ex2-pinch.json")
+    masks = [np.array([True, False]), np.array([False, True])]
+    warm = solver.WarmStart()
+    together = cp.CuttingPlane(model, STRICT, warm).solve_many(masks)
+    assert "mirror image" in together[1].detail
+    again = cp.CuttingPlane(model, STRICT, warm).solve(masks[1])
+    cold = cp.CuttingPlane(model, STRICT).solve(masks[1])
+    assert again.ok and math.isclose(again.objective, cold.objective, rel_tol=1e-9)
+    assert again.iterations < cold.iterations
