@@ -65,8 +65,8 @@ from collections.abc import Generator, Sequence
 from typing import NamedTuple
 
 import numpy as np
-import scipy.linalg
 from numpy.typing import NDArray
+from scipy.linalg import lapack
 
 from . import master, symmetry
 from .errors import SolverError
@@ -124,10 +124,14 @@ def initial_basis(B: FloatArray, b: FloatArray, tol: Tolerances = DEFAULT) -> In
         others[support] = False
         rest = others.nonzero()[0]
         M = B[:, rest]
+        # LAPACK directly (what np.linalg.qr and scipy.linalg.qr call, the same numbers; their wrappers
+        # cost ten times the work on an 8 x 25 matrix)
         if len(support):
-            Q, _ = np.linalg.qr(B[:, support])
+            qr, tau, _, _ = lapack.dgeqrf(B[:, support])
+            Q, _, _ = lapack.dorgqr(qr, tau)
             M = M - Q @ (Q.T @ M)
-        _, R, piv = scipy.linalg.qr(M, mode="economic", pivoting=True, check_finite=False)
+        R, jpvt, _, _, _ = lapack.dgeqp3(M)
+        piv = jpvt - 1  # LAPACK counts from 1
         diag = np.abs(np.diag(R))[:need]
         if len(diag) < need or not diag.min(initial=np.inf) > 1e-9 * max(float(np.abs(B).max()), 1.0):
             return None

@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+import scipy.linalg
 from hypothesis import HealthCheck, given, settings
 
 import solver
@@ -350,3 +351,30 @@ def test_check_of_no_blocks() -> None:
         assert ok.shape == (0,) and K.shape == (0, width) and rays.shape == (0, rows)
         for out in cp.check_together(groups, [np.zeros((0, rows))] * 2, [np.zeros(0)] * 2, keep=keep):
             assert [a.shape for a in out] == [(0,), (0, width), (0, rows), (0,)]
+
+
+def test_initial_basis_is_the_pivoted_qr_completion() -> None:
+    """The start basis (LAPACK called directly) is the NNLS support completed by the pivoted QR of the
+    other columns projected off its span, as numpy's and scipy's QR give it: a regular basis holding the
+    support."""
+
+    rng = np.random.default_rng(11)
+    for _ in range(200):
+        rows, cols = 8, int(rng.integers(8, 30))
+        B = rng.normal(size=(rows, cols))
+        picked = rng.choice(cols, size=int(rng.integers(1, 6)), replace=False)
+        b = B[:, picked] @ rng.uniform(0.1, 1.0, size=len(picked))  # in the cone of a few columns
+        got = cp.initial_basis(B, b, STRICT)
+        x, _ = scipy.optimize.nnls(B, b)
+        support = np.flatnonzero(x > STRICT.support)
+        rest = np.setdiff1d(np.arange(cols), support)
+        M = B[:, rest]
+        if len(support):
+            Q, _ = np.linalg.qr(B[:, support])
+            M = M - Q @ (Q.T @ M)
+        _, _, piv = scipy.linalg.qr(M, mode="economic", pivoting=True)
+        want = np.sort(np.concatenate([support, rest[piv[: rows - len(support)]]]))
+        assert got is not None
+        np.testing.assert_array_equal(got, want)
+        assert set(support) <= set(got.tolist())
+        assert np.linalg.matrix_rank(B[:, got]) == rows
