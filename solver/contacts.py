@@ -137,8 +137,8 @@ def env_contacts(scenario: Scenario, tol: Tolerances = DEFAULT) -> tuple[EnvCont
             state, edges = ContactState.DROPPED, np.zeros((3, 0))
         elif speed_t > eps:
             state = ContactState.SLIDING
-            t = vt / float(np.max(np.abs(vt)))
-            edges = sliding_edge(c.normal, c.mu, t / np.linalg.norm(t))
+            t = vt / float(np.maximum.reduce(np.abs(vt)))
+            edges = sliding_edge(c.normal, c.mu, t / math.sqrt(float(t @ t)))  # np.linalg.norm(t), without its wrapper
         else:
             state, edges = ContactState.STATIC, cone_edges(c.normal, c.mu, s, phase)
         out.append(EnvContact(c.point, c.normal, c.mu, state, v, edges))
