@@ -107,53 +107,51 @@ class DualSimplex:
         ``limit``: pivots at most (default 4 (rows + 1 + k) + 20).
         """
         k, A, r, tol = self.k, self._A, self._r, self.tol
-        none = np.zeros(k)
         if np.isnan(r[0]) and not self._cap(flat_below):
-            return MasterResult(LPStatus.ERROR, float("nan"), none, 0, "no cut bounds z")
+            return MasterResult(LPStatus.ERROR, float("nan"), np.zeros(k), 0, "no cut bounds z")
         limit = 4 * (len(r) + 1 + k) + 20 if limit is None else limit
         basis, inv = self.basis, self._inv
         made = 0
         refreshed = False
         top = np.maximum.reduce
         scale_r = max(1.0, float(top(np.abs(r))))
+
+        def stop(status: LPStatus, detail: str, z: float = float("nan"), f: FloatArray | None = None
+                 ) -> MasterResult:
+            self.basis, self._inv = basis, inv  # the next solve goes on from here
+            self.pivots += made
+            return MasterResult(status, z, np.zeros(k) if f is None else f, made, detail)
+
         while True:
             u = inv @ r[basis]
             s = A @ u - r
             i = int((s / self._norm).argmax())
-            room = tol.rounding * max(scale_r, float(top(np.abs(u))))
-            if s[i] <= room:
+            if s[i] <= tol.rounding * max(scale_r, float(top(np.abs(u)))):
                 # a candidate: the vertex and duals solved for afresh, then checked
                 AB = A[basis]
                 try:
                     u = np.linalg.solve(AB, r[basis])
                     lam = np.linalg.solve(AB.T, np.eye(1 + k)[0])
                 except np.linalg.LinAlgError:
-                    return self._keep(basis, inv, MasterResult(LPStatus.ERROR, float("nan"), none, made,
-                                                               "singular basis"))
+                    return stop(LPStatus.ERROR, "singular basis")
                 room = tol.rounding * max(scale_r, float(top(np.abs(u))))
-                if float(top(A @ u - r)) <= room and float(lam.min()) >= -tol.rounding * max(1.0, float(
-                        top(np.abs(lam)))):
-                    z = max(float(u[0]), 0.0)
-                    return self._keep(basis, inv, MasterResult(LPStatus.OPTIMAL, z, np.clip(u[1:], self.lo, self.hi),
-                                                               made))
+                if (float(top(A @ u - r)) <= room
+                        and float(lam.min()) >= -tol.rounding * max(1.0, float(top(np.abs(lam))))):
+                    return stop(LPStatus.OPTIMAL, "", max(float(u[0]), 0.0), np.clip(u[1:], self.lo, self.hi))
                 if refreshed:
-                    return self._keep(basis, inv, MasterResult(LPStatus.ERROR, float("nan"), none, made,
-                                                               "the vertex breaks a row or a dual after a refresh"))
+                    return stop(LPStatus.ERROR, "the vertex breaks a row or a dual after a refresh")
                 # the updates drifted: start again from A_B^-1
                 inv, refreshed = np.asarray(np.linalg.inv(AB), dtype=np.float64), True
                 continue
             if made == limit:
-                return self._keep(basis, inv, MasterResult(LPStatus.ITERATION_LIMIT, float("nan"), none, made,
-                                                           f"{limit} pivots"))
+                return stop(LPStatus.ITERATION_LIMIT, f"{limit} pivots")
             w = A[i] @ inv  # A_i = sum_j w_j A_B_j
             lam = inv[0]  # lambda = A_B^-T e_z
-            big = float(top(np.abs(w)))
-            up = (w > tol.rounding * big).nonzero()[0]
-            if not len(up):  # the duals can grow without end: no u satisfies row i and the basic rows' cone
-                return self._keep(basis, inv, MasterResult(LPStatus.INFEASIBLE, float("nan"), none, made,
-                                                           "the cuts admit no z >= 0"))
+            up = (w > tol.rounding * float(top(np.abs(w)))).nonzero()[0]
+            if not len(up):  # lambda - t w >= 0 for every t >= 0 while the dual objective falls: infeasible
+                return stop(LPStatus.INFEASIBLE, "the cuts admit no z >= 0")
             t = np.maximum(lam[up], 0.0) / w[up]
-            tie = t <= float(t.min()) * (1.0 + 1e-12)
+            tie = t <= float(t.min()) * (1.0 + tol.rounding)
             j = int(up[tie][w[up][tie].argmax()])  # among ties, the largest pivot
             e = w.copy()
             e[j] -= 1.0
@@ -161,11 +159,6 @@ class DualSimplex:
             basis = basis.copy()
             basis[j] = i
             made += 1
-
-    def _keep(self, basis: IntArray, inv: FloatArray, out: MasterResult) -> MasterResult:
-        self.basis, self._inv = basis, inv
-        self.pivots += out.pivots
-        return out
 
 
 def master_peak(
