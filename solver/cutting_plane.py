@@ -545,7 +545,9 @@ class CuttingPlane:
         """``solve`` for several mode masks at once: their checks run together (``check_together``).
 
         Each mask's answer is the one ``solve`` gives it alone (up to
-        rounding: the products are grouped differently); only the loops of
+        rounding: the products are grouped differently, which on a
+        near-degenerate case can take a mask past ``ROUNDS``, and so to
+        constraint generation, where alone it is not); only the loops of
         pivots are shared (masks with B of the same shape, as on one level of
         the search, with pivots of the same kind).  A mask that a symmetry of
         the model maps another one onto (``symmetry``: a pinch and its mirror

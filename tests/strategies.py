@@ -40,6 +40,13 @@ def scenarios(draw: st.DrawFn, n_min: int = 2, n_max: int = 3) -> dict[str, Any]
         motion = {}
     else:
         motion = {"angular": [0, 1, 0], "about": [size[0] / 2, 0, -size[2] / 2]}
+    return _box_scenario(draw, size, fingers, motion)
+
+
+def _box_scenario(draw: st.DrawFn, size: list[float], fingers: list[dict[str, Any]], motion: dict[str, Any]
+                  ) -> dict[str, Any]:
+    """A box of ``size`` on the floor with ``fingers`` and ``motion``; its mass, the floor's mu and the
+    cone edges drawn."""
     return {
         "format": "graspless-scenario/1",
         "object": {"shape": {"box": size}, "mass": draw(st.floats(0.2, 5.0))},
@@ -49,3 +56,22 @@ def scenarios(draw: st.DrawFn, n_min: int = 2, n_max: int = 3) -> dict[str, Any]
         "fingers": fingers,
         "model": {"cone_edges": draw(st.sampled_from([4, 6, 8]))},
     }
+
+
+@st.composite
+def mirrored_scenarios(draw: st.DrawFn) -> dict[str, Any]:
+    """A box on the floor with two fingers at (x, +-y, z) on its +-y faces, perhaps a third on the plane
+    y = 0, and a motion that keeps the mirror symmetry (a slide along x, none, a tumble about y)."""
+    size = [draw(st.floats(0.5, 3.0)) for _ in range(3)]
+    a, b, c = (s / 2 for s in size)
+    u, v = draw(st.floats(-0.8, 0.8)), draw(st.floats(-0.8, 0.8))
+    mu, f_max = draw(st.floats(0.1, 1.0)), draw(st.floats(1.0, 20.0))
+    fingers: list[dict[str, Any]] = [{"point": [u * a, b, v * c], "mu": mu, "f_max": f_max},
+                                     {"point": [u * a, -b, v * c], "mu": mu, "f_max": f_max}]
+    if draw(st.booleans()):
+        fingers.insert(draw(st.integers(0, 2)), {"point": [a, 0.0, draw(st.floats(-0.8, 0.8)) * c],
+                                                 "mu": draw(st.floats(0.1, 1.0)), "f_max": draw(st.floats(1.0, 20.0))})
+    motion: dict[str, Any] = draw(st.sampled_from([
+        {"linear": [1.0, 0.0, 0.0]}, {"linear": [-1.0, 0.0, 0.0]}, {}, {"angular": [0, 1, 0], "about": [a, 0, -c]},
+    ]))
+    return _box_scenario(draw, size, fingers, motion)

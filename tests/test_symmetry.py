@@ -11,7 +11,6 @@ from typing import Any
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
 
 import solver
 from solver import cutting_plane as cp
@@ -20,6 +19,7 @@ from solver.checks import check_stability
 from solver.lp_stability import build_stability_lp, layout_of, stability_block, wrench_row_scale
 
 from .helpers import SCENARIOS, STRICT
+from .strategies import mirrored_scenarios
 
 MIRRORED = ["ex1-drag", "ex1-pinch", "ex1-push", "ex2-pinch", "ex3-pinch-y"]  # the fingers at (x, +-y, z)
 UNMIRRORED = ["ex2-top-side", "ex3-pinch-x"]  # fingers not mirror images; mirror images in a motion along x
@@ -109,36 +109,6 @@ def test_mirrored_answers_equal_direct_ones(name: str) -> None:
     assert any("mirror image" in a.detail for a, _, _ in pairs)
     for a, b, force in pairs:
         _same(a, b, model, force)
-
-
-@st.composite
-def mirrored_scenarios(draw: st.DrawFn) -> dict[str, Any]:
-    """A box on the floor with two fingers at (x, +-y, z) on its +-y faces, perhaps a third on the plane
-    y = 0, and a motion that keeps the mirror symmetry (a slide along x, none, a tumble about y)."""
-    size = [draw(st.floats(0.5, 3.0)) for _ in range(3)]
-    a, b, c = (s / 2 for s in size)
-    u, v = draw(st.floats(-0.8, 0.8)), draw(st.floats(-0.8, 0.8))
-    mu, f_max = draw(st.floats(0.1, 1.0)), draw(st.floats(1.0, 20.0))
-    fingers: list[dict[str, Any]] = [{"point": [u * a, b, v * c], "mu": mu, "f_max": f_max},
-                                     {"point": [u * a, -b, v * c], "mu": mu, "f_max": f_max}]
-    if draw(st.booleans()):
-        fingers.insert(draw(st.integers(0, 2)), {"point": [a, 0.0, draw(st.floats(-0.8, 0.8)) * c],
-                                                 "mu": draw(st.floats(0.1, 1.0)), "f_max": draw(st.floats(1.0, 20.0))})
-    kind = draw(st.sampled_from(["slide", "still", "tumble"]))
-    motion: dict[str, Any] = {
-        "slide": {"linear": [draw(st.sampled_from([1.0, -1.0])), 0.0, 0.0]},
-        "still": {},
-        "tumble": {"angular": [0, 1, 0], "about": [a, 0, -c]},
-    }[kind]
-    return {
-        "format": "graspless-scenario/1",
-        "object": {"shape": {"box": size}, "mass": draw(st.floats(0.2, 5.0))},
-        "environment": {"floor": {"mu": draw(st.floats(0.05, 0.6))}},
-        "motion": motion,
-        "gravity": 9.8,
-        "fingers": fingers,
-        "model": {"cone_edges": draw(st.sampled_from([4, 6, 8]))},
-    }
 
 
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
