@@ -720,6 +720,7 @@ class CuttingPlane:
         # optimum of a warm start gives few, and the rounds after it take longer: measured)
         z = PROBE * max(1.0, float(np.abs(c0).max()))
         probing, tries, bounded = True, 0, False
+        stalled = False  # the last master gave the point before it again
         settled_master = True  # the last master's optimum is exact (``master``)
         pivots0 = bases.pivots
         for rnd in range(ROUNDS):
@@ -733,8 +734,10 @@ class CuttingPlane:
                                               else _Ask(bases, b, scale, PIVOTS, True))
             n_found = np.count_nonzero(found)
             new = [rays.take(found.nonzero()[0], axis=0)]
-            # left open by the pivots: NNLS decides (at a probe only when the pivots found no cut)
-            settled = ok | found
+            # left open by the pivots: NNLS decides (at a probe only when the pivots found no cut); after a
+            # master that did not move, the cut blocks too: their cuts were broken by less than the master
+            # can see (its rounding), so they are infeasible by at most that, and NNLS may certify them
+            settled = ok if stalled else ok | found
             open_ = () if np.count_nonzero(settled) == N or (probing and n_found) else (~settled).nonzero()[0]
             for j in open_:
                 try:
@@ -744,7 +747,7 @@ class CuttingPlane:
                 if res_j <= tol.certificate * scale[j]:
                     ok[j] = True
                     K[j, slice(None) if in_K is None else in_K] = xj
-                else:
+                elif not found[j]:  # (a cut block's own cut is among ``new`` already)
                     new.append((b[j] - B @ xj)[None, :])
             if np.count_nonzero(ok) == N:
                 if probing:  # every block holds at the probe: z* is larger still
@@ -799,6 +802,7 @@ class CuttingPlane:
                 out, settled_master = several.solve(H, G, r_e)
             if out is None:
                 return fail(LPStatus.INFEASIBLE, "the cuts admit no z >= 0")
+            stalled = out[0] == z and np.array_equal(out[1], f[free])  # the new cuts did not move it
             z, f_free = out
             f = f.copy()
             f[free] = f_free

@@ -378,3 +378,34 @@ def test_initial_basis_is_the_pivoted_qr_completion() -> None:
         np.testing.assert_array_equal(got, want)
         assert set(support) <= set(got.tolist())
         assert np.linalg.matrix_rank(B[:, got]) == rows
+
+
+STALLS: dict[str, Any] = {  # found by hypothesis: fingers 0 and 2 force-controlled, checked with their level
+    "format": "graspless-scenario/1",
+    "object": {"shape": {"box": [1.0, 1.0, 1.75]}, "mass": 1.0},
+    "environment": {"floor": {"mu": 0.05}},
+    "motion": {},
+    "gravity": 9.8,
+    "fingers": [{"point": [0.25, 0.5, 0.4375], "mu": 0.5, "f_max": 3.0},
+                {"point": [0.5, 0.0, 0.0], "mu": 1.0, "f_max": 1.0},
+                {"point": [0.25, -0.5, 0.4375], "mu": 0.5, "f_max": 3.0}],
+    "model": {"cone_edges": 6},
+}
+
+
+def test_a_master_that_does_not_move(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Checked with its level (no symmetries), mask (1, 0, 1) reaches its optimum in three rounds, but
+    one block then returns, round after round, a cut broken by less than the master's rounding, and the
+    master gives the same point again.  After such a master the cut blocks go to NNLS, which certifies
+    them: OPTIMAL, the full LP's z, a solution that passes the strict checks (it used to end at the
+    round limit)."""
+    from solver import symmetry
+
+    monkeypatch.setattr(symmetry, "candidates", lambda model: ())
+    model = solver.build_model(solver.load_scenario(STALLS))
+    level = [np.array(mask) for mask in ([True, True, False], [True, False, True], [False, True, True])]
+    for force, res in zip(level, cp.CuttingPlane(model, STRICT).solve_many(level)):
+        assert res.ok, res.detail
+        status, z = _full(model, force)
+        assert status is LPStatus.OPTIMAL and math.isclose(res.objective, z, rel_tol=1e-9)
+        check_stability(model, force, res.x, layout_of(model), STRICT)
