@@ -147,10 +147,12 @@ def candidates(model: GraspModel) -> tuple[Candidate, ...]:
         return ()
     # the fingers' contact points relative to the centre of mass, from W_rob's moment rows (skew(p))
     p = model.W_rob[_SKEW_ROWS[None, :], 3 * np.arange(n)[:, None] + _SKEW_COLS[None, :]]  # (n, 3)
-    reach = TOLERANCE * max(1.0, float(np.abs(p).max()))
-    key = np.sort(np.abs(p), axis=1)  # what a signed permutation keeps of a point
-    if int(np.count_nonzero(np.abs(key[:, None, :] - key[None, :, :]).max(axis=2) <= reach)) == n:
-        return ()  # only each finger with itself: every map keeps every finger
+    # what a signed permutation keeps of a point: its sorted |coordinates| (plain floats: a few fingers)
+    keys = [sorted(map(abs, q)) for q in p.tolist()]
+    reach = TOLERANCE * max(1.0, max(k[2] for k in keys))
+    if not any(max(abs(a - b) for a, b in zip(keys[i], keys[j])) <= reach
+               for i in range(n) for j in range(i + 1, n)):
+        return ()  # no two fingers alike: every map keeps every finger
     S_all, T0_all, _, _ = _stacked()
     # T_0 permutes the columns of G_env and of G_rob and keeps Q_known: it keeps their sums (all 47 at once)
     sums = np.empty((6, 3))
