@@ -574,20 +574,21 @@ class CuttingPlane:
         out: dict[int, tuple[int, Symmetry]] = {}
         for i, key in enumerate(keys):
             for j in range(i):
-                if j in out or keys[j] == key:
-                    continue
-                for c in self._candidates:
-                    if tuple(keys[j][c.fingers.index(f)] for f in range(len(key))) != key:
-                        continue
-                    if c.index not in self._verified:
-                        self._verified[c.index] = symmetry.verify(self.model, self._columns.P, self.d, c)
-                    sym = self._verified[c.index]
-                    if sym is not None:
-                        out[i] = (j, sym)
-                        break
-                if i in out:
+                if j not in out and keys[j] != key and (sym := self._symmetry_between(keys[j], key)) is not None:
+                    out[i] = (j, sym)
                     break
         return out
+
+    def _symmetry_between(self, source: tuple[bool, ...], image: tuple[bool, ...]) -> Symmetry | None:
+        """A symmetry of the model that maps mask ``source`` onto mask ``image``, or None."""
+        for c in self._candidates or ():
+            if c.image(source) != image:
+                continue
+            if c.index not in self._verified:
+                self._verified[c.index] = symmetry.verify(self.model, self._columns.P, self.d, c)
+            if (sym := self._verified[c.index]) is not None:
+                return sym
+        return None
 
     def _mirror(self, source: NDArray[np.bool_], answer: LPResult, image: NDArray[np.bool_], sym: Symmetry
                 ) -> LPResult | None:
@@ -611,9 +612,7 @@ class CuttingPlane:
         K[:, sym.columns[:w]] = answer.x[first:].reshape(N, w)  # the block columns map onto themselves
         K = K.take(sym.back_vertices, axis=0)  # block vertices[j] is block j's image
         z = float(answer.x[0])
-        b = self._A * z
-        b[:, :6] += self._c_pos[:6]
-        b[:, 6:] = np.where(image, f, m.f_max)
+        b = block_rhs(m, image, z, f, self.d, np.arange(N))
         r = b - K @ self._block.T  # (N, rows): what B K leaves of b_j
         ab = np.abs(b)
         room = tol.certificate * np.maximum(1.0, ab[np.arange(N), ab.argmax(axis=1)])

@@ -133,6 +133,10 @@ class Candidate:
     index: int
     fingers: tuple[int, ...]
 
+    def image(self, mask: tuple[bool, ...]) -> tuple[bool, ...]:
+        """The image of mode mask ``mask``: finger ``fingers[i]`` has finger i's mode."""
+        return tuple(mask[self.fingers.index(f)] for f in range(len(mask)))
+
 
 def candidates(model: GraspModel) -> tuple[Candidate, ...]:
     """The axis maps that map the fingers' contact points onto each other and move a finger.
