@@ -117,7 +117,7 @@ def main() -> int:
 
 def drag_sequence(sc: solver.Scenario, steps: int) -> list[solver.Scenario]:
     """Finger 0 moved along its face (first tangent of its cone basis), +-4 % of the object's size."""
-    from solver.contacts import tangent_basis
+    from solver.mechanics.contacts import tangent_basis
 
     f = sc.fingers[0]
     t1, t2 = tangent_basis(f.normal)

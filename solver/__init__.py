@@ -9,15 +9,15 @@ Data flows scenario -> contacts -> model -> LPs (8) and (5) -> search -> plan::
     p.to_dict()          # the graspless-plan/1 file
 """
 
-from .errors import GrasplessError, PlanFormatError, PostConditionError, ScenarioError, SolverError
-from .lp import LPStatus
-from .model import GraspModel, build_model
-from .modes import Mode
-from .nominal import NominalForces, NominalStatus
-from .plan import PLAN_FORMAT, Choice, Plan, PlanStatus, plan, read_plan
-from .scenario import FORMAT, Scenario, load_scenario
-from .search import Combination, SearchResult, WarmStart, search
-from .tolerances import DEFAULT, Tolerances
+from solver.backends.nominal import NominalForces, NominalStatus
+from solver.errors import GrasplessError, PlanFormatError, PostConditionError, ScenarioError, SolverError
+from solver.formulation.lp import LPStatus
+from solver.formulation.search import Combination, SearchResult, WarmStart, search
+from solver.io.scenario import FORMAT, Scenario, load_scenario
+from solver.mechanics.model import GraspModel, build_model
+from solver.modes import Mode
+from solver.plan import PLAN_FORMAT, Choice, Plan, PlanStatus, plan, read_plan
+from solver.tolerances import DEFAULT, Tolerances
 
 __version__ = "0.1.0"
 

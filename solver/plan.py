@@ -22,13 +22,13 @@ from typing import Any
 
 import numpy as np
 
-from .errors import PlanFormatError, ScenarioError
-from .model import GraspModel, build_model
-from .modes import Mode, mask_of
-from .nominal import NominalForces, nominal_forces
-from .scenario import Scenario, load_scenario
-from .search import Combination, SearchStats, WarmStart, search
-from .tolerances import DEFAULT, Tolerances
+from solver.backends.nominal import NominalForces, nominal_forces
+from solver.errors import PlanFormatError, ScenarioError
+from solver.formulation.search import Combination, SearchStats, WarmStart, search
+from solver.io.scenario import Scenario, load_scenario
+from solver.mechanics.model import GraspModel, build_model
+from solver.modes import Mode, mask_of
+from solver.tolerances import DEFAULT, Tolerances
 
 PLAN_FORMAT = "graspless-plan/1"
 

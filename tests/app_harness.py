@@ -24,9 +24,8 @@ import pytest
 import viser
 
 import solver
-from app.server import ClientSession, Planner
-
-from .viser_client import ViserWsClient
+from app.web.server import ClientSession, Planner
+from tests.viser_client import ViserWsClient
 
 ROOT = Path(__file__).resolve().parent.parent
 SCEN = ROOT / "assets" / "scenarios"
@@ -116,8 +115,8 @@ def equal_plan(a: solver.Plan, b: solver.Plan) -> str:
     if all((fa is None) == (fb is None) and (fa is None or fa == pytest.approx(fb, rel=1e-9))
            for fa, fb in zip(a.best.f_com, b.best.f_com)):
         return "same"
+    from solver.formulation.search import maximise_stability
     from solver.modes import mask_of
-    from solver.search import maximise_stability
 
     f = np.array([np.nan if v is None else v for v in a.best.f_com], dtype=float)
     _, z, _ = maximise_stability(b.model, mask_of(b.best.modes), f_com=f)

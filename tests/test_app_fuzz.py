@@ -33,12 +33,11 @@ from hypothesis import strategies as st
 from viser._gui_handles import UploadedFile
 
 import solver
-from app.panel import fmt_z
-from app.server import ClientSession, Planner
-from app.state import MAX_FINGERS, MAX_UPLOAD_BYTES, MIN_FINGERS
-
-from .app_harness import PINCH, SCEN, connect, drag_event, equal_plan, fire, loop_roundtrip, stability_on_page
-from .viser_client import ViserWsClient
+from app.state.planner_state import MAX_FINGERS, MAX_UPLOAD_BYTES, MIN_FINGERS
+from app.web.panel import fmt_z
+from app.web.server import ClientSession, Planner
+from tests.app_harness import PINCH, SCEN, connect, drag_event, equal_plan, fire, loop_roundtrip, stability_on_page
+from tests.viser_client import ViserWsClient
 
 #: 200 examples of 1-3 actions (about 450 callbacks, ~20 s); FUZZ_EXAMPLES=N FUZZ_RANDOM=1 for a longer, random run.
 FUZZ = settings(max_examples=int(os.environ.get("FUZZ_EXAMPLES", "200")), deadline=None,

@@ -8,9 +8,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import solver
-from solver.geometry import closest_faces
-from solver.raycast import RayHit, ray_triangles, raycast, to_object_frame
-from solver.scenario import rotation_matrix
+from app.web.raycast import RayHit, ray_triangles, raycast, to_object_frame
+from solver.io.scenario import rotation_matrix
+from solver.mechanics.geometry import closest_faces
 
 
 @pytest.fixture(scope="module")

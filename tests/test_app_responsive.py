@@ -15,11 +15,10 @@ import numpy as np
 import pytest
 
 import solver
-from app.panel import fmt_point, fmt_z
-from app.server import SLOW_SOLVE_SECONDS, ClientSession
-
-from .app_harness import PINCH, connect, equal_plan, fire, loop_roundtrip, point_on_page, running_planner
-from .viser_client import ViserWsClient
+from app.web.panel import fmt_point, fmt_z
+from app.web.server import SLOW_SOLVE_SECONDS, ClientSession
+from tests.app_harness import PINCH, connect, equal_plan, fire, loop_roundtrip, point_on_page, running_planner
+from tests.viser_client import ViserWsClient
 
 SLOW = 2.0  # seconds a slow browser's solve takes
 REAL_PLAN = solver.plan
@@ -190,7 +189,7 @@ def test_latest_only_moves_to_the_pool_the_route_names():
     import threading
     from concurrent.futures import ThreadPoolExecutor
 
-    from app.worker import LatestOnly
+    from app.web.worker import LatestOnly
 
     ran: list[tuple[int, str]] = []
     slow = {"on": False}
@@ -221,7 +220,7 @@ def test_an_edit_is_not_lost_to_a_redraw_before_its_callback_runs():
     in between used to write the old value back into the input, and the callback applied the old value."""
     import viser
 
-    from app.server import Request
+    from app.web.server import Request
 
     with running_planner() as planner:
         (c,), (s,) = connect(planner)

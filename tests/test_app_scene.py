@@ -11,11 +11,11 @@ import numpy as np
 import pytest
 import viser
 
-from app import view as V
-from app.scene import SceneView, Sizes
-from app.state import PlannerState, Solved
+from app.state.planner_state import PlannerState, Solved
+from app.web import view as V
+from app.web.scene import SceneView, Sizes
 from solver import Mode
-from solver.contacts import ContactState
+from solver.mechanics.contacts import ContactState
 
 SCEN = Path(__file__).resolve().parent.parent / "assets" / "scenarios"
 
@@ -92,7 +92,7 @@ def test_static_contacts_get_cones_and_rotations_an_axis(server):
 def test_dropped_contacts_are_faint(server):
     # tumble the flat box about one bottom edge: the contacts of the opposite edge lift off
     def tumble(st: PlannerState) -> None:
-        from app.state import floor_edges
+        from app.state.planner_state import floor_edges
 
         good = st.solve_now()
         st.set_tumble(floor_edges(good.scenario, good.pose)[0], 1, auto=True)

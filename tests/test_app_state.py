@@ -15,8 +15,7 @@ import pytest
 import trimesh
 
 import solver
-from app.panel import combinations_html, legend_html, results_html
-from app.state import (
+from app.state.planner_state import (
     MAX_FINGERS,
     PlannerState,
     classify_motion,
@@ -24,7 +23,8 @@ from app.state import (
     floor_edges,
     preset_paths,
 )
-from app.worker import LatestOnly
+from app.web.panel import combinations_html, legend_html, results_html
+from app.web.worker import LatestOnly
 from solver import Mode, ScenarioError
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -379,7 +379,7 @@ def test_latest_only_survives_a_failing_job():
 
 
 def test_percentile_helper():
-    from app.server import percentile
+    from app.web.server import percentile
 
     assert math.isnan(percentile([], 95))
     assert percentile([1.0, 2.0, 3.0], 50) == 2.0

@@ -23,13 +23,12 @@ from viser import _messages as M
 from viser._gui_handles import UploadedFile
 
 import solver
-from app import state as app_state
-from app.server import MAX_ACTIVE_UPLOADS
-from app.state import MAX_FINGERS, MAX_UPLOAD_BYTES, MAX_UPLOAD_FILES, PlannerState
+from app.state import planner_state as app_state
+from app.state.planner_state import MAX_FINGERS, MAX_UPLOAD_BYTES, MAX_UPLOAD_FILES, PlannerState
+from app.web.server import MAX_ACTIVE_UPLOADS
 from solver import ScenarioError
-from solver.scenario import MAX_FILE_BYTES
-
-from .app_harness import PINCH, ROOT, SCEN, connect, equal_plan, fire, running_planner
+from solver.io.scenario import MAX_FILE_BYTES
+from tests.app_harness import PINCH, ROOT, SCEN, connect, equal_plan, fire, running_planner
 
 WEDGE = ROOT / "assets" / "meshes" / "wedge.stl"
 
@@ -235,7 +234,7 @@ def test_uploaded_scenarios_may_name_assets_and_the_browsers_own_uploads(tmp_pat
             solved = st.solve_now()
         equal_plan(solved.plan, direct)
         assert os.path.realpath(WEDGE) in opened
-        assert solved.base_dir == solver.scenario.ASSETS_DIR
+        assert solved.base_dir == solver.io.scenario.ASSETS_DIR
     st.upload_mesh("mine.stl", WEDGE.read_bytes())
     st.solve_now()
     name = st.data["object"]["shape"]["mesh"]

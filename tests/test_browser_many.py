@@ -24,12 +24,11 @@ import numpy as np
 import pytest
 
 import solver
-from app.panel import fmt_point, fmt_z
-from app.server import ClientSession, Planner
-
-from .app_harness import PINCH, equal_plan, loop_roundtrip, point_on_page, stability_on_page
-from .test_browser_planner import ARGS, CHROMIUM, _require_browser, expect_plan, project
-from .viser_client import ViserWsClient
+from app.web.panel import fmt_point, fmt_z
+from app.web.server import ClientSession, Planner
+from tests.app_harness import PINCH, equal_plan, loop_roundtrip, point_on_page, stability_on_page
+from tests.test_browser_planner import ARGS, CHROMIUM, _require_browser, expect_plan, project
+from tests.viser_client import ViserWsClient
 
 pytestmark = pytest.mark.browser
 

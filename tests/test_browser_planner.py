@@ -113,7 +113,7 @@ def synthetic_drag(loop: Any, session: Any, i: int, points_obj: list[np.ndarray]
 
 def test_planner_in_a_real_browser(tmp_path: Path) -> None:
     sync_playwright = _require_browser()
-    from app.server import Planner
+    from app.web.server import Planner
 
     t_start = time.perf_counter()
     expected = solver.plan(solver.load_scenario(SCEN))

@@ -11,19 +11,18 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 
 import solver
-from solver import highs
-from solver.lp import LPStatus
-from solver.lp_internal import build_internal_force_lp, decide_by_certificate, internal_force_bounds
-from solver.lp_stability import (
+from solver.backends import highs
+from solver.exact.vertex_generation import Certifier, VertexGeneration, block_generators, block_rhs
+from solver.formulation.internal_force import build_internal_force_lp, decide_by_certificate, internal_force_bounds
+from solver.formulation.lp import LPStatus
+from solver.formulation.stability import (
     build_stability_lp,
     relaxation_start,
     vertex_blocks,
     wrench_row_scale,
 )
-from solver.vertex_generation import Certifier, VertexGeneration, block_generators, block_rhs
-
-from .helpers import SCENARIOS, STRICT
-from .strategies import scenarios
+from tests.helpers import SCENARIOS, STRICT
+from tests.strategies import scenarios
 
 PAPER = sorted(SCENARIOS.glob("ex*.json"))
 
@@ -163,12 +162,12 @@ def test_internal_force_certificate_agrees_with_lp(data: dict[str, Any]) -> None
             continue
         assert cert.status == _lp8_status(model, force)
         if cert.ok:
-            solver.checks.check_internal_force(model, force, cert.x, STRICT)
+            solver.formulation.checks.check_internal_force(model, force, cert.x, STRICT)
 
 
 def test_lp8_without_certificates_is_the_same_search() -> None:
     """The search with certificates off (every problem (8) an LP) gives the same combinations."""
-    from solver.search import CombinationSolver
+    from solver.formulation.search import CombinationSolver
 
     model = solver.build_model(solver.load_scenario(SCENARIOS / "ex2-pinch.json"))
     a = CombinationSolver(model, STRICT)
@@ -181,7 +180,7 @@ def test_lp8_without_certificates_is_the_same_search() -> None:
 def test_no_equilibrium_certificate() -> None:
     """The Farkas fallback used when HiGHS cannot decide problem (5): false where (5) is feasible,
     true where it is not (the pinch with the object's weight a hundred times what the fingers hold)."""
-    from solver.vertex_generation import no_equilibrium
+    from solver.exact.vertex_generation import no_equilibrium
 
     sc = solver.load_scenario(SCENARIOS / "ex1-pinch.json")
     model = solver.build_model(sc)

@@ -11,8 +11,7 @@ from pathlib import Path
 import pytest
 
 import solver
-
-from .helpers import ROOT, SCENARIOS, asset
+from tests.helpers import ROOT, SCENARIOS, asset
 
 
 def run(*args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess[str]:

@@ -14,12 +14,13 @@ from hypothesis import HealthCheck, given, settings
 
 import solver
 from benchmarks.cases import generated
-from solver import cutting_plane as cp
-from solver import highs, master
-from solver.checks import check_stability
+from solver.backends import highs
 from solver.errors import SolverError
-from solver.lp import LPStatus
-from solver.lp_stability import (
+from solver.exact import cutting_plane as cp
+from solver.exact import master
+from solver.formulation.checks import check_stability
+from solver.formulation.lp import LPStatus
+from solver.formulation.stability import (
     block_generators,
     block_rhs,
     build_stability_lp,
@@ -27,9 +28,8 @@ from solver.lp_stability import (
     stability_block,
     wrench_row_scale,
 )
-
-from .helpers import SCENARIOS, STRICT
-from .strategies import scenarios
+from tests.helpers import SCENARIOS, STRICT
+from tests.strategies import scenarios
 
 PAPER = sorted(SCENARIOS.glob("ex*.json"))
 GENERATED: dict[str, Any] = {
@@ -399,7 +399,7 @@ def test_a_master_that_does_not_move(monkeypatch: pytest.MonkeyPatch) -> None:
     master gives the same point again.  After such a master the cut blocks go to NNLS, which certifies
     them: OPTIMAL, the full LP's z, a solution that passes the strict checks (it used to end at the
     round limit)."""
-    from solver import symmetry
+    from solver.exact import symmetry
 
     monkeypatch.setattr(symmetry, "candidates", lambda model: ())
     model = solver.build_model(solver.load_scenario(STALLS))

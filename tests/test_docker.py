@@ -30,7 +30,7 @@ from pathlib import Path
 
 import pytest
 
-from .helpers import ROOT
+from tests.helpers import ROOT
 
 DOCKERFILE = ROOT / "Dockerfile"
 
@@ -206,7 +206,7 @@ def _run(inst: Installed, *args: str, cwd: Path) -> subprocess.CompletedProcess[
 
 @pytest.mark.slow
 def test_installed_package_is_not_the_checkout(installed: Installed, tmp_path: Path) -> None:
-    r = _run(installed, "python", "-c", "import app, solver, solver.scenario as s; "
+    r = _run(installed, "python", "-c", "import app, solver, solver.io.scenario as s; "
              "print(solver.__file__); print(app.__file__); print(s.ASSETS_DIR)", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     solver_file, app_file, assets = r.stdout.split("\n")[:3]

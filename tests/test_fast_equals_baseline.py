@@ -11,9 +11,8 @@ from hypothesis import HealthCheck, example, given, settings
 
 import solver
 from benchmarks.baseline import baseline_plan
-
-from .helpers import SCENARIOS, STRICT
-from .strategies import scenarios
+from tests.helpers import SCENARIOS, STRICT
+from tests.strategies import scenarios
 
 
 @settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -78,9 +77,9 @@ def test_vertex_generation_equals_full_lp(data: dict[str, Any]) -> None:
     answer must be "infeasible" with a Farkas certificate of no equilibrium."""
     import itertools
 
-    from solver.lp import LPStatus
-    from solver.search import CombinationSolver
-    from solver.vertex_generation import no_equilibrium
+    from solver.exact.vertex_generation import no_equilibrium
+    from solver.formulation.lp import LPStatus
+    from solver.formulation.search import CombinationSolver
 
     model = solver.build_model(solver.load_scenario(data))
     gen = CombinationSolver(model, STRICT, generation=True)

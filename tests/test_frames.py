@@ -7,8 +7,7 @@ import pytest
 import trimesh
 
 import solver
-
-from .helpers import STRICT, asset
+from tests.helpers import STRICT, asset
 
 
 def test_offset_mesh_coordinates_give_the_same_plan() -> None:

@@ -8,12 +8,11 @@ import numpy as np
 import scipy.sparse as sp
 
 import solver
-from solver import highs
-from solver.lp import LinearProgram, LPStatus
-from solver.lp_internal import build_internal_force_lp
-from solver.search import maximise_stability
-
-from .helpers import SCENARIOS, STRICT, box_scenario, plan_of
+from solver.backends import highs
+from solver.formulation.internal_force import build_internal_force_lp
+from solver.formulation.lp import LinearProgram, LPStatus
+from solver.formulation.search import maximise_stability
+from tests.helpers import SCENARIOS, STRICT, box_scenario, plan_of
 
 
 def lp(c, A, lo, hi, cl, cu, maximize=False) -> LinearProgram:  # type: ignore[no-untyped-def]
@@ -75,7 +74,7 @@ def test_stability_unbounded_between_walls() -> None:
 
 def test_time_limit_status() -> None:
     """An LP that hits its time limit says so; a plan whose LPs time out says time-limit."""
-    from solver.lp_stability import build_stability_lp
+    from solver.formulation.stability import build_stability_lp
 
     tight = STRICT.with_(lp_time_limit=1e-9)
     model = solver.build_model(solver.load_scenario(box_scenario([2, 2, 1], [[0, 1, 0], [0, -1, 0]])))

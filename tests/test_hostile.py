@@ -35,11 +35,10 @@ from hypothesis import strategies as st
 
 import solver
 from solver import ScenarioError
-from solver import geometry as geo
-from solver import scenario as scn
-from solver.scenario import parse_scenario_json
-
-from .helpers import SCENARIOS, asset, box_scenario
+from solver.io import scenario as scn
+from solver.io.scenario import parse_scenario_json
+from solver.mechanics import geometry as geo
+from tests.helpers import SCENARIOS, asset, box_scenario
 
 #: A fast profile: cheap inputs, a few hundred examples per test (about 2000 in all), the same ones on
 #: every run (derandomized: a red CI comes from a change, not from the draw).  For a long random hunt:
@@ -734,7 +733,7 @@ def test_tiny_motion_still_slides() -> None:
 
 def test_huge_friction_cone_is_finite() -> None:
     """Found: normalise(n + mu t) overflowed for mu = 1e300 and the cone edges became 0/inf."""
-    from solver.contacts import cone_edges, sliding_edge
+    from solver.mechanics.contacts import cone_edges, sliding_edge
 
     n = np.array([0.0, 0.0, 1.0])
     for mu in (0.0, 1e-300, 0.5, 1e6, 1e300):

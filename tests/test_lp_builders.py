@@ -6,12 +6,11 @@ import numpy as np
 import pytest
 
 import solver
-from solver.contacts import cone_edges, sliding_edge, tangent_basis
-from solver.lp_internal import build_internal_force_lp
-from solver.lp_stability import build_stability_lp, stability_block, wrench_row_scale
-from solver.model import scaling_half, skew, sphere_vertices, wrench_matrix
-
-from .helpers import SCENARIOS
+from solver.formulation.internal_force import build_internal_force_lp
+from solver.formulation.stability import build_stability_lp, stability_block, wrench_row_scale
+from solver.mechanics.contacts import cone_edges, sliding_edge, tangent_basis
+from solver.mechanics.model import scaling_half, skew, sphere_vertices, wrench_matrix
+from tests.helpers import SCENARIOS
 
 
 @pytest.fixture(scope="module")

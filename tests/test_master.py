@@ -13,10 +13,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import solver
-from solver import master
-from solver.lp import LPStatus
-
-from .helpers import STRICT
+from solver.exact import master
+from solver.formulation.lp import LPStatus
+from tests.helpers import STRICT
 
 
 def _reference(H: np.ndarray, G: np.ndarray, r: np.ndarray, hi: np.ndarray) -> tuple[int, float]:

@@ -16,9 +16,8 @@ import trimesh
 
 import solver
 from solver import ScenarioError
-from solver import scenario as scn
-
-from .helpers import ROOT, SCENARIOS, STRICT, asset
+from solver.io import scenario as scn
+from tests.helpers import ROOT, SCENARIOS, STRICT, asset
 
 WEDGE = ROOT / "assets" / "meshes" / "wedge.stl"
 
@@ -162,7 +161,7 @@ def test_assets_folder_from_the_environment(tmp_path: Path) -> None:
     copy = tmp_path / "my-assets"
     shutil.copytree(ROOT / "assets", copy)
     code = (
-        "import json, sys, solver, solver.scenario as s\n"
+        "import json, sys, solver, solver.io.scenario as s\n"
         "print(s.ASSETS_DIR)\n"
         "p = solver.plan(solver.load_scenario(sys.argv[1]))\n"
         "print(p.status.value)\n"

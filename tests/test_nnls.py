@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.optimize import nnls as scipy_nnls
 
-from solver import nnls as fast
+from solver.backends import nnls as fast
 
 
 def test_same_answer_as_scipy() -> None:

@@ -6,9 +6,8 @@ import numpy as np
 import pytest
 
 import solver
-from solver.search import maximise_stability
-
-from .helpers import SCENARIOS, STRICT
+from solver.formulation.search import maximise_stability
+from tests.helpers import SCENARIOS, STRICT
 
 P, F = "position", "force"
 

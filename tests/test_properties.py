@@ -13,13 +13,12 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import solver
-from solver import highs
-from solver.checks import stability_residuals
-from solver.lp_stability import build_stability_lp, wrench_row_scale
-from solver.search import internal_force_possible, maximise_stability
-
-from .helpers import SCENARIOS, STRICT
-from .strategies import scenarios
+from solver.backends import highs
+from solver.formulation.checks import stability_residuals
+from solver.formulation.search import internal_force_possible, maximise_stability
+from solver.formulation.stability import build_stability_lp, wrench_row_scale
+from tests.helpers import SCENARIOS, STRICT
+from tests.strategies import scenarios
 
 SETTINGS = settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 

@@ -10,8 +10,7 @@ import pytest
 
 import solver
 from solver import ScenarioError
-
-from .helpers import SCENARIOS, STRICT, asset, box_scenario
+from tests.helpers import SCENARIOS, STRICT, asset, box_scenario
 
 #: Scale factors taking the paper's objects (2 m) to 1 mm ... 2 m.
 SCALES = [5e-4, 1e-3, 1e-2, 0.1, 0.5, 1.0]
@@ -173,7 +172,7 @@ def test_finger_exactly_on_an_edge_needs_a_normal(name: str, point: list[float],
 
 
 def _faces_at(sc: solver.Scenario, p: np.ndarray) -> np.ndarray:
-    from solver.geometry import closest_faces
+    from solver.mechanics.geometry import closest_faces
 
     _, dist = closest_faces(sc.body, p)
     return np.flatnonzero(dist <= 1e-12)

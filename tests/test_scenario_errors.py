@@ -11,8 +11,7 @@ import pytest
 
 import solver
 from solver import ScenarioError
-
-from .helpers import asset, box_scenario
+from tests.helpers import asset, box_scenario
 
 
 def pinch() -> dict[str, Any]:

@@ -13,13 +13,13 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 
 import solver
-from solver import cutting_plane as cp
-from solver import highs, symmetry
-from solver.checks import check_stability
-from solver.lp_stability import build_stability_lp, layout_of, stability_block, wrench_row_scale
-
-from .helpers import SCENARIOS, STRICT
-from .strategies import mirrored_scenarios
+from solver.backends import highs
+from solver.exact import cutting_plane as cp
+from solver.exact import symmetry
+from solver.formulation.checks import check_stability
+from solver.formulation.stability import build_stability_lp, layout_of, stability_block, wrench_row_scale
+from tests.helpers import SCENARIOS, STRICT
+from tests.strategies import mirrored_scenarios
 
 MIRRORED = ["ex1-drag", "ex1-pinch", "ex1-push", "ex2-pinch", "ex3-pinch-y"]  # the fingers at (x, +-y, z)
 UNMIRRORED = ["ex2-top-side", "ex3-pinch-x"]  # fingers not mirror images; mirror images in a motion along x

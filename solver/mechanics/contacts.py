@@ -17,12 +17,12 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from .errors import ScenarioError
-from .geometry import cross3, robust_norm
-from .tolerances import DEFAULT, Tolerances
+from solver.errors import ScenarioError
+from solver.mechanics.geometry import cross3, robust_norm
+from solver.tolerances import DEFAULT, Tolerances
 
 if TYPE_CHECKING:
-    from .scenario import Scenario
+    from solver.io.scenario import Scenario
 
 FloatArray = NDArray[np.float64]
 

@@ -20,10 +20,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .contacts import EnvContact, FingerContact, env_contacts, finger_contacts
-from .errors import ScenarioError
-from .scenario import Scenario
-from .tolerances import DEFAULT, Tolerances
+from solver.errors import ScenarioError
+from solver.io.scenario import Scenario
+from solver.mechanics.contacts import EnvContact, FingerContact, env_contacts, finger_contacts
+from solver.tolerances import DEFAULT, Tolerances
 
 FloatArray = NDArray[np.float64]
 

@@ -24,11 +24,10 @@ import numpy as np
 import viser
 from numpy.typing import NDArray
 
+from app.state.planner_state import Solved
+from app.web import view as V
 from solver import Mode
-from solver.contacts import ContactState
-
-from . import view as V
-from .state import Solved
+from solver.mechanics.contacts import ContactState
 
 FloatArray = NDArray[np.float64]
 DragCallback = Callable[[viser.SceneNodeDragEvent[Any]], Coroutine[Any, Any, None]]

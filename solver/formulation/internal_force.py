@@ -28,10 +28,10 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
 
-from .lp import LinearProgram, LPResult, LPStatus
-from .model import GraspModel
-from .nnls import nnls
-from .tolerances import DEFAULT, Tolerances
+from solver.backends.nnls import nnls
+from solver.formulation.lp import LinearProgram, LPResult, LPStatus
+from solver.mechanics.model import GraspModel
+from solver.tolerances import DEFAULT, Tolerances
 
 FloatArray = NDArray[np.float64]
 

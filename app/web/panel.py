@@ -16,11 +16,18 @@ from typing import Any
 
 import viser
 
+from app.state.planner_state import (
+    MAX_FINGERS,
+    MIN_FINGERS,
+    MOTION_KINDS,
+    FloorEdge,
+    MotionView,
+    Solved,
+    no_stable_reason,
+)
+from app.web import view as V
 from solver import Mode, PlanStatus
-from solver.contacts import ContactState
-
-from . import view as V
-from .state import MAX_FINGERS, MIN_FINGERS, MOTION_KINDS, FloorEdge, MotionView, Solved, no_stable_reason
+from solver.mechanics.contacts import ContactState
 
 MOTION_LABELS = {
     "slide": "slide along the floor",

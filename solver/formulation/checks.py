@@ -9,10 +9,10 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from .errors import PostConditionError
-from .lp_stability import StabilityLayout
-from .model import GraspModel
-from .tolerances import Tolerances
+from solver.errors import PostConditionError
+from solver.formulation.stability import StabilityLayout
+from solver.mechanics.model import GraspModel
+from solver.tolerances import Tolerances
 
 FloatArray = NDArray[np.float64]
 
@@ -48,7 +48,7 @@ def internal_force_residual(
 
     A force finger's coefficients must be zero (within ``cone``), else both are inf.
     """
-    from .lp_internal import internal_force_columns
+    from solver.formulation.internal_force import internal_force_columns
 
     G = internal_force_columns(model)
     if np.any(x[model.m_k :].reshape(model.n, model.s)[force] > cone):

@@ -52,10 +52,11 @@ import time
 import numpy as np
 from numpy.typing import NDArray
 
-from . import highs
-from .errors import SolverError
-from .lp import LPResult, LPStatus
-from .lp_stability import (
+from solver.backends import highs
+from solver.backends.nnls import nnls
+from solver.errors import SolverError
+from solver.formulation.lp import LPResult, LPStatus
+from solver.formulation.stability import (
     block_generators,
     block_pattern,
     block_rhs,
@@ -67,9 +68,8 @@ from .lp_stability import (
     vertex_blocks,
     wrench_row_scale,
 )
-from .model import GraspModel
-from .nnls import nnls
-from .tolerances import DEFAULT, Tolerances
+from solver.mechanics.model import GraspModel
+from solver.tolerances import DEFAULT, Tolerances
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]

@@ -31,13 +31,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 import solver
+from app.web.raycast import RayHit, raycast, to_object_frame
+from app.web.view import Pose, fibonacci_directions, object_pose
 from solver import GrasplessError, Plan, Scenario, ScenarioError
-from solver.geometry import closest_faces
-from solver.raycast import RayHit, raycast, to_object_frame
-from solver.scenario import ASSETS_DIR as SOLVER_ASSETS_DIR
-from solver.scenario import MAX_FILE_BYTES, load_mesh_bytes, parse_scenario_json
-
-from .view import Pose, fibonacci_directions, object_pose
+from solver.io.scenario import ASSETS_DIR as SOLVER_ASSETS_DIR
+from solver.io.scenario import MAX_FILE_BYTES, load_mesh_bytes, parse_scenario_json
+from solver.mechanics.geometry import closest_faces
 
 FloatArray = NDArray[np.float64]
 
@@ -59,7 +58,7 @@ MESH_TYPES = ("stl", "obj", "ply")
 #
 # An uploaded scenario's ``object.shape.mesh`` must be a relative path without
 # ``..`` to an STL, OBJ or PLY file in the browser's own upload folder (the
-# meshes it uploaded) or in the assets folder (``solver.scenario.ASSETS_DIR``):
+# meshes it uploaded) or in the assets folder (``solver.io.scenario.ASSETS_DIR``):
 # never an absolute path, never another browser's folder, never through a
 # symbolic link that leads out (see ``confine_mesh_path``).
 MAX_UPLOAD_BYTES = min(8 * 1024 * 1024, MAX_FILE_BYTES)

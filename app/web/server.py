@@ -35,13 +35,7 @@ import numpy as np
 import viser
 
 import solver
-from solver import GrasplessError, PlanStatus, ScenarioError
-from solver.geometry import MAX_COORDINATE
-from solver.scenario import ASSETS_DIR
-
-from .panel import LABEL_TO_MOTION, SENSES, SHAPES, Panel, put
-from .scene import SceneView
-from .state import (
+from app.state.planner_state import (
     MAX_UPLOAD_BYTES,
     MESH_TYPES,
     FloorEdge,
@@ -55,7 +49,12 @@ from .state import (
     surface_normal_hint,
     upload_limit_error,
 )
-from .worker import LatestOnly
+from app.web.panel import LABEL_TO_MOTION, SENSES, SHAPES, Panel, put
+from app.web.scene import SceneView
+from app.web.worker import LatestOnly
+from solver import GrasplessError, PlanStatus, ScenarioError
+from solver.io.scenario import ASSETS_DIR
+from solver.mechanics.geometry import MAX_COORDINATE
 
 log = logging.getLogger(__name__)
 

@@ -22,8 +22,8 @@ import osqp
 import scipy.sparse as sp
 from numpy.typing import NDArray
 
-from .model import GraspModel
-from .tolerances import DEFAULT, Tolerances
+from solver.mechanics.model import GraspModel
+from solver.tolerances import DEFAULT, Tolerances
 
 FloatArray = NDArray[np.float64]
 

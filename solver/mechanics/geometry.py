@@ -14,8 +14,8 @@ import numpy as np
 import trimesh
 from numpy.typing import NDArray
 
-from .errors import ScenarioError
-from .tolerances import DEFAULT, Tolerances
+from solver.errors import ScenarioError
+from solver.tolerances import DEFAULT, Tolerances
 
 FloatArray = NDArray[np.float64]
 

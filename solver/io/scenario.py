@@ -54,8 +54,8 @@ import numpy as np
 import trimesh
 from numpy.typing import NDArray
 
-from .errors import ScenarioError
-from .geometry import (
+from solver.errors import ScenarioError
+from solver.mechanics.geometry import (
     MAX_COORDINATE,
     MAX_FACES,
     MAX_VERTICES,
@@ -66,7 +66,7 @@ from .geometry import (
     pyramid_mesh,
     robust_norm,
 )
-from .tolerances import DEFAULT, Tolerances
+from solver.tolerances import DEFAULT, Tolerances
 
 FloatArray = NDArray[np.float64]
 
@@ -117,7 +117,7 @@ def assets_dir() -> Path:
     env = os.environ.get(ASSETS_ENV, "").strip()
     if env:
         return Path(env).expanduser().resolve()
-    return Path(__file__).resolve().parent.parent / "assets"
+    return Path(__file__).resolve().parents[2] / "assets"
 
 
 #: Where mesh files may live besides the scenario's own folder (read once, at import).
@@ -785,7 +785,7 @@ def _build(raw: Mapping[str, Any], base: Path | None, tol: Tolerances) -> Scenar
         data=data,
         base_dir=base,
     )
-    from .contacts import env_contacts
+    from solver.mechanics.contacts import env_contacts
 
     contacts = env_contacts(scenario, tol)  # a motion into the environment is bad input
     columns = sum(c.edges.shape[1] for c in contacts) + len(fingers) * s

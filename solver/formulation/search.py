@@ -27,22 +27,22 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from . import cutting_plane as cp
-from . import highs
-from . import vertex_generation as vg
-from .checks import check_internal_force, check_stability
-from .errors import SolverError
-from .lp import LPResult, LPStatus
-from .lp_internal import (
+from solver.backends import highs
+from solver.errors import SolverError
+from solver.exact import cutting_plane as cp
+from solver.exact import vertex_generation as vg
+from solver.formulation.checks import check_internal_force, check_stability
+from solver.formulation.internal_force import (
     build_internal_force_lp,
     decide_by_certificate,
     internal_force_bounds,
     scaled_internal_force_rows,
 )
-from .lp_stability import build_stability_lp, layout_of, stability_bounds
-from .model import GraspModel
-from .modes import Mode, modes_of, search_order
-from .tolerances import DEFAULT, Tolerances
+from solver.formulation.lp import LPResult, LPStatus
+from solver.formulation.stability import build_stability_lp, layout_of, stability_bounds
+from solver.mechanics.model import GraspModel
+from solver.modes import Mode, modes_of, search_order
+from solver.tolerances import DEFAULT, Tolerances
 
 
 @dataclass(frozen=True)

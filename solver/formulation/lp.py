@@ -15,7 +15,7 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
 
-from .tolerances import DEFAULT
+from solver.tolerances import DEFAULT
 
 FloatArray = NDArray[np.float64]
 

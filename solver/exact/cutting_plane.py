@@ -68,20 +68,20 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.linalg import lapack
 
-from . import master, symmetry
-from .errors import SolverError
-from .lp import LPResult, LPStatus
-from .lp_stability import (
+from solver.backends.nnls import nnls
+from solver.errors import SolverError
+from solver.exact import master, symmetry
+from solver.exact.symmetry import Symmetry
+from solver.formulation.lp import LPResult, LPStatus
+from solver.formulation.stability import (
     block_generators,
     block_rhs,
     layout_of,
     stability_block,
     wrench_row_scale,
 )
-from .model import GraspModel
-from .nnls import nnls
-from .symmetry import Symmetry
-from .tolerances import DEFAULT, Tolerances
+from solver.mechanics.model import GraspModel
+from solver.tolerances import DEFAULT, Tolerances
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]

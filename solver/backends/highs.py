@@ -17,9 +17,9 @@ import highspy
 import numpy as np
 import scipy.sparse as sp
 
-from .errors import SolverError
-from .lp import LinearProgram, LPAppend, LPResult, LPStatus
-from .tolerances import DEFAULT, Tolerances
+from solver.errors import SolverError
+from solver.formulation.lp import LinearProgram, LPAppend, LPResult, LPStatus
+from solver.tolerances import DEFAULT, Tolerances
 
 _MS = highspy.HighsModelStatus
 _STATUS = {

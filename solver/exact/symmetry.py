@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .model import GraspModel
+from solver.mechanics.model import GraspModel
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]

@@ -21,11 +21,11 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from . import highs
-from .lp import LPAppend, LPStatus
-from .lp_stability import relaxation_start
-from .model import GraspModel
-from .tolerances import DEFAULT, Tolerances
+from solver.backends import highs
+from solver.formulation.lp import LPAppend, LPStatus
+from solver.formulation.stability import relaxation_start
+from solver.mechanics.model import GraspModel
+from solver.tolerances import DEFAULT, Tolerances
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]

@@ -34,9 +34,9 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
 
-from .lp import LinearProgram, LPAppend
-from .model import GraspModel
-from .tolerances import DEFAULT
+from solver.formulation.lp import LinearProgram, LPAppend
+from solver.mechanics.model import GraspModel
+from solver.tolerances import DEFAULT
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]

@@ -1,0 +1,51 @@
+"""The ``graspless`` command: a table of subcommands, each in its own module.
+
+``graspless --version`` and ``graspless CMD --help`` import only this package's
+light modules (argparse and the subcommands' ``configure``); a subcommand's
+heavy imports (the solver, viser, Dask) happen inside its ``run``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from importlib.metadata import PackageNotFoundError, version
+
+#: Subcommand name -> module with ``HELP``, ``configure(parser)`` and ``run(args) -> int``.
+COMMANDS: dict[str, str] = {
+    "solve": "app.cli.solve",
+    "serve": "app.cli.serve",
+}
+
+
+def package_version() -> str:
+    """The one version string: the installed distribution's (from pyproject.toml)."""
+    try:
+        return version("graspless")
+    except PackageNotFoundError:  # a checkout on sys.path, not installed
+        return "0+unknown"
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
+        prog="graspless",
+        description="Finger control modes for graspless manipulation (Maeda & Arai).",
+    )
+    ap.add_argument("--version", action="version", version=f"graspless {package_version()}")
+    sub = ap.add_subparsers(dest="command", required=True)
+    for name, module_name in COMMANDS.items():
+        module = importlib.import_module(module_name)
+        p = sub.add_parser(name, help=module.HELP, description=module.HELP)
+        module.configure(p)
+        p.set_defaults(func=module.run)
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    return int(args.func(args))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,76 @@
+"""``graspless solve``: scenario files in, plan files out."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from app.cli.common import atomic_write, plan_name
+
+HELP = "determine the control modes of scenario files"
+
+
+def configure(s: argparse.ArgumentParser) -> None:
+    s.add_argument("scenarios", nargs="+", metavar="SCENARIO.json")
+    s.add_argument("-o", "--output", metavar="OUT",
+                   help="plan file (one scenario) or folder for NAME.plan.json files")
+    s.add_argument("--exhaustive", action="store_true",
+                   help="solve every combination instead of pruning by the monotonicity properties")
+    s.add_argument("-q", "--quiet", action="store_true", help="no summary, only the plan JSON")
+
+
+def run(args: argparse.Namespace) -> int:
+    import solver
+    from app.cli.summary import summary
+    from solver import GrasplessError, ScenarioError
+
+    paths = [Path(p) for p in args.scenarios]
+    out = Path(args.output) if args.output else None
+    if len(paths) > 1 and out is None:
+        print("graspless solve: with several scenarios, -o DIR names the folder for the plans", file=sys.stderr)
+        return 2
+    if len(paths) > 1 and out is not None and out.exists() and not out.is_dir():
+        print(f"graspless solve: -o {out}: not a directory", file=sys.stderr)
+        return 2
+    # Read and check every scenario before anything is solved or written.
+    scenarios = []
+    failed = False
+    for p in paths:
+        try:
+            scenarios.append(solver.load_scenario(p))
+        except ScenarioError as exc:
+            print(f"{p}: {exc}", file=sys.stderr)
+            failed = True
+    if failed:
+        return 2
+    plans = []
+    for p, sc in zip(paths, scenarios):
+        try:
+            plans.append(solver.plan(sc, exhaustive=args.exhaustive))
+        except GrasplessError as exc:
+            print(f"{p}: {exc}", file=sys.stderr)
+            return 2 if isinstance(exc, ScenarioError) else 1
+    texts = [pl.to_json() + "\n" for pl in plans]
+    report = sys.stderr if out is None else sys.stdout
+    if len(paths) == 1:
+        if out is None:
+            sys.stdout.write(texts[0])
+        else:
+            target = out / plan_name(paths[0]) if out.is_dir() else out
+            atomic_write(target, texts[0])
+            print(f"wrote {target}", file=report)
+    else:
+        assert out is not None
+        names = [plan_name(p) for p in paths]
+        if len(set(names)) != len(names):
+            print("graspless solve: two scenarios share a file name; their plans would overwrite", file=sys.stderr)
+            return 2
+        for name, text in zip(names, texts):
+            atomic_write(out / name, text)
+        print(f"wrote {len(names)} plans to {out}/", file=report)
+    if not args.quiet:
+        for p, pl in zip(paths, plans):
+            print(summary(pl, str(p)), file=report)
+            print(file=report)
+    return 0
