@@ -11,7 +11,7 @@ ENV PYTHONDONTWRITEBYTECODE=1 \
     GRASPLESS_ASSETS=/opt/graspless/assets
 
 WORKDIR /opt/graspless
-COPY pyproject.toml README.md /tmp/build/
+COPY pyproject.toml README.md LICENSE /tmp/build/
 COPY solver /tmp/build/solver
 COPY app /tmp/build/app
 COPY assets ./assets
