@@ -93,11 +93,13 @@ def main() -> int:
     print("drag: finger 0 sweeps its face in 20 steps; solver with a WarmStart (as the web planner) vs baseline")
     print(f"{'case':<14}{'warm ms':>10}{'cold ms':>10}{'baseline ms':>12}{'ratio':>8}")
     drag_ratios = []
-    for p in PAPER:
-        sc = solver.load_scenario(p)
+    for path in PAPER:
+        sc = solver.load_scenario(path)
         seq = drag_sequence(sc, 20)
         warm = solver.WarmStart()
-        tw, tc, tb = [], [], []
+        tw: list[float] = []
+        tc: list[float] = []
+        tb = []
         for _ in range(max(1, repeats // 5)):
             for k, moved in enumerate(seq):
                 # warm and cold take turns to run first, right after the baseline's large LPs
@@ -110,7 +112,7 @@ def main() -> int:
                 tb.append(time.perf_counter() - t)
         mw, mc, mb = (statistics.median(x) * 1e3 for x in (tw, tc, tb))
         drag_ratios.append(mb / mw)
-        print(f"{p.stem:<14}{mw:>10.2f}{mc:>10.2f}{mb:>12.2f}{mb / mw:>8.1f}")
+        print(f"{path.stem:<14}{mw:>10.2f}{mc:>10.2f}{mb:>12.2f}{mb / mw:>8.1f}")
     print(f"geometric mean of the drag ratio (warm vs baseline): {float(np.exp(np.mean(np.log(drag_ratios)))):.2f}x")
     return 0
 

@@ -24,6 +24,7 @@ import pytest
 import viser
 
 import solver
+from app.state.planner_state import Solved
 from app.web.server import ClientSession, Planner
 from tests.viser_client import ViserWsClient
 
@@ -96,6 +97,13 @@ def loop_roundtrip(planner: Planner, timeout: float = 10.0) -> float:
     t = time.perf_counter()
     asyncio.run_coroutine_threadsafe(nop(), planner.server._event_loop).result(timeout)
     return time.perf_counter() - t
+
+
+def on_screen(session: ClientSession) -> Solved:
+    """The session's last good solve (what its browser shows); fails the test when there is none yet."""
+    solved = session.state.good
+    assert solved is not None, "no plan on screen yet"
+    return solved
 
 
 def equal_plan(a: solver.Plan, b: solver.Plan) -> str:

@@ -36,7 +36,17 @@ import solver
 from app.state.planner_state import MAX_FINGERS, MAX_UPLOAD_BYTES, MIN_FINGERS
 from app.web.panel import fmt_z
 from app.web.server import ClientSession, Planner
-from tests.app_harness import PINCH, SCEN, connect, drag_event, equal_plan, fire, loop_roundtrip, stability_on_page
+from tests.app_harness import (
+    PINCH,
+    SCEN,
+    connect,
+    drag_event,
+    equal_plan,
+    fire,
+    loop_roundtrip,
+    on_screen,
+    stability_on_page,
+)
 from tests.viser_client import ViserWsClient
 
 #: 200 examples of 1-3 actions (about 450 callbacks, ~20 s); FUZZ_EXAMPLES=N FUZZ_RANDOM=1 for a longer, random run.
@@ -197,7 +207,7 @@ def _do(rig: Any, act: tuple[Any, ...]) -> None:
         fire(s, p.upload_mesh, UploadedFile(act[1][0], act[1][1]))
     elif kind == "drag":
         i, pointers, end, camera = act[1]
-        good = s.state.good
+        good = on_screen(s)
         assert good is not None
         client: Any = s.client
         if camera is not None:  # a hostile camera reported by the browser
@@ -207,7 +217,7 @@ def _do(rig: Any, act: tuple[Any, ...]) -> None:
             events.append(("end", pointers[-1] if pointers else ("raw", (math.nan,) * 3)))
         handler = s._drag_callback(i)
         for phase, q in events:
-            pt = good.pose.to_world(np.array([q[1], q[2], 0.5])) if q[0] == "surface" else q[1]
+            pt: Any = good.pose.to_world(np.array([q[1], q[2], 0.5])) if q[0] == "surface" else q[1]
             ev = drag_event(s, phase, (0.0, 0.0, 0.0))
             ev.end_position = ev.start_position = tuple(pt)
             ev.client = client
@@ -297,7 +307,7 @@ def test_the_server_still_answers_after_the_fuzzing(rig):
     assert rig.client.error is None
     fire(s, s.panel.preset, "ex1-push")
     assert s.wait_idle(10)
-    equal_plan(s.state.good.plan, solver.plan(solver.load_scenario(SCEN / "ex1-push.json")))
+    equal_plan(on_screen(s).plan, solver.plan(solver.load_scenario(SCEN / "ex1-push.json")))
     t = time.perf_counter()
     fresh = ViserWsClient(rig.planner.port)
     try:
@@ -337,12 +347,12 @@ def test_hostile_wire_messages_do_not_stop_the_server():
                                           near=0.01, far=100.0, image_height=600, image_width=800,
                                           look_at=(0.0, 0.0, 0.0), up_direction=(0.0, 0.0, 1.0)))
         name, owner = "/object/fingers/0/sphere", str(evil_s.client.client_id)
-        before = evil_s.state.good
+        before = on_screen(evil_s)
         for phase in ("start", "update", "update", "end"):
             evil_c.drag(name, phase, (0.0, 0.0, 1.0), owner)
         assert evil_c.wait_for(lambda: evil_s.ignored_drags >= 3, 10)
-        assert evil_s.wait_idle(10) and evil_s.state.good.scenario.fingers[0].point.tolist() == [0.0, 1.0, 0.0]
-        assert evil_s.state.good.plan.best.stability == pytest.approx(before.plan.best.stability, rel=1e-9)
+        assert evil_s.wait_idle(10) and on_screen(evil_s).scenario.fingers[0].point.tolist() == [0.0, 1.0, 0.0]
+        assert on_screen(evil_s).plan.best.stability == pytest.approx(before.plan.best.stability, rel=1e-9)
         # 3. GUI values of the wrong type (viser refuses them before any callback), NaN (the planner refuses),
         #    an element that does not exist, a drag on a node that does not exist
         mass = evil_s.panel.mass._impl.uuid
@@ -355,14 +365,14 @@ def test_hostile_wire_messages_do_not_stop_the_server():
         refused = "Cannot apply this change"
         assert evil_c.wait_for(lambda: sum(t == refused for t, _ in evil_c.notifications) >= 2, 10), \
             (evil_c.notifications, evil_s.notifications)
-        assert evil_s.wait_idle(10) and evil_s.state.good.scenario.body.mass == 1.0
+        assert evil_s.wait_idle(10) and on_screen(evil_s).scenario.body.mass == 1.0
         # 4. and the good browser is served promptly throughout
-        good = good_s.state.good
+        good = on_screen(good_s)
         p = np.array([0.2, 0.6, 0.5])
         t = time.perf_counter()
         good_c.drag(name, "start", good.pose.to_world(p), str(good_s.client.client_id))
         good_c.drag(name, "end", good.pose.to_world(p), str(good_s.client.client_id))
-        assert good_c.wait_for(lambda: good_s.state.good.scenario.fingers[0].point.tolist() == p.tolist()
+        assert good_c.wait_for(lambda: on_screen(good_s).scenario.fingers[0].point.tolist() == p.tolist()
                                and not good_s.worker.busy(), 10)
         print(f"\nafter the hostile messages, a drag of another browser answered in "
               f"{(time.perf_counter() - t) * 1e3:.0f} ms; notifications to the hostile one: "

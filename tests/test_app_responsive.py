@@ -8,6 +8,7 @@ sending the message to the browser receiving the re-solved plan panel showing it
 
 from __future__ import annotations
 
+import functools
 import time
 from typing import Any
 
@@ -17,7 +18,16 @@ import pytest
 import solver
 from app.web.panel import fmt_point, fmt_z
 from app.web.server import SLOW_SOLVE_SECONDS, ClientSession
-from tests.app_harness import PINCH, connect, equal_plan, fire, loop_roundtrip, point_on_page, running_planner
+from tests.app_harness import (
+    PINCH,
+    connect,
+    equal_plan,
+    fire,
+    loop_roundtrip,
+    on_screen,
+    point_on_page,
+    running_planner,
+)
 from tests.viser_client import ViserWsClient
 
 SLOW = 2.0  # seconds a slow browser's solve takes
@@ -30,7 +40,7 @@ def top(x: float, y: float = 0.6) -> np.ndarray:
 
 
 def drag_over_wire(c: ViserWsClient, s: ClientSession, i: int, phase: str, p_obj: np.ndarray) -> None:
-    good = s.state.good
+    good = on_screen(s)
     assert good is not None
     c.drag(f"/object/fingers/{i}/sphere", phase, good.pose.to_world(p_obj), owner=str(s.client.client_id))
 
@@ -83,7 +93,7 @@ def test_a_slow_browser_does_not_hold_up_the_others(slow_plan):
             p = top(0.4 - 0.1 * k, 0.5)
             t = time.perf_counter()
             drag_over_wire(cf, sf, 0, "update", p)
-            assert cf.wait_for(lambda p=p: shows_point(cf, sf, 0, p), 5), "the fast browser is held up"
+            assert cf.wait_for(functools.partial(shows_point, cf, sf, 0, p), 5), "the fast browser is held up"
             fast.append(time.perf_counter() - t)
             loop.append(loop_roundtrip(planner))
         # browser 1 keeps dragging during its slow solve: coalesced, and its last position still completes
@@ -96,7 +106,7 @@ def test_a_slow_browser_does_not_hold_up_the_others(slow_plan):
         slow_done = time.perf_counter() - t_end
         assert time.perf_counter() - t0 < 3 * SLOW + 5
         assert s1.last_solve_seconds >= SLOW_SOLVE_SECONDS
-        equal_plan(s1.state.good.plan, direct({0: p1}))
+        equal_plan(on_screen(s1).plan, direct({0: p1}))
         print(f"\nphase 1: fast browser drag, end to end, during a {SLOW:g} s solve elsewhere: "
               f"median {np.median(fast) * 1e3:.0f} ms, max {max(fast) * 1e3:.0f} ms; event loop round trip max "
               f"{max(loop) * 1e3:.1f} ms; slow browser's last drag shown {slow_done:.2f} s after it ended "
@@ -119,7 +129,7 @@ def test_a_slow_browser_does_not_hold_up_the_others(slow_plan):
             p = top(-0.4 + 0.1 * k, 0.5)
             t = time.perf_counter()
             drag_over_wire(cf, sf, 0, "update", p)
-            assert cf.wait_for(lambda p=p: shows_point(cf, sf, 0, p), 5), "the fast browser is held up"
+            assert cf.wait_for(functools.partial(shows_point, cf, sf, 0, p), 5), "the fast browser is held up"
             fast2.append(time.perf_counter() - t)
         q1, q2 = top(0.0, -0.6), top(0.1, -0.6)
         drag_over_wire(c1, s1, 1, "end", q1)
@@ -128,12 +138,12 @@ def test_a_slow_browser_does_not_hold_up_the_others(slow_plan):
         # a GUI edit of the fast browser is answered promptly too
         t = time.perf_counter()
         cf.gui_update(sf.panel.env_mu._impl.uuid, value=0.3)
-        assert cf.wait_for(lambda: sf.state.good.data["environment"]["floor"]["mu"] == 0.3
+        assert cf.wait_for(lambda: on_screen(sf).data["environment"]["floor"]["mu"] == 0.3
                            and not sf.worker.busy(), 5)
         gui_latency = time.perf_counter() - t
         assert c1.wait_for(lambda: shows_point(c1, s1, 1, q1) and shows_point(c2, s2, 1, q2), 6 * SLOW + 5)
-        equal_plan(s1.state.good.plan, direct({0: p1, 1: q1}))
-        equal_plan(s2.state.good.plan, direct({0: top(0.3), 1: q2}))
+        equal_plan(on_screen(s1).plan, direct({0: p1, 1: q1}))
+        equal_plan(on_screen(s2).plan, direct({0: top(0.3), 1: q2}))
         print(f"phase 2: two browsers solving slowly at once; fast browser drag median "
               f"{np.median(fast2) * 1e3:.0f} ms, max {max(fast2) * 1e3:.0f} ms; "
               f"its GUI edit {gui_latency * 1e3:.0f} ms")
@@ -146,7 +156,7 @@ def test_a_slow_browser_does_not_hold_up_the_others(slow_plan):
 def test_a_plan_that_hits_the_lp_time_limit_is_a_notification(monkeypatch):
     with running_planner() as planner:
         (c,), (s,) = connect(planner)
-        first = s.state.good
+        first = on_screen(s)
 
         def hurried(scenario: Any, *args: Any, **kw: Any) -> solver.Plan:
             kw["tol"] = solver.DEFAULT.with_(lp_time_limit=1e-9)
@@ -155,7 +165,7 @@ def test_a_plan_that_hits_the_lp_time_limit_is_a_notification(monkeypatch):
         monkeypatch.setattr(solver, "plan", hurried)
         fire(s, s.panel.env_mu, 0.3)
         assert s.wait_idle(10)
-        solved = s.state.good
+        solved = on_screen(s)
         assert solved is not first and solved.plan.status is solver.PlanStatus.TIME_LIMIT
         assert s.notifications[-1][0] == "Time limit", s.notifications
         html = s.panel.results.content
@@ -166,7 +176,7 @@ def test_a_plan_that_hits_the_lp_time_limit_is_a_notification(monkeypatch):
         monkeypatch.setattr(solver, "plan", REAL_PLAN)
         fire(s, s.panel.env_mu, 0.2)
         assert s.wait_idle(10)
-        assert s.state.good.plan.stable
+        assert on_screen(s).plan.stable
         assert f">{fmt_z(first.plan.best.stability)}<" in s.panel.results.content
         c.close()
 
@@ -229,12 +239,13 @@ def test_an_edit_is_not_lost_to_a_redraw_before_its_callback_runs():
         event = viser.GuiEvent(s.client, s.client.client_id, mass)
         mass._impl.value = 2.0  # what viser does with the browser's message ...
         coro = hold(event)  # ... then awaits the async callbacks on the event loop
+        assert coro is not None
         with pytest.raises(StopIteration):
             coro.send(None)
-        s._draw(s.state.good, Request("drag"), current=True)  # a re-solve of something else lands now
+        s._draw(on_screen(s), Request("drag"), current=True)  # a re-solve of something else lands now
         assert mass.value == 2.0, "the redraw overwrote the browser's new value"
         apply(event)  # the thread pool runs the callback
         assert s.wait_idle(10)
-        assert s.state.good.scenario.body.mass == 2.0 and mass.value == 2.0
+        assert on_screen(s).scenario.body.mass == 2.0 and mass.value == 2.0
         assert not s.panel.held
         c.close()

@@ -9,6 +9,7 @@ watched with a Python audit hook on ``open``: no file outside the allowed folder
 from __future__ import annotations
 
 import copy
+import functools
 import io
 import json
 import os
@@ -27,7 +28,7 @@ from app.state import planner_state as app_state
 from app.state.planner_state import MAX_FINGERS, MAX_UPLOAD_BYTES, MAX_UPLOAD_FILES, PlannerState
 from app.web.server import MAX_ACTIVE_UPLOADS
 from solver import ScenarioError
-from solver.io.scenario import MAX_FILE_BYTES
+from solver.io.scenario import ASSETS_DIR, MAX_FILE_BYTES
 from tests.app_harness import PINCH, ROOT, SCEN, connect, equal_plan, fire, running_planner
 
 WEDGE = ROOT / "assets" / "meshes" / "wedge.stl"
@@ -35,6 +36,12 @@ WEDGE = ROOT / "assets" / "meshes" / "wedge.stl"
 # ---- every file opened while a case runs (sys.addaudithook cannot be removed: it is idle outside `watch`)
 
 _OPENED: list[str] | None = None
+
+
+def _shows_mesh(session: Any) -> bool:
+    """The session's plan on screen is of an uploaded mesh."""
+    good = session.state.good
+    return good is not None and "mesh" in good.data["object"]["shape"]
 
 
 def _audit(event: str, args: tuple[Any, ...]) -> None:
@@ -234,7 +241,7 @@ def test_uploaded_scenarios_may_name_assets_and_the_browsers_own_uploads(tmp_pat
             solved = st.solve_now()
         equal_plan(solved.plan, direct)
         assert os.path.realpath(WEDGE) in opened
-        assert solved.base_dir == solver.io.scenario.ASSETS_DIR
+        assert solved.base_dir == ASSETS_DIR
     st.upload_mesh("mine.stl", WEDGE.read_bytes())
     st.solve_now()
     name = st.data["object"]["shape"]["mesh"]
@@ -300,7 +307,7 @@ def test_upload_folders_go_when_the_browser_leaves_and_when_the_server_stops():
         dirs = [s.upload_dir for s in sessions]
         assert all(d.parent == root and any(d.iterdir()) for d in dirs)
         for s in sessions:
-            assert clients[0].wait_for(lambda s=s: "mesh" in s.state.good.data["object"]["shape"], 10)
+            assert clients[0].wait_for(functools.partial(_shows_mesh, s), 10)
         clients[0].close()
         deadline = time.monotonic() + 10
         while time.monotonic() < deadline and dirs[0].exists():

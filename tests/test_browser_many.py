@@ -17,6 +17,7 @@ Needs Debian's chromium; skipped without it unless CI is set, where it fails.
 
 from __future__ import annotations
 
+import functools
 import threading
 import time
 
@@ -26,7 +27,7 @@ import pytest
 import solver
 from app.web.panel import fmt_point, fmt_z
 from app.web.server import ClientSession, Planner
-from tests.app_harness import PINCH, equal_plan, loop_roundtrip, point_on_page, stability_on_page
+from tests.app_harness import PINCH, equal_plan, loop_roundtrip, on_screen, point_on_page, stability_on_page
 from tests.test_browser_planner import ARGS, CHROMIUM, _require_browser, expect_plan, project
 from tests.viser_client import ViserWsClient
 
@@ -52,6 +53,12 @@ THROTTLE = """(() => {
   window.requestAnimationFrame = (cb) =>
     window.__frameDelay > 0 ? setTimeout(() => raf(cb), window.__frameDelay) : raf(cb);
 })();"""
+
+
+def _shows(c: ViserWsClient, uuid: str, point: np.ndarray, want: solver.Plan) -> bool:
+    """The page of ``c`` shows finger 0 at ``point`` and the stability of ``want``."""
+    html = c.content(uuid)
+    return point_on_page(html, 0) == fmt_point(point) and stability_on_page(html) == fmt_z(want.best.stability)
 
 
 def ws_point(k: int, j: int) -> np.ndarray:
@@ -134,7 +141,7 @@ def test_ten_browsers_drag_at_once() -> None:
 
                 def ws_drag(k: int) -> None:
                     c, s = clients[k], ws_sessions[k]
-                    good = s.state.good
+                    good = on_screen(s)
                     assert good is not None
                     name, owner = "/object/fingers/0/sphere", str(s.client.client_id)
                     c.drag(name, "start", good.pose.to_world(ws_point(k, 0)), owner)
@@ -158,7 +165,7 @@ def test_ten_browsers_drag_at_once() -> None:
                 # the pages: real mouse drags, interleaved, finger 1 from the front face onto the right face
                 starts, targets = [], []
                 for k, (page, s) in enumerate(zip(pages, page_sessions)):
-                    good = s.state.good
+                    good = on_screen(s)
                     cam = s.client.camera
                     f1 = good.scenario.fingers[1]
                     sphere = s.view.finger_sphere_center(f1.point, f1.normal)
@@ -174,9 +181,9 @@ def test_ten_browsers_drag_at_once() -> None:
                 for j in range(1, steps + 1):
                     a = j / steps
                     for page, (sx, sy), (tx, ty) in zip(pages, starts, targets):
-                        t = time.perf_counter()
+                        t_move = time.perf_counter()
                         page.mouse.move(sx + a * (tx - sx), sy + a * (ty - sy))
-                        mouse.append(time.perf_counter() - t)
+                        mouse.append(time.perf_counter() - t_move)
                 for page in pages:
                     page.mouse.up()
                 t_pages = time.perf_counter()
@@ -202,7 +209,7 @@ def test_ten_browsers_drag_at_once() -> None:
                 outcomes: list[str] = []
                 for k, (c, s) in enumerate(zip(clients, ws_sessions)):
                     final = ws_point(k, sent[k] - 1)
-                    good = s.state.good
+                    good = on_screen(s)
                     assert good is not None
                     np.testing.assert_allclose(good.scenario.fingers[0].point, final, atol=1e-9)
                     np.testing.assert_allclose(good.scenario.fingers[1].point, [0.0, -1.0, 0.0])
@@ -210,13 +217,11 @@ def test_ten_browsers_drag_at_once() -> None:
                     want = direct({0: final})
                     outcomes.append(equal_plan(good.plan, want))
                     html_uuid = s.panel.results._impl.uuid
-                    assert c.wait_for(lambda c=c, u=html_uuid, f=final, w=want: (
-                        point_on_page(c.content(u), 0) == fmt_point(f)
-                        and stability_on_page(c.content(u)) == fmt_z(w.best.stability)), 10)
+                    assert c.wait_for(functools.partial(_shows, c, html_uuid, final, want), 10)
                     rows.append((f"ws{k}", s, c.bytes))
                 # ---- each page: its finger on the right face near its own target, the plan it shows
                 for k, (page, s) in enumerate(zip(pages, page_sessions)):
-                    good = s.state.good
+                    good = on_screen(s)
                     assert good is not None
                     p1 = good.scenario.fingers[1].point
                     assert p1[0] == pytest.approx(1.0, abs=1e-9), f"page {k}: finger 1 not on the face x = +1"
@@ -227,7 +232,7 @@ def test_ten_browsers_drag_at_once() -> None:
                     expect_plan(page, want)
                     assert s.drag_events >= PAGE_STEPS, f"page {k}: only {s.drag_events} drag events"
                     rows.append((f"page{k}", s, 0))
-                finals = [tuple(np.round(s.state.good.scenario.fingers[0 if n.startswith("ws") else 1].point, 6))
+                finals = [tuple(np.round(on_screen(s).scenario.fingers[0 if n.startswith("ws") else 1].point, 6))
                           for n, s, _ in rows]
                 assert len(set(finals)) == len(finals), "two browsers ended at the same point"
                 print(f"final plans vs direct solver.plan: {outcomes.count('same')} the same, "

@@ -13,6 +13,7 @@ from hypothesis import HealthCheck, given, settings
 import solver
 from solver.backends import highs
 from solver.exact.vertex_generation import Certifier, VertexGeneration, block_generators, block_rhs
+from solver.formulation.checks import check_internal_force
 from solver.formulation.internal_force import build_internal_force_lp, decide_by_certificate, internal_force_bounds
 from solver.formulation.lp import LPStatus
 from solver.formulation.stability import (
@@ -162,7 +163,7 @@ def test_internal_force_certificate_agrees_with_lp(data: dict[str, Any]) -> None
             continue
         assert cert.status == _lp8_status(model, force)
         if cert.ok:
-            solver.formulation.checks.check_internal_force(model, force, cert.x, STRICT)
+            check_internal_force(model, force, cert.x, STRICT)
 
 
 def test_lp8_without_certificates_is_the_same_search() -> None:

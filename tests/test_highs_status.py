@@ -65,8 +65,8 @@ def test_stability_unbounded_between_walls() -> None:
     d["environment"] = {"contacts": walls}
     sc = solver.load_scenario(d)
     model = solver.build_model(sc)
-    r, z, _ = maximise_stability(model, np.array([False, False]), STRICT)
-    assert r.status is LPStatus.UNBOUNDED and z == math.inf
+    r, z_max, _ = maximise_stability(model, np.array([False, False]), STRICT)
+    assert r.status is LPStatus.UNBOUNDED and z_max == math.inf
     p = solver.plan(sc, tol=STRICT)
     assert all(c.internal_force for c in p.combinations)
     assert p.status is solver.PlanStatus.NO_STABLE_MODE

@@ -59,6 +59,7 @@ def test_pyramid_pinch_y_commanded_force_differs_from_paper() -> None:
     force = np.array([True, False])
     _, z_opt, f_opt = maximise_stability(model, force, STRICT)
     _, z_10, _ = maximise_stability(model, force, STRICT, f_com=np.array([10.0, np.nan]))
+    assert z_opt is not None and z_10 is not None
     assert f_opt[0] == pytest.approx(8.918, abs=0.005)
     assert z_opt == pytest.approx(2.857, abs=0.002)
     assert z_10 == pytest.approx(2.408, abs=0.002)

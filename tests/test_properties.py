@@ -99,7 +99,7 @@ def test_homogeneity(data: dict[str, Any], a: float) -> None:
         else:
             assert c2.stability == pytest.approx(c1.stability * a, rel=1e-6, abs=1e-6 * a)
     if base.stable:
-        assert other.stable
+        assert other.stable and base.best.stability is not None
         assert other.best.stability == pytest.approx(base.best.stability * a, rel=1e-6)
         for f1, f2 in zip(base.best.f_com, other.best.f_com):
             assert (f1 is None) == (f2 is None)

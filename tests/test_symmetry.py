@@ -17,6 +17,7 @@ from solver.backends import highs
 from solver.exact import cutting_plane as cp
 from solver.exact import symmetry
 from solver.formulation.checks import check_stability
+from solver.formulation.lp import LPResult
 from solver.formulation.stability import build_stability_lp, layout_of, stability_block, wrench_row_scale
 from tests.helpers import SCENARIOS, STRICT
 from tests.strategies import mirrored_scenarios
@@ -62,7 +63,7 @@ def test_the_papers_symmetries(name: str) -> None:
     assert np.array_equal(sym.mask(np.array([True, False])), [False, True])
 
 
-def _solve_both(model: solver.GraspModel) -> list[tuple[solver.LPResult, solver.LPResult, np.ndarray]]:
+def _solve_both(model: solver.GraspModel) -> list[tuple[LPResult, LPResult, np.ndarray]]:
     """Each mask of each level solved together with its level (mirrors mapped) and alone (solved)."""
     out = []
     for k in range(1, model.n):
@@ -79,7 +80,7 @@ def _combinations(n: int, k: int) -> list[tuple[int, ...]]:
     return list(itertools.combinations(range(n), k))
 
 
-def _same(a: solver.LPResult, b: solver.LPResult, model: solver.GraspModel, force: np.ndarray) -> None:
+def _same(a: LPResult, b: LPResult, model: solver.GraspModel, force: np.ndarray) -> None:
     """Where ``a`` (the level's answer) is OPTIMAL, its z is the direct solve ``b``'s (or, where cutting
     planes alone hand this one on, the full problem (5)'s in HiGHS), and its commands are the same or
     give the same z (several may be optimal).  A non-OPTIMAL ``a`` is handed on (constraint generation
