@@ -12,6 +12,7 @@ import pytest
 
 import solver
 from tests.helpers import ROOT, SCENARIOS, asset
+from tests.schemas import validate
 
 
 def run(*args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess[str]:
@@ -26,6 +27,7 @@ def test_solve_one_to_stdout() -> None:
     assert plan["best"]["modes"] == ["force", "position"]
     assert "stability z = 2.37" in r.stderr  # the summary for people
     solver.read_plan(plan)
+    validate(plan, "plan")
 
 
 def test_solve_all_to_folder_reproduces_table(tmp_path: Path) -> None:
@@ -34,6 +36,8 @@ def test_solve_all_to_folder_reproduces_table(tmp_path: Path) -> None:
     assert r.returncode == 0, r.stderr
     names = sorted(p.name for p in (tmp_path / "out").iterdir())
     assert names == sorted(Path(f).name.replace(".json", ".plan.json") for f in files)
+    for written in (tmp_path / "out").iterdir():
+        validate(json.loads(written.read_text()), "plan")
     push = json.loads((tmp_path / "out" / "ex1-push.plan.json").read_text())
     assert push["best"]["modes"] == ["position", "position"]
     assert push["best"]["stability"] == pytest.approx(0.6, abs=0.06)
@@ -45,6 +49,7 @@ def test_solve_one_to_file_and_exhaustive(tmp_path: Path) -> None:
     r = run("solve", str(SCENARIOS / "ex1-pinch.json"), "-o", str(out), "--exhaustive", "-q")
     assert r.returncode == 0, r.stderr
     plan = json.loads(out.read_text())
+    validate(plan, "plan")
     assert plan["solver"]["search"] == "exhaustive"
     assert all("pruned" not in c for c in plan["combinations"])
 
@@ -78,6 +83,7 @@ def test_api_round_trip(tmp_path: Path) -> None:
     path = tmp_path / "x.plan.json"
     path.write_text(p.to_json())
     back = solver.read_plan(path)
+    validate(back, "plan")
     again = solver.plan(solver.load_scenario(back["scenario"]))
     assert again.to_dict()["best"] == back["best"]
     assert again.to_dict()["combinations"] == back["combinations"]
