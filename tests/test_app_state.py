@@ -26,6 +26,7 @@ from app.state.planner_state import (
 from app.web.panel import combinations_html, legend_html, results_html
 from app.web.worker import LatestOnly
 from solver import Mode, ScenarioError
+from tests.schemas import validate
 
 ROOT = Path(__file__).resolve().parent.parent
 SCEN = ROOT / "assets" / "scenarios"
@@ -287,6 +288,8 @@ def test_upload_mesh_becomes_the_object(ext):
     pname, pcontent = st.plan_file()
     assert pname == "ex1-pinch.plan.json"
     solver.read_plan(json.loads(pcontent))
+    validate(json.loads(pcontent), "plan")
+    validate(saved, "scenario")
 
 
 def test_upload_mesh_rejects_other_files():
@@ -311,8 +314,10 @@ def test_downloads_are_the_plan_and_the_scenario_on_screen():
     name, content = st.plan_file()
     assert name == "ex1-pinch.plan.json"
     plan = solver.read_plan(json.loads(content))
+    validate(plan, "plan")
     assert plan["best"]["modes"] == ["force", "position"]
     sname, scontent = st.scenario_file()
+    validate(json.loads(scontent), "scenario")
     assert sname == "ex1-pinch.json"
     assert solver.load_scenario(json.loads(scontent)).n == 2
 

@@ -31,6 +31,7 @@ from pathlib import Path
 import pytest
 
 from tests.helpers import ROOT
+from tests.schemas import validate
 
 DOCKERFILE = ROOT / "Dockerfile"
 
@@ -223,6 +224,8 @@ def test_installed_solve(installed: Installed, tmp_path: Path) -> None:
     assert len(scenarios) >= 8 and any(p.name == "mesh-wedge.json" for p in scenarios)
     r = _run(installed, "graspless", "solve", *map(str, scenarios), "-o", str(tmp_path / "out"), "-q", cwd=tmp_path)
     assert r.returncode == 0, r.stdout + r.stderr
+    for written in (tmp_path / "out").iterdir():
+        validate(json.loads(written.read_text()), "plan")
     pinch = json.loads((tmp_path / "out" / "ex1-pinch.plan.json").read_text())
     assert pinch["status"] == "stable" and pinch["best"]["modes"] == ["force", "position"]
     wedge = json.loads((tmp_path / "out" / "mesh-wedge.plan.json").read_text())
