@@ -237,6 +237,25 @@ def test_a_known_key_of_the_wrong_shape_fails(kind: str, path: str, value: Any) 
     assert errors(_set(good(kind), path, value), kind)
 
 
+@pytest.mark.parametrize("path", [
+    "format", "name", "object", "object.shape", "object.mass", "pose", "pose.rotation.axis", "environment",
+    "environment.floor.mu", "motion", "gravity", "finger_defaults", "finger_defaults.f_max", "fingers",
+    "fingers[0].point", "model", "model.cone_edges",
+])
+def test_the_scenario_schema_requires_what_the_reader_requires(path: str) -> None:
+    """A key left out: the schema refuses the scenario exactly when ``load_scenario`` does."""
+    d = _set(asset("ex1-pinch"), path, ...)
+    try:
+        solver.load_scenario(d)
+        reader = None
+    except solver.ScenarioError as exc:
+        reader = exc.key
+    schema = errors(d, "scenario")
+    assert bool(schema) == (reader is not None), (path, reader, schema)
+    if reader is not None:
+        assert reader == path, reader
+
+
 ANALYSIS_BAD = [
     ("best.f_com_band", [[5.1, 7.9], ["a", 1]]),
     ("best.f_com_band", [[5.1], None]),
