@@ -51,14 +51,21 @@ def test_the_schemas_are_draft_2020_12_with_their_ids() -> None:
 # ------------------------------------------------------------------ files that exist
 
 
-def asset_documents() -> list[Path]:
-    """Every JSON file under assets/ that names one of our formats (scenarios, sweeps, ...)."""
+def stored_documents(folder: str) -> list[Path]:
+    """Every JSON file under ROOT/folder that names one of our formats (scenarios, sweeps, golden plans, ...)."""
     found = []
-    for path in sorted((ROOT / "assets").rglob("*.json")):
-        data = json.loads(path.read_text())
+    for path in sorted((ROOT / folder).rglob("*.json")):
+        try:
+            data = json.loads(path.read_text())
+        except (UnicodeDecodeError, json.JSONDecodeError):
+            continue  # not ours (test fixtures of broken files may live here)
         if isinstance(data, dict) and data.get("format") in FORMATS:
             found.append(path)
     return found
+
+
+def asset_documents() -> list[Path]:
+    return stored_documents("assets")
 
 
 def test_assets_hold_the_papers_scenarios_and_the_mesh_one() -> None:
@@ -66,8 +73,10 @@ def test_assets_hold_the_papers_scenarios_and_the_mesh_one() -> None:
     assert set(PAPER) | {"mesh-wedge"} <= names
 
 
-@pytest.mark.parametrize("path", asset_documents(), ids=lambda p: str(p.relative_to(ROOT / "assets")))
-def test_every_asset_follows_its_schema(path: Path) -> None:
+@pytest.mark.parametrize("path", asset_documents() + stored_documents("tests"),
+                         ids=lambda p: p.relative_to(ROOT).as_posix())
+def test_every_stored_file_follows_its_schema(path: Path) -> None:
+    """Every file in assets/, and any stored in tests/ (golden plans, for instance)."""
     data = json.loads(path.read_text())
     validate(data, kind_of(data))
 
