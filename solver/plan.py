@@ -18,7 +18,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 
@@ -30,7 +30,24 @@ from solver.mechanics.model import GraspModel, build_model
 from solver.modes import Mode, mask_of
 from solver.tolerances import DEFAULT, Tolerances
 
+if TYPE_CHECKING:
+    from solver.analysis import AnalysisSettings, PlanAnalysis
+
 PLAN_FORMAT = "graspless-plan/1"
+
+#: What a plan optimises: the paper's max-stability, or Section IV-D's least force at z >= Z.
+ObjectiveKind = Literal["max-stability", "min-force"]
+
+
+@dataclass(frozen=True)
+class Objective:
+    """The plan's objective; ``min_stability`` Z for ``min-force``."""
+
+    kind: ObjectiveKind = "max-stability"
+    min_stability: float | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"kind": self.kind, **({"min_stability": self.min_stability} if self.kind == "min-force" else {})}
 
 
 class PlanStatus(enum.StrEnum):
@@ -81,6 +98,8 @@ class Plan:
     stats: SearchStats
     exhaustive: bool
     tol: Tolerances = field(default=DEFAULT, repr=False)
+    objective: Objective = field(default_factory=Objective)
+    analysis: PlanAnalysis | None = None
 
     @cached_property
     def nominal(self) -> NominalForces | None:
@@ -152,6 +171,12 @@ class Plan:
                 "best_index": self.best_index,
             },
         }
+        if self.objective.kind != "max-stability":
+            out["objective"] = self.objective.to_dict()
+        if self.analysis is not None:
+            from solver.analysis import analysis_keys
+
+            analysis_keys(out, self.analysis)
         if self.nominal is not None:
             out["nominal_forces"] = {
                 "status": self.nominal.status.value,
@@ -198,18 +223,28 @@ def choose_best(
 
 
 def plan(
-    scenario: Scenario, *, exhaustive: bool = False, tol: Tolerances = DEFAULT, warm: WarmStart | None = None
+    scenario: Scenario, *, exhaustive: bool = False, tol: Tolerances = DEFAULT, warm: WarmStart | None = None,
+    analyse: bool = False, settings: AnalysisSettings | None = None,
+    objective: ObjectiveKind = "max-stability", min_stability: float | None = None,
 ) -> Plan:
     """Determine the finger control modes of a scenario (Section III).
 
     ``warm``: a ``WarmStart`` kept by the caller across similar scenarios (the
     web planner keeps one per browser, so each drag starts from the previous
-    optimum); ``None`` solves from scratch.
+    optimum); ``None`` solves from scratch.  ``analyse``: add the plan
+    analysis of ``solver.analysis`` (band, bracket, limiting disturbance,
+    witnesses; ``settings`` its thresholds).  ``objective="min-force"`` with
+    ``min_stability`` Z: each admissible combination's least total command
+    keeping z >= Z (Section IV-D), ``best`` the least total force.
     """
+    goal = _objective(objective, min_stability)
     model = build_model(scenario, tol)
     result = search(model, exhaustive=exhaustive, tol=tol, warm=warm)
     combos = result.combinations
-    best_i, tied = choose_best(combos, tol)
+    if goal.kind == "min-force":
+        combos, best_i, tied = _least_force(model, combos, float(goal.min_stability or 0.0), tol)
+    else:
+        best_i, tied = choose_best(combos, tol)
     n = model.n
     top = combos[best_i] if best_i is not None else None
     if top is not None and (top.stability or 0.0) > tol.stable_z:
@@ -225,6 +260,11 @@ def plan(
         best_index = None
     if result.stats.timed_out:  # some LP stopped at its time limit: the answer may be incomplete
         status = PlanStatus.TIME_LIMIT
+    found = None
+    if analyse:
+        from solver.analysis import DEFAULT_SETTINGS, analyse_plan
+
+        found = analyse_plan(model, combos, best_index, settings or DEFAULT_SETTINGS, tol)
     return Plan(
         scenario=scenario,
         model=model,
@@ -236,7 +276,45 @@ def plan(
         stats=result.stats,
         exhaustive=exhaustive,
         tol=tol,
+        objective=goal,
+        analysis=found,
     )
+
+
+def _objective(kind: str, min_stability: float | None) -> Objective:
+    if kind == "max-stability":
+        return Objective()
+    if kind != "min-force":
+        raise ScenarioError("objective", f"must be 'max-stability' or 'min-force', got {kind!r}")
+    if min_stability is None or not math.isfinite(min_stability) or min_stability < 0.0:
+        raise ScenarioError("min_stability", f"min-force needs a finite stability floor >= 0, got {min_stability}")
+    return Objective("min-force", float(min_stability))
+
+
+def _least_force(
+    model: GraspModel, combos: tuple[Combination, ...], Z: float, tol: Tolerances
+) -> tuple[tuple[Combination, ...], int | None, list[int]]:
+    """Every admissible combination at its least total command with z >= Z; best: least force, then fewer
+    force fingers, then search order."""
+    from dataclasses import replace
+
+    from solver.analysis import least_force
+
+    out = []
+    for c in combos:
+        if c.internal_force:
+            out.append(c)
+            continue
+        answer = least_force(model, c.force, Z, tol)
+        out.append(replace(c, f_com=answer.f_com, stability=answer.stability, pruned=None))
+    feasible = [i for i, c in enumerate(out) if c.stability is not None]
+    if not feasible:
+        return tuple(out), None, []
+    totals = {i: sum(f for f in out[i].f_com if f is not None) for i in feasible}
+    least = min(totals.values())
+    band = tol.tie * max(abs(least), 1.0)
+    tied = sorted((i for i in feasible if totals[i] <= least + band), key=lambda i: (out[i].n_force, i))
+    return tuple(out), tied[0], tied[1:]
 
 
 def read_plan(source: str | os.PathLike[str] | Mapping[str, Any]) -> dict[str, Any]:

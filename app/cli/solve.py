@@ -18,13 +18,31 @@ def configure(s: argparse.ArgumentParser) -> None:
     s.add_argument("--exhaustive", action="store_true",
                    help="solve every combination instead of pruning by the monotonicity properties")
     s.add_argument("-q", "--quiet", action="store_true", help="no summary, only the plan JSON")
+    a = s.add_argument_group("reading the plan")
+    a.add_argument("--analyse", "--analyze", action="store_true",
+                   help="add the f_com band, the bracket on the true stability, the limiting disturbance "
+                        "and the internal-force witnesses")
+    a.add_argument("--band-fraction", type=float, default=0.1, metavar="B",
+                   help="the f_com band keeps z >= (1 - B) z* (default 0.1)")
+    a.add_argument("--bracket-seconds", type=float, default=1.0, metavar="S",
+                   help="time budget of the stability bracket per plan (default 1 s)")
+    o = s.add_argument_group("objective")
+    o.add_argument("--objective", choices=("max-stability", "min-force"), default="max-stability",
+                   help="max-stability (the paper) or min-force: least total command at z >= --min-stability")
+    o.add_argument("--min-stability", type=float, metavar="Z", help="the stability floor of --objective min-force")
 
 
 def run(args: argparse.Namespace) -> int:
     import solver
     from app.cli.summary import summary
     from solver import GrasplessError, ScenarioError
+    from solver.analysis.settings import AnalysisSettings
 
+    problem = _check_options(args)
+    if problem:
+        print(f"graspless solve: {problem}", file=sys.stderr)
+        return 2
+    settings = AnalysisSettings(band_fraction=args.band_fraction, bracket_seconds=args.bracket_seconds)
     paths = [Path(p) for p in args.scenarios]
     out = Path(args.output) if args.output else None
     if len(paths) > 1 and out is None:
@@ -47,7 +65,8 @@ def run(args: argparse.Namespace) -> int:
     plans = []
     for p, sc in zip(paths, scenarios):
         try:
-            plans.append(solver.plan(sc, exhaustive=args.exhaustive))
+            plans.append(solver.plan(sc, exhaustive=args.exhaustive, analyse=args.analyse, settings=settings,
+                                     objective=args.objective, min_stability=args.min_stability))
         except GrasplessError as exc:
             print(f"{p}: {exc}", file=sys.stderr)
             return 2 if isinstance(exc, ScenarioError) else 1
@@ -74,3 +93,22 @@ def run(args: argparse.Namespace) -> int:
             print(summary(pl, str(p)), file=report)
             print(file=report)
     return 0
+
+
+def _check_options(args: argparse.Namespace) -> str | None:
+    """The reason the analysis or objective options are off (naming the option), or None."""
+    import math
+
+    if not (math.isfinite(args.band_fraction) and 0.0 <= args.band_fraction < 1.0):
+        return f"--band-fraction: must be in [0, 1), got {args.band_fraction}"
+    if not (math.isfinite(args.bracket_seconds) and args.bracket_seconds >= 0.0):
+        return f"--bracket-seconds: must be a number of seconds >= 0, got {args.bracket_seconds}"
+    if args.objective == "min-force":
+        z = args.min_stability
+        if z is None:
+            return "--min-stability: --objective min-force needs a stability floor Z"
+        if not (math.isfinite(z) and z >= 0.0):
+            return f"--min-stability: must be a finite number >= 0, got {z}"
+    elif args.min_stability is not None:
+        return "--min-stability: only with --objective min-force"
+    return None

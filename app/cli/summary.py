@@ -20,6 +20,34 @@ def _point(p: object) -> str:
     return "(" + ", ".join(f"{v:g}" for v in p) + ")"  # type: ignore[attr-defined]
 
 
+def _analysis_lines(plan: Plan) -> list[str]:
+    """The plan analysis (``--analyse``) and the objective, as text; nothing when absent."""
+    out = []
+    if plan.objective.kind == "min-force":
+        total = sum(f for f in plan.best.f_com if f is not None)
+        out.append(f"  objective: least commanded force at z >= {plan.objective.min_stability:g}"
+                   f"   total {_fmt(total)} N")
+    a = plan.analysis
+    if a is None:
+        return out
+    if a.f_com_band is not None:
+        for i, band in enumerate(a.f_com_band):
+            if band is not None:
+                out.append(f"  finger {i} command band (z >= {1 - a.band_fraction:g} z*): "
+                           f"{_fmt(band[0])} to {_fmt(band[1])} N")
+    if a.bracket is not None:
+        b = a.bracket
+        out.append(f"  true stability in [{_fmt(b.lower, 4)}, {_fmt(b.upper, 4)}]   "
+                   f"({b.directions} directions, {b.status.value})")
+    if a.limiting_disturbance is not None:
+        out.append("  limiting disturbance (force N, moment N m): "
+                   + ", ".join(_fmt(float(v)) for v in a.limiting_disturbance))
+    for i, w in a.witnesses:
+        out.append(f"  combination #{i} squeezes: environment contacts {list(w.environment)}, "
+                   f"fingers {list(w.fingers)}")
+    return out
+
+
 def summary(plan: Plan, label: str = "") -> str:
     """Modes, forces, stability and the table of combinations, as text."""
     lines = []
@@ -37,6 +65,7 @@ def summary(plan: Plan, label: str = "") -> str:
             f"  {i:<7}{_point(f.point):<24}{plan.best.modes[i].value:<10}"
             f"{_fmt(plan.best.f_com[i]):>10}{f.f_max:>10.3g}"
         )
+    lines.extend(_analysis_lines(plan))
     for e in plan.equivalent:
         lines.append("  equivalent: " + "/".join(m.value for m in e.modes)
                      + "  f_com " + ", ".join(_fmt(f) for f in e.f_com))
