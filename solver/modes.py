@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import enum
 import itertools
+import math
 from collections.abc import Iterator
 
 import numpy as np
@@ -39,3 +40,34 @@ def search_order(n: int) -> Iterator[tuple[bool, ...]]:
             for i in idx:
                 mask[i] = True
             yield tuple(mask)
+
+
+def force_bits(mask: tuple[bool, ...]) -> int:
+    """The force fingers of a mask as bits (finger i = bit i)."""
+    out = 0
+    for i, f in enumerate(mask):
+        if f:
+            out |= 1 << i
+    return out
+
+
+def mask_of_bits(bits: int, n: int) -> tuple[bool, ...]:
+    """The force mask (n,) of a bit set."""
+    return tuple(bool((bits >> i) & 1) for i in range(n))
+
+
+def search_rank(bits: int, n: int) -> int:
+    """The position of the combination with force fingers ``bits`` in ``search_order(n)``.
+
+    The levels before its own, then the lexicographic rank of its k-subset
+    among the k-subsets of n (combinatorial number system).
+    """
+    k = bits.bit_count()
+    before = sum(math.comb(n, j) for j in range(k))
+    rank, prev = 0, -1
+    idx = [i for i in range(n) if (bits >> i) & 1]
+    for pos, c in enumerate(idx):
+        for skipped in range(prev + 1, c):
+            rank += math.comb(n - 1 - skipped, k - 1 - pos)
+        prev = c
+    return before + rank

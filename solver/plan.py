@@ -24,7 +24,7 @@ import numpy as np
 
 from solver.backends.nominal import NominalForces, nominal_forces
 from solver.errors import PlanFormatError, ScenarioError
-from solver.formulation.search import Combination, SearchStats, WarmStart, search
+from solver.formulation.search import Combination, CombinationSummary, SearchStats, WarmStart, search
 from solver.io.scenario import Scenario, load_scenario
 from solver.mechanics.model import GraspModel, build_model
 from solver.modes import Mode, mask_of
@@ -81,6 +81,7 @@ class Plan:
     stats: SearchStats
     exhaustive: bool
     tol: Tolerances = field(default=DEFAULT, repr=False)
+    summary: CombinationSummary | None = None
 
     @cached_property
     def nominal(self) -> NominalForces | None:
@@ -116,6 +117,8 @@ class Plan:
                 }
             if c.lp5_status is not None and c.lp5_status.value != "optimal":
                 d["stability_lp"] = c.lp5_status.value
+            if self.summary is not None:
+                d["index"] = c.index
             combos.append(d)
         env = []
         for i, contact in enumerate(self.model.env):
@@ -150,8 +153,11 @@ class Plan:
                 "lp5_by_constraint_generation": self.stats.lp5_by_generation,
                 "seconds": self.stats.seconds,
                 "best_index": self.best_index,
+                "lp8_by_lp": self.stats.lp8_by_lp,
             },
         }
+        if self.summary is not None:
+            out["combinations_summary"] = summary_dict(self.summary)
         if self.nominal is not None:
             out["nominal_forces"] = {
                 "status": self.nominal.status.value,
@@ -164,6 +170,16 @@ class Plan:
     def to_json(self, indent: int | None = 2) -> str:
         """The plan file as JSON text (strict JSON: no NaN or Infinity)."""
         return json.dumps(self.to_dict(), indent=indent, allow_nan=False)
+
+
+def summary_dict(s: CombinationSummary) -> dict[str, Any]:
+    """The ``combinations_summary`` key of a compact plan: what the listing leaves out, counted."""
+    return {
+        "total": s.total, "listed": s.listed, "admissible": s.admissible, "pruned": s.pruned,
+        "internal_force": s.internal_force, "internal_force_decided": s.internal_force_decided,
+        "internal_force_by_witness": s.internal_force - s.internal_force_decided,
+        "witnesses": [list(w) for w in s.witnesses], "refutations": s.refutations,
+    }
 
 
 def _num(x: float | None) -> float | None:
@@ -198,16 +214,19 @@ def choose_best(
 
 
 def plan(
-    scenario: Scenario, *, exhaustive: bool = False, tol: Tolerances = DEFAULT, warm: WarmStart | None = None
+    scenario: Scenario, *, exhaustive: bool = False, tol: Tolerances = DEFAULT, warm: WarmStart | None = None,
+    all_combinations: bool | None = None,
 ) -> Plan:
     """Determine the finger control modes of a scenario (Section III).
 
     ``warm``: a ``WarmStart`` kept by the caller across similar scenarios (the
     web planner keeps one per browser, so each drag starts from the previous
-    optimum); ``None`` solves from scratch.
+    optimum); ``None`` solves from scratch.  ``all_combinations``: list every
+    combination in ``combinations`` (default: up to ``search.LIST_ALL_UP_TO``
+    fingers); otherwise only those decided by their own LP, with ``summary``.
     """
     model = build_model(scenario, tol)
-    result = search(model, exhaustive=exhaustive, tol=tol, warm=warm)
+    result = search(model, exhaustive=exhaustive, tol=tol, warm=warm, all_combinations=all_combinations)
     combos = result.combinations
     best_i, tied = choose_best(combos, tol)
     n = model.n
@@ -236,6 +255,7 @@ def plan(
         stats=result.stats,
         exhaustive=exhaustive,
         tol=tol,
+        summary=result.summary,
     )
 
 

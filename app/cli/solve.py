@@ -17,6 +17,9 @@ def configure(s: argparse.ArgumentParser) -> None:
                    help="plan file (one scenario) or folder for NAME.plan.json files")
     s.add_argument("--exhaustive", action="store_true",
                    help="solve every combination instead of pruning by the monotonicity properties")
+    s.add_argument("--all-combinations", action="store_true", default=None,
+                   help="list every combination in the plan (default: all up to 10 fingers; above, the decided "
+                        "ones and a summary)")
     s.add_argument("-q", "--quiet", action="store_true", help="no summary, only the plan JSON")
 
 
@@ -47,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
     plans = []
     for p, sc in zip(paths, scenarios):
         try:
-            plans.append(solver.plan(sc, exhaustive=args.exhaustive))
+            plans.append(solver.plan(sc, exhaustive=args.exhaustive, all_combinations=args.all_combinations))
         except GrasplessError as exc:
             print(f"{p}: {exc}", file=sys.stderr)
             return 2 if isinstance(exc, ScenarioError) else 1

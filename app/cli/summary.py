@@ -40,6 +40,11 @@ def summary(plan: Plan, label: str = "") -> str:
     for e in plan.equivalent:
         lines.append("  equivalent: " + "/".join(m.value for m in e.modes)
                      + "  f_com " + ", ".join(_fmt(f) for f in e.f_com))
+    if plan.summary is not None:
+        sm = plan.summary
+        lines.append(f"  {sm.total} combinations: {sm.admissible} admissible ({sm.pruned} pruned), "
+                     f"{sm.internal_force} with internal force ({sm.internal_force - sm.internal_force_decided} "
+                     f"by {len(sm.witnesses)} witnesses); {sm.listed} listed (--all-combinations lists every one)")
     lines.append("  combinations:")
     width = 9 * max(1, plan.model.n) + 2
     lines.append(f"    {'#':<4}{'modes':<{width}}{'internal force':<16}{'stability':>10}  f_com / note")

@@ -44,7 +44,7 @@ ASSETS_DIR = SOLVER_ASSETS_DIR
 PRESET_DIR = ASSETS_DIR / "scenarios"
 MIN_FINGERS = 2
 #: Most fingers in the planner (added with the button, or in an uploaded scenario): at most 2^8 combinations.
-MAX_FINGERS = 8
+MAX_FINGERS = 16
 MESH_TYPES = ("stl", "obj", "ply")
 
 # ---- what a browser may upload: the one place these limits are set.

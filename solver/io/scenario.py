@@ -74,7 +74,7 @@ FORMAT = "graspless-scenario/1"
 #: Largest scenario or mesh file read, in bytes.
 MAX_FILE_BYTES = 32 * 1024 * 1024
 #: Most fingers a scenario may have (the search visits up to 2^n combinations).
-MAX_FINGERS = 12
+MAX_FINGERS = 20
 #: Most explicit environment contacts.
 MAX_CONTACTS = 1000
 #: Largest number of friction-cone edges.

@@ -1,0 +1,50 @@
+"""Benchmark: the search as the number of fingers grows, time as a ratio to 2 fingers in the same run.
+
+    python benchmarks/bench_fingers.py [--repeats 3] [--max 20]
+
+Generated cases: a 2 x 2 x 1 box sliding along the floor with n fingertips
+on its sides and top (seeded, the same as tests/test_lattice.py).  For each
+n: the median time of ``solver.plan`` (compact listing above 10 fingers),
+the ratio to n = 2, the problems (8) settled for their own combination (of
+which by the LP), the problems (5), the frontier's size, and 2^n for
+comparison (what deciding every combination one by one would take).
+Goals (issue 20): 12 fingers <= 15x, 16 fingers <= 100x, 20 fingers < 10 s.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+import solver  # noqa: E402
+from tests.test_lattice import box_with  # noqa: E402
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--max", type=int, default=20)
+    args = ap.parse_args()
+    sizes = [n for n in (2, 4, 6, 8, 10, 12, 16, 20) if n <= args.max]
+    print(f"{'n':>3}{'median ms':>12}{'x n=2':>9}{'(8) own':>9}{'(8) LP':>8}{'(5)':>6}{'2^n':>9}")
+    base = None
+    for n in sizes:
+        sc = solver.load_scenario(box_with(n, 0))
+        times = []
+        for _ in range(args.repeats if n <= 12 else 1):
+            t0 = time.perf_counter()
+            p = solver.plan(sc)
+            times.append(time.perf_counter() - t0)
+        ms = statistics.median(times) * 1e3
+        base = base or ms
+        st = p.stats
+        print(f"{n:>3}{ms:>12.1f}{ms / base:>9.1f}{st.lp8_solved:>9}{st.lp8_by_lp:>8}{st.lp5_solved:>6}{2 ** n:>9}")
+
+
+if __name__ == "__main__":
+    main()

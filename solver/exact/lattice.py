@@ -1,0 +1,218 @@
+"""Problem (8) over the whole lattice of combinations, from few LPs: the frontier of minimal admissible sets.
+
+Write a combination as its set F of force fingers (a bit mask, finger i =
+bit i) and P for the position fingers, the rest.  Problem (8) asks whether
+the environment and the fingers of P can squeeze the object.  It is monotone
+in P (more position fingers, more columns), and its answers generalise:
+
+- a **witness**, a solution k of problem (8) whose position fingers are W (its
+  support), shows internal force for every P containing W, with the same k;
+- a **Farkas certificate** y (from non-negative least squares, as
+  ``internal_force.decide_by_certificate``), with its margin, refutes problem
+  (8) for P and for every position set whose fingers' columns all keep the
+  margin: a set C(y) >= P, so every subset of C(y) is admissible.
+
+So a combination is admissible exactly when F meets every witness set (F is
+a *transversal* of the witnesses), and by properties 1 and 2 only the minimal
+admissible F (the frontier) can be ``best``.  The frontier is found by
+Berge's incremental transversals: take the smallest minimal transversal T of
+the witnesses known so far (T = {} first: all position); decide problem (8)
+for it; admissible, it is on the frontier (every proper subset misses a known
+witness); not, its witness joins the family and the transversals are updated.
+When every minimal transversal is decided admissible they are the frontier:
+each LP either confirms a frontier set or finds a new witness.
+"""
+
+from __future__ import annotations
+
+import enum
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from solver.backends.nnls import nnls
+from solver.formulation.internal_force import scaled_internal_force_rows
+from solver.formulation.lp import LPResult, LPStatus
+from solver.mechanics.model import GraspModel
+from solver.tolerances import DEFAULT, Tolerances
+
+FloatArray = NDArray[np.float64]
+
+
+class DecidedBy(enum.StrEnum):
+    """How a problem (8) was settled: by this set's own certificate or LP, or generalised from another's."""
+
+    CERTIFICATE = "certificate"
+    LP = "lp"
+    WITNESS = "witness"
+    REFUTATION = "refutation"
+
+
+@dataclass(frozen=True)
+class Decision:
+    """Problem (8) for one position set: ``internal`` force possible?  ``status`` as the LP would say it."""
+
+    internal: bool
+    status: LPStatus
+    by: DecidedBy
+
+
+def bits(mask: int) -> list[int]:
+    """The indices set in ``mask``."""
+    out, i = [], 0
+    while mask:
+        if mask & 1:
+            out.append(i)
+        mask >>= 1
+        i += 1
+    return out
+
+
+def add_witness(transversals: list[int], witness: int) -> list[int]:
+    """The minimal transversals of a family with ``witness`` added, from those of the family (Berge).
+
+    Those that meet the witness stay (and stay minimal); each T that misses it
+    grows into T + {v} for v in the witness.  Such a set is not minimal only
+    when it contains a kept transversal (which then holds v: it cannot lie in
+    T, a transversal of the old family missing the witness); grown sets never
+    contain one another.  ``transversals`` must be an antichain.
+    """
+    arr = np.array(transversals, dtype=np.int64)
+    hits = (arr & witness) != 0
+    kept, missing = arr[hits], arr[~hits]
+    out = [int(t) for t in kept]
+    grown: set[int] = set()
+    for v in bits(witness):
+        b = np.int64(1 << v)
+        cand = missing | b
+        holders = kept[(kept & b) != 0]
+        if holders.size:
+            covered = ((holders[None, :] & ~cand[:, None]) == 0).any(axis=1)
+            cand = cand[~covered]
+        grown.update(int(c) for c in cand)
+    return out + sorted(grown)
+
+
+@dataclass
+class LatticeStats:
+    """Problems (8) settled by their own certificate or LP, and the witnesses and refutations found."""
+
+    decided: int = 0
+    by_lp: int = 0
+    witnesses: list[int] = field(default_factory=list)
+    refutations: list[int] = field(default_factory=list)
+    timed_out: bool = False
+
+
+class InternalForceLattice:
+    """Decides problem (8) for the whole lattice of one model; ``frontier()`` the minimal admissible F.
+
+    ``solve_lp`` settles a force mask by the LP where the certificates of
+    non-negative least squares do not (a nearly feasible problem).
+    """
+
+    def __init__(self, model: GraspModel, solve_lp: Callable[[NDArray[np.bool_]], LPResult],
+                 tol: Tolerances = DEFAULT) -> None:
+        self.model, self.tol, self.solve_lp = model, tol, solve_lp
+        self.n = model.n
+        self.full = (1 << self.n) - 1
+        self.rows = scaled_internal_force_rows(model)
+        self.stats = LatticeStats()
+        self.decided: dict[int, Decision] = {}  # position mask -> its own decision
+
+    def _columns(self, position: int) -> NDArray[np.int64]:
+        m_k, s = self.model.m_k, self.model.s
+        fingers = [np.arange(m_k + i * s, m_k + (i + 1) * s) for i in bits(position)]
+        return np.concatenate([np.arange(m_k), *fingers]).astype(np.int64)
+
+    def _support(self, k: FloatArray, columns: NDArray[np.int64]) -> int:
+        """The position fingers carrying force in a solution k of problem (8) (over ``columns``)."""
+        m_k, s = self.model.m_k, self.model.s
+        top = float(k.max(initial=0.0))
+        out = 0
+        for j in columns[k > self.tol.support * max(top, 1.0)]:
+            if j >= m_k:
+                out |= 1 << int((j - m_k) // s)
+        return out
+
+    def _refuted_set(self, y: FloatArray, bound: float) -> int:
+        """C(y): the fingers each of whose columns keeps the Farkas margin (a^T y < bound)."""
+        m_k, s = self.model.m_k, self.model.s
+        heights = (self.rows[:, m_k:].T @ y).reshape(self.n, s).max(axis=1)
+        out = 0
+        for i in np.flatnonzero(heights < bound):
+            out |= 1 << int(i)
+        return out
+
+    def decide(self, position: int) -> Decision:
+        """Problem (8) for the position fingers ``position`` (bit mask)."""
+        if position in self.decided:
+            return self.decided[position]
+        for c in self.stats.refutations:
+            if position & ~c == 0:
+                return Decision(False, LPStatus.INFEASIBLE, DecidedBy.REFUTATION)
+        for w in self.stats.witnesses:
+            if w & ~position == 0:
+                return Decision(True, LPStatus.OPTIMAL, DecidedBy.WITNESS)
+        decision = self._settle(position)
+        self.decided[position] = decision
+        return decision
+
+    def _settle(self, position: int) -> Decision:
+        """Certificate by NNLS (generalised to the lattice) or, failing one, the LP."""
+        self.stats.decided += 1
+        cols = self._columns(position)
+        Ac = self.rows.take(cols, axis=1)
+        e = np.zeros(self.rows.shape[0])
+        e[-1] = 1.0
+        if Ac.shape[1] == 0:
+            self.stats.refutations.append(position)
+            return Decision(False, LPStatus.INFEASIBLE, DecidedBy.CERTIFICATE)
+        try:
+            k, r = nnls(Ac, e, maxiter=50 * Ac.shape[1])
+        except RuntimeError:
+            return self._by_lp(position)
+        if r <= self.tol.certificate:
+            self.stats.witnesses.append(self._support(k, cols))
+            return Decision(True, LPStatus.OPTIMAL, DecidedBy.CERTIFICATE)
+        y = e - Ac @ k
+        bound = float(y @ e) - self.tol.farkas * float(np.abs(y).sum())
+        env_height = float((self.rows[:, : self.model.m_k].T @ y).max(initial=-np.inf))
+        if max(float((Ac.T @ y).max()), 0.0) < bound and max(env_height, 0.0) < bound:
+            self.stats.refutations.append(self._refuted_set(y, bound) | position)
+            return Decision(False, LPStatus.INFEASIBLE, DecidedBy.CERTIFICATE)
+        return self._by_lp(position)
+
+    def _by_lp(self, position: int) -> Decision:
+        force = np.array([not (position >> i) & 1 for i in range(self.n)], dtype=bool)
+        res = self.solve_lp(force)
+        self.stats.by_lp += 1
+        if res.status is LPStatus.TIME_LIMIT:
+            self.stats.timed_out = True
+            self.stats.witnesses.append(position)  # conservative: internal force, generalised to no other set
+            return Decision(True, res.status, DecidedBy.LP)
+        if res.ok:
+            self.stats.witnesses.append(self._support(res.x, np.arange(res.x.size, dtype=np.int64)))
+            return Decision(True, res.status, DecidedBy.LP)
+        self.stats.refutations.append(position)
+        return Decision(False, res.status, DecidedBy.LP)
+
+    def frontier(self, rank: Callable[[int], int]) -> list[tuple[int, Decision]]:
+        """The minimal admissible force sets (bit masks) in the order of ``rank``, with their decisions."""
+        transversals = [0]
+        confirmed: dict[int, Decision] = {}
+        while True:
+            pending = [t for t in transversals if t not in confirmed]
+            if not pending:
+                break
+            t = min(pending, key=rank)
+            d = self.decide(self.full & ~t)
+            if not d.internal:
+                confirmed[t] = d
+                continue
+            witness = self.stats.witnesses[-1] if d.by is not DecidedBy.WITNESS else None
+            assert witness is not None and witness & t == 0, "a transversal's position set met a known witness"
+            transversals = add_witness(transversals, witness)
+        return sorted(((t, confirmed[t]) for t in transversals), key=lambda td: rank(td[0]))
