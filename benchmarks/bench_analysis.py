@@ -13,9 +13,11 @@ run mean something on a shared machine.
 from __future__ import annotations
 
 import argparse
+import functools
 import statistics
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
@@ -28,13 +30,21 @@ from solver.analysis import f_com_band, internal_force_witness, limiting_disturb
 from solver.modes import mask_of  # noqa: E402
 
 
-def median_ms(fn, repeats: int) -> float:  # type: ignore[no-untyped-def]
+def median_ms(fn: Callable[[], object], repeats: int) -> float:
     times = []
     for _ in range(repeats):
         t0 = time.perf_counter()
         fn()
         times.append(time.perf_counter() - t0)
     return statistics.median(times) * 1e3
+
+
+def analysis(model: solver.GraspModel, force: np.ndarray, f: np.ndarray, z: float, admitted: list[np.ndarray]) -> None:
+    """The analysis without the bracket: band, limiting disturbance, witnesses."""
+    f_com_band(model, force, f, z, 0.1)
+    limiting_disturbance(model, force, f, z)
+    for mask in admitted:
+        internal_force_witness(model, mask)
 
 
 def main() -> None:
@@ -49,19 +59,13 @@ def main() -> None:
         p = solver.plan(sc)
         force = mask_of(p.best.modes)
         f = np.array([0.0 if v is None else v for v in p.best.f_com])
+        assert p.best.stability is not None
         z = float(p.best.stability)
-        admitted = [c for c in p.combinations if c.internal_force and c.pruned is None]
-
-        def analysis() -> None:
-            f_com_band(p.model, force, f, z, 0.1)
-            limiting_disturbance(p.model, force, f, z)
-            for c in admitted:
-                internal_force_witness(p.model, c.force)
-
-        plan_ms = median_ms(lambda: solver.plan(sc), args.repeats)
-        an_ms = median_ms(analysis, args.repeats)
+        admitted = [c.force for c in p.combinations if c.internal_force and c.pruned is None]
+        plan_ms = median_ms(functools.partial(solver.plan, sc), args.repeats)
+        an_ms = median_ms(functools.partial(analysis, p.model, force, f, z, admitted), args.repeats)
         br = stability_bracket(p.model, force, f, z)
-        br_ms = median_ms(lambda: stability_bracket(p.model, force, f, z), max(3, args.repeats // 3))
+        br_ms = median_ms(functools.partial(stability_bracket, p.model, force, f, z), max(3, args.repeats // 3))
         ratios.append(an_ms / plan_ms)
         print(f"{path.stem:<16}{plan_ms:>9.2f}{an_ms:>13.2f}{an_ms / plan_ms:>8.1f}{br_ms:>12.1f}"
               f"{br_ms / plan_ms:>8.1f}{br.ratio:>13.4f}{br.directions:>6}")

@@ -24,7 +24,7 @@ import numpy as np
 
 from solver.backends.nominal import NominalForces, nominal_forces
 from solver.errors import PlanFormatError, ScenarioError
-from solver.formulation.search import Combination, SearchStats, WarmStart, search
+from solver.formulation.search import Combination, CombinationSummary, SearchStats, WarmStart, search
 from solver.io.scenario import Scenario, load_scenario
 from solver.mechanics.model import GraspModel, build_model
 from solver.modes import Mode, mask_of
@@ -100,6 +100,7 @@ class Plan:
     tol: Tolerances = field(default=DEFAULT, repr=False)
     objective: Objective = field(default_factory=Objective)
     analysis: PlanAnalysis | None = None
+    summary: CombinationSummary | None = None
 
     @cached_property
     def nominal(self) -> NominalForces | None:
@@ -135,6 +136,8 @@ class Plan:
                 }
             if c.lp5_status is not None and c.lp5_status.value != "optimal":
                 d["stability_lp"] = c.lp5_status.value
+            if self.summary is not None:
+                d["index"] = c.index
             combos.append(d)
         env = []
         for i, contact in enumerate(self.model.env):
@@ -169,6 +172,7 @@ class Plan:
                 "lp5_by_constraint_generation": self.stats.lp5_by_generation,
                 "seconds": self.stats.seconds,
                 "best_index": self.best_index,
+                "lp8_by_lp": self.stats.lp8_by_lp,
             },
         }
         if self.objective.kind != "max-stability":
@@ -177,6 +181,8 @@ class Plan:
             from solver.analysis import analysis_keys
 
             analysis_keys(out, self.analysis)
+        if self.summary is not None:
+            out["combinations_summary"] = summary_dict(self.summary)
         if self.nominal is not None:
             out["nominal_forces"] = {
                 "status": self.nominal.status.value,
@@ -189,6 +195,16 @@ class Plan:
     def to_json(self, indent: int | None = 2) -> str:
         """The plan file as JSON text (strict JSON: no NaN or Infinity)."""
         return json.dumps(self.to_dict(), indent=indent, allow_nan=False)
+
+
+def summary_dict(s: CombinationSummary) -> dict[str, Any]:
+    """The ``combinations_summary`` key of a compact plan: what the listing leaves out, counted."""
+    return {
+        "total": s.total, "listed": s.listed, "admissible": s.admissible, "pruned": s.pruned,
+        "internal_force": s.internal_force, "internal_force_decided": s.internal_force_decided,
+        "internal_force_by_witness": s.internal_force - s.internal_force_decided,
+        "witnesses": [list(w) for w in s.witnesses], "refutations": s.refutations,
+    }
 
 
 def _num(x: float | None) -> float | None:
@@ -226,6 +242,7 @@ def plan(
     scenario: Scenario, *, exhaustive: bool = False, tol: Tolerances = DEFAULT, warm: WarmStart | None = None,
     analyse: bool = False, settings: AnalysisSettings | None = None,
     objective: ObjectiveKind = "max-stability", min_stability: float | None = None,
+    all_combinations: bool | None = None,
 ) -> Plan:
     """Determine the finger control modes of a scenario (Section III).
 
@@ -236,10 +253,12 @@ def plan(
     witnesses; ``settings`` its thresholds).  ``objective="min-force"`` with
     ``min_stability`` Z: each admissible combination's least total command
     keeping z >= Z (Section IV-D), ``best`` the least total force.
+    ``all_combinations``: list every combination in ``combinations`` (default: up to ``search.LIST_ALL_UP_TO``
+    fingers); otherwise only those decided by their own LP, with ``summary``.
     """
     goal = _objective(objective, min_stability)
     model = build_model(scenario, tol)
-    result = search(model, exhaustive=exhaustive, tol=tol, warm=warm)
+    result = search(model, exhaustive=exhaustive, tol=tol, warm=warm, all_combinations=all_combinations)
     combos = result.combinations
     if goal.kind == "min-force":
         combos, best_i, tied = _least_force(model, combos, float(goal.min_stability or 0.0), tol)
@@ -278,6 +297,7 @@ def plan(
         tol=tol,
         objective=goal,
         analysis=found,
+        summary=result.summary,
     )
 
 

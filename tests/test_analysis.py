@@ -27,6 +27,11 @@ def plan_of(name: str, **kw: object) -> solver.Plan:
     return solver.plan(solver.load_scenario(SCENARIOS / f"{name}.json"), **kw)  # type: ignore[arg-type]
 
 
+def stability_of(p: solver.Plan) -> float:
+    assert p.best.stability is not None
+    return float(p.best.stability)
+
+
 def problem5(model: solver.GraspModel, force: np.ndarray, V: np.ndarray, f_fixed: np.ndarray | None = None,
              free: int | None = None, z_floor: float = 0.0, cost: np.ndarray | None = None):
     """Problem (5) over vertices V (N, 6), dense-in-spirit, solved by linprog.  Columns [z, f (n), k_1..k_N]."""
@@ -34,7 +39,11 @@ def problem5(model: solver.GraspModel, force: np.ndarray, V: np.ndarray, f_fixed
     w = m_k + n * s
     N = len(V)
     G = model.R_half @ np.hstack([model.G_env, model.G_rob])
-    rows, cols, vals, lo, hi = [], [], [], [], []
+    rows: list[int] = []
+    cols: list[int] = []
+    vals: list[float] = []
+    lo_list: list[float] = []
+    hi_list: list[float] = []
     r = 0
     rhs = -model.R_half @ model.Q_known
     for j in range(N):
@@ -43,8 +52,8 @@ def problem5(model: solver.GraspModel, force: np.ndarray, V: np.ndarray, f_fixed
             rows += [r] * (w + 1)
             cols += [0] + list(range(base, base + w))
             vals += [-V[j, a]] + list(G[a])
-            lo.append(rhs[a])
-            hi.append(rhs[a])
+            lo_list.append(rhs[a])
+            hi_list.append(rhs[a])
             r += 1
         for i in range(n):
             e = model.rob_edges_normal[i]
@@ -52,11 +61,11 @@ def problem5(model: solver.GraspModel, force: np.ndarray, V: np.ndarray, f_fixed
             rows += [r] * (s + 1)
             cols += list(range(c0, c0 + s)) + [1 + i]
             vals += list(e) + [-1.0 if force[i] else 0.0]
-            lo.append(0.0 if force[i] else -np.inf)
-            hi.append(0.0 if force[i] else model.f_max[i])
+            lo_list.append(0.0 if force[i] else -np.inf)
+            hi_list.append(0.0 if force[i] else model.f_max[i])
             r += 1
     A = sp.csr_matrix((vals, (rows, cols)), shape=(r, 1 + n + N * w))
-    bounds = [(z_floor, None)]
+    bounds: list[tuple[float | None, float | None]] = [(z_floor, None)]
     for i in range(n):
         if not force[i]:
             bounds.append((0.0, 0.0))
@@ -65,7 +74,7 @@ def problem5(model: solver.GraspModel, force: np.ndarray, V: np.ndarray, f_fixed
         else:
             bounds.append((0.0, model.f_max[i]))
     bounds += [(0.0, None)] * (N * w)
-    lo, hi = np.array(lo), np.array(hi)
+    lo, hi = np.array(lo_list), np.array(hi_list)
     eq = lo == hi
     c = np.zeros(A.shape[1])
     if cost is None:
@@ -90,7 +99,7 @@ def test_the_band_ends_keep_z_and_just_outside_they_do_not(name: str) -> None:
     assert a is not None and a.f_com_band is not None
     force = mask_of(p.best.modes)
     f = np.array([0.0 if v is None else v for v in p.best.f_com])
-    z_star = float(p.best.stability)
+    z_star = stability_of(p)
     floor = (1 - a.band_fraction) * z_star
     for i, band in enumerate(a.f_com_band):
         if not force[i]:
@@ -124,7 +133,7 @@ def test_the_bracket_holds_against_brute_force(name: str) -> None:
     p = plan_of(name, analyse=True)
     br = p.analysis.bracket  # type: ignore[union-attr]
     assert br is not None
-    z = float(p.best.stability)
+    z = stability_of(p)
     force = mask_of(p.best.modes)
     assert z * (1 - 1e-9) <= br.lower <= br.upper
     assert br.upper <= 1.10 * br.lower  # the issue's goal on the paper's scenarios
@@ -150,7 +159,7 @@ def test_the_limiting_disturbance_is_a_binding_vertex(name: str) -> None:
     p = plan_of(name, analyse=True)
     d = p.analysis.limiting_disturbance  # type: ignore[union-attr]
     assert d is not None and d.shape == (6,)
-    z = float(p.best.stability)
+    z = stability_of(p)
     scaled = p.model.R_half @ d / z
     j = int(np.argmin(np.linalg.norm(p.model.l - scaled, axis=1)))
     assert np.allclose(scaled, p.model.l[j], atol=1e-9)
@@ -200,7 +209,7 @@ def test_witnesses_squeeze_and_are_minimal(name: str) -> None:
 
 @pytest.mark.parametrize(("name", "fraction"), [(n, 0.9) for n in PAPER] + [("ex1-drag", 0.5), ("ex2-pinch", 0.5)])
 def test_min_force_is_the_least_total_command(name: str, fraction: float) -> None:
-    z_star = float(plan_of(name).best.stability)
+    z_star = stability_of(plan_of(name))
     Z = fraction * z_star
     p = plan_of(name, objective="min-force", min_stability=Z)
     assert p.stable
@@ -227,7 +236,7 @@ def test_min_force_is_the_least_total_command(name: str, fraction: float) -> Non
 
 
 def test_min_force_above_the_best_stability_has_no_stable_mode() -> None:
-    z_star = float(plan_of("ex1-pinch").best.stability)
+    z_star = stability_of(plan_of("ex1-pinch"))
     p = plan_of("ex1-pinch", objective="min-force", min_stability=1.5 * z_star)
     assert not p.stable
     assert all(c.stability is None for c in p.combinations)

@@ -17,6 +17,9 @@ def configure(s: argparse.ArgumentParser) -> None:
                    help="plan file (one scenario) or folder for NAME.plan.json files")
     s.add_argument("--exhaustive", action="store_true",
                    help="solve every combination instead of pruning by the monotonicity properties")
+    s.add_argument("--all-combinations", action="store_true", default=None,
+                   help="list every combination in the plan (default: all up to 10 fingers; above, the decided "
+                        "ones and a summary)")
     s.add_argument("-q", "--quiet", action="store_true", help="no summary, only the plan JSON")
     a = s.add_argument_group("reading the plan")
     a.add_argument("--analyse", "--analyze", action="store_true",
@@ -66,7 +69,8 @@ def run(args: argparse.Namespace) -> int:
     for p, sc in zip(paths, scenarios):
         try:
             plans.append(solver.plan(sc, exhaustive=args.exhaustive, analyse=args.analyse, settings=settings,
-                                     objective=args.objective, min_stability=args.min_stability))
+                                     objective=args.objective, min_stability=args.min_stability,
+                                     all_combinations=args.all_combinations))
         except GrasplessError as exc:
             print(f"{p}: {exc}", file=sys.stderr)
             return 2 if isinstance(exc, ScenarioError) else 1
