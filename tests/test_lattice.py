@@ -158,3 +158,10 @@ def test_search_rank_is_the_position_in_search_order(n: int) -> None:
         assert search_rank(b, n) == i
         assert mask_of_bits(b, n) == mask
     assert math.comb(n, n // 2) >= 1
+
+
+def test_a_compact_plan_matches_the_schema() -> None:
+    from tests.schemas import validate
+
+    p = solver.plan(solver.load_scenario(box_with(12, 2)), analyse=False)
+    validate(json.loads(p.to_json()), "plan")
