@@ -10,11 +10,20 @@ Data flows scenario -> contacts -> model -> LPs (8) and (5) -> search -> plan::
 """
 
 from solver.backends.nominal import NominalForces, NominalStatus
-from solver.errors import GrasplessError, PlanFormatError, PostConditionError, ScenarioError, SolverError
+from solver.errors import (
+    GrasplessError,
+    MethodError,
+    PlanFormatError,
+    PostConditionError,
+    ScenarioError,
+    SolverError,
+)
+from solver.exact.warm import WarmStart
 from solver.formulation.lp import LPStatus
-from solver.formulation.search import Combination, SearchResult, WarmStart, search
+from solver.formulation.search import Combination, SearchResult, search
 from solver.io.scenario import FORMAT, Scenario, load_scenario
 from solver.mechanics.model import GraspModel, build_model
+from solver.methods import METHODS
 from solver.modes import Mode
 from solver.plan import PLAN_FORMAT, Choice, Plan, PlanStatus, plan, read_plan
 from solver.tolerances import DEFAULT, Tolerances
@@ -22,8 +31,8 @@ from solver.tolerances import DEFAULT, Tolerances
 __version__ = "0.1.0"
 
 __all__ = [
-    "DEFAULT", "FORMAT", "PLAN_FORMAT", "Choice", "Combination", "GraspModel", "GrasplessError",
-    "LPStatus", "Mode", "NominalForces", "NominalStatus", "Plan", "PlanFormatError", "PlanStatus",
+    "DEFAULT", "FORMAT", "METHODS", "PLAN_FORMAT", "Choice", "Combination", "GraspModel", "GrasplessError",
+    "LPStatus", "MethodError", "Mode", "NominalForces", "NominalStatus", "Plan", "PlanFormatError", "PlanStatus",
     "PostConditionError", "Scenario", "ScenarioError", "SearchResult", "SolverError", "Tolerances", "WarmStart",
     "build_model", "load_scenario", "plan", "read_plan", "search",
 ]

@@ -41,3 +41,12 @@ class SolverError(GrasplessError, RuntimeError):
 
 class PostConditionError(SolverError):
     """A strict post-condition (wrench balance, cone membership) failed."""
+
+
+class MethodError(GrasplessError, ValueError):
+    """A method name that is not in ``solver.methods.METHODS`` (``solver.plan(..., method=...)``)."""
+
+    def __init__(self, name: str, reason: str) -> None:
+        self.name = name
+        self.reason = reason
+        super().__init__(f"method {name!r}: {reason}")

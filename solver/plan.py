@@ -27,6 +27,7 @@ from solver.errors import PlanFormatError, ScenarioError
 from solver.formulation.search import Combination, SearchStats, WarmStart, search
 from solver.io.scenario import Scenario, load_scenario
 from solver.mechanics.model import GraspModel, build_model
+from solver.methods import DEFAULT_METHOD
 from solver.modes import Mode, mask_of
 from solver.tolerances import DEFAULT, Tolerances
 
@@ -81,6 +82,7 @@ class Plan:
     stats: SearchStats
     exhaustive: bool
     tol: Tolerances = field(default=DEFAULT, repr=False)
+    method: str = DEFAULT_METHOD
 
     @cached_property
     def nominal(self) -> NominalForces | None:
@@ -198,16 +200,20 @@ def choose_best(
 
 
 def plan(
-    scenario: Scenario, *, exhaustive: bool = False, tol: Tolerances = DEFAULT, warm: WarmStart | None = None
+    scenario: Scenario, *, exhaustive: bool = False, method: str = DEFAULT_METHOD, tol: Tolerances = DEFAULT,
+    warm: WarmStart | None = None,
 ) -> Plan:
     """Determine the finger control modes of a scenario (Section III).
 
+    ``method``: how the LPs are solved, a name of ``solver.methods.METHODS``: ``"fast"`` (the default,
+    the accelerated chain) or ``"reference"`` (the paper's LPs built densely and solved directly); both
+    give the same plan.  ``MethodError`` for another name.
     ``warm``: a ``WarmStart`` kept by the caller across similar scenarios (the
     web planner keeps one per browser, so each drag starts from the previous
     optimum); ``None`` solves from scratch.
     """
     model = build_model(scenario, tol)
-    result = search(model, exhaustive=exhaustive, tol=tol, warm=warm)
+    result = search(model, exhaustive=exhaustive, tol=tol, warm=warm, method=method)
     combos = result.combinations
     best_i, tied = choose_best(combos, tol)
     n = model.n
@@ -236,6 +242,7 @@ def plan(
         stats=result.stats,
         exhaustive=exhaustive,
         tol=tol,
+        method=method,
     )
 
 

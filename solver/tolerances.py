@@ -1,6 +1,7 @@
 """The one tolerance object of the solver.
 
-Every numerical threshold used in ``solver/`` lives here, so that a test or a
+Every numerical threshold used in ``solver/`` lives here (iteration budgets
+such as ``cutting_plane.ROUNDS`` are not thresholds and stay with their method), so that a test or a
 batch study can tighten or loosen them in one place.  ``strict`` switches on
 post-condition checks (wrench balance, cone membership) after every LP; the
 test-suite runs with it on.
@@ -70,6 +71,30 @@ class Tolerances:
         the master's vertex keeps every row and bound to this, relative to
         max(1, |r|, |u|), and its duals are >= -rounding max(1, |lambda|)
         (``master``).
+    regular : float
+        A basis matrix counts as numerically regular when its computed inverse
+        times it differs from the identity by at most this, entrywise (the
+        cutting planes' block bases, ``block_simplex``; NaN: singular).
+    rank : float
+        A start basis is completed by pivoted QR; a diagonal entry of R below
+        rank * max(1, max|B|) means B has no full row rank there
+        (``block_simplex.initial_basis``).
+    symmetry : float
+        Entries of problem (5)'s block rows that agree to this, relative to
+        the largest one, count as equal when a reflection of the grasp is
+        tested as a symmetry (``symmetry``); the mirrored answer is checked
+        again as a certificate, so a false symmetry cannot give a wrong one.
+    peak : float
+        Lines of the one-command master within peak * (its data's scale) of
+        the minimum count as attaining it (``master.master_peak``): the
+        rounding of c + s f, far below any cut's own error.
+    check_margin : float
+        The post-conditions (``checks``) allow ``check_margin`` times
+        ``residual`` and ``cone``: those are the LP solvers' own feasibility
+        tolerances in their scaled rows, and unscaling the rows (and summing a
+        block's columns) can multiply the error by a few.
+    normalisation : float
+        A problem (8) point must keep b^T k = 1 to this (``checks``).
     matrix_noise : float
         LP coefficients below this, relative to the largest one, are dropped.
     qp_eps : float
@@ -99,6 +124,12 @@ class Tolerances:
     cut: float = 1e-9
     master: float = 1e-10
     rounding: float = 1e-12
+    regular: float = 1e-9
+    rank: float = 1e-9
+    symmetry: float = 1e-12
+    peak: float = 1e-13
+    check_margin: float = 10.0
+    normalisation: float = 1e-6
     matrix_noise: float = 1e-12
     qp_eps: float = 1e-9
     qp_regularisation: float = 1e-9

@@ -165,16 +165,16 @@ def test_internal_force_certificate_agrees_with_lp(data: dict[str, Any]) -> None
             solver.formulation.checks.check_internal_force(model, force, cert.x, STRICT)
 
 
-def test_lp8_without_certificates_is_the_same_search() -> None:
-    """The search with certificates off (every problem (8) an LP) gives the same combinations."""
-    from solver.formulation.search import CombinationSolver
+def test_lp8_by_certificates_is_the_reference_answer() -> None:
+    """Problem (8) of every mask: the fast method (certificates first) gives the reference method's
+    answer (every problem (8) a dense LP)."""
+    from solver.methods import method_for
 
     model = solver.build_model(solver.load_scenario(SCENARIOS / "ex2-pinch.json"))
-    a = CombinationSolver(model, STRICT)
-    b = CombinationSolver(model, STRICT, certificates=False)
+    fast, reference = method_for("fast", model, STRICT), method_for("reference", model, STRICT)
     for mask in itertools.product([False, True], repeat=model.n):
         force = np.array(mask)
-        assert a.internal_force(force).status == b.internal_force(force).status
+        assert fast.internal_force(force).status == reference.internal_force(force).status
 
 
 def test_no_equilibrium_certificate() -> None:

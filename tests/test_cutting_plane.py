@@ -288,12 +288,11 @@ def test_stored_bases_start_every_block_or_none() -> None:
     them) only when all are regular; a singular one sends the mask to the start basis, warm elsewhere."""
     model = solver.build_model(solver.load_scenario(SCENARIOS / "ex1-pinch.json"))
     force = np.array([True, False])
-    warm = solver.WarmStart()
+    warm = solver.WarmStart().fast
     first = cp.CuttingPlane(model, STRICT, warm).solve(force)
     assert first.ok
     d = wrench_row_scale(model)
-    key = ("cutting-plane", (model.n, model.m_k, model.s, len(model.l)), (True, False))
-    stored = warm.get(key)
+    stored = warm.block_bases.get(((model.n, model.m_k, model.s, len(model.l)), (True, False)))
     assert isinstance(stored, np.ndarray)
     B = block_generators(model, force, d, stability_block(model, d))
     bases = cp.BlockBases.stored(B, stored, STRICT)
@@ -401,7 +400,7 @@ def test_a_master_that_does_not_move(monkeypatch: pytest.MonkeyPatch) -> None:
     round limit)."""
     from solver.exact import symmetry
 
-    monkeypatch.setattr(symmetry, "candidates", lambda model: ())
+    monkeypatch.setattr(symmetry, "candidates", lambda model, tol=None: ())
     model = solver.build_model(solver.load_scenario(STALLS))
     level = [np.array(mask) for mask in ([True, True, False], [True, False, True], [False, True, True])]
     for force, res in zip(level, cp.CuttingPlane(model, STRICT).solve_many(level)):

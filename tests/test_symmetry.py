@@ -159,7 +159,7 @@ def test_plans_with_and_without_symmetries(monkeypatch: pytest.MonkeyPatch) -> N
         sc = solver.load_scenario(path)
         with_ = solver.plan(sc, tol=STRICT, exhaustive=True)
         with monkeypatch.context() as mp:
-            mp.setattr(symmetry, "candidates", lambda model: ())
+            mp.setattr(symmetry, "candidates", lambda model, tol=None: ())
             without = solver.plan(sc, tol=STRICT, exhaustive=True)
         assert with_.best.modes == without.best.modes
         for a, b in zip(with_.combinations, without.combinations):
@@ -174,7 +174,7 @@ def test_a_mirrored_answer_leaves_warm_bases() -> None:
     search: solved alone from them, it has the same z in fewer pivots than cold."""
     model = _model(SCENARIOS / "ex2-pinch.json")
     masks = [np.array([True, False]), np.array([False, True])]
-    warm = solver.WarmStart()
+    warm = solver.WarmStart().fast
     together = cp.CuttingPlane(model, STRICT, warm).solve_many(masks)
     assert "mirror image" in together[1].detail
     again = cp.CuttingPlane(model, STRICT, warm).solve(masks[1])

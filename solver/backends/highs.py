@@ -18,7 +18,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from solver.errors import SolverError
-from solver.formulation.lp import LinearProgram, LPAppend, LPResult, LPStatus
+from solver.formulation.lp import DenseLP, LinearProgram, LPAppend, LPResult, LPStatus
 from solver.tolerances import DEFAULT, Tolerances
 
 _MS = highspy.HighsModelStatus
@@ -30,6 +30,10 @@ _STATUS = {
     _MS.kIterationLimit: LPStatus.ITERATION_LIMIT,
     _MS.kInterrupt: LPStatus.TIME_LIMIT,
 }
+
+
+Basis = highspy.HighsBasis
+"""An optimal basis HiGHS gives back, to start a later solve of an LP of the same shape from."""
 
 
 class BasisStatus(enum.IntEnum):
@@ -209,7 +213,7 @@ class HighsSession:
             rows = (ri, row_lower[ri], row_upper[ri])
         self.change_bounds(cols, rows)
 
-    def basis(self) -> highspy.HighsBasis:
+    def basis(self) -> Basis:
         """The current basis (after a solve: the optimal one)."""
         return self.highs.getBasis()
 
@@ -219,7 +223,7 @@ class HighsSession:
         return (np.fromiter(map(int, b.col_status), dtype=np.int64, count=len(b.col_status)),
                 np.fromiter(map(int, b.row_status), dtype=np.int64, count=len(b.row_status)))
 
-    def start_from(self, basis: highspy.HighsBasis) -> None:
+    def start_from(self, basis: Basis) -> None:
         """Start the next solve from ``basis`` (of an LP with the same shape)."""
         self.highs.setBasis(basis)
 
@@ -345,4 +349,42 @@ def _run(h: highspy.Highs, shape: tuple[int, int], t0: float, seconds: float) ->
         seconds=seconds,
         detail=h.modelStatusToString(ms),
         row_dual=y,
+    )
+
+
+def solve_dense(lp: DenseLP, tol: Tolerances = DEFAULT) -> LPResult:
+    """Solve a ``DenseLP`` directly with HiGHS through ``scipy.optimize.linprog`` (the reference method).
+
+    A second way into HiGHS on purpose: the reference shares none of the loaded sessions, hot starts or
+    retries of ``HighsSession``.  linprog's status 4 covers HiGHS's "unbounded or infeasible" and
+    numerical trouble: ERROR, never a guess.  ``x`` (cols,) is meaningful only when OPTIMAL.
+    """
+    from scipy.optimize import linprog
+
+    if lp.shape[1] == 0:  # no columns: every row's activity is 0
+        feasible = bool(np.all(lp.b_eq == 0.0) and np.all(lp.b_ub >= 0.0))
+        return LPResult(LPStatus.OPTIMAL if feasible else LPStatus.INFEASIBLE, np.zeros(0),
+                        0.0 if feasible else float("nan"), 0, 0.0, "no columns")
+    t0 = time.perf_counter()
+    res = linprog(
+        lp.c,
+        A_ub=lp.A_ub if len(lp.b_ub) else None,
+        b_ub=lp.b_ub if len(lp.b_ub) else None,
+        A_eq=lp.A_eq if len(lp.b_eq) else None,
+        b_eq=lp.b_eq if len(lp.b_eq) else None,
+        bounds=np.column_stack([lp.lower, lp.upper]),
+        method="highs",
+        options={"time_limit": float(tol.lp_time_limit)},
+    )
+    status = {0: LPStatus.OPTIMAL, 2: LPStatus.INFEASIBLE, 3: LPStatus.UNBOUNDED}.get(res.status, LPStatus.ERROR)
+    if res.status == 1:
+        status = LPStatus.TIME_LIMIT if "time limit" in res.message.lower() else LPStatus.ITERATION_LIMIT
+    ok = status is LPStatus.OPTIMAL
+    return LPResult(
+        status=status,
+        x=np.asarray(res.x, dtype=float) if ok else np.zeros(lp.shape[1]),
+        objective=float(res.fun) if ok else float("nan"),
+        iterations=int(getattr(res, "nit", 0) or 0),
+        seconds=time.perf_counter() - t0,
+        detail=str(res.message),
     )

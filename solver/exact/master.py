@@ -84,7 +84,8 @@ class DualSimplex:
         new = np.column_stack([H, G])
         self._A = np.concatenate([self._A, new])
         self._r = np.concatenate([self._r, r])
-        self._norm = np.concatenate([self._norm, np.maximum(np.sqrt((new * new).sum(axis=1)), 1e-300)])
+        norm = np.maximum(np.sqrt((new * new).sum(axis=1)), _TINY)  # _TINY: a guard against a zero row
+        self._norm = np.concatenate([self._norm, norm])
 
     def _cap(self, flat_below: float) -> bool:
         """Set the cap on z from the cuts with h_e > ``flat_below``; False when none bounds z."""
@@ -162,7 +163,7 @@ class DualSimplex:
 
 
 def master_peak(
-    c: FloatArray, s: FloatArray, lo: float, hi: float, start: float | None = None
+    c: FloatArray, s: FloatArray, lo: float, hi: float, start: float | None = None, peak: float = DEFAULT.peak
 ) -> tuple[float, float]:
     """max over f in [lo, hi] of phi(f) = min_e (c_e + s_e f), and the leftmost f attaining it.
 
@@ -171,22 +172,24 @@ def master_peak(
     the least slope of the lines attaining the minimum; while it is positive,
     move right to the next crossing of a line with a smaller slope.  Where
     phi does not rise to the right of ``start``, walk left instead while it
-    does not fall to the left (the leftmost maximiser).
+    does not fall to the left (the leftmost maximiser).  Lines within ``peak`` times the data's scale
+    of the minimum attain it (``Tolerances.peak``).
     """
-    return _walk(c, s, lo, hi, start)
+    return _walk(c, s, lo, hi, start, peak)
 
 
 #: The least slope difference a step divides by: a line not attaining the minimum is above it by more than
-#: 1e-13, so its crossing is then beyond 1e277, past any bound (and the division cannot overflow).
+#: ``Tolerances.peak`` (1e-13), so its crossing is then beyond 1e277, past any bound (and the division cannot overflow).
 _TINY = 1e-290
 
 
-def _walk(c: FloatArray, s: FloatArray, lo: float, hi: float, start: float | None) -> tuple[float, float]:
+def _walk(c: FloatArray, s: FloatArray, lo: float, hi: float, start: float | None, peak: float
+          ) -> tuple[float, float]:
     # ufunc reductions called directly (the array methods add a Python layer; this runs every round)
     top, low = np.maximum.reduce, np.minimum.reduce
     scale = max(float(top(np.abs(c), initial=0.0)), float(top(np.abs(s), initial=0.0)) * max(abs(lo), abs(hi), 1.0),
                 1.0)
-    eps = 1e-13 * scale
+    eps = peak * scale
     f = lo if start is None else min(max(float(start), lo), hi)
     v = c + s * f
     m = float(low(v))
@@ -234,7 +237,7 @@ def _walk_left(c: FloatArray, s: FloatArray, lo: float, f: float, eps: float, v:
 
 def closed_form(
     H: FloatArray, G: FloatArray, r: FloatArray, free: IntArray, f_max: FloatArray, flat_below: float,
-    start: FloatArray | None = None,
+    start: FloatArray | None = None, peak: float = DEFAULT.peak,
 ) -> tuple[float, FloatArray] | None:
     """The master with at most one free command, in closed form (None when infeasible).
 
@@ -261,7 +264,7 @@ def closed_form(
         H, g, r = H[steep], g[steep], r[steep]
     c = r / H
     f0 = float(start[0]) if start is not None and len(start) else None
-    z, f = master_peak(c, -g / H, lo, hi, f0)
+    z, f = master_peak(c, -g / H, lo, hi, f0, peak)
     if not z >= 0.0 and not z >= -flat_below * max(1.0, float(np.abs(c).max())):
         return None
     z = max(z, 0.0)  # a rounding below the bound z >= 0 (the blocks are checked there all the same)

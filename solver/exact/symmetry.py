@@ -16,7 +16,7 @@ T_0 and pi):
 
 Then block j of mask A at (z, f) is block sigma(j) of mask pi(A) at (z, f o pi^-1), its rows and
 columns permuted: problem (5) of pi(A) is that of A with its rows, columns and vertices renamed, and has
-the same optimum z.  "Maps onto" is to ``TOLERANCE`` of the data's scale (the data are computed from
+the same optimum z.  "Maps onto" is to ``Tolerances.symmetry`` of the data's scale (the data are computed from
 mirrored geometry in float64); the mirrored answer is checked again as a certificate of every block
 (``CuttingPlane._mirror``), so a false symmetry cannot give an infeasible answer.  Candidates are found
 cheaply first (``candidates``: the contact points, the cone edges' sums and Q_known); ``verify`` then
@@ -33,6 +33,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from solver.mechanics.model import GraspModel
+from solver.tolerances import DEFAULT, Tolerances
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -40,9 +41,6 @@ IntArray = NDArray[np.int64]
 #: skew(p)[2, 1] = p_0, skew(p)[0, 2] = p_1, skew(p)[1, 0] = p_2, in W_rob's moment rows (3 + row)
 _SKEW_ROWS = np.array([5, 3, 4])
 _SKEW_COLS = np.array([1, 2, 0])
-
-#: Entries that agree to this, relative to the largest one of P, count as equal.
-TOLERANCE = 1e-12
 
 
 @dataclass(frozen=True, eq=False)
@@ -138,7 +136,7 @@ class Candidate:
         return tuple(mask[self.fingers.index(f)] for f in range(len(mask)))
 
 
-def candidates(model: GraspModel) -> tuple[Candidate, ...]:
+def candidates(model: GraspModel, tol: Tolerances = DEFAULT) -> tuple[Candidate, ...]:
     """The axis maps that map the fingers' contact points onto each other and move a finger.
 
     Cheap where there is none: two fingers must have the same distances from the centre of mass along
@@ -153,7 +151,7 @@ def candidates(model: GraspModel) -> tuple[Candidate, ...]:
     p = model.W_rob[_SKEW_ROWS[None, :], 3 * np.arange(n)[:, None] + _SKEW_COLS[None, :]]  # (n, 3)
     # what a signed permutation keeps of a point: its sorted |coordinates| (plain floats: a few fingers)
     keys = [sorted(map(abs, q)) for q in p.tolist()]
-    reach = TOLERANCE * max(1.0, max(k[2] for k in keys))
+    reach = tol.symmetry * max(1.0, max(k[2] for k in keys))
     if not any(max(abs(a - b) for a, b in zip(keys[i], keys[j])) <= reach
                for i in range(n) for j in range(i + 1, n)):
         return ()  # no two fingers alike: every map keeps every finger
@@ -163,9 +161,9 @@ def candidates(model: GraspModel) -> tuple[Candidate, ...]:
     np.add.reduce(model.G_env, axis=1, out=sums[:, 0])
     np.add.reduce(model.G_rob, axis=1, out=sums[:, 1])
     sums[:, 2] = model.Q_known
-    # a sum of k columns matched to TOLERANCE keeps to k times that (the test is only a necessary one)
-    tol = TOLERANCE * (model.m_k + n * model.s + 1) * max(1.0, float(np.abs(sums).max()))
-    keep = (np.abs(T0_all @ sums - sums).max(axis=(1, 2)) <= tol).nonzero()[0]
+    # a sum of k columns matched to tol.symmetry keeps to k times that (the test is only a necessary one)
+    room = tol.symmetry * (model.m_k + n * model.s + 1) * max(1.0, float(np.abs(sums).max()))
+    keep = (np.abs(T0_all @ sums - sums).max(axis=(1, 2)) <= room).nonzero()[0]
     if not len(keep):
         return ()
     gap = np.abs((S_all[keep] @ p.T)[:, :, :, None] - p.T[None, :, None, :]).max(axis=1)  # (c, n, n)
@@ -175,17 +173,18 @@ def candidates(model: GraspModel) -> tuple[Candidate, ...]:
                  if len(set(pi)) == n)
 
 
-def symmetries(model: GraspModel, P: FloatArray, d: FloatArray) -> tuple[Symmetry, ...]:
+def symmetries(model: GraspModel, P: FloatArray, d: FloatArray, tol: Tolerances = DEFAULT) -> tuple[Symmetry, ...]:
     """Every symmetry of the model (see the module docstring) that moves a finger.
 
     ``P`` (6 + n, W): ``Columns.P`` (the environment's m_k columns, each finger's s, then each finger's
     slack column); ``d`` (6,): its wrench-row scale.
     """
-    found = (verify(model, P, d, c) for c in candidates(model))
+    found = (verify(model, P, d, c, tol) for c in candidates(model, tol))
     return tuple(sym for sym in found if sym is not None)
 
 
-def verify(model: GraspModel, P: FloatArray, d: FloatArray, candidate: Candidate) -> Symmetry | None:
+def verify(model: GraspModel, P: FloatArray, d: FloatArray, candidate: Candidate, tol: Tolerances = DEFAULT
+           ) -> Symmetry | None:
     """The symmetry of ``candidate`` (see ``symmetries``), or None where it is none.
 
     The definition, on the rows of problem (5) themselves: P's rows mapped are its columns permuted (the
@@ -201,10 +200,10 @@ def verify(model: GraspModel, P: FloatArray, d: FloatArray, candidate: Candidate
     rows[6:] = 6 + pi
     signs = np.ones(6 + n)
     signs[perm] = sign
-    tol = TOLERANCE * max(1.0, float(np.abs(P).max()))
+    room = tol.symmetry * max(1.0, float(np.abs(P).max()))
     c0 = np.concatenate([d * (model.R_half @ model.Q_known), model.f_max])
-    if np.abs(c0 * signs - c0[rows]).max() > TOLERANCE * max(1.0, float(np.abs(c0).max())) or np.abs(
-            d[perm] - d).max() > TOLERANCE * float(d.max()):
+    if np.abs(c0 * signs - c0[rows]).max() > tol.symmetry * max(1.0, float(np.abs(c0).max())) or np.abs(
+            d[perm] - d).max() > tol.symmetry * float(d.max()):
         return None
     W0 = m_k + n * s  # the block's columns: the environment's, then each finger's s
     Pm = np.empty((len(P), W0))
@@ -214,7 +213,7 @@ def verify(model: GraspModel, P: FloatArray, d: FloatArray, candidate: Candidate
     gap = np.abs(Pm[:, :, None] - P[:, None, :W0]).max(axis=0)  # (W0, W0)
     gap[image[:, None] != group[None, :]] = np.inf
     onto = gap.argmin(axis=1)  # column c onto column onto[c]
-    if float(gap.min(axis=1).max(initial=0.0)) > tol or len(set(onto.tolist())) != W0:
+    if float(gap.min(axis=1).max(initial=0.0)) > room or len(set(onto.tolist())) != W0:
         return None
     # T l_j: the sphere vertices' signs and axes permuted (exact in float), found by their sign patterns
     lm = model.l[:, perm] * sign

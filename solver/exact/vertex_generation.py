@@ -55,6 +55,7 @@ from numpy.typing import NDArray
 from solver.backends import highs
 from solver.backends.nnls import nnls
 from solver.errors import SolverError
+from solver.exact.warm import Dims, FastStore, mask_key
 from solver.formulation.lp import LPResult, LPStatus
 from solver.formulation.stability import (
     block_generators,
@@ -63,6 +64,7 @@ from solver.formulation.stability import (
     command_bounds,
     finger_row_bounds,
     layout_of,
+    no_equilibrium,
     relaxation_start,
     stability_block,
     vertex_blocks,
@@ -88,48 +90,6 @@ def with_slacks(model: GraspModel, force: NDArray[np.bool_], K: FloatArray) -> F
     normal = (k_rob * model.rob_edges_normal[None]).sum(axis=2)  # (S, n) normal force of each finger
     slack = np.maximum(model.f_max[None, ~force] - normal[:, ~force], 0.0)
     return np.hstack([K, slack])
-
-
-def no_equilibrium(
-    model: GraspModel, force: NDArray[np.bool_], f_com: FloatArray | None = None, tol: Tolerances = DEFAULT
-) -> bool:
-    """True when a Farkas certificate shows that problem (5) is infeasible (no equilibrium at z = 0).
-
-    z = 0 is feasible whenever any z is (the feasible z form an interval
-    [-a, a], see ``lp_stability``), and at z = 0 every vertex block is the
-    same system: k >= 0, the force fingers' commands f_i in [0, f_max_i]
-    (or fixed to ``f_com``), A x = b.  NNLS gives the residual y = b - A x*;
-    with u = y / |y|, the problem is infeasible when |y| > ``tol.farkas``
-    max(1, |b|_inf) and A^T u <= ``tol.support`` max|A|: then u^T b = |y|
-    while u^T A x <= 1e-12 max|A| sum(x), so every solution would need
-    coefficients summing to 1e6 times the problem's largest value.  Used when
-    HiGHS cannot decide a problem (5): a definite answer where there is one,
-    never a guess.
-    """
-    d = wrench_row_scale(model)
-    B = block_generators(model, force, d)
-    rows = B.shape[0]
-    fi = np.flatnonzero(force) if f_com is None else np.zeros(0, dtype=np.int64)
-    q = len(fi)
-    A = np.zeros((rows + q, B.shape[1] + 2 * q))
-    A[:rows, : B.shape[1]] = B
-    for c, i in enumerate(fi):
-        A[6 + i, B.shape[1] + c] = -1.0  # n_i^T C_i k_i - f_i = 0
-        A[rows + c, B.shape[1] + c] = 1.0  # f_i + t_i = f_max_i
-        A[rows + c, B.shape[1] + q + c] = 1.0
-    fingers = np.where(force, 0.0 if f_com is None else np.nan_to_num(np.asarray(f_com, dtype=float)), model.f_max)
-    b = np.concatenate([-d * (model.R_half @ model.Q_known), fingers, model.f_max[fi]])
-    if A.shape[1] == 0:
-        return bool(np.abs(b).max(initial=0.0) > 0.0)
-    try:
-        x, r = nnls(A, b, maxiter=50 * A.shape[1])
-    except RuntimeError:
-        return False
-    if not r > tol.farkas * max(float(np.abs(b).max(initial=0.0)), 1.0):
-        return False
-    u = (b - A @ x) / r
-    big = max(float(np.abs(A).max(initial=0.0)), 1.0)
-    return float((A.T @ u).max(initial=0.0)) <= tol.support * big and float(u @ b) > 0.5 * r
 
 
 class Certifier:
@@ -372,10 +332,10 @@ class VertexGeneration:
     the *full* problem (5): its ``x`` holds every vertex block.
     """
 
-    def __init__(self, model: GraspModel, tol: Tolerances = DEFAULT, warm: object | None = None) -> None:
+    def __init__(self, model: GraspModel, tol: Tolerances = DEFAULT, warm: FastStore | None = None) -> None:
         self.model = model
         self.tol = tol
-        self.warm = warm  # a search.WarmStart (duck-typed: get / put)
+        self.warm = warm  # J, the relaxation's basis and the support libraries of the last search
         self.layout = layout_of(model)
         self.N = len(model.l)
         self.d = wrench_row_scale(model)
@@ -384,7 +344,7 @@ class VertexGeneration:
         self.J: list[int] = []
         self._session: highs.HighsSession | None = None
         self._certifiers: dict[tuple[bool, ...], Certifier] = {}
-        self._dims = (model.n, model.m_k, model.s, self.N)
+        self._dims: Dims = (model.n, model.m_k, model.s, self.N)
 
     # -- the loaded relaxation -------------------------------------------------------------
 
@@ -405,15 +365,13 @@ class VertexGeneration:
         self._session.set_option("dual_simplex_cost_perturbation_multiplier", 0.0)
         self._session.set_option("primal_simplex_bound_perturbation_multiplier", 0.0)
         first: list[int] = [int(j) for j in INITIAL]
-        if self.warm is not None:
-            stored = self.warm.get(("J", self._dims))  # type: ignore[attr-defined]
-            if stored is not None:
-                first = list(stored)  # type: ignore[call-overload]
+        if self.warm is not None and (stored := self.warm.vertices.get(self._dims)) is not None:
+            first = list(stored)
         self._take_in(first, force)
-        if self.warm is not None:
-            basis = self.warm.get(("basis", self._dims, tuple(self.J)))  # type: ignore[attr-defined]
-            if basis is not None:
-                self._session.start_from(basis)  # type: ignore[arg-type]
+        if self.warm is not None and (
+            basis := self.warm.relaxation_bases.get((self._dims, tuple(self.J)))
+        ) is not None:
+            self._session.start_from(basis)
 
     def _set_mask(self, force: NDArray[np.bool_], f_com: FloatArray | None) -> None:
         assert self._session is not None
@@ -428,11 +386,11 @@ class VertexGeneration:
         )
 
     def _certifier(self, force: NDArray[np.bool_]) -> Certifier:
-        key = tuple(bool(f) for f in force)
+        key = mask_key(force)
         c = self._certifiers.get(key)
         if c is None:
-            stored = self.warm.get(("supports", self._dims, key)) if self.warm is not None else None  # type: ignore[attr-defined]
-            c = Certifier(block_generators(self.model, force, self.d, self._block), self.tol, stored)  # type: ignore[arg-type]
+            stored = self.warm.supports.get((self._dims, key)) if self.warm is not None else None
+            c = Certifier(block_generators(self.model, force, self.d, self._block), self.tol, stored)
             self._certifiers[key] = c
         return c
 
@@ -505,11 +463,10 @@ class VertexGeneration:
     def _remember(self, force: NDArray[np.bool_]) -> None:
         if self.warm is None or self._session is None:
             return
-        put = self.warm.put  # type: ignore[attr-defined]
-        put(("J", self._dims), tuple(self.J))
-        put(("basis", self._dims, tuple(self.J)), self._session.basis())
-        key = tuple(bool(f) for f in force)
-        put(("supports", self._dims, key), list(self._certifiers[key].supports))
+        self.warm.vertices.put(self._dims, tuple(self.J))
+        self.warm.relaxation_bases.put((self._dims, tuple(self.J)), self._session.basis())
+        key = mask_key(force)
+        self.warm.supports.put((self._dims, key), list(self._certifiers[key].supports))
 
 
 __all__ = [

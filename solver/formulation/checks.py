@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 from solver.errors import PostConditionError
 from solver.formulation.stability import StabilityLayout
 from solver.mechanics.model import GraspModel
-from solver.tolerances import Tolerances
+from solver.tolerances import DEFAULT, Tolerances
 
 FloatArray = NDArray[np.float64]
 
@@ -42,7 +42,7 @@ def stability_residuals(
 
 
 def internal_force_residual(
-    model: GraspModel, force: NDArray[np.bool_], x: FloatArray, cone: float = 1e-7
+    model: GraspModel, force: NDArray[np.bool_], x: FloatArray, cone: float = DEFAULT.cone
 ) -> tuple[float, float]:
     """Wrench residual ||W C k||_inf and |b^T k - 1| of a feasible problem (8) point.
 
@@ -62,7 +62,8 @@ def check_stability(
     """Raise ``PostConditionError`` when a problem (5) solution breaks balance or a cone."""
     residual, violation = stability_residuals(model, force, x, lay)
     scale = max(1.0, float(np.linalg.norm(model.R_half @ model.Q_known)), float(np.max(model.f_max, initial=1.0)))
-    if residual > tol.residual * scale * 10.0 or violation > tol.cone * scale * 10.0:
+    margin = tol.check_margin * scale  # the solvers' tolerances hold in scaled rows: see ``Tolerances``
+    if residual > tol.residual * margin or violation > tol.cone * margin:
         raise PostConditionError(
             f"problem (5) solution breaks a post-condition: residual {residual:.3g}, cone violation {violation:.3g}"
         )
@@ -71,8 +72,8 @@ def check_stability(
 def check_internal_force(model: GraspModel, force: NDArray[np.bool_], x: FloatArray, tol: Tolerances) -> None:
     """Raise ``PostConditionError`` when a problem (8) point is not an internal force."""
     residual, normalisation = internal_force_residual(model, force, x, tol.cone)
-    bad_balance = residual > tol.residual * 10.0 * max(1.0, model.length)
-    if bad_balance or normalisation > 1e-6 or x.min(initial=0.0) < -tol.cone:
+    bad_balance = residual > tol.residual * tol.check_margin * max(1.0, model.length)
+    if bad_balance or normalisation > tol.normalisation or x.min(initial=0.0) < -tol.cone:
         raise PostConditionError(
             f"problem (8) point is not an internal force: residual {residual:.3g}, b^T k - 1 = {normalisation:.3g}"
         )

@@ -66,6 +66,28 @@ class LinearProgram:
 
 
 @dataclass(frozen=True, eq=False)
+class DenseLP:
+    """A small LP written as the paper writes it, with dense numpy arrays (``reference``).
+
+    minimise ``c^T x``  s.t.  ``A_ub x <= b_ub``, ``A_eq x = b_eq``, ``lower <= x <= upper``;
+    ``c, lower, upper : (cols,)``, ``A_ub : (m_ub, cols)``, ``A_eq : (m_eq, cols)``; bounds may be +-inf.
+    """
+
+    c: FloatArray
+    A_ub: FloatArray
+    b_ub: FloatArray
+    A_eq: FloatArray
+    b_eq: FloatArray
+    lower: FloatArray
+    upper: FloatArray
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """(rows, cols): inequality and equality rows together."""
+        return (len(self.b_ub) + len(self.b_eq), len(self.c))
+
+
+@dataclass(frozen=True, eq=False)
 class LPAppend:
     """Rows, then columns, to append to a loaded LP (plain arrays, no scipy.sparse: they go straight
     to the solver).

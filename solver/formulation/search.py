@@ -4,8 +4,8 @@ Order: all fingers position-controlled first, then more and more
 force-controlled fingers (``modes.search_order``), one level (number of
 force fingers) at a time: problem (8) decides each combination's
 admissibility, then problem (5) gives z and f_com of the level's admissible
-combinations, solved together (``CombinationSolver.stability_many``; no
-combination prunes another of its own level).
+combinations, solved together (``Method.solve_many`` of the chosen method,
+``solver.methods``; no combination prunes another of its own level).
 
 Pruning (skipped unless ``exhaustive``): once a set A of force fingers is
 admissible, every superset S of A
@@ -20,27 +20,17 @@ solved for it; it is listed with ``pruned`` naming A.
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
-from solver.backends import highs
-from solver.errors import SolverError
-from solver.exact import cutting_plane as cp
-from solver.exact import vertex_generation as vg
-from solver.formulation.checks import check_internal_force, check_stability
-from solver.formulation.internal_force import (
-    build_internal_force_lp,
-    decide_by_certificate,
-    internal_force_bounds,
-    scaled_internal_force_rows,
-)
+from solver.exact.warm import WarmStart
 from solver.formulation.lp import LPResult, LPStatus
-from solver.formulation.stability import build_stability_lp, layout_of, stability_bounds
+from solver.formulation.method import Stability
 from solver.mechanics.model import GraspModel
+from solver.methods import DEFAULT_METHOD, method_for
 from solver.modes import Mode, modes_of, search_order
 from solver.tolerances import DEFAULT, Tolerances
 
@@ -97,168 +87,11 @@ class SearchResult:
     stats: SearchStats
 
 
-def _checked(res: LPResult, shape: tuple[int, int]) -> LPResult:
-    if res.status is LPStatus.ERROR:
-        raise SolverError(f"HiGHS could not solve an LP of shape {shape}: {res.detail}")
-    return res
-
-
-class WarmStart:
-    """What earlier searches learnt, to start similar ones from (a drag moves the optimum little).
-
-    Holds the vertex set of the constraint generation, the relaxation's
-    optimal basis and the support libraries of the certificates
-    (``vertex_generation``), and the full problem (5)'s bases; keyed by the
-    model's dimensions (and mode mask), only used when they match.  Not
-    thread-safe: give each session (each browser) its own.
-    The values found are the same as without it (the optimum of an LP does
-    not depend on the start), except that where an LP has several optimal
-    f_com, another of them may be reported.
-    """
-
-    def __init__(self, capacity: int = 4096) -> None:
-        self._bases: dict[tuple[object, ...], object] = {}
-        self.capacity = capacity
-        self.hits = 0
-
-    def get(self, key: tuple[object, ...]) -> object | None:
-        b = self._bases.get(key)
-        self.hits += b is not None
-        return b
-
-    def put(self, key: tuple[object, ...], basis: object) -> None:
-        if len(self._bases) >= self.capacity and key not in self._bases:
-            self._bases.pop(next(iter(self._bases)))
-        self._bases[key] = basis
-
-
-class CombinationSolver:
-    """Problems (8) and (5) of one model, each loaded once into HiGHS.
-
-    Moving between combinations changes bounds only, so every solve after the
-    first of its kind hot-starts from the previous basis.
-    """
-
-    def __init__(
-        self,
-        model: GraspModel,
-        tol: Tolerances = DEFAULT,
-        warm: WarmStart | None = None,
-        generation: bool = True,
-        certificates: bool = True,
-    ) -> None:
-        self.model = model
-        self.certificates = certificates
-        self.tol = tol
-        self.warm = warm
-        self.generation = generation
-        self._generation: vg.VertexGeneration | None = None
-        self._cutting: cp.CuttingPlane | None = None
-        self._lp8: highs.HighsSession | None = None
-        self._lp8_rows: NDArray[np.float64] | None = None
-        self.handed_on = 0  # problems (5) that cutting planes handed to constraint generation
-        self._lp5: highs.HighsSession | None = None
-        self.layout = layout_of(model)
-
-    def internal_force(self, force: NDArray[np.bool_]) -> LPResult:
-        """Problem (8): OPTIMAL (feasible) means excessive internal force is possible.
-
-        A certificate (``lp_internal.decide_by_certificate``) settles most
-        combinations; the LP, loaded once and hot-started, settles the rest.
-        """
-        m = self.model
-        if self.certificates:
-            if self._lp8_rows is None:
-                self._lp8_rows = scaled_internal_force_rows(m)
-            res = decide_by_certificate(m, force, self.tol, self._lp8_rows)
-            if res is not None:
-                if self.tol.strict and res.ok:
-                    check_internal_force(m, force, res.x, self.tol)
-                return res
-        if self._lp8 is None:
-            self._lp8 = highs.HighsSession(build_internal_force_lp(m, force), self.tol)
-        else:
-            self._lp8.set_bounds(*internal_force_bounds(m, force))
-        res = _checked(self._lp8.solve(), self._lp8.lp.shape)
-        if self.tol.strict and res.ok:
-            check_internal_force(m, force, res.x, self.tol)
-        return res
-
-    def stability(
-        self, force: NDArray[np.bool_], f_com: NDArray[np.float64] | None = None
-    ) -> tuple[LPResult, float | None, tuple[float | None, ...]]:
-        """Problem (5): (result, z, f_com per finger); ``f_com`` given fixes the commands.
-
-        Solved by cutting planes in (z, f_com) (``cutting_plane``); a
-        combination that method cannot settle goes to constraint generation
-        over the sphere vertices (``vertex_generation``, one loaded relaxation
-        for every such combination).  Either way the result's ``x`` is a
-        solution of the full problem (5), every block included.
-        """
-        return self.stability_many([force], [f_com])[0]
-
-    def stability_many(
-        self, forces: list[NDArray[np.bool_]], f_coms: list[NDArray[np.float64] | None] | None = None
-    ) -> list[tuple[LPResult, float | None, tuple[float | None, ...]]]:
-        """``stability`` for several combinations: the cutting planes check their blocks together.
-
-        Each answer is the one ``stability`` gives alone (a level of the
-        search shares only the loops of pivots, see ``cutting_plane.check_together``).
-        """
-        f_coms = f_coms if f_coms is not None else [None] * len(forces)
-        if not self.generation:
-            return [self._stability_full(force, fc) for force, fc in zip(forces, f_coms)]
-        if self._cutting is None:
-            self._cutting = cp.CuttingPlane(self.model, self.tol, self.warm)
-        out = []
-        for force, fc, res in zip(forces, f_coms, self._cutting.solve_many(forces, f_coms)):
-            if not res.ok:  # not settled by cutting planes: constraint generation decides
-                self.handed_on += 1
-                if self._generation is None:
-                    self._generation = vg.VertexGeneration(self.model, self.tol, self.warm)
-                res = self._generation.solve(force, fc)
-            out.append(self._finish(force, res, float(res.x[0]) if res.ok else None))
-        return out
-
-    def _finish(
-        self, force: NDArray[np.bool_], res: LPResult, z: float | None
-    ) -> tuple[LPResult, float | None, tuple[float | None, ...]]:
-        m = self.model
-        none: tuple[float | None, ...] = (None,) * m.n
-        if res.status is LPStatus.UNBOUNDED:
-            return res, math.inf, none
-        if not res.ok:
-            return res, None, none
-        if self.tol.strict:
-            check_stability(m, force, res.x, self.layout, self.tol)
-        f_com_out = tuple(float(res.x[1 + i]) + 0.0 if force[i] else None for i in range(m.n))
-        return res, float(res.x[0]), f_com_out
-
-    def _stability_full(
-        self, force: NDArray[np.bool_], f_com: NDArray[np.float64] | None = None
-    ) -> tuple[LPResult, float | None, tuple[float | None, ...]]:
-        """Problem (5) with every vertex block in one LP (no constraint generation)."""
-        m = self.model
-        if self._lp5 is None:
-            self._lp5 = highs.HighsSession(build_stability_lp(m, force, f_com)[0], self.tol)
-        else:
-            self._lp5.set_bounds(*stability_bounds(m, force, f_com))
-        key = ("lp5-full", self._lp5.lp.shape, tuple(bool(f) for f in force))
-        if self.warm is not None and (basis := self.warm.get(key)) is not None:
-            self._lp5.start_from(basis)  # type: ignore[arg-type]
-        res = self._lp5.solve()
-        if res.status is LPStatus.ERROR and vg.no_equilibrium(m, force, f_com, self.tol):
-            res = LPResult(LPStatus.INFEASIBLE, np.zeros(0), float("nan"), res.iterations, res.seconds,
-                           "no equilibrium (Farkas certificate)")
-        res = _checked(res, self._lp5.lp.shape)
-        if self.warm is not None and res.ok:
-            self.warm.put(key, self._lp5.basis())
-        return self._finish(force, res, float(res.x[0]) if res.ok else None)
-
-
-def internal_force_possible(model: GraspModel, force: NDArray[np.bool_], tol: Tolerances = DEFAULT) -> LPResult:
+def internal_force_possible(
+    model: GraspModel, force: NDArray[np.bool_], tol: Tolerances = DEFAULT, method: str = DEFAULT_METHOD
+) -> LPResult:
     """Solve problem (8) for one combination: OPTIMAL (feasible) means internal force is possible."""
-    return CombinationSolver(model, tol).internal_force(force)
+    return method_for(method, model, tol).internal_force(force)
 
 
 def maximise_stability(
@@ -266,28 +99,31 @@ def maximise_stability(
     force: NDArray[np.bool_],
     tol: Tolerances = DEFAULT,
     f_com: NDArray[np.float64] | None = None,
-) -> tuple[LPResult, float | None, tuple[float | None, ...]]:
+    method: str = DEFAULT_METHOD,
+) -> Stability:
     """Solve problem (5) for one combination; returns (result, z, f_com per finger).
 
     With ``f_com`` (n,) given, the force fingers' commands are fixed to it and
     z is the stability at that command.
     """
-    return CombinationSolver(model, tol).stability(force, f_com)
+    return method_for(method, model, tol).solve_many([force], [f_com])[0]
 
 
 def search(
-    model: GraspModel, *, exhaustive: bool = False, tol: Tolerances = DEFAULT, warm: WarmStart | None = None
+    model: GraspModel, *, exhaustive: bool = False, tol: Tolerances = DEFAULT, warm: WarmStart | None = None,
+    method: str = DEFAULT_METHOD,
 ) -> SearchResult:
     """Determine every combination's admissibility and stability (Section III-D).
 
-    ``warm`` carries optimal bases from earlier searches of similar models
-    (see ``WarmStart``); without it every search starts cold.
+    ``method``: a name of ``solver.methods.METHODS`` (``"fast"`` or ``"reference"``; ``MethodError`` for
+    another).  ``warm`` carries what earlier searches of similar models learnt (see ``WarmStart``);
+    without it every search starts cold.
     """
     t0 = time.perf_counter()
     n8 = n5 = 0
     timed_out = False
     admissible: list[tuple[int, tuple[int, ...]]] = []  # (index, force fingers) of the admissible ones
-    lps = CombinationSolver(model, tol, warm)
+    lps = method_for(method, model, tol, warm)
     order = list(search_order(model.n))
     out: list[Combination | None] = [None] * len(order)
     none: tuple[float | None, ...] = (None,) * model.n
@@ -318,7 +154,7 @@ def search(
         if not admitted:
             continue
         for (idx, force, s8, modes), (r5, z, f_com) in zip(
-            admitted, lps.stability_many([f for _, f, _, _ in admitted])
+            admitted, lps.solve_many([f for _, f, _, _ in admitted])
         ):
             n5 += 1
             timed_out |= r5.status is LPStatus.TIME_LIMIT
@@ -327,3 +163,9 @@ def search(
     combos = tuple(c for c in out if c is not None)
     assert len(combos) == len(order)
     return SearchResult(combos, SearchStats(n8, n5, time.perf_counter() - t0, timed_out, lps.handed_on))
+
+
+__all__ = [
+    "Combination", "SearchResult", "SearchStats", "WarmStart", "internal_force_possible", "maximise_stability",
+    "search",
+]

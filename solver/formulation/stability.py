@@ -34,9 +34,10 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
 
+from solver.backends.nnls import nnls
 from solver.formulation.lp import LinearProgram, LPAppend
 from solver.mechanics.model import GraspModel
-from solver.tolerances import DEFAULT
+from solver.tolerances import DEFAULT, Tolerances
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -346,3 +347,45 @@ def build_stability_lp(
         col_lower=col_lower, col_upper=col_upper, maximize=True,
     )
     return lp, lay
+
+
+def no_equilibrium(
+    model: GraspModel, force: NDArray[np.bool_], f_com: FloatArray | None = None, tol: Tolerances = DEFAULT
+) -> bool:
+    """True when a Farkas certificate shows that problem (5) is infeasible (no equilibrium at z = 0).
+
+    z = 0 is feasible whenever any z is (the feasible z form an interval
+    [-a, a], see ``lp_stability``), and at z = 0 every vertex block is the
+    same system: k >= 0, the force fingers' commands f_i in [0, f_max_i]
+    (or fixed to ``f_com``), A x = b.  NNLS gives the residual y = b - A x*;
+    with u = y / |y|, the problem is infeasible when |y| > ``tol.farkas``
+    max(1, |b|_inf) and A^T u <= ``tol.support`` max|A|: then u^T b = |y|
+    while u^T A x <= 1e-12 max|A| sum(x), so every solution would need
+    coefficients summing to 1e6 times the problem's largest value.  Used when
+    HiGHS cannot decide a problem (5): a definite answer where there is one,
+    never a guess.
+    """
+    d = wrench_row_scale(model)
+    B = block_generators(model, force, d)
+    rows = B.shape[0]
+    fi = np.flatnonzero(force) if f_com is None else np.zeros(0, dtype=np.int64)
+    q = len(fi)
+    A = np.zeros((rows + q, B.shape[1] + 2 * q))
+    A[:rows, : B.shape[1]] = B
+    for c, i in enumerate(fi):
+        A[6 + i, B.shape[1] + c] = -1.0  # n_i^T C_i k_i - f_i = 0
+        A[rows + c, B.shape[1] + c] = 1.0  # f_i + t_i = f_max_i
+        A[rows + c, B.shape[1] + q + c] = 1.0
+    fingers = np.where(force, 0.0 if f_com is None else np.nan_to_num(np.asarray(f_com, dtype=float)), model.f_max)
+    b = np.concatenate([-d * (model.R_half @ model.Q_known), fingers, model.f_max[fi]])
+    if A.shape[1] == 0:
+        return bool(np.abs(b).max(initial=0.0) > 0.0)
+    try:
+        x, r = nnls(A, b, maxiter=50 * A.shape[1])
+    except RuntimeError:
+        return False
+    if not r > tol.farkas * max(float(np.abs(b).max(initial=0.0)), 1.0):
+        return False
+    u = (b - A @ x) / r
+    big = max(float(np.abs(A).max(initial=0.0)), 1.0)
+    return float((A.T @ u).max(initial=0.0)) <= tol.support * big and float(u @ b) > 0.5 * r

@@ -1,0 +1,445 @@
+"""A batched dual simplex on the vertex blocks of problem (5): certify each block feasible, or cut it.
+
+For one mode mask every vertex block j of problem (5) is the system ``B k = b_j, k >= 0`` with the same
+B (``stability.block_generators``).  ``BlockBases`` keeps one simplex basis per block (N of them, all in
+numpy at once) and ``check_groups`` runs dual simplex pivots on all of them: a block whose basic solution
+is non-negative is *certified* (its coefficients are returned), a block whose leaving row has no entering
+column is *cut* (y = e_p^T B_b^-1 gives the Farkas ray rho = -y with B^T rho <= 0 and rho^T b_j > 0, a facet
+of cone(B)).  Several masks' blocks can run in one loop (``Columns``: masks of one model take their B from
+the same columns).  ``cutting_plane`` builds its method on these answers.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Sequence
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.linalg import lapack
+
+from solver.backends.nnls import nnls
+from solver.errors import SolverError
+from solver.formulation.stability import block_generators
+from solver.mechanics.model import GraspModel
+from solver.tolerances import DEFAULT, Tolerances
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
+BoolArray = NDArray[np.bool_]
+
+#: Dual simplex pivots per block and check before the block is left to NNLS.
+PIVOTS = 12
+
+
+def initial_basis(B: FloatArray, b: FloatArray, tol: Tolerances = DEFAULT) -> IntArray | None:
+    """(rows,) columns of B forming a regular basis that contains the NNLS support for ``b`` (None when B
+    has not full row rank).
+
+    The support is completed by pivoted QR of the other columns, projected off its span.
+    """
+    rows, cols = B.shape
+    if cols < rows:
+        return None
+    try:
+        x, _ = nnls(B, b, maxiter=50 * cols)
+    except RuntimeError:
+        x = np.zeros(cols)
+    support = (x > tol.support).nonzero()[0]  # NNLS keeps its passive columns independent
+    if len(support) > rows:
+        support = np.zeros(0, dtype=np.int64)
+    need = rows - len(support)
+    if need:
+        others = np.ones(cols, dtype=bool)
+        others[support] = False
+        rest = others.nonzero()[0]
+        M = B[:, rest]
+        # LAPACK directly (what np.linalg.qr and scipy.linalg.qr call, the same numbers; their wrappers
+        # cost ten times the work on an 8 x 25 matrix)
+        if len(support):
+            qr, tau, _, _ = lapack.dgeqrf(B[:, support])
+            Q, _, _ = lapack.dorgqr(qr, tau)
+            M = M - Q @ (Q.T @ M)
+        R, jpvt, _, _, _ = lapack.dgeqp3(M)
+        piv = jpvt - 1  # LAPACK counts from 1
+        diag = np.abs(np.diag(R))[:need]
+        if len(diag) < need or not diag.min(initial=np.inf) > tol.rank * max(float(np.abs(B).max()), 1.0):
+            return None
+        support = np.concatenate([support, rest[piv[:need]]])
+    support = support.astype(np.int64)
+    support.sort()
+    return support
+
+
+@functools.lru_cache(maxsize=16)
+def _eye(rows: int) -> FloatArray:
+    """The identity (rows, rows), shared (read-only)."""
+    eye = np.eye(rows)
+    eye.setflags(write=False)
+    return eye
+
+
+def _regular(inverse: NDArray[np.floating], A: NDArray[np.floating], tol: Tolerances) -> BoolArray:
+    """(k,) which of the (k, r, r) ``inverse`` really invert ``A`` (to ``tol.regular``: a regular basis)."""
+    err = np.abs(inverse @ A - _eye(A.shape[-1])).reshape(len(A), -1)
+    return np.asarray(err[np.arange(len(A)), err.argmax(axis=1)] < tol.regular)  # NaN: not regular
+
+
+def _inverses(B: FloatArray, bases: IntArray, tol: Tolerances) -> tuple[FloatArray, BoolArray]:
+    """(inverses (N, rows, rows), regular (N,)) of the bases ``bases`` (N, rows) of B (NaN where singular).
+
+    Blocks share a few bases (about 10 of 76 at an optimum): each distinct one is inverted once.
+    """
+    N, rows = bases.shape
+    width = B.shape[1]
+    if float(width) ** rows < 2.0**62:
+        key = bases @ (width ** np.arange(rows, dtype=np.int64))  # exact: the basis in base-width digits
+        _, first, back = np.unique(key, return_index=True, return_inverse=True)
+        distinct = bases[first]
+    else:
+        distinct, back = bases, np.arange(N)
+    A = B[:, distinct].transpose(1, 0, 2)
+    try:
+        inv = np.asarray(np.linalg.inv(A), dtype=np.float64)
+    except np.linalg.LinAlgError:  # an exactly singular one: the others one by one
+        inv = np.full(A.shape, np.nan)
+        for i, Ai in enumerate(A):
+            try:
+                inv[i] = np.linalg.inv(Ai)
+            except np.linalg.LinAlgError:
+                pass  # NaN: not regular
+    return inv[back], _regular(inv, A, tol)[back]
+
+
+class Columns:
+    """The columns ``P`` (rows, W) that every mask's B of one model is taken from (B = P[:, columns]).
+
+    P = ``block_generators`` with every finger position-controlled: the
+    block's columns and every finger's slack column; a mask's B has the
+    block's columns and the slack columns of its position fingers.  Groups
+    of one ``Columns`` are checked together on P itself (``check_groups``),
+    each barred from the columns its B lacks.
+    """
+
+    def __init__(self, model: GraspModel, d: FloatArray, block: FloatArray) -> None:
+        self.P = block_generators(model, np.zeros(model.n, dtype=bool), d, block)
+        self.PT = np.ascontiguousarray(self.P.T)[:, :, None]  # (W, rows, 1)
+        self._core = block.shape[1]
+
+    def of(self, force: NDArray[np.bool_]) -> tuple[Columns, IntArray]:
+        """``within`` for mask ``force``: its B = ``block_generators(model, force, ...)`` = P[:, columns]."""
+        return self, np.concatenate([np.arange(self._core), self._core + (~force).nonzero()[0]])
+
+
+class BlockBases:
+    """Batched dual simplex on ``B k = b_j, k >= 0`` for N blocks, each keeping its own basis between calls.
+
+    ``B`` (rows, width); every block starts from ``basis`` (rows,) (regular).  ``within``:
+    ``(Columns, columns)`` with B = P[:, columns] (columns increasing), when B is one of several taken
+    from the same columns (the masks of one model); else B is its own.
+    """
+
+    def __init__(self, B: FloatArray, basis: IntArray, N: int, tol: Tolerances = DEFAULT,
+                 bases: IntArray | None = None, within: tuple[Columns, IntArray] | None = None) -> None:
+        self._share(B, tol, within)
+        self.basis = np.empty((N, self.rows), dtype=np.int64)
+        self.basis[:] = basis
+        Bb = B[:, basis]
+        try:
+            start = np.linalg.inv(Bb)
+        except np.linalg.LinAlgError:
+            start = np.full((self.rows, self.rows), np.nan)
+        self.inverse = np.empty((N, self.rows, self.rows))
+        self.inverse[:] = start
+        self.regular = bool(np.abs(start @ Bb - _eye(self.rows)).max() < tol.regular)  # False: handed on
+        if bases is not None and bases.shape == self.basis.shape and int(bases.max(initial=0)) < self.width:
+            # a warm start: each block from the basis it ended in last time, where that basis is regular here
+            inv, good = _inverses(B, bases, tol)
+            self.basis[good] = bases[good]
+            self.inverse[good] = inv[good]
+
+    @classmethod
+    def stored(cls, B: FloatArray, bases: IntArray, tol: Tolerances = DEFAULT,
+               within: tuple[Columns, IntArray] | None = None) -> BlockBases | None:
+        """Every block from its stored basis (a warm start), or None unless all of them are regular here
+        (then the caller starts from ``initial_basis``, warm where it can)."""
+        if bases.ndim != 2 or bases.shape[1] != B.shape[0] or int(bases.max(initial=0)) >= B.shape[1]:
+            return None
+        inv, good = _inverses(B, bases, tol)
+        if not good.all():
+            return None
+        out = cls.__new__(cls)
+        out._share(B, tol, within)
+        out.basis, out.inverse = bases.copy(), inv
+        out.regular = True
+        return out
+
+    def _share(self, B: FloatArray, tol: Tolerances, within: tuple[Columns, IntArray] | None) -> None:
+        """What every block shares: B, its shape and scale, its columns for batched products."""
+        self.B, self.tol, self.within = B, tol, within
+        self.rows, self.width = B.shape
+        self.big = max(float(np.maximum.reduce(np.abs(B), axis=None, initial=0.0)), 1.0)
+        self.BT = np.ascontiguousarray(B.T)[:, :, None]  # (width, rows, 1)
+        self.pivots = 0
+
+    def check(
+        self, b: FloatArray, scale: FloatArray, pivots: int = PIVOTS, keep: bool = True
+    ) -> tuple[NDArray[np.bool_], FloatArray, FloatArray]:
+        """Certify or cut every block ``b`` (N, rows); ``scale`` (N,) = max(1, |b_j|).
+
+        Returns (ok (N,), K (N, width), rays (N, rows)): K the coefficients of
+        the certified blocks (B K_j = b_j within ``tol.certificate`` scale_j,
+        K_j >= 0), rays the cut rho (B^T rho <= 0, rho^T b_j > 0) of the
+        blocks shown infeasible, zero rows elsewhere.  A block neither
+        certified nor cut after ``pivots`` pivots has zero rows in both.  With
+        ``keep`` False the blocks keep the bases they had (after a probe far
+        out: its bases are a poor start near the optimum, measured).
+        """
+        answer = check_groups([self], [b], [scale], pivots, keep)[0]
+        return answer.ok, answer.K, answer.rays
+
+
+
+class BlockAnswer(NamedTuple):
+    """One group's answer of a check (a named tuple: built every round of the method, cheaply).
+
+    ``ok`` (N,): certified blocks; ``K`` (N, W): their coefficients in the loop's columns (zero rows
+    elsewhere); ``rays`` (N, rows): the cut rho of each block shown infeasible; ``cut`` (N,): which have one;
+    ``columns``: the group's own columns in K (None: K is in them already).
+    """
+
+    ok: BoolArray
+    K: FloatArray
+    rays: FloatArray
+    cut: BoolArray
+    columns: IntArray | None
+
+
+class _Stack(NamedTuple):
+    """The blocks of every group of a check stacked for one loop of pivots.
+
+    ``P`` (rows, W) the columns pivoted on, ``PT`` (W, rows, 1) its columns for batched products;
+    ``columns``: per group its B's columns in P (empty for one group: P is its B); ``barred`` (groups, W)
+    +inf where a group's B lacks the column (None for one group); ``basis`` (N, rows), ``inverse``
+    (N, rows, rows), ``rhs`` (N, rows), ``scale`` (N,) per block; ``owner`` (N,) each block's group (None
+    for one group); ``ray_floor``: -tol.cut max|B| (one scalar, or per block).
+    """
+
+    P: FloatArray
+    PT: FloatArray
+    columns: list[IntArray]
+    barred: FloatArray | None
+    basis: IntArray
+    inverse: FloatArray
+    rhs: FloatArray
+    scale: FloatArray
+    owner: IntArray | None
+    ray_floor: FloatArray | float
+
+
+def _stack(groups: Sequence[BlockBases], bs: Sequence[FloatArray], scales: Sequence[FloatArray],
+           keep: bool) -> _Stack:
+    """The groups' blocks side by side: on their shared ``Columns`` where they have them, else each B."""
+    first = groups[0]
+    if len(groups) == 1:
+        basis, inverse = (first.basis, first.inverse) if keep else (first.basis.copy(), first.inverse.copy())
+        return _Stack(first.B, first.BT, [], None, basis, inverse, bs[0], scales[0], None, -first.tol.cut * first.big)
+    if any(g.rows != first.rows for g in groups):
+        raise SolverError(f"check_groups: the groups' B differ in rows {[g.B.shape for g in groups]}")
+    shared = first.within[0] if first.within is not None else None
+    withins = [g.within for g in groups]
+    if shared is not None and all(w is not None and w[0] is shared for w in withins):
+        P, PT = shared.P, shared.PT
+        cols = [w[1] for w in withins if w is not None]
+    else:
+        P = np.concatenate([g.B for g in groups], axis=1)
+        PT = np.ascontiguousarray(P.T)[:, :, None]
+        ends = np.cumsum([g.width for g in groups])
+        cols = [np.arange(e - g.width, e) for g, e in zip(groups, ends)]
+    barred = np.full((len(groups), P.shape[1]), np.inf)
+    for i, c in enumerate(cols):
+        barred[i, c] = 0.0
+    basis = np.concatenate([c[g.basis] for g, c in zip(groups, cols)])
+    owner = np.arange(len(groups)).repeat([len(b) for b in bs])
+    ray_floor = (-first.tol.cut * np.array([g.big for g in groups]))[owner]
+    return _Stack(P, PT, cols, barred, basis, np.concatenate([g.inverse for g in groups]), np.concatenate(bs),
+                  np.concatenate(scales), owner, ray_floor)
+
+
+class _Active:
+    """The blocks still in the loop of pivots: their indices, inverses, right-hand sides, floors and owners.
+
+    Shrunk with ``take`` at integer positions (boolean masks cost twice the time on the 3-d inverses).
+    """
+
+    def __init__(self, stack: _Stack, tol: Tolerances) -> None:
+        self.index = np.arange(len(stack.rhs))
+        self.inverse = stack.inverse
+        self.rhs = stack.rhs
+        self.floor = -tol.support * stack.scale  # basic values above this count as non-negative
+        self.owner = stack.owner
+        self.ray_floor = stack.ray_floor
+
+    def keep(self, stay: IntArray) -> None:
+        self.index, self.inverse = self.index.take(stay), self.inverse.take(stay, axis=0)
+        self.rhs, self.floor = self.rhs.take(stay, axis=0), self.floor.take(stay)
+        if self.owner is not None:
+            self.owner = self.owner.take(stay)
+            self.ray_floor = np.asarray(self.ray_floor).take(stay)
+
+
+class _Ended:
+    """What the loop of pivots leaves: blocks certified (and their basic solutions), blocks cut (and the
+    rows y of their inverses), every block that left with its inverse and the round it left in."""
+
+    def __init__(self, keep: bool) -> None:
+        self.keep_inverses = keep
+        self.blocks: list[IntArray] = []
+        self.inverses: list[FloatArray] = []
+        self.rounds: list[int] = []
+        self.certified: list[IntArray] = []
+        self.solutions: list[FloatArray] = []
+        self.cut: list[IntArray] = []
+        self.rows_y: list[FloatArray] = []
+        self.pivots = 0
+
+    def leave(self, active: _Active, which: IntArray, rnd: int) -> IntArray:
+        """Blocks at positions ``which`` end in round ``rnd``: keep their inverses; their indices."""
+        gone = active.index.take(which)
+        self.blocks.append(gone)
+        if self.keep_inverses:
+            self.inverses.append(active.inverse.take(which, axis=0))
+        self.rounds.append(rnd)
+        return gone
+
+
+def _pivot(stack: _Stack, tol: Tolerances, pivots: int, keep: bool) -> _Ended:
+    """Up to ``pivots`` dual simplex pivots on every block of ``stack`` (its ``basis`` updated in place).
+
+    Each round: the basic solution x = B_b^-1 b of every block; non-negative (to ``tol.support`` scale):
+    certified.  Else its most negative row p leaves; the entering column q is the largest pivot among
+    those that raise x_p (alpha_q < 0); none below ``ray_floor`` max|y|: a ray (a cut).  Written for
+    numpy's per-call cost: no reduction along a short axis (an argmax and a gather instead).
+    """
+    active, ended = _Active(stack, tol), _Ended(keep)
+    every = np.arange(len(stack.rhs))
+    for rnd in range(pivots + 1):
+        a = every[: len(active.index)]
+        x = (active.inverse @ active.rhs[:, :, None])[:, :, 0]
+        p = x.argmin(axis=1)
+        done = x[a, p] >= active.floor
+        if np.count_nonzero(done):
+            leaving, stay = done.nonzero()[0], (~done).nonzero()[0]
+            ended.certified.append(ended.leave(active, leaving, rnd))
+            ended.solutions.append(x.take(leaving, axis=0))
+            active.keep(stay)
+            p = p.take(stay)
+            if not len(active.index):
+                break
+            a = every[: len(active.index)]
+        y = active.inverse[a, p]  # (a, rows): row p of each basis inverse
+        alpha = y @ stack.P  # (a, W): row p of the tableau
+        if active.owner is not None and stack.barred is not None:
+            alpha += stack.barred[active.owner]  # never a column of another group
+        q = alpha.argmin(axis=1)
+        pivot = alpha[a, q]
+        # first screened with the largest |y| of all (a superset of the rays; the exact test only if any)
+        ay = np.abs(y)
+        ray = pivot >= active.ray_floor * float(np.maximum.reduce(ay, axis=None, initial=0.0))
+        if np.count_nonzero(ray):
+            ray = pivot >= active.ray_floor * ay[a, ay.argmax(axis=1)]
+        if np.count_nonzero(ray):
+            leaving, stay = ray.nonzero()[0], (~ray).nonzero()[0]
+            ended.cut.append(ended.leave(active, leaving, rnd))
+            ended.rows_y.append(y.take(leaving, axis=0))
+            active.keep(stay)
+            p, q, y, pivot = p.take(stay), q.take(stay), y.take(stay, axis=0), pivot.take(stay)
+            if not len(active.index):
+                break
+            a = every[: len(active.index)]
+        if rnd == pivots:
+            break
+        stack.basis[active.index, p] = q
+        entering = (active.inverse @ stack.PT[q])[:, :, 0]
+        row = y / pivot[:, None]
+        active.inverse -= np.einsum("ni,nj->nij", entering, row)
+        active.inverse[a, p] = row
+        ended.pivots += len(active.index)
+    if len(active.index):
+        ended.blocks.append(active.index)
+        ended.inverses.append(active.inverse)
+        ended.rounds.append(pivots)
+    return ended
+
+
+def _answers(stack: _Stack, ended: _Ended, tol: Tolerances) -> tuple[BoolArray, FloatArray, FloatArray, BoolArray]:
+    """(ok, K, rays, cut) of every block of the loop; a certified block must also pass the residual test
+    |B K_j - b_j| <= ``tol.certificate`` scale_j (else it is left to the caller, NNLS)."""
+    N, W, rows = len(stack.rhs), stack.P.shape[1], stack.P.shape[0]
+    ok, cut = np.zeros(N, dtype=bool), np.zeros(N, dtype=bool)
+    K, rays = np.zeros((N, W)), np.zeros((N, rows))
+    if ended.cut:
+        got = np.concatenate(ended.cut)
+        rays[got] = -np.concatenate(ended.rows_y)
+        cut[got] = True
+    if ended.certified:
+        g = np.concatenate(ended.certified)
+        Kg = np.zeros((len(g), W))
+        Kg[np.arange(len(g))[:, None], stack.basis[g]] = np.maximum(np.concatenate(ended.solutions), 0.0)
+        err = np.abs(Kg @ stack.P.T - stack.rhs[g])
+        residual = err[np.arange(len(g)), err.argmax(axis=1)]
+        fine = (residual <= tol.certificate * stack.scale[g]).nonzero()[0]  # NaN compares false
+        ok[g.take(fine)] = True
+        K[g.take(fine)] = Kg.take(fine, axis=0)
+    return ok, K, rays, cut
+
+
+def check_groups(
+    groups: Sequence[BlockBases], bs: Sequence[FloatArray], scales: Sequence[FloatArray],
+    pivots: int = PIVOTS, keep: bool = True,
+) -> list[BlockAnswer]:
+    """``BlockBases.check`` of several groups (mode masks with B of as many rows) in one loop of pivots.
+
+    A round is some twenty numpy calls on small arrays: one on 152 blocks costs about 1.8x one on 76, so
+    masks checked together share part of it.  Groups taken from the same ``Columns`` pivot on its P, each
+    barred from the columns its B lacks (others: on their B side by side); the pivots are those each group
+    makes alone.  With ``keep`` False the groups keep the bases they had.  Raises ``SolverError`` when the
+    groups' B differ in rows.
+    """
+    first = groups[0]
+    stack = _stack(groups, bs, scales, keep)
+    ended = _pivot(stack, first.tol, pivots, keep)
+    left = np.concatenate(ended.blocks) if ended.blocks else np.zeros(0, dtype=np.int64)
+    if keep and ended.inverses:  # else the bases stay as they were
+        stack.inverse[left] = np.concatenate(ended.inverses)
+    ok, K, rays, cut = _answers(stack, ended, first.tol)
+    if stack.owner is None:
+        first.pivots += ended.pivots
+        return [BlockAnswer(ok, K, rays, cut, None)]
+    per_block = np.array(ended.rounds).repeat([len(e) for e in ended.blocks])  # a block ended in round r: r pivots
+    per_group = np.bincount(stack.owner[left], weights=per_block, minlength=len(groups))
+    out: list[BlockAnswer] = []
+    start = 0
+    for group, b, made, cols in zip(groups, bs, per_group, stack.columns):
+        group.pivots += int(made)
+        sl = slice(start, start + len(b))
+        if keep:
+            local = np.empty(stack.P.shape[1], dtype=np.int64)
+            local[cols] = np.arange(len(cols))
+            group.basis, group.inverse = local[stack.basis[sl]], stack.inverse[sl]
+        out.append(BlockAnswer(ok[sl], K[sl], rays[sl], cut[sl], cols))
+        start += len(b)
+    return out
+
+
+def check_together(
+    groups: Sequence[BlockBases], bs: Sequence[FloatArray], scales: Sequence[FloatArray],
+    pivots: int = PIVOTS, keep: bool = True,
+) -> list[tuple[BoolArray, FloatArray, FloatArray, BoolArray]]:
+    """``check_groups`` with K in each group's own columns (N, width): per group (ok, K, rays, cut)."""
+    return [(a.ok, a.K if a.columns is None else a.K[:, a.columns], a.rays, a.cut)
+            for a in check_groups(groups, bs, scales, pivots, keep)]
+
+
+__all__ = ["PIVOTS", "BlockAnswer", "BlockBases", "Columns", "check_groups", "check_together", "initial_basis"]
