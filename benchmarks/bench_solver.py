@@ -1,14 +1,16 @@
-"""Benchmark: solver.plan against the straightforward baseline, alternating in one process.
+"""Benchmark: the fast method against the reference method (the baseline), alternating in one process.
 
     python benchmarks/bench_solver.py [--repeats 15] [--quick]
 
 Prints, for the seven paper scenarios and generated scenarios with 2, 4, 6
 and 8 fingers: the median wall time of a full determination (``solver.plan``
-of a scenario already read: model, problems (8) and (5), search, best), the
-ratio baseline / solver, the geometric mean of the ratios on the paper
-scenarios, the LP counts, and - apart - the median time of the nominal
-contact forces (a QP the paper does not have; ``Plan.nominal`` computes it
-on first use, the baseline has nothing like it).  Not a test: the machine is shared and
+of a scenario already read: model, problems (8) and (5), search, best) by
+the fast method ("solver") and by the reference method ("baseline":
+``solver.plan(..., method="reference")``, the paper's LPs built densely and
+solved directly), the ratio baseline / solver, the geometric mean of the
+ratios on the paper scenarios, the LP counts, and - apart - the median time
+of the nominal contact forces (a QP the paper does not have; ``Plan.nominal``
+computes it on first use, the baseline does not ask for it).  Not a test: the machine is shared and
 noisy, so only ratios measured in the same run mean something.
 """
 
@@ -27,8 +29,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 import numpy as np  # noqa: E402
 
 import solver  # noqa: E402
-from benchmarks.baseline import baseline_plan  # noqa: E402
 from benchmarks.cases import PAPER, generated  # noqa: E402
+
+
+def baseline_plan(sc: solver.Scenario) -> solver.Plan:
+    """The baseline: the reference method (``solver.formulation.reference``)."""
+    return solver.plan(sc, method="reference")
 
 
 def machine() -> str:
@@ -74,16 +80,14 @@ def main() -> int:
             tb.append(time.perf_counter() - t)
         ms, mb = statistics.median(ts) * 1e3, statistics.median(tb) * 1e3
         ratios[name] = mb / ms
-        z = p.best.stability or 0.0
-        same = (b.stability is None and not p.stable) or (
-            p.stable
-            and b.stability is not None
-            and abs(b.stability - z) <= 1e-6 * abs(b.stability)
-            and b.modes == tuple(m.value for m in p.best.modes)
+        z, zb = p.best.stability or 0.0, b.best.stability or 0.0
+        same = p.status == b.status and (
+            not p.stable or (abs(zb - z) <= 1e-6 * abs(zb) and b.best.modes == p.best.modes)
         )
         print(
             f"{name:<14}{ms:>10.2f}{mb:>12.2f}{mb / ms:>8.1f}   "
-            f"{p.stats.lp8_solved:>8}/{p.stats.lp5_solved:<10}{b.lp8:>8}/{b.lp5:<8}  {'yes' if same else 'NO ':<3}"
+            f"{p.stats.lp8_solved:>8}/{p.stats.lp5_solved:<10}"
+            f"{b.stats.lp8_solved:>8}/{b.stats.lp5_solved:<8}  {'yes' if same else 'NO ':<3}"
             f"{statistics.median(tn) * 1e3:>12.2f}  {p.stats.lp5_by_generation:>11}"
         )
     paper = [ratios[p.stem] for p in PAPER]
