@@ -121,7 +121,7 @@ def test_certifier_fast_paths_agree_with_nnls() -> None:
     support = np.flatnonzero(x > STRICT.support)
     assert r < 1e-9 and len(support) == rows  # the test needs a basis
     scale = np.maximum(1.0, np.abs(b).max(axis=1))
-    good, K = Certifier(B, STRICT)._try_basis(support, b, scale)
+    good, K = Certifier(B, STRICT).library.solve_on_basis(support, b, scale)
     assert good[0] and 0 < good.sum() < len(b)  # it answers some blocks, not all
     assert np.abs(K[good] @ B.T - b[good]).max() <= 1e-9 and K.min() >= 0.0
     assert not K[~good].any()
