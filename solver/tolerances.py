@@ -10,6 +10,7 @@ test-suite runs with it on.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import Any
 
 
 @dataclass(frozen=True)
@@ -54,7 +55,7 @@ class Tolerances:
     farkas : float
         Problem (8) is infeasible without an LP when a Farkas vector y shows
         a gap y^T e - max(A^T y, 0) above farkas * |y|_1 (a margin far above
-        HiGHS's feasibility tolerance); see ``lp_internal.decide_by_certificate``.
+        HiGHS's feasibility tolerance); see ``internal_force.decide_by_certificate``.
     cut : float
         A Farkas vector rho counts as a cut of the vertex blocks when
         B^T rho <= cut * max|B|, and flags a block b when rho^T b > cut *
@@ -136,9 +137,9 @@ class Tolerances:
     lp_time_limit: float = 10.0
     strict: bool = False
 
-    def with_(self, **changes: object) -> Tolerances:
-        """A copy with some fields changed."""
-        return replace(self, **changes)  # type: ignore[arg-type]
+    def with_(self, **changes: Any) -> Tolerances:
+        """A copy with some fields changed (``TypeError`` for a name that is no field)."""
+        return replace(self, **changes)
 
 
 DEFAULT = Tolerances()

@@ -192,6 +192,7 @@ class HighsSession:
             self._col[0][idx], self._col[1][idx] = cols[1], cols[2]
         if rows is not None and len(rows[0]):
             idx = np.asarray(rows[0], dtype=np.int32)
+            # highspy's stub (_core/__init__.pyi) lacks changeRowsBounds, which the extension has
             self.highs.changeRowsBounds(  # type: ignore[attr-defined]
                 len(idx), idx, _f64(rows[1]), _f64(rows[2])
             )

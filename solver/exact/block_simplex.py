@@ -323,9 +323,9 @@ def _pivot(stack: _Stack, tol: Tolerances, pivots: int, keep: bool) -> _Ended:
     numpy's per-call cost: no reduction along a short axis (an argmax and a gather instead).
     """
     active, ended = _Active(stack, tol), _Ended(keep)
-    every = np.arange(len(stack.rhs))
+    positions = np.arange(len(stack.rhs))  # positions[: len(active.index)]: the blocks in the loop
     for rnd in range(pivots + 1):
-        a = every[: len(active.index)]
+        a = positions[: len(active.index)]
         x = (active.inverse @ active.rhs[:, :, None])[:, :, 0]
         p = x.argmin(axis=1)
         done = x[a, p] >= active.floor
@@ -337,7 +337,7 @@ def _pivot(stack: _Stack, tol: Tolerances, pivots: int, keep: bool) -> _Ended:
             p = p.take(stay)
             if not len(active.index):
                 break
-            a = every[: len(active.index)]
+            a = positions[: len(active.index)]
         y = active.inverse[a, p]  # (a, rows): row p of each basis inverse
         alpha = y @ stack.P  # (a, W): row p of the tableau
         if active.owner is not None and stack.barred is not None:
@@ -357,7 +357,7 @@ def _pivot(stack: _Stack, tol: Tolerances, pivots: int, keep: bool) -> _Ended:
             p, q, y, pivot = p.take(stay), q.take(stay), y.take(stay, axis=0), pivot.take(stay)
             if not len(active.index):
                 break
-            a = every[: len(active.index)]
+            a = positions[: len(active.index)]
         if rnd == pivots:
             break
         stack.basis[active.index, p] = q
@@ -421,8 +421,8 @@ def check_groups(
     per_group = np.bincount(stack.owner[left], weights=per_block, minlength=len(groups))
     out: list[BlockAnswer] = []
     start = 0
-    for group, b, made, cols in zip(groups, bs, per_group, stack.columns):
-        group.pivots += int(made)
+    for group, b, pivots_made, cols in zip(groups, bs, per_group, stack.columns):
+        group.pivots += int(pivots_made)
         sl = slice(start, start + len(b))
         if keep:
             local = np.empty(stack.P.shape[1], dtype=np.int64)

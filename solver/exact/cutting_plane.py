@@ -12,7 +12,7 @@ with B^T rho <= 0 makes every feasible block satisfy rho^T b_j <= 0, so
 
     z h(rho) + rho_F^T f <= -rho^T c_0,   h(rho) = max_j rho^T a_j >= 0,     (cut)
 
-holds at every feasible (z, f) of problem (5) (z >= 0, see ``lp_stability``;
+holds at every feasible (z, f) of problem (5) (z >= 0, see ``stability``;
 h >= 0 because the vertex set is symmetric).  ``CuttingPlane`` is Kelley's
 method on these cuts:
 

@@ -112,7 +112,7 @@ class DualSimplex:
             return MasterResult(LPStatus.ERROR, float("nan"), np.zeros(k), 0, "no cut bounds z")
         limit = 4 * (len(r) + 1 + k) + 20 if limit is None else limit
         basis, inv = self.basis, self._inv
-        made = 0
+        pivots_made = 0
         refreshed = False
         top = np.maximum.reduce
         scale_r = max(1.0, float(top(np.abs(r))))
@@ -120,8 +120,8 @@ class DualSimplex:
         def stop(status: LPStatus, detail: str, z: float = float("nan"), f: FloatArray | None = None
                  ) -> MasterResult:
             self.basis, self._inv = basis, inv  # the next solve goes on from here
-            self.pivots += made
-            return MasterResult(status, z, np.zeros(k) if f is None else f, made, detail)
+            self.pivots += pivots_made
+            return MasterResult(status, z, np.zeros(k) if f is None else f, pivots_made, detail)
 
         while True:
             u = inv @ r[basis]
@@ -144,7 +144,7 @@ class DualSimplex:
                 # the updates drifted: start again from A_B^-1
                 inv, refreshed = np.asarray(np.linalg.inv(AB), dtype=np.float64), True
                 continue
-            if made == limit:
+            if pivots_made == limit:
                 return stop(LPStatus.ITERATION_LIMIT, f"{limit} pivots")
             w = A[i] @ inv  # A_i = sum_j w_j A_B_j
             lam = inv[0]  # lambda = A_B^-T e_z
@@ -159,7 +159,7 @@ class DualSimplex:
             inv = inv - np.outer(inv[:, j], e / w[j])  # A_B with row j replaced by A_i (Sherman-Morrison)
             basis = basis.copy()
             basis[j] = i
-            made += 1
+            pivots_made += 1
 
 
 def master_peak(

@@ -2,7 +2,7 @@
 
 A ``LinearProgram`` is ``optimise c^T x  s.t.  row_lower <= A x <= row_upper,
 col_lower <= x <= col_upper`` with ``A`` a ``scipy.sparse.csc_matrix``.
-Builders (``lp_internal``, ``lp_stability``) return one; ``highs.solve``
+Builders (``internal_force``, ``stability``) return one; ``highs.solve``
 solves it and returns an ``LPResult`` with our own ``LPStatus``.
 """
 

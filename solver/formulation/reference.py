@@ -10,6 +10,7 @@ the ``fast`` method (``solver.exact.fast``) is tested and benchmarked against: b
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -21,6 +22,9 @@ from solver.formulation.method import Stability, checked, stability_of
 from solver.formulation.stability import layout_of, no_equilibrium
 from solver.mechanics.model import GraspModel
 from solver.tolerances import DEFAULT, Tolerances
+
+if TYPE_CHECKING:  # the type only: the reference uses nothing of the fast method
+    from solver.exact.warm import WarmStart
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -112,7 +116,7 @@ class ReferenceMethod:
 
     name = "reference"
 
-    def __init__(self, model: GraspModel, tol: Tolerances = DEFAULT, warm: object = None) -> None:
+    def __init__(self, model: GraspModel, tol: Tolerances = DEFAULT, warm: WarmStart | None = None) -> None:
         self.model, self.tol = model, tol
         self.layout = layout_of(model)
         self.handed_on = 0

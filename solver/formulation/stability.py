@@ -355,7 +355,7 @@ def no_equilibrium(
     """True when a Farkas certificate shows that problem (5) is infeasible (no equilibrium at z = 0).
 
     z = 0 is feasible whenever any z is (the feasible z form an interval
-    [-a, a], see ``lp_stability``), and at z = 0 every vertex block is the
+    [-a, a], see the module docstring), and at z = 0 every vertex block is the
     same system: k >= 0, the force fingers' commands f_i in [0, f_max_i]
     (or fixed to ``f_com``), A x = b.  NNLS gives the residual y = b - A x*;
     with u = y / |y|, the problem is infeasible when |y| > ``tol.farkas``
@@ -388,4 +388,5 @@ def no_equilibrium(
         return False
     u = (b - A @ x) / r
     big = max(float(np.abs(A).max(initial=0.0)), 1.0)
+    # u^T b = r at the NNLS optimum (its residual is orthogonal to A x*); half of it: a sign test robust to rounding
     return float((A.T @ u).max(initial=0.0)) <= tol.support * big and float(u @ b) > 0.5 * r
