@@ -4,6 +4,10 @@ no function over 80 lines, no class over 300, no file over 600."""
 from __future__ import annotations
 
 import ast
+import os
+import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -36,3 +40,15 @@ def test_size_limits(path: Path) -> None:
 def test_the_rooms_have_files() -> None:
     """The test looks at something (a moved room would make it pass vacuously)."""
     assert len(FILES) >= 15
+
+
+def test_complexity_limits() -> None:
+    """No function in those rooms is a knot: McCabe complexity <= 10, at most 6 returns, 12 branches and 50
+    statements (ruff's C901 and PLR0911/0912/0915 at their defaults)."""
+    here = os.pathsep.join([str(ROOT / ".venv" / "bin"), str(Path(sys.executable).parent)])
+    exe = shutil.which("ruff", path=here) or shutil.which("ruff")
+    if exe is None:
+        pytest.fail("ruff is not installed (pip install -e '.[test]')")
+    r = subprocess.run([exe, "check", "--isolated", "--select", "C901,PLR0911,PLR0912,PLR0915",
+                        "--output-format", "concise", *ROOMS], cwd=ROOT, capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout + r.stderr
