@@ -147,6 +147,7 @@ class Plan:
             "contacts": {"environment": env, "fingers": fingers},
             "solver": {
                 "search": "exhaustive" if self.exhaustive else "pruned",
+                "method": self.method,
                 "lp8_solved": self.stats.lp8_solved,
                 "lp5_solved": self.stats.lp5_solved,
                 "lp5_by_constraint_generation": self.stats.lp5_by_generation,

@@ -60,6 +60,8 @@ def test_method_table() -> None:
     """The table names both methods; an unknown name is a ``MethodError`` naming it, from plan too."""
     assert set(METHODS) == {"fast", "reference"}
     sc = solver.load_scenario(SCENARIOS / "ex1-pinch.json")
+    assert solver.plan(sc, method="reference").to_dict()["solver"]["method"] == "reference"
+    assert solver.plan(sc).to_dict()["solver"]["method"] == "fast"
     with pytest.raises(MethodError, match="'simplex'"):
         solver.plan(sc, method="simplex")
     with pytest.raises(MethodError):
