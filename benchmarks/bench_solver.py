@@ -63,7 +63,18 @@ def main() -> int:
         f"{'case':<14}{'solver ms':>10}{'baseline ms':>12}{'ratio':>8}   (8)/(5) decided   baseline (8)/(5)  same"
         f"{'nominal ms':>12}  (5) by c.g."
     )
+    determinations(cases, repeats)
+    print()
+    drags(repeats)
+    return 0
+
+
+def determinations(cases: list[tuple[str, solver.Scenario]], repeats: int) -> None:
+    """One full determination per case, fast method and reference alternating; prints the table."""
     ratios = {}
+    ts: list[float]
+    tb: list[float]
+    tn: list[float]
     for name, sc in cases:
         solver.plan(sc)
         baseline_plan(sc)  # warm up imports and caches
@@ -93,15 +104,20 @@ def main() -> int:
     paper = [ratios[p.stem] for p in PAPER]
     print(f"geometric mean of the ratio, paper scenarios: {float(np.exp(np.mean(np.log(paper)))):.2f}x")
     print(f"geometric mean of the ratio, all cases: {float(np.exp(np.mean(np.log(list(ratios.values()))))):.2f}x")
-    print()
+
+
+def drags(repeats: int) -> None:
+    """A drag over each paper scenario: the fast method warm and cold, and the reference; prints the table."""
     print("drag: finger 0 sweeps its face in 20 steps; solver with a WarmStart (as the web planner) vs baseline")
     print(f"{'case':<14}{'warm ms':>10}{'cold ms':>10}{'baseline ms':>12}{'ratio':>8}")
     drag_ratios = []
-    for p in PAPER:
-        sc = solver.load_scenario(p)
+    for path in PAPER:
+        sc = solver.load_scenario(path)
         seq = drag_sequence(sc, 20)
         warm = solver.WarmStart()
-        tw, tc, tb = [], [], []
+        tw: list[float] = []
+        tc: list[float] = []
+        tb: list[float] = []
         for _ in range(max(1, repeats // 5)):
             for k, moved in enumerate(seq):
                 # warm and cold take turns to run first, right after the baseline's large LPs
@@ -114,9 +130,8 @@ def main() -> int:
                 tb.append(time.perf_counter() - t)
         mw, mc, mb = (statistics.median(x) * 1e3 for x in (tw, tc, tb))
         drag_ratios.append(mb / mw)
-        print(f"{p.stem:<14}{mw:>10.2f}{mc:>10.2f}{mb:>12.2f}{mb / mw:>8.1f}")
+        print(f"{path.stem:<14}{mw:>10.2f}{mc:>10.2f}{mb:>12.2f}{mb / mw:>8.1f}")
     print(f"geometric mean of the drag ratio (warm vs baseline): {float(np.exp(np.mean(np.log(drag_ratios)))):.2f}x")
-    return 0
 
 
 def drag_sequence(sc: solver.Scenario, steps: int) -> list[solver.Scenario]:

@@ -73,7 +73,7 @@ def test_warm_start_moves_no_result() -> None:
     sc = solver.load_scenario(SCENARIOS / "ex1-pinch.json")
     warm = solver.WarmStart()
     for x, z in zip(np.linspace(-0.8, 0.8, 12), np.linspace(-0.3, 0.3, 12)):
-        moved = sc.with_finger(0, [x, 1.0, z])
+        moved = sc.with_finger(0, np.array([x, 1.0, z]))
         cold = solver.plan(moved, tol=STRICT)
         hot = solver.plan(moved, tol=STRICT, warm=warm)
         assert cold.status == hot.status
