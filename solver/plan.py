@@ -27,6 +27,7 @@ from solver.errors import PlanFormatError, ScenarioError
 from solver.formulation.search import Combination, CombinationSummary, SearchStats, WarmStart, search
 from solver.io.scenario import Scenario, load_scenario
 from solver.mechanics.model import GraspModel, build_model
+from solver.methods import DEFAULT_METHOD
 from solver.modes import Mode, mask_of
 from solver.tolerances import DEFAULT, Tolerances
 
@@ -101,6 +102,7 @@ class Plan:
     objective: Objective = field(default_factory=Objective)
     analysis: PlanAnalysis | None = None
     summary: CombinationSummary | None = None
+    method: str = DEFAULT_METHOD
 
     @cached_property
     def nominal(self) -> NominalForces | None:
@@ -167,6 +169,7 @@ class Plan:
             "contacts": {"environment": env, "fingers": fingers},
             "solver": {
                 "search": "exhaustive" if self.exhaustive else "pruned",
+                "method": self.method,
                 "lp8_solved": self.stats.lp8_solved,
                 "lp5_solved": self.stats.lp5_solved,
                 "lp5_by_constraint_generation": self.stats.lp5_by_generation,
@@ -239,13 +242,16 @@ def choose_best(
 
 
 def plan(
-    scenario: Scenario, *, exhaustive: bool = False, tol: Tolerances = DEFAULT, warm: WarmStart | None = None,
-    analyse: bool = False, settings: AnalysisSettings | None = None,
+    scenario: Scenario, *, exhaustive: bool = False, method: str = DEFAULT_METHOD, tol: Tolerances = DEFAULT,
+    warm: WarmStart | None = None, analyse: bool = False, settings: AnalysisSettings | None = None,
     objective: ObjectiveKind = "max-stability", min_stability: float | None = None,
     all_combinations: bool | None = None,
 ) -> Plan:
     """Determine the finger control modes of a scenario (Section III).
 
+    ``method``: how the LPs are solved, a name of ``solver.methods.METHODS``: ``"fast"`` (the default,
+    the accelerated chain) or ``"reference"`` (the paper's LPs built densely and solved directly); both
+    give the same plan.  ``MethodError`` for another name.
     ``warm``: a ``WarmStart`` kept by the caller across similar scenarios (the
     web planner keeps one per browser, so each drag starts from the previous
     optimum); ``None`` solves from scratch.  ``analyse``: add the plan
@@ -258,7 +264,8 @@ def plan(
     """
     goal = _objective(objective, min_stability)
     model = build_model(scenario, tol)
-    result = search(model, exhaustive=exhaustive, tol=tol, warm=warm, all_combinations=all_combinations)
+    result = search(model, exhaustive=exhaustive, tol=tol, warm=warm, method=method,
+                    all_combinations=all_combinations)
     combos = result.combinations
     if goal.kind == "min-force":
         combos, best_i, tied = _least_force(model, combos, float(goal.min_stability or 0.0), tol)
@@ -298,6 +305,7 @@ def plan(
         objective=goal,
         analysis=found,
         summary=result.summary,
+        method=method,
     )
 
 

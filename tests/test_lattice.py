@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 
 import solver
 from solver.exact.lattice import add_witness
-from solver.formulation.search import CombinationSolver
+from solver.methods import method_for
 from solver.modes import force_bits, mask_of_bits, search_order, search_rank
 from tests.helpers import SCENARIOS
 from tests.strategies import scenarios
@@ -28,7 +28,7 @@ SETTINGS = settings(max_examples=12, deadline=None, suppress_health_check=[Healt
 
 def one_by_one(model: solver.GraspModel) -> dict[tuple[bool, ...], tuple[bool, int | None, float | None]]:
     """Mask -> (internal force, pruned parent index, z): the search deciding every problem (8) itself."""
-    lps = CombinationSolver(model)
+    lps = method_for("fast", model)
     order = list(search_order(model.n))
     admissible: list[tuple[int, tuple[bool, ...]]] = []
     out: dict[tuple[bool, ...], tuple[bool, int | None, float | None]] = {}
@@ -45,7 +45,7 @@ def one_by_one(model: solver.GraspModel) -> dict[tuple[bool, ...], tuple[bool, i
                 out[mask] = (True, None, None)
             else:
                 todo.append((idx, mask))
-        for (idx, mask), (_, z, _) in zip(todo, lps.stability_many([np.array(m) for _, m in todo])):
+        for (idx, mask), (_, z, _) in zip(todo, lps.solve_many([np.array(m) for _, m in todo])):
             out[mask] = (False, None, z)
             admissible.append((idx, mask))
     return out
@@ -101,7 +101,7 @@ def test_many_fingers_as_one_by_one(n: int, seed: int) -> None:
 
 def test_exhaustive_agrees_with_every_problem_8() -> None:
     p = solver.plan(solver.load_scenario(box_with(7, 3)), exhaustive=True)
-    lps = CombinationSolver(p.model)
+    lps = method_for("fast", p.model)
     for c in p.combinations:
         assert c.internal_force == lps.internal_force(c.force).ok
         assert (c.stability is not None) == (not c.internal_force)
@@ -127,7 +127,7 @@ def test_a_compact_plan_lists_the_decided_and_summarises_the_rest() -> None:
     assert all("index" in c for c in d["combinations"])
     for w in s.witnesses:  # every witness is a set of fingers that squeezes: problem (8) feasible
         force = np.array([i not in w for i in range(12)])
-        assert CombinationSolver(compact.model).internal_force(force).ok
+        assert method_for("fast", compact.model).internal_force(force).ok
 
 
 def test_twenty_fingers_are_allowed_and_twenty_one_refused() -> None:

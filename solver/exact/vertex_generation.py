@@ -53,8 +53,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from solver.backends import highs
-from solver.backends.nnls import nnls
 from solver.errors import SolverError
+from solver.exact.certifier import Certifier
+from solver.exact.warm import Dims, FastStore, mask_key
 from solver.formulation.lp import LPResult, LPStatus
 from solver.formulation.stability import (
     block_generators,
@@ -63,6 +64,7 @@ from solver.formulation.stability import (
     command_bounds,
     finger_row_bounds,
     layout_of,
+    no_equilibrium,
     relaxation_start,
     stability_block,
     vertex_blocks,
@@ -77,9 +79,6 @@ IntArray = NDArray[np.int64]
 #: The first vertices taken in: the 12 axis vertices k (+-e_i) of eq. (9).
 INITIAL = np.arange(12)
 
-#: At most this many supports are kept per mode mask (a ring: the oldest goes first).
-SUPPORT_LIBRARY = 32
-
 
 def with_slacks(model: GraspModel, force: NDArray[np.bool_], K: FloatArray) -> FloatArray:
     """Blocks ``K`` (S, m_k + n s) with their position-finger slacks appended (columns of ``block_generators``)."""
@@ -90,281 +89,6 @@ def with_slacks(model: GraspModel, force: NDArray[np.bool_], K: FloatArray) -> F
     return np.hstack([K, slack])
 
 
-def no_equilibrium(
-    model: GraspModel, force: NDArray[np.bool_], f_com: FloatArray | None = None, tol: Tolerances = DEFAULT
-) -> bool:
-    """True when a Farkas certificate shows that problem (5) is infeasible (no equilibrium at z = 0).
-
-    z = 0 is feasible whenever any z is (the feasible z form an interval
-    [-a, a], see ``lp_stability``), and at z = 0 every vertex block is the
-    same system: k >= 0, the force fingers' commands f_i in [0, f_max_i]
-    (or fixed to ``f_com``), A x = b.  NNLS gives the residual y = b - A x*;
-    with u = y / |y|, the problem is infeasible when |y| > ``tol.farkas``
-    max(1, |b|_inf) and A^T u <= ``tol.support`` max|A|: then u^T b = |y|
-    while u^T A x <= 1e-12 max|A| sum(x), so every solution would need
-    coefficients summing to 1e6 times the problem's largest value.  Used when
-    HiGHS cannot decide a problem (5): a definite answer where there is one,
-    never a guess.
-    """
-    d = wrench_row_scale(model)
-    B = block_generators(model, force, d)
-    rows = B.shape[0]
-    fi = np.flatnonzero(force) if f_com is None else np.zeros(0, dtype=np.int64)
-    q = len(fi)
-    A = np.zeros((rows + q, B.shape[1] + 2 * q))
-    A[:rows, : B.shape[1]] = B
-    for c, i in enumerate(fi):
-        A[6 + i, B.shape[1] + c] = -1.0  # n_i^T C_i k_i - f_i = 0
-        A[rows + c, B.shape[1] + c] = 1.0  # f_i + t_i = f_max_i
-        A[rows + c, B.shape[1] + q + c] = 1.0
-    fingers = np.where(force, 0.0 if f_com is None else np.nan_to_num(np.asarray(f_com, dtype=float)), model.f_max)
-    b = np.concatenate([-d * (model.R_half @ model.Q_known), fingers, model.f_max[fi]])
-    if A.shape[1] == 0:
-        return bool(np.abs(b).max(initial=0.0) > 0.0)
-    try:
-        x, r = nnls(A, b, maxiter=50 * A.shape[1])
-    except RuntimeError:
-        return False
-    if not r > tol.farkas * max(float(np.abs(b).max(initial=0.0)), 1.0):
-        return False
-    u = (b - A @ x) / r
-    big = max(float(np.abs(A).max(initial=0.0)), 1.0)
-    return float((A.T @ u).max(initial=0.0)) <= tol.support * big and float(u @ b) > 0.5 * r
-
-
-class Certifier:
-    """Feasibility of vertex blocks ``B k = b, k >= 0`` for one mode mask (``B``: ``block_generators``).
-
-    Keeps what it learns across calls: supports that solved a block, and
-    Farkas cuts.  See the module docstring.
-    """
-
-    def __init__(self, B: FloatArray, tol: Tolerances = DEFAULT, supports: list[IntArray] | None = None) -> None:
-        self.B = B
-        self.tol = tol
-        self.rows, self.width = B.shape
-        r, cap = self.rows, SUPPORT_LIBRARY
-        # the support library, a ring of ``cap`` slots: columns (-1 padded), column block A = B[:, idx]
-        # zero-padded, and least-squares solver P = (A^T A)^-1 A^T (zero where the columns are dependent)
-        self._cols = np.full((cap, r), -1, dtype=np.int64)
-        self._A = np.zeros((cap, r, r))
-        self._P = np.zeros((cap, r, r))
-        self._dirty = np.zeros(cap, dtype=bool)  # P not yet computed
-        self._slots: dict[bytes, int] = {}
-        self._count = 0
-        self._next = 0
-        self.cuts = np.zeros((0, self.rows))
-        self._big = max(float(np.abs(B).max(initial=0.0)), 1.0)
-        self.nnls_calls = 0
-        self._yield = 2  # blocks the last new support answered (steers trying new supports)
-        for idx in supports or []:
-            if len(idx) and int(np.max(idx)) < self.width:
-                self._remember(np.asarray(idx, dtype=np.int64))
-
-    @property
-    def supports(self) -> list[IntArray]:
-        """The column sets in the library."""
-        return [c[c >= 0] for c in self._cols[: self._count]]
-
-    def _key(self, idx: IntArray) -> bytes:
-        mask = np.zeros(self.width, dtype=bool)
-        mask[idx] = True
-        return np.packbits(mask).tobytes()
-
-    def _remember(self, idx: IntArray, key: bytes | None = None) -> int | None:
-        """Put a support in the library (at most ``rows`` columns); its slot, None when not kept."""
-        key = self._key(idx) if key is None else key
-        if key in self._slots:
-            return self._slots[key]
-        p = len(idx)
-        if not 0 < p <= self.rows:
-            return None
-        q = self._next
-        old = self._cols[q]
-        if q < self._count:
-            self._slots.pop(self._key(old[old >= 0]), None)
-        self._cols[q] = -1
-        self._cols[q, :p] = idx
-        self._A[q] = 0.0
-        self._A[q, :, :p] = self.B[:, idx]
-        self._dirty[q] = True
-        self._slots[key] = q
-        self._next = (q + 1) % len(self._cols)
-        self._count = max(self._count, q + 1)
-        return q
-
-    def add_supports(self, X: FloatArray) -> None:
-        """Remember the supports of solved blocks ``X`` (S, width)."""
-        masks = X > self.tol.support
-        keys = np.packbits(masks, axis=1)
-        for q in range(len(X)):
-            key = keys[q].tobytes()
-            if key not in self._slots:
-                self._remember(np.flatnonzero(masks[q]), key)
-
-    def add_cut(self, rho: FloatArray) -> bool:
-        """Keep ``rho`` or ``-rho`` (rows,) as a cut if it satisfies B^T rho <= 0 (within ``tol.cut``)."""
-        return bool(self.add_cuts(rho[None, :]))
-
-    def add_cuts(self, Y: FloatArray) -> int:
-        """``add_cut`` for every row of ``Y`` (t, rows) at once; how many were kept."""
-        s = np.abs(Y).max(axis=1, initial=0.0)
-        usable = (s > 0.0) & np.isfinite(s)
-        if not usable.any():
-            return 0
-        Y = Y[usable] / s[usable, None]
-        G = Y @ self.B  # (t, width): B^T y of each
-        limit = self.tol.cut * self._big
-        plus = G.max(axis=1, initial=0.0) <= limit
-        minus = ~plus & ((-G).max(axis=1, initial=0.0) <= limit)
-        kept = np.vstack([Y[plus], -Y[minus]])
-        if len(kept):
-            self.cuts = np.vstack([self.cuts, kept])
-        return len(kept)
-
-    def violation(self, b: FloatArray) -> FloatArray:
-        """(u, K) rho_c^T b_j of every cut for blocks ``b`` (u, rows); > 0 flags an infeasible block."""
-        return b @ self.cuts.T
-
-    def _flagged(self, b: FloatArray, scale: FloatArray, cuts: FloatArray) -> NDArray[np.bool_]:
-        return (b @ cuts.T).max(axis=1, initial=-np.inf) > self.tol.cut * scale
-
-    def _solvers(self) -> None:
-        """Compute P of the slots added since the last call, in one batched solve."""
-        q = np.flatnonzero(self._dirty)
-        if not len(q):
-            return
-        A = self._A[q]
-        At = np.transpose(A, (0, 2, 1))
-        pad = (self._cols[q] < 0).astype(float)  # identity on padding: M stays regular, P's padding rows 0
-        M = At @ A + pad[:, :, None] * np.eye(self.rows)[None]
-        try:
-            P = np.linalg.solve(M, At)
-        except np.linalg.LinAlgError:
-            P = np.zeros_like(A)
-            for k in range(len(q)):
-                try:
-                    P[k] = np.linalg.solve(M[k], At[k])
-                except np.linalg.LinAlgError:
-                    pass
-        P[~np.all(np.isfinite(P), axis=(1, 2))] = 0.0
-        self._P[q] = P
-        self._dirty[q] = False
-
-    def _try_library(
-        self, b: FloatArray, scale: FloatArray, only: int | None = None
-    ) -> tuple[NDArray[np.bool_], FloatArray]:
-        """Every block of ``b`` (t, rows) solved on every support in the library (or on slot ``only``).
-
-        One batched product for all: Y = P b, certified where Y >= 0 and
-        |A Y - b| <= ``tol.certificate`` max(1, |b|); the first support that
-        certifies a block gives its coefficients.  Returns (certified (t,), K (t, width)).
-        """
-        K = np.zeros((len(b), self.width))
-        if not self._count or not len(b):
-            return np.zeros(len(b), dtype=bool), K
-        self._solvers()
-        sl = slice(0, self._count) if only is None else slice(only, only + 1)
-        P, A, cols = self._P[sl], self._A[sl], self._cols[sl]
-        Y = P @ b.T  # (L, r, t)
-        good = self._accepted(A, Y, b, scale)  # (L, t)
-        ok: NDArray[np.bool_] = np.asarray(good.any(axis=0))
-        t = np.flatnonzero(ok)
-        if len(t):
-            q = np.argmax(good[:, t], axis=0)  # the first support that certifies block t
-            c = cols[q]  # (|t|, r)
-            vals = Y[q, :, t]  # (|t|, r)
-            keep = c >= 0
-            K[np.broadcast_to(t[:, None], c.shape)[keep], c[keep]] = vals[keep]
-        return ok, K
-
-    def _try_basis(
-        self, idx: IntArray, b: FloatArray, scale: FloatArray
-    ) -> tuple[NDArray[np.bool_], FloatArray]:
-        """``_try_library`` for one square support ``idx`` (rows,): one LAPACK solve, no library bookkeeping."""
-        A = self.B[:, idx]
-        K = np.zeros((len(b), self.width))
-        try:
-            Y = np.linalg.solve(A, b.T)  # (r, t)
-        except np.linalg.LinAlgError:
-            return np.zeros(len(b), dtype=bool), K
-        good = self._accepted(A, Y, b, scale)
-        K[np.ix_(good, idx)] = Y[:, good].T
-        return good, K
-
-    def _accepted(
-        self, A: FloatArray, Y: NDArray[np.floating], b: FloatArray, scale: FloatArray
-    ) -> NDArray[np.bool_]:
-        """Which columns of ``Y`` (..., r, t) certify blocks ``b`` (t, rows) on supports ``A`` (..., rows, r):
-        Y >= 0 (tiny negatives set to 0 in place) and |A Y - b| <= ``tol.certificate`` max(1, |b|)."""
-        Y[(Y < 0.0) & (Y >= -self.tol.support * scale)] = 0.0
-        residual = np.abs(A @ Y - b.T).max(axis=-2)
-        # NaN compares false: a non-finite answer certifies nothing
-        return (Y.min(axis=-2) >= 0.0) & (residual <= self.tol.certificate * scale)
-
-    def certify(
-        self, b: FloatArray, stop_at_cut: bool = False, seeds: FloatArray | None = None
-    ) -> tuple[NDArray[np.bool_], FloatArray, NDArray[np.bool_]]:
-        """Certify blocks ``b`` (u, rows); ``seeds`` (S, width): solved blocks whose supports join the
-        library before it is tried (skipped when a cut already settles the call).
-
-        Returns ``(ok, K, infeasible)``: ``ok`` (u,) certified, ``K`` (u, width)
-        their coefficients (zero rows elsewhere), ``infeasible`` (u,) shown
-        infeasible by NNLS or flagged by a cut.  Every block ends in exactly
-        one of ``ok`` and ``infeasible`` - unless ``stop_at_cut``, which
-        returns as soon as some block is known infeasible (the caller only
-        wants to know which vertices to take in).
-        """
-        u = len(b)
-        scale = np.maximum(1.0, np.abs(b).max(axis=1, initial=0.0))
-        ok = np.zeros(u, dtype=bool)
-        K = np.zeros((u, self.width))
-        bad = self._flagged(b, scale, self.cuts)
-        if stop_at_cut and bad.any():
-            return ok, K, bad
-        if seeds is not None:
-            self.add_supports(seeds)
-        todo = np.flatnonzero(~bad)
-        good, Kt = self._try_library(b[todo], scale[todo])
-        ok[todo[good]] = True
-        K[todo[good]] = Kt[good]
-        while True:
-            todo = np.flatnonzero(~ok & ~bad)
-            if not len(todo):
-                break
-            q = int(todo[0])
-            if self.width == 0:
-                x, r = np.zeros(0), float(np.linalg.norm(b[q]))
-            else:
-                x, r = nnls(self.B, b[q], maxiter=50 * self.width)
-                self.nnls_calls += 1
-            if r <= self.tol.certificate * scale[q]:
-                ok[q] = True
-                K[q] = x
-                support = np.flatnonzero(x > self.tol.support)
-                slot = self._remember(support)
-                rest = todo[1:]
-                # try the new support on the rest, while supports keep answering several blocks each
-                basis = len(support) == self.rows  # a basis is cheap to try (one solve)
-                if len(rest) and slot is not None and (basis or self._yield >= 2):
-                    if basis:
-                        good, Kr = self._try_basis(support, b[rest], scale[rest])
-                    else:
-                        good, Kr = self._try_library(b[rest], scale[rest], only=slot)
-                    ok[rest[good]] = True
-                    K[rest[good]] = Kr[good]
-                    self._yield = int(good.sum())
-                else:
-                    self._yield += 1
-            else:
-                bad[q] = True
-                if self.add_cut(b[q] - self.B @ x):
-                    bad |= ~ok & self._flagged(b, scale, self.cuts[-1:])
-                if stop_at_cut:
-                    break
-        return ok, K, bad
-
-
 class VertexGeneration:
     """Problem (5) of one model by constraint generation; one loaded LP for every combination.
 
@@ -372,10 +96,10 @@ class VertexGeneration:
     the *full* problem (5): its ``x`` holds every vertex block.
     """
 
-    def __init__(self, model: GraspModel, tol: Tolerances = DEFAULT, warm: object | None = None) -> None:
+    def __init__(self, model: GraspModel, tol: Tolerances = DEFAULT, warm: FastStore | None = None) -> None:
         self.model = model
         self.tol = tol
-        self.warm = warm  # a search.WarmStart (duck-typed: get / put)
+        self.warm = warm  # J, the relaxation's basis and the support libraries of the last search
         self.layout = layout_of(model)
         self.N = len(model.l)
         self.d = wrench_row_scale(model)
@@ -384,7 +108,7 @@ class VertexGeneration:
         self.J: list[int] = []
         self._session: highs.HighsSession | None = None
         self._certifiers: dict[tuple[bool, ...], Certifier] = {}
-        self._dims = (model.n, model.m_k, model.s, self.N)
+        self._dims: Dims = (model.n, model.m_k, model.s, self.N)
 
     # -- the loaded relaxation -------------------------------------------------------------
 
@@ -405,15 +129,13 @@ class VertexGeneration:
         self._session.set_option("dual_simplex_cost_perturbation_multiplier", 0.0)
         self._session.set_option("primal_simplex_bound_perturbation_multiplier", 0.0)
         first: list[int] = [int(j) for j in INITIAL]
-        if self.warm is not None:
-            stored = self.warm.get(("J", self._dims))  # type: ignore[attr-defined]
-            if stored is not None:
-                first = list(stored)  # type: ignore[call-overload]
+        if self.warm is not None and (stored := self.warm.vertices.get(self._dims)) is not None:
+            first = list(stored)
         self._take_in(first, force)
-        if self.warm is not None:
-            basis = self.warm.get(("basis", self._dims, tuple(self.J)))  # type: ignore[attr-defined]
-            if basis is not None:
-                self._session.start_from(basis)  # type: ignore[arg-type]
+        if self.warm is not None and (
+            basis := self.warm.relaxation_bases.get((self._dims, tuple(self.J)))
+        ) is not None:
+            self._session.start_from(basis)
 
     def _set_mask(self, force: NDArray[np.bool_], f_com: FloatArray | None) -> None:
         assert self._session is not None
@@ -428,11 +150,11 @@ class VertexGeneration:
         )
 
     def _certifier(self, force: NDArray[np.bool_]) -> Certifier:
-        key = tuple(bool(f) for f in force)
+        key = mask_key(force)
         c = self._certifiers.get(key)
         if c is None:
-            stored = self.warm.get(("supports", self._dims, key)) if self.warm is not None else None  # type: ignore[attr-defined]
-            c = Certifier(block_generators(self.model, force, self.d, self._block), self.tol, stored)  # type: ignore[arg-type]
+            stored = self.warm.supports.get((self._dims, key)) if self.warm is not None else None
+            c = Certifier(block_generators(self.model, force, self.d, self._block), self.tol, stored)
             self._certifiers[key] = c
         return c
 
@@ -505,11 +227,10 @@ class VertexGeneration:
     def _remember(self, force: NDArray[np.bool_]) -> None:
         if self.warm is None or self._session is None:
             return
-        put = self.warm.put  # type: ignore[attr-defined]
-        put(("J", self._dims), tuple(self.J))
-        put(("basis", self._dims, tuple(self.J)), self._session.basis())
-        key = tuple(bool(f) for f in force)
-        put(("supports", self._dims, key), list(self._certifiers[key].supports))
+        self.warm.vertices.put(self._dims, tuple(self.J))
+        self.warm.relaxation_bases.put((self._dims, tuple(self.J)), self._session.basis())
+        key = mask_key(force)
+        self.warm.supports.put((self._dims, key), list(self._certifiers[key].supports))
 
 
 __all__ = [

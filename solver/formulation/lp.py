@@ -2,7 +2,7 @@
 
 A ``LinearProgram`` is ``optimise c^T x  s.t.  row_lower <= A x <= row_upper,
 col_lower <= x <= col_upper`` with ``A`` a ``scipy.sparse.csc_matrix``.
-Builders (``lp_internal``, ``lp_stability``) return one; ``highs.solve``
+Builders (``internal_force``, ``stability``) return one; ``highs.solve``
 solves it and returns an ``LPResult`` with our own ``LPStatus``.
 """
 
@@ -63,6 +63,28 @@ class LinearProgram:
             A.data[np.abs(A.data) <= rel * np.abs(A.data).max()] = 0.0
             A.eliminate_zeros()
         return LinearProgram(self.c, A, self.row_lower, self.row_upper, self.col_lower, self.col_upper, self.maximize)
+
+
+@dataclass(frozen=True, eq=False)
+class DenseLP:
+    """A small LP written as the paper writes it, with dense numpy arrays (``reference``).
+
+    minimise ``c^T x``  s.t.  ``A_ub x <= b_ub``, ``A_eq x = b_eq``, ``lower <= x <= upper``;
+    ``c, lower, upper : (cols,)``, ``A_ub : (m_ub, cols)``, ``A_eq : (m_eq, cols)``; bounds may be +-inf.
+    """
+
+    c: FloatArray
+    A_ub: FloatArray
+    b_ub: FloatArray
+    A_eq: FloatArray
+    b_eq: FloatArray
+    lower: FloatArray
+    upper: FloatArray
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """(rows, cols): inequality and equality rows together."""
+        return (len(self.b_ub) + len(self.b_eq), len(self.c))
 
 
 @dataclass(frozen=True, eq=False)
