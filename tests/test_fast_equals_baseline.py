@@ -46,14 +46,19 @@ def test_fast_equals_reference_exhaustive(data: dict[str, Any]) -> None:
 
 
 def test_paper_scenarios_same_plan_by_both_methods() -> None:
-    """The seven paper scenarios: the same status, best modes, z (to 1e-6) and LP counts by either method."""
+    """The seven paper scenarios: the same status, best modes, z (to 1e-6), every combination and the same
+    problems (5) by either method; the fast method's lattice needs no more problems (8) than the reference."""
     for path in sorted(SCENARIOS.glob("ex*.json")):
         sc = solver.load_scenario(path)
         fast, ref = solver.plan(sc, tol=STRICT), solver.plan(sc, tol=STRICT, method="reference")
         assert fast.status == ref.status, path.name
         assert fast.best.modes == ref.best.modes, path.name
         assert math.isclose(fast.best.stability or 0.0, ref.best.stability or 0.0, rel_tol=1e-6), path.name
-        assert (fast.stats.lp8_solved, fast.stats.lp5_solved) == (ref.stats.lp8_solved, ref.stats.lp5_solved)
+        assert fast.stats.lp5_solved == ref.stats.lp5_solved
+        assert fast.stats.lp8_solved <= ref.stats.lp8_solved
+        for c, r in zip(fast.combinations, ref.combinations, strict=True):
+            assert (c.modes, c.internal_force, c.pruned) == (r.modes, r.internal_force, r.pruned), path.name
+            assert (c.stability is None) == (r.stability is None), path.name
 
 
 def test_method_table() -> None:
