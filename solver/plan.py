@@ -4,33 +4,28 @@
 its ``equivalent`` combinations by the spec's rule.  The nominal contact
 forces of ``best`` (a QP, not part of the paper's determination) are
 computed when first asked for: ``Plan.nominal``, the plan file, the
-planner's arrows.  ``Plan.to_dict()`` is the plan file; ``read_plan`` reads
-one back.
+planner's arrows.  ``Plan.to_dict()`` is the plan file and ``read_plan``
+reads one back, both in ``solver.io.plan_file``.
 """
 
 from __future__ import annotations
 
 import enum
-import json
 import math
-import os
-from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from solver.backends.nominal import NominalForces, nominal_forces
-from solver.errors import PlanFormatError, ScenarioError
 from solver.formulation.search import Combination, SearchStats, WarmStart, search
-from solver.io.scenario import Scenario, load_scenario
+from solver.io import plan_file
+from solver.io.plan_file import PLAN_FORMAT, read_plan
+from solver.io.scenario import Scenario
 from solver.mechanics.model import GraspModel, build_model
 from solver.modes import Mode, mask_of
 from solver.tolerances import DEFAULT, Tolerances
-
-PLAN_FORMAT = "graspless-plan/1"
 
 
 class PlanStatus(enum.StrEnum):
@@ -54,12 +49,8 @@ class Choice:
     stability: float | None
 
     def to_dict(self) -> dict[str, Any]:
-        return {
-            "modes": [m.value for m in self.modes],
-            "f_com": [_num(f) for f in self.f_com],
-            "stability": _num(self.stability),
-            **({"stability_unbounded": True} if self.stability == math.inf else {}),
-        }
+        """This choice as in the plan file's ``best`` and ``equivalent``."""
+        return plan_file.choice_to_dict(self)
 
 
 @dataclass(frozen=True, eq=False)
@@ -96,84 +87,12 @@ class Plan:
         return self.status is PlanStatus.STABLE
 
     def to_dict(self) -> dict[str, Any]:
-        """The plan file, ``graspless-plan/1``."""
-        combos = []
-        for c in self.combinations:
-            d: dict[str, Any] = {
-                "modes": [m.value for m in c.modes],
-                "internal_force": c.internal_force,
-                "stability": _num(c.stability),
-                "f_com": [_num(f) for f in c.f_com],
-            }
-            if c.stability == math.inf:
-                d["stability_unbounded"] = True
-            if c.pruned is not None:
-                parent = self.combinations[c.pruned]
-                d["pruned"] = {
-                    "superset_of": c.pruned,
-                    "reason": "properties 1 and 2: adds force fingers to the admissible combination "
-                    + "/".join(m.value for m in parent.modes),
-                }
-            if c.lp5_status is not None and c.lp5_status.value != "optimal":
-                d["stability_lp"] = c.lp5_status.value
-            combos.append(d)
-        env = []
-        for i, contact in enumerate(self.model.env):
-            e: dict[str, Any] = {
-                "point": _vec(contact.point), "normal": _vec(contact.normal), "mu": contact.mu,
-                "state": contact.state.value,
-            }
-            if self.nominal is not None:
-                e["nominal_force"] = _vec(self.nominal.env[i])
-            env.append(e)
-        fingers = []
-        for i, f in enumerate(self.model.fingers):
-            fd: dict[str, Any] = {
-                "point": _vec(f.point), "normal": _vec(f.normal), "mu": f.mu, "f_max": f.f_max,
-                "mode": self.best.modes[i].value, "f_com": _num(self.best.f_com[i]),
-            }
-            if self.nominal is not None:
-                fd["nominal_force"] = _vec(self.nominal.fingers[i])
-            fingers.append(fd)
-        out: dict[str, Any] = {
-            "format": PLAN_FORMAT,
-            "scenario": self.scenario.to_dict(),
-            "status": self.status.value,
-            "best": self.best.to_dict(),
-            "equivalent": [e.to_dict() for e in self.equivalent],
-            "combinations": combos,
-            "contacts": {"environment": env, "fingers": fingers},
-            "solver": {
-                "search": "exhaustive" if self.exhaustive else "pruned",
-                "lp8_solved": self.stats.lp8_solved,
-                "lp5_solved": self.stats.lp5_solved,
-                "lp5_by_constraint_generation": self.stats.lp5_by_generation,
-                "seconds": self.stats.seconds,
-                "best_index": self.best_index,
-            },
-        }
-        if self.nominal is not None:
-            out["nominal_forces"] = {
-                "status": self.nominal.status.value,
-                "residual": _num(self.nominal.residual),
-                "frame": "object",
-                "unit": "N",
-            }
-        return out
+        """The plan file, ``graspless-plan/1`` (``solver.io.plan_file``)."""
+        return plan_file.plan_to_dict(self)
 
     def to_json(self, indent: int | None = 2) -> str:
         """The plan file as JSON text (strict JSON: no NaN or Infinity)."""
-        return json.dumps(self.to_dict(), indent=indent, allow_nan=False)
-
-
-def _num(x: float | None) -> float | None:
-    if x is None or not math.isfinite(x):
-        return None
-    return float(x) + 0.0  # no negative zero in files
-
-
-def _vec(v: np.ndarray) -> list[float]:
-    return [float(x) + 0.0 for x in v]
+        return plan_file.plan_to_json(self, indent)
 
 
 def choose_best(
@@ -239,26 +158,4 @@ def plan(
     )
 
 
-def read_plan(source: str | os.PathLike[str] | Mapping[str, Any]) -> dict[str, Any]:
-    """Read a plan file (path or parsed dict), check its format and required keys.
-
-    Returns the plan as a dict; its ``scenario`` can be given to
-    ``load_scenario`` to re-plan and compare.
-    """
-    if isinstance(source, Mapping):
-        data = dict(source)
-    else:
-        try:
-            data = json.loads(Path(source).read_text())
-        except (OSError, json.JSONDecodeError) as exc:
-            raise PlanFormatError("file", f"cannot read the plan: {exc}") from None
-    if data.get("format") != PLAN_FORMAT:
-        raise PlanFormatError("format", f"must be {PLAN_FORMAT!r}, got {data.get('format')!r}")
-    for key in ("scenario", "status", "best", "equivalent", "combinations"):
-        if key not in data:
-            raise PlanFormatError(key, "is required")
-    try:
-        load_scenario(data["scenario"])
-    except ScenarioError as exc:
-        raise PlanFormatError(f"scenario.{exc.key}", exc.reason) from None
-    return data
+__all__ = ["PLAN_FORMAT", "Choice", "Plan", "PlanStatus", "choose_best", "plan", "read_plan"]

@@ -11,7 +11,9 @@ from pathlib import Path
 import pytest
 
 import solver
+from tests.golden_plans import differences, golden_path
 from tests.helpers import ROOT, SCENARIOS, asset
+from tests.test_paper_table import TABLE
 
 
 def run(*args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess[str]:
@@ -34,9 +36,16 @@ def test_solve_all_to_folder_reproduces_table(tmp_path: Path) -> None:
     assert r.returncode == 0, r.stderr
     names = sorted(p.name for p in (tmp_path / "out").iterdir())
     assert names == sorted(Path(f).name.replace(".json", ".plan.json") for f in files)
-    push = json.loads((tmp_path / "out" / "ex1-push.plan.json").read_text())
-    assert push["best"]["modes"] == ["position", "position"]
-    assert push["best"]["stability"] == pytest.approx(0.6, abs=0.06)
+    assert len(TABLE) == 7
+    for name, (modes, alternatives, z, f_com) in TABLE.items():  # every row of the paper's table
+        plan = json.loads((tmp_path / "out" / f"{name}.plan.json").read_text())
+        assert plan["status"] == "stable", name
+        assert tuple(plan["best"]["modes"]) == modes, name
+        assert sorted(tuple(e["modes"]) for e in plan["equivalent"]) == sorted(alternatives), name
+        assert plan["best"]["stability"] == pytest.approx(z, abs=0.06), name
+        assert [f for f in plan["best"]["f_com"] if f is not None] == pytest.approx(f_com, abs=0.3), name
+        # and to 1e-6, the golden plan the library gives (tests/golden/)
+        assert differences(plan, json.loads(golden_path(name).read_text())) == [], name
     assert "pinching a sliding cuboid" in r.stdout
 
 

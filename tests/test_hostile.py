@@ -20,6 +20,7 @@ the end: each error names its limit.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import json
 import math
 import os
@@ -35,6 +36,7 @@ from hypothesis import strategies as st
 
 import solver
 from solver import ScenarioError
+from solver.io import limits
 from solver.io import scenario as scn
 from solver.io.scenario import parse_scenario_json
 from solver.mechanics import geometry as geo
@@ -416,16 +418,18 @@ def test_coincident_fingertips_on_a_vertex() -> None:
     assert isinstance(p, solver.Plan) and p.status is solver.PlanStatus.NO_STABLE_MODE
 
 
-def test_self_intersecting_mesh_is_an_error_or_a_plan() -> None:
-    """A bow-tie: a box with its top face twisted through itself.  trimesh cannot cheaply tell; the
-    outcome is a ScenarioError or a valid plan, never a crash."""
+def test_self_intersecting_mesh_is_refused_for_its_zero_volume() -> None:
+    """A bow-tie: a box with its top face mirrored through itself.  Self-intersection is not detected
+    as such, but the two halves' signed volumes cancel: the mesh is refused as of zero volume."""
     box = trimesh.creation.box(extents=[2.0, 2.0, 1.0])
     V = np.asarray(box.vertices).copy()
     top = V[:, 2] > 0
     V[top, :2] = V[top, :2] @ np.array([[-1.0, 0.0], [0.0, 1.0]])  # mirror the top in x: the sides cross
     d = box_scenario([2, 2, 1], [[0, 1, 0], [0, -1, 0]])
     d["object"]["shape"] = {"vertices": V.tolist(), "faces": np.asarray(box.faces).tolist()}
-    assert outcome(d) is not None
+    err = outcome(d)
+    assert isinstance(err, ScenarioError)
+    assert err.key == "object.shape" and err.reason.startswith("zero-volume mesh"), str(err)
 
 
 # ------------------------------------------------------------------ fingers
@@ -833,14 +837,13 @@ def test_limit_vertices_and_faces_inline() -> None:
 
 
 def test_limit_vertices_and_faces_of_a_mesh(monkeypatch: pytest.MonkeyPatch) -> None:
-    """The limits of geometry.py hold for a mesh however it came (a file); lowered here to keep it cheap."""
+    """The mesh limits (solver.io.limits) hold for a mesh however it came (a file); lowered here to keep it cheap."""
     sphere = trimesh.creation.icosphere(subdivisions=2)  # 162 vertices, 320 faces
-    monkeypatch.setattr(geo, "MAX_VERTICES", 100)
+    monkeypatch.setattr(limits, "LIMITS", dataclasses.replace(limits.LIMITS, max_vertices=100))
     with pytest.raises(ScenarioError) as info:
         geo.body_from_mesh(sphere, 1.0)
     assert info.value.key == "object.shape" and "MAX_VERTICES = 100" in info.value.reason
-    monkeypatch.setattr(geo, "MAX_VERTICES", 1000)
-    monkeypatch.setattr(geo, "MAX_FACES", 300)
+    monkeypatch.setattr(limits, "LIMITS", dataclasses.replace(limits.LIMITS, max_vertices=1000, max_faces=300))
     with pytest.raises(ScenarioError) as info:
         geo.body_from_mesh(sphere, 1.0)
     assert info.value.key == "object.shape" and "MAX_FACES = 300" in info.value.reason
@@ -859,7 +862,7 @@ def test_limit_coordinates_and_extent() -> None:
 
 def test_limit_values(monkeypatch: pytest.MonkeyPatch) -> None:
     """At most MAX_VALUES values in all (lowered here: the real one is 16 Mi)."""
-    monkeypatch.setattr(scn, "MAX_VALUES", 1000)
+    monkeypatch.setattr(limits, "LIMITS", dataclasses.replace(limits.LIMITS, max_values=1000))
     d = pinch()
     d["extra"] = list(range(2000))
     with pytest.raises(ScenarioError) as info:

@@ -10,7 +10,6 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
-from importlib.metadata import PackageNotFoundError, version
 
 #: Subcommand name -> module with ``HELP``, ``configure(parser)`` and ``run(args) -> int``.
 COMMANDS: dict[str, str] = {
@@ -20,11 +19,10 @@ COMMANDS: dict[str, str] = {
 
 
 def package_version() -> str:
-    """The one version string: the installed distribution's (from pyproject.toml)."""
-    try:
-        return version("graspless")
-    except PackageNotFoundError:  # a checkout on sys.path, not installed
-        return "0+unknown"
+    """The one version string, ``solver/_version.py`` (pyproject.toml reads it too); imports no numpy."""
+    from solver._version import __version__
+
+    return __version__
 
 
 def build_parser() -> argparse.ArgumentParser:

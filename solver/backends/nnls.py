@@ -7,20 +7,57 @@ checking its arguments.  Where scipy has the routine behind ``nnls`` (scipy
 1.15 on) it is called directly, with the same iteration limit and the same
 answer; elsewhere, and for anything but a float64 matrix and vector, the
 public function.
+
+The routine's extension module is loaded from its file on its own, without
+``scipy.optimize``'s package (whose import costs some 0.3 s and pulls in most
+of scipy): a plan imports no ``scipy.optimize``.  The public function is
+imported only when needed.
 """
 
 from __future__ import annotations
 
+import importlib.machinery
+import importlib.util
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import nnls as _public
-
-try:  # scipy >= 1.15: the compiled routine ``nnls`` calls
-    from scipy.optimize._slsqplib import nnls as _routine
-except ImportError:  # pragma: no cover - older scipy
-    _routine = None
 
 FloatArray = NDArray[np.float64]
+
+
+def _load_routine() -> Callable[..., Any] | None:
+    """scipy >= 1.15's compiled ``nnls`` (``scipy/optimize/_slsqplib``), loaded alone; None if absent."""
+    spec = importlib.util.find_spec("scipy")
+    if spec is None or spec.origin is None:  # pragma: no cover - scipy is a dependency
+        return None
+    folder = Path(spec.origin).parent / "optimize"
+    for suffix in importlib.machinery.EXTENSION_SUFFIXES:
+        path = folder / f"_slsqplib{suffix}"
+        if path.is_file():
+            loader = importlib.machinery.ExtensionFileLoader("_slsqplib", str(path))
+            module_spec = importlib.util.spec_from_file_location("_slsqplib", str(path), loader=loader)
+            if module_spec is None:  # pragma: no cover
+                return None
+            try:
+                module = importlib.util.module_from_spec(module_spec)
+                loader.exec_module(module)
+            except ImportError:  # pragma: no cover - a scipy built otherwise
+                return None
+            return getattr(module, "nnls", None)
+    return None  # pragma: no cover - older scipy
+
+
+_routine = _load_routine()
+
+
+def _public(A: FloatArray, b: FloatArray, maxiter: int) -> tuple[FloatArray, float]:
+    from scipy.optimize import nnls as public
+
+    x, r = public(A, b, maxiter=maxiter)
+    return x, float(r)
 
 
 def nnls(A: FloatArray, b: FloatArray, maxiter: int) -> tuple[FloatArray, float]:
@@ -30,8 +67,7 @@ def nnls(A: FloatArray, b: FloatArray, maxiter: int) -> tuple[FloatArray, float]
     """
     if (_routine is None or A.dtype != np.float64 or b.dtype != np.float64 or A.ndim != 2 or b.ndim != 1
             or A.shape[0] != b.shape[0]):
-        x, r = _public(A, b, maxiter=maxiter)
-        return x, float(r)
+        return _public(A, b, maxiter)
     x, r, info = _routine(np.ascontiguousarray(A), np.ascontiguousarray(b), maxiter)
     if info == 3:
         raise RuntimeError("Maximum number of iterations reached.")

@@ -2,31 +2,33 @@
 
 Shapes of ``graspless-scenario/1`` (box, pyramid, vertex/face mesh, mesh file)
 become a closed triangle mesh with uniform density.  Everything here is in the
-object frame, in metres, kilograms and kg m^2.
+object frame, in metres, kilograms and kg m^2.  Boxes and pyramids are built
+in closed form (``solver.mechanics.solids``); only general meshes need trimesh,
+which is imported where they are checked, so solving a box never loads it.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
 from numpy.typing import NDArray
 
 from solver.errors import ScenarioError
+from solver.io.limits import MAX_COORDINATE, MAX_FACES, MAX_VERTICES, MIN_EXTENT, limits
 from solver.tolerances import DEFAULT, Tolerances
+
+if TYPE_CHECKING:
+    import trimesh
 
 FloatArray = NDArray[np.float64]
 
-#: Largest number of mesh vertices a scenario may have.
-MAX_VERTICES = 200_000
-#: Largest number of mesh faces a scenario may have.
-MAX_FACES = 400_000
-#: Largest magnitude of any coordinate or length [m] (vertices, box and pyramid sizes, points).
-MAX_COORDINATE = 1e6
-#: Smallest object: its largest bounding-box edge [m].
-MIN_EXTENT = 1e-6
+__all__ = [
+    "MAX_COORDINATE", "MAX_FACES", "MAX_VERTICES", "MIN_EXTENT", "Body", "body_from_mesh", "box_mesh",
+    "check_extent", "closest_faces", "closest_points_on_triangles", "cross3", "pyramid_mesh", "robust_norm",
+]
 
 
 @dataclass(frozen=True, eq=False)
@@ -72,7 +74,9 @@ class Body:
 
 
 def box_mesh(size: FloatArray) -> trimesh.Trimesh:
-    """A box centred on the origin with edges ``size`` (3,) along the axes."""
+    """A box centred on the origin with edges ``size`` (3,) along the axes (as trimesh's ``box``)."""
+    import trimesh
+
     return trimesh.creation.box(extents=np.asarray(size, dtype=float))
 
 
@@ -81,6 +85,8 @@ def pyramid_mesh(base: FloatArray, height: float) -> trimesh.Trimesh:
 
     Its centre of mass is the origin.
     """
+    import trimesh
+
     a, b = float(base[0]) / 2.0, float(base[1]) / 2.0
     zb = -height / 4.0
     points = np.array(
@@ -106,25 +112,18 @@ def body_from_mesh(
     gets the mass properties of its signed volume, or is refused when that
     volume is zero.
     """
-    if len(mesh.vertices) > MAX_VERTICES:
-        raise ScenarioError(key, f"{len(mesh.vertices)} vertices, more than the limit MAX_VERTICES = {MAX_VERTICES}")
-    if len(mesh.faces) > MAX_FACES:
-        raise ScenarioError(key, f"{len(mesh.faces)} faces, more than the limit MAX_FACES = {MAX_FACES}")
+    import trimesh
+
+    lim = limits()
+    if len(mesh.vertices) > lim.max_vertices:
+        raise ScenarioError(key, f"{len(mesh.vertices)} vertices, more than the limit MAX_VERTICES = "
+                            f"{lim.max_vertices}")
+    if len(mesh.faces) > lim.max_faces:
+        raise ScenarioError(key, f"{len(mesh.faces)} faces, more than the limit MAX_FACES = {lim.max_faces}")
     if len(mesh.faces) < 4:
         raise ScenarioError(key, f"a closed mesh needs at least 4 faces, got {len(mesh.faces)}")
     vertices = np.asarray(mesh.vertices, dtype=float)
-    if not np.all(np.isfinite(vertices)):
-        raise ScenarioError(key, "vertices must be finite numbers")
-    reach = float(np.max(np.abs(vertices)))
-    if reach > MAX_COORDINATE:
-        raise ScenarioError(key, f"a vertex coordinate is {reach:g} m, more than the limit MAX_COORDINATE = "
-                            f"{MAX_COORDINATE:g} m")
-    extent = float(np.max(np.ptp(vertices, axis=0)))
-    if not extent > 0.0:
-        raise ScenarioError(key, "zero-size mesh")
-    if extent < MIN_EXTENT:
-        raise ScenarioError(key, f"the object is {extent:g} m across, less than the limit MIN_EXTENT = "
-                            f"{MIN_EXTENT:g} m")
+    extent = check_extent(vertices, key)
     # Zero-area triangles carry no normal: drop them, they change nothing else.
     areas = np.asarray(mesh.area_faces)
     keep = areas > tol.degenerate * extent**2
@@ -165,6 +164,24 @@ def body_from_mesh(
     )
 
 
+def check_extent(vertices: FloatArray, key: str) -> float:
+    """The largest bounding-box edge [m] of finite ``vertices`` (V, 3) within ``MAX_COORDINATE`` and ``MIN_EXTENT``."""
+    lim = limits()
+    if not np.all(np.isfinite(vertices)):
+        raise ScenarioError(key, "vertices must be finite numbers")
+    reach = float(np.max(np.abs(vertices)))
+    if reach > lim.max_coordinate:
+        raise ScenarioError(key, f"a vertex coordinate is {reach:g} m, more than the limit MAX_COORDINATE = "
+                            f"{lim.max_coordinate:g} m")
+    extent = float(np.max(np.ptp(vertices, axis=0)))
+    if not extent > 0.0:
+        raise ScenarioError(key, "zero-size mesh")
+    if extent < lim.min_extent:
+        raise ScenarioError(key, f"the object is {extent:g} m across, less than the limit MIN_EXTENT = "
+                            f"{lim.min_extent:g} m")
+    return extent
+
+
 def cross3(a: FloatArray, b: FloatArray) -> FloatArray:
     """a x b of two (3,) vectors: the products and differences of ``np.cross``, without its overhead."""
     a0, a1, a2 = float(a[0]), float(a[1]), float(a[2])
@@ -181,12 +198,45 @@ def robust_norm(v: FloatArray) -> float:
     return r if r > 0.0 else 0.0
 
 
+def closest_points_on_triangles(tri: FloatArray, p: FloatArray) -> FloatArray:
+    """(F, 3) float: the point of each triangle ``tri`` (F, 3, 3) closest to ``p`` (3,) [m].
+
+    Ericson's region test (Real-Time Collision Detection, 5.1.5), vectorised
+    over the triangles: the closest point is a corner, a point of an edge or of
+    the inside, told apart by the signs of the barycentric quantities.  The
+    triangles must not be degenerate (zero-area faces are dropped on reading).
+    """
+    a, b, c = tri[:, 0], tri[:, 1], tri[:, 2]
+    ab, ac = b - a, c - a
+    ap, bp, cp = p - a, p - b, p - c
+    d1, d2 = np.einsum("ij,ij->i", ab, ap), np.einsum("ij,ij->i", ac, ap)
+    d3, d4 = np.einsum("ij,ij->i", ab, bp), np.einsum("ij,ij->i", ac, bp)
+    d5, d6 = np.einsum("ij,ij->i", ab, cp), np.einsum("ij,ij->i", ac, cp)
+    va, vb, vc = d3 * d6 - d5 * d4, d5 * d2 - d1 * d6, d1 * d4 - d3 * d2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inside = 1.0 / (va + vb + vc)
+        # (condition, closest point) by region, first match wins, as Ericson's early returns
+        regions = [
+            (d1 <= 0.0) & (d2 <= 0.0), (d3 >= 0.0) & (d4 <= d3),
+            (vc <= 0.0) & (d1 >= 0.0) & (d3 <= 0.0), (d6 >= 0.0) & (d5 <= d6),
+            (vb <= 0.0) & (d2 >= 0.0) & (d6 <= 0.0), (va <= 0.0) & (d4 >= d3) & (d5 >= d6),
+        ]
+        points = [
+            a, b, a + (d1 / (d1 - d3))[:, None] * ab, c, a + (d2 / (d2 - d6))[:, None] * ac,
+            b + ((d4 - d3) / ((d4 - d3) + (d5 - d6)))[:, None] * (c - b),
+        ]
+        out = a + ab * (vb * inside)[:, None] + ac * (vc * inside)[:, None]
+    for cond, q in zip(reversed(regions), reversed(points)):
+        out = np.where(cond[:, None], q, out)
+    return out
+
+
 def closest_faces(body: Body, point: FloatArray) -> tuple[float, FloatArray]:
     """Distance from ``point`` (3,) to the surface and the distance to each face.
 
     Returns ``(d_min, d)`` with ``d : (F,) float`` [m].
     """
-    tri = body.triangles
-    closest = trimesh.triangles.closest_point(tri, np.repeat(point[None, :], len(tri), axis=0))
-    d = np.linalg.norm(closest - point[None, :], axis=1)
+    p = np.asarray(point, dtype=float)
+    closest = closest_points_on_triangles(body.triangles, p)
+    d = np.linalg.norm(closest - p[None, :], axis=1)
     return float(d.min()), d

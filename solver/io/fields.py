@@ -1,0 +1,155 @@
+"""Field parsing of scenario files: numbers, vectors, unit normals, objects, and JSON data as such.
+
+Every function takes the value and the key it was found at (``fingers[1].mu``)
+and raises ``ScenarioError`` naming that key and the reason, whatever the
+value's type.  Limits come from ``solver.io.limits``.
+"""
+
+from __future__ import annotations
+
+import math
+import reprlib
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from solver.errors import ScenarioError
+from solver.io.limits import limit_text, limits
+from solver.mechanics.geometry import robust_norm
+from solver.tolerances import Tolerances
+
+FloatArray = NDArray[np.float64]
+
+_REPR = reprlib.Repr()
+_REPR.maxstring = _REPR.maxother = 60
+_REPR.maxlevel = 3
+
+
+def brief(value: Any) -> str:
+    """A short repr of a value for an error message (never huge, never recursing deeply)."""
+    if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 64:
+        return f"an integer of {value.bit_length()} bits"  # repr() of a huge int may itself fail
+    return _REPR.repr(value)
+
+
+def clip(text: str, size: int = 160) -> str:
+    """``text`` cut to ``size`` characters for an error message."""
+    return text if len(text) <= size else text[: size - 3] + "..."
+
+
+def number(
+    value: Any, key: str, *, lo: float | None = None, lo_open: bool = False,
+    hi: float | None = None, hi_name: str = "", unit: str = "",
+) -> float:
+    """A finite float from a JSON number; ``hi`` bounds its magnitude (named ``hi_name`` in the error)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ScenarioError(key, f"must be a number, got {type(value).__name__}")
+    try:
+        x = float(value)
+    except OverflowError:
+        raise ScenarioError(key, f"must be a finite number, got {brief(value)}") from None
+    if not math.isfinite(x):
+        raise ScenarioError(key, f"must be a finite number, got {value!r}")
+    if lo is not None:
+        if lo_open and not x > lo:
+            raise ScenarioError(key, f"must be > {lo:g}, got {x:g}")
+        if not lo_open and not x >= lo:
+            raise ScenarioError(key, f"must be >= {lo:g}, got {x:g}")
+    if hi is not None and not abs(x) <= hi:
+        raise ScenarioError(key, f"is {x:g}, more than {limit_text(hi_name, hi, unit)} in magnitude")
+    return x
+
+
+def friction(value: Any, key: str) -> float:
+    """A friction coefficient: 0 (frictionless) or from ``MIN_MU`` to ``MAX_MU``."""
+    lim = limits()
+    mu = number(value, key, lo=0.0, hi=lim.max_mu, hi_name="MAX_MU")
+    if 0.0 < mu < lim.min_mu:
+        raise ScenarioError(
+            key, f"is {mu:g}, less than {limit_text('MIN_MU', lim.min_mu)}: give 0 for a frictionless contact"
+        )
+    return mu
+
+
+def vector(
+    value: Any, key: str, size: int = 3, *, hi: float | None = None, hi_name: str = "", unit: str = ""
+) -> FloatArray:
+    """(size,) float from a list of ``size`` JSON numbers."""
+    if not isinstance(value, (list, tuple)):
+        raise ScenarioError(key, f"must be a list of {size} numbers, got {type(value).__name__}")
+    if len(value) != size:
+        raise ScenarioError(key, f"must have {size} numbers, got {len(value)}")
+    return np.array(
+        [number(v, f"{key}[{i}]", hi=hi, hi_name=hi_name, unit=unit) for i, v in enumerate(value)], dtype=float
+    )
+
+
+def point(value: Any, key: str) -> FloatArray:
+    """A point or length triple [m], every coordinate within ``MAX_COORDINATE``."""
+    return vector(value, key, hi=limits().max_coordinate, hi_name="MAX_COORDINATE", unit="m")
+
+
+def unit(value: Any, key: str, tol: Tolerances) -> FloatArray:
+    """A unit (3,) vector, its length 1 within ``tol.unit_normal``; returned normalised."""
+    v = vector(value, key)
+    norm = robust_norm(v)
+    if not norm > 0.0:
+        raise ScenarioError(key, "must be a non-zero vector")
+    if abs(norm - 1.0) > tol.unit_normal:
+        raise ScenarioError(key, f"must be a unit vector, has length {norm:.6g}")
+    big = float(np.max(np.abs(v)))
+    u = v / big
+    return u / np.linalg.norm(u)
+
+
+def mapping(value: Any, key: str) -> Mapping[str, Any]:
+    """``value`` if it is a JSON object."""
+    if not isinstance(value, Mapping):
+        raise ScenarioError(key, f"must be an object, got {type(value).__name__}")
+    return value
+
+
+def _walk_json(v: Any, k: str, depth: int, active: set[int], count: list[int]) -> None:
+    lim = limits()
+    count[0] += 1
+    if count[0] > lim.max_values:
+        raise ScenarioError(k or "file", f"more than {limit_text('MAX_VALUES', lim.max_values)} values in the scenario")
+    if v is None or isinstance(v, (bool, str)):
+        return
+    if isinstance(v, int):
+        if v.bit_length() > 1023:  # beyond a double's range
+            raise ScenarioError(k or "file", f"must be a finite number, got {brief(v)}")
+        return
+    if isinstance(v, float):
+        if not math.isfinite(v):
+            raise ScenarioError(k or "file", f"must be a finite number, got {v!r}")
+        return
+    if not (isinstance(v, (dict, list, tuple)) or (depth == 0 and isinstance(v, Mapping))):
+        raise ScenarioError(k or "file", f"must be JSON data, got {type(v).__name__}")
+    if depth >= lim.max_depth:
+        raise ScenarioError(k or "file", f"nested deeper than {limit_text('MAX_DEPTH', lim.max_depth)}")
+    if id(v) in active:
+        raise ScenarioError(k or "file", "contains itself")
+    active.add(id(v))
+    if isinstance(v, Mapping):
+        for name, item in v.items():
+            if not isinstance(name, str):
+                raise ScenarioError(k or "file", f"keys must be strings, got {brief(name)}")
+            _walk_json(item, f"{k}.{name}" if k else name, depth + 1, active, count)
+    else:
+        for i, item in enumerate(v):
+            _walk_json(item, f"{k}[{i}]", depth + 1, active, count)
+    active.discard(id(v))
+
+
+def check_json_data(value: Any, key: str = "") -> None:
+    """Raise ``ScenarioError`` unless ``value`` is JSON data a plan file can carry back.
+
+    Objects (string keys), lists (or tuples), strings, finite numbers,
+    booleans and null; nested at most ``MAX_DEPTH`` deep, no object inside
+    itself, at most ``MAX_VALUES`` values in all.  Unknown keys are allowed by
+    the format, so this is the only check many values get.
+    """
+    _walk_json(value, key, 0, set(), [0])

@@ -1,0 +1,74 @@
+"""Reading scenario files: size-limited bytes, and JSON that refuses NaN, Infinity and huge numbers."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from pathlib import Path
+from typing import Any
+
+from solver.errors import ScenarioError
+from solver.io.fields import brief, clip
+from solver.io.limits import limit_text, limits
+
+
+def read_bounded(path: Path, key: str) -> bytes:
+    """The bytes of ``path``, refusing more than ``MAX_FILE_BYTES`` (even if the file grew since stat)."""
+    cap = limits().max_file_bytes
+    try:
+        with path.open("rb") as f:
+            content = f.read(cap + 1)
+    except OSError as exc:
+        raise ScenarioError(key, f"cannot read {clip(str(path), 300)!r}: {exc.strerror or exc}") from None
+    if len(content) > cap:
+        raise ScenarioError(key, f"more than {limit_text('MAX_FILE_BYTES', cap)} bytes")
+    return content
+
+
+def read_scenario_file(path: str | os.PathLike[str]) -> dict[str, Any]:
+    """Read a scenario file's JSON (size-limited) without checking its content."""
+    p = Path(path)
+    cap = limits().max_file_bytes
+    try:
+        if not p.is_file():
+            raise ScenarioError("file", f"{clip(str(p), 300)!r} not found")
+        size = p.stat().st_size
+    except OSError as exc:
+        raise ScenarioError("file", f"cannot open {clip(str(p), 300)!r}: {exc.strerror or exc}") from None
+    if size > cap:
+        raise ScenarioError("file", f"{size} bytes, more than {limit_text('MAX_FILE_BYTES', cap)}")
+    return parse_scenario_json(read_bounded(p, "file"))
+
+
+def _no_constant(name: str) -> float:
+    raise ScenarioError("file", f"{name} is not a number JSON allows")
+
+
+def _finite_float(text: str) -> float:
+    x = float(text)
+    if not math.isfinite(x):
+        raise ScenarioError("file", f"the number {brief(text)} is beyond the range of a double")
+    return x
+
+
+def parse_scenario_json(content: bytes | str) -> dict[str, Any]:
+    """Parse scenario JSON text; NaN, Infinity and numbers beyond double range are refused.
+
+    Raises ``ScenarioError`` with key ``file`` for anything that is not a
+    JSON object of at most ``MAX_FILE_BYTES`` bytes.
+    """
+    if not isinstance(content, (bytes, bytearray, str)):
+        raise ScenarioError("file", f"must be JSON text (bytes or str), got {type(content).__name__}")
+    cap = limits().max_file_bytes
+    if len(content) > cap or (isinstance(content, str) and len(content.encode("utf-8", "surrogatepass")) > cap):
+        raise ScenarioError("file", f"more than {limit_text('MAX_FILE_BYTES', cap)} bytes")
+    try:
+        data = json.loads(content, parse_constant=_no_constant, parse_float=_finite_float)
+    except ScenarioError:
+        raise
+    except (ValueError, RecursionError, TypeError) as exc:  # JSONDecodeError, UnicodeDecodeError, int digit limit
+        raise ScenarioError("file", f"not valid JSON: {clip(str(exc))}") from None
+    if not isinstance(data, dict):
+        raise ScenarioError("file", "the top level must be a JSON object")
+    return data
