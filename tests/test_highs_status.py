@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 import scipy.sparse as sp
 
 import solver
@@ -36,10 +37,25 @@ def test_unbounded() -> None:
     assert r.status is LPStatus.UNBOUNDED
 
 
-def test_unbounded_or_infeasible_is_resolved() -> None:
-    # Primal and dual infeasible: presolve would say "unbounded or infeasible".
-    r = highs.solve(lp([-1, -1], [[1, -1], [-1, 1]], [1, 1], [np.inf, np.inf], [0, 0], [np.inf, np.inf]))
-    assert r.status in (LPStatus.INFEASIBLE, LPStatus.UNBOUNDED)
+@pytest.mark.parametrize("presolve", ["off", "on"])
+def test_primal_and_dual_infeasible_is_infeasible(presolve: str) -> None:
+    """x1 - x2 >= 1 and x2 - x1 >= 1 cannot both hold, and the cost falls along (1, 1): the dual is
+    infeasible too, where presolve may say "unbounded or infeasible".  The LP has no feasible point,
+    so the answer is INFEASIBLE, never UNBOUNDED."""
+    h = highs.new_highs()
+    h.setOptionValue("presolve", presolve)
+    r = highs.solve(lp([-1, -1], [[1, -1], [-1, 1]], [1, 1], [np.inf, np.inf], [0, 0], [np.inf, np.inf]), highs=h)
+    assert r.status is LPStatus.INFEASIBLE and not r.ok and math.isnan(r.objective)
+
+
+@pytest.mark.parametrize("presolve", ["off", "on"])
+def test_feasible_with_an_improving_ray_is_unbounded(presolve: str) -> None:
+    """max x1 + x2 with -1 <= x1 - x2 <= 1, x >= 0: feasible (the origin) and the ray (1, 1) improves
+    without end; its dual is infeasible, and the answer is UNBOUNDED, never INFEASIBLE."""
+    h = highs.new_highs()
+    h.setOptionValue("presolve", presolve)
+    r = highs.solve(lp([1, 1], [[1, -1]], [-1], [1], [0, 0], [np.inf, np.inf], maximize=True), highs=h)
+    assert r.status is LPStatus.UNBOUNDED and not r.ok
 
 
 def test_stability_infeasible_without_fingers() -> None:

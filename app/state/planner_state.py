@@ -34,6 +34,8 @@ import solver
 from app.web.raycast import RayHit, raycast, to_object_frame
 from app.web.view import Pose, fibonacci_directions, object_pose
 from solver import GrasplessError, Plan, Scenario, ScenarioError
+from solver.io.paths import MESH_TYPES
+from solver.io.paths import confine_mesh_path as confine_mesh_file
 from solver.io.scenario import ASSETS_DIR as SOLVER_ASSETS_DIR
 from solver.io.scenario import MAX_FILE_BYTES, load_mesh_bytes, parse_scenario_json
 from solver.mechanics.geometry import closest_faces
@@ -45,7 +47,6 @@ PRESET_DIR = ASSETS_DIR / "scenarios"
 MIN_FINGERS = 2
 #: Most fingers in the planner (added with the button, or in an uploaded scenario): at most 2^8 combinations.
 MAX_FINGERS = 8
-MESH_TYPES = ("stl", "obj", "ply")
 
 # ---- what a browser may upload: the one place these limits are set.
 #
@@ -119,43 +120,11 @@ def confine_mesh_path(data: Any, upload_dir: Path) -> Path:
     ``object.shape.mesh`` -- before the solver opens any file.  A scenario
     without a mesh file gets the upload folder.
     """
-    key = "object.shape.mesh"
     obj = data.get("object") if isinstance(data, dict) else None
     shape = obj.get("shape") if isinstance(obj, dict) else None
     if not isinstance(shape, dict) or "mesh" not in shape:
         return upload_dir
-    rel = shape["mesh"]
-    if not isinstance(rel, str) or not rel.strip():
-        raise ScenarioError(key, "must be the name of a mesh file you uploaded, or a path in assets/")
-    shown = repr(rel if len(rel) <= 80 else rel[:77] + "...")
-    if "\x00" in rel or len(rel) > 255:
-        raise ScenarioError(key, f"{shown} is not a usable file name")
-    posix = rel.replace("\\", "/")
-    if posix.startswith("/") or re.match(r"^[A-Za-z]:", posix):
-        raise ScenarioError(key, f"{shown} is an absolute path: an uploaded scenario may only name a mesh you "
-                                 "uploaded or one in assets/")
-    parts = [p for p in posix.split("/") if p not in ("", ".")]
-    if ".." in parts:
-        raise ScenarioError(key, f"{shown} contains '..': an uploaded scenario may only name a mesh you "
-                                 "uploaded or one in assets/")
-    if not parts or Path(parts[-1]).suffix.lower().lstrip(".") not in MESH_TYPES:
-        raise ScenarioError(key, f"{shown} is not an STL, OBJ or PLY file")
-    for root in mesh_roots(upload_dir):
-        try:
-            top = root.resolve()
-            candidate = top.joinpath(*parts)
-            if not (candidate.exists() or candidate.is_symlink()):
-                continue
-            target = candidate.resolve()
-        except (OSError, RuntimeError) as exc:  # symlink loop, name too long, permissions
-            raise ScenarioError(key, f"cannot open {shown}: {type(exc).__name__}") from None
-        if not target.is_relative_to(top):
-            raise ScenarioError(key, f"{shown} is a link that leads out of the allowed folders")
-        if not target.is_file():
-            raise ScenarioError(key, f"{shown} is not a regular file")
-        return root
-    raise ScenarioError(key, f"{shown} is neither a mesh you uploaded nor a file in assets/ "
-                             "(upload the mesh first, or save scenarios with the mesh inlined)")
+    return confine_mesh_file(shape["mesh"], mesh_roots(upload_dir), uploaded=True).root
 
 
 @dataclass(frozen=True, eq=False)
