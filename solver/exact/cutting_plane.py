@@ -66,7 +66,6 @@ from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.linalg import lapack
 
 from solver.backends.nnls import nnls
 from solver.errors import SolverError
@@ -125,7 +124,10 @@ def initial_basis(B: FloatArray, b: FloatArray, tol: Tolerances = DEFAULT) -> In
         rest = others.nonzero()[0]
         M = B[:, rest]
         # LAPACK directly (what np.linalg.qr and scipy.linalg.qr call, the same numbers; their wrappers
-        # cost ten times the work on an 8 x 25 matrix)
+        # cost ten times the work on an 8 x 25 matrix).  Imported here: most plans never complete a
+        # basis, and importing scipy.linalg is a third of a box's start-up (issue 21).
+        from scipy.linalg import lapack
+
         if len(support):
             qr, tau, _, _ = lapack.dgeqrf(B[:, support])
             Q, _, _ = lapack.dorgqr(qr, tau)

@@ -1,0 +1,85 @@
+"""The import graph of the command line and of a plan (issue 21): what is loaded, not how long it takes.
+
+Each case runs in a fresh interpreter (``sys.modules`` of this one is full of
+everything the other tests loaded) and prints the modules it ended with.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from tests.helpers import ROOT, SCENARIOS
+
+HEAVY = ("numpy", "scipy", "trimesh", "highspy", "osqp", "viser", "dask", "distributed", "plotly", "tqdm")
+
+
+def modules_after(code: str) -> set[str]:
+    """The names in ``sys.modules`` after running ``code`` in a fresh interpreter at the checkout's root."""
+    script = code + "\nimport json as _j, sys as _s\nprint('\\nMODULES ' + _j.dumps(sorted(_s.modules)))\n"
+    r = subprocess.run([sys.executable, "-c", script], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    line = [x for x in r.stdout.splitlines() if x.startswith("MODULES ")][-1]
+    return set(json.loads(line[len("MODULES "):]))
+
+
+def top_level(modules: set[str]) -> set[str]:
+    return {m.split(".")[0] for m in modules}
+
+
+def cli(*args: str) -> str:
+    """Code that runs ``graspless ARGS`` as the entry point does, and survives argparse's exit."""
+    return f"from app.cli import main\ntry:\n    main({list(args)!r})\nexcept SystemExit:\n    pass"
+
+
+@pytest.mark.parametrize("args", [["--version"], ["--help"], ["solve", "--help"], ["serve", "--help"]])
+def test_version_and_help_import_nothing_heavy(args: list[str]) -> None:
+    mods = modules_after(cli(*args))
+    assert not top_level(mods) & set(HEAVY), sorted(top_level(mods) & set(HEAVY))
+    assert {m for m in mods if m.startswith("solver")} <= {"solver", "solver._version"}
+
+
+def test_import_solver_is_cheap_and_complete() -> None:
+    """``import solver`` loads no numpy; every public name is still there, and ``solver.plan`` is the function."""
+    mods = modules_after("import solver")
+    assert not top_level(mods) & set(HEAVY)
+    code = (
+        "import solver, types\n"
+        "missing = [n for n in solver.__all__ if not hasattr(solver, n)]\n"
+        "assert not missing, missing\n"
+        "import solver.plan\n"
+        "assert isinstance(solver.plan, types.FunctionType), solver.plan\n"
+        "from solver.plan import choose_best\n"
+        "assert solver.__version__\n"
+    )
+    modules_after(code)
+
+
+@pytest.mark.parametrize("name", ["ex1-pinch", "ex3-pinch-x"])
+def test_plan_of_a_box_or_pyramid_imports_no_trimesh_nor_scipy_optimize(name: str) -> None:
+    mods = modules_after(
+        "import solver\n"
+        f"p = solver.plan(solver.load_scenario({str(SCENARIOS / (name + '.json'))!r}))\n"
+        "assert p.status is solver.PlanStatus.STABLE\n"
+        "p.to_json()\n"
+    )
+    assert "numpy" in mods and "highspy" in mods  # the case really solved
+    assert "trimesh" not in mods
+    assert not {m for m in mods if m == "scipy.optimize" or m.startswith("scipy.optimize.")}
+    assert not top_level(mods) & {"viser", "dask", "distributed", "plotly", "rtree"}
+
+
+def test_cli_solve_of_a_box_imports_no_trimesh(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    out = tmp_path / "p.json"
+    mods = modules_after(cli("solve", str(SCENARIOS / "ex1-pinch.json"), "-o", str(out), "-q"))
+    assert json.loads(out.read_text())["status"] == "stable"
+    assert "trimesh" not in mods and "scipy.optimize" not in mods
+
+
+def test_a_mesh_scenario_still_loads_trimesh() -> None:
+    """The lazy import is where it is needed: a mesh file is read by trimesh (so this test can fail)."""
+    mods = modules_after(f"import solver\nsolver.load_scenario({str(SCENARIOS / 'mesh-wedge.json')!r})\n")
+    assert "trimesh" in mods
