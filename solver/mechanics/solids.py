@@ -44,8 +44,11 @@ def _body(vertices: FloatArray, faces: NDArray[np.int64], mass: float, com: Floa
     extent = check_extent(vertices, key)
     tri = vertices[faces]
     areas = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
-    if volume <= tol.degenerate * extent**3 or np.any(areas <= tol.degenerate * extent**2):
+    if volume <= tol.degenerate * extent**3:
         raise ScenarioError(key, f"zero-volume mesh (volume {volume:.3g} m^3)")
+    if np.any(areas <= tol.degenerate * extent**2):  # as a mesh's zero-area faces, which leave it open
+        raise ScenarioError(key, f"too flat: a face of {float(areas.min()):.3g} m^2 has no area against the "
+                                 f"object's size {extent:g} m (Tolerances.degenerate)")
     J = 0.5 * (J + J.T)
     return Body(vertices=vertices, faces=faces, face_normals=_normals(vertices, faces),
                 hull_vertices=vertices.copy(), mass=float(mass), com=com, inertia=J, extent=extent, volume=volume)
