@@ -8,7 +8,9 @@ highspy"`` (what any solve needs), ``graspless --version``, ``graspless solve``
 of the box scenario ex1-pinch, and of the mesh scenario mesh-wedge (each
 written to a temporary plan file).  Prints the median wall time of each and
 its ratios to the two references.  ``--root`` measures another checkout
-(``git worktree add /tmp/before <commit>``) with the same script.
+(``git worktree add /tmp/before <commit>``) with the same script; given more
+than once, the checkouts are measured round robin in the same run, so their
+figures compare (``--root /tmp/before --root .``).
 
 Goals (issue 21): ``--version`` <= 5x bare; ``solve`` of ex1-pinch <= 4x ``import numpy, highspy``.
 Not a test: the machine is shared and noisy, so only ratios measured in the same run mean something.
@@ -51,28 +53,36 @@ def run_once(cmd: list[str], root: Path) -> float:
     return seconds
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeats", type=int, default=15)
-    ap.add_argument("--root", type=Path, default=HERE, help="the checkout to measure (default: this one)")
-    args = ap.parse_args()
-    root = args.root.resolve()
-    with tempfile.TemporaryDirectory() as tmp:
-        table = cases(root, Path(tmp) / "p.plan.json")
-        times: dict[str, list[float]] = {name: [] for name in table}
-        for cmd in table.values():  # warm the file cache once
-            run_once(cmd, root)
-        for _ in range(args.repeats):
-            for name, cmd in table.items():
-                times[name].append(run_once(cmd, root))
+def report(root: Path, times: dict[str, list[float]], repeats: int) -> None:
     med = {name: statistics.median(ts) for name, ts in times.items()}
     bare, numpy_highspy = med["bare interpreter"], med["import numpy, highspy"]
-    print(f"start-up of {root} ({args.repeats} runs each, round robin; medians)")
+    print(f"start-up of {root} ({repeats} runs each, round robin; medians)")
     print(f"{'case':28s} {'median s':>9s} {'x bare':>8s} {'x numpy+highspy':>16s}")
     for name, m in med.items():
         print(f"{name:28s} {m:9.3f} {m / bare:8.2f} {m / numpy_highspy:16.2f}")
     print(f"goals: --version {med['graspless --version'] / bare:.2f}x bare (<= 5); "
-          f"solve ex1-pinch {med['solve ex1-pinch (box)'] / numpy_highspy:.2f}x numpy+highspy (<= 4)")
+          f"solve ex1-pinch {med['solve ex1-pinch (box)'] / numpy_highspy:.2f}x numpy+highspy (<= 4)\n")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=15)
+    ap.add_argument("--root", type=Path, action="append",
+                    help="a checkout to measure (default: this one); several are measured round robin")
+    args = ap.parse_args()
+    roots = [r.resolve() for r in (args.root or [HERE])]
+    with tempfile.TemporaryDirectory() as tmp:
+        tables = {root: cases(root, Path(tmp) / f"p{i}.plan.json") for i, root in enumerate(roots)}
+        times = {root: {name: [] for name in table} for root, table in tables.items()}
+        for root, table in tables.items():  # warm the file cache once
+            for cmd in table.values():
+                run_once(cmd, root)
+        for _ in range(args.repeats):
+            for root, table in tables.items():
+                for name, cmd in table.items():
+                    times[root][name].append(run_once(cmd, root))
+    for root in roots:
+        report(root, times[root], args.repeats)
 
 
 if __name__ == "__main__":
