@@ -17,6 +17,7 @@ from solver.io.scenario import FORMAT, Scenario, load_scenario
 from solver.mechanics.model import GraspModel, build_model
 from solver.modes import Mode
 from solver.plan import PLAN_FORMAT, Choice, Plan, PlanStatus, plan, read_plan
+from solver.studies.sweep import SweepError, SweepResult, read_sweep, sweep
 from solver.tolerances import DEFAULT, Tolerances
 
 __version__ = "0.1.0"
@@ -24,6 +25,6 @@ __version__ = "0.1.0"
 __all__ = [
     "DEFAULT", "FORMAT", "PLAN_FORMAT", "Choice", "Combination", "GraspModel", "GrasplessError",
     "LPStatus", "Mode", "NominalForces", "NominalStatus", "Plan", "PlanFormatError", "PlanStatus",
-    "PostConditionError", "Scenario", "ScenarioError", "SearchResult", "SolverError", "Tolerances", "WarmStart",
-    "build_model", "load_scenario", "plan", "read_plan", "search",
+    "PostConditionError", "Scenario", "ScenarioError", "SearchResult", "SolverError", "SweepError", "SweepResult",
+    "Tolerances", "WarmStart", "build_model", "load_scenario", "plan", "read_plan", "read_sweep", "search", "sweep",
 ]

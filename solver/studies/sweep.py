@@ -30,6 +30,7 @@ from pathlib import Path
 from typing import Any
 
 from solver.errors import ScenarioError
+from solver.formulation.search import WarmStart
 from solver.io.scenario import load_scenario, parse_scenario_json, read_scenario_file
 from solver.modes import Mode
 from solver.plan import Choice, PlanStatus, plan
@@ -147,7 +148,11 @@ class Sweep:
         return _load_sample(self, k, self.scenario_data(k), tol)
 
     def to_dict(self) -> dict[str, Any]:
-        return copy.deepcopy(dict(self.data))
+        """The sweep as read: its scenario embedded as read (defaults filled in), so a schedule stands alone."""
+        out = copy.deepcopy(dict(self.data))
+        out["scenario"] = copy.deepcopy(dict(self.read))
+        out["schedule"] = {"min_stability": self.min_stability, "min_fraction": self.min_fraction}
+        return out
 
 
 def _brief(v: Any) -> str:
@@ -309,17 +314,25 @@ class _Invalid:
     reason: str
 
 
-def solve_sample(scenario: Any, index: int = 0, tol: Tolerances = DEFAULT) -> SampleResult:
-    """Plan one sample's scenario with the exhaustive search; the admissible combinations in search order."""
-    p = plan(scenario, exhaustive=True, tol=tol)
+def solve_sample(scenario: Any, index: int = 0, tol: Tolerances = DEFAULT,
+                 warm: WarmStart | None = None) -> SampleResult:
+    """Plan one sample's scenario with the exhaustive search; the admissible combinations in search order.
+
+    Without ``warm`` the result is exactly ``solver.plan(scenario, exhaustive=True)``'s.
+    """
+    p = plan(scenario, exhaustive=True, tol=tol, warm=warm)
     adm = tuple(Choice(c.modes, c.f_com, c.stability) for c in p.combinations if not c.internal_force)
     best = p.best if p.stable else Choice(p.best.modes, p.best.f_com, None)
     return SampleResult(index, p.status, best, adm)
 
 
-def solve_chunk(item: tuple[list[tuple[int, dict[str, Any]]], str | None, Tolerances]) -> list[Any]:
-    """Executor task: solve a chunk of (index, scenario dict); a bad sample comes back as ``_Invalid``."""
-    chunk, base_dir, tol = item
+def solve_chunk(item: tuple[list[tuple[int, dict[str, Any]]], str | None, Tolerances, bool]) -> list[Any]:
+    """Executor task: solve a chunk of (index, scenario dict); a bad sample comes back as ``_Invalid``.
+
+    With ``warm`` (the item's last entry) one ``WarmStart`` runs along the chunk.
+    """
+    chunk, base_dir, tol, use_warm = item
+    warm = WarmStart() if use_warm else None
     out: list[Any] = []
     for k, data in chunk:
         try:
@@ -327,7 +340,7 @@ def solve_chunk(item: tuple[list[tuple[int, dict[str, Any]]], str | None, Tolera
         except ScenarioError as exc:
             out.append(_Invalid(k, exc.key, exc.reason))
             continue
-        out.append(solve_sample(scenario, k, tol))
+        out.append(solve_sample(scenario, k, tol, warm))
     return out
 
 
@@ -419,7 +432,7 @@ def make_schedule(sw: Sweep, samples: Sequence[SampleResult], tol: Tolerances = 
 
 def sweep(source: Sweep | str | os.PathLike[str] | Mapping[str, Any], *, executor: Any = None,
           progress: Callable[[int, int], None] | None = None, cancelled: Callable[[], bool] | None = None,
-          tol: Tolerances = DEFAULT) -> SweepResult:
+          warm: bool = False, chunk: int = CHUNK, tol: Tolerances = DEFAULT) -> SweepResult:
     """Solve every sample of a sweep and schedule its modes (see the module docstring).
 
     ``executor``: a ``solver.studies.executor.Executor`` (entered), None for
@@ -427,13 +440,21 @@ def sweep(source: Sweep | str | os.PathLike[str] | Mapping[str, Any], *, executo
     is called as samples finish.  ``cancelled()`` true stops between chunks
     with ``SweepCancelled``.  Raises ``SweepError`` naming the vary key and
     the first bad sample.
+
+    ``warm``: warm-start the LPs along each chunk of ``chunk`` samples.  The
+    stabilities are those of cold solves (to rounding, ~1e-13 relative), but
+    where an LP has several optimal commands another f_com may be reported,
+    so the default is cold: every sample is then exactly ``solver.plan(...,
+    exhaustive=True)`` of its scenario, whatever the order or the chunks.
     """
     from solver.studies.executor import Executor
 
     sw = source if isinstance(source, Sweep) else read_sweep(source, tol=tol)
     base = None if sw.base_dir is None else str(sw.base_dir)
-    items = [([(k, sw.scenario_data(k)) for k in range(a, min(a + CHUNK, sw.samples))], base, tol)
-             for a in range(0, sw.samples, CHUNK)]
+    if chunk < 1:
+        raise ValueError(f"chunk: must be 1 or more, got {chunk}")
+    items = [([(k, sw.scenario_data(k)) for k in range(a, min(a + chunk, sw.samples))], base, tol, warm)
+             for a in range(0, sw.samples, chunk)]
     results: list[SampleResult | None] = [None] * sw.samples
     invalid: list[_Invalid] = []
     done = 0

@@ -1,0 +1,97 @@
+"""``graspless sweep``: a sweep file in, a schedule file (and a plot) out.
+
+    graspless sweep assets/sweeps/ex2-tumble.json -o tumble.schedule.json --plot tumble.html
+
+Bad input (the sweep, its scenario, a sample whose scenario breaks the
+contract) is reported naming the key and the sample: exit status 2 and
+nothing written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+from app.cli.common import atomic_write
+
+HELP = "solve a sweep along a manipulation and schedule the modes with the fewest switches"
+
+
+def configure(s: argparse.ArgumentParser) -> None:
+    s.add_argument("sweep", metavar="SWEEP.json", help="a graspless-sweep/1 file")
+    s.add_argument("-o", "--output", metavar="SCHEDULE.json", required=True,
+                   help="the graspless-schedule/1 file to write")
+    s.add_argument("--plot", metavar="FILE.html|FILE.png", help="also write the plot (plotly HTML, or PNG)")
+    s.add_argument("-q", "--quiet", action="store_true", help="no progress bar and no summary")
+    s.add_argument("--scheduler", metavar="ADDRESS", help="run the samples on this Dask cluster (tcp://HOST:PORT)")
+    s.add_argument("--workers", type=int, metavar="N",
+                   help="spread the samples over a local Dask cluster of N processes (default: this process)")
+
+
+def _write_plot(result: object, target: Path) -> None:
+    from solver.studies import sweep_plot
+
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.stem}.", suffix=target.suffix, dir=target.parent)
+    os.close(fd)
+    try:
+        sweep_plot.write(result, tmp)  # type: ignore[arg-type]
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, target)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def run(args: argparse.Namespace) -> int:
+    from solver.studies.executor import Executor
+    from solver.studies.sweep import SweepError, read_sweep, sweep
+
+    plot = Path(args.plot) if args.plot else None
+    if plot is not None and plot.suffix.lower() not in (".html", ".png"):
+        print(f"graspless sweep: --plot {plot}: the file must end in .html or .png", file=sys.stderr)
+        return 2
+    if args.workers is not None and args.workers < 0:
+        print(f"graspless sweep: --workers: must be 0 or more, got {args.workers}", file=sys.stderr)
+        return 2
+    for target in (Path(args.output), plot):
+        if target is not None and target.is_dir():
+            print(f"graspless sweep: {target}: is a directory, not a file", file=sys.stderr)
+            return 2
+    try:
+        sw = read_sweep(args.sweep)
+    except SweepError as exc:
+        print(f"{args.sweep}: {exc}", file=sys.stderr)
+        return 2
+    bar = None
+    if not args.quiet:
+        from tqdm import tqdm
+
+        bar = tqdm(total=sw.samples, unit="sample", desc="sweep", file=sys.stderr)
+
+    def progress(done: int, total: int) -> None:
+        if bar is not None:
+            bar.update(done - bar.n)
+
+    workers = 0 if args.scheduler is None and args.workers is None else args.workers
+    try:
+        with Executor(scheduler=args.scheduler, workers=workers) as ex:
+            result = sweep(sw, executor=ex, progress=progress)
+    except SweepError as exc:
+        print(f"{args.sweep}: {exc}", file=sys.stderr)
+        return 2
+    finally:
+        if bar is not None:
+            bar.close()
+    out = Path(args.output)
+    atomic_write(out, result.to_json() + "\n")
+    if plot is not None:
+        _write_plot(result, plot)
+    if not args.quiet:
+        print(f"{sw.name or args.sweep}: {result.status}, {result.switches} switches "
+              f"(following the per-sample best: {result.best_switches}); wrote {out}"
+              + (f" and {plot}" if plot is not None else ""), file=sys.stderr)
+    return 0

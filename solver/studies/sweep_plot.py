@@ -1,0 +1,119 @@
+"""The plot of a sweep: z along the path for every admissible combination, the best, the schedule.
+
+One line per combination (mode colours: blue for all fingers in position
+control, orange for all in force control, in between by the share of force
+fingers; the dash tells apart combinations with as many force fingers), the
+per-sample best as dots, the schedule as a thick line with its switch points
+marked, the area below the eligibility threshold shaded and the gaps shaded.
+
+    fig = figure(result)
+    write(result, "tumble.html")   # plotly.js embedded (works offline)
+    write(result, "tumble.png")    # through kaleido and Chromium
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+from typing import Any
+
+from solver.modes import Mode
+from solver.studies.sweep import SweepResult
+
+POSITION_RGB = (31, 119, 180)
+FORCE_RGB = (240, 128, 20)
+MIXED = ("#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22", "#7f7f7f", "#d62728")
+DASHES = ("solid", "dash", "dot", "dashdot", "longdash", "longdashdot")
+#: Chromium used by kaleido for PNG export when BROWSER_PATH is not set.
+CHROMIUM = "/usr/bin/chromium"
+
+
+def mode_label(modes: tuple[Mode, ...]) -> str:
+    """``F P`` style label (F force, P position, per finger)."""
+    return " ".join("F" if m is Mode.FORCE else "P" for m in modes) or "(no fingers)"
+
+
+def mode_color(modes: tuple[Mode, ...]) -> str:
+    """Blue for all position, orange for all force (the planner's colours); mixed ones from a palette."""
+    nf = sum(m is Mode.FORCE for m in modes)
+    if nf == 0 or nf == len(modes):
+        rgb = POSITION_RGB if nf == 0 else FORCE_RGB
+        return f"rgb({rgb[0]},{rgb[1]},{rgb[2]})"
+    code = sum(1 << i for i, m in enumerate(modes) if m is Mode.FORCE)
+    return MIXED[code % len(MIXED)]
+
+
+def x_axis(result: SweepResult) -> tuple[list[float], str]:
+    """The first varied key when it is a number (the tilt angle, mu, ...), else t."""
+    v = result.sweep.vary[0]
+    if all(isinstance(x, float) for x in v.values):
+        return [float(x) for x in v.values], v.key
+    return [result.sweep.t(k) for k in range(result.sweep.samples)], "t (along the path)"
+
+
+def _z(z: float | None) -> float | None:
+    return z if z is not None and math.isfinite(z) else None
+
+
+def figure(result: SweepResult) -> Any:
+    """The plotly figure of a solved sweep."""
+    import plotly.graph_objects as go
+
+    xs, xlabel = x_axis(result)
+    fig = go.Figure()
+    thr = [t if t is not None else None for t in result.thresholds]
+    fig.add_trace(go.Scatter(x=xs, y=[0.0 if t is not None else None for t in thr], mode="lines",
+                             line={"width": 0}, showlegend=False, hoverinfo="skip"))
+    fig.add_trace(go.Scatter(x=xs, y=thr, mode="lines", fill="tonexty", fillcolor="rgba(150,150,150,0.25)",
+                             line={"width": 1, "color": "rgba(120,120,120,0.8)"}, name="below threshold"))
+    combos: dict[tuple[Mode, ...], list[float | None]] = {}
+    for k, s in enumerate(result.samples):
+        for a in s.admissible:
+            combos.setdefault(a.modes, [None] * len(xs))[k] = _z(a.stability)
+    for j, (modes, ys) in enumerate(combos.items()):
+        dash = DASHES[(j // len(MIXED)) % len(DASHES)]
+        fig.add_trace(go.Scatter(x=xs, y=ys, mode="lines", name=mode_label(modes),
+                                 line={"color": mode_color(modes), "width": 1.5, "dash": dash}))
+    best = [_z(s.best.stability) for s in result.samples]
+    fig.add_trace(go.Scatter(x=xs, y=best, mode="markers", name="per-sample best",
+                             marker={"size": 5, "color": "black", "symbol": "circle-open"}))
+    sched = [None if c is None else _z(c.stability) for c in result.scheduled]
+    fig.add_trace(go.Scatter(x=xs, y=sched, mode="lines", name=f"schedule ({result.switches} switches)",
+                             line={"color": "rgba(20,20,20,0.85)", "width": 5},
+                             text=[None if c is None else mode_label(c.modes) for c in result.scheduled],
+                             hovertemplate="%{text}: z = %{y:.4g}<extra></extra>"))
+    sw = result.switch_points()
+    if sw:
+        fig.add_trace(go.Scatter(
+            x=[xs[k] for k in sw], y=[sched[k] for k in sw], mode="markers", name="switch",
+            marker={"size": 13, "symbol": "x", "color": "crimson", "line": {"width": 1}},
+            text=[f"{mode_label(result.scheduled[k - 1].modes)} -> {mode_label(result.scheduled[k].modes)}"  # type: ignore[union-attr]
+                  for k in sw], hovertemplate="%{text}<extra></extra>"))
+    for k, c in enumerate(result.scheduled):
+        if c is None:
+            lo = xs[k] - (xs[1] - xs[0]) / 2 if len(xs) > 1 else xs[k]
+            hi = xs[k] + (xs[1] - xs[0]) / 2 if len(xs) > 1 else xs[k]
+            fig.add_vrect(x0=lo, x1=hi, fillcolor="rgba(200,30,45,0.08)", line_width=0)
+    title = result.sweep.name or "sweep"
+    fig.update_layout(
+        title=f"{title}: {result.status}, {result.switches} switches (per-sample best: {result.best_switches})",
+        xaxis_title=xlabel, yaxis_title="stability z", template="plotly_white",
+        legend={"orientation": "v"}, margin={"l": 60, "r": 20, "t": 60, "b": 50}, width=900, height=500)
+    return fig
+
+
+def write(result: SweepResult, path: str | os.PathLike[str]) -> Path:
+    """Write the plot: ``.html`` (plotly.js embedded) or ``.png`` (kaleido; BROWSER_PATH defaults to Chromium)."""
+    p = Path(path)
+    fig = figure(result)
+    suffix = p.suffix.lower()
+    if suffix == ".html":
+        fig.write_html(str(p), include_plotlyjs=True, full_html=True)
+    elif suffix == ".png":
+        if "BROWSER_PATH" not in os.environ and Path(CHROMIUM).exists():
+            os.environ["BROWSER_PATH"] = CHROMIUM
+        fig.write_image(str(p), format="png", scale=1.5)
+    else:
+        raise ValueError(f"--plot: the file must end in .html or .png, got {p.name!r}")
+    return p
