@@ -1,0 +1,102 @@
+"""Benchmark: a 200-sample sweep of a two-finger case, warm along the path vs cold vs the reference.
+
+    python benchmarks/bench_sweep.py [--repeats 3] [--samples 200]
+
+The sweep is assets/sweeps/ex1-pinch-slide.json (the pinch finger sliding
+across its face) with ``--samples`` samples.  Timed, alternating in one run
+(the machine is shared: only ratios of medians measured together mean
+something):
+
+- ``cold``: ``solver.sweep`` as the CLI runs it (every sample read and
+  solved on its own, exhaustive search: the default, order-independent);
+- ``warm``: the same with ``warm=True`` along one chunk of all samples;
+- ``reference``: ``solver.plan(..., method="reference")`` of every sample's
+  scenario, exhaustive, when the solver has it; otherwise
+  ``benchmarks.baseline.baseline_plan`` (LPs rebuilt per combination,
+  scipy's linprog), and the output says which.
+
+Each includes reading the samples' scenarios; the schedule's DP is timed apart.
+"""
+
+from __future__ import annotations
+
+import argparse
+import inspect
+import json
+import statistics
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+import solver  # noqa: E402
+from benchmarks.baseline import baseline_plan  # noqa: E402
+from benchmarks.bench_solver import machine  # noqa: E402
+from solver.studies.sweep import Sweep, make_schedule, read_sweep, sweep  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+GOAL_SECONDS = 0.5
+
+
+def the_sweep(samples: int) -> Sweep:
+    d = json.loads((ROOT / "assets" / "sweeps" / "ex1-pinch-slide.json").read_text())
+    d["scenario"] = str(ROOT / "assets" / "scenarios" / "ex1-pinch.json")
+    d["samples"] = samples
+    return read_sweep(d)
+
+
+def reference(sw: Sweep) -> tuple[str, Callable[[], object]]:
+    if "method" in inspect.signature(solver.plan).parameters:
+        def run_method() -> object:
+            return [solver.plan(sw.scenario(k), exhaustive=True, method="reference")  # type: ignore[call-arg]
+                    for k in range(sw.samples)]
+        return 'solver.plan(method="reference")', run_method
+
+    def run_baseline() -> object:
+        return [baseline_plan(sw.scenario(k), exhaustive=True) for k in range(sw.samples)]
+    return "benchmarks/baseline.py (no method='reference' in this solver)", run_baseline
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--samples", type=int, default=200)
+    args = ap.parse_args()
+    sw = the_sweep(args.samples)
+    ref_name, ref = reference(sw)
+    runs: dict[str, Callable[[], object]] = {
+        "cold": lambda: sweep(sw),
+        "warm": lambda: sweep(sw, warm=True, chunk=sw.samples),
+        "reference": ref,
+    }
+    times: dict[str, list[float]] = {k: [] for k in runs}
+    for _ in range(args.repeats):
+        for name, fn in runs.items():
+            t0 = time.perf_counter()
+            fn()
+            times[name].append(time.perf_counter() - t0)
+    result = sweep(sw)
+    t0 = time.perf_counter()
+    for _ in range(20):
+        make_schedule(sw, result.samples)
+    dp = (time.perf_counter() - t0) / 20
+    med = {k: statistics.median(v) for k, v in times.items()}
+    print(f"machine: {machine()}")
+    print(f"sweep: {sw.name}, {sw.samples} samples, 2 fingers; repeats: {args.repeats} (alternating)")
+    print(f"reference: {ref_name}")
+    for k in runs:
+        print(f"  {k:<10} median {med[k]:8.3f} s   {med[k] / sw.samples * 1e3:7.2f} ms/sample   "
+              f"runs {', '.join(f'{t:.3f}' for t in times[k])}")
+    print(f"  schedule DP alone: {dp * 1e3:.2f} ms")
+    print(f"ratios of medians: reference / cold = {med['reference'] / med['cold']:.2f}, "
+          f"reference / warm = {med['reference'] / med['warm']:.2f}, cold / warm = {med['cold'] / med['warm']:.2f}")
+    best = min(med["cold"], med["warm"])
+    print(f"goal: {sw.samples} samples in <= {GOAL_SECONDS} s; reached {best:.3f} s "
+          f"({'met' if best <= GOAL_SECONDS else 'not met'})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
