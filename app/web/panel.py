@@ -191,7 +191,7 @@ class Panel:
         with gui.add_folder("Combinations", expand_by_default=True):
             self.combinations = gui.add_html("")
 
-        tabs = gui.add_tab_group()
+        tabs = self.tabs = gui.add_tab_group()
         with tabs.add_tab("Object"):
             self.shape = gui.add_dropdown("Shape", SHAPES, initial_value="box")
             self.box = gui.add_vector3("Box a, b, c [m]", (2.0, 2.0, 1.0), min=(1e-3, 1e-3, 1e-3), step=0.05)

@@ -49,6 +49,7 @@ from app.state.planner_state import (
     surface_normal_hint,
     upload_limit_error,
 )
+from app.web import sweep_tab
 from app.web.panel import LABEL_TO_MOTION, SENSES, SHAPES, Panel, put
 from app.web.scene import SceneView
 from app.web.worker import LatestOnly
@@ -202,6 +203,7 @@ class ClientSession:
         self._closed = False
         self._wire()
         self._guard_transfers()
+        self.sweep_tab = sweep_tab.attach(self)  # the Sweep tab (app/web/sweep_tab.py)
         self.request(Request("load", camera=True, preset_label=self.state.name))
 
     # ---- lifetime
