@@ -263,3 +263,18 @@ def test_unbounded_or_missing_values_are_json_null(slide_result: SweepResult) ->
     for row in slide_result.to_dict()["samples"]:
         for a in row["admissible"]:
             assert a["stability"] is None or math.isfinite(a["stability"])
+
+
+def test_files_match_the_json_schemas(slide_result: SweepResult) -> None:
+    import jsonschema
+
+    schemas = ROOT / "schemas"
+    sweep_schema = json.loads((schemas / "graspless-sweep-1.schema.json").read_text())
+    schedule_schema = json.loads((schemas / "graspless-schedule-1.schema.json").read_text())
+    for p in sorted(SWEEPS.glob("*.json")):
+        jsonschema.validate(json.loads(p.read_text()), sweep_schema)
+    out = slide_result.to_dict()
+    jsonschema.validate(out, schedule_schema)
+    jsonschema.validate(out["sweep"], sweep_schema)
+    with pytest.raises(jsonschema.ValidationError):
+        jsonschema.validate({**slide(9), "samples": 1}, sweep_schema)

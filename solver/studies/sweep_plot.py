@@ -67,6 +67,11 @@ def figure(result: SweepResult) -> Any:
                              line={"width": 0}, showlegend=False, hoverinfo="skip"))
     fig.add_trace(go.Scatter(x=xs, y=thr, mode="lines", fill="tonexty", fillcolor="rgba(150,150,150,0.25)",
                              line={"width": 1, "color": "rgba(120,120,120,0.8)"}, name="below threshold"))
+    sched = [None if c is None else _z(c.stability) for c in result.scheduled]
+    fig.add_trace(go.Scatter(x=xs, y=sched, mode="lines", name=f"schedule ({result.switches} switches)",
+                             line={"color": "rgba(20,20,20,0.45)", "width": 7},
+                             text=[None if c is None else mode_label(c.modes) for c in result.scheduled],
+                             hovertemplate="%{text}: z = %{y:.4g}<extra></extra>"))
     combos: dict[tuple[Mode, ...], list[float | None]] = {}
     for k, s in enumerate(result.samples):
         for a in s.admissible:
@@ -74,15 +79,10 @@ def figure(result: SweepResult) -> Any:
     for j, (modes, ys) in enumerate(combos.items()):
         dash = DASHES[(j // len(MIXED)) % len(DASHES)]
         fig.add_trace(go.Scatter(x=xs, y=ys, mode="lines", name=mode_label(modes),
-                                 line={"color": mode_color(modes), "width": 1.5, "dash": dash}))
+                                 line={"color": mode_color(modes), "width": 2, "dash": dash}))
     best = [_z(s.best.stability) for s in result.samples]
     fig.add_trace(go.Scatter(x=xs, y=best, mode="markers", name="per-sample best",
                              marker={"size": 5, "color": "black", "symbol": "circle-open"}))
-    sched = [None if c is None else _z(c.stability) for c in result.scheduled]
-    fig.add_trace(go.Scatter(x=xs, y=sched, mode="lines", name=f"schedule ({result.switches} switches)",
-                             line={"color": "rgba(20,20,20,0.85)", "width": 5},
-                             text=[None if c is None else mode_label(c.modes) for c in result.scheduled],
-                             hovertemplate="%{text}: z = %{y:.4g}<extra></extra>"))
     sw = result.switch_points()
     if sw:
         fig.add_trace(go.Scatter(
@@ -90,16 +90,23 @@ def figure(result: SweepResult) -> Any:
             marker={"size": 13, "symbol": "x", "color": "crimson", "line": {"width": 1}},
             text=[f"{mode_label(result.scheduled[k - 1].modes)} -> {mode_label(result.scheduled[k].modes)}"  # type: ignore[union-attr]
                   for k in sw], hovertemplate="%{text}<extra></extra>"))
-    for k, c in enumerate(result.scheduled):
-        if c is None:
-            lo = xs[k] - (xs[1] - xs[0]) / 2 if len(xs) > 1 else xs[k]
-            hi = xs[k] + (xs[1] - xs[0]) / 2 if len(xs) > 1 else xs[k]
-            fig.add_vrect(x0=lo, x1=hi, fillcolor="rgba(200,30,45,0.08)", line_width=0)
+    half = abs(xs[1] - xs[0]) / 2 if len(xs) > 1 else 0.0
+    k = 0
+    while k < len(xs):  # one band per run of gap samples
+        if result.scheduled[k] is not None:
+            k += 1
+            continue
+        first = k
+        while k + 1 < len(xs) and result.scheduled[k + 1] is None:
+            k += 1
+        lo, hi = sorted((xs[first], xs[k]))
+        fig.add_vrect(x0=lo - half, x1=hi + half, fillcolor="rgba(200,30,45,0.08)", line_width=0)
+        k += 1
     title = result.sweep.name or "sweep"
     fig.update_layout(
         title=f"{title}: {result.status}, {result.switches} switches (per-sample best: {result.best_switches})",
         xaxis_title=xlabel, yaxis_title="stability z", template="plotly_white",
-        legend={"orientation": "v"}, margin={"l": 60, "r": 20, "t": 60, "b": 50}, width=900, height=500)
+        legend={"orientation": "v"}, margin={"l": 60, "r": 20, "t": 60, "b": 50})
     return fig
 
 
@@ -107,6 +114,7 @@ def write(result: SweepResult, path: str | os.PathLike[str]) -> Path:
     """Write the plot: ``.html`` (plotly.js embedded) or ``.png`` (kaleido; BROWSER_PATH defaults to Chromium)."""
     p = Path(path)
     fig = figure(result)
+    fig.update_layout(width=900, height=500)
     suffix = p.suffix.lower()
     if suffix == ".html":
         fig.write_html(str(p), include_plotlyjs=True, full_html=True)
