@@ -122,7 +122,7 @@ class SweepTab:
             self.progress = gui.add_progress_bar(0.0, visible=False, animated=True)
             self.status = gui.add_html('<div data-testid="sweep-status" data-state="idle">'
                                        "choose what varies and press Run</div>")
-            self.plot = gui.add_plotly(_empty_figure(), aspect=1.6, visible=False)
+            self.plot = gui.add_plotly(_empty_figure(), aspect=1.1, visible=False)
             self.slider = gui.add_slider("Sample", min=0, max=1, step=1, initial_value=0, visible=False)
             self.sample_info = gui.add_html("", visible=False)
             self.export = gui.add_button("Export schedule", icon=viser.Icon.DOWNLOAD, disabled=True)
@@ -269,7 +269,10 @@ class SweepTab:
 
         self.result = result
         self._drawn = {}
-        self.plot.figure = sweep_plot.figure(result)
+        fig = sweep_plot.figure(result)
+        fig.update_layout(legend={"orientation": "h", "y": -0.25}, title={"font": {"size": 12}},
+                          margin={"l": 40, "r": 10, "t": 40, "b": 40})  # the panel is narrow
+        self.plot.figure = fig
         self.plot.visible = True
         k_max = len(result.samples) - 1
         self.slider.max = k_max
