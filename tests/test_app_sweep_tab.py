@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 from typing import Any
 
@@ -86,7 +87,21 @@ def test_bad_requests_notify_and_a_long_sweep_blocks_no_one_and_cancels() -> Non
         fire(s, tab.kind, KINDS["path"])
         fire(s, tab.run)  # no marks yet
         assert "mark" in s.notifications[-1][1]
+        fire(s, tab.finger, 7)
+        fire(s, tab.mark_start)  # no finger 7
+        assert "no finger 7" in s.notifications[-1][1]
         fire(s, tab.kind, KINDS["gravity"])
+        fire(s, tab.range, (math.nan, 1.0))  # refused at once, naming the key
+        fire(s, tab.samples, 5)
+        fire(s, tab.run)
+        assert not tab._running and "vary[0].from" in s.notifications[-1][1], s.notifications[-1]
+        fire(s, tab.range, (1e308, -1e308))  # finite, but no sample is a valid scenario: the run fails, named
+        fire(s, tab.run)
+        wait_done(tab)
+        assert 'data-state="failed"' in tab.status.content and "vary[0] at sample 0: gravity" in tab.status.content
+        fire(s, tab.samples, math.nan)
+        fire(s, tab.run)
+        assert not tab._running
         fire(s, tab.range, (9.8, 0.0))
         fire(s, tab.samples, 400)
         fire(s, tab.run)
