@@ -5,6 +5,7 @@ from __future__ import annotations
 import copy
 import json
 import math
+import os
 import random
 from pathlib import Path
 from typing import Any
@@ -278,3 +279,13 @@ def test_files_match_the_json_schemas(slide_result: SweepResult) -> None:
     jsonschema.validate(out["sweep"], sweep_schema)
     with pytest.raises(jsonschema.ValidationError):
         jsonschema.validate({**slide(9), "samples": 1}, sweep_schema)
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not os.environ.get("GRASPLESS_DASK_TESTS"), reason="starts a local Dask cluster: set "
+                    "GRASPLESS_DASK_TESTS=1")
+def test_a_local_dask_cluster_gives_the_same_schedule(slide_result: SweepResult) -> None:
+    with Executor(workers=2) as ex:
+        r = sweep(slide_result.sweep, executor=ex, chunk=2)
+    assert r.samples == slide_result.samples
+    assert r.to_dict() == slide_result.to_dict()
