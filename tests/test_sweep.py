@@ -289,3 +289,14 @@ def test_a_local_dask_cluster_gives_the_same_schedule(slide_result: SweepResult)
         r = sweep(slide_result.sweep, executor=ex, chunk=2)
     assert r.samples == slide_result.samples
     assert r.to_dict() == slide_result.to_dict()
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not os.environ.get("GRASPLESS_DASK_TESTS"), reason="waits for Dask's 20 s connect timeout: "
+                    "set GRASPLESS_DASK_TESTS=1")
+def test_cli_unreachable_scheduler_fails_cleanly(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    src = tmp_path / "s.json"
+    src.write_text(json.dumps(slide(3)))
+    code = main(["sweep", str(src), "-o", str(tmp_path / "o.json"), "-q", "--scheduler", "tcp://127.0.0.1:9"])
+    assert code == 1 and not (tmp_path / "o.json").exists()
+    assert "graspless sweep:" in capsys.readouterr().err

@@ -83,6 +83,9 @@ def run(args: argparse.Namespace) -> int:
     except SweepError as exc:
         print(f"{args.sweep}: {exc}", file=sys.stderr)
         return 2
+    except (OSError, TimeoutError) as exc:  # the cluster cannot be reached or started
+        print(f"graspless sweep: {type(exc).__name__}: {exc}", file=sys.stderr)
+        return 1
     finally:
         if bar is not None:
             bar.close()
