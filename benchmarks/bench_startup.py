@@ -73,7 +73,8 @@ def main() -> None:
     roots = [r.resolve() for r in (args.root or [HERE])]
     with tempfile.TemporaryDirectory() as tmp:
         tables = {root: cases(root, Path(tmp) / f"p{i}.plan.json") for i, root in enumerate(roots)}
-        times: dict[Path, dict[str, list[float]]] = {root: {name: [] for name in table} for root, table in tables.items()}
+        times: dict[Path, dict[str, list[float]]] = {
+            root: {name: [] for name in table} for root, table in tables.items()}
         for root, table in tables.items():  # warm the file cache once
             for cmd in table.values():
                 run_once(cmd, root)

@@ -50,6 +50,10 @@ _EXPORTS: dict[str, str] = {
     "Plan": "solver.plan",
     "PlanStatus": "solver.plan",
     "plan": "solver.plan",
+    "SweepError": "solver.studies.sweep",
+    "SweepResult": "solver.studies.sweep",
+    "read_sweep": "solver.studies.sweep",
+    "sweep": "solver.studies.sweep",
     "DEFAULT": "solver.tolerances",
     "Tolerances": "solver.tolerances",
 }
@@ -57,8 +61,9 @@ _EXPORTS: dict[str, str] = {
 __all__ = [
     "DEFAULT", "FORMAT", "METHODS", "PLAN_FORMAT", "Choice", "Combination", "GraspModel", "GrasplessError",
     "LPStatus", "MethodError", "Mode", "NominalForces", "NominalStatus", "Plan", "PlanFormatError", "PlanStatus",
-    "PostConditionError", "Scenario", "ScenarioError", "SearchResult", "SolverError", "Tolerances", "WarmStart",
-    "__version__", "build_model", "load_scenario", "plan", "read_plan", "search",
+    "PostConditionError", "Scenario", "ScenarioError", "SearchResult", "SolverError", "SweepError", "SweepResult",
+    "Tolerances", "WarmStart", "__version__", "build_model", "load_scenario", "plan", "read_plan", "read_sweep",
+    "search", "sweep",
 ]
 
 if TYPE_CHECKING:  # the names as mypy and editors see them
@@ -80,6 +85,7 @@ if TYPE_CHECKING:  # the names as mypy and editors see them
     from solver.methods import METHODS
     from solver.modes import Mode
     from solver.plan import Choice, Plan, PlanStatus, plan
+    from solver.studies.sweep import SweepError, SweepResult, read_sweep, sweep
     from solver.tolerances import DEFAULT, Tolerances
 
 

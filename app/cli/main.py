@@ -15,6 +15,7 @@ import sys
 COMMANDS: dict[str, str] = {
     "solve": "app.cli.solve",
     "serve": "app.cli.serve",
+    "sweep": "app.cli.sweep",
 }
 
 
