@@ -255,7 +255,8 @@ def test_cli_help_stays_light() -> None:
     import subprocess
     import sys
 
-    code = "import sys; from app.cli.main import build_parser; build_parser(); print('numpy' in sys.modules or 'solver.plan' in sys.modules)"
+    code = ("import sys; from app.cli.main import build_parser; build_parser(); "
+            "print('numpy' in sys.modules or 'solver.plan' in sys.modules)")
     r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=60)
     assert r.stdout.strip() == "False", r.stderr
 
