@@ -1,0 +1,124 @@
+"""Loading and planning one scenario dict for the planner: ``Solved``, the normal hints, copies.
+
+The app never builds matrices: what it shows comes from the frozen
+``Scenario`` and ``Plan`` that ``solver.load_scenario`` and ``solver.plan``
+return.
+"""
+
+from __future__ import annotations
+
+import copy
+import re
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+import solver
+from app.web.view import Pose, object_pose
+from solver import Plan, Scenario, ScenarioError
+from solver.mechanics.geometry import closest_faces
+
+FloatArray = NDArray[np.float64]
+
+#: Digits kept of a dragged fingertip's coordinates (the saved scenario stays readable).
+POINT_DIGITS = 6
+
+_NORMAL_KEY = re.compile(r"fingers\[(\d+)\]\.normal")
+
+
+@dataclass(frozen=True, eq=False)
+class Solved:
+    """A scenario dict that the solver accepted, with its plan and the object's pose."""
+
+    data: dict[str, Any]
+    scenario: Scenario
+    plan: Plan
+    pose: Pose
+    seconds: float  # wall time of load + plan [s]
+    base_dir: Path | None = None
+    name: str = "scenario"
+    uploaded_mesh: tuple[str, int] | None = None  # (file name, faces) of an uploaded mesh in use
+
+
+def load_with_hints(
+    data: dict[str, Any], base_dir: Path | None, hints: dict[int, list[float]] | None = None
+) -> tuple[Scenario, dict[str, Any]]:
+    """``solver.load_scenario`` of ``data``; a fingertip on an edge or vertex gets its hinted normal.
+
+    Returns the scenario and the dict actually loaded (with any hinted
+    normal written in).  Raises ``ScenarioError``.
+    """
+    d = copy_data(data)
+    hints = hints or {}
+    for _ in range(len(d.get("fingers", [])) + 1):
+        try:
+            return solver.load_scenario(d, base_dir=base_dir), d
+        except ScenarioError as exc:
+            m = _NORMAL_KEY.fullmatch(exc.key)
+            k = int(m.group(1)) if m else -1
+            fingers = d.get("fingers")
+            if (m is None or k not in hints or not isinstance(fingers, list) or k >= len(fingers)
+                    or "normal" in fingers[k]):
+                raise
+            fingers[k] = {**fingers[k], "normal": list(hints[k])}
+    raise ScenarioError("fingers", "could not resolve the fingertip normals")
+
+
+def solve_data(data: dict[str, Any], base_dir: Path | None, hints: dict[int, list[float]] | None = None,
+               warm: solver.WarmStart | None = None) -> Solved:
+    """Load and plan a scenario dict.  Raises ``GrasplessError`` (``ScenarioError`` for bad input).
+
+    ``warm``: the browser's ``solver.WarmStart`` (one per session, used by one solve at a time).
+    """
+    t0 = time.perf_counter()
+    scenario, used = load_with_hints(data, base_dir, hints)
+    plan = solver.plan(scenario, warm=warm)
+    _ = plan.nominal  # the page draws the nominal forces: computed here, in the solve, not while drawing
+    return Solved(used, scenario, plan, object_pose(scenario), time.perf_counter() - t0, base_dir)
+
+
+def surface_normal_hint(scenario: Scenario, point: FloatArray) -> list[float]:
+    """Inward normal of the face closest to ``point`` (used only when the point is on an edge)."""
+    _, d = closest_faces(scenario.body, np.asarray(point, dtype=float))
+    return [float(v) for v in -scenario.body.face_normals[int(np.argmin(d))]]
+
+
+def copy_data(d: dict[str, Any]) -> dict[str, Any]:
+    """A deep copy of a scenario dict that shares ``object.shape`` (never mutated in place; may be a big mesh)."""
+    out = {k: copy.deepcopy(v) for k, v in d.items() if k != "object"}
+    if "object" in d:
+        obj = d["object"]
+        out["object"] = ({k: (v if k == "shape" else copy.deepcopy(v)) for k, v in obj.items()}
+                         if isinstance(obj, dict) else copy.deepcopy(obj))
+    return out
+
+
+def round_point(p: FloatArray) -> list[float]:
+    return [round(float(v), POINT_DIGITS) + 0.0 for v in p]
+
+
+
+def no_stable_reason(plan: Plan) -> str:
+    """Why a plan has no stable mode, in words (from its combinations)."""
+    combos = plan.combinations
+    if not combos:
+        return "there are no combinations to try"
+    internal = sum(c.internal_force for c in combos)
+    solved = [c for c in combos if c.stability is not None]
+    if plan.status is solver.PlanStatus.TIME_LIMIT:
+        return "an LP hit its time limit; the result may be incomplete"
+    if internal == len(combos):
+        return (f"all {len(combos)} combinations allow excessive internal force "
+                "(two position-controlled fingers could squeeze the object)")
+    if not solved:
+        extra = f" ({internal} of {len(combos)} combinations allow excessive internal force)" if internal else ""
+        return ("problem (5) is infeasible for every admissible combination: the fingers cannot hold the "
+                f"object in this motion within their friction cones and f_max{extra}")
+    zmax = max(c.stability for c in solved if c.stability is not None)
+    return (f"the best admissible combination has stability z = {zmax:.4g} <= 0: "
+            "it cannot resist every disturbance direction")
+
