@@ -132,7 +132,7 @@ def test_a_transfer_announcing_too_many_bytes_is_dropped_as_it_starts():
         client.upload(uuid, "huge.stl", b"x" * (3 * 1024), declared_size=2**30, part_size=1024)
         assert client.wait_for(lambda: any(t == "Upload refused" for t, _ in client.notifications))
         # lies: announces 1 KiB in 1000 parts, sends more than the limit
-        chunk = b"y" * (1024 * 1024)
+        chunk = b"y" * (512 * 1024)  # the browser's part size (a bigger message is over MAX_WS_MESSAGE_BYTES)
         tid = client.upload(uuid, "liar.stl", b"", declared_size=1024, parts=1000)
         for k in range(MAX_UPLOAD_BYTES // len(chunk) + 2):
             client.send(M.FileTransferPart(source_component_uuid=uuid, transfer_uuid=tid, part_index=k, content=chunk))

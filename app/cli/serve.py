@@ -14,6 +14,8 @@ def configure(v: argparse.ArgumentParser) -> None:
                    help="scenario to open (default: the paper's Example 1 pinch)")
     v.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1)")
     v.add_argument("--port", type=int, default=8080, help="port (default 8080)")
+    v.add_argument("--no-auth", action="store_true",
+                   help="no token even when listening beyond loopback (the Origin check stays; see docs/security.md)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -28,4 +30,4 @@ def run(args: argparse.Namespace) -> int:
     except ScenarioError as exc:
         print(f"{scenario}: {exc}", file=sys.stderr)
         return 2
-    return serve(scenario, host=args.host, port=args.port)
+    return serve(scenario, host=args.host, port=args.port, auth=False if args.no_auth else None)

@@ -1,0 +1,172 @@
+"""Who may drive the planner: the websocket's Origin and Host, a token beyond loopback, a message size limit.
+
+A web page the user opens elsewhere must not be able to drive a planner
+running on the user's machine.  Browsers send ``Origin`` on every websocket
+handshake, so a handshake whose ``Origin`` is not the planner's own address
+(``Host``) is refused.  Bound to loopback (127.0.0.1, ::1, localhost), the
+handshake must also name a loopback host, which defeats DNS rebinding (a
+foreign name that resolves to 127.0.0.1).  Bound beyond loopback, a
+handshake must also carry the planner's token, as Jupyter does: the URL
+printed at start carries ``?token=...``; the page served for it sets a
+cookie (HttpOnly, SameSite=Strict) that the page's websocket sends back.
+``--no-auth`` turns the token off (the Origin check stays).  The page and its
+scripts are viser's static client and are served to anyone.
+
+The planner also lowers viser's websocket message limit (50 MiB) to
+``MAX_WS_MESSAGE_BYTES``: the largest message a browser sends the planner is
+one part of an upload (512 KiB).
+
+viser 1.1 passes neither option through, so ``serve_options`` swaps, while a
+``viser.ViserServer`` is being built, the ``websockets`` module viser's
+``infra._infra`` calls ``serve`` from for a stand-in that adds them.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hmac
+import http
+import http.cookies
+import ipaddress
+import secrets
+import threading
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from typing import Any
+from urllib.parse import parse_qs, urlsplit
+
+import websockets.asyncio.server
+
+#: Largest websocket message a browser may send [bytes]: one upload part (512 KiB) and its envelope.
+MAX_WS_MESSAGE_BYTES = 1024 * 1024
+TOKEN_COOKIE = "graspless_token"
+
+ProcessRequest = Callable[[Any, Any], Any]
+
+
+def is_loopback(host: str) -> bool:
+    """Whether a host name or address (without port) is this machine only."""
+    name = host.strip().strip("[]").lower()
+    if name in ("localhost", "localhost.") or name.endswith(".localhost"):
+        return True
+    try:
+        return ipaddress.ip_address(name).is_loopback
+    except ValueError:
+        return False
+
+
+def host_of(netloc: str) -> str:
+    """``host`` of ``host:port`` (``[::1]:8080`` -> ``::1``)."""
+    netloc = netloc.strip()
+    if netloc.startswith("["):
+        return netloc[1:].split("]", 1)[0]
+    return netloc.rsplit(":", 1)[0] if netloc.count(":") == 1 else netloc
+
+
+def new_token() -> str:
+    return secrets.token_urlsafe(24)
+
+
+@dataclass(frozen=True)
+class Access:
+    """The planner's access rule: ``token`` None means no token is needed (loopback, or ``--no-auth``)."""
+
+    token: str | None
+    loopback: bool
+    max_message_bytes: int = MAX_WS_MESSAGE_BYTES
+
+    def _token_in(self, request: Any) -> str | None:
+        query = parse_qs(urlsplit(request.path).query).get("token")
+        if query:
+            return query[0]
+        cookie = http.cookies.SimpleCookie()
+        try:
+            cookie.load(request.headers.get("Cookie", ""))
+        except http.cookies.CookieError:
+            return None
+        morsel = cookie.get(TOKEN_COOKIE)
+        return morsel.value if morsel is not None else None
+
+    def _token_ok(self, request: Any) -> bool:
+        given = self._token_in(request)
+        return self.token is not None and given is not None and hmac.compare_digest(given, self.token)
+
+    def refusal(self, request: Any) -> str | None:
+        """Why a websocket handshake is refused (None: accepted)."""
+        host = request.headers.get("Host", "")
+        origin = request.headers.get("Origin")
+        if origin is not None:
+            o = urlsplit(origin)
+            if o.scheme not in ("http", "https") or o.netloc.lower() != host.lower():
+                return f"a page from another origin ({origin[:100]}) may not use this planner"
+        if self.token is None:
+            if self.loopback and not is_loopback(host_of(host)):
+                return f"this planner only answers to localhost (Host {host[:100]!r})"
+            return None
+        if not self._token_ok(request):
+            return "a token is needed: open the URL with ?token=... that `graspless serve` printed"
+        return None
+
+    def process_request(self, inner: ProcessRequest | None) -> ProcessRequest:
+        """viser's ``process_request`` with the checks in front (websocket) and the token cookie (page)."""
+        def process(connection: Any, request: Any) -> Any:
+            if request.headers.get("Upgrade", "").lower() == "websocket":
+                reason = self.refusal(request)
+                if reason is not None:
+                    return connection.respond(http.HTTPStatus.FORBIDDEN, reason + "\n")
+                return None
+            response = inner(connection, request) if inner is not None else None
+            if response is not None and self.token is not None and self._token_ok(request):
+                response.headers["Set-Cookie"] = (f"{TOKEN_COOKIE}={self.token}; Path=/; HttpOnly; "
+                                                  "SameSite=Strict")
+            return response
+        return process
+
+
+_lock = threading.Lock()
+_pending: Access | None = None
+
+
+class _ServerModule:
+    """``websockets.asyncio.server`` as viser's infra sees it: ``serve`` with the pending ``Access``."""
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(websockets.asyncio.server, name)
+
+    @staticmethod
+    def serve(handler: Any, *args: Any, **kwargs: Any) -> Any:
+        access = _pending
+        if access is not None:
+            kwargs["max_size"] = access.max_message_bytes
+            kwargs["process_request"] = access.process_request(kwargs.get("process_request"))
+        return websockets.asyncio.server.serve(handler, *args, **kwargs)
+
+
+class _AsyncioModule:
+    server = _ServerModule()
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(websockets.asyncio, name)
+
+
+class _WebsocketsModule:
+    asyncio = _AsyncioModule()
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(websockets, name)
+
+
+@contextlib.contextmanager
+def serve_options(access: Access) -> Iterator[None]:
+    """Build a ``viser.ViserServer`` inside this block to give it ``access`` (one at a time)."""
+    global _pending
+    from viser.infra import _infra
+
+    with _lock:
+        if not isinstance(_infra.websockets, _WebsocketsModule):
+            _infra.websockets = _WebsocketsModule()  # type: ignore[assignment]
+        _pending = access
+        try:
+            yield
+        finally:
+            _pending = None

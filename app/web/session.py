@@ -1,0 +1,257 @@
+"""One browser's planner session: its state, scene, panel, solver worker and measurements, wired together.
+
+Solving never runs on the event loop: each session submits to a
+``LatestOnly`` worker, which solves the newest state only (requests that
+arrive during a solve are merged) and always solves the last one.  The rooms
+it wires: ``app.web.actions`` (the panel's action table), ``app.web.drag``
+(drag events -> ray casts -> re-solves), ``app.web.uploads`` (the checks in
+front of viser's GUI and upload handlers), ``app.web.metrics``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import shutil
+import time
+from concurrent.futures import Executor
+from typing import TYPE_CHECKING, Literal
+
+import viser
+
+import solver
+from app.state.planner_state import (
+    FloorEdge,
+    PlannerState,
+    Solved,
+    classify_motion,
+    floor_edges,
+    no_stable_reason,
+    preset_paths,
+    solve_data,
+)
+from app.web.actions import Actions
+from app.web.drag import DragPipeline
+from app.web.metrics import MAX_SAMPLES, Metrics, keep
+from app.web.panel import Panel
+from app.web.request import Request, merge_requests
+from app.web.scene import SceneView
+from app.web.uploads import MessageGuard
+from app.web.worker import LatestOnly
+from solver import GrasplessError, PlanStatus
+
+if TYPE_CHECKING:
+    from app.web.server import Planner
+
+log = logging.getLogger(__name__)
+
+#: A browser whose last solve took this long [s] solves on the planner's slow pool from then on,
+#: so a heavy scenario in one browser never holds up the solver threads of the others.
+SLOW_SOLVE_SECONDS = 0.5
+#: Longest notification text (the solver's messages are shorter; a guard against huge reprs).
+MAX_NOTE_CHARS = 600
+
+NoteColor = Literal["red", "yellow", "blue", "green"]
+
+
+class ClientSession:
+    """Everything of one browser: state, scene, panel, solver worker, drag pipeline, measurements."""
+
+    def __init__(self, planner: Planner, client: viser.ClientHandle) -> None:
+        self.planner = planner
+        self.client = client
+        #: this browser's upload folder (inside the planner's), deleted by ``close``
+        self.upload_dir = planner.new_upload_dir(client.client_id)
+        self.metrics = Metrics()
+        self.drag = DragPipeline(self, planner.pointer_executor)
+        try:
+            self.state = PlannerState.from_file(planner.scenario_path, upload_dir=self.upload_dir)
+            self.view = SceneView(client, self.drag.callback)
+            self.panel = Panel(client.gui, list(preset_paths()), self.state.name)
+        except BaseException:
+            shutil.rmtree(self.upload_dir, ignore_errors=True)
+            raise
+        self.worker: LatestOnly[Request] = LatestOnly(planner.executor, self._run, merge_requests,
+                                                      route=self._executor_for_next_solve)
+        self.dragging: int | None = None
+        self.selected = 0
+        self.edges: list[FloorEdge] = []
+        self.notifications: list[tuple[str, str]] = []
+        #: wall time of the last load + plan [s] (routes the next solve: see ``_executor_for_next_solve``)
+        self.last_solve_seconds = 0.0
+        self.last_error: str | None = None
+        self._last_note: tuple[str, str, float] = ("", "", 0.0)
+        self._closed = False
+        self.actions = Actions(self)
+        self.actions.wire()
+        self.guard = MessageGuard(client, planner.upload_budget, lambda t, b: self.notify(t, b, "red"))
+        self.guard.install()
+        self.request(Request("load", camera=True, preset_label=self.state.name))
+
+    # ---- what the tests and the benchmarks read (kept in ``metrics`` and ``drag``)
+
+    @property
+    def latencies(self) -> list[float]:
+        return self.metrics.latencies
+
+    @property
+    def move_latencies(self) -> list[float]:
+        return self.metrics.move_latencies
+
+    @property
+    def breakdown(self) -> list[tuple[float, float, float]]:
+        return self.metrics.breakdown
+
+    @property
+    def drag_events(self) -> int:
+        return self.metrics.drag_events
+
+    @property
+    def ignored_drags(self) -> int:
+        return self.metrics.ignored_drags
+
+    @property
+    def draws(self) -> int:
+        return self.metrics.draws
+
+    @property
+    def pointer_worker(self) -> LatestOnly[bool]:
+        return self.drag.worker
+
+    def drag_latency_p95(self) -> float:
+        return self.metrics.drag_latency_p95()
+
+    def _drag_callback(self, i: int) -> object:
+        return self.drag.callback(i)
+
+    # ---- lifetime
+
+    def close(self, timeout: float = 5.0) -> None:
+        """Stop solving, wait up to ``timeout`` s for a running solve, delete the upload folder."""
+        self.begin_close()
+        self.finish_close(timeout)
+
+    def begin_close(self) -> None:
+        self._closed = True
+        self.drag.worker.close()
+        self.worker.close()
+        self.guard.close()
+
+    def finish_close(self, timeout: float = 5.0) -> None:
+        deadline = time.monotonic() + timeout
+        self.drag.worker.wait_idle(max(0.0, timeout))
+        self.worker.wait_idle(max(0.0, deadline - time.monotonic()))
+        self.state.close()
+        shutil.rmtree(self.upload_dir, ignore_errors=True)
+
+    @property
+    def closed(self) -> bool:
+        return self._closed
+
+    def request(self, req: Request) -> None:
+        self.worker.submit(req)
+
+    def wait_idle(self, timeout: float = 10.0) -> bool:
+        """Block until no drag event and no solve is pending (the pointer jobs first: they request solves)."""
+        deadline = time.monotonic() + timeout
+        return (self.drag.worker.wait_idle(timeout)
+                and self.worker.wait_idle(max(0.0, deadline - time.monotonic())))
+
+    def _executor_for_next_solve(self) -> Executor:
+        """The planner's slow pool once this browser's solves take ``SLOW_SOLVE_SECONDS`` or more."""
+        if self.last_solve_seconds >= SLOW_SOLVE_SECONDS:
+            return self.planner.slow_executor
+        return self.planner.executor
+
+    # ---- notifications
+
+    def notify(self, title: str, body: str, color: NoteColor = "red") -> None:
+        if len(body) > MAX_NOTE_CHARS:
+            body = body[: MAX_NOTE_CHARS - 3] + "..."
+        now = time.monotonic()
+        last = self._last_note
+        if (title, body) == last[:2] and now - last[2] < 4.0:
+            return
+        self._last_note = (title, body, now)
+        keep(self.notifications, (title, body))
+        if self._closed:
+            return
+        try:
+            self.client.add_notification(title, body, auto_close_seconds=8.0, color=color)
+        except Exception:
+            log.exception("notification failed")
+
+    # ---- solving and drawing
+
+    def _run(self, req: Request) -> None:
+        if self._closed:
+            return
+        t_start = time.perf_counter()
+        version, data, base, hints, name, mesh = self.state.snapshot()
+        try:
+            solved = dataclasses.replace(solve_data(data, base, hints, self.state.warm), name=name,
+                                         uploaded_mesh=mesh)
+        except GrasplessError as exc:
+            self.last_solve_seconds = time.perf_counter() - t_start
+            if not self._closed:
+                self._failed(req, version, str(exc))
+            return
+        except Exception as exc:  # a bug in the numerics must not stop the planner
+            log.exception("solve failed")
+            if not self._closed:
+                self._failed(req, version, f"internal error: {type(exc).__name__}: {exc}")
+            return
+        self.last_solve_seconds = time.perf_counter() - t_start
+        if self._closed:
+            return  # the browser left during the solve
+        self.state.accept(version, solved)
+        if self.state.good is not solved:
+            return  # a newer result is on screen already
+        self.last_error = None
+        t_solved = time.perf_counter()
+        try:
+            self._draw(solved, req, current=version == self.state.version)
+        except Exception as exc:  # the viewer must survive a drawing bug
+            log.exception("drawing failed")
+            self.notify("Display error", f"{type(exc).__name__}: {exc}", "red")
+            return
+        if req.t_event is not None:
+            keep(self.metrics.breakdown, (t_start - req.t_event, t_solved - t_start, time.perf_counter() - t_solved))
+        if req.notify or req.final:
+            if solved.plan.status is PlanStatus.TIME_LIMIT:
+                self.notify("Time limit", f"{no_stable_reason(solved.plan)} (each LP may take at most "
+                                          f"{solver.DEFAULT.lp_time_limit:g} s); the plan is not shown as stable",
+                            "yellow")
+            elif not solved.plan.stable:
+                self.notify("No stable mode", no_stable_reason(solved.plan), "yellow")
+
+    def _failed(self, req: Request, version: int, message: str) -> None:
+        self.last_error = message
+        if req.notify or req.final:
+            self.notify("Scenario rejected", f"{message}. The last valid scenario stays on screen.", "red")
+        if self.state.revert(version) and self.state.good is not None:
+            self._draw(self.state.good, dataclasses.replace(req, t_event=None, camera=False), current=True,
+                       note=f"last change rejected: {message}")
+
+    def _draw(self, solved: Solved, req: Request, *, current: bool, note: str = "") -> None:
+        self.edges = floor_edges(solved.scenario, solved.pose)
+        motion = classify_motion(solved.scenario, solved.pose, self.edges)
+        if not note and self.latencies:
+            note = (f"drag: last update {self.latencies[-1] * 1e3:.0f} ms, "
+                    f"p95 {self.metrics.drag_latency_p95() * 1e3:.0f} ms over {len(self.latencies)}")
+        with self.view.lock, self.client.atomic():
+            self.view.draw(solved, dragging=self.dragging)
+            self.panel.show(solved, note)
+            if current:
+                self.panel.sync(solved, self.edges, motion, self.selected)
+            if req.preset_label:
+                self.panel.set_preset_label(req.preset_label)
+            if req.camera:
+                self.view.set_camera(solved)
+        self.client.flush()
+        self.metrics.draws += 1
+        if req.t_event is not None:
+            keep(self.metrics.latencies, time.perf_counter() - req.t_event)
+
+
+__all__ = ["MAX_SAMPLES", "SLOW_SOLVE_SECONDS", "ClientSession", "NoteColor", "Request"]
