@@ -30,6 +30,19 @@ def atomic_write(path: Path, text: str) -> None:
         raise
 
 
+def bad_path_name(path: Path) -> str | None:
+    """Why ``path`` cannot be used (None when it can): a name that is not UTF-8, such as a lone surrogate.
+
+    (Python hands such bytes of a file name over as lone surrogates; they could
+    not be printed, nor written into a plan.)  The message shows the name in ASCII.
+    """
+    try:
+        str(path).encode("utf-8")
+    except UnicodeEncodeError:
+        return f"{ascii(str(path))}: the file name is not valid UTF-8 (it holds a lone surrogate); rename the file"
+    return None
+
+
 def result_name(input_path: Path, kind: str) -> str:
     """``NAME.<kind>.json`` for ``NAME.json`` (``kind`` is ``plan``, ``schedule``, ...)."""
     name = input_path.name

@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from app.cli.common import atomic_write, plan_name
+from app.cli.common import atomic_write, bad_path_name, plan_name
 
 HELP = "determine the control modes of scenario files"
 
@@ -32,6 +32,11 @@ def run(args: argparse.Namespace) -> int:
         return 2
     if len(paths) > 1 and out is not None and out.exists() and not out.is_dir():
         print(f"graspless solve: -o {out}: not a directory", file=sys.stderr)
+        return 2
+    bad = [msg for msg in (bad_path_name(p) for p in [*paths, *([out] if out else [])]) if msg]
+    for msg in bad:
+        print(f"graspless solve: {msg}", file=sys.stderr)
+    if bad:
         return 2
     # Read and check every scenario before anything is solved or written.
     scenarios = []

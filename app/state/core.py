@@ -73,8 +73,9 @@ class StateCore:
 
     def snapshot(self) -> tuple[int, dict[str, Any], Path | None, dict[int, list[float]], str,
                                 tuple[str, int] | None]:
+        """The desired dict as it is (not copied: it is never changed in place) and what a solve needs."""
         with self.lock:
-            return (self.version, copy_data(self.data), self.base_dir, dict(self.hints), self.name,
+            return (self.version, self.data, self.base_dir, dict(self.hints), self.name,
                     self.uploaded_mesh)
 
     def solve_current(self) -> tuple[int, Solved]:

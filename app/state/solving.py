@@ -87,14 +87,18 @@ def surface_normal_hint(scenario: Scenario, point: FloatArray) -> list[float]:
     return [float(v) for v in -scenario.body.face_normals[int(np.argmin(d))]]
 
 
+#: The keys whose contents the planner's edits change in place (on a copy): the rest is shared.
+EDITED_KEYS = ("fingers", "environment")
+
+
 def copy_data(d: dict[str, Any]) -> dict[str, Any]:
-    """A deep copy of a scenario dict that shares ``object.shape`` (never mutated in place; may be a big mesh)."""
-    out = {k: copy.deepcopy(v) for k, v in d.items() if k != "object"}
-    if "object" in d:
-        obj = d["object"]
-        out["object"] = ({k: (v if k == "shape" else copy.deepcopy(v)) for k, v in obj.items()}
-                         if isinstance(obj, dict) else copy.deepcopy(obj))
-    return out
+    """A copy of a scenario dict to edit: ``EDITED_KEYS`` deep-copied, everything else shared.
+
+    An edit replaces any other value (``pose``, ``motion``, ``object`` ...) by a
+    new one and never changes it in place, so unknown keys (carried into the
+    plan file) and ``object.shape`` (maybe a big mesh) are never copied.
+    """
+    return {k: (copy.deepcopy(v) if k in EDITED_KEYS else v) for k, v in d.items()}
 
 
 def round_point(p: FloatArray) -> list[float]:

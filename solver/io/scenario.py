@@ -55,6 +55,7 @@ import trimesh
 from numpy.typing import NDArray
 
 from solver.errors import ScenarioError
+from solver.io.value_count import check_values_outside_mesh
 from solver.mechanics.geometry import (
     MAX_COORDINATE,
     MAX_FACES,
@@ -104,6 +105,8 @@ MAX_MU = 100.0
 MIN_MU = 1e-4
 #: Largest component of ``motion.linear`` [m/s] and ``motion.angular`` [rad/s].
 MAX_SPEED = 1e6
+#: The mesh file types read (by extension): never archives, which trimesh would decompress whole.
+MESH_FILE_TYPES = ("stl", "obj", "ply")
 #: Environment variable naming the assets folder (scenarios/, meshes/) of an installed package.
 ASSETS_ENV = "GRASPLESS_ASSETS"
 
@@ -418,6 +421,9 @@ def load_mesh_bytes(content: bytes, file_type: str, key: str = "object.shape.mes
     """
     if len(content) > MAX_FILE_BYTES:
         raise ScenarioError(key, f"mesh is {len(content)} bytes, more than {_limit('MAX_FILE_BYTES', MAX_FILE_BYTES)}")
+    if file_type not in MESH_FILE_TYPES:  # never an archive (.bz2, .zip, .tar.gz) trimesh would unpack whole
+        raise ScenarioError(key, f"{_brief(file_type)} is not a mesh type the solver reads "
+                                 f"({', '.join(MESH_FILE_TYPES)})")
     import io
 
     try:
@@ -596,6 +602,7 @@ def _cached_body(
 
 def _build(raw: Mapping[str, Any], base: Path | None, tol: Tolerances) -> Scenario:
     raw = _mapping(raw, "file")
+    check_values_outside_mesh(raw)  # issue 15 item 10: before the full walk
     check_json_data(raw)
     fmt = raw.get("format")
     if fmt != FORMAT:
