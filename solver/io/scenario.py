@@ -55,7 +55,7 @@ import trimesh
 from numpy.typing import NDArray
 
 from solver.errors import ScenarioError
-from solver.io.value_count import check_values_outside_mesh
+from solver.io.value_count import check_containers_before_parsing, check_values_outside_mesh
 from solver.mechanics.geometry import (
     MAX_COORDINATE,
     MAX_FACES,
@@ -512,6 +512,8 @@ def parse_scenario_json(content: bytes | str) -> dict[str, Any]:
     if len(content) > MAX_FILE_BYTES or (isinstance(content, str) and len(content.encode("utf-8", "surrogatepass"))
                                          > MAX_FILE_BYTES):
         raise ScenarioError("file", f"more than {_limit('MAX_FILE_BYTES', MAX_FILE_BYTES)} bytes")
+
+    check_containers_before_parsing(content)  # issue 15 item 10: before json.loads
 
     def _no_constant(name: str) -> float:
         raise ScenarioError("file", f"{name} is not a number JSON allows")

@@ -6,32 +6,66 @@ arrays (``object.shape.vertices`` and ``object.shape.faces``) have their own
 limits (``geometry.MAX_VERTICES``, ``MAX_FACES``); everything else together
 may hold at most ``MAX_VALUES_OUTSIDE_MESH`` values (each number, string,
 boolean, null, list and object counts one).  The paper's scenarios hold 60
-to 120; ``MAX_CONTACTS`` explicit contacts take about 10 000.
+to 120; ``MAX_CONTACTS`` explicit contacts take about 10 000.  Before
+parsing, ``check_containers_before_parsing`` bounds the lists and objects of
+the text (``MAX_CONTAINERS``).
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from typing import Any
 
 from solver.errors import ScenarioError
+from solver.mechanics.geometry import MAX_FACES, MAX_VERTICES
 
 MAX_VALUES_OUTSIDE_MESH = 32_768
 #: The arrays of ``object.shape`` that do not count (they have limits of their own).
 MESH_ARRAYS = ("vertices", "faces")
+#: Lists and objects a scenario can hold: a row per vertex and face, the rest, the two mesh arrays.
+MAX_CONTAINERS = MAX_VERTICES + MAX_FACES + MAX_VALUES_OUTSIDE_MESH + 2
+_END = object()
+
+
+def check_containers_before_parsing(content: bytes | bytearray | str) -> None:
+    """Refuse JSON text with more ``[`` and ``{`` than ``MAX_CONTAINERS``, before it is parsed.
+
+    A cheap bound (brackets inside strings count too): 11 million ``[]`` in a
+    32 MiB file took 37 s and 1 GB only to parse.
+    """
+    if isinstance(content, str):
+        n = content.count("[") + content.count("{")
+    else:
+        n = content.count(b"[") + content.count(b"{")
+    if n > MAX_CONTAINERS:
+        raise ScenarioError("file", f"{n} '[' and '{{' in the text, more lists and objects than a scenario can "
+                                    f"hold (MAX_CONTAINERS = {MAX_CONTAINERS})")
 
 
 def _count(value: Any, budget: int) -> int:
-    """Values in ``value`` (itself included), counting stops once past ``budget``."""
-    n = 0
-    stack = [value]
+    """Values in ``value`` (itself included); counting stops once past ``budget`` (never a whole big list).
+
+    A container inside itself is not descended into again (``check_json_data`` reports it).
+    """
+    n = 1
+    stack: list[tuple[Iterator[Any], int]] = []
+    active: set[int] = set()
+
+    def enter(v: Any) -> None:
+        if isinstance(v, (Mapping, list, tuple)) and id(v) not in active:
+            active.add(id(v))
+            stack.append((iter(v.values() if isinstance(v, Mapping) else v), id(v)))
+
+    enter(value)
     while stack and n <= budget:
-        v = stack.pop()
+        items, key = stack[-1]
+        v = next(items, _END)
+        if v is _END:
+            stack.pop()
+            active.discard(key)
+            continue
         n += 1
-        if isinstance(v, Mapping):
-            stack.extend(v.values())
-        elif isinstance(v, (list, tuple)):
-            stack.extend(v)
+        enter(v)
     return n
 
 
