@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -11,6 +12,8 @@ from app.web.view import Pose
 from solver import Scenario
 
 FloatArray = NDArray[np.float64]
+#: How the panel shows a motion: a slide, a tumble about a floor edge, none, or any other twist.
+MotionKind = Literal["slide", "tumble", "still", "custom"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -65,7 +68,7 @@ def floor_edges(scenario: Scenario, pose: Pose) -> list[FloorEdge]:
 class MotionView:
     """How the panel shows a scenario's motion."""
 
-    kind: str  # "slide" | "tumble" | "still" | "custom"
+    kind: MotionKind
     slide_world: tuple[float, float, float]
     edge: int  # index into floor_edges, -1 when not a tumble
     sense: int  # +1 / -1 along the edge's a -> b
@@ -74,7 +77,7 @@ class MotionView:
     about: tuple[float, float, float]
 
 
-MOTION_KINDS = ("slide", "tumble", "still", "custom")
+MOTION_KINDS: tuple[MotionKind, ...] = ("slide", "tumble", "still", "custom")
 
 
 def classify_motion(scenario: Scenario, pose: Pose, edges: list[FloorEdge]) -> MotionView:
