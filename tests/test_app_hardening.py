@@ -84,6 +84,9 @@ def test_gui_update_rules():
     assert "may not be set" in (gui_update_problem(1.0, {"label": "x"}) or "")
     assert "may not be set" in (gui_update_problem(1.0, {"value": 1.0, "_impl": None}) or "")
     assert gui_update_problem(False, {"value": True}) is None
+    assert gui_update_problem(1.0, {"value": float("nan")}) is not None
+    assert gui_update_problem(3, {"value": float("inf")}) is not None
+    assert gui_update_problem((0.0, 0.0, 0.0), {"value": [1.0, float("inf"), 0.0]}) is not None
 
 
 # ---- 12: what a message may set, and uploads

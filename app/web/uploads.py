@@ -20,6 +20,7 @@ back to checking uploads once complete):
 from __future__ import annotations
 
 import logging
+import math
 import threading
 from collections.abc import Callable
 from pathlib import Path
@@ -90,6 +91,8 @@ def gui_update_problem(current: Any, updates: Any) -> str | None:
         return None if isinstance(value, bool) else f"a {type(value).__name__} for a checkbox or button"
     if isinstance(current, (int, float)):
         ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+        if ok and not math.isfinite(value):
+            return "a number that is not finite"
         return None if ok else f"a {type(value).__name__} for a number"
     if isinstance(current, str):
         if not isinstance(value, str):
@@ -98,8 +101,8 @@ def gui_update_problem(current: Any, updates: Any) -> str | None:
     if isinstance(current, tuple):
         if not isinstance(value, (list, tuple)) or len(value) != len(current) or len(value) > MAX_GUI_ITEMS:
             return f"not {len(current)} numbers"
-        ok = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
-        return None if ok else "not all numbers"
+        ok = all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value)
+        return None if ok else "not all finite numbers"
     return f"the browser may not set a value of type {type(current).__name__}"
 
 
