@@ -343,7 +343,7 @@ def test_hostile_wire_messages_do_not_stop_the_server():
         assert evil_c.wait_for(lambda: evil_s.ignored_drags >= 3, 10)
         assert evil_s.wait_idle(10) and evil_s.state.good.scenario.fingers[0].point.tolist() == [0.0, 1.0, 0.0]
         assert evil_s.state.good.plan.best.stability == pytest.approx(before.plan.best.stability, rel=1e-9)
-        # 3. GUI values of the wrong type (viser refuses them before any callback), NaN (the planner refuses),
+        # 3. GUI values of the wrong type and NaN (the planner's guard drops them before viser casts them),
         #    an element that does not exist, a drag on a node that does not exist
         mass = evil_s.panel.mass._impl.uuid
         evil_c.gui_update(mass, value="heavy")
@@ -353,8 +353,9 @@ def test_hostile_wire_messages_do_not_stop_the_server():
         evil_c.drag("/object/fingers/42/sphere", "update", (0.0, 0.0, 1.0), owner)
         evil_c.gui_update(evil_s.panel.finger._impl.uuid, value="-1")
         refused = "Cannot apply this change"
-        assert evil_c.wait_for(lambda: sum(t == refused for t, _ in evil_c.notifications) >= 2, 10), \
-            (evil_c.notifications, evil_s.notifications)
+        assert evil_c.wait_for(lambda: sum(t == refused for t, _ in evil_c.notifications) >= 1
+                               and evil_s.guard.refused_gui_updates == 3, 10), \
+            (evil_c.notifications, evil_s.notifications, evil_s.guard.refused_gui_updates)
         assert evil_s.wait_idle(10) and evil_s.state.good.scenario.body.mass == 1.0
         # 4. and the good browser is served promptly throughout
         good = good_s.state.good

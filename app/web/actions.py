@@ -14,6 +14,7 @@ from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+import viser
 
 from app.state.planner_state import PlannerState, classify_motion, preset_paths, surface_normal_hint
 from app.web.inputs import number, numbers, whole
@@ -61,7 +62,7 @@ class Actions:
     def wire(self) -> None:
         """The action table: every panel handle -> the parse of its value -> the state's edit."""
         p = self.panel
-        on = self._on
+        on, click = self._on, self._click
         on(p.preset, self._choose_preset)
         on(p.shape, self._choose_shape)
         on(p.box, lambda: self.state.set_shape({"box": list(numbers(p.box.value, "object.shape.box", 3))}))
@@ -79,26 +80,26 @@ class Actions:
         on(p.gravity, lambda: self.state.set_gravity(number(p.gravity.value, "gravity")))
         on(p.finger, self._select_finger)
         on(p.finger_point, self._type_finger_point)
-        on(p.add_finger, self._add_finger, button=True)
-        on(p.remove_finger, self._remove_finger, button=True)
-        on(p.export_plan, self._export_plan, button=True)
-        on(p.save_scenario, self._save_scenario, button=True)
-        on(p.reset_view, self._reset_view, button=True)
+        click(p.add_finger, self._add_finger)
+        click(p.remove_finger, self._remove_finger)
+        click(p.export_plan, self._export_plan)
+        click(p.save_scenario, self._save_scenario)
+        click(p.reset_view, self._reset_view)
         p.upload_scenario.on_upload(self._guard(self._upload_scenario))
         p.upload_mesh.on_upload(self._guard(self._upload_mesh))
 
-    def _guard(self, action: Callable[[], Any], handle: Any = None) -> Callable[[Any], None]:
+    def _guard(self, action: Callable[[], Any], handle: viser.GuiInputHandle[Any] | None = None
+               ) -> Callable[[Any], None]:
         def cb(event: Any) -> None:
             if getattr(event, "client", None) is None or self.session.closed:
                 return  # set by the program (panel sync), not by the user
             self._safe(action, handle)
         return cb
 
-    def _on(self, handle: Any, action: Callable[[], Any], *, button: bool = False) -> None:
-        if button:
-            handle.on_click(self._guard(action))
-            return
+    def _click(self, handle: viser.GuiButtonHandle, action: Callable[[], Any]) -> None:
+        handle.on_click(self._guard(action))
 
+    def _on(self, handle: viser.GuiInputHandle[Any], action: Callable[[], Any]) -> None:
         async def hold(event: Any) -> None:
             # On the event loop, right after viser stored the browser's value and before it hands the
             # callback below to a thread: until that callback has read the value, panel syncs keep off.
@@ -108,7 +109,7 @@ class Actions:
         handle.on_update(hold)
         handle.on_update(self._guard(action, handle))
 
-    def _safe(self, action: Callable[[], Any], handle: Any = None) -> None:
+    def _safe(self, action: Callable[[], Any], handle: viser.GuiInputHandle[Any] | None = None) -> None:
         """Run a panel action; an edit (returns a version) is solved; errors become notifications."""
         held = handle is not None and id(handle) in self.panel.held
         try:

@@ -14,8 +14,9 @@ import dataclasses
 import logging
 import shutil
 import time
+from collections.abc import Callable, Coroutine
 from concurrent.futures import Executor
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import viser
 
@@ -121,7 +122,7 @@ class ClientSession:
     def drag_latency_p95(self) -> float:
         return self.metrics.drag_latency_p95()
 
-    def _drag_callback(self, i: int) -> object:
+    def _drag_callback(self, i: int) -> Callable[[viser.SceneNodeDragEvent[Any]], Coroutine[Any, Any, None]]:
         return self.drag.callback(i)
 
     # ---- lifetime
