@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 from solver.errors import ScenarioError
 from solver.io.fields import brief, clip, mapping, number, point, vector
 from solver.io.limits import limit_text, limits
+from solver.io.paths import MESH_TYPES as MESH_FILE_TYPES
 from solver.io.paths import scenario_mesh_path
 from solver.io.reading import read_bounded
 from solver.mechanics.geometry import Body, body_from_mesh
@@ -48,6 +49,9 @@ def load_mesh_bytes(content: bytes, file_type: str, key: str = "object.shape.mes
     cap = limits().max_file_bytes
     if len(content) > cap:
         raise ScenarioError(key, f"mesh is {len(content)} bytes, more than {limit_text('MAX_FILE_BYTES', cap)}")
+    if file_type not in MESH_FILE_TYPES:  # never an archive (.bz2, .zip, .tar.gz) trimesh would unpack whole
+        raise ScenarioError(key, f"{brief(file_type)} is not a mesh type the solver reads "
+                                 f"({', '.join(MESH_FILE_TYPES)})")
     import trimesh
 
     try:

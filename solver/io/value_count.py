@@ -1,0 +1,94 @@
+"""The cap on values outside the mesh arrays of a scenario (issue 15, item 10).
+
+Unknown keys are allowed by the file format and carried into the plan file,
+so their values are checked, copied and written with every solve.  The mesh
+arrays (``object.shape.vertices`` and ``object.shape.faces``) have their own
+limits (``geometry.MAX_VERTICES``, ``MAX_FACES``); everything else together
+may hold at most ``MAX_VALUES_OUTSIDE_MESH`` values (each number, string,
+boolean, null, list and object counts one).  The paper's scenarios hold 60
+to 120; ``MAX_CONTACTS`` explicit contacts take about 10 000.  Before
+parsing, ``check_containers_before_parsing`` bounds the lists and objects of
+the text (``MAX_CONTAINERS``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Mapping
+from typing import Any
+
+from solver.errors import ScenarioError
+from solver.mechanics.geometry import MAX_FACES, MAX_VERTICES
+
+MAX_VALUES_OUTSIDE_MESH = 32_768
+#: The arrays of ``object.shape`` that do not count (they have limits of their own).
+MESH_ARRAYS = ("vertices", "faces")
+#: Lists and objects a scenario can hold: a row per vertex and face, the rest, the two mesh arrays.
+MAX_CONTAINERS = MAX_VERTICES + MAX_FACES + MAX_VALUES_OUTSIDE_MESH + 2
+_END = object()
+
+
+def check_containers_before_parsing(content: bytes | bytearray | str) -> None:
+    """Refuse JSON text with more ``[`` and ``{`` than ``MAX_CONTAINERS``, before it is parsed.
+
+    A cheap bound (brackets inside strings count too): 11 million ``[]`` in a
+    32 MiB file took 37 s and 1 GB only to parse.
+    """
+    if isinstance(content, str):
+        n = content.count("[") + content.count("{")
+    else:
+        n = content.count(b"[") + content.count(b"{")
+    if n > MAX_CONTAINERS:
+        raise ScenarioError("file", f"{n} '[' and '{{' in the text, more lists and objects than a scenario can "
+                                    f"hold (MAX_CONTAINERS = {MAX_CONTAINERS})")
+
+
+def _count(value: Any, budget: int) -> int:
+    """Values in ``value`` (itself included); counting stops once past ``budget`` (never a whole big list).
+
+    A container inside itself is not descended into again (``check_json_data`` reports it).
+    """
+    n = 1
+    stack: list[tuple[Iterator[Any], int]] = []
+    active: set[int] = set()
+
+    def enter(v: Any) -> None:
+        if isinstance(v, (Mapping, list, tuple)) and id(v) not in active:
+            active.add(id(v))
+            stack.append((iter(v.values() if isinstance(v, Mapping) else v), id(v)))
+
+    enter(value)
+    while stack and n <= budget:
+        items, key = stack[-1]
+        v = next(items, _END)
+        if v is _END:
+            stack.pop()
+            active.discard(key)
+            continue
+        n += 1
+        enter(v)
+    return n
+
+
+def _parts(data: Mapping[str, Any]) -> list[tuple[str, Any]]:
+    """(key, value) of everything outside the mesh arrays, one level deep into ``object.shape``."""
+    out: list[tuple[str, Any]] = []
+    for key, value in data.items():
+        if key == "object" and isinstance(value, Mapping):
+            for k, v in value.items():
+                if k == "shape" and isinstance(v, Mapping):
+                    out.extend((f"object.shape.{sk}", sv) for sk, sv in v.items() if sk not in MESH_ARRAYS)
+                else:
+                    out.append((f"object.{k}", v))
+        else:
+            out.append((str(key), value))
+    return out
+
+
+def check_values_outside_mesh(data: Mapping[str, Any], limit: int = MAX_VALUES_OUTSIDE_MESH) -> None:
+    """Raise ``ScenarioError`` (naming the key where the count passed ``limit``) for too many values."""
+    used = 1
+    for key, value in _parts(data):
+        used += _count(value, limit - used)
+        if used > limit:
+            raise ScenarioError(key, f"more than MAX_VALUES_OUTSIDE_MESH = {limit} values outside the mesh "
+                                     "arrays in the scenario (a scenario needs a few hundred)")
