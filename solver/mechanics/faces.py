@@ -1,0 +1,87 @@
+"""The faces of the object as planar polygons: coplanar triangles merged, with normals and edges.
+
+A box has 6 faces (12 triangles), the paper's pyramid 5.  A fingertip placed
+inside a face (away from its edges) has that face's inward normal; the
+stability map and the placement search put fingers on these faces.
+Everything is in the object frame, in metres.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+import trimesh
+from numpy.typing import NDArray
+
+from solver.mechanics.geometry import Body
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True, eq=False)
+class Face:
+    """One planar face of the object.
+
+    Attributes
+    ----------
+    index : int
+        Position in ``faces_of(body)``.
+    triangles : (k, 3, 3) float
+        The face's triangles [m].
+    normal : (3,) float
+        Outward unit normal (a finger on the face pushes along ``-normal``).
+    area : float
+        [m^2].
+    edges : (E, 2, 3) float
+        The segments of the face's boundary (edges used by one of its triangles only) [m].
+    """
+
+    index: int
+    triangles: FloatArray
+    normal: FloatArray
+    area: float
+    edges: FloatArray
+
+    def edge_distance(self, points: FloatArray) -> FloatArray:
+        """(P,) distance [m] from each of ``points`` (P, 3) to the nearest boundary edge."""
+        return segment_distance(points, self.edges)
+
+
+def segment_distance(points: FloatArray, segments: FloatArray) -> FloatArray:
+    """(P,) distance from points (P, 3) to the nearest of the segments (E, 2, 3)."""
+    a = segments[:, 0, :][None, :, :]
+    d = (segments[:, 1, :] - segments[:, 0, :])[None, :, :]
+    p = points[:, None, :]
+    t = np.clip(np.sum((p - a) * d, axis=2) / np.maximum(np.sum(d * d, axis=2), 1e-300), 0.0, 1.0)
+    closest = a + t[:, :, None] * d
+    return np.asarray(np.min(np.linalg.norm(p - closest, axis=2), axis=1))
+
+
+@lru_cache(maxsize=32)
+def faces_of(body: Body) -> tuple[Face, ...]:
+    """The planar faces of ``body``: trimesh's facets (coplanar neighbours) and the lone triangles.
+
+    Cached per body (bodies are frozen and compared by identity).
+    """
+    mesh = trimesh.Trimesh(body.vertices, body.faces, process=False)
+    groups = [np.asarray(f, dtype=np.int64) for f in mesh.facets]
+    used = np.zeros(len(body.faces), dtype=bool)
+    for g in groups:
+        used[g] = True
+    groups += [np.array([i], dtype=np.int64) for i in np.flatnonzero(~used)]
+    groups.sort(key=lambda g: int(g.min()))  # deterministic order: by first triangle
+    out = []
+    for k, g in enumerate(groups):
+        tri = body.faces[g]
+        edges = np.sort(np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]]), axis=1)
+        uniq, counts = np.unique(edges, axis=0, return_counts=True)
+        boundary = uniq[counts == 1]
+        normal = body.face_normals[g].mean(axis=0)
+        normal /= np.linalg.norm(normal)
+        corners = body.vertices[tri]
+        area = float(0.5 * np.linalg.norm(np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]),
+                                          axis=1).sum())
+        out.append(Face(k, corners, normal, area, body.vertices[boundary]))
+    return tuple(out)

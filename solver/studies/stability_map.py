@@ -1,0 +1,177 @@
+"""Stability maps: the best stability with one finger at each of many points of the surface.
+
+``stability_map(scenario, finger)`` spreads points evenly by area over the
+faces (``surface_points``), moves finger i to each (its normal from the face,
+the other fingers where they are) and records the plan's status, best z and
+modes: the ``graspless-map/1`` file.  The points go in contiguous chunks (a
+chunk is a path over one face, so neighbouring solves are alike) to the
+studies' Dask executor; each chunk warm-starts every solve from the previous
+one (``solver.WarmStart``).  The values are those of ``solver.plan`` of the
+moved scenario.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from solver.errors import SolverError
+from solver.formulation.search import WarmStart
+from solver.io.scenario import Finger, Scenario, load_scenario
+from solver.plan import PlanStatus, plan
+from solver.studies.executor import Executor
+from solver.studies.surface_points import StudyError, SurfacePoints, surface_points
+
+MAP_FORMAT = "graspless-map/1"
+FloatArray = NDArray[np.float64]
+#: Points per executor task (a chunk warm-starts its solves one from the next).
+CHUNK = 64
+
+
+def moved(scenario: Scenario, placements: Sequence[tuple[int, FloatArray, FloatArray]]) -> Scenario:
+    """The scenario with fingers moved: ``(i, point (3,) [m], inward unit normal (3,))`` each.
+
+    The same scenario as ``Scenario.with_finger`` with that normal gives
+    (same fingers, same data), without reading the whole scenario again.
+    """
+    fingers = list(scenario.fingers)
+    data = dict(scenario.data)
+    data["fingers"] = list(data["fingers"])
+    for i, point, normal in placements:
+        p = np.array(point, dtype=float)
+        nrm = np.array(normal, dtype=float)
+        nrm = nrm / math.hypot(*nrm.tolist())
+        fingers[i] = Finger(p, nrm, fingers[i].mu, fingers[i].f_max)
+        fd = dict(data["fingers"][i])
+        fd["point"], fd["normal"] = p.tolist(), nrm.tolist()
+        data["fingers"][i] = fd
+    return dataclasses.replace(scenario, fingers=tuple(fingers), data=data)
+
+
+@dataclass(frozen=True)
+class PointResult:
+    """One map point's plan: status, best z (None unless stable), best modes (None unless stable)."""
+
+    status: PlanStatus
+    stability: float | None
+    modes: tuple[str, ...] | None
+
+
+def point_result(scenario: Scenario, warm: WarmStart | None) -> PointResult:
+    """``solver.plan`` of a scenario reduced to what a map keeps."""
+    p = plan(scenario, warm=warm)
+    if p.stable:
+        return PointResult(p.status, p.best.stability, tuple(m.value for m in p.best.modes))
+    return PointResult(p.status, None, None)
+
+
+@dataclass(frozen=True)
+class _Chunk:
+    scenario: dict[str, Any]
+    base_dir: str | None
+    fingers: tuple[int, ...]
+    points: FloatArray  # (k, len(fingers), 3)
+    normals: FloatArray  # (k, len(fingers), 3), inward
+    warm: bool
+
+
+def solve_chunk(task: _Chunk) -> list[PointResult]:
+    """An executor task: plan the scenario with the fingers at each row of points, warm-started in turn."""
+    base = load_scenario(task.scenario, base_dir=Path(task.base_dir) if task.base_dir else None)
+    warm = WarmStart() if task.warm else None
+    out = []
+    for pts, nrm in zip(task.points, task.normals):
+        sc = moved(base, [(i, pts[k], nrm[k]) for k, i in enumerate(task.fingers)])
+        out.append(point_result(sc, warm))
+    return out
+
+
+def solve_many(
+    scenario: Scenario, fingers: Sequence[int], points: FloatArray, normals: FloatArray, *,
+    executor: Executor | None = None, warm: bool = True, chunk: int = CHUNK,
+    progress: Callable[[int, int], None] | None = None,
+) -> list[PointResult]:
+    """Plans for many placements: points/normals (P, len(fingers), 3), in order; on the executor if given."""
+    data = scenario.to_dict()
+    base = str(scenario.base_dir) if scenario.base_dir is not None else None
+    tasks = [_Chunk(data, base, tuple(fingers), points[a:a + chunk], normals[a:a + chunk], warm)
+             for a in range(0, len(points), chunk)]
+    ex = executor if executor is not None else Executor(workers=0)
+    results: list[list[PointResult] | None] = [None] * len(tasks)
+    done = 0
+    for o in ex.map(solve_chunk, tasks):
+        if o.error is not None:
+            raise SolverError(f"a chunk of the study failed: {o.error}")
+        results[o.index] = o.value
+        done += len(tasks[o.index].points)
+        if progress is not None:
+            progress(done, len(points))
+    return [r for rs in results if rs is not None for r in rs]
+
+
+@dataclass(frozen=True, eq=False)
+class StabilityMap:
+    """A stability map of finger ``finger``: per point (``surface``), the plan's status, z and modes."""
+
+    scenario: Scenario
+    finger: int
+    surface: SurfacePoints
+    results: tuple[PointResult, ...]
+    seconds: float
+
+    @property
+    def stability(self) -> FloatArray:
+        """(N,) best z per point, NaN where no mode is stable."""
+        return np.array([np.nan if r.stability is None else r.stability for r in self.results], dtype=float)
+
+    def best(self) -> int | None:
+        """Index of the point of largest z (None when no point is stable)."""
+        z = self.stability
+        return None if np.all(np.isnan(z)) else int(np.nanargmax(z))
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``graspless-map/1`` file."""
+        pts = []
+        for p, f, n, r in zip(self.surface.points, self.surface.face, self.surface.normal, self.results):
+            pts.append({
+                "point": [float(v) + 0.0 for v in p], "face": int(f), "normal": [float(-v) + 0.0 for v in n],
+                "status": r.status.value,
+                "stability": None if r.stability is None or not math.isfinite(r.stability) else r.stability,
+                "modes": None if r.modes is None else list(r.modes),
+            })
+        return {"format": MAP_FORMAT, "scenario": self.scenario.to_dict(), "finger": self.finger,
+                "samples": len(pts), "margin": self.surface.margin, "seconds": self.seconds, "points": pts}
+
+
+def check_finger(scenario: Scenario, finger: int, key: str = "finger") -> int:
+    if isinstance(finger, bool) or not isinstance(finger, (int, np.integer)) or not 0 <= finger < scenario.n:
+        raise StudyError(key, f"must be a finger index 0 .. {scenario.n - 1} (the scenario has {scenario.n} "
+                         f"fingers), got {finger!r}")
+    return int(finger)
+
+
+def stability_map(
+    scenario: Scenario, finger: int, samples: int = 500, margin: float | None = None, seed: int = 0, *,
+    allow_faces: Sequence[int] | None = None, executor: Executor | None = None, warm: bool = True,
+    chunk: int = CHUNK, progress: Callable[[int, int], None] | None = None,
+) -> StabilityMap:
+    """The stability map of ``finger``: ``samples`` points, ``margin`` [m] from edges (None: 2 % of the extent).
+
+    ``executor``: an entered ``Executor`` (None: in this process).  ``warm``
+    False solves every point cold.  ``progress(done, total)`` is called as
+    chunks finish.  Raises ``StudyError`` for a bad finger, samples or margin.
+    """
+    i = check_finger(scenario, finger)
+    t0 = time.perf_counter()
+    sp = surface_points(scenario.body, samples, margin, seed, allow_faces)
+    res = solve_many(scenario, [i], sp.points[:, None, :], -sp.normal[:, None, :], executor=executor, warm=warm,
+                     chunk=chunk, progress=progress)
+    return StabilityMap(scenario, i, sp, tuple(res), time.perf_counter() - t0)

@@ -1,0 +1,165 @@
+"""Points spread evenly by area over the object's faces, at least a margin from every edge.
+
+``surface_points(body, n, margin, seed)`` draws many candidates uniformly by
+area on the faces (``solver.mechanics.faces``), keeps those at least
+``margin`` from their face's boundary, and picks ``n`` of them by farthest-point
+sampling, so that the points are spread evenly and each face gets a share
+proportional to its usable area.  The same seed gives the same points.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from solver.errors import GrasplessError
+from solver.mechanics.faces import Face, faces_of
+from solver.mechanics.geometry import Body
+
+FloatArray = NDArray[np.float64]
+
+#: The default margin from the edges, relative to the object's largest extent (spec: 2 %).
+DEFAULT_MARGIN = 0.02
+#: Candidates drawn per requested point before the farthest-point selection.
+OVERSAMPLE = 8
+
+
+class StudyError(GrasplessError, ValueError):
+    """A study's option is unusable: ``key`` names the option, ``reason`` says why."""
+
+    def __init__(self, key: str, reason: str) -> None:
+        self.key = key
+        self.reason = reason
+        super().__init__(f"{key}: {reason}")
+
+
+@dataclass(frozen=True, eq=False)
+class SurfacePoints:
+    """Points on faces: ``points`` (N, 3) [m], ``face`` (N,) face indices, ``normal`` (N, 3) outward unit."""
+
+    points: FloatArray
+    face: NDArray[np.int64]
+    normal: FloatArray
+    margin: float
+
+    def __len__(self) -> int:
+        return len(self.points)
+
+
+def default_margin(body: Body) -> float:
+    """2 % of the largest extent [m]."""
+    return DEFAULT_MARGIN * body.extent
+
+
+def _uniform_on(face: Face, k: int, rng: np.random.Generator) -> FloatArray:
+    """k points (k, 3) uniform by area on the face's triangles."""
+    tri = face.triangles
+    a = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+    which = rng.choice(len(tri), size=k, p=a / a.sum())
+    u, v = rng.random(k), rng.random(k)
+    flip = u + v > 1.0
+    u[flip], v[flip] = 1.0 - u[flip], 1.0 - v[flip]
+    t = tri[which]
+    return np.asarray(t[:, 0] + u[:, None] * (t[:, 1] - t[:, 0]) + v[:, None] * (t[:, 2] - t[:, 0]))
+
+
+def candidates(
+    body: Body, k: int, margin: float, rng: np.random.Generator, allow_faces: Sequence[int] | None = None
+) -> SurfacePoints:
+    """About ``k`` points uniform by area over the usable part of the (allowed) faces.
+
+    Raises ``StudyError`` (key ``margin``) when no allowed face has any point
+    ``margin`` from its edges, and (key ``allow_faces``) for a face index out of range.
+    """
+    faces = faces_of(body)
+    chosen = _allowed(faces, allow_faces)
+    areas = np.array([faces[f].area for f in chosen])
+    pts, ids = [], []
+    for f, share in zip(chosen, areas / areas.sum()):
+        want = max(int(np.ceil(k * share)), 1)
+        for _ in range(8):  # draw until the face's share of usable points is reached (or it has none)
+            p = _uniform_on(faces[f], 4 * want, rng)
+            keep = p[faces[f].edge_distance(p) >= margin]
+            if len(keep) or _ == 7:
+                break
+        # the usable fraction scales the share, so the density is the same on every face
+        keep = keep[: int(round(want * len(keep) / (4 * want))) or (1 if len(keep) else 0)]
+        pts.append(keep)
+        ids.append(np.full(len(keep), f, dtype=np.int64))
+    allp = np.concatenate(pts)
+    if len(allp) == 0:
+        widest = max(_inradius_guess(faces[f], rng) for f in chosen)
+        raise StudyError("margin", f"{margin:.3g} m leaves no room on any face (the widest face allows about "
+                         f"{widest:.3g} m)")
+    face = np.concatenate(ids)
+    normal = np.array([faces[f].normal for f in face]).reshape(-1, 3)
+    return SurfacePoints(allp, face, normal, margin)
+
+
+def _allowed(faces: tuple[Face, ...], allow_faces: Sequence[int] | None) -> list[int]:
+    if allow_faces is None:
+        return list(range(len(faces)))
+    bad = [f for f in allow_faces if not 0 <= int(f) < len(faces)]
+    if bad or not allow_faces:
+        raise StudyError("allow_faces", f"face indices must be 0 .. {len(faces) - 1} (the object has "
+                         f"{len(faces)} faces), got {list(allow_faces)}")
+    return sorted({int(f) for f in allow_faces})
+
+
+def _inradius_guess(face: Face, rng: np.random.Generator) -> float:
+    p = _uniform_on(face, 2000, rng)
+    return float(face.edge_distance(p).max())
+
+
+def surface_points(
+    body: Body, n: int, margin: float | None = None, seed: int = 0, allow_faces: Sequence[int] | None = None
+) -> SurfacePoints:
+    """``n`` points spread evenly by area over the faces, each at least ``margin`` [m] from its face's edges.
+
+    ``margin`` None: 2 % of the largest extent.  Deterministic for a seed.
+    The points come ordered face by face, along a nearest-neighbour path
+    within each face (so that neighbouring solves are alike).
+    """
+    if n < 1:
+        raise StudyError("samples", f"must be at least 1, got {n}")
+    m = default_margin(body) if margin is None else float(margin)
+    if not m >= 0.0:
+        raise StudyError("margin", f"must be 0 or more, got {margin}")
+    rng = np.random.default_rng(seed)
+    pool = candidates(body, max(OVERSAMPLE * n, 256), m, rng, allow_faces)
+    pick = farthest_points(pool.points, n)
+    pick = _path_order(pool, pick)
+    return SurfacePoints(pool.points[pick], pool.face[pick], pool.normal[pick], m)
+
+
+def farthest_points(points: FloatArray, n: int) -> NDArray[np.int64]:
+    """Indices of ``n`` of ``points`` (P, 3) chosen greedily, each the farthest from those before."""
+    n = min(n, len(points))
+    centre = points.mean(axis=0)
+    first = int(np.argmax(np.linalg.norm(points - centre, axis=1)))
+    out = [first]
+    d = np.linalg.norm(points - points[first], axis=1)
+    for _ in range(n - 1):
+        j = int(np.argmax(d))
+        out.append(j)
+        d = np.minimum(d, np.linalg.norm(points - points[j], axis=1))
+    return np.array(out, dtype=np.int64)
+
+
+def _path_order(pool: SurfacePoints, pick: NDArray[np.int64]) -> NDArray[np.int64]:
+    """``pick`` reordered by face, then greedily nearest-next within each face."""
+    out: list[int] = []
+    for f in np.unique(pool.face[pick]):
+        rest = [int(i) for i in pick if pool.face[i] == f]
+        cur = min(rest, key=lambda i: tuple(pool.points[i]))
+        rest.remove(cur)
+        out.append(cur)
+        while rest:
+            p = pool.points[rest]
+            j = int(np.argmin(np.linalg.norm(p - pool.points[cur], axis=1)))
+            cur = rest.pop(j)
+            out.append(cur)
+    return np.array(out, dtype=np.int64)
