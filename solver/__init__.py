@@ -17,6 +17,8 @@ from solver.io.scenario import FORMAT, Scenario, load_scenario
 from solver.mechanics.model import GraspModel, build_model
 from solver.modes import Mode
 from solver.plan import PLAN_FORMAT, Choice, Plan, PlanStatus, plan, read_plan
+from solver.studies.placement import Placement, place
+from solver.studies.stability_map import StabilityMap, stability_map
 from solver.tolerances import DEFAULT, Tolerances
 
 __version__ = "0.1.0"
@@ -26,4 +28,5 @@ __all__ = [
     "LPStatus", "Mode", "NominalForces", "NominalStatus", "Plan", "PlanFormatError", "PlanStatus",
     "PostConditionError", "Scenario", "ScenarioError", "SearchResult", "SolverError", "Tolerances", "WarmStart",
     "build_model", "load_scenario", "plan", "read_plan", "search",
+    "Placement", "StabilityMap", "place", "stability_map",
 ]

@@ -16,6 +16,8 @@ from importlib.metadata import PackageNotFoundError, version
 COMMANDS: dict[str, str] = {
     "solve": "app.cli.solve",
     "serve": "app.cli.serve",
+    "map": "app.cli.map",
+    "place": "app.cli.place",
 }
 
 

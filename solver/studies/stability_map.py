@@ -48,7 +48,8 @@ def moved(scenario: Scenario, placements: Sequence[tuple[int, FloatArray, FloatA
     for i, point, normal in placements:
         p = np.array(point, dtype=float)
         nrm = np.array(normal, dtype=float)
-        nrm = nrm / math.hypot(*nrm.tolist())
+        nrm = nrm / float(np.max(np.abs(nrm)))  # as the scenario reader makes a given normal unit
+        nrm = nrm / np.linalg.norm(nrm)
         fingers[i] = Finger(p, nrm, fingers[i].mu, fingers[i].f_max)
         fd = dict(data["fingers"][i])
         fd["point"], fd["normal"] = p.tolist(), nrm.tolist()
@@ -58,18 +59,19 @@ def moved(scenario: Scenario, placements: Sequence[tuple[int, FloatArray, FloatA
 
 @dataclass(frozen=True)
 class PointResult:
-    """One map point's plan: status, best z (None unless stable), best modes (None unless stable)."""
+    """One placement's plan: status, best z, modes and f_com [N] of ``best`` (all None unless stable)."""
 
     status: PlanStatus
     stability: float | None
     modes: tuple[str, ...] | None
+    f_com: tuple[float | None, ...] | None = None
 
 
 def point_result(scenario: Scenario, warm: WarmStart | None) -> PointResult:
     """``solver.plan`` of a scenario reduced to what a map keeps."""
     p = plan(scenario, warm=warm)
     if p.stable:
-        return PointResult(p.status, p.best.stability, tuple(m.value for m in p.best.modes))
+        return PointResult(p.status, p.best.stability, tuple(m.value for m in p.best.modes), p.best.f_com)
     return PointResult(p.status, None, None)
 
 

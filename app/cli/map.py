@@ -1,0 +1,68 @@
+"""``graspless map``: the stability of one finger painted over the object's faces (``graspless-map/1``)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from app.cli.common import atomic_write
+from app.cli.study_options import (
+    OptionError,
+    add_common,
+    check_workers,
+    fail,
+    progress_bar,
+    study_error_message,
+)
+
+HELP = "the best stability with one finger at many points of the surface (a stability map)"
+
+
+def configure(p: argparse.ArgumentParser) -> None:
+    p.add_argument("scenario", metavar="SCENARIO.json")
+    p.add_argument("--finger", type=int, required=True, metavar="I", help="the finger to move (0-based)")
+    p.add_argument("--samples", type=int, default=500, metavar="N", help="number of points (default 500)")
+    p.add_argument("--plot", metavar="F.html|F.png", help="also write a 3D plot of the map (plotly)")
+    add_common(p)
+
+
+def run(args: argparse.Namespace) -> int:
+    import solver
+    from solver.studies.executor import Executor
+    from solver.studies.stability_map import check_finger, stability_map
+    from solver.studies.surface_points import StudyError, surface_points
+
+    try:
+        check_workers(args)
+        if args.plot is not None and Path(args.plot).suffix.lower() not in (".html", ".png"):
+            raise OptionError(f"--plot: must end in .html or .png, got {args.plot!r}")
+        scenario = solver.load_scenario(args.scenario)
+        check_finger(scenario, args.finger)
+        surface_points(scenario.body, args.samples, args.margin, args.seed)  # bad margin/samples before any work
+    except OptionError as exc:
+        return fail("map", str(exc))
+    except StudyError as exc:
+        return fail("map", study_error_message(exc))
+    except solver.ScenarioError as exc:
+        return fail("map", f"{args.scenario}: {exc}")
+    update, close = progress_bar(args.quiet, args.samples, "point")
+    try:
+        with Executor(scheduler=args.scheduler, workers=args.workers) as ex:
+            result = stability_map(scenario, args.finger, args.samples, args.margin, args.seed, executor=ex,
+                                   progress=update)
+    finally:
+        close()
+    data = result.to_dict()
+    text = json.dumps(data, indent=1, allow_nan=False) + "\n"
+    if args.plot is not None:
+        from app.cli.map_plot import map_figure, write_figure
+
+        write_figure(map_figure(data), Path(args.plot))
+    atomic_write(Path(args.output), text)
+    if not args.quiet:
+        z = result.stability
+        stable = int((z == z).sum())
+        best = f", best z = {float(max(z[z == z])):.4g}" if stable else ""
+        print(f"wrote {args.output}: {len(z)} points, {stable} stable{best} ({result.seconds:.2f} s)")
+    return 0

@@ -1,0 +1,67 @@
+"""What ``graspless map`` and ``graspless place`` share: options, option errors, progress, the executor.
+
+Light on purpose (``--help`` imports it): the solver, tqdm and Dask only inside the functions.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable
+from typing import Any
+
+#: A study's option key (``StudyError.key``) -> the command-line option that sets it.
+OPTION = {"finger": "--finger", "fingers": "--fingers", "samples": "--samples", "margin": "--margin",
+          "budget": "--budget", "allow_faces": "--allow-faces", "workers": "--workers", "seed": "--seed"}
+
+
+class OptionError(ValueError):
+    """A bad command-line option: the message names it."""
+
+
+def add_common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--margin", type=float, metavar="M",
+                   help="least distance of a point from its face's edges, metres (default: 2%% of the largest extent)")
+    p.add_argument("--seed", type=int, default=0, metavar="S", help="seed of the point sampling (default 0)")
+    p.add_argument("--scheduler", metavar="ADDR", help="run on an existing Dask cluster (tcp://HOST:PORT)")
+    p.add_argument("--workers", type=int, metavar="N",
+                   help="local worker processes (default: one per core; 0: in this process)")
+    p.add_argument("-o", "--output", required=True, metavar="FILE.json", help="the result file")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no summary")
+
+
+def int_list(text: str | None, option: str) -> list[int] | None:
+    """``"0,1"`` -> [0, 1]; None stays None; anything else is an ``OptionError`` naming ``option``."""
+    if text is None:
+        return None
+    try:
+        return [int(t) for t in text.split(",") if t.strip() != ""]
+    except ValueError:
+        raise OptionError(f"{option}: must be comma-separated whole numbers, got {text!r}") from None
+
+
+def fail(command: str, message: str) -> int:
+    print(f"graspless {command}: {message}", file=sys.stderr)
+    return 2
+
+
+def study_error_message(exc: Any) -> str:
+    """A ``StudyError`` in the command line's terms (``--finger: ...``)."""
+    return f"{OPTION.get(exc.key, exc.key)}: {exc.reason}"
+
+
+def progress_bar(quiet: bool, total: int, unit: str) -> tuple[Callable[[int, int], None], Callable[[], None]]:
+    """A tqdm bar on stderr (silent when ``quiet``): ``(update(done, total), close())``."""
+    from tqdm import tqdm
+
+    bar = tqdm(total=total, unit=unit, disable=quiet, file=sys.stderr)
+
+    def update(done: int, _total: int) -> None:
+        bar.update(max(done - bar.n, 0))
+
+    return update, bar.close
+
+
+def check_workers(args: argparse.Namespace) -> None:
+    if args.workers is not None and args.workers < 0:
+        raise OptionError(f"--workers: must be 0 or more, got {args.workers}")

@@ -1,0 +1,305 @@
+"""Placement search: where to put some fingers for the largest best stability, within a budget of solves.
+
+``place(scenario, fingers, budget)`` runs two stages, every solve being
+``solver.plan`` of the scenario with the fingers moved (so every reported z
+is exactly that plan's):
+
+1. global: for one finger a stability map (points spread evenly by area over
+   the allowed faces); for several, random placements followed by one map
+   per finger with the others held at the best placement so far;
+2. local: a derivative-free pattern search from the best distinct
+   placements: one finger at a time moves a step along a random direction of
+   its face; a step that leaves the face (or comes closer than the margin to
+   an edge) lands on the nearest usable point of the surface, on this face or
+   the next one; the step halves after a round of failures.
+
+The result (``graspless-placement/1``) lists at most ``TOP`` distinct
+placements, best first.  ``random_search`` is the yardstick: the same budget
+of placements drawn uniformly by area.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from solver.io.scenario import Scenario
+from solver.mechanics.faces import Face, faces_of
+from solver.studies.executor import Executor
+from solver.studies.stability_map import PointResult, check_finger, solve_many
+from solver.studies.surface_points import StudyError, SurfacePoints, candidates, default_margin, farthest_points
+
+PLACEMENT_FORMAT = "graspless-placement/1"
+FloatArray = NDArray[np.float64]
+#: Most placements reported.
+TOP = 10
+#: Share of the budget spent on the global stage.
+GLOBAL_SHARE = 0.4
+#: Usable surface points drawn once (no solves) for the global stage and for steps across faces.
+POOL = 6000
+#: Pattern steps: the first, relative to the object's extent, and the last, relative to the margin.
+FIRST_STEP, LAST_STEP = 0.15, 0.05
+
+
+@dataclass(frozen=True)
+class Placed:
+    """One placement: per chosen finger a point (3,) [m], its face and inward normal; the plan's outcome."""
+
+    points: tuple[tuple[float, ...], ...]
+    faces: tuple[int, ...]
+    normals: tuple[tuple[float, ...], ...]
+    result: PointResult
+
+    @property
+    def z(self) -> float:
+        """The best stability, -inf when nothing is stable (for ranking)."""
+        return -math.inf if self.result.stability is None else self.result.stability
+
+    def to_dict(self) -> dict[str, Any]:
+        r = self.result
+        z = r.stability
+        return {
+            "points": [list(p) for p in self.points], "faces": list(self.faces),
+            "normals": [list(n) for n in self.normals], "status": r.status.value,
+            "stability": None if z is None or not math.isfinite(z) else z,
+            "modes": None if r.modes is None else list(r.modes),
+            "f_com": None if r.f_com is None else [None if f is None else float(f) + 0.0 for f in r.f_com],
+        }
+
+
+@dataclass(frozen=True, eq=False)
+class Placement:
+    """The outcome of ``place``: at most ``TOP`` distinct placements, best first; ``solves`` <= ``budget``."""
+
+    scenario: Scenario
+    fingers: tuple[int, ...]
+    budget: int
+    solves: int
+    placements: tuple[Placed, ...]
+    margin: float
+
+    @property
+    def best(self) -> Placed | None:
+        return self.placements[0] if self.placements and self.placements[0].result.stability is not None else None
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``graspless-placement/1`` file."""
+        return {"format": PLACEMENT_FORMAT, "scenario": self.scenario.to_dict(), "fingers": list(self.fingers),
+                "budget": self.budget, "solves": self.solves, "margin": self.margin,
+                "placements": [p.to_dict() for p in self.placements]}
+
+
+class _Search:
+    """The budget, the solves done (cached by placement) and the surface of one placement search."""
+
+    def __init__(self, scenario: Scenario, fingers: tuple[int, ...], budget: int, margin: float,
+                 allow_faces: Sequence[int] | None, seed: int, executor: Executor | None,
+                 progress: Callable[[int, int], None] | None) -> None:
+        self.scenario, self.fingers, self.budget, self.margin = scenario, fingers, budget, margin
+        self.rng = np.random.default_rng(seed)
+        self.faces = faces_of(scenario.body)
+        self.pool = candidates(scenario.body, POOL, margin, self.rng, allow_faces)
+        self.allowed = set(int(f) for f in np.unique(self.pool.face))
+        self.executor, self.progress = executor, progress
+        self.fixed = np.array([f.point for i, f in enumerate(scenario.fingers) if i not in fingers]).reshape(-1, 3)
+        self.sep = 2.0 * margin  # fingers closer than this would share a contact
+        self.solves = 0
+        self.seen: dict[tuple[float, ...], Placed] = {}
+
+    @property
+    def left(self) -> int:
+        return self.budget - self.solves
+
+    def valid(self, P: FloatArray) -> bool:
+        """No two fingers (moved or fixed) closer than ``sep``."""
+        allp = np.concatenate([P, self.fixed])
+        d = np.linalg.norm(allp[:, None, :] - allp[None, :, :], axis=2)
+        return bool(np.all(d[np.triu_indices(len(allp), 1)] >= self.sep))
+
+    def evaluate(self, configs: list[tuple[FloatArray, NDArray[np.int64]]]) -> list[Placed]:
+        """Solve the placements not seen yet (within the budget), on the executor; all of them back."""
+        new: dict[tuple[float, ...], tuple[FloatArray, NDArray[np.int64]]] = {}
+        for P, F in configs:
+            key = tuple(np.round(P, 12).ravel().tolist())
+            if key not in self.seen and key not in new and len(new) < self.left:
+                new[key] = (P, F)
+        if new:
+            pts = np.array([P for P, _ in new.values()])
+            nrm = np.array([[-self.faces[f].normal for f in F] for _, F in new.values()])
+            start = self.solves
+            res = solve_many(self.scenario, self.fingers, pts, nrm, executor=self.executor, warm=False,
+                             progress=None if self.progress is None else
+                             (lambda d, _t: self.progress(start + d, self.budget)))  # type: ignore[misc]
+            for (key, (P, F)), r, nr in zip(new.items(), res, nrm):
+                self.seen[key] = Placed(tuple(tuple(float(v) for v in p) for p in P), tuple(int(f) for f in F),
+                                        tuple(tuple(float(v) for v in n) for n in nr), r)
+            self.solves += len(new)
+        out = []
+        for P, _ in configs:
+            hit = self.seen.get(tuple(np.round(P, 12).ravel().tolist()))
+            if hit is not None:
+                out.append(hit)
+        return out
+
+    def random_configs(self, count: int) -> list[tuple[FloatArray, NDArray[np.int64]]]:
+        """``count`` valid placements drawn uniformly by area from the pool (fewer if the tries run out)."""
+        out: list[tuple[FloatArray, NDArray[np.int64]]] = []
+        for _ in range(20 * count):
+            if len(out) >= count:
+                break
+            idx = self.rng.integers(0, len(self.pool), size=len(self.fingers))
+            P = self.pool.points[idx]
+            if self.valid(P):
+                out.append((P, self.pool.face[idx]))
+        return out
+
+    def ranked(self) -> list[Placed]:
+        return sorted(self.seen.values(), key=lambda p: -p.z)
+
+
+def _in_face(face: Face, p: FloatArray, margin: float) -> bool:
+    """``p`` (3,), in the face's plane, lies inside the face at least ``margin`` from its edges."""
+    tri = face.triangles
+    v0, v1, v2 = tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0], p[None, :] - tri[:, 0]
+    d00, d01, d11 = np.sum(v0 * v0, 1), np.sum(v0 * v1, 1), np.sum(v1 * v1, 1)
+    d20, d21 = np.sum(v2 * v0, 1), np.sum(v2 * v1, 1)
+    den = d00 * d11 - d01 * d01
+    b1, b2 = (d11 * d20 - d01 * d21) / den, (d00 * d21 - d01 * d20) / den
+    inside = bool(np.any((b1 >= 0) & (b2 >= 0) & (b1 + b2 <= 1)))
+    return inside and float(face.edge_distance(p[None, :])[0]) >= margin
+
+
+def _tangent(normal: FloatArray, rng: np.random.Generator) -> FloatArray:
+    """A random unit direction in the plane perpendicular to ``normal``."""
+    ref = np.array([1.0, 0.0, 0.0]) if abs(normal[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    a = np.cross(normal, ref)
+    a /= np.linalg.norm(a)
+    b = np.cross(normal, a)
+    t = rng.uniform(0.0, 2.0 * math.pi)
+    return np.asarray(math.cos(t) * a + math.sin(t) * b)
+
+
+def _step(s: _Search, P: FloatArray, F: NDArray[np.int64], j: int, h: float) -> tuple[FloatArray, NDArray[np.int64]]:
+    """Finger j moved by h along a random direction of its face; off the face: the nearest usable pool point."""
+    face = s.faces[int(F[j])]
+    q = P[j] + h * _tangent(face.normal, s.rng)
+    P2, F2 = P.copy(), F.copy()
+    if _in_face(face, q, s.margin):
+        P2[j] = q
+    else:  # across the edge: the nearest usable point of the surface
+        k = int(np.argmin(np.linalg.norm(s.pool.points - q, axis=1)))
+        P2[j], F2[j] = s.pool.points[k], s.pool.face[k]
+    return P2, F2
+
+
+def _pattern(s: _Search, start: Placed, share: int) -> None:
+    """Derivative-free local search from ``start`` with at most ``share`` solves."""
+    P, F = np.array(start.points), np.array(start.faces, dtype=np.int64)
+    z, h = start.z, FIRST_STEP * s.scenario.body.extent
+    h_min = max(LAST_STEP * s.margin, 1e-6 * s.scenario.body.extent)
+    stop, fails, k = s.solves + share, 0, len(s.fingers)
+    while s.solves < min(stop, s.budget) and h >= h_min:
+        j = int(s.rng.integers(0, k))
+        P2, F2 = _step(s, P, F, j, h)
+        got = s.evaluate([(P2, F2)]) if s.valid(P2) else []
+        if got and got[0].z > z:
+            P, F, z, fails = P2, F2, got[0].z, 0
+            continue
+        fails += 1
+        if fails >= 4 * k:
+            h, fails = 0.5 * h, 0
+
+
+def _global(s: _Search, budget: int) -> None:
+    """A map (one finger) or random placements then one map per finger (several)."""
+    if len(s.fingers) == 1:
+        pick = farthest_points(s.pool.points, max(budget, 1))
+        s.evaluate([(s.pool.points[[i]], s.pool.face[[i]]) for i in pick])
+        return
+    s.evaluate(s.random_configs(max(budget // 2, 1)))
+    per = max((budget - budget // 2) // len(s.fingers), 1)
+    for j in range(len(s.fingers)):
+        best = s.ranked()[0] if s.seen else None
+        if best is None or s.left <= 0:
+            return
+        P0, F0 = np.array(best.points), np.array(best.faces, dtype=np.int64)
+        configs = []
+        for i in farthest_points(s.pool.points, per):
+            P, F = P0.copy(), F0.copy()
+            P[j], F[j] = s.pool.points[i], s.pool.face[i]
+            if s.valid(P):
+                configs.append((P, F))
+        s.evaluate(configs)
+
+
+def _distinct(ranked: list[Placed], apart: float) -> list[Placed]:
+    """The best placements, each differing from every better one by ``apart`` [m] in some finger."""
+    out: list[Placed] = []
+    for p in ranked:
+        P = np.array(p.points)
+        if all(np.max(np.linalg.norm(P - np.array(q.points), axis=1)) >= apart for q in out):
+            out.append(p)
+        if len(out) >= TOP:
+            break
+    return out
+
+
+def _check(scenario: Scenario, fingers: Sequence[int] | None, budget: int) -> tuple[int, ...]:
+    if isinstance(budget, bool) or not isinstance(budget, (int, np.integer)) or budget < 1:
+        raise StudyError("budget", f"must be a whole number of solves, at least 1, got {budget!r}")
+    chosen = tuple(range(scenario.n)) if fingers is None else tuple(fingers)
+    if not chosen:
+        raise StudyError("fingers", "name at least one finger")
+    for f in chosen:
+        check_finger(scenario, f, "fingers")
+    if len(set(chosen)) != len(chosen):
+        raise StudyError("fingers", f"a finger is named twice: {list(chosen)}")
+    return tuple(int(f) for f in chosen)
+
+
+def place(
+    scenario: Scenario, fingers: Sequence[int] | None = None, budget: int = 2000,
+    allow_faces: Sequence[int] | None = None, seed: int = 0, *, margin: float | None = None,
+    executor: Executor | None = None, progress: Callable[[int, int], None] | None = None,
+) -> Placement:
+    """The best distinct placements of ``fingers`` (None: all) found with at most ``budget`` solves.
+
+    ``allow_faces``: face indices (as in the map file) the fingers may go on
+    (None: every face).  ``margin`` [m] from the edges (None: 2 % of the
+    extent); fingers stay twice the margin apart.  ``executor`` runs the
+    global stage's solves; ``progress(solves, budget)`` reports.  Raises
+    ``StudyError`` naming ``fingers``, ``budget``, ``margin`` or ``allow_faces``.
+    """
+    chosen = _check(scenario, fingers, budget)
+    m = default_margin(scenario.body) if margin is None else float(margin)
+    s = _Search(scenario, chosen, int(budget), m, allow_faces, seed, executor, progress)
+    _global(s, max(int(GLOBAL_SHARE * budget), 1))
+    apart = max(m, 0.05 * scenario.body.extent)
+    starts = [p for p in _distinct(s.ranked(), apart) if p.result.stability is not None][:3]
+    for k, start in enumerate(starts):
+        _pattern(s, start, s.left // (len(starts) - k))
+    if s.left > 0:  # budget left over (the steps got small): more random placements
+        s.evaluate(s.random_configs(s.left))
+    found = tuple(_distinct(s.ranked(), apart))
+    return Placement(scenario, chosen, int(budget), s.solves, found, m)
+
+
+def random_search(
+    scenario: Scenario, fingers: Sequence[int] | None = None, budget: int = 2000,
+    allow_faces: Sequence[int] | None = None, seed: int = 0, *, margin: float | None = None,
+) -> Placement:
+    """The yardstick: ``budget`` placements drawn uniformly by area on the allowed faces, the best kept."""
+    chosen = _check(scenario, fingers, budget)
+    m = default_margin(scenario.body) if margin is None else float(margin)
+    s = _Search(scenario, chosen, int(budget), m, allow_faces, seed, None, None)
+    s.evaluate(s.random_configs(int(budget)))
+    found = tuple(_distinct(s.ranked(), max(m, 0.05 * scenario.body.extent)))
+    return Placement(scenario, chosen, int(budget), s.solves, found, m)
+
+
+__all__ = ["PLACEMENT_FORMAT", "Placed", "Placement", "SurfacePoints", "place", "random_search"]
