@@ -1,0 +1,184 @@
+"""Stability maps: points on the faces and off their edges, spread by area, each the plan of the moved scenario."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import solver
+from solver.mechanics.faces import faces_of
+from solver.mechanics.geometry import closest_faces
+from solver.studies.executor import Executor
+from solver.studies.stability_map import MAP_FORMAT, moved, stability_map
+from solver.studies.surface_points import StudyError, candidates, surface_points
+from tests.helpers import ROOT, SCENARIOS, asset, box_scenario
+
+
+def _check_on_faces(scenario: solver.Scenario, sp: object) -> None:
+    body = scenario.body
+    faces = faces_of(body)
+    for p, f, n in zip(sp.points, sp.face, sp.normal):  # type: ignore[attr-defined]
+        d_min, _ = closest_faces(body, p)
+        assert d_min <= 1e-9 * body.extent  # on the surface (spec: within 1e-3 of the extent)
+        assert float(faces[f].edge_distance(p[None, :])[0]) >= sp.margin - 1e-12  # type: ignore[attr-defined]
+        assert abs(float((p - faces[f].triangles[0, 0]) @ faces[f].normal)) <= 1e-9 * body.extent  # in its plane
+        assert np.allclose(n, faces[f].normal)
+
+
+@pytest.mark.parametrize("name", ["ex1-pinch", "ex3-pinch-x", "mesh-wedge"])
+def test_points_on_the_faces_and_off_the_edges(name: str) -> None:
+    sc = solver.load_scenario(SCENARIOS / f"{name}.json")
+    sp = surface_points(sc.body, 300, seed=3)
+    assert len(sp) == 300 and sp.margin == pytest.approx(0.02 * sc.body.extent)
+    _check_on_faces(sc, sp)
+
+
+def test_box_faces_are_six_rectangles() -> None:
+    faces = faces_of(solver.load_scenario(SCENARIOS / "ex1-pinch.json").body)
+    assert sorted(round(f.area, 9) for f in faces) == [2, 2, 2, 2, 4, 4]
+    assert all(len(f.edges) == 4 for f in faces)
+
+
+@settings(max_examples=15, deadline=None)
+@given(size=st.lists(st.floats(0.2, 3.0), min_size=3, max_size=3), rel=st.floats(0.0, 0.08),
+       n=st.integers(1, 60), seed=st.integers(0, 2**31))
+def test_points_property(size: list[float], rel: float, n: int, seed: int) -> None:
+    sc = solver.load_scenario(box_scenario(size, [[size[0] / 2, 0, 0]]))
+    margin = rel * min(size)
+    a = surface_points(sc.body, n, margin, seed)
+    _check_on_faces(sc, a)
+    assert len(a) == n
+    b = surface_points(sc.body, n, margin, seed)
+    assert np.array_equal(a.points, b.points) and np.array_equal(a.face, b.face)  # deterministic for a seed
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_counts_per_face_proportional_to_usable_area(seed: int) -> None:
+    sc = solver.load_scenario(box_scenario([3.0, 2.0, 1.0], [[1.5, 0, 0]]))
+    n, m = 600, 0.06
+    sp = surface_points(sc.body, n, m, seed)
+    dims = {0: (2.0, 1.0), 1: (3.0, 1.0), 2: (3.0, 2.0)}  # the sides of the faces normal to x, y, z
+    usable = []
+    for f in faces_of(sc.body):
+        a, b = dims[int(np.argmax(np.abs(f.normal)))]
+        usable.append((a - 2 * m) * (b - 2 * m))
+    expected = n * np.array(usable) / sum(usable)
+    counts = np.bincount(sp.face, minlength=len(usable))
+    # a binomial count lies within 3.5 standard deviations; farthest-point picking is more even still
+    assert np.all(np.abs(counts - expected) <= 3.5 * np.sqrt(expected) + 1), (counts, expected)
+
+
+@pytest.mark.parametrize("warm", [False, True])
+def test_every_map_point_is_the_plan_of_the_moved_scenario(warm: bool) -> None:
+    sc = solver.load_scenario(SCENARIOS / "ex1-pinch.json")
+    m = stability_map(sc, 0, samples=30, seed=5, warm=warm)
+    assert len(m.results) == 30
+    statuses = set()
+    for p, n, r in zip(m.surface.points, m.surface.normal, m.results):
+        ref = solver.plan(sc.with_finger(0, p))  # normal from the face, read from scratch, cold
+        statuses.add(ref.status)
+        assert r.status is ref.status
+        if not warm or r.stability is None:  # cold: exactly; warm-started: the same LP optima, to rounding
+            assert r.stability == (ref.best.stability if ref.stable else None)
+        else:
+            assert r.stability == pytest.approx(ref.best.stability, rel=1e-12)
+        assert r.modes == (tuple(x.value for x in ref.best.modes) if ref.stable else None)
+        assert moved(sc, [(0, p, -n)]).to_dict() == sc.with_finger(0, p, -n).to_dict()
+    assert statuses == {solver.PlanStatus.STABLE, solver.PlanStatus.NO_STABLE_MODE}  # both kinds seen
+
+
+def test_map_file_and_determinism() -> None:
+    sc = solver.load_scenario(SCENARIOS / "ex2-pinch.json")
+    a = stability_map(sc, 1, samples=12, seed=7).to_dict()
+    b = stability_map(sc, 1, samples=12, seed=7, warm=False).to_dict()
+    text = json.dumps(a, allow_nan=False)
+    assert a["format"] == MAP_FORMAT and a["finger"] == 1 and len(a["points"]) == 12
+    assert [p["point"] for p in a["points"]] == [p["point"] for p in b["points"]]
+    za = [p["stability"] or 0.0 for p in a["points"]]
+    assert za == pytest.approx([p["stability"] or 0.0 for p in b["points"]], rel=1e-12)  # warm = cold
+    first = json.loads(text)["points"][0]
+    assert set(first) >= {"point", "face", "normal", "status", "stability", "modes"}
+    c = stability_map(sc, 1, samples=12, seed=8).to_dict()
+    assert [p["point"] for p in a["points"]] != [p["point"] for p in c["points"]]
+
+
+def test_map_on_dask_equals_in_process() -> None:
+    sc = solver.load_scenario(SCENARIOS / "ex1-pinch.json")
+    here = stability_map(sc, 1, samples=20, chunk=7)
+    with Executor(workers=1) as ex:
+        there = stability_map(sc, 1, samples=20, chunk=7, executor=ex)
+    assert [r.stability for r in here.results] == [r.stability for r in there.results]
+
+
+def test_bad_options_name_the_key() -> None:
+    sc = solver.load_scenario(SCENARIOS / "ex1-pinch.json")
+    with pytest.raises(StudyError) as e:
+        stability_map(sc, 2)
+    assert e.value.key == "finger" and "0 .. 1" in e.value.reason
+    with pytest.raises(StudyError) as e:
+        stability_map(sc, 0, margin=1.2)  # the widest faces are 2 m x 2 m: no room 1.2 m from the edges
+    assert e.value.key == "margin"
+    with pytest.raises(StudyError) as e:
+        stability_map(sc, 0, samples=0)
+    assert e.value.key == "samples"
+    with pytest.raises(StudyError) as e:
+        candidates(sc.body, 10, 0.01, np.random.default_rng(0), [6])
+    assert e.value.key == "allow_faces"
+
+
+def test_a_margin_too_large_for_some_faces_keeps_the_others() -> None:
+    sc = solver.load_scenario(SCENARIOS / "ex1-pinch.json")
+    sp = surface_points(sc.body, 50, margin=0.6)
+    assert {abs(round(float(n[2]))) for n in sp.normal} == {1}  # only the 2 x 2 top and bottom have room
+
+
+# ------------------------------------------------------------------------------------------------- CLI
+
+
+def run(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "app", *args], cwd=ROOT, capture_output=True, text=True,
+                          timeout=300)
+
+
+def test_cli_map_writes_the_file_and_a_plot(tmp_path: Path) -> None:
+    out = tmp_path / "m.json"
+    r = run("map", str(SCENARIOS / "ex1-pinch.json"), "--finger", "1", "--samples", "16", "--workers", "0",
+            "-q", "--plot", str(tmp_path / "m.html"), "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    data = json.loads(out.read_text())
+    assert data["format"] == MAP_FORMAT and len(data["points"]) == 16 and data["finger"] == 1
+    assert "plotly" in (tmp_path / "m.html").read_text()[:200000].lower()
+    assert r.stderr == ""  # -q: no progress bar
+
+
+@pytest.mark.parametrize(("args", "option"), [
+    (["--finger", "2"], "--finger"),
+    (["--finger", "-1"], "--finger"),
+    (["--finger", "0", "--margin", "5"], "--margin"),
+    (["--finger", "0", "--samples", "0"], "--samples"),
+    (["--finger", "0", "--plot", "x.svg"], "--plot"),
+    (["--finger", "0", "--workers", "-2"], "--workers"),
+])
+def test_cli_map_errors_exit_2_and_write_nothing(tmp_path: Path, args: list[str], option: str) -> None:
+    out = tmp_path / "m.json"
+    r = run("map", str(SCENARIOS / "ex1-pinch.json"), *args, "-o", str(out))
+    assert r.returncode == 2 and option in r.stderr, r.stderr
+    assert not out.exists() and list(tmp_path.iterdir()) == []
+
+
+def test_cli_map_bad_scenario_exit_2(tmp_path: Path) -> None:
+    bad = asset("ex1-pinch")
+    bad["fingers"][0]["point"] = [0, 3, 0]
+    (tmp_path / "bad.json").write_text(json.dumps(bad))
+    r = run("map", str(tmp_path / "bad.json"), "--finger", "0", "-o", str(tmp_path / "m.json"))
+    assert r.returncode == 2 and "fingers[0].point" in r.stderr
+    assert not (tmp_path / "m.json").exists()
+    assert math.isfinite(0.0)
