@@ -1,0 +1,116 @@
+"""Placement search: every placement re-solved exactly, at least as good as random search, a dense map's best."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import solver
+from benchmarks.cases import generated
+from solver.mechanics.faces import faces_of
+from solver.studies.placement import PLACEMENT_FORMAT, Placement, place, random_search
+from solver.studies.stability_map import stability_map
+from solver.studies.surface_points import StudyError
+from tests.helpers import ROOT, SCENARIOS, box_scenario
+
+
+def _replan(sc: solver.Scenario, result: Placement, k: int) -> solver.Plan:
+    p = result.placements[k]
+    moved = sc
+    for i, point, normal in zip(result.fingers, p.points, p.normals):
+        moved = moved.with_finger(i, np.array(point), np.array(normal))
+    return solver.plan(moved)
+
+
+def test_placements_are_re_solved_exactly() -> None:
+    sc = solver.load_scenario(SCENARIOS / "ex1-pinch.json")
+    res = place(sc, budget=120, seed=1)
+    assert 0 < len(res.placements) <= 10 and res.solves <= 120
+    zs = [p.result.stability for p in res.placements]
+    assert all(z is not None for z in zs) and zs == sorted(zs, reverse=True)  # type: ignore[type-var]
+    faces = faces_of(sc.body)
+    for k, p in enumerate(res.placements):
+        ref = _replan(sc, res, k)
+        assert ref.stable and ref.best.stability == p.result.stability  # exactly the plan's z
+        assert tuple(m.value for m in ref.best.modes) == p.result.modes
+        for point, f in zip(p.points, p.faces):  # on a face, the margin from its edges
+            assert float(faces[f].edge_distance(np.array([point]))[0]) >= res.margin - 1e-12
+        assert np.linalg.norm(np.subtract(*p.points)) >= 2 * res.margin
+    d = res.to_dict()
+    json.dumps(d, allow_nan=False)
+    assert d["format"] == PLACEMENT_FORMAT and d["fingers"] == [0, 1] and d["budget"] == 120
+    assert set(d["placements"][0]) >= {"points", "stability", "modes", "f_com"}
+
+
+def test_one_finger_reaches_the_best_of_a_dense_map() -> None:
+    sc = solver.load_scenario(SCENARIOS / "ex1-pinch.json")
+    dense = stability_map(sc, 0, samples=600, seed=2)
+    best = float(np.nanmax(dense.stability))
+    res = place(sc, fingers=[0], budget=150, seed=0)
+    assert res.solves <= 150
+    assert res.placements[0].z >= best * (1 - 1e-6), (res.placements[0].z, best)
+
+
+@pytest.mark.parametrize("case", [
+    generated(2),
+    generated(3),
+    box_scenario([1.5, 1.0, 0.8], [[0.75, 0.0, 0.1], [-0.75, 0.2, 0.0]], linear=[0, 1, 0], mu=0.3),
+    box_scenario([1.0, 2.0, 1.0], [[0.2, 1.0, 0.0], [0.0, -1.0, 0.2]], linear=[1, 1, 0], mu_env=0.4),
+], ids=["generated-2", "generated-3", "box-y", "box-xy"])
+def test_placement_beats_random_search_of_the_same_budget(case: dict[str, object]) -> None:
+    sc = solver.load_scenario(case)
+    ours = place(sc, budget=80, seed=3)
+    rand = random_search(sc, budget=80, seed=3)
+    assert ours.solves <= 80 and rand.solves <= 80
+    assert ours.best is not None
+    assert rand.best is None or ours.best.z >= rand.best.z
+
+
+def test_allowed_faces_and_fixed_fingers() -> None:
+    sc = solver.load_scenario(SCENARIOS / "ex1-pinch.json")
+    res = place(sc, fingers=[1], budget=40, allow_faces=[0, 1])
+    assert {f for p in res.placements for f in p.faces} <= {0, 1}
+    for k in range(len(res.placements)):  # finger 0 stays where it is
+        assert _replan(sc, res, k).best.stability == res.placements[k].result.stability
+
+
+@pytest.mark.parametrize(("kw", "key"), [
+    ({"budget": 0}, "budget"), ({"budget": -3}, "budget"), ({"fingers": [2]}, "fingers"),
+    ({"fingers": [0, 0]}, "fingers"), ({"fingers": []}, "fingers"), ({"allow_faces": [9]}, "allow_faces"),
+    ({"margin": 1.5}, "margin"),
+])
+def test_bad_options_name_the_key(kw: dict[str, object], key: str) -> None:
+    sc = solver.load_scenario(SCENARIOS / "ex1-pinch.json")
+    with pytest.raises(StudyError) as e:
+        place(sc, **kw)  # type: ignore[arg-type]
+    assert e.value.key == key
+
+
+def run(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "app", *args], cwd=ROOT, capture_output=True, text=True,
+                          timeout=300)
+
+
+def test_cli_place(tmp_path: Path) -> None:
+    out = tmp_path / "p.json"
+    r = run("place", str(SCENARIOS / "ex1-pinch.json"), "--fingers", "0", "--budget", "30", "--workers", "0",
+            "--allow-faces", "2,3,4,5", "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    data = json.loads(out.read_text())
+    assert data["format"] == PLACEMENT_FORMAT and data["fingers"] == [0] and data["solves"] <= 30
+    assert "wrote" in r.stdout
+
+
+@pytest.mark.parametrize(("args", "option"), [
+    (["--budget", "0"], "--budget"), (["--fingers", "0,7"], "--fingers"), (["--fingers", "a"], "--fingers"),
+    (["--allow-faces", "6"], "--allow-faces"), (["--margin", "3"], "--margin"),
+])
+def test_cli_place_errors_exit_2_and_write_nothing(tmp_path: Path, args: list[str], option: str) -> None:
+    r = run("place", str(SCENARIOS / "ex1-pinch.json"), *args, "-o", str(tmp_path / "p.json"))
+    assert r.returncode == 2 and option in r.stderr, r.stderr
+    assert list(tmp_path.iterdir()) == []
