@@ -49,6 +49,7 @@ from app.state.planner_state import (
     surface_normal_hint,
     upload_limit_error,
 )
+from app.web.map_layer import attach_map_layer
 from app.web.panel import LABEL_TO_MOTION, SENSES, SHAPES, Panel, put
 from app.web.scene import SceneView
 from app.web.worker import LatestOnly
@@ -201,6 +202,7 @@ class ClientSession:
         self._last_note: tuple[str, str, float] = ("", "", 0.0)
         self._closed = False
         self._wire()
+        self.map_layer = attach_map_layer(self)
         self._guard_transfers()
         self.request(Request("load", camera=True, preset_label=self.state.name))
 
