@@ -40,7 +40,7 @@ GREY = (150, 150, 150)
 #: Viridis at 0, 0.25, 0.5, 0.75, 1.
 STOPS = np.array([[68, 1, 84], [59, 82, 139], [33, 145, 140], [94, 201, 98], [253, 231, 37]], dtype=float)
 #: How much of a disc's colour turns to white where its modes differ from the current ones.
-PALE = 0.6
+PALE = 0.45
 #: Map points per executor chunk: a stale map gives up after at most this many solves.
 CHUNK = 16
 DEFAULT_SAMPLES = 300
