@@ -7,11 +7,13 @@ is exactly that plan's):
 1. global: for one finger a stability map (points spread evenly by area over
    the allowed faces); for several, random placements followed by one map
    per finger with the others held at the best placement so far;
-2. local: a derivative-free pattern search from the best distinct
-   placements: one finger at a time moves a step along a random direction of
-   its face; a step that leaves the face (or comes closer than the margin to
-   an edge) lands on the nearest usable point of the surface, on this face or
-   the next one; the step halves after a round of failures.
+2. local: a derivative-free evolutionary search in islands, each started
+   from the best placement found on one combination of faces: a child moves
+   one or more fingers of a parent a step along a random direction of their
+   faces; a step that leaves the face (or comes closer than the margin to an
+   edge) lands on the nearest usable point of the surface, on this face or
+   the next one; the step scale shrinks over the stage, and successive
+   halving gives the budget to the best islands.
 
 The result (``graspless-placement/1``) lists at most ``TOP`` distinct
 placements, best first.  ``random_search`` is the yardstick: the same budget
@@ -38,12 +40,14 @@ PLACEMENT_FORMAT = "graspless-placement/1"
 FloatArray = NDArray[np.float64]
 #: Most placements reported.
 TOP = 10
-#: Share of the budget spent on the global stage.
-GLOBAL_SHARE = 0.4
+#: Share of the budget spent on the global stage (several fingers; one finger: a map).
+GLOBAL_SHARE, GLOBAL_SHARE_ONE = 0.3, 0.5
 #: Usable surface points drawn once (no solves) for the global stage and for steps across faces.
 POOL = 6000
-#: Pattern steps: the first, relative to the object's extent, and the last, relative to the margin.
-FIRST_STEP, LAST_STEP = 0.15, 0.05
+#: Local steps: the first scale, relative to the object's extent, and the last, relative to the margin.
+FIRST_STEP, LAST_STEP = 0.15, 0.1
+#: Most islands of the local stage (each from the best placement on one combination of faces).
+ISLANDS = 8
 
 
 @dataclass(frozen=True)
@@ -197,22 +201,53 @@ def _step(s: _Search, P: FloatArray, F: NDArray[np.int64], j: int, h: float) -> 
     return P2, F2
 
 
-def _pattern(s: _Search, start: Placed, share: int) -> None:
-    """Derivative-free local search from ``start`` with at most ``share`` solves."""
-    P, F = np.array(start.points), np.array(start.faces, dtype=np.int64)
-    z, h = start.z, FIRST_STEP * s.scenario.body.extent
-    h_min = max(LAST_STEP * s.margin, 1e-6 * s.scenario.body.extent)
-    stop, fails, k = s.solves + share, 0, len(s.fingers)
-    while s.solves < min(stop, s.budget) and h >= h_min:
-        j = int(s.rng.integers(0, k))
-        P2, F2 = _step(s, P, F, j, h)
-        got = s.evaluate([(P2, F2)]) if s.valid(P2) else []
-        if got and got[0].z > z:
-            P, F, z, fails = P2, F2, got[0].z, 0
-            continue
-        fails += 1
-        if fails >= 4 * k:
-            h, fails = 0.5 * h, 0
+def _child(s: _Search, island: list[Placed], h: float) -> None:
+    """One child of one of the island's best three placements (the better, the likelier), solved and kept."""
+    top = sorted(island, key=lambda p: -p.z)[:3]
+    w = 1.0 / (1.0 + np.arange(len(top)))
+    parent = top[int(s.rng.choice(len(top), p=w / w.sum()))]
+    P, F = np.array(parent.points), np.array(parent.faces, dtype=np.int64)
+    k = len(s.fingers)
+    move = s.rng.random(k) < max(1.0 / k, 0.3)
+    move[int(s.rng.integers(0, k))] = True
+    for j in np.flatnonzero(move):
+        P, F = _step(s, P, F, int(j), h * float(np.exp(0.7 * s.rng.standard_normal())))
+    if s.valid(P):
+        island.extend(s.evaluate([(P, F)]))
+
+
+def _local(s: _Search) -> None:
+    """The local stage: islands of children around the best placements of different faces.
+
+    Each island starts from the best placement found on one combination of
+    faces (at most ``ISLANDS``); a child moves one or more fingers of one of
+    its island's best placements by a step of log-normal length about a
+    scale shrinking from ``FIRST_STEP`` of the extent to ``LAST_STEP`` of the
+    margin; a step off the face lands on the nearest usable point, on this
+    face or the next.  Successive halving: after each round the worse half of
+    the islands stops, so the budget goes to the best basin.
+    """
+    seeds: dict[tuple[int, ...], Placed] = {}
+    for p in s.ranked():
+        if p.result.stability is not None and p.faces not in seeds:
+            seeds[p.faces] = p
+    islands = [[p] for p in list(seeds.values())[:ISLANDS]]
+    first, total = s.solves, max(s.left, 1)
+    h0 = FIRST_STEP * s.scenario.body.extent
+    h1 = max(LAST_STEP * s.margin, 1e-6 * s.scenario.body.extent)
+    stalls = 0
+    while s.left > 0 and islands and stalls < 1000:
+        rounds = max(int(math.ceil(math.log2(len(islands)))), 0) + 1
+        share = max(s.left // (rounds * len(islands)), 1)
+        before = s.solves
+        for island in islands:
+            for _ in range(share):
+                if s.left <= 0:
+                    break
+                _child(s, island, h0 * (h1 / h0) ** min((s.solves - first) / total, 1.0))
+        stalls = stalls + 1 if s.solves == before else 0
+        if len(islands) > 1:
+            islands = sorted(islands, key=lambda isl: -max(p.z for p in isl))[: max(len(islands) // 2, 1)]
 
 
 def _global(s: _Search, budget: int) -> None:
@@ -278,11 +313,10 @@ def place(
     chosen = _check(scenario, fingers, budget)
     m = default_margin(scenario.body) if margin is None else float(margin)
     s = _Search(scenario, chosen, int(budget), m, allow_faces, seed, executor, progress)
-    _global(s, max(int(GLOBAL_SHARE * budget), 1))
+    share = GLOBAL_SHARE_ONE if len(chosen) == 1 else GLOBAL_SHARE
+    _global(s, max(int(share * budget), 1))
     apart = max(m, 0.05 * scenario.body.extent)
-    starts = [p for p in _distinct(s.ranked(), apart) if p.result.stability is not None][:3]
-    for k, start in enumerate(starts):
-        _pattern(s, start, s.left // (len(starts) - k))
+    _local(s)
     if s.left > 0:  # budget left over (the steps got small): more random placements
         s.evaluate(s.random_configs(s.left))
     found = tuple(_distinct(s.ranked(), apart))
