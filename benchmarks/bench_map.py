@@ -87,8 +87,8 @@ def main() -> int:
         for ex in clusters.values():
             ex.close()
     print(f"\nplacement (budget {budget}) against random search of the same budget, best z:")
-    for name, case in [("ex1-pinch", sc), ("gen-2", solver.load_scenario(generated(2))),
-                       ("gen-3", solver.load_scenario(generated(3)))]:
+    cases = [(p.stem, solver.load_scenario(p)) for p in PAPER if p.stem in ("ex1-pinch", "ex2-pinch", "ex3-pinch-x")]
+    for name, case in [*cases, ("gen-3", solver.load_scenario(generated(3)))]:
         t = time.perf_counter()
         ours = place(case, budget=budget, seed=0)
         t_ours = time.perf_counter() - t
