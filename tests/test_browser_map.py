@@ -139,3 +139,18 @@ def test_map_layer_in_a_real_browser() -> None:
                 browser.close()
     finally:
         planner.stop()
+
+
+def test_selecting_another_finger_maps_it() -> None:
+    with running_planner(PINCH) as planner:
+        _, (s,) = connect(planner, 1)
+        layer = s.map_layer
+        fire(s, layer.samples, 50)
+        fire(s, layer.show, True)
+        _wait(lambda: layer.maps_drawn >= 1)
+        assert layer.map.finger == 0
+        fire(s, s.panel.finger, "1")
+        _wait(lambda: layer.map.finger == 1)
+        assert s.selected == 1
+        fire(s, layer.show, False)
+        assert layer.discs is None and layer.scale.content == "Map off."

@@ -156,6 +156,9 @@ class MapLayer:
             self.apply = gui.add_button("Apply")
         self.show.on_update(lambda e: self._safe(self._toggle, e))
         self.samples.on_update(lambda e: self._safe(self._refresh, e))
+        finger_menu = getattr(session.panel, "finger", None)
+        if finger_menu is not None:  # another finger selected in the panel: its map
+            finger_menu.on_update(lambda e: self._safe(lambda: self._refresh(str(finger_menu.value)), e))
         self.place.on_click(lambda e: self._safe(self._start_place, e))
         self.preview.on_click(lambda e: self._safe(self._preview, e))
         self.apply.on_click(lambda e: self._safe(self._apply, e))
@@ -182,11 +185,11 @@ class MapLayer:
 
     # ---- the map
 
-    def on_plan(self, solved: Solved) -> None:
+    def on_plan(self, solved: Solved, finger: int | None = None) -> None:
         """After each drawn plan: a new map when anything else than the mapped finger changed; else re-dim."""
         if not self.show.value:
             return
-        finger = min(int(self.session.selected), solved.scenario.n - 1)
+        finger = min(int(self.session.selected) if finger is None else finger, solved.scenario.n - 1)
         if finger < 0:
             return
         key = map_key(solved, finger, int(self.samples.value))
@@ -207,11 +210,12 @@ class MapLayer:
             return
         self._refresh()
 
-    def _refresh(self) -> None:
+    def _refresh(self, menu: str | None = None) -> None:
         good = self.session.state.good
         if good is not None and self.show.value:
+            finger = int(menu) if menu is not None and menu.isdecimal() and len(menu) <= 3 else None
             self.key = None
-            self.on_plan(good)
+            self.on_plan(good, finger)
 
     def _compute(self, job: _Job) -> None:
         import solver
