@@ -50,6 +50,10 @@ _EXPORTS: dict[str, str] = {
     "Plan": "solver.plan",
     "PlanStatus": "solver.plan",
     "plan": "solver.plan",
+    "Placement": "solver.studies.placement",
+    "place": "solver.studies.placement",
+    "StabilityMap": "solver.studies.stability_map",
+    "stability_map": "solver.studies.stability_map",
     "SweepError": "solver.studies.sweep",
     "SweepResult": "solver.studies.sweep",
     "read_sweep": "solver.studies.sweep",
@@ -63,7 +67,7 @@ __all__ = [
     "LPStatus", "MethodError", "Mode", "NominalForces", "NominalStatus", "Plan", "PlanFormatError", "PlanStatus",
     "PostConditionError", "Scenario", "ScenarioError", "SearchResult", "SolverError", "SweepError", "SweepResult",
     "Tolerances", "WarmStart", "__version__", "build_model", "load_scenario", "plan", "read_plan", "read_sweep",
-    "search", "sweep",
+    "search", "sweep", "Placement", "StabilityMap", "place", "stability_map",
 ]
 
 if TYPE_CHECKING:  # the names as mypy and editors see them
@@ -85,6 +89,8 @@ if TYPE_CHECKING:  # the names as mypy and editors see them
     from solver.methods import METHODS
     from solver.modes import Mode
     from solver.plan import Choice, Plan, PlanStatus, plan
+    from solver.studies.placement import Placement, place
+    from solver.studies.stability_map import StabilityMap, stability_map
     from solver.studies.sweep import SweepError, SweepResult, read_sweep, sweep
     from solver.tolerances import DEFAULT, Tolerances
 

@@ -16,6 +16,8 @@ COMMANDS: dict[str, str] = {
     "solve": "app.cli.solve",
     "serve": "app.cli.serve",
     "sweep": "app.cli.sweep",
+    "map": "app.cli.map",
+    "place": "app.cli.place",
 }
 
 

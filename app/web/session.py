@@ -34,6 +34,7 @@ from app.state.planner_state import (
 from app.web import sweep_tab
 from app.web.actions import Actions
 from app.web.drag import DragPipeline
+from app.web.map_layer import attach_map_layer
 from app.web.metrics import MAX_SAMPLES, Metrics, keep
 from app.web.panel import Panel
 from app.web.request import Request, merge_requests
@@ -89,6 +90,7 @@ class ClientSession:
         self.guard = MessageGuard(client, planner.upload_budget, lambda t, b: self.notify(t, b, "red"))
         self.guard.install()
         self.sweep_tab = sweep_tab.attach(self)
+        self.map_layer = attach_map_layer(self)
         self.request(Request("load", camera=True, preset_label=self.state.name))
 
     # ---- what the tests and the benchmarks read (kept in ``metrics`` and ``drag``)
