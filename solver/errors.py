@@ -41,3 +41,15 @@ class SolverError(GrasplessError, RuntimeError):
 
 class PostConditionError(SolverError):
     """A strict post-condition (wrench balance, cone membership) failed."""
+
+
+class ClusterError(GrasplessError, RuntimeError):
+    """The Dask cluster of a study cannot be used (an unreachable scheduler, a cluster that fails to start).
+
+    ``key`` names the setting (``scheduler``, ``workers``); ``reason`` says what went wrong.
+    """
+
+    def __init__(self, key: str, reason: str) -> None:
+        self.key = key
+        self.reason = reason
+        super().__init__(f"{key}: {reason}")

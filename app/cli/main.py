@@ -16,6 +16,7 @@ from importlib.metadata import PackageNotFoundError, version
 COMMANDS: dict[str, str] = {
     "solve": "app.cli.solve",
     "serve": "app.cli.serve",
+    "batch": "app.cli.batch",
 }
 
 

@@ -7,25 +7,58 @@ reference) of picklable arguments, so they run the same in this process, in a
 ``dask scheduler`` / ``dask worker ADDRESS``.
 
     with Executor(workers=2) as ex:
-        for outcome in ex.map(solve_one, items):
+        for outcome in ex.map(solve_one, items, progress=bar_update, chunk_size=None):
             ...  # outcomes in completion order; outcome.index says which item
+
+Failures, and what happens to them:
+
+- ``fn`` raising for an item: that item's ``Outcome`` carries ``error``
+  (``"ScenarioError: fingers[1].point: ..."``); the other items go on.  The
+  exception is caught on the worker, so a deterministic bad input is not
+  retried.
+- a worker dying (killed, out of memory, its machine gone): the scheduler
+  gives its unfinished tasks to the other workers, up to
+  ``distributed.scheduler.allowed-failures`` times (default 3) per task; a
+  task that fails as a whole (not inside ``fn``) is resubmitted ``retries``
+  times (Dask's ``retries=``).  Only then do its items get an ``error``.
+- a scheduler that cannot be reached within ``connect_timeout`` seconds, or a
+  local cluster that does not start: ``ClusterError`` naming the setting.
+
+Many small tasks (plans take ~10 ms, a Dask task costs about 1 ms of
+scheduling) go in chunks: ``chunk_size=N`` sends N items per Dask task,
+``chunk_size=None`` picks a size from the number of items and of worker
+threads (:func:`auto_chunk_size`).  Outcomes are still one per item.
 """
 
 from __future__ import annotations
 
+import logging
+import math
 import os
 import time
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any, Generic, TypeVar
+
+from solver.errors import ClusterError
 
 T = TypeVar("T")
 R = TypeVar("R")
 
+#: Chunks per worker thread that ``auto_chunk_size`` aims at (load balance at the end of a map).
+CHUNKS_PER_THREAD = 16
+#: Largest chunk ``auto_chunk_size`` picks (keeps the progress bar moving and the tail short).
+MAX_AUTO_CHUNK = 32
+
 
 @dataclass(frozen=True)
 class Outcome(Generic[R]):
-    """One task's result: ``value`` when it ran, ``error`` (the message) when it raised."""
+    """One item's result: ``value`` when ``fn`` returned, ``error`` (the message) when it raised.
+
+    ``seconds``: the time ``fn`` took on the worker; ``worker``: the worker's
+    address (``tcp://HOST:PORT``), ``local`` in this process, ``""`` when the
+    task never ran to the end (its worker lost too often).
+    """
 
     index: int
     value: R | None
@@ -34,17 +67,46 @@ class Outcome(Generic[R]):
     worker: str
 
 
-def _timed(fn: Callable[[T], R], item: T) -> tuple[R, float, str]:
-    """Run ``fn(item)`` and say how long it took and where (the worker's address, or ``local``)."""
-    start = time.perf_counter()
-    value = fn(item)
+def _where() -> str:
+    """The address of the Dask worker running this code, or ``local``."""
     try:
         from distributed import get_worker
 
-        where = str(get_worker().address)
+        return str(get_worker().address)
     except (ImportError, ValueError):
-        where = "local"
-    return value, time.perf_counter() - start, where
+        return "local"
+
+
+def _run_one(fn: Callable[[T], R], index: int, item: T, where: str) -> Outcome[R]:
+    start = time.perf_counter()
+    try:
+        value = fn(item)
+    except Exception as exc:  # a bad input is a line in the results, never the end of the run
+        return Outcome(index, None, f"{type(exc).__name__}: {exc}", time.perf_counter() - start, where)
+    return Outcome(index, value, None, time.perf_counter() - start, where)
+
+
+def _run_chunk(fn: Callable[[T], R], chunk: Sequence[tuple[int, T]]) -> list[Outcome[R]]:
+    """The Dask task: ``fn`` over one chunk of ``(index, item)`` pairs, one Outcome each."""
+    where = _where()
+    return [_run_one(fn, i, item, where) for i, item in chunk]
+
+
+def chunked(items: Sequence[T], size: int) -> list[list[T]]:
+    """``items`` cut in consecutive pieces of ``size`` (the last one may be shorter), in order."""
+    if size < 1:
+        raise ValueError(f"chunk_size: must be 1 or more, got {size}")
+    return [list(items[k:k + size]) for k in range(0, len(items), size)]
+
+
+def auto_chunk_size(n_items: int, n_threads: int) -> int:
+    """Items per task for ``n_items`` small tasks on ``n_threads`` worker threads.
+
+    About ``CHUNKS_PER_THREAD`` chunks per thread (so the last chunks balance
+    the load), at most ``MAX_AUTO_CHUNK`` items each, at least 1.
+    """
+    per = math.ceil(max(n_items, 0) / (max(n_threads, 1) * CHUNKS_PER_THREAD))
+    return max(1, min(MAX_AUTO_CHUNK, per))
 
 
 class Executor:
@@ -53,28 +115,53 @@ class Executor:
     ``workers`` is the local cluster's number of worker processes (default: one
     per core); it is ignored with ``scheduler``. ``workers=0`` runs the tasks in
     this process, one after another, with no cluster (the same task code path).
+    ``retries``: Dask's ``retries=`` for each submitted task;
+    ``connect_timeout``: seconds to wait for the scheduler.
     """
 
-    def __init__(self, scheduler: str | None = None, workers: int | None = None) -> None:
-        if workers is not None and workers < 0:
-            raise ValueError(f"workers: must be 0 or more, got {workers}")
-        self.scheduler = scheduler
+    def __init__(self, scheduler: str | None = None, workers: int | None = None, *,
+                 retries: int = 2, connect_timeout: float = 10.0) -> None:
+        if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 0):
+            raise ClusterError("workers", f"must be an integer 0 or more, got {workers!r}")
+        if scheduler is not None and (not isinstance(scheduler, str) or not scheduler.strip()):
+            raise ClusterError("scheduler", f"must be an address such as tcp://127.0.0.1:8786, got {scheduler!r}")
+        if retries < 0:
+            raise ClusterError("retries", f"must be 0 or more, got {retries}")
+        self.scheduler = scheduler.strip() if scheduler is not None else None
         self.workers = (os.cpu_count() or 1) if workers is None else workers
+        self.retries = retries
+        self.connect_timeout = connect_timeout
         self._client: Any = None
         self._cluster: Any = None
 
     def __enter__(self) -> Executor:
         if self.scheduler is not None:
-            from distributed import Client
-
-            self._client = Client(self.scheduler, timeout="20s")
+            self._client = self._connect(self.scheduler)
         elif self.workers > 0:
             from distributed import Client, LocalCluster
 
-            self._cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
-                                         dashboard_address=None)
-            self._client = Client(self._cluster)
+            try:
+                self._cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
+                                             dashboard_address=None, silence_logs=logging.ERROR)
+                self._client = Client(self._cluster)
+            except Exception as exc:
+                self.close()
+                raise ClusterError("workers", f"a local Dask cluster of {self.workers} worker(s) did not start: "
+                                   f"{type(exc).__name__}: {exc}") from None
         return self
+
+    def _connect(self, address: str) -> Any:
+        from distributed import Client
+
+        try:
+            return Client(address, timeout=f"{self.connect_timeout}s")
+        except Exception as exc:  # OSError / TimeoutError for no scheduler there, ValueError for a bad address
+            raise ClusterError(
+                "scheduler",
+                f"cannot reach a Dask scheduler at {address!r} within {self.connect_timeout:g} s "
+                f"({type(exc).__name__}: {exc}); start one with `dask scheduler` and workers with "
+                f"`dask worker {address}`",
+            ) from None
 
     def __exit__(self, *exc: object) -> None:
         self.close()
@@ -93,36 +180,55 @@ class Executor:
             return f"Dask cluster at {self.scheduler}"
         return f"local Dask cluster, {self.workers} worker(s)" if self.workers else "this process"
 
-    def map(self, fn: Callable[[T], R], items: Iterable[T],
-            progress: Callable[[int, int], None] | None = None) -> Iterator[Outcome[R]]:
-        """``fn`` over ``items``, yielded in completion order; a task that raises is an Outcome with ``error``."""
-        todo = list(items)
-        done = 0
+    @property
+    def threads(self) -> int:
+        """Worker threads the tasks can use now (1 in this process)."""
         if self._client is None:
-            for i, item in enumerate(todo):
-                yield self._outcome_local(fn, i, item)
-                done += 1
+            return 1
+        return max(1, sum(self._client.nthreads().values()))
+
+    def map(self, fn: Callable[[T], R], items: Iterable[T],
+            progress: Callable[[int, int], None] | None = None,
+            chunk_size: int | None = 1) -> Iterator[Outcome[R]]:
+        """``fn`` over ``items``, one Outcome per item, yielded in completion order.
+
+        ``progress(done, total)`` is called after each yielded Outcome.
+        ``chunk_size``: items per Dask task (None: :func:`auto_chunk_size`).
+        Stopping the iteration early cancels the tasks not yet done.
+        """
+        todo = list(enumerate(items))
+        total = len(todo)
+        if self._client is None:
+            for done, (i, item) in enumerate(todo, start=1):
+                yield _run_one(fn, i, item, "local")
                 if progress is not None:
-                    progress(done, len(todo))
+                    progress(done, total)
             return
+        size = auto_chunk_size(total, self.threads) if chunk_size is None else chunk_size
+        yield from self._map_cluster(fn, chunked(todo, size), total, progress)
+
+    def _map_cluster(self, fn: Callable[[T], R], chunks: list[list[tuple[int, T]]], total: int,
+                     progress: Callable[[int, int], None] | None) -> Iterator[Outcome[R]]:
         from distributed import as_completed
 
-        futures = {self._client.submit(_timed, fn, item, pure=False): i for i, item in enumerate(todo)}
-        for fut in as_completed(futures):
-            i = futures[fut]
-            try:
-                value, seconds, where = fut.result()
-                yield Outcome(i, value, None, seconds, where)
-            except Exception as exc:  # a bad input is a line in the results, never the end of the run
-                yield Outcome(i, None, f"{type(exc).__name__}: {exc}", 0.0, "")
-            done += 1
-            if progress is not None:
-                progress(done, len(todo))
-
-    @staticmethod
-    def _outcome_local(fn: Callable[[T], R], i: int, item: T) -> Outcome[R]:
+        futures = self._client.map(_run_chunk, [fn] * len(chunks), chunks, pure=False, retries=self.retries)
+        which = {f.key: k for k, f in enumerate(futures)}
+        done = 0
         try:
-            value, seconds, where = _timed(fn, item)
-            return Outcome(i, value, None, seconds, where)
-        except Exception as exc:
-            return Outcome(i, None, f"{type(exc).__name__}: {exc}", 0.0, "local")
+            for fut in as_completed(futures):
+                chunk = chunks[which[fut.key]]
+                try:
+                    outcomes: list[Outcome[R]] = fut.result()
+                except Exception as exc:  # the task failed as a whole: its worker lost too often, retries spent
+                    message = f"{type(exc).__name__}: {exc}"
+                    outcomes = [Outcome(i, None, message, 0.0, "") for i, _ in chunk]
+                fut.release()
+                for o in outcomes:
+                    done += 1
+                    yield o
+                    if progress is not None:
+                        progress(done, total)
+        finally:
+            pending = [f for f in futures if not f.done()]
+            if pending:
+                self._client.cancel(pending)
