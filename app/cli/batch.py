@@ -21,6 +21,8 @@ def configure(s: argparse.ArgumentParser) -> None:
                    help="worker processes of the local cluster (default: one per core; 0: in this process)")
     s.add_argument("--chunk-size", type=int, metavar="K",
                    help="inputs per Dask task (default: picked from the number of inputs and workers)")
+    s.add_argument("--timeout", type=float, default=10.0, metavar="SECONDS",
+                   help="how long to wait for the scheduler given by --scheduler (default 10)")
     s.add_argument("--force", action="store_true", help="solve again inputs whose results are up to date")
     s.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no summary")
 
@@ -34,6 +36,8 @@ def _check(args: argparse.Namespace) -> str | None:
         return f"--workers: must be 0 or more, got {args.workers}"
     if args.chunk_size is not None and args.chunk_size < 1:
         return f"--chunk-size: must be 1 or more, got {args.chunk_size}"
+    if not args.timeout > 0:
+        return f"--timeout: must be more than 0 seconds, got {args.timeout}"
     if args.scheduler is not None and args.workers is not None:
         return "--workers: the local cluster's size; with --scheduler the cluster has its own workers"
     return None
@@ -66,7 +70,7 @@ def run(args: argparse.Namespace) -> int:
             bar.update(done - bar.n)
 
     try:
-        with Executor(scheduler=args.scheduler, workers=args.workers) as ex:
+        with Executor(scheduler=args.scheduler, workers=args.workers, connect_timeout=args.timeout) as ex:
             report = run_batch(inputs, out, ex, force=args.force, progress=step, chunk_size=args.chunk_size,
                                on_ready=ready)
     except ClusterError as exc:
