@@ -24,6 +24,7 @@ from benchmarks.batch_cases import write_variants
 from solver.errors import ClusterError
 from solver.studies.batch import SUMMARY_NAME, collect_inputs, run_batch
 from solver.studies.executor import MAX_AUTO_CHUNK, Executor, auto_chunk_size, chunked
+from tests.batch_tasks import marked_square, square
 from tests.helpers import ROOT, SCENARIOS, box_scenario
 
 STARTUP = 60.0  # seconds a cluster process may take to come up on a loaded machine
@@ -53,22 +54,6 @@ def assert_nothing_half_written(outdir: Path) -> None:
     assert left == [], f"temporary files left: {left}"
     for p in outdir.rglob("*.json"):
         json.loads(p.read_text())  # every result is complete JSON
-
-
-def _square(x: int) -> int:
-    if x % 2:
-        raise ValueError(f"odd item {x}")
-    return x * x
-
-
-def _marked_square(item: tuple[int, str]) -> int:
-    """x^2 after half a second; first marks ``DIR/x.WORKERNAME.start`` so a test sees where it began."""
-    from distributed import get_worker
-
-    x, folder = item
-    (Path(folder) / f"{x}.{get_worker().name}.start").touch()
-    time.sleep(0.5)
-    return x * x
 
 
 # ---------------------------------------------------------------- a cluster started as commands
@@ -122,10 +107,13 @@ class CommandCluster:
             return {w["name"]: a for a, w in c.scheduler_info(n_workers=-1)["workers"].items()}
 
     def close(self) -> None:
-        for p in self.procs.values():
-            if p.poll() is None:
+        """Workers killed outright (test processes, nothing to keep), then the scheduler asked to stop."""
+        for name, p in self.procs.items():
+            if name != "scheduler" and p.poll() is None:
+                p.kill()
+        for name, p in self.procs.items():
+            if name == "scheduler" and p.poll() is None:
                 p.terminate()
-        for p in self.procs.values():
             try:
                 p.wait(timeout=10)
             except subprocess.TimeoutExpired:
@@ -135,10 +123,10 @@ class CommandCluster:
 
 @pytest.fixture(scope="module")
 def cluster(tmp_path_factory: pytest.TempPathFactory) -> Iterator[CommandCluster]:
-    """Two steady workers and two spares (each killed by one test); every process stopped at the end."""
+    """A steady worker and two spares (each killed by one test); every process stopped at the end."""
     c = CommandCluster(tmp_path_factory.mktemp("dask"))
     try:
-        c.start(["steady-a", "steady-b", "spare-a", "spare-b"])
+        c.start(["steady", "spare-a", "spare-b"])
         yield c
     finally:
         c.close()
@@ -185,7 +173,7 @@ def test_chunk_size_must_be_positive() -> None:
 def test_in_process_map_errors_per_item() -> None:
     seen: list[tuple[int, int]] = []
     with Executor(workers=0) as ex:
-        out = sorted(ex.map(_square, range(5), progress=lambda d, t: seen.append((d, t))), key=lambda o: o.index)
+        out = sorted(ex.map(square, range(5), progress=lambda d, t: seen.append((d, t))), key=lambda o: o.index)
     assert [o.value for o in out] == [0, None, 4, None, 16]
     assert out[1].error == "ValueError: odd item 1" and out[1].worker == "local"
     assert seen[-1] == (5, 5)
@@ -217,7 +205,7 @@ def test_bad_executor_settings() -> None:
 def test_cluster_map_in_chunks_errors_per_item(cluster: CommandCluster) -> None:
     with Executor(scheduler=cluster.address) as ex:
         assert ex.threads >= 2
-        out = sorted(ex.map(_square, range(10), chunk_size=3), key=lambda o: o.index)
+        out = sorted(ex.map(square, range(10), chunk_size=3), key=lambda o: o.index)
     assert [o.index for o in out] == list(range(10))
     assert [o.value for o in out] == [x * x if x % 2 == 0 else None for x in range(10)]
     assert all(o.error == f"ValueError: odd item {o.index}" for o in out if o.index % 2)
@@ -226,11 +214,10 @@ def test_cluster_map_in_chunks_errors_per_item(cluster: CommandCluster) -> None:
 
 def test_worker_killed_mid_map_task_retried_elsewhere(cluster: CommandCluster, tmp_path: Path) -> None:
     victim = "spare-a"
-    killed = threading.Event()
+    killed, stop = threading.Event(), threading.Event()
 
     def kill_when_busy() -> None:  # kill the victim while it is inside a task
-        deadline = time.monotonic() + STARTUP
-        while time.monotonic() < deadline:
+        while not stop.is_set():
             if any(tmp_path.glob(f"*.{victim}.start")):
                 cluster.kill(victim)
                 killed.set()
@@ -242,8 +229,9 @@ def test_worker_killed_mid_map_task_retried_elsewhere(cluster: CommandCluster, t
     killer.start()
     try:
         with Executor(scheduler=cluster.address) as ex:
-            out = sorted(ex.map(_marked_square, [(x, str(tmp_path)) for x in range(8)]), key=lambda o: o.index)
+            out = sorted(ex.map(marked_square, [(x, str(tmp_path)) for x in range(8)]), key=lambda o: o.index)
     finally:
+        stop.set()
         killer.join()
     assert killed.is_set(), "the victim never got a task"
     assert [(o.value, o.error) for o in out] == [(x * x, None) for x in range(8)]  # nothing lost

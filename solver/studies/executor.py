@@ -36,6 +36,7 @@ import logging
 import math
 import os
 import time
+import warnings
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any, Generic, TypeVar
@@ -141,8 +142,10 @@ class Executor:
             from distributed import Client, LocalCluster
 
             try:
-                self._cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
-                                             dashboard_address=None, silence_logs=logging.ERROR)
+                with warnings.catch_warnings():  # "Port 8787 is already in use": another cluster's, not ours
+                    warnings.filterwarnings("ignore", message="Port .* is already in use")
+                    self._cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
+                                                 dashboard_address=None, silence_logs=logging.ERROR)
                 self._client = Client(self._cluster)
             except Exception as exc:
                 self.close()
@@ -171,7 +174,13 @@ class Executor:
             self._client.close()
             self._client = None
         if self._cluster is not None:
-            self._cluster.close()
+            log = logging.getLogger("distributed")
+            level = log.level
+            log.setLevel(logging.ERROR)  # the cluster's own silencing ends before its closing messages
+            try:
+                self._cluster.close()
+            finally:
+                log.setLevel(level)
             self._cluster = None
 
     @property
@@ -186,6 +195,16 @@ class Executor:
         if self._client is None:
             return 1
         return max(1, sum(self._client.nthreads().values()))
+
+    def preload(self, *modules: str) -> None:
+        """Import ``modules`` on every worker now (so the first tasks do not pay for the imports)."""
+        import importlib
+
+        for name in modules:
+            if self._client is None:
+                importlib.import_module(name)
+            else:
+                self._client.run(importlib.import_module, name)
 
     def map(self, fn: Callable[[T], R], items: Iterable[T],
             progress: Callable[[int, int], None] | None = None,
