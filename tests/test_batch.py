@@ -195,6 +195,16 @@ def test_unreachable_scheduler_is_a_clear_error(tmp_path: Path) -> None:
     assert code == 2 and not out.exists()  # nothing written
 
 
+@pytest.mark.filterwarnings("ignore:Port .* is already in use")
+def test_scheduler_without_workers_is_a_clear_error() -> None:
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=0, processes=False, dashboard_address=None) as empty:
+        with pytest.raises(ClusterError, match="has no workers"):
+            with Executor(scheduler=empty.scheduler_address, connect_timeout=0.5):
+                pass
+
+
 def test_bad_executor_settings() -> None:
     with pytest.raises(ClusterError, match="workers"):
         Executor(workers=-1)

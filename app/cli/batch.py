@@ -76,6 +76,9 @@ def run(args: argparse.Namespace) -> int:
     except ClusterError as exc:
         print(f"graspless batch: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(f"graspless batch: interrupted; the results so far and their summary are in {out}", file=sys.stderr)
+        return 130
     finally:
         if bar is not None:
             bar.close()

@@ -21,8 +21,9 @@ Failures, and what happens to them:
   ``distributed.scheduler.allowed-failures`` times (default 3) per task; a
   task that fails as a whole (not inside ``fn``) is resubmitted ``retries``
   times (Dask's ``retries=``).  Only then do its items get an ``error``.
-- a scheduler that cannot be reached within ``connect_timeout`` seconds, or a
-  local cluster that does not start: ``ClusterError`` naming the setting.
+- a scheduler that cannot be reached within ``connect_timeout`` seconds (or
+  has no worker by then), or a local cluster that does not start:
+  ``ClusterError`` naming the setting.
 
 Many small tasks (plans take ~10 ms, a Dask task costs about 1 ms of
 scheduling) go in chunks: ``chunk_size=N`` sends N items per Dask task,
@@ -157,7 +158,7 @@ class Executor:
         from distributed import Client
 
         try:
-            return Client(address, timeout=f"{self.connect_timeout}s")
+            client = Client(address, timeout=f"{self.connect_timeout}s")
         except Exception as exc:  # OSError / TimeoutError for no scheduler there, ValueError for a bad address
             raise ClusterError(
                 "scheduler",
@@ -165,6 +166,14 @@ class Executor:
                 f"({type(exc).__name__}: {exc}); start one with `dask scheduler` and workers with "
                 f"`dask worker {address}`",
             ) from None
+        try:
+            client.wait_for_workers(1, timeout=self.connect_timeout)
+        except Exception:  # TimeoutError: tasks would wait for ever
+            client.close()
+            raise ClusterError("scheduler", f"the Dask scheduler at {address!r} has no workers "
+                               f"(none came within {self.connect_timeout:g} s); start some with "
+                               f"`dask worker {address}`") from None
+        return client
 
     def __exit__(self, *exc: object) -> None:
         self.close()
