@@ -58,6 +58,11 @@ def timed_batch(ex: Executor, src: Path, out: Path, chunk: int | None) -> float:
     return seconds
 
 
+def note(times: dict[str, list[float]], key: str, seconds: float) -> None:
+    times.setdefault(key, []).append(seconds)
+    print(f"  {key}: {seconds:.2f} s", flush=True)
+
+
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--n", type=int, default=1000)
@@ -84,12 +89,12 @@ def main() -> int:
                 for _ in range(repeats):
                     start = time.perf_counter()
                     plain_loop(paths, out / "plain")
-                    times.setdefault("plain loop", []).append(time.perf_counter() - start)
-                    times.setdefault("batch, 0 workers", []).append(timed_batch(local, src, out / "w0", None))
+                    note(times, "plain loop", time.perf_counter() - start)
+                    note(times, "batch, 0 workers", timed_batch(local, src, out / "w0", None))
                     for w, ex in clusters.items():
                         for c, size in chunks.items():
                             key = f"batch, {w} worker{'s' if w > 1 else ''}, chunks {c}"
-                            times.setdefault(key, []).append(timed_batch(ex, src, out / f"w{w}-{c}", size))
+                            note(times, key, timed_batch(ex, src, out / f"w{w}-{c}", size))
         finally:
             for ex in clusters.values():
                 ex.close()

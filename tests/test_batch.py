@@ -390,3 +390,12 @@ def test_sweep_files_dispatch(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -
         report = run_batch(collect_inputs([tmp_path], outdir=out), out, ex, force=True)
     assert "sweeps not supported in this build" in report.lines[0]["error"]
     assert not (out / "tumble.schedule.json").exists()  # no stale result beside an error line
+
+
+def test_batch_help_stays_light() -> None:
+    code = ("import sys; from app.cli.main import build_parser; build_parser(); "
+            "print(sorted(m for m in ('solver', 'distributed', 'dask', 'tqdm') if m in sys.modules))")
+    r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=120,
+                       env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip() == "[]"

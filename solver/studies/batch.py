@@ -298,7 +298,8 @@ def run_batch(inputs: Sequence[BatchInput], outdir: Path, executor: Executor, *,
 
     ``on_ready(n)`` is called with the number of inputs to solve, before the
     first is sent (the CLI sizes its progress bar with it); ``progress`` and
-    ``chunk_size`` go to ``Executor.map``. The summary is written even when
+    ``chunk_size`` go to ``Executor.map`` (``None``: its automatic size, or 1
+    when there are sweeps among the inputs). The summary is written even when
     the run is interrupted (with the lines of what finished).
     """
     outdir.mkdir(parents=True, exist_ok=True)
@@ -316,6 +317,8 @@ def run_batch(inputs: Sequence[BatchInput], outdir: Path, executor: Executor, *,
             todo.append(k)
     tasks = [BatchTask(inputs[k].name, inputs[k].kind, inputs[k].data or {}, str(inputs[k].path.parent.resolve()))
              for k in todo]
+    if chunk_size is None and any(t.kind == SWEEP for t in tasks):
+        chunk_size = 1  # a sweep is many plans: chunks of them would spoil the balance
     if on_ready is not None:
         on_ready(len(tasks))
     try:
