@@ -179,18 +179,19 @@ class Executor:
         self.close()
 
     def close(self) -> None:
-        if self._client is not None:
-            self._client.close()
-            self._client = None
+        log = logging.getLogger("distributed")
+        level = log.level
         if self._cluster is not None:
-            log = logging.getLogger("distributed")
-            level = log.level
-            log.setLevel(logging.ERROR)  # the cluster's own silencing ends before its closing messages
-            try:
+            log.setLevel(logging.ERROR)  # the local cluster's own silencing ends before its closing messages
+        try:
+            if self._client is not None:
+                self._client.close()
+                self._client = None
+            if self._cluster is not None:
                 self._cluster.close()
-            finally:
-                log.setLevel(level)
-            self._cluster = None
+                self._cluster = None
+        finally:
+            log.setLevel(level)
 
     @property
     def description(self) -> str:
