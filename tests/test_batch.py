@@ -161,8 +161,9 @@ def test_chunked_cuts_in_order(items: list[int], size: int) -> None:
 def test_auto_chunk_size_bounds(n: int, threads: int) -> None:
     k = auto_chunk_size(n, threads)
     assert 1 <= k <= MAX_AUTO_CHUNK
-    if k < MAX_AUTO_CHUNK and n:  # not capped: enough chunks to balance the load
-        assert len(chunked(list(range(n)), k)) >= min(n, threads * 16) // 2
+    assert len(chunked(list(range(n)), k)) >= min(n, threads)  # every thread gets work
+    assert auto_chunk_size(n + 1, threads) >= k  # more items: chunks no smaller
+    assert auto_chunk_size(100, 2) == 10 and auto_chunk_size(1000, 2) == 32  # sqrt(2 n / T)
 
 
 def test_chunk_size_must_be_positive() -> None:

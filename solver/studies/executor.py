@@ -47,10 +47,8 @@ from solver.errors import ClusterError
 T = TypeVar("T")
 R = TypeVar("R")
 
-#: Chunks per worker thread that ``auto_chunk_size`` aims at (load balance at the end of a map).
-CHUNKS_PER_THREAD = 16
 #: Largest chunk ``auto_chunk_size`` picks (keeps the progress bar moving and the tail short).
-MAX_AUTO_CHUNK = 32
+MAX_AUTO_CHUNK = 64
 
 
 @dataclass(frozen=True)
@@ -104,11 +102,18 @@ def chunked(items: Sequence[T], size: int) -> list[list[T]]:
 def auto_chunk_size(n_items: int, n_threads: int) -> int:
     """Items per task for ``n_items`` small tasks on ``n_threads`` worker threads.
 
-    About ``CHUNKS_PER_THREAD`` chunks per thread (so the last chunks balance
-    the load), at most ``MAX_AUTO_CHUNK`` items each, at least 1.
+    With tasks of about the cost ``t`` of an item's scheduling overhead ``O``
+    (plans: ~10 ms each way on a busy machine), the wall time of ``n`` items
+    in chunks of ``k`` on ``T`` threads is about ``(n t + (n / k) O) / T``
+    plus a tail of half a chunk, ``k t / 2``; the best ``k`` is then
+    ``sqrt(2 n O / (T t))`` ~ ``sqrt(2 n / T)``. Capped at ``MAX_AUTO_CHUNK``
+    and so that every thread gets a chunk; at least 1.
     """
-    per = math.ceil(max(n_items, 0) / (max(n_threads, 1) * CHUNKS_PER_THREAD))
-    return max(1, min(MAX_AUTO_CHUNK, per))
+    if n_items <= 0:
+        return 1
+    threads = max(n_threads, 1)
+    best = math.ceil(math.sqrt(2 * n_items / threads))
+    return max(1, min(MAX_AUTO_CHUNK, best, n_items // threads))
 
 
 class Executor:
