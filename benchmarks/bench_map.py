@@ -66,7 +66,7 @@ def main() -> int:
     print(f"map of finger 0 of {path.stem} (two fingers), {samples} points, median of {repeats}")
     m = stability_map(sc, 0, samples)
     ref = reference_per_point(sc, m, 5 if args.quick else 15)
-    print(f"reference (method="reference") per point: {ref * 1e3:.1f} ms")
+    print(f"reference (method='reference') per point: {ref * 1e3:.1f} ms")
     print(f"{'configuration':<34}{'map s':>8}{'points/s':>10}{'x ref':>8}")
     rows = [("in process, warm", None, True, 0), ("in process, cold", None, False, 0),
             ("Dask 1 worker, warm", None, True, 1), ("Dask 2 workers, warm", None, True, 2),

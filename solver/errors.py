@@ -50,3 +50,15 @@ class MethodError(GrasplessError, ValueError):
         self.name = name
         self.reason = reason
         super().__init__(f"method {name!r}: {reason}")
+
+
+class ClusterError(GrasplessError, RuntimeError):
+    """The Dask cluster of a study cannot be used (an unreachable scheduler, a cluster that fails to start).
+
+    ``key`` names the setting (``scheduler``, ``workers``); ``reason`` says what went wrong.
+    """
+
+    def __init__(self, key: str, reason: str) -> None:
+        self.key = key
+        self.reason = reason
+        super().__init__(f"{key}: {reason}")

@@ -18,6 +18,7 @@ COMMANDS: dict[str, str] = {
     "sweep": "app.cli.sweep",
     "map": "app.cli.map",
     "place": "app.cli.place",
+    "batch": "app.cli.batch",
 }
 
 

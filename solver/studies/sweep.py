@@ -487,3 +487,11 @@ def sweep(source: Sweep | str | os.PathLike[str] | Mapping[str, Any], *, executo
 
 class SweepCancelled(Exception):
     """``sweep`` stopped because ``cancelled()`` said so (not an error of the input)."""
+
+
+def batch_task(data: Mapping[str, Any], base_dir: str | os.PathLike[str]) -> tuple[str, str, float | None]:
+    """One sweep file of a batch (``solver.studies.batch``), solved in this process (a worker's):
+    (the schedule file's JSON text, its status, the best stability over the samples or None)."""
+    result = sweep(read_sweep(data, base_dir=base_dir))
+    best = [s.best.stability for s in result.samples if s.best.stability is not None]
+    return result.to_json() + "\n", result.status, max(best) if best else None
