@@ -197,14 +197,15 @@ def load_with_hints(
 
 
 def solve_data(data: dict[str, Any], base_dir: Path | None, hints: dict[int, list[float]] | None = None,
-               warm: solver.WarmStart | None = None) -> Solved:
+               warm: solver.WarmStart | None = None, plan_options: dict[str, Any] | None = None) -> Solved:
     """Load and plan a scenario dict.  Raises ``GrasplessError`` (``ScenarioError`` for bad input).
 
     ``warm``: the browser's ``solver.WarmStart`` (one per session, used by one solve at a time).
+    ``plan_options``: further keywords of ``solver.plan`` (the objective: ``app.state.analysis_state.Goal``).
     """
     t0 = time.perf_counter()
     scenario, used = load_with_hints(data, base_dir, hints)
-    plan = solver.plan(scenario, warm=warm)
+    plan = solver.plan(scenario, warm=warm, **(plan_options or {}))
     _ = plan.nominal  # the page draws the nominal forces: computed here, in the solve, not while drawing
     return Solved(used, scenario, plan, object_pose(scenario), time.perf_counter() - t0, base_dir)
 

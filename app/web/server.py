@@ -49,6 +49,7 @@ from app.state.planner_state import (
     surface_normal_hint,
     upload_limit_error,
 )
+from app.web.analysis_view import AnalysisSession
 from app.web.panel import LABEL_TO_MOTION, SENSES, SHAPES, Panel, put
 from app.web.scene import SceneView
 from app.web.worker import LatestOnly
@@ -201,6 +202,7 @@ class ClientSession:
         self._last_note: tuple[str, str, float] = ("", "", 0.0)
         self._closed = False
         self._wire()
+        self.analysis = AnalysisSession(self, planner.analysis_executor)  # analysis hook
         self._guard_transfers()
         self.request(Request("load", camera=True, preset_label=self.state.name))
 
@@ -215,6 +217,7 @@ class ClientSession:
         self._closed = True
         self.pointer_worker.close()
         self.worker.close()
+        self.analysis.close()  # analysis hook
 
     def finish_close(self, timeout: float = 5.0) -> None:
         deadline = time.monotonic() + timeout
@@ -313,7 +316,8 @@ class ClientSession:
         t_start = time.perf_counter()
         version, data, base, hints, name, mesh = self.state.snapshot()
         try:
-            solved = dataclasses.replace(solve_data(data, base, hints, self.state.warm), name=name,
+            solved = dataclasses.replace(solve_data(data, base, hints, self.state.warm,
+                                                    self.analysis.plan_options()), name=name,  # analysis hook
                                          uploaded_mesh=mesh)
         except GrasplessError as exc:
             self.last_solve_seconds = time.perf_counter() - t_start
@@ -331,6 +335,7 @@ class ClientSession:
         self.state.accept(version, solved)
         if self.state.good is not solved:
             return  # a newer result is on screen already
+        self.analysis.after_solve(solved, req.kind)  # analysis hook: the cheap parts, if live
         self.last_error = None
         t_solved = time.perf_counter()
         try:
@@ -374,7 +379,9 @@ class ClientSession:
                 self.panel.set_preset_label(req.preset_label)
             if req.camera:
                 self.view.set_camera(solved)
+            self.analysis.draw(solved)  # analysis hook
         self.client.flush()
+        self.analysis.after_draw(solved, req.kind)  # analysis hook: the bracket, in the background
         self.draws += 1
         if req.t_event is not None:
             self.latencies.append(time.perf_counter() - req.t_event)
@@ -696,6 +703,8 @@ class Planner:
         self.slow_executor = ThreadPoolExecutor(max_workers=slow_workers, thread_name_prefix="graspless-slow")
         #: ray casts of drag events (short jobs, kept apart from the solves)
         self.pointer_executor = ThreadPoolExecutor(max_workers=2, thread_name_prefix="graspless-pointer")
+        #: the plan analysis after a drag ends (app.web.analysis_view): the bracket never holds up a solve
+        self.analysis_executor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="graspless-analysis")
         self.sessions: dict[int, ClientSession] = {}
         self._lock = threading.Condition()
         self._stopped = False
@@ -779,6 +788,7 @@ class Planner:
         self.executor.shutdown(wait=False, cancel_futures=True)
         self.slow_executor.shutdown(wait=False, cancel_futures=True)
         self.pointer_executor.shutdown(wait=False, cancel_futures=True)
+        self.analysis_executor.shutdown(wait=False, cancel_futures=True)
         shutil.rmtree(self.upload_root, ignore_errors=True)
 
     def __enter__(self) -> Planner:
