@@ -54,8 +54,9 @@ NO_HIGHLIGHT = "none"
 
 Z_TOOLTIP = ("z is the stability of eq. (9): the radius of the largest ball of disturbance wrenches "
              "(in the norm of eq. (6)) that the grasp resists in the 76 vertex directions of its "
-             "polytope approximation, at the commanded forces; larger is safer. 'true' is a certified bracket [lower-upper] "
-             "on that radius over every direction of disturbance and every command within the limits.")
+             "polytope approximation, at the commanded forces; larger is safer. 'true' is a certified "
+             "bracket [lower-upper] on that radius over every direction of disturbance and every command "
+             "within the limits.")
 
 
 def fmt3(x: float) -> str:
