@@ -211,6 +211,23 @@ def test_the_session_draws_and_highlights() -> None:
             assert not any(p.startswith("/object/analysis/witness") for p in a.layer.nodes)
             fire(s, a.panel.highlight, "#7 nonsense")  # a bad value: a notification, no crash
             assert s.notifications and "no combination #7" in s.notifications[-1][1]
+            # a drag: re-plans show no bracket (pending); its end brings the bracket of the final plan
+            from app.web.server import Request
+
+            assert a.wait_idle(20)
+            runs = a.state.bracket_runs
+            for x in (-0.3, -0.2, -0.1):
+                s.state.move_finger(1, np.array([x, -1.0, 0.0]))
+                s.request(Request("drag", t_event=time.perf_counter(), notify=False))
+                assert s.wait_idle(20)
+                assert a.state.view().pending and a.state.bracket_runs == runs
+                assert "(true: computing…)" in a.panel.text.content
+            s.request(Request("drag-end", notify=False, final=True))
+            assert s.wait_idle(20) and a.wait_idle(20)
+            assert a.state.bracket_runs == runs + 1 and not a.state.view().pending
+            assert a.state.view().plan is s.state.good.plan  # type: ignore[union-attr]
+            br = a.state.view().bracket
+            assert br is not None and f"(true {br.lower:.3g}-{br.upper:.3g})" in a.panel.text.content
             fire(s, a.panel.goal, "min force at z ≥ Z")
             assert s.wait_idle(20)
             good = s.state.good

@@ -6,9 +6,9 @@ the "Highlight combination" menu, the objective toggle and the Z slider.
 ``AnalysisSession`` joins them to a ``ClientSession`` (``app.web.server``):
 
 - ``plan_options()``: the keywords of ``solver.plan`` for the browser's objective;
-- ``after_solve(solved, kind)``: in the solve thread, the cheap parts (when live);
+- ``after_solve(solved, dragging=)``: in the solve thread, the cheap parts (when live);
 - ``draw(solved)``: inside ``client.atomic()``, the text and the scene layer;
-- ``after_draw(solved, kind)``: after a drag ends or an edit, the bracket (and
+- ``after_draw(solved, dragging=)``: after a drag ends or an edit, the bracket (and
   the cheap parts if the drag skipped them) on the planner's analysis thread,
   then the text and layer again;
 - ``close()``.
@@ -290,8 +290,9 @@ class AnalysisSession:
     def plan_options(self) -> dict[str, Any]:
         return self.state.plan_options()
 
-    def after_solve(self, solved: Solved, kind: str) -> None:
-        self.state.on_solved(solved.plan, dragging=kind == "drag")
+    def after_solve(self, solved: Solved, *, dragging: bool) -> None:
+        """In the solve thread: the cheap parts now, unless ``dragging`` and they have become slow."""
+        self.state.on_solved(solved.plan, dragging=dragging)
 
     def draw(self, solved: Solved) -> None:
         """Text and scene layer of ``solved`` (inside ``client.atomic()`` and the view's lock)."""
@@ -301,8 +302,9 @@ class AnalysisSession:
         draw_layer(self.layer, solved, view)
         self.layer.sweep()
 
-    def after_draw(self, solved: Solved, kind: str) -> None:
-        if kind != "drag" and self.state.view().plan is solved.plan:
+    def after_draw(self, solved: Solved, *, dragging: bool) -> None:
+        """Not while dragging: the bracket (and any missing cheap part) on the analysis thread."""
+        if not dragging and self.state.view().plan is solved.plan:
             self.worker.submit(solved)
 
     def close(self) -> None:

@@ -335,7 +335,7 @@ class ClientSession:
         self.state.accept(version, solved)
         if self.state.good is not solved:
             return  # a newer result is on screen already
-        self.analysis.after_solve(solved, req.kind)  # analysis hook: the cheap parts, if live
+        self.analysis.after_solve(solved, dragging=req.kind == "drag" and not req.final)  # analysis hook
         self.last_error = None
         t_solved = time.perf_counter()
         try:
@@ -381,7 +381,7 @@ class ClientSession:
                 self.view.set_camera(solved)
             self.analysis.draw(solved)  # analysis hook
         self.client.flush()
-        self.analysis.after_draw(solved, req.kind)  # analysis hook: the bracket, in the background
+        self.analysis.after_draw(solved, dragging=req.kind == "drag" and not req.final)  # analysis hook
         self.draws += 1
         if req.t_event is not None:
             self.latencies.append(time.perf_counter() - req.t_event)
