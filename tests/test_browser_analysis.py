@@ -46,9 +46,9 @@ def wait_text(page: Any, testid: str, want: str, timeout: float = TIMEOUT) -> st
 
 def close_toasts(page: Any) -> None:
     toast = page.locator(".mantine-Notification-root", has_text="Software WebGL")
-    if toast.count():
+    for k in range(toast.count()):
         try:
-            toast.first.locator("button").first.click(timeout=2000)
+            toast.nth(k).locator("button").first.click(timeout=5000)
         except Exception:
             pass
 
@@ -98,8 +98,11 @@ def test_reading_a_plan_in_a_real_browser() -> None:
                 assert session.analysis.state.highlight == 0
 
                 # 3. the picture for the README: the pinch with its band, limiting disturbance and squeeze
+                page.mouse.move(700, 880)  # no tooltip in the picture
                 close_toasts(page)
                 page.wait_for_timeout(2000)
+                close_toasts(page)
+                page.wait_for_timeout(500)
                 shot = ROOT / "tests" / "artifacts" / "analysis.png"
                 shot.parent.mkdir(parents=True, exist_ok=True)
                 page.screenshot(path=str(shot))  # docs/analysis.png is a chosen copy of it

@@ -111,7 +111,7 @@ def analysis_html(solved: Solved, view: AnalysisView) -> str:
              f'<div><span data-testid="bracket" title="{html.escape(Z_TOOLTIP)}" '
              f'style="font-weight:600;border-bottom:1px dotted #667;cursor:help">'
              f"{html.escape(bracket_text(z, shown))}</span> "
-             f'<span title="{html.escape(Z_TOOLTIP)}" style="color:#667;cursor:help">ⓘ</span></div>']
+             f'<span title="{html.escape(Z_TOOLTIP)}" style="color:#667;cursor:help">(what is z?)</span></div>']
     if view.goal.kind == "min-force":
         total = sum(f for f in plan.best.f_com if f is not None) if plan.stable else None
         parts.append(f'<div data-testid="objective">objective: least total force at z ≥ '
