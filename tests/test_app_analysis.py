@@ -29,6 +29,7 @@ from app.web.analysis_view import (
     highlight_options,
     option_index,
     tube,
+    with_bands,
 )
 from solver import ScenarioError
 
@@ -89,6 +90,18 @@ def test_the_pinch_shows_what_the_solver_finds(pinch: Solved, pinch_done: Analys
     assert re.search(r'data-testid="bracket"[^>]*>z = 2\.372 \(true 3\.03-3\.03\)<', page)
     assert 'title="z is the stability of eq. (9)' in page
     assert "band-1" not in page  # finger 1 is position-controlled: no band
+
+
+def test_bands_join_the_results_table(pinch: Solved, pinch_done: AnalysisState) -> None:
+    from app.web.panel import results_html
+
+    table = results_html(pinch)
+    once = with_bands(table, pinch_done.view(), pinch.plan)
+    assert re.search(r'data-testid="fcom-0">6\.480 / 10</span><span data-testid="fcom-band-0"> \(6\.03-6\.83\)<',
+                     once)
+    assert "fcom-band-1" not in once
+    assert with_bands(once, pinch_done.view(), pinch.plan) == once  # replaced, not added twice
+    assert with_bands(once, AnalysisState().view(), pinch.plan) == table  # no analysis: no band
 
 
 def test_texts() -> None:

@@ -7,7 +7,8 @@ the "Highlight combination" menu, the objective toggle and the Z slider.
 
 - ``plan_options()``: the keywords of ``solver.plan`` for the browser's objective;
 - ``after_solve(solved, dragging=)``: in the solve thread, the cheap parts (when live);
-- ``draw(solved)``: inside ``client.atomic()``, the text and the scene layer;
+- ``draw(solved)``: inside ``client.atomic()``, the text and the scene layer, and the bands
+  beside the commands of the panel's results table (``with_bands``: after ``Panel.show``);
 - ``after_draw(solved, dragging=)``: after a drag ends or an edit, the bracket (and
   the cheap parts if the drag skipped them) on the planner's analysis thread,
   then the text and layer again;
@@ -25,6 +26,7 @@ from __future__ import annotations
 import html
 import logging
 import math
+import re
 from concurrent.futures import Executor
 from typing import Any
 
@@ -79,6 +81,25 @@ def bracket_text(z: float | None, view: AnalysisView) -> str:
             return f"{head} (true: unbounded)"
         return f"{head} (true {fmt3(b.lower)}-{fmt3(b.upper)})"
     return f"{head} (true: computing…)" if view.pending else head
+
+
+_BAND_SPAN = re.compile(r'<span data-testid="fcom-band-\d+">[^<]*</span>')
+
+
+def with_bands(results: str, view: AnalysisView, plan: Any) -> str:
+    """The panel's results table with each force finger's band after its command (``fcom-I`` cells):
+    ``6.480 / 10 (6.03-6.83)``.  Bands shown before are replaced; a table without such cells is left as is."""
+    out = _BAND_SPAN.sub("", results)
+    cheap = view.cheap if view.plan is plan else None
+    if cheap is None or cheap.band is None:
+        return out
+    for i, b in enumerate(cheap.band):
+        if b is None:
+            continue
+        cell = re.compile(f'(<span data-testid="fcom-{i}">[^<]*</span>)')
+        out = cell.sub(lambda m, b=b, i=i: f'{m.group(1)}<span data-testid="fcom-band-{i}"> '
+                       f"({fmt3(b[0])}-{fmt3(b[1])})</span>", out, count=1)
+    return out
 
 
 def highlight_options(solved: Solved) -> list[str]:
@@ -298,6 +319,11 @@ class AnalysisSession:
         """Text and scene layer of ``solved`` (inside ``client.atomic()`` and the view's lock)."""
         view = self.state.view()
         self.panel.show(solved, view)
+        results = getattr(self.session.panel, "results", None)  # the Plan table: bands beside the commands
+        if results is not None and isinstance(results.content, str):
+            banded = with_bands(results.content, view, solved.plan)
+            if banded != results.content:
+                results.content = banded
         self.layer.begin()
         draw_layer(self.layer, solved, view)
         self.layer.sweep()
@@ -334,4 +360,4 @@ class AnalysisSession:
 
 
 __all__ = ["AnalysisPanel", "AnalysisSession", "analysis_html", "band_text", "bracket_text", "draw_layer",
-           "highlight_options", "option_index", "tube"]
+           "highlight_options", "option_index", "tube", "with_bands"]
