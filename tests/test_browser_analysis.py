@@ -76,6 +76,7 @@ def test_reading_a_plan_in_a_real_browser() -> None:
 
                 # 1. the band and the bracket, read off the page
                 assert wait_text(page, "band-0", band) == band
+                assert wait_text(page, "fcom-band-0", "(") == f"({lo:.3g}-{hi:.3g})"  # in the Plan table too
                 shown = wait_text(page, "bracket", "(true ")
                 br = direct.analysis.bracket
                 assert br is not None

@@ -97,8 +97,8 @@ def with_bands(results: str, view: AnalysisView, plan: Any) -> str:
         if b is None:
             continue
         cell = re.compile(f'(<span data-testid="fcom-{i}">[^<]*</span>)')
-        out = cell.sub(lambda m, b=b, i=i: f'{m.group(1)}<span data-testid="fcom-band-{i}"> '
-                       f"({fmt3(b[0])}-{fmt3(b[1])})</span>", out, count=1)
+        extra = f'<span data-testid="fcom-band-{i}"> ({fmt3(b[0])}-{fmt3(b[1])})</span>'
+        out = cell.sub(lambda m: m.group(1) + extra, out, count=1)  # noqa: B023 (used at once)
     return out
 
 
