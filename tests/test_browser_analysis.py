@@ -45,12 +45,9 @@ def wait_text(page: Any, testid: str, want: str, timeout: float = TIMEOUT) -> st
 
 
 def close_toasts(page: Any) -> None:
-    toast = page.locator(".mantine-Notification-root", has_text="Software WebGL")
-    for k in range(toast.count()):
-        try:
-            toast.nth(k).locator("button").first.click(timeout=5000)
-        except Exception:
-            pass
+    """Hide the software-rendering notice (it would cover the picture)."""
+    page.evaluate("() => document.querySelectorAll('.mantine-Notification-root').forEach("
+                  "(e) => { if (e.textContent.includes('Software WebGL')) e.style.display = 'none'; })")
 
 
 def test_reading_a_plan_in_a_real_browser() -> None:
@@ -100,7 +97,6 @@ def test_reading_a_plan_in_a_real_browser() -> None:
 
                 # 3. the picture for the README: the pinch with its band, limiting disturbance and squeeze
                 page.mouse.move(700, 880)  # no tooltip in the picture
-                close_toasts(page)
                 page.wait_for_timeout(2000)
                 close_toasts(page)
                 page.wait_for_timeout(500)

@@ -241,8 +241,11 @@ def draw_layer(R: Retained, solved: Solved, view: AnalysisView) -> None:
             for i in w.fingers:
                 R.sphere(f"/object/analysis/witness/fingers/{i}", 1.6 * S.finger_radius, SQUEEZE_COLOR,
                          plan.model.fingers[i].point - S.finger_radius * plan.model.fingers[i].normal, opacity=0.5)
-            up = solved.pose.up_in_object()
-            R.label("/object/analysis/witness/label", f"#{view.highlight} squeezes", com + 0.6 * S.L * up)
+            pts = [plan.model.env[k].point for k in w.environment] + [plan.model.fingers[i].point for i in w.fingers]
+            if pts:
+                up = solved.pose.up_in_object()
+                R.label("/object/analysis/witness/label", f"#{view.highlight} squeezes",
+                        np.mean(pts, axis=0) + 0.3 * S.L * up)
 
 
 def _draw_limiting(R: Retained, com: FloatArray, wrench: FloatArray, S: Sizes) -> None:
