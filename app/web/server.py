@@ -62,6 +62,8 @@ class Planner:
         self.slow_executor = ThreadPoolExecutor(max_workers=slow_workers, thread_name_prefix="graspless-slow")
         #: ray casts of drag events (short jobs, kept apart from the solves)
         self.pointer_executor = ThreadPoolExecutor(max_workers=2, thread_name_prefix="graspless-pointer")
+        #: the plan analysis after a drag ends (app.web.analysis_view): the bracket never holds up a solve
+        self.analysis_executor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="graspless-analysis")
         self.sessions: dict[int, ClientSession] = {}
         self._lock = threading.Condition()
         self._stopped = False
@@ -149,6 +151,7 @@ class Planner:
         self.executor.shutdown(wait=False, cancel_futures=True)
         self.slow_executor.shutdown(wait=False, cancel_futures=True)
         self.pointer_executor.shutdown(wait=False, cancel_futures=True)
+        self.analysis_executor.shutdown(wait=False, cancel_futures=True)
         shutil.rmtree(self.upload_root, ignore_errors=True)
 
     def __enter__(self) -> Planner:

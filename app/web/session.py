@@ -33,6 +33,7 @@ from app.state.planner_state import (
 )
 from app.web import sweep_tab
 from app.web.actions import Actions
+from app.web.analysis_view import AnalysisSession
 from app.web.drag import DragPipeline
 from app.web.map_layer import attach_map_layer
 from app.web.metrics import MAX_SAMPLES, Metrics, keep
@@ -91,6 +92,7 @@ class ClientSession:
         self.guard.install()
         self.sweep_tab = sweep_tab.attach(self)
         self.map_layer = attach_map_layer(self)
+        self.analysis = AnalysisSession(self, planner.analysis_executor)
         self.request(Request("load", camera=True, preset_label=self.state.name))
 
     # ---- what the tests and the benchmarks read (kept in ``metrics`` and ``drag``)
@@ -140,6 +142,7 @@ class ClientSession:
         self._closed = True
         self.drag.worker.close()
         self.worker.close()
+        self.analysis.close()
         self.guard.close()
 
     def finish_close(self, timeout: float = 5.0) -> None:
@@ -194,8 +197,8 @@ class ClientSession:
         t_start = time.perf_counter()
         version, data, base, hints, name, mesh = self.state.snapshot()
         try:
-            solved = dataclasses.replace(solve_data(data, base, hints, self.state.warm), name=name,
-                                         uploaded_mesh=mesh)
+            solved = dataclasses.replace(solve_data(data, base, hints, self.state.warm,
+                                                    self.analysis.plan_options()), name=name, uploaded_mesh=mesh)
         except GrasplessError as exc:
             self.last_solve_seconds = time.perf_counter() - t_start
             if not self._closed:
@@ -212,6 +215,7 @@ class ClientSession:
         self.state.accept(version, solved)
         if self.state.good is not solved:
             return  # a newer result is on screen already
+        self.analysis.after_solve(solved, dragging=req.kind == "drag" and not req.final)
         self.last_error = None
         t_solved = time.perf_counter()
         try:
@@ -253,7 +257,9 @@ class ClientSession:
                 self.panel.set_preset_label(req.preset_label)
             if req.camera:
                 self.view.set_camera(solved)
+            self.analysis.draw(solved)
         self.client.flush()
+        self.analysis.after_draw(solved, dragging=req.kind == "drag" and not req.final)
         self.metrics.draws += 1
         if req.t_event is not None:
             keep(self.metrics.latencies, time.perf_counter() - req.t_event)
