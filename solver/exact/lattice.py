@@ -70,6 +70,10 @@ def bits(mask: int) -> list[int]:
     return out
 
 
+#: Up to this many transversals ``add_witness`` works on Python integers, above on numpy arrays.
+SMALL_FAMILY = 32
+
+
 def add_witness(transversals: list[int], witness: int) -> list[int]:
     """The minimal transversals of a family with ``witness`` added, from those of the family (Berge).
 
@@ -79,6 +83,17 @@ def add_witness(transversals: list[int], witness: int) -> list[int]:
     T, a transversal of the old family missing the witness); grown sets never
     contain one another.  ``transversals`` must be an antichain.
     """
+    if len(transversals) <= SMALL_FAMILY:  # plain integers: numpy's overhead dominates a few sets
+        kept_small = [t for t in transversals if t & witness]
+        grown_small: set[int] = set()
+        for t in transversals:
+            if t & witness:
+                continue
+            for v in bits(witness):
+                c = t | (1 << v)
+                if not any(h & ~c == 0 for h in kept_small if (h >> v) & 1):
+                    grown_small.add(c)
+        return kept_small + sorted(grown_small)
     arr = np.array(transversals, dtype=np.int64)
     hits = (arr & witness) != 0
     kept, missing = arr[hits], arr[~hits]
@@ -119,28 +134,31 @@ class InternalForceLattice:
         self.n = model.n
         self.full = (1 << self.n) - 1
         self.rows = scaled_internal_force_rows(model)
+        m_k, s = model.m_k, model.s
+        self._env_columns = np.arange(m_k, dtype=np.int64)
+        self._finger_columns = [np.arange(m_k + i * s, m_k + (i + 1) * s, dtype=np.int64) for i in range(self.n)]
+        self._finger_rows = self.rows[:, m_k:]
+        self._e = np.zeros(self.rows.shape[0])
+        self._e[-1] = 1.0
         self.stats = LatticeStats()
         self.decided: dict[int, Decision] = {}  # position mask -> its own decision
 
     def _columns(self, position: int) -> NDArray[np.int64]:
-        m_k, s = self.model.m_k, self.model.s
-        fingers = [np.arange(m_k + i * s, m_k + (i + 1) * s) for i in bits(position)]
-        return np.concatenate([np.arange(m_k), *fingers]).astype(np.int64)
+        return np.concatenate([self._env_columns, *(self._finger_columns[i] for i in bits(position))])
 
     def _support(self, k: FloatArray, columns: NDArray[np.int64]) -> int:
         """The position fingers carrying force in a solution k of problem (8) (over ``columns``)."""
         m_k, s = self.model.m_k, self.model.s
         top = float(k.max(initial=0.0))
+        used = columns[k > self.tol.support * max(top, 1.0)]
         out = 0
-        for j in columns[k > self.tol.support * max(top, 1.0)]:
-            if j >= m_k:
-                out |= 1 << int((j - m_k) // s)
+        for i in set(((used[used >= m_k] - m_k) // s).tolist()):
+            out |= 1 << int(i)
         return out
 
     def _refuted_set(self, y: FloatArray, bound: float) -> int:
         """C(y): the fingers each of whose columns keeps the Farkas margin (a^T y < bound)."""
-        m_k, s = self.model.m_k, self.model.s
-        heights = (self.rows[:, m_k:].T @ y).reshape(self.n, s).max(axis=1)
+        heights = (self._finger_rows.T @ y).reshape(self.n, self.model.s).max(axis=1)
         out = 0
         for i in np.flatnonzero(heights < bound):
             out |= 1 << int(i)
@@ -165,8 +183,7 @@ class InternalForceLattice:
         self.stats.decided += 1
         cols = self._columns(position)
         Ac = self.rows.take(cols, axis=1)
-        e = np.zeros(self.rows.shape[0])
-        e[-1] = 1.0
+        e = self._e
         if Ac.shape[1] == 0:
             self.stats.refutations.append(position)
             return Decision(False, LPStatus.INFEASIBLE, DecidedBy.CERTIFICATE)
@@ -178,10 +195,10 @@ class InternalForceLattice:
             self.stats.witnesses.append(self._support(k, cols))
             return Decision(True, LPStatus.OPTIMAL, DecidedBy.CERTIFICATE)
         y = e - Ac @ k
-        bound = float(y @ e) - self.tol.farkas * float(np.abs(y).sum())
-        env_height = float((self.rows[:, : self.model.m_k].T @ y).max(initial=-np.inf))
-        if max(float((Ac.T @ y).max()), 0.0) < bound and max(env_height, 0.0) < bound:
-            self.stats.refutations.append(self._refuted_set(y, bound) | position)
+        bound = float(y[-1]) - self.tol.farkas * float(np.abs(y).sum())  # y^T e, e = [0 .. 0, 1]
+        if max(float((Ac.T @ y).max()), 0.0) < bound:  # Ac holds the environment's columns too
+            more = self._refuted_set(y, bound) if position != self.full else 0
+            self.stats.refutations.append(more | position)
             return Decision(False, LPStatus.INFEASIBLE, DecidedBy.CERTIFICATE)
         return self._by_lp(position)
 
