@@ -57,10 +57,19 @@ def connect(planner: Planner, n: int = 1, timeout: float = 30.0) -> tuple[list[V
 
 
 def fire(session: ClientSession, handle: Any, value: Any = None) -> None:
-    """A browser's change of ``handle`` (or click, with ``value`` None on a button), as viser delivers it.
+    """A browser's change of ``handle`` (or click, with ``value`` None on a button), as viser delivers it,
+    and committed at once (as if the user pressed Enter: a typed number is applied now, not after the
+    planner's input delay).
 
     The callbacks run here, synchronously: an exception escaping one of them is raised to the test.
     """
+    type_value(session, handle, value)
+    session.inputs.flush()
+
+
+def type_value(session: ClientSession, handle: Any, value: Any = None) -> None:
+    """A browser's change of ``handle`` as viser delivers it (a keystroke: a typed number waits for the
+    planner's input delay before it is applied)."""
     if value is not None:
         handle._impl.value = value
     for cb in list(handle._impl.update_cb):

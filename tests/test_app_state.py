@@ -105,10 +105,12 @@ def test_a_drag_ray_in_a_tilted_pose_uses_the_object_frame():
     target_obj = np.array([0.1, -0.5, 0.3])
     target_w = good.pose.to_world(target_obj)
     camera_w = target_w + good.pose.rotation @ np.array([0.3, -3.0, 0.4])
-    hit = st.drag_ray(0, camera_w, target_w)
+    # finger 1 is on the front face (y = -0.5), the face the pointer is on; finger 0, on the back face
+    # seen through the object, would stay on its own face (tests/test_app_ui.py)
+    hit = st.drag_ray(1, camera_w, target_w)
     assert hit.hit
     np.testing.assert_allclose(hit.point, target_obj, atol=1e-9)
-    same_plan(st.solve_now().plan, direct("ex2-pinch", {0: list(target_obj)}))
+    same_plan(st.solve_now().plan, direct("ex2-pinch", {1: list(target_obj)}))
 
 
 def test_a_missing_ray_leaves_the_finger():
@@ -331,7 +333,8 @@ def test_panel_html_shows_the_plan_and_no_stable_reason():
     html = results_html(good)
     assert 'data-testid="stability"' in html and ">2.372<" in html
     assert ">force<" in html and ">position<" in html
-    assert "pruned" in combinations_html(good)
+    assert "pruned (superset" in combinations_html(good, "all")
+    assert "pruned (superset" not in combinations_html(good)  # the default page lists the admissible ones
     assert "position" in legend_html()
     st.edit(lambda d: d.update(fingers=[{"point": [x, 1, z]} for x in (-0.6, 0.6) for z in (-0.2, 0.2)]))
     bad = st.solve_now()

@@ -31,7 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 import solver
-from app.web.raycast import RayHit, raycast, to_object_frame
+from app.web.raycast import RayHit, raycast, raycast_near, to_object_frame
 from app.web.view import Pose, fibonacci_directions, object_pose
 from solver import GrasplessError, Plan, Scenario, ScenarioError
 from solver.io.scenario import ASSETS_DIR as SOLVER_ASSETS_DIR
@@ -64,6 +64,9 @@ MESH_TYPES = ("stl", "obj", "ply")
 MAX_UPLOAD_BYTES = min(8 * 1024 * 1024, MAX_FILE_BYTES)
 #: Mesh files kept in one browser's upload folder (older ones not in use are deleted).
 MAX_UPLOAD_FILES = 4
+#: A pointer ray whose every hit is farther than this (x the object's extent) from the dragged finger
+#: has jumped: the finger goes to the face under the pointer, not to the hit nearest to it.
+DRAG_JUMP = 0.35
 #: Digits kept of a dragged fingertip's coordinates (the saved scenario stays readable).
 POINT_DIGITS = 6
 
@@ -694,7 +697,10 @@ class PlannerState:
         good = self._require_good()
         o, d = to_object_frame(origin_world, through_world, good.pose.rotation, good.pose.position)
         body = good.scenario.body
-        hit = raycast(o, d, body.vertices, body.faces, body.face_normals)
+        with self.lock:  # the hit nearest to where the finger is: it stays on its face (app.web.raycast)
+            fingers = self.data.get("fingers", [])
+            near = np.asarray(fingers[i]["point"], dtype=float) if 0 <= i < len(fingers) else np.full(3, np.nan)
+        hit = raycast_near(o, d, body.vertices, body.faces, body.face_normals, near, DRAG_JUMP * body.extent)
         if hit.hit:
             self.move_finger(i, hit.point, hit.normal)
         return hit

@@ -26,6 +26,8 @@ from app.state.planner_state import (
     no_stable_reason,
 )
 from app.web import view as V
+from app.web.help import HELP_MARKDOWN, page_extras_html
+from app.web.messages import MessageLog
 from solver import Mode, PlanStatus
 from solver.mechanics.contacts import ContactState
 
@@ -39,6 +41,11 @@ LABEL_TO_MOTION = {v: k for k, v in MOTION_LABELS.items()}
 SHAPES = ("box", "pyramid", "mesh")
 SENSES = ("+ (a → b)", "− (b → a)")
 NO_EDGE = "(no edge: fewer than two contacts)"
+#: Rows of the combinations table per page (the best one is always shown first, above the page).
+ROWS_PER_PAGE = 16
+COMBO_FILTERS = ("admissible", "all", "internal force", "pruned")
+#: Buttons of the top row (their labels are what the page's Ctrl+Z / Ctrl+Shift+Z keys look for).
+TOOLS = ("Undo", "Redo", "Help")
 
 
 def fmt_z(z: float | None) -> str:
@@ -123,33 +130,69 @@ def results_html(solved: Solved, note: str = "") -> str:
     return "".join(parts)
 
 
-def combinations_html(solved: Solved) -> str:
+def _combo_row(solved: Solved, k: int) -> str:
     plan = solved.plan
-    rows = [f'<div style="max-height:260px;overflow-y:auto"><table {_TABLE} data-testid="combinations">'
-            f"<tr><th {_TH}>#</th><th {_TH}>modes</th><th {_TH}>internal force</th><th {_TH}>z</th>"
-            f"<th {_TH}>f_com / note</th></tr>"]
-    for k, c in enumerate(plan.combinations):
-        modes = " ".join(
-            f'<span style="color:{V.hex_color(V.FORCE_COLOR if m is Mode.FORCE else V.POSITION_COLOR)};'
-            f'font-weight:600">{"F" if m is Mode.FORCE else "P"}</span>' for m in c.modes) or "–"
-        if c.pruned is not None:
-            note = f"pruned (superset of #{c.pruned})"
-        elif c.lp5_status is not None and c.lp5_status.value != "optimal":
-            note = f"(5) {c.lp5_status.value}"
-        else:
-            note = ", ".join(f"{f:.3g}" for f in c.f_com if f is not None)
-        best = k == plan.best_index
-        style = ' style="background:#eef6ee;font-weight:600"' if best else ""
-        rows.append(
-            f"<tr{style}><td {_TD}>{k}{' ★' if best else ''}</td><td {_TD}>{modes}</td>"
+    c = plan.combinations[k]
+    modes = " ".join(
+        f'<span style="color:{V.hex_color(V.FORCE_COLOR if m is Mode.FORCE else V.POSITION_COLOR)};'
+        f'font-weight:600">{"F" if m is Mode.FORCE else "P"}</span>' for m in c.modes) or "–"
+    if c.pruned is not None:
+        note = f"pruned (superset of #{c.pruned})"
+    elif c.lp5_status is not None and c.lp5_status.value != "optimal":
+        note = f"(5) {c.lp5_status.value}"
+    else:
+        note = ", ".join(f"{f:.3g}" for f in c.f_com if f is not None)
+    best = k == plan.best_index
+    style = ' style="background:#eef6ee;font-weight:600" data-testid="best-row"' if best else ""
+    return (f"<tr{style}><td {_TD}>{k}{' ★' if best else ''}</td><td {_TD}>{modes}</td>"
             f"<td {_TD}>{'yes' if c.internal_force else 'no'}</td><td {_TD}>{fmt_z(c.stability)}</td>"
-            f"<td {_TD}>{html.escape(note)}</td></tr>"
-        )
-    rows.append("</table></div>")
-    rows.append('<div style="font-size:0.75em;color:#667;margin-top:0.2em">P position, F force; ★ best. '
-                "Internal force: problem (8) — two position fingers could squeeze the object. "
-                "Pruned: adds force fingers to an admissible combination, so it cannot be better.</div>")
-    return "".join(rows)
+            f"<td {_TD}>{html.escape(note)}</td></tr>")
+
+
+def combo_rows(solved: Solved, which: str = "admissible") -> list[int]:
+    """Indices of the combinations the filter ``which`` (one of ``COMBO_FILTERS``) shows, best z first."""
+    combos = solved.plan.combinations
+    if which == "internal force":
+        keep = [k for k, c in enumerate(combos) if c.internal_force]
+    elif which == "pruned":
+        keep = [k for k, c in enumerate(combos) if c.pruned is not None]
+    elif which == "admissible":
+        keep = [k for k, c in enumerate(combos) if not c.internal_force and c.pruned is None]
+    else:
+        keep = list(range(len(combos)))
+
+    def order(k: int) -> tuple[float, int]:
+        z = combos[k].stability
+        return (-(z if z is not None else -math.inf), k)
+
+    return sorted(keep, key=order)
+
+
+def page_count(n_rows: int) -> int:
+    return max(1, math.ceil(n_rows / ROWS_PER_PAGE))
+
+
+def combinations_html(solved: Solved, which: str = "admissible", page: int = 1) -> str:
+    """The combinations table: the best one first, then one page of those ``which`` selects (best z first)."""
+    plan = solved.plan
+    rows = combo_rows(solved, which)
+    pages = page_count(len(rows))
+    page = min(max(int(page), 1), pages)
+    shown = rows[(page - 1) * ROWS_PER_PAGE: page * ROWS_PER_PAGE]
+    best = plan.best_index if plan.combinations and plan.best_index is not None else None
+    out = [f'<table {_TABLE} data-testid="combinations" data-rows="{len(rows)}" data-page="{page}" '
+           f'data-pages="{pages}">'
+           f"<tr><th {_TH}>#</th><th {_TH}>modes</th><th {_TH}>internal force</th><th {_TH}>z</th>"
+           f"<th {_TH}>f_com / note</th></tr>"]
+    if best is not None and 0 <= best < len(plan.combinations):
+        out.append(_combo_row(solved, best))
+    out += [_combo_row(solved, k) for k in shown if k != best]
+    out.append("</table>")
+    out.append(f'<div style="font-size:0.75em;color:#667;margin-top:0.2em">{len(plan.combinations)} combinations, '
+               f"{len(rows)} {html.escape(which)} (page {page} of {pages}). P position, F force; ★ best, always "
+               "shown first. Internal force: problem (8) — two position fingers could squeeze the object. "
+               "Pruned: adds force fingers to an admissible combination, so it cannot be better.</div>")
+    return "".join(out)
 
 
 def legend_html() -> str:
@@ -167,8 +210,9 @@ def legend_html() -> str:
     ]
     body = "".join(f'<div style="margin:1px 0">{c}{t}</div>' for c, t in items)
     return (f'<div style="font-size:0.8em;line-height:1.3">{body}<div style="color:#667;margin-top:0.3em">'
-            "Drag a fingertip sphere to slide it over the surface (onto any face you can see); "
-            "the plan is re-solved as you drag. Cones and force arrows act on the object.</div></div>")
+            "Drag a fingertip sphere to slide it over the surface; it stays on its face and crosses an edge "
+            "where the pointer leaves the face. The plan is re-solved as you drag. Cones and force arrows "
+            "act on the object.</div></div>")
 
 
 class Panel:
@@ -182,14 +226,19 @@ class Panel:
         self.held: dict[int, int] = {}
         self._held_lock = threading.Lock()
         self.presets = list(presets)
-        gui.add_markdown("**graspless** — finger control modes for graspless manipulation")
+        #: the user chose "custom twist": keep showing its inputs even while the twist is a plain slide
+        self.custom_motion = False
+        self.messages = MessageLog()
+        self._last: Solved | None = None
+        self._lock = threading.RLock()
+        self.title = gui.add_markdown(title_markdown(initial_preset))
+        gui.add_html(page_extras_html())
+        self.tools = gui.add_button_group("Edit", TOOLS, hint="Ctrl+Z / Ctrl+Shift+Z undo and redo")
         options = self.presets + ([initial_preset] if initial_preset not in self.presets else [])
         self.preset = gui.add_dropdown("Preset", options, initial_value=initial_preset,
                                        hint="the paper's examples (assets/scenarios)")
         with gui.add_folder("Plan", expand_by_default=True):
             self.results = gui.add_html("<i>solving…</i>")
-        with gui.add_folder("Combinations", expand_by_default=True):
-            self.combinations = gui.add_html("")
 
         tabs = gui.add_tab_group()
         with tabs.add_tab("Object"):
@@ -229,11 +278,12 @@ class Panel:
                                              hint="edges of each polyhedral friction cone")
             self.gravity = gui.add_number("Gravity g [m/s²]", 9.8, min=0.0, step=0.1)
         with tabs.add_tab("Fingers"):
-            self.finger = gui.add_dropdown("Finger", ["0", "1"], initial_value="0")
-            self.finger_point = gui.add_vector3("Point (object frame)", (0.0, 0.0, 0.0), step=0.05,
-                                                hint="type a point on the surface, or drag the sphere")
             self.add_finger = gui.add_button("Add finger", icon=viser.Icon.PLUS,
                                              hint=f"{MIN_FINGERS} to {MAX_FINGERS} fingers")
+            self.finger = gui.add_dropdown("Finger", ["0", "1"], initial_value="0")
+            # step 0.001: the input shows 3 decimals, as the plan table does
+            self.finger_point = gui.add_vector3("Point (object frame)", (0.0, 0.0, 0.0), step=0.001,
+                                                hint="type a point on the surface, or drag the sphere")
             self.remove_finger = gui.add_button("Remove selected finger", icon=viser.Icon.TRASH, color="red")
         with tabs.add_tab("Files"):
             self.export_plan = gui.add_button("Export plan", icon=viser.Icon.DOWNLOAD,
@@ -243,14 +293,101 @@ class Panel:
             self.upload_scenario = gui.add_upload_button("Upload scenario (JSON)", icon=viser.Icon.UPLOAD,
                                                          mime_type=".json,application/json")
             self.reset_view = gui.add_button("Reset view", icon=viser.Icon.FOCUS_CENTERED)
-        with gui.add_folder("Legend", expand_by_default=True):
+        self._add_lower_folders(gui)
+
+    def _add_lower_folders(self, gui: viser.GuiApi) -> None:
+        """The combinations table (filtered, paginated), the message log, the legend; and the top row."""
+        with gui.add_folder("Combinations", expand_by_default=True):
+            self.combo_filter = gui.add_dropdown("Show", COMBO_FILTERS, initial_value=COMBO_FILTERS[0],
+                                                 hint="which combinations the table lists (the best is always first)")
+            self.combo_page = gui.add_number("Page", 1, min=1, step=1)
+            self.combinations = gui.add_html("")
+        with gui.add_folder("Messages", expand_by_default=False):
+            self.message_log = gui.add_html(self.messages.html())
+        with gui.add_folder("Legend", expand_by_default=False):
             gui.add_html(legend_html())
+        self.combo_filter.on_update(self._table_changed)
+        self.combo_page.on_update(self._table_changed)
+        self.tools.on_click(self._tool)
+        #: what the Undo / Redo buttons do (set by the session)
+        self.on_undo: Any = None
+        self.on_redo: Any = None
+        self.help_modals = 0
+
+    # ---- the top row: undo, redo, help
+
+    def _tool(self, event: Any) -> None:
+        if getattr(event, "client", None) is None:
+            return
+        value = self.tools.value
+        if value == "Help":
+            self.open_help()
+        elif value == "Undo" and self.on_undo is not None:
+            self.on_undo()
+        elif value == "Redo" and self.on_redo is not None:
+            self.on_redo()
+
+    def open_help(self) -> None:
+        with self.gui.add_modal("Help") as modal:
+            self.gui.add_markdown(HELP_MARKDOWN)
+            self.gui.add_html(legend_html())
+            self.gui.add_button("Close").on_click(lambda _: modal.close())
+        self.help_modals += 1
+
+    def confirm(self, title: str, text: str, ok: str, on_ok: Any) -> None:
+        """A modal asking ``text``; ``on_ok()`` runs (on a thread) if the user presses ``ok``."""
+        with self.gui.add_modal(title) as modal:
+            self.gui.add_markdown(text)
+            yes = self.gui.add_button(ok, color="red")
+            no = self.gui.add_button("Cancel")
+
+            def accept(_: Any) -> None:
+                modal.close()
+                on_ok()
+
+            yes.on_click(accept)
+            no.on_click(lambda _: modal.close())
+
+    # ---- messages
+
+    def log_message(self, title: str, body: str, color: str) -> None:
+        self.messages.add(title, body, color)
+        self.message_log.content = self.messages.html()
+
+    # ---- the combinations table
+
+    def _table_changed(self, event: Any) -> None:
+        if getattr(event, "client", None) is None:
+            return
+        with self._lock:
+            if self._last is not None:
+                self._show_table(self._last)
+
+    def _show_table(self, solved: Solved) -> None:
+        which = self.combo_filter.value if self.combo_filter.value in COMBO_FILTERS else COMBO_FILTERS[0]
+        rows = combo_rows(solved, which)
+        pages = page_count(len(rows))
+        try:
+            page = int(self.combo_page.value)
+        except (TypeError, ValueError, OverflowError):
+            page = 1
+        page = min(max(page, 1), pages)
+        if self.combo_page.max != pages:
+            self.combo_page.max = pages
+        if self.combo_page.value != page:
+            put(self.combo_page, page)
+        self.combinations.content = combinations_html(solved, which, page)
 
     # ---- writing results
 
     def show(self, solved: Solved, note: str = "") -> None:
-        self.results.content = results_html(solved, note)
-        self.combinations.content = combinations_html(solved)
+        with self._lock:
+            new_plan = self._last is None or self._last.plan is not solved.plan
+            self._last = solved
+            self.results.content = results_html(solved, note)
+            if new_plan:
+                self._show_table(solved)
+        self.title.content = title_markdown(solved.scenario.name or solved.name, solved.uploaded_mesh)
 
     def set_preset_label(self, label: str) -> None:
         opts = self.presets + ([label] if label not in self.presets else [])
@@ -303,7 +440,7 @@ class Panel:
         self.put(self.tilt_axis, tuple(float(v) for v in rot.get("axis", (0.0, 1.0, 0.0))))
         self.put(self.tilt_angle, float(max(-180.0, min(180.0, rot.get("angle_deg", 0.0)))))
 
-        self.put(self.motion, MOTION_LABELS[motion.kind])
+        self.put(self.motion, MOTION_LABELS["custom" if self.custom_motion else motion.kind])
         self.put(self.slide, motion.slide_world)
         labels = [e.label for e in edges] or [NO_EDGE]
         if tuple(self.edge.options) != tuple(labels):
@@ -313,7 +450,7 @@ class Panel:
         self.put(self.linear, motion.linear)
         self.put(self.angular, motion.angular)
         self.put(self.about, motion.about)
-        self.show_motion_inputs(motion.kind)
+        self.show_motion_inputs("custom" if self.custom_motion else motion.kind)
 
         env = d["environment"]
         mu_env = env["floor"]["mu"] if "floor" in env else (env["contacts"][0]["mu"] if env.get("contacts") else 0.0)
@@ -339,6 +476,13 @@ class Panel:
         self.slide.visible = kind == "slide"
         self.edge.visible = self.sense.visible = kind == "tumble"
         self.linear.visible = self.angular.visible = self.about.visible = kind == "custom"
+
+
+def title_markdown(name: str, uploaded_mesh: tuple[str, int] | None = None) -> str:
+    """The panel's title: the planner and the scenario on screen (and the mesh uploaded into it)."""
+    shown = name.replace("*", "").replace("_", " ").replace("`", "")[:80]
+    mesh = f" · mesh `{uploaded_mesh[0][:60]}`" if uploaded_mesh else ""
+    return f"**graspless** — {shown}{mesh}"
 
 
 def put(handle: Any, value: Any) -> None:

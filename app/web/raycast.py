@@ -136,6 +136,56 @@ def raycast(
     return RayHit(True, o + t[k] * d, k, -outward, float(t[k]))
 
 
+def raycast_near(
+    origin: FloatArray,
+    direction: FloatArray,
+    vertices: FloatArray,
+    faces: NDArray[np.integer],
+    face_normals: FloatArray | None,
+    near: FloatArray,
+    jump: float = np.inf,
+) -> RayHit:
+    """The hit of the ray with a triangle mesh that lies nearest to the point ``near`` (not the first one).
+
+    For a dragged fingertip ``near`` is where the finger is: where the object
+    is translucent, the pointer ray meets the face in front first, but the
+    finger on the back face should stay on its own face and cross an edge
+    only where the pointer leaves that face (then the nearest hit is on the
+    neighbouring face).  Same parameters as ``raycast`` plus ``near`` : (3,)
+    float, in the mesh's frame [m], and ``jump`` [m]: when every hit is
+    farther than this from ``near`` the pointer has jumped (it was not
+    dragged there), and the first hit, the face under the pointer, is taken.
+    """
+    d = np.asarray(direction, dtype=float).reshape(3)
+    o = np.asarray(origin, dtype=float).reshape(3)
+    q = np.asarray(near, dtype=float).reshape(3)
+    if not (np.all(np.isfinite(d)) and np.all(np.isfinite(o)) and float(np.linalg.norm(d)) > 0.0):
+        return _miss()
+    if not np.all(np.isfinite(q)):
+        return raycast(o, d, vertices, faces, face_normals)
+    V = np.asarray(vertices, dtype=float)
+    F = np.asarray(faces, dtype=np.int64)
+    if len(F) == 0:
+        return _miss()
+    t = ray_triangles(o, d, V[F])
+    hit = np.flatnonzero(np.isfinite(t))
+    if len(hit) == 0:
+        return _miss()
+    points = o[None, :] + t[hit, None] * d[None, :]
+    dist = np.linalg.norm(points - q[None, :], axis=1)
+    j = int(np.argmin(dist))
+    if dist[j] > jump:
+        j = int(np.argmin(t[hit]))
+    k = int(hit[j])
+    if face_normals is not None:
+        outward = np.asarray(face_normals, dtype=float)[k]
+    else:
+        a, b, c = V[F[k]]
+        outward = np.cross(b - a, c - a)
+    outward = outward / np.linalg.norm(outward)
+    return RayHit(True, points[j], k, -outward, float(t[k]))
+
+
 def to_object_frame(
     origin_world: FloatArray, through_world: FloatArray, rotation: FloatArray, position: FloatArray
 ) -> tuple[FloatArray, FloatArray]:
@@ -151,4 +201,4 @@ def to_object_frame(
     return o, p - o
 
 
-__all__ = ["RayHit", "ray_triangles", "raycast", "to_object_frame"]
+__all__ = ["RayHit", "ray_triangles", "raycast", "raycast_near", "to_object_frame"]

@@ -9,7 +9,13 @@ out the whole picture in the object frame under ``/object``:
 - ``/object/contacts/K/point``, ``.../cone`` (static), ``.../edge`` (sliding c'), ``.../force``
 - ``/object/fingers/I/sphere``, ``.../cone``, ``.../command``, ``.../f_max``, ``.../force``, ``.../label``
 - ``/object/motion/linear`` or ``/object/motion/axis`` + ``/object/motion/arc``
-- ``/floor`` (world frame)
+- ``/object/axes``: the object frame (points are typed in it); ``/object/drag_point``: the point under
+  the pointer while a fingertip is dragged
+- ``/floor`` and ``/world/axes`` with ``/world/axes/{x,y,z}`` labels and ``/world/scale`` (the grid's
+  cell size), in the world frame
+
+While a fingertip is dragged the friction cones are drawn as outlines only
+(no translucent fills): fewer vertices to send and blend per update.
 """
 
 from __future__ import annotations
@@ -177,6 +183,16 @@ class Retained:
             node.values.update(text=text, position=pos)
         self._set(node, text=text, position=pos)
 
+    def axes(self, path: str, length: float, position: FloatArray) -> None:
+        """A frame showing its x (red), y (green), z (blue) axes, ``length`` long."""
+        pos = np.asarray(position, dtype=float)
+        node, new = self._get(path, "axes", (round(length, 9),), lambda: self.scene.add_frame(
+            path, show_axes=True, axes_length=length, axes_radius=0.04 * length, origin_radius=0.07 * length,
+            position=pos))
+        if new:
+            node.values.update(position=pos)
+        self._set(node, position=pos)
+
     def grid(self, path: str, size: float, cell: float) -> None:
         self._get(path, "grid", (round(size, 9), round(cell, 9)), lambda: self.scene.add_grid(
             path, width=size, height=size, plane="xy", cell_size=cell, section_size=5 * cell,
@@ -191,6 +207,12 @@ def _nice(x: float) -> float:
         if m * e <= x:
             return m * e
     return e
+
+
+#: Width of the floating control panel ("large": 24 em of 16 px) and its margin [px].
+PANEL_PX = 24 * 16 + 24
+#: Sizes (x the object's extent) a reset view keeps in the free part of the canvas.
+FRAMED = 2.0
 
 
 @dataclass(frozen=True)
@@ -278,6 +300,16 @@ class SceneView:
         r = self._sizes.finger_radius if self._sizes else 0.0
         return np.asarray(point, float) - r * np.asarray(normal, float)
 
+    def pointer_label(self, point: FloatArray, normal: FloatArray) -> None:
+        """The point under the pointer (object frame), next to the dragged sphere (call holding ``lock``)."""
+        S = self._sizes
+        if S is None:
+            return
+        p = np.asarray(point, float)
+        text = "(" + ", ".join(f"{round(float(v), 3) + 0.0:g}" for v in p) + ")"
+        self.retained.label("/object/drag_point", text, p - 3.2 * S.finger_radius * np.asarray(normal, float),
+                            anchor="center-left")
+
     def move_finger(self, i: int, point: FloatArray, normal: FloatArray, *, blocking: bool = True) -> bool:
         """Put fingertip ``i``'s sphere at ``point`` at once (while the plan is being re-solved).
 
@@ -292,6 +324,7 @@ class SceneView:
                 return False
             pos = self.finger_sphere_center(point, normal)
             self.retained._set(node, position=pos)
+            self.pointer_label(point, normal)
             return True
         finally:
             self.lock.release()
@@ -314,8 +347,11 @@ class SceneView:
         arrow = dict(shaft=S.shaft, head_radius=S.head_radius, head_length=S.head_length)
         thin = dict(shaft=0.6 * S.shaft, head_radius=0.7 * S.head_radius, head_length=0.8 * S.head_length)
 
-        R.grid("/floor", size=max(8.0 * S.L, 2.0), cell=_nice(S.L / 4.0))
+        floor, cell = max(8.0 * S.L, 2.0), _nice(S.L / 4.0)
+        R.grid("/floor", size=floor, cell=cell)
+        self._world_axes(floor, cell, S)
         R.frame("/object", pose.wxyz, pose.position)
+        R.axes("/object/axes", 0.35 * S.L, np.zeros(3))
         R.lines("/object/edges", self._feature_edges(body.vertices, body.faces), V.EDGE_COLOR, thickness=2.0)
 
         # centre of mass and gravity (world -z)
@@ -340,8 +376,9 @@ class SceneView:
             base = f"/object/contacts/{k}"
             if c.state is ContactState.STATIC:
                 R.sphere(f"{base}/point", S.contact_radius, V.STATIC_COLOR, c.point)
-                verts, faces = V.cone_mesh(c.point, c.edges, S.cone)
-                R.mesh(f"{base}/cone", verts, faces, V.STATIC_COLOR, opacity=0.3, side="double")
+                if dragging is None:  # while dragging: outlines only (lighter updates)
+                    verts, faces = V.cone_mesh(c.point, c.edges, S.cone)
+                    R.mesh(f"{base}/cone", verts, faces, V.STATIC_COLOR, opacity=0.3, side="double")
                 R.lines(f"{base}/cone_edges", V.cone_outline(c.point, c.edges, S.cone), V.STATIC_COLOR,
                         thickness=1.5)
             elif c.state is ContactState.SLIDING:
@@ -365,8 +402,11 @@ class SceneView:
             centre = fc.point - S.finger_radius * n
             R.sphere(f"{base}/sphere", S.finger_radius, color, centre, on_create=self._register_drag(i),
                      move=dragging != i)
-            verts, faces = V.cone_mesh(fc.point, fc.edges, S.cone)
-            R.mesh(f"{base}/cone", verts, faces, color, opacity=0.28, side="double")
+            if dragging is None:
+                verts, faces = V.cone_mesh(fc.point, fc.edges, S.cone)
+                R.mesh(f"{base}/cone", verts, faces, color, opacity=0.28, side="double")
+            elif dragging == i:
+                self.pointer_label(fc.point, n)
             R.lines(f"{base}/cone_edges", V.cone_outline(fc.point, fc.edges, S.cone), color, thickness=1.5)
             outer = fc.point - n * (2 * S.finger_radius + S.command)
             inner = fc.point - n * (2 * S.finger_radius)
@@ -423,19 +463,41 @@ class SceneView:
         for k, (fv, ff) in enumerate(self._facets(body.vertices, body.faces)):
             R.mesh(f"/object/mesh/{k}", fv, ff, V.OBJECT_COLOR, opacity=0.4, side="front")
 
+    def _world_axes(self, floor: float, cell: float, S: Sizes) -> None:
+        """World x, y, z arrows at the floor's near corner, labelled, and the grid's cell size."""
+        R = self.retained
+        corner = np.array([-0.42 * floor, -0.42 * floor, 0.0])
+        length = 2.0 * cell
+        R.axes("/world/axes", length, corner)
+        for k, name in enumerate("xyz"):
+            tip = np.zeros(3)
+            tip[k] = 1.12 * length
+            R.label(f"/world/axes/{name}", name, tip, anchor="center-center")
+        R.label("/world/scale", f"world frame · grid cell {cell:g} m", corner + np.array([0.0, -0.35 * length, 0.0]),
+                anchor="top-left")
+
     def set_camera(self, solved: Solved) -> None:
-        """A fixed, known view: from the front right, above (the browser test relies on it)."""
+        """A fixed, known view from the front right, above, framing the object in the part of the
+        canvas the panel leaves free (the browser tests rely on reading the camera back)."""
         cam = self.client.camera
         L = solved.scenario.body.extent
         height = float(np.max(solved.pose.to_world(solved.scenario.body.hull_vertices)[:, 2]))
+        W = float(cam.image_width) if cam.image_width > 0 else 1400.0
+        H = float(cam.image_height) if cam.image_height > 0 else 900.0
+        fov = math.radians(45.0)
+        tan_half = math.tan(0.5 * fov)
+        free = max(W - PANEL_PX, 0.4 * W)  # canvas width left of the floating panel [px]
+        # far enough that about 2 L (the object, its cones and labels) fits the free width and the height
+        distance = max(3.1 * L, FRAMED * L * H / (2.0 * tan_half * 0.85 * free))
         target = np.array([0.0, 0.0, 0.4 * height])
         direction = np.array([1.0, -1.45, 0.95])
         direction /= np.linalg.norm(direction)
-        # shift the view so the object sits left of the panel (which covers the right of the page)
+        # shift the view so the object sits in the middle of the free part (the panel covers the right)
         right = np.cross(-direction, np.array([0.0, 0.0, 1.0]))
         right /= np.linalg.norm(right)
-        target = target + 0.38 * L * right
+        metres_per_px = 2.0 * distance * tan_half / H
+        target = target + 0.5 * (W - free) * metres_per_px * right
         cam.up_direction = (0.0, 0.0, 1.0)
-        cam.fov = math.radians(45.0)
-        cam.position = target + 3.1 * L * direction
+        cam.fov = fov
+        cam.position = target + distance * direction
         cam.look_at = target

@@ -49,6 +49,9 @@ from app.state.planner_state import (
     surface_normal_hint,
     upload_limit_error,
 )
+from app.web.history import History, entry_of, restore
+from app.web.inputs import INPUT_DELAY, Debouncer
+from app.web.messages import STANDING
 from app.web.panel import LABEL_TO_MOTION, SENSES, SHAPES, Panel, put
 from app.web.scene import SceneView
 from app.web.worker import LatestOnly
@@ -179,6 +182,10 @@ class ClientSession:
         self._pointers: dict[int, Pointer] = {}
         self._pointer_lock = threading.Lock()
         self.pointer_worker: LatestOnly[bool] = LatestOnly(planner.pointer_executor, self._process_pointers)
+        #: undo / redo (app.web.history)
+        self.history = History()
+        #: typed numbers are applied once their input has not changed for a moment (app.web.inputs)
+        self.inputs = Debouncer(planner.server._event_loop, planner.input_delay)
         self.dragging: int | None = None
         self.selected = 0
         self.edges: list[FloorEdge] = []
@@ -213,6 +220,7 @@ class ClientSession:
 
     def begin_close(self) -> None:
         self._closed = True
+        self.inputs.close()
         self.pointer_worker.close()
         self.worker.close()
 
@@ -233,7 +241,8 @@ class ClientSession:
     def wait_idle(self, timeout: float = 10.0) -> bool:
         """Block until no drag event and no solve is pending (the pointer jobs first: they request solves)."""
         deadline = time.monotonic() + timeout
-        return (self.pointer_worker.wait_idle(timeout)
+        return (self.inputs.wait_idle(timeout)
+                and self.pointer_worker.wait_idle(max(0.0, deadline - time.monotonic()))
                 and self.worker.wait_idle(max(0.0, deadline - time.monotonic())))
 
     def _executor_for_next_solve(self) -> Executor:
@@ -257,8 +266,9 @@ class ClientSession:
             del self.notifications[: MAX_SAMPLES // 5]
         if self._closed:
             return
-        try:
-            self.client.add_notification(title, body, auto_close_seconds=8.0, color=color)
+        try:  # errors stay until dismissed; every message is also in the panel's log (app.web.messages)
+            self.panel.log_message(title, body, color)
+            self.panel.messages.show(self.client, title, body, color)
         except Exception:
             log.exception("notification failed")
 
@@ -332,6 +342,8 @@ class ClientSession:
         if self.state.good is not solved:
             return  # a newer result is on screen already
         self.last_error = None
+        if version == self.state.version and (req.kind != "drag" or req.final):
+            self.history.record(entry_of(self.state, load=req.kind == "load"))
         t_solved = time.perf_counter()
         try:
             self._draw(solved, req, current=version == self.state.version)
@@ -350,6 +362,8 @@ class ClientSession:
                             "yellow")
             elif not solved.plan.stable:
                 self.notify("No stable mode", no_stable_reason(solved.plan), "yellow")
+        if solved.plan.stable and solved.plan.status is not PlanStatus.TIME_LIMIT:
+            self.panel.messages.withdraw(*STANDING)  # the plan on screen no longer has that problem
 
     def _failed(self, req: Request, version: int, message: str) -> None:
         self.last_error = message
@@ -464,29 +478,34 @@ class ClientSession:
 
     def _wire(self) -> None:
         p = self.panel
-        on = self._on
-        on(p.preset, self._choose_preset)
-        on(p.shape, self._choose_shape)
+        on = functools.partial(self._on, debounce=True)  # typed values: applied once the typing stops
+        pick = self._on  # menus: applied at once
+        pick(p.preset, self._choose_preset)
+        pick(p.shape, self._choose_shape)
         on(p.box, lambda: self.state.set_shape({"box": list(numbers(p.box.value, "object.shape.box", 3))}))
         on(p.pyramid_base, self._set_pyramid)
         on(p.pyramid_height, self._set_pyramid)
         on(p.mass, lambda: self.state.set_mass(number(p.mass.value, "object.mass")))
         on(p.tilt_axis, self._set_tilt)
         on(p.tilt_angle, self._set_tilt)
-        for h in (p.motion, p.slide, p.edge, p.sense, p.linear, p.angular, p.about):
-            on(h, functools.partial(self._set_motion, h))
+        for menu in (p.motion, p.edge, p.sense):
+            pick(menu, functools.partial(self._set_motion, menu))
+        for vec in (p.slide, p.linear, p.angular, p.about):
+            on(vec, functools.partial(self._set_motion, vec))
         on(p.env_mu, lambda: self.state.set_env_mu(number(p.env_mu.value, "environment.floor.mu")))
         on(p.finger_mu, lambda: self.state.set_finger_defaults(mu=number(p.finger_mu.value, "finger_defaults.mu")))
         on(p.f_max, lambda: self.state.set_finger_defaults(f_max=number(p.f_max.value, "finger_defaults.f_max")))
         on(p.cone_edges, lambda: self.state.set_model(cone_edges=whole(p.cone_edges.value, "model.cone_edges")))
         on(p.gravity, lambda: self.state.set_gravity(number(p.gravity.value, "gravity")))
-        on(p.finger, self._select_finger)
+        pick(p.finger, self._select_finger)
         on(p.finger_point, self._type_finger_point)
-        on(p.add_finger, self._add_finger, button=True)
-        on(p.remove_finger, self._remove_finger, button=True)
-        on(p.export_plan, self._export_plan, button=True)
-        on(p.save_scenario, self._save_scenario, button=True)
-        on(p.reset_view, self._reset_view, button=True)
+        pick(p.add_finger, self._add_finger, button=True)
+        pick(p.remove_finger, self._remove_finger, button=True)
+        pick(p.export_plan, self._export_plan, button=True)
+        pick(p.save_scenario, self._save_scenario, button=True)
+        pick(p.reset_view, self._reset_view, button=True)
+        p.on_undo = lambda: self._safe(self._undo)
+        p.on_redo = lambda: self._safe(functools.partial(self._undo, redo=True))
         p.upload_scenario.on_upload(self._guard(self._upload_scenario))
         p.upload_mesh.on_upload(self._guard(self._upload_mesh))
 
@@ -497,9 +516,20 @@ class ClientSession:
             self._safe(action, handle)
         return cb
 
-    def _on(self, handle: Any, action: Callable[[], Any], *, button: bool = False) -> None:
+    def _on(self, handle: Any, action: Callable[[], Any], *, button: bool = False, debounce: bool = False) -> None:
         if button:
             handle.on_click(self._guard(action))
+            return
+        if debounce:
+            async def typed(event: Any) -> None:
+                # On the event loop: hold the input (panel syncs keep off it) until its value is applied.
+                if getattr(event, "client", None) is None or self._closed:
+                    return
+                self.panel.hold(handle)
+                if not self.inputs.touch(id(handle), lambda: self._safe(action, handle)):
+                    self.panel.release(handle)  # held once already, by the value it replaces
+
+            handle.on_update(typed)
             return
 
         async def hold(event: Any) -> None:
@@ -557,9 +587,35 @@ class ClientSession:
             if stem in self.panel.preset.options:
                 return None  # the "uploaded: ..." entry
             raise ScenarioError("preset", f"no preset named {str(stem)[:60]!r}")
+        if self.history.dirty:  # ask first: the switch would discard edits (they stay undoable)
+            good = self.state.good
+            label = self._label_of(good.name) if good is not None else stem
+            put(self.panel.preset, label)
+            self.panel.confirm("Discard your edits?",
+                               f"Loading **{stem}** replaces the scenario you have edited "
+                               "(Undo brings it back).", f"Load {stem}",
+                               lambda: self._safe(lambda: self._load_preset(stem)))
+            return None
+        return self._load_preset(stem)
+
+    def _load_preset(self, stem: str) -> Request:
         self.selected = 0
+        self.panel.custom_motion = False
         self.state.load_preset(stem)
         return Request("load", camera=True, preset_label=stem)
+
+    def _label_of(self, name: str) -> str:
+        return name if name in preset_paths() else f"uploaded: {name}"
+
+    def _undo(self, redo: bool = False) -> Request | None:
+        entry = self.history.redo() if redo else self.history.undo()
+        if entry is None:
+            self.notify("Nothing to redo" if redo else "Nothing to undo", "no further edits recorded", "blue")
+            return None
+        restore(self.state, entry)
+        n = len(entry.data.get("fingers", []))
+        self.selected = min(self.selected, max(n - 1, 0))
+        return Request("undo", preset_label=self._label_of(entry.name), camera=entry.load)
 
     def _choose_shape(self) -> int | None:
         good = self.state.good
@@ -605,6 +661,8 @@ class ClientSession:
         if p.sense.value not in SENSES:
             raise ScenarioError("motion", f"no sense {str(p.sense.value)[:60]!r}")
         kind = LABEL_TO_MOTION[p.motion.value]
+        if source is p.motion:  # a custom twist that happens to be a slide stays "custom twist" on screen
+            p.custom_motion = kind == "custom"
         p.show_motion_inputs(kind)
         if kind == "slide":
             return self.state.set_slide(numbers(p.slide.value, "motion.linear", 3))  # type: ignore[arg-type]
@@ -669,13 +727,16 @@ class ClientSession:
         f = self.panel.upload_scenario.value
         self.state.upload_scenario(str(f.name), bytes(f.content))  # size-checked before parsing
         self.selected = 0
+        self.panel.custom_motion = False
+        self.notify("Scenario uploaded", f"{str(f.name)[:80]!r} opened", "green")
         return Request("load", camera=True, preset_label=f"uploaded: {self.state.name}")
 
-    def _upload_mesh(self) -> int:
+    def _upload_mesh(self) -> Request:
         f = self.panel.upload_mesh.value
-        v = self.state.upload_mesh(str(f.name), bytes(f.content))  # size-checked before parsing
+        self.state.upload_mesh(str(f.name), bytes(f.content))  # size-checked before parsing
         self._last_mesh = (str(f.name), bytes(f.content))
-        return v
+        self.notify("Mesh uploaded", f"{str(f.name)[:80]!r} is the object now", "green")
+        return Request("edit", camera=True)  # frame the new object (it may be far bigger or smaller)
 
 
 class Planner:
@@ -689,8 +750,11 @@ class Planner:
     """
 
     def __init__(self, scenario_path: Path | str = DEFAULT_SCENARIO, host: str = "127.0.0.1", port: int = 8080,
-                 *, workers: int = 2, slow_workers: int = 1, verbose: bool = False) -> None:
+                 *, workers: int = 2, slow_workers: int = 1, verbose: bool = False,
+                 input_delay: float = INPUT_DELAY) -> None:
         self.scenario_path = Path(scenario_path)
+        #: seconds a typed number waits for the next keystroke before it is applied (app.web.inputs)
+        self.input_delay = input_delay
         PlannerState.from_file(self.scenario_path).close()  # raises ScenarioError before anything starts
         self.executor = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="graspless-solve")
         self.slow_executor = ThreadPoolExecutor(max_workers=slow_workers, thread_name_prefix="graspless-slow")
