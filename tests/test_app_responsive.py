@@ -225,16 +225,15 @@ def test_an_edit_is_not_lost_to_a_redraw_before_its_callback_runs():
     with running_planner() as planner:
         (c,), (s,) = connect(planner)
         mass = s.panel.mass
-        hold, apply = mass._impl.update_cb[:2]
+        (typed,) = mass._impl.update_cb  # holds the input and applies its value once the typing stops
         event = viser.GuiEvent(s.client, s.client.client_id, mass)
         mass._impl.value = 2.0  # what viser does with the browser's message ...
-        coro = hold(event)  # ... then awaits the async callbacks on the event loop
+        coro = typed(event)  # ... then awaits the async callbacks on the event loop
         with pytest.raises(StopIteration):
             coro.send(None)
         s._draw(s.state.good, Request("drag"), current=True)  # a re-solve of something else lands now
         assert mass.value == 2.0, "the redraw overwrote the browser's new value"
-        apply(event)  # the thread pool runs the callback
-        assert s.wait_idle(10)
+        assert s.wait_idle(10)  # the input delay passes and the value is applied
         assert s.state.good.scenario.body.mass == 2.0 and mass.value == 2.0
         assert not s.panel.held
         c.close()

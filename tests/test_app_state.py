@@ -105,12 +105,10 @@ def test_a_drag_ray_in_a_tilted_pose_uses_the_object_frame():
     target_obj = np.array([0.1, -0.5, 0.3])
     target_w = good.pose.to_world(target_obj)
     camera_w = target_w + good.pose.rotation @ np.array([0.3, -3.0, 0.4])
-    # finger 1 is on the front face (y = -0.5), the face the pointer is on; finger 0, on the back face
-    # seen through the object, would stay on its own face (tests/test_app_ui.py)
-    hit = st.drag_ray(1, camera_w, target_w)
+    hit = st.drag_ray(0, camera_w, target_w)
     assert hit.hit
     np.testing.assert_allclose(hit.point, target_obj, atol=1e-9)
-    same_plan(st.solve_now().plan, direct("ex2-pinch", {1: list(target_obj)}))
+    same_plan(st.solve_now().plan, direct("ex2-pinch", {0: list(target_obj)}))
 
 
 def test_a_missing_ray_leaves_the_finger():

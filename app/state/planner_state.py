@@ -67,6 +67,9 @@ MAX_UPLOAD_FILES = 4
 #: A pointer ray whose every hit is farther than this (x the object's extent) from the dragged finger
 #: has jumped: the finger goes to the face under the pointer, not to the hit nearest to it.
 DRAG_JUMP = 0.35
+#: The fingertip sphere's radius (x the object's extent; app.web.scene.Sizes.finger_radius): a drag that
+#: starts with the pointer ray through the sphere (1.25 x this of its centre) grabbed the finger.
+GRAB_RADIUS = 0.055
 #: Digits kept of a dragged fingertip's coordinates (the saved scenario stays readable).
 POINT_DIGITS = 6
 
@@ -692,18 +695,38 @@ class PlannerState:
                 self.hints[i] = [float(v) for v in normal_hint]
             return self.edit(fn)
 
-    def drag_ray(self, i: int, origin_world: FloatArray, through_world: FloatArray) -> RayHit:
-        """Cast the pointer ray against the object on screen; on a hit, move finger ``i`` there."""
+    def drag_ray(self, i: int, origin_world: FloatArray, through_world: FloatArray, *, stay: bool = False) -> RayHit:
+        """Cast the pointer ray against the object on screen; on a hit, move finger ``i`` there.
+
+        ``stay`` (a drag that began on the fingertip): the hit nearest to where the finger is, so it
+        stays on its own face seen through the object (``raycast_near``); otherwise the first hit.
+        """
         good = self._require_good()
         o, d = to_object_frame(origin_world, through_world, good.pose.rotation, good.pose.position)
         body = good.scenario.body
-        with self.lock:  # the hit nearest to where the finger is: it stays on its face (app.web.raycast)
+        with self.lock:
             fingers = self.data.get("fingers", [])
-            near = np.asarray(fingers[i]["point"], dtype=float) if 0 <= i < len(fingers) else np.full(3, np.nan)
+            near = (np.asarray(fingers[i]["point"], dtype=float) if stay and 0 <= i < len(fingers)
+                    else np.full(3, np.nan))
         hit = raycast_near(o, d, body.vertices, body.faces, body.face_normals, near, DRAG_JUMP * body.extent)
         if hit.hit:
             self.move_finger(i, hit.point, hit.normal)
         return hit
+
+    def grabs(self, i: int, origin_world: FloatArray, through_world: FloatArray) -> bool:
+        """Whether the pointer ray passes through finger ``i``'s sphere (a drag that starts on it)."""
+        good = self.good
+        if good is None or not 0 <= i < good.scenario.n:
+            return False
+        o, d = to_object_frame(origin_world, through_world, good.pose.rotation, good.pose.position)
+        nd = float(np.linalg.norm(d))
+        if not (np.all(np.isfinite(o)) and np.isfinite(nd) and nd > 0):
+            return False
+        f = good.scenario.fingers[i]
+        centre = np.asarray(f.point, float) - GRAB_RADIUS * good.scenario.body.extent * np.asarray(f.normal, float)
+        off = centre - o
+        dist = float(np.linalg.norm(off - (off @ d) / nd**2 * d))
+        return dist <= 1.25 * GRAB_RADIUS * good.scenario.body.extent
 
     def add_finger(self) -> int:
         """A new fingertip at the free spot of the surface farthest from the others (not the bottom)."""

@@ -181,6 +181,8 @@ class ClientSession:
         #: the newest pointer of each dragged finger, waiting for ``pointer_worker`` (see ``_on_drag``)
         self._pointers: dict[int, Pointer] = {}
         self._pointer_lock = threading.Lock()
+        #: fingers whose drag began on their sphere: they stay on their own face (``PlannerState.drag_ray``)
+        self._grabbed: dict[int, bool] = {}
         self.pointer_worker: LatestOnly[bool] = LatestOnly(planner.pointer_executor, self._process_pointers)
         #: undo / redo (app.web.history)
         self.history = History()
@@ -427,6 +429,9 @@ class ClientSession:
         if event.phase == "start":
             self.dragging = i
             self.selected = i
+            # pressed on the sphere (every drag in a browser): the finger stays on its own face
+            origin, through = _finite_point(event.client.camera.position), _finite_point(event.end_position)
+            self._grabbed[i] = origin is not None and through is not None and self.state.grabs(i, origin, through)
             return
         self.drag_events += 1
         final = event.phase == "end"
@@ -452,7 +457,7 @@ class ClientSession:
             try:
                 hit_point = None
                 if ptr.origin is not None and ptr.through is not None:
-                    hit = self.state.drag_ray(i, ptr.origin, ptr.through)
+                    hit = self.state.drag_ray(i, ptr.origin, ptr.through, stay=self._grabbed.get(i, False))
                     if hit.hit:
                         hit_point = hit.point
                         with self.client.atomic():
