@@ -1,0 +1,367 @@
+"""The planner as people use it (issue 15, items 1-8), without Chromium: fake browsers over the wire
+(``tests/viser_client.py``) and the callbacks fired as viser fires them (``tests/app_harness.py``).
+
+The browser test ``tests/test_browser_ui.py`` drives the same features with a real mouse and keyboard.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import pytest
+
+import solver
+from app.web.history import History, entry_of
+from app.web.inputs import Debouncer
+from app.web.panel import MOTION_LABELS, ROWS_PER_PAGE, combinations_html, combo_rows, title_markdown
+from app.web.raycast import raycast, raycast_near
+from tests.app_harness import PINCH, SCEN, connect, drag_on_loop, fire, running_planner, type_value
+
+
+def _box() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    sc = solver.load_scenario(PINCH)  # the 2 x 2 x 1 box
+    b = sc.body
+    return b.vertices, b.faces, b.face_normals
+
+
+# ---- 1. custom twist
+
+
+def test_custom_twist_stays_chosen_and_shows_its_inputs():
+    with running_planner() as planner:
+        (c,), (s,) = connect(planner)
+        p = s.panel
+        assert p.motion.value == MOTION_LABELS["slide"]
+        fire(s, p.motion, MOTION_LABELS["custom"])
+        assert s.wait_idle(10)
+        # the twist is still the slide (nothing typed yet), but the menu and its inputs stay
+        assert p.motion.value == MOTION_LABELS["custom"]
+        assert p.linear.visible and p.angular.visible and p.about.visible and not p.slide.visible
+        fire(s, p.angular, (0.0, 0.0, 0.3))
+        assert s.wait_idle(10)
+        assert s.state.good.scenario.angular == pytest.approx((0.0, 0.0, 0.3))
+        assert p.motion.value == MOTION_LABELS["custom"]
+        # another kind from the menu leaves custom
+        fire(s, p.motion, MOTION_LABELS["still"])
+        assert s.wait_idle(10)
+        assert p.motion.value == MOTION_LABELS["still"] and not p.custom_motion
+        c.close()
+
+
+# ---- 2. typed numbers
+
+
+def test_a_typed_number_is_applied_once_the_typing_stops_over_the_wire():
+    """``12`` typed into Cone edges arrives as 1, then 12: only 12 is applied, no error for the 1."""
+    with running_planner(input_delay=0.3) as planner:
+        (c,), (s,) = connect(planner)
+        uuid = s.panel.cone_edges._impl.uuid
+        solves, version, notes = s.worker.ran, s.state.version, len(s.notifications)
+        c.gui_update(uuid, value=1)
+        time.sleep(0.05)
+        c.gui_update(uuid, value=12)
+        assert c.wait_for(lambda: s.inputs.pending() > 0 or s.state.version > 1, 5)
+        assert s.wait_idle(10)
+        assert s.state.good.scenario.model.cone_edges == 12
+        assert s.panel.cone_edges.value == 12
+        assert s.notifications[notes:] == [], "the intermediate 1 was applied (and refused)"
+        assert s.state.version == version + 1 and s.worker.ran == solves + 1, "one edit, one solve"
+        assert s.inputs.superseded >= 1
+        c.close()
+
+
+def test_an_intermediate_zero_of_a_friction_coefficient_is_never_solved():
+    with running_planner(input_delay=0.3) as planner:
+        (c,), (s,) = connect(planner)
+        for v in (0.0, 0.3, 0.35):  # "0", "0.3", "0.35"
+            type_value(s, s.panel.finger_mu, v)
+        assert s.panel.held, "the field being typed in is held: a redraw does not overwrite it"
+        version = s.state.version
+        assert s.wait_idle(10)
+        assert s.state.good.data["finger_defaults"]["mu"] == 0.35 and s.state.version == version + 1
+        assert not [t for t, _ in s.notifications if t == "No stable mode"], s.notifications
+        assert not s.panel.held
+        c.close()
+
+
+def test_debouncer_runs_the_last_action_of_each_key_once():
+    import asyncio
+    import threading
+
+    loop = asyncio.new_event_loop()
+    th = threading.Thread(target=loop.run_forever, daemon=True)
+    th.start()
+    try:
+        d = Debouncer(loop, delay=0.1)
+        ran: list[str] = []
+        for v in "abc":
+            d.touch("x", lambda v=v: ran.append("x" + v))
+        d.touch("y", lambda: ran.append("y"))
+        assert d.wait_idle(5)
+        assert sorted(ran) == ["xc", "y"] and d.superseded == 2
+        d.touch("x", lambda: ran.append("late"))
+        d.flush()  # an Enter: at once
+        assert ran[-1] == "late" and d.pending() == 0
+        d.close()
+        assert not d.touch("x", lambda: ran.append("closed")) and d.wait_idle(1)
+        assert "closed" not in ran
+    finally:
+        loop.call_soon_threadsafe(loop.stop)
+        th.join(5)
+
+
+# ---- 3. a finger seen through the object stays on its face
+
+
+def test_raycast_near_takes_the_hit_by_the_finger_not_the_first():
+    V, F, N = _box()
+    o = np.array([0.2, -5.0, 0.1])
+    d = np.array([0.0, 1.0, 0.0])  # through the front face (y = -1) and the back face (y = +1)
+    assert raycast(o, d, V, F, N).point[1] == pytest.approx(-1.0)
+    back = raycast_near(o, d, V, F, N, near=np.array([0.0, 1.0, 0.0]))
+    assert back.hit and back.point == pytest.approx([0.2, 1.0, 0.1])
+    np.testing.assert_allclose(back.normal, [0.0, -1.0, 0.0])
+    # a pointer that jumped far from the finger takes the face under it
+    jumped = raycast_near(o, d, V, F, N, near=np.array([-1.0, 1.0, -0.5]), jump=0.1)
+    assert jumped.point[1] == pytest.approx(-1.0)
+    assert not raycast_near(o, -d, V, F, N, near=np.zeros(3)).hit
+
+
+def test_dragging_the_back_finger_of_the_pinch_keeps_it_on_the_back_face():
+    """ex1-pinch: F0 is on the back face (y = +1), seen through the front and top faces."""
+    with running_planner() as planner:
+        (c,), (s,) = connect(planner)
+        good = s.state.good
+        cam = np.asarray(s.client.camera.position, dtype=float)
+        f0 = good.scenario.fingers[0]
+        assert f0.point == pytest.approx([0.0, 1.0, 0.0])
+        sphere = good.pose.to_world(np.asarray(f0.point) - 0.055 * good.scenario.body.extent * np.asarray(f0.normal))
+        drag_on_loop(planner, s, 0, "start", sphere)  # pressed on the sphere
+        assert s._grabbed[0]
+        path = [np.array([0.1 * k, 1.0, 0.03 * k]) for k in range(1, 8)]  # along the back face
+        for q in path:
+            w = good.pose.to_world(q)
+            first = raycast(*_ray_in_object(good, cam, w), *_box())
+            assert first.hit and first.point[1] < 0.99, "the pointer ray meets another face first"
+            drag_on_loop(planner, s, 0, "update", w)
+            assert s.wait_idle(10)
+            np.testing.assert_allclose(s.state.data["fingers"][0]["point"], q, atol=1e-6)
+        drag_on_loop(planner, s, 0, "end", good.pose.to_world(path[-1]))
+        assert s.wait_idle(10)
+        np.testing.assert_allclose(s.state.good.scenario.fingers[0].normal, [0.0, -1.0, 0.0])
+        c.close()
+
+
+def _ray_in_object(good, cam, w):  # type: ignore[no-untyped-def]
+    from app.web.raycast import to_object_frame
+
+    return to_object_frame(cam, w, good.pose.rotation, good.pose.position)
+
+
+# ---- 4. messages
+
+
+def test_errors_stay_until_dismissed_and_every_message_is_logged():
+    with running_planner() as planner:
+        (c,), (s,) = connect(planner)
+        fire(s, s.panel.cone_edges, 1)  # refused by the solver
+        assert s.wait_idle(10)
+        assert "Scenario rejected" in s.panel.messages.on_screen() or \
+            "Cannot apply this change" in s.panel.messages.on_screen()
+        assert c.wait_for(lambda: any("3 to 128" in b or "cone_edges" in b for _, b in c.notifications), 5)
+        log = s.panel.message_log.content
+        assert "model.cone_edges" in log
+        # an unstable plan: a standing note, withdrawn once the plan is stable again
+        fire(s, s.panel.cone_edges, 6)
+        fire(s, s.panel.finger_mu, 0.0)
+        assert s.wait_idle(10)
+        assert not s.state.good.plan.stable
+        assert "No stable mode" in s.panel.messages.on_screen()
+        fire(s, s.panel.finger_mu, 0.5)
+        assert s.wait_idle(10)
+        assert s.state.good.plan.stable
+        assert "No stable mode" not in s.panel.messages.on_screen()
+        assert "No stable mode" in s.panel.message_log.content  # still in the log
+        c.close()
+
+
+def test_a_rejected_upload_says_so_and_nothing_green():
+    from viser import UploadedFile  # type: ignore[attr-defined]
+
+    with running_planner() as planner:
+        (c,), (s,) = connect(planner)
+        fire(s, s.panel.upload_scenario, UploadedFile("broken.json", b"{nope"))
+        assert s.wait_idle(10)
+        titles = [t for t, _ in s.notifications]
+        assert "Scenario uploaded" not in titles and "Cannot apply this change" in titles
+        fire(s, s.panel.upload_scenario, UploadedFile("push.json", (SCEN / "ex1-push.json").read_bytes()))
+        assert s.wait_idle(10)
+        assert [t for t, _ in s.notifications][-1] == "Scenario uploaded"
+        c.close()
+
+
+# ---- 5. title, framing, the combinations table
+
+
+def test_a_mesh_upload_reframes_the_camera_and_names_the_mesh():
+    import trimesh
+    from viser import UploadedFile  # type: ignore[attr-defined]
+
+    with running_planner() as planner:
+        (c,), (s,) = connect(planner)
+        before = np.linalg.norm(np.asarray(s.client.camera.position) - np.asarray(s.client.camera.look_at))
+        big = trimesh.creation.box(extents=(6.0, 6.0, 3.0))
+        stl = big.export(file_type="stl")
+        fire(s, s.panel.upload_mesh, UploadedFile("crate.stl", bytes(stl)))
+        assert s.wait_idle(20)
+        assert c.wait_for(lambda: np.linalg.norm(np.asarray(s.client.camera.position)
+                                                 - np.asarray(s.client.camera.look_at)) > 2.5 * before, 5)
+        assert "crate" in s.panel.title.content
+        c.close()
+
+
+def test_title_markdown_names_the_scenario():
+    assert title_markdown("ex1-pinch") == "**graspless** — ex1-pinch"
+    assert "mesh `a.stl`" in title_markdown("x*y", ("a.stl", 12)) and "*y" not in title_markdown("x*y")
+
+
+def test_the_combinations_table_is_paginated_with_the_best_first():
+    from app.state.planner_state import PlannerState
+
+    pts = [(x, 1.0, z) for x in (-0.6, 0.0, 0.6) for z in (-0.2, 0.2)] + [(0.0, -1.0, 0.0), (0.5, -1.0, 0.1)]
+
+    st = PlannerState(solver.load_scenario(PINCH).to_dict(), None, "eight")
+    st.edit(lambda d: d.update(fingers=[{"point": list(p)} for p in pts]))
+    solved = st.solve_now()
+    plan = solved.plan
+    assert len(plan.combinations) == 256
+    every = combo_rows(solved, "all")
+    assert len(every) == 256 and combo_rows(solved, "admissible") != every
+    html = combinations_html(solved, "all", page=3)
+    assert f'data-pages="{math.ceil(256 / ROWS_PER_PAGE)}"' in html and 'data-page="3"' in html
+    assert html.count("<tr") <= ROWS_PER_PAGE + 2  # header, the best, one page
+    if plan.best_index is not None:
+        assert 'data-testid="best-row"' in html  # the best is in view on every page
+    st.close()
+
+
+def test_the_panel_table_follows_its_filter_and_page():
+    with running_planner() as planner:
+        (c,), (s,) = connect(planner)
+        p = s.panel
+        fire(s, p.combo_filter, "all")
+        assert 'data-rows="4"' in p.combinations.content  # 2 fingers: 4 combinations
+        fire(s, p.combo_filter, "pruned")
+        assert "pruned (superset" in p.combinations.content
+        c.close()
+
+
+# ---- 6. undo / redo and the preset switch
+
+
+def test_undo_and_redo_step_through_edits_and_drags():
+    with running_planner() as planner:
+        (c,), (s,) = connect(planner)
+        fire(s, s.panel.env_mu, 0.3)
+        assert s.wait_idle(10)
+        fire(s, s.panel.mass, 2.0)
+        assert s.wait_idle(10)
+        assert s.history.dirty and s.history.can_undo
+        s.panel.on_undo()
+        assert s.wait_idle(10)
+        assert s.state.good.scenario.body.mass == 1.0 and s.panel.mass.value == 1.0
+        s.panel.on_undo()
+        assert s.wait_idle(10)
+        assert s.state.good.data["environment"]["floor"]["mu"] == pytest.approx(0.2)
+        assert not s.history.dirty and not s.history.can_undo
+        s.panel.on_redo()
+        s.panel.on_redo()
+        assert s.wait_idle(10)
+        assert s.state.good.scenario.body.mass == 2.0 and s.history.index == 2
+        s.panel.on_redo()  # nothing more: a note, no change
+        assert s.wait_idle(10)
+        assert s.notifications[-1][0] == "Nothing to redo"
+        c.close()
+
+
+def test_a_preset_switch_that_would_discard_edits_asks_first():
+    with running_planner() as planner:
+        (c,), (s,) = connect(planner)
+        fire(s, s.panel.mass, 2.0)
+        assert s.wait_idle(10)
+        asked: list[object] = []
+        s.panel.confirm = lambda title, text, ok, on_ok: asked.append(on_ok)  # type: ignore[method-assign]
+        fire(s, s.panel.preset, "ex1-push")
+        assert s.wait_idle(10)
+        assert len(asked) == 1 and s.state.name == "ex1-pinch" and s.panel.preset.value == "ex1-pinch"
+        asked[0]()  # "Load ex1-push"
+        assert s.wait_idle(10)
+        assert s.state.name == "ex1-push" and not s.history.dirty
+        fire(s, s.panel.preset, "ex1-pinch")  # nothing edited: no question
+        assert s.wait_idle(10)
+        assert len(asked) == 1 and s.state.name == "ex1-pinch"
+        s.panel.on_undo()  # the discarded edits come back
+        s.panel.on_undo()
+        assert s.wait_idle(10)
+        assert s.state.name == "ex1-pinch" and s.state.good.scenario.body.mass == 2.0
+        c.close()
+
+
+def test_history_records_each_scenario_once():
+    from app.state.planner_state import PlannerState
+
+    st = PlannerState.from_file(PINCH)
+    st.solve_now()
+    h = History()
+    assert h.record(entry_of(st, load=True)) and not h.record(entry_of(st))
+    st.set_mass(3.0)
+    st.solve_now()
+    assert h.record(entry_of(st)) and h.dirty
+    assert h.undo() is not None and not h.dirty and h.undo() is None
+    st.close()
+
+
+def test_the_scene_has_object_and_world_axes_and_a_grid_scale():
+    with running_planner() as planner:
+        (c,), (s,) = connect(planner)
+        nodes = s.view.retained.nodes
+        for path in ("/object/axes", "/world/axes", "/world/axes/x", "/world/axes/y", "/world/axes/z",
+                     "/world/scale"):
+            assert path in nodes, path
+        assert "grid cell 0.5 m" in nodes["/world/scale"].values["text"]
+        c.close()
+
+
+def test_while_dragging_the_point_is_shown_and_cones_are_outlines():
+    with running_planner() as planner:
+        (c,), (s,) = connect(planner)
+        good = s.state.good
+        nodes = s.view.retained.nodes
+        assert "/object/fingers/1/cone" in nodes
+        drag_on_loop(planner, s, 1, "start", good.pose.to_world(np.array([0.0, -1.0, 0.0])))
+        drag_on_loop(planner, s, 1, "update", good.pose.to_world(np.array([0.3, -1.0, 0.1])))
+        assert s.wait_idle(10)
+        assert nodes["/object/drag_point"].values["text"] == "(0.3, -1, 0.1)"
+        assert "/object/fingers/1/cone" not in nodes and "/object/fingers/1/cone_edges" in nodes
+        drag_on_loop(planner, s, 1, "end", good.pose.to_world(np.array([0.3, -1.0, 0.1])))
+        assert s.wait_idle(10)
+        assert "/object/drag_point" not in nodes and "/object/fingers/1/cone" in nodes
+        assert s.panel.finger_point._impl.props.step == pytest.approx(0.001)  # 3 decimals, as the table
+        c.close()
+
+
+# ---- 7. help
+
+
+def test_help_is_one_click_away():
+    with running_planner() as planner:
+        (c,), (s,) = connect(planner)
+        fire(s, s.panel.tools, "Help")
+        assert s.panel.help_modals == 1
+        from app.web.help import HELP_MARKDOWN, page_extras_html
+
+        assert "Stability z" in HELP_MARKDOWN and "Ctrl+Z" in HELP_MARKDOWN
+        assert "onerror=" in page_extras_html() and '"' not in page_extras_html().split("onerror=")[1][1:-2]
+        c.close()
