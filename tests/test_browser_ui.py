@@ -106,7 +106,7 @@ def _latency(page: Any) -> tuple[int, list[float]]:
     return len(moves), out
 
 
-def _drag_back_finger(page: Any, session: Any, n_steps: int = 25) -> np.ndarray:
+def _drag_back_finger(page: Any, session: Any, n_steps: int = 15) -> np.ndarray:
     """Drag F0 (on the back face of the pinch box, seen through it) about 60 px along the back face."""
     good = session.state.good
     cam = session.client.camera

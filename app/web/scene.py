@@ -371,6 +371,16 @@ class SceneView:
             ref = 1.0
         per_newton = 0.6 * S.L / ref
 
+        self._draw_contacts(plan, S, thin, per_newton, dragging)
+        self._draw_fingers(solved, S, thin, per_newton, up, dragging)
+        self._draw_motion(sc, S, up, arrow)
+        # The translucent object, one node per facet (see view.facet_groups).
+        for k, (fv, ff) in enumerate(self._facets(body.vertices, body.faces)):
+            R.mesh(f"/object/mesh/{k}", fv, ff, V.OBJECT_COLOR, opacity=0.4, side="front")
+
+    def _draw_contacts(self, plan: Any, S: Sizes, thin: dict[str, float], per_newton: float,
+                       dragging: int | None) -> None:
+        R = self.retained
         # environment contacts
         for k, c in enumerate(plan.model.env):
             base = f"/object/contacts/{k}"
@@ -394,6 +404,10 @@ class SceneView:
                     R.arrows(f"{base}/force", np.array([[c.point, c.point + per_newton * f]]), V.NOMINAL_COLOR,
                              **thin)
 
+    def _draw_fingers(self, solved: Solved, S: Sizes, thin: dict[str, float], per_newton: float,
+                      up: FloatArray, dragging: int | None) -> None:
+        R = self.retained
+        plan = solved.plan
         # fingertips
         for i, fc in enumerate(plan.model.fingers):
             base = f"/object/fingers/{i}"
@@ -425,6 +439,9 @@ class SceneView:
                     R.arrows(f"{base}/force", np.array([[fc.point, fc.point + per_newton * f]]), V.NOMINAL_COLOR,
                              **thin)
 
+    def _draw_motion(self, sc: Any, S: Sizes, up: FloatArray, arrow: dict[str, float]) -> None:
+        R = self.retained
+        body = sc.body
         # desired motion
         lin, ang = np.asarray(sc.linear, float), np.asarray(sc.angular, float)
         top = float(np.max((body.hull_vertices - body.com) @ up))
@@ -458,10 +475,6 @@ class SceneView:
                 R.arrows("/object/motion/linear", np.array([[start, start + 0.7 * S.L * d]]), V.MOTION_COLOR,
                          **arrow)
             R.label("/object/motion/label", "rotation axis", tip, anchor="bottom-center")
-
-        # The translucent object, one node per facet (see view.facet_groups).
-        for k, (fv, ff) in enumerate(self._facets(body.vertices, body.faces)):
-            R.mesh(f"/object/mesh/{k}", fv, ff, V.OBJECT_COLOR, opacity=0.4, side="front")
 
     def _world_axes(self, floor: float, cell: float, S: Sizes) -> None:
         """World x, y, z arrows at the floor's near corner, labelled, and the grid's cell size."""
