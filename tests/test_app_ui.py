@@ -365,3 +365,40 @@ def test_help_is_one_click_away():
         assert "Stability z" in HELP_MARKDOWN and "Ctrl+Z" in HELP_MARKDOWN
         assert "onerror=" in page_extras_html() and '"' not in page_extras_html().split("onerror=")[1][1:-2]
         c.close()
+
+
+def _pixels(cam, points):  # type: ignore[no-untyped-def]
+    """Screen pixels of world points for a camera given by position, look_at, up and vertical fov."""
+    pos, at = np.asarray(cam.position, float), np.asarray(cam.look_at, float)
+    fwd = (at - pos) / np.linalg.norm(at - pos)
+    right = np.cross(fwd, np.asarray(cam.up_direction, float))
+    right /= np.linalg.norm(right)
+    down = np.cross(fwd, right)
+    f = 0.5 * cam.image_height / math.tan(0.5 * cam.fov)
+    rel = np.asarray(points, float) - pos
+    depth = rel @ fwd
+    return np.stack([f * (rel @ right) / depth + 0.5 * cam.image_width,
+                     f * (rel @ down) / depth + 0.5 * cam.image_height], axis=1)
+
+
+@pytest.mark.parametrize("size", [(800, 600), (1400, 900)])
+def test_the_view_frames_the_object_in_the_part_the_panel_leaves(size):
+    from app.web.scene import PANEL_PX
+    from tests.viser_client import DEFAULT_CAMERA, ViserWsClient
+
+    with running_planner() as planner:
+        c = ViserWsClient(planner.port, camera={**DEFAULT_CAMERA, "image_width": size[0], "image_height": size[1]})
+        try:
+            (s,) = planner.wait_for_session(1)
+            assert s.wait_idle(10)
+            fire(s, s.panel.reset_view)
+            good = s.state.good
+            px = _pixels(s.client.camera, good.pose.to_world(good.scenario.body.hull_vertices))
+            free = size[0] - PANEL_PX
+            print(f"\n{size}: object spans x {px[:, 0].min():.0f}..{px[:, 0].max():.0f} px "
+                  f"(free 0..{free}), y {px[:, 1].min():.0f}..{px[:, 1].max():.0f} px")
+            assert px[:, 0].min() > 0 and px[:, 0].max() < free, "the panel covers part of the object"
+            assert px[:, 1].min() > 0 and px[:, 1].max() < size[1]
+            assert px[:, 0].max() - px[:, 0].min() > 0.25 * free, "the object is tiny"
+        finally:
+            c.close()
