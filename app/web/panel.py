@@ -274,8 +274,9 @@ class Panel:
             self.finger_mu = gui.add_number("Finger μ", 0.5, min=0.0, step=0.05, hint="applies to every finger")
             self.f_max = gui.add_number("Finger f_max [N]", 10.0, min=1e-3, step=0.5,
                                         hint="upper limit of each finger's normal force")
-            self.cone_edges = gui.add_slider("Cone edges s", min=3, max=24, step=1, initial_value=6,
-                                             hint="edges of each polyhedral friction cone")
+            # a number box, not a slider: viser's slider box clamps and mangles a number typed into it
+            self.cone_edges = gui.add_number("Cone edges s", 6, min=3, max=128, step=1,
+                                             hint="edges of each polyhedral friction cone (3 to 128)")
             self.gravity = gui.add_number("Gravity g [m/s²]", 9.8, min=0.0, step=0.1)
         with tabs.add_tab("Fingers"):
             self.add_finger = gui.add_button("Add finger", icon=viser.Icon.PLUS,
