@@ -65,6 +65,7 @@ def fire(session: ClientSession, handle: Any, value: Any = None) -> None:
     """
     type_value(session, handle, value)
     session.inputs.flush()
+    session.panel.forget_typing()  # the Enter: the field is the program's again
 
 
 def type_value(session: ClientSession, handle: Any, value: Any = None) -> None:

@@ -86,6 +86,23 @@ def test_an_intermediate_zero_of_a_friction_coefficient_is_never_solved():
         c.close()
 
 
+def test_a_refused_keystroke_never_overwrites_the_field_being_typed_in():
+    """Keystrokes that reach the server further apart than the input delay: the 1 of 12 is applied and
+    refused, but the field keeps what the user typed (no "6" put back under the cursor, no "62")."""
+    with running_planner(input_delay=0.05) as planner:
+        (c,), (s,) = connect(planner)
+        uuid = s.panel.cone_edges._impl.uuid
+        c.gui_update(uuid, value=1)
+        assert c.wait_for(lambda: any(t == "Scenario rejected" for t, _ in s.notifications), 10)
+        assert s.wait_idle(10)
+        assert s.state.good.scenario.model.cone_edges == 6  # the last valid scenario stays
+        assert s.panel.cone_edges.value == 1, "the program wrote into the field being typed in"
+        c.gui_update(uuid, value=12)
+        assert c.wait_for(lambda: s.state.good.scenario.model.cone_edges == 12, 10)
+        assert s.wait_idle(10) and s.panel.cone_edges.value == 12
+        c.close()
+
+
 def test_debouncer_runs_the_last_action_of_each_key_once():
     import asyncio
     import threading

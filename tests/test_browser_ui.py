@@ -188,9 +188,11 @@ def test_the_planner_as_people_use_it() -> None:
                 field = _number_field(page, session.panel.cone_edges)
                 notes = len(session.notifications)
                 field.click(timeout=WAIT_MS)
-                field.press("Control+a")
-                page.keyboard.type("12", delay=150)
-                assert _wait(lambda: session.wait_idle(1) and session.state.good.scenario.model.cone_edges == 12, 60)
+                field.fill("")  # an empty box sends nothing (viser ignores partial input)
+                field.press_sequentially("12", delay=60)  # key by key: the page sends 1, then 12
+                ok = _wait(lambda: session.wait_idle(1) and session.state.good.scenario.model.cone_edges == 12, 60)
+                assert ok, (field.input_value(), session.panel.cone_edges.value,
+                            session.state.good.scenario.model.cone_edges, session.notifications[notes:])
                 page.wait_for_timeout(1000)
                 assert field.input_value() == "12", f"the field shows {field.input_value()!r}"
                 assert session.notifications[notes:] == [], session.notifications[notes:]
@@ -230,7 +232,8 @@ def test_the_planner_as_people_use_it() -> None:
                 page2.wait_for_selector('[data-testid="stability"]', timeout=WAIT_MS)
                 assert _wait(lambda: len(planner.sessions) == 2, 60)
                 page2.wait_for_timeout(3000)
-                _close_toasts(page2)
+                # the software-rendering warning is this machine's, not the planner's: not in the picture
+                page2.add_style_tag(content=".mantine-Notification-root { display: none !important; }")
                 page2.wait_for_timeout(1500)
                 shot = _shot(page2, "planner.png")
                 (ROOT / "docs").mkdir(exist_ok=True)

@@ -34,7 +34,7 @@ brown: gravity at the centre of mass (black dot).
 
 **Frames.** The small red/green/blue axes are the *object frame*: finger
 points, motion and tumble edges are typed in that frame. The labelled x, y, z
-arrows at the floor's corner are the *world* frame; the grid's cell size is
+arrows on the floor in front of the object are the *world* frame; the grid's cell size is
 written next to them.
 
 **Dragging.** Press on a fingertip sphere (the cursor becomes a hand) and
@@ -43,8 +43,9 @@ crossing an edge where the pointer leaves the face; the point under the
 pointer is shown next to it and the plan is re-solved as you drag. Drag
 elsewhere to turn the view; Files -> Reset view frames the object again.
 
-**Typing numbers.** A value is applied once you stop typing (about half a
-second), so intermediate values such as the 1 of 12 are never solved.
+**Typing numbers.** A value is applied once you stop typing (about 0.6 s),
+so intermediate values such as the 1 of 12 are not solved, and the planner
+never writes into a field you typed in during the last 2 s.
 
 **Undo / Redo.** The buttons at the top, or Ctrl+Z and Ctrl+Shift+Z (Ctrl+Y)
 when no text field has the focus, step through every edit, drag and load.

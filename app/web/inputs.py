@@ -22,7 +22,7 @@ from collections.abc import Callable, Hashable
 from concurrent.futures import ThreadPoolExecutor
 
 #: Seconds without a further change before a typed value is applied.
-INPUT_DELAY = 0.45
+INPUT_DELAY = 0.6
 
 
 class Debouncer:

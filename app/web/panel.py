@@ -12,6 +12,7 @@ from __future__ import annotations
 import html
 import math
 import threading
+import time
 from typing import Any
 
 import viser
@@ -43,6 +44,9 @@ SENSES = ("+ (a → b)", "− (b → a)")
 NO_EDGE = "(no edge: fewer than two contacts)"
 #: Rows of the combinations table per page (the best one is always shown first, above the page).
 ROWS_PER_PAGE = 16
+#: Seconds after its last keystroke during which the program does not write into a field (the user may
+#: still be typing: a refused intermediate value must not be replaced under the cursor, "1" -> "6" + "2").
+TYPING_GRACE = 2.0
 COMBO_FILTERS = ("admissible", "all", "internal force", "pruned")
 #: Buttons of the top row (their labels are what the page's Ctrl+Z / Ctrl+Shift+Z keys look for).
 TOOLS = ("Undo", "Redo", "Help")
@@ -225,6 +229,8 @@ class Panel:
         #: before the callback reads it
         self.held: dict[int, int] = {}
         self._held_lock = threading.Lock()
+        #: id -> time.monotonic() of the input's last keystroke (see ``TYPING_GRACE``)
+        self.typed_at: dict[int, float] = {}
         self.presets = list(presets)
         #: the user chose "custom twist": keep showing its inputs even while the twist is a plain slide
         self.custom_motion = False
@@ -410,9 +416,23 @@ class Panel:
             else:
                 self.held.pop(id(handle), None)
 
+    def typing(self, handle: Any) -> None:
+        """The browser changed ``handle`` just now (a keystroke)."""
+        with self._held_lock:
+            self.typed_at[id(handle)] = time.monotonic()
+
+    def forget_typing(self) -> None:
+        """The program takes over every field (undo, redo, a load; an Enter in the test harness)."""
+        with self._held_lock:
+            self.typed_at.clear()
+
     def put(self, handle: Any, value: Any) -> None:
-        """``put``, unless the browser's own new value of ``handle`` is still waiting for its callback."""
-        if id(handle) not in self.held:
+        """``put``, unless the browser's own new value of ``handle`` is still waiting for its callback,
+        or the user typed into it less than ``TYPING_GRACE`` s ago."""
+        with self._held_lock:
+            t = self.typed_at.get(id(handle))
+            busy = id(handle) in self.held or (t is not None and time.monotonic() - t < TYPING_GRACE)
+        if not busy:
             put(handle, value)
 
     # ---- writing parameters

@@ -477,9 +477,9 @@ class SceneView:
             R.label("/object/motion/label", "rotation axis", tip, anchor="bottom-center")
 
     def _world_axes(self, floor: float, cell: float, S: Sizes) -> None:
-        """World x, y, z arrows at the floor's near corner, labelled, and the grid's cell size."""
+        """World x, y, z arrows on the floor in front of the object (left), labelled, and the grid's cell size."""
         R = self.retained
-        corner = np.array([-0.42 * floor, -0.42 * floor, 0.0])
+        corner = np.array([-0.8 * S.L, -0.95 * S.L, 0.0])
         length = 2.0 * cell
         R.axes("/world/axes", length, corner)
         for k, name in enumerate("xyz"):

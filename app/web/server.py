@@ -531,6 +531,7 @@ class ClientSession:
                 if getattr(event, "client", None) is None or self._closed:
                     return
                 self.panel.hold(handle)
+                self.panel.typing(handle)
                 if not self.inputs.touch(id(handle), lambda: self._safe(action, handle)):
                     self.panel.release(handle)  # held once already, by the value it replaces
 
@@ -606,6 +607,7 @@ class ClientSession:
     def _load_preset(self, stem: str) -> Request:
         self.selected = 0
         self.panel.custom_motion = False
+        self.panel.forget_typing()
         self.state.load_preset(stem)
         return Request("load", camera=True, preset_label=stem)
 
@@ -618,6 +620,7 @@ class ClientSession:
             self.notify("Nothing to redo" if redo else "Nothing to undo", "no further edits recorded", "blue")
             return None
         restore(self.state, entry)
+        self.panel.forget_typing()
         n = len(entry.data.get("fingers", []))
         self.selected = min(self.selected, max(n - 1, 0))
         return Request("undo", preset_label=self._label_of(entry.name), camera=entry.load)
