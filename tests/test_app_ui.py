@@ -347,7 +347,7 @@ def test_the_scene_has_object_and_world_axes_and_a_grid_scale():
         for path in ("/object/axes", "/world/axes", "/world/axes/x", "/world/axes/y", "/world/axes/z",
                      "/world/scale"):
             assert path in nodes, path
-        assert "grid cell 0.5 m" in nodes["/world/scale"].values["text"]
+        assert "grid 0.5 m" in nodes["/world/scale"].values["text"]
         c.close()
 
 

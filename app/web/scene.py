@@ -479,15 +479,15 @@ class SceneView:
     def _world_axes(self, floor: float, cell: float, S: Sizes) -> None:
         """World x, y, z arrows on the floor in front of the object (left), labelled, and the grid's cell size."""
         R = self.retained
-        corner = np.array([-0.8 * S.L, -0.95 * S.L, 0.0])
-        length = 2.0 * cell
+        corner = np.array([-0.55 * S.L, -0.8 * S.L, 0.0])
+        length = min(cell, 0.3 * S.L)
         R.axes("/world/axes", length, corner)
         for k, name in enumerate("xyz"):
             tip = np.zeros(3)
             tip[k] = 1.12 * length
             R.label(f"/world/axes/{name}", name, tip, anchor="center-center")
-        R.label("/world/scale", f"world frame · grid cell {cell:g} m", corner + np.array([0.0, -0.35 * length, 0.0]),
-                anchor="top-left")
+        R.label("/world/scale", f"world · grid {cell:g} m", corner + np.array([0.0, -0.3 * length, 0.0]),
+                anchor="top-center")
 
     def set_camera(self, solved: Solved) -> None:
         """A fixed, known view from the front right, above, framing the object in the part of the
