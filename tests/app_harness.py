@@ -64,8 +64,16 @@ def fire(session: ClientSession, handle: Any, value: Any = None) -> None:
     The callbacks run here, synchronously: an exception escaping one of them is raised to the test.
     """
     type_value(session, handle, value)
-    session.inputs.flush()
-    session.panel.forget_typing()  # the Enter: the field is the program's again
+    session.panel.forget_typing()  # the Enter: the field is the program's again ...
+    session.inputs.flush()  # ... and its value is applied now
+
+
+def choose_preset(session: ClientSession, stem: str) -> None:
+    """The preset menu set to ``stem``, and "Load" pressed if the planner asks first (edits on screen)."""
+    fire(session, session.panel.preset, stem)
+    ok = session.panel.pending_confirm
+    if ok is not None:
+        ok()
 
 
 def type_value(session: ClientSession, handle: Any, value: Any = None) -> None:

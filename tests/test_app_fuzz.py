@@ -36,7 +36,17 @@ import solver
 from app.state.planner_state import MAX_FINGERS, MAX_UPLOAD_BYTES, MIN_FINGERS
 from app.web.panel import fmt_z
 from app.web.server import ClientSession, Planner
-from tests.app_harness import PINCH, SCEN, connect, drag_event, equal_plan, fire, loop_roundtrip, stability_on_page
+from tests.app_harness import (
+    PINCH,
+    SCEN,
+    choose_preset,
+    connect,
+    drag_event,
+    equal_plan,
+    fire,
+    loop_roundtrip,
+    stability_on_page,
+)
 from tests.viser_client import ViserWsClient
 
 #: 200 examples of 1-3 actions (about 450 callbacks, ~20 s); FUZZ_EXAMPLES=N FUZZ_RANDOM=1 for a longer, random run.
@@ -275,7 +285,7 @@ def _check(rig: Any, act: tuple[Any, ...], good_before: Any, notes_before: int, 
 def test_hostile_input_ends_in_a_notification_and_the_last_good_state(rig, actions):
     s: ClientSession = rig.s
     rig.errors.records.clear()
-    fire(s, s.panel.preset, "ex1-pinch")  # each example starts from the pinch example
+    choose_preset(s, "ex1-pinch")  # each example starts from the pinch example
     assert s.wait_idle(30)
     s.selected = 0
     for act in actions:
@@ -295,7 +305,7 @@ def test_the_server_still_answers_after_the_fuzzing(rig):
           f"{s.ignored_drags} drag events ignored, {s.worker.ran} solves; "
           f"{time.perf_counter() - rig.t0:.1f} s")
     assert rig.client.error is None
-    fire(s, s.panel.preset, "ex1-push")
+    choose_preset(s, "ex1-push")
     assert s.wait_idle(10)
     equal_plan(s.state.good.plan, solver.plan(solver.load_scenario(SCEN / "ex1-push.json")))
     t = time.perf_counter()

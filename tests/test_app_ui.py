@@ -97,6 +97,10 @@ def test_a_refused_keystroke_never_overwrites_the_field_being_typed_in():
         assert s.wait_idle(10)
         assert s.state.good.scenario.model.cone_edges == 6  # the last valid scenario stays
         assert s.panel.cone_edges.value == 1, "the program wrote into the field being typed in"
+        from app.web.panel import TYPING_GRACE
+
+        # left alone, the field shows the valid value again once the grace is over
+        assert c.wait_for(lambda: s.panel.cone_edges.value == 6, TYPING_GRACE + 5)
         c.gui_update(uuid, value=12)
         assert c.wait_for(lambda: s.state.good.scenario.model.cone_edges == 12, 10)
         assert s.wait_idle(10) and s.panel.cone_edges.value == 12

@@ -320,6 +320,7 @@ class Panel:
         self.on_undo: Any = None
         self.on_redo: Any = None
         self.help_modals = 0
+        self.pending_confirm = None
 
     # ---- the top row: undo, redo, help
 
@@ -348,12 +349,19 @@ class Panel:
             yes = self.gui.add_button(ok, color="red")
             no = self.gui.add_button("Cancel")
 
-            def accept(_: Any) -> None:
+            def accept(_: Any = None) -> None:
+                self.pending_confirm = None
                 modal.close()
                 on_ok()
 
+            def cancel(_: Any = None) -> None:
+                self.pending_confirm = None
+                modal.close()
+
             yes.on_click(accept)
-            no.on_click(lambda _: modal.close())
+            no.on_click(cancel)
+        #: the question on screen: its "yes" (tests press it with ``pending_confirm()``)
+        self.pending_confirm: Any = accept
 
     # ---- messages
 

@@ -52,7 +52,7 @@ from app.state.planner_state import (
 from app.web.history import History, entry_of, restore
 from app.web.inputs import INPUT_DELAY, Debouncer
 from app.web.messages import STANDING
-from app.web.panel import LABEL_TO_MOTION, SENSES, SHAPES, Panel, put
+from app.web.panel import LABEL_TO_MOTION, SENSES, SHAPES, TYPING_GRACE, Panel, put
 from app.web.scene import SceneView
 from app.web.worker import LatestOnly
 from solver import GrasplessError, PlanStatus, ScenarioError
@@ -374,6 +374,7 @@ class ClientSession:
         if self.state.revert(version) and self.state.good is not None:
             self._draw(self.state.good, dataclasses.replace(req, t_event=None, camera=False), current=True,
                        note=f"last change rejected: {message}")
+            self._resync_later()  # the field typed in keeps the refused text for a moment, then the good value
 
     def _draw(self, solved: Solved, req: Request, *, current: bool, note: str = "") -> None:
         self.edges = floor_edges(solved.scenario, solved.pose)
@@ -565,6 +566,7 @@ class ClientSession:
                 self.panel.release(handle)
             self.notify("Cannot apply this change", str(exc), "red")
             self._resync()
+            self._resync_later()
         except Exception as exc:
             if held:
                 held = False
@@ -576,7 +578,22 @@ class ClientSession:
             if held:
                 self.panel.release(handle)
 
+    def _resync_later(self) -> None:
+        """``_resync`` once the typing grace is over (a field typed in just now is left alone until then)."""
+        loop = self.planner.server._event_loop
+
+        def later() -> None:
+            if not self._closed:
+                self.planner.pointer_executor.submit(self._resync)
+
+        try:
+            loop.call_soon_threadsafe(loop.call_later, TYPING_GRACE + 0.1, later)
+        except RuntimeError:  # the server is stopping
+            pass
+
     def _resync(self) -> None:
+        if self._closed:
+            return
         good = self.state.good
         if good is None:
             return
