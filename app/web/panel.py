@@ -320,7 +320,8 @@ class Panel:
         self.on_undo: Any = None
         self.on_redo: Any = None
         self.help_modals = 0
-        self.pending_confirm = None
+        #: the question on screen: its "yes" (tests press it with ``pending_confirm()``)
+        self.pending_confirm: Any = None
 
     # ---- the top row: undo, redo, help
 
@@ -360,8 +361,7 @@ class Panel:
 
             yes.on_click(accept)
             no.on_click(cancel)
-        #: the question on screen: its "yes" (tests press it with ``pending_confirm()``)
-        self.pending_confirm: Any = accept
+        self.pending_confirm = accept
 
     # ---- messages
 
