@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import math
 import time
+from types import SimpleNamespace
+from typing import Any
 
 import numpy as np
 import pytest
@@ -423,3 +425,29 @@ def test_the_view_frames_the_object_in_the_part_the_panel_leaves(size):
             assert px[:, 0].max() - px[:, 0].min() > 0.25 * free, "the object is tiny"
         finally:
             c.close()
+
+
+def test_message_log_keeps_distinct_errors_and_replaces_standing_notes():
+    from app.web.messages import MAX_ON_SCREEN, MessageLog
+
+    class Note:
+        def __init__(self, shown: list[Any], args: tuple[Any, ...], kw: dict[str, Any]) -> None:
+            self.shown, self.args, self.kw = shown, args, kw
+            shown.append(self)
+
+        def remove(self) -> None:
+            self.shown.remove(self)
+
+    shown: list[Any] = []
+    client = SimpleNamespace(add_notification=lambda *a, **k: Note(shown, a, k))
+    log = MessageLog()
+    log.show(client, "Cannot apply this change", "a", "red")
+    log.show(client, "Cannot apply this change", "b", "red")  # another error: both stay
+    assert [n.args[1] for n in shown] == ["a", "b"] and shown[0].kw["auto_close_seconds"] is None
+    log.show(client, "No stable mode", "x", "yellow")
+    log.show(client, "No stable mode", "y", "yellow")  # a standing note: replaced
+    assert [n.args[1] for n in shown] == ["a", "b", "y"] and shown[-1].kw["auto_close_seconds"] > 0
+    assert log.withdraw("No stable mode") == 1 and len(shown) == 2
+    for k in range(10):
+        log.show(client, "Drag failed", str(k), "red")
+    assert len(shown) == MAX_ON_SCREEN and shown[-1].args[1] == "9"

@@ -23,6 +23,8 @@ MAX_LOG = 100
 NOTE_SECONDS = 8.0
 #: Notes about the plan on screen, withdrawn when a plan without the problem is drawn.
 STANDING = ("No stable mode", "Time limit")
+#: Notifications kept on screen at once (the oldest is removed beyond this; all stay in the log).
+MAX_ON_SCREEN = 5
 
 _COLORS = {"red": "#c8102e", "yellow": "#b07800", "blue": "#1f77b4", "green": "#2ca02c"}
 
@@ -42,7 +44,7 @@ class MessageLog:
 
     def __init__(self) -> None:
         self.entries: deque[Message] = deque(maxlen=MAX_LOG)
-        self._shown: dict[str, Any] = {}  # title -> the NotificationHandle on screen
+        self._shown: list[tuple[str, str, Any]] = []  # (title, body, NotificationHandle) on screen, oldest first
         self._lock = threading.Lock()
 
     def add(self, title: str, body: str, color: str) -> Message:
@@ -52,28 +54,40 @@ class MessageLog:
         return m
 
     def show(self, client: Any, title: str, body: str, color: str) -> Any:
-        """Show a notification; an earlier one of the same title still on screen is replaced."""
-        self.withdraw(title)
+        """Show a notification.  The same message still on screen, or a standing note of the same title,
+        is replaced; beyond ``MAX_ON_SCREEN`` the oldest goes (every message stays in the log)."""
+        with self._lock:
+            old = [e for e in self._shown if e[0] == title and (title in STANDING or e[1] == body)]
+            self._shown = [e for e in self._shown if e not in old]
+        self._remove([h for _, _, h in old])
         handle = client.add_notification(title, body, auto_close_seconds=None if color == "red" else NOTE_SECONDS,
                                          color=color, with_close_button=True)
         with self._lock:
-            self._shown[title] = handle
+            self._shown.append((title, body, handle))
+            extra, self._shown = self._shown[:-MAX_ON_SCREEN], self._shown[-MAX_ON_SCREEN:]
+        self._remove([h for _, _, h in extra])
         return handle
 
     def withdraw(self, *titles: str) -> int:
         """Remove the notifications of these titles from the screen; how many were removed."""
         with self._lock:
-            handles = [self._shown.pop(t) for t in titles if t in self._shown]
+            gone = [e for e in self._shown if e[0] in titles]
+            self._shown = [e for e in self._shown if e[0] not in titles]
+        self._remove([h for _, _, h in gone])
+        return len(gone)
+
+    @staticmethod
+    def _remove(handles: list[Any]) -> None:
         for h in handles:
             try:
                 h.remove()
             except Exception:
                 pass
-        return len(handles)
 
     def on_screen(self) -> list[str]:
+        """Titles of the notifications on screen, oldest first."""
         with self._lock:
-            return list(self._shown)
+            return [t for t, _, _ in self._shown]
 
     def html(self) -> str:
         with self._lock:
@@ -88,4 +102,4 @@ class MessageLog:
                 f'data-testid="messages">{rows}</div>')
 
 
-__all__ = ["MAX_LOG", "NOTE_SECONDS", "STANDING", "Message", "MessageLog"]
+__all__ = ["MAX_LOG", "MAX_ON_SCREEN", "NOTE_SECONDS", "STANDING", "Message", "MessageLog"]
