@@ -58,10 +58,28 @@ def connect(planner: Planner, n: int = 1, timeout: float = 30.0) -> tuple[list[V
 
 
 def fire(session: ClientSession, handle: Any, value: Any = None) -> None:
-    """A browser's change of ``handle`` (or click, with ``value`` None on a button), as viser delivers it.
+    """A browser's change of ``handle`` (or click, with ``value`` None on a button), as viser delivers it,
+    and committed at once (as if the user pressed Enter: a typed number is applied now, not after the
+    planner's input delay).
 
     The callbacks run here, synchronously: an exception escaping one of them is raised to the test.
     """
+    type_value(session, handle, value)
+    session.panel.forget_typing()  # the Enter: the field is the program's again ...
+    session.inputs.flush()  # ... and its value is applied now
+
+
+def choose_preset(session: ClientSession, stem: str) -> None:
+    """The preset menu set to ``stem``, and "Load" pressed if the planner asks first (edits on screen)."""
+    fire(session, session.panel.preset, stem)
+    ok = session.panel.pending_confirm
+    if ok is not None:
+        ok()
+
+
+def type_value(session: ClientSession, handle: Any, value: Any = None) -> None:
+    """A browser's change of ``handle`` as viser delivers it (a keystroke: a typed number waits for the
+    planner's input delay before it is applied)."""
     if value is not None:
         handle._impl.value = value
     for cb in list(handle._impl.update_cb):

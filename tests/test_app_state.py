@@ -336,7 +336,8 @@ def test_panel_html_shows_the_plan_and_no_stable_reason():
     html = results_html(good)
     assert 'data-testid="stability"' in html and ">2.372<" in html
     assert ">force<" in html and ">position<" in html
-    assert "pruned" in combinations_html(good)
+    assert "pruned (superset" in combinations_html(good, "all")
+    assert "pruned (superset" not in combinations_html(good)  # the default page lists the admissible ones
     assert "position" in legend_html()
     st.edit(lambda d: d.update(fingers=[{"point": [x, 1, z]} for x in (-0.6, 0.6) for z in (-0.2, 0.2)]))
     bad = st.solve_now()

@@ -16,9 +16,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import viser
 
-from app.state.planner_state import PlannerState, classify_motion, preset_paths, surface_normal_hint
+from app.state.planner_state import PlannerState, classify_motion, surface_normal_hint
 from app.web.inputs import number, numbers, whole
-from app.web.panel import LABEL_TO_MOTION, SENSES, SHAPES, Panel, put
+from app.web.panel import LABEL_TO_MOTION, SENSES, SHAPES, TYPING_GRACE, Panel, put
+from app.web.presets import PresetsAndHistory
 from app.web.request import Request
 from solver import GrasplessError, ScenarioError
 from solver.mechanics.geometry import MAX_COORDINATE
@@ -29,7 +30,7 @@ if TYPE_CHECKING:
 log = logging.getLogger(__name__)
 
 
-class Actions:
+class Actions(PresetsAndHistory):
     """What the panel's handles of one browser do (the table is ``wire``)."""
 
     def __init__(self, session: ClientSession) -> None:
@@ -62,29 +63,34 @@ class Actions:
     def wire(self) -> None:
         """The action table: every panel handle -> the parse of its value -> the state's edit."""
         p = self.panel
-        on, click = self._on, self._click
-        on(p.preset, self._choose_preset)
-        on(p.shape, self._choose_shape)
+        on = functools.partial(self._on, debounce=True)  # typed values: applied once the typing stops
+        pick, click = self._on, self._click  # menus and buttons: applied at once
+        pick(p.preset, self._choose_preset)
+        pick(p.shape, self._choose_shape)
         on(p.box, lambda: self.state.set_shape({"box": list(numbers(p.box.value, "object.shape.box", 3))}))
         on(p.pyramid_base, self._set_pyramid)
         on(p.pyramid_height, self._set_pyramid)
         on(p.mass, lambda: self.state.set_mass(number(p.mass.value, "object.mass")))
         on(p.tilt_axis, self._set_tilt)
         on(p.tilt_angle, self._set_tilt)
-        for h in (p.motion, p.slide, p.edge, p.sense, p.linear, p.angular, p.about):
-            on(h, functools.partial(self._set_motion, h))
+        for menu in (p.motion, p.edge, p.sense):
+            pick(menu, functools.partial(self._set_motion, menu))
+        for vec in (p.slide, p.linear, p.angular, p.about):
+            on(vec, functools.partial(self._set_motion, vec))
         on(p.env_mu, lambda: self.state.set_env_mu(number(p.env_mu.value, "environment.floor.mu")))
         on(p.finger_mu, lambda: self.state.set_finger_defaults(mu=number(p.finger_mu.value, "finger_defaults.mu")))
         on(p.f_max, lambda: self.state.set_finger_defaults(f_max=number(p.f_max.value, "finger_defaults.f_max")))
         on(p.cone_edges, lambda: self.state.set_model(cone_edges=whole(p.cone_edges.value, "model.cone_edges")))
         on(p.gravity, lambda: self.state.set_gravity(number(p.gravity.value, "gravity")))
-        on(p.finger, self._select_finger)
+        pick(p.finger, self._select_finger)
         on(p.finger_point, self._type_finger_point)
         click(p.add_finger, self._add_finger)
         click(p.remove_finger, self._remove_finger)
         click(p.export_plan, self._export_plan)
         click(p.save_scenario, self._save_scenario)
         click(p.reset_view, self._reset_view)
+        p.on_undo = lambda: self._safe(self._undo)
+        p.on_redo = lambda: self._safe(functools.partial(self._undo, redo=True))
         p.upload_scenario.on_upload(self._guard(self._upload_scenario))
         p.upload_mesh.on_upload(self._guard(self._upload_mesh))
 
@@ -99,7 +105,20 @@ class Actions:
     def _click(self, handle: viser.GuiButtonHandle, action: Callable[[], Any]) -> None:
         handle.on_click(self._guard(action))
 
-    def _on(self, handle: viser.GuiInputHandle[Any], action: Callable[[], Any]) -> None:
+    def _on(self, handle: viser.GuiInputHandle[Any], action: Callable[[], Any], *, debounce: bool = False) -> None:
+        if debounce:
+            async def typed(event: Any) -> None:
+                # On the event loop: hold the input (panel syncs keep off it) until its value is applied.
+                if getattr(event, "client", None) is None or self.session.closed:
+                    return
+                self.panel.hold(handle)
+                self.panel.typing(handle)
+                if not self.session.inputs.touch(id(handle), lambda: self._safe(action, handle)):
+                    self.panel.release(handle)  # held once already, by the value it replaces
+
+            handle.on_update(typed)
+            return
+
         async def hold(event: Any) -> None:
             # On the event loop, right after viser stored the browser's value and before it hands the
             # callback below to a thread: until that callback has read the value, panel syncs keep off.
@@ -127,6 +146,7 @@ class Actions:
                 self.panel.release(handle)
             self.notify("Cannot apply this change", str(exc), "red")
             self.resync()
+            self.resync_later()
         except Exception as exc:
             if held:
                 held = False
@@ -138,7 +158,22 @@ class Actions:
             if held:
                 self.panel.release(handle)
 
+    def resync_later(self) -> None:
+        """``resync`` once the typing grace is over (a field typed in just now is left alone until then)."""
+        loop = self.session.planner.server._event_loop
+
+        def later() -> None:
+            if not self.session.closed:
+                self.session.planner.pointer_executor.submit(self.resync)
+
+        try:
+            loop.call_soon_threadsafe(loop.call_later, TYPING_GRACE + 0.1, later)
+        except RuntimeError:  # the server is stopping
+            pass
+
     def resync(self) -> None:
+        if self.session.closed:
+            return
         good = self.state.good
         if good is None:
             return
@@ -149,15 +184,6 @@ class Actions:
         except Exception:
             log.exception("panel sync failed")
 
-    def _choose_preset(self) -> Request | None:
-        stem = self.panel.preset.value
-        if stem not in preset_paths():
-            if stem in self.panel.preset.options:
-                return None  # the "uploaded: ..." entry
-            raise ScenarioError("preset", f"no preset named {str(stem)[:60]!r}")
-        self.selected = 0
-        self.state.load_preset(stem)
-        return Request("load", camera=True, preset_label=stem)
 
     def _choose_shape(self) -> int | None:
         good = self.state.good
@@ -203,6 +229,8 @@ class Actions:
         if p.sense.value not in SENSES:
             raise ScenarioError("motion", f"no sense {str(p.sense.value)[:60]!r}")
         kind = LABEL_TO_MOTION[p.motion.value]
+        if source is p.motion:  # a custom twist that happens to be a slide stays "custom twist" on screen
+            p.custom_motion = kind == "custom"
         p.show_motion_inputs(kind)
         if kind == "slide":
             return self.state.set_slide(numbers(p.slide.value, "motion.linear", 3))  # type: ignore[arg-type]
@@ -267,10 +295,13 @@ class Actions:
         f = self.panel.upload_scenario.value
         self.state.upload_scenario(str(f.name), bytes(f.content))  # size-checked before parsing
         self.selected = 0
+        self.panel.custom_motion = False
+        self.notify("Scenario uploaded", f"{str(f.name)[:80]!r} opened", "green")
         return Request("load", camera=True, preset_label=f"uploaded: {self.state.name}")
 
-    def _upload_mesh(self) -> int:
+    def _upload_mesh(self) -> Request:
         f = self.panel.upload_mesh.value
-        v = self.state.upload_mesh(str(f.name), bytes(f.content))  # size-checked before parsing
+        self.state.upload_mesh(str(f.name), bytes(f.content))  # size-checked before parsing
         self._last_mesh = (str(f.name), bytes(f.content))
-        return v
+        self.notify("Mesh uploaded", f"{str(f.name)[:80]!r} is the object now", "green")
+        return Request("edit", camera=True)  # frame the new object (it may be far bigger or smaller)

@@ -79,6 +79,8 @@ class DragPipeline:
         self._pointers: dict[int, Pointer] = {}
         self._lock = threading.Lock()
         self.limit = RateLimit()
+        #: fingers whose drag began on their sphere: they stay on their own face (``PlannerState.drag_ray``)
+        self.grabbed: dict[int, bool] = {}
         self.worker: LatestOnly[bool] = LatestOnly(executor, self.process)
 
     def callback(self, i: int) -> Callable[[viser.SceneNodeDragEvent[Any]], Coroutine[Any, Any, None]]:
@@ -107,6 +109,9 @@ class DragPipeline:
         if event.phase == "start":
             s.dragging = i
             s.selected = i
+            # pressed on the sphere (every drag in a browser): the finger stays on its own face
+            origin, through = finite_point(event.client.camera.position), finite_point(event.end_position)
+            self.grabbed[i] = origin is not None and through is not None and s.state.grabs(i, origin, through)
             return
         m = s.metrics
         m.drag_events += 1
@@ -145,7 +150,7 @@ class DragPipeline:
         s = self.session
         hit_point = None
         if ptr.origin is not None and ptr.through is not None:
-            hit = s.state.drag_ray(i, ptr.origin, ptr.through)
+            hit = s.state.drag_ray(i, ptr.origin, ptr.through, stay=self.grabbed.get(i, False))
             if hit.hit:
                 hit_point = hit.point
                 with s.client.atomic():

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
-RequestKind = Literal["load", "edit", "drag", "drag-end"]
+RequestKind = Literal["load", "edit", "drag", "drag-end", "undo"]
 
 
 @dataclass(frozen=True)

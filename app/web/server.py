@@ -23,6 +23,7 @@ from pathlib import Path
 import viser
 
 from app.state.planner_state import PlannerState
+from app.web.debounce import INPUT_DELAY
 from app.web.inputs import MAX_INPUT, MAX_POINTER, number, numbers, whole
 from app.web.metrics import MAX_SAMPLES, percentile
 from app.web.request import Request, merge_requests
@@ -49,8 +50,10 @@ class Planner:
 
     def __init__(self, scenario_path: Path | str = DEFAULT_SCENARIO, host: str = "127.0.0.1", port: int = 8080,
                  *, workers: int = 2, slow_workers: int = 1, verbose: bool = False, auth: bool | None = None,
-                 token: str | None = None) -> None:
+                 token: str | None = None, input_delay: float = INPUT_DELAY) -> None:
         self.scenario_path = Path(scenario_path)
+        #: seconds a typed number waits for the next keystroke before it is applied (app.web.debounce)
+        self.input_delay = input_delay
         loopback = is_loopback(host)
         #: the token a browser needs (None: none needed): beyond loopback unless ``auth`` is False
         self.token = (token or new_token()) if (auth if auth is not None else not loopback) else None

@@ -34,8 +34,11 @@ from app.state.planner_state import (
 from app.web import sweep_tab
 from app.web.actions import Actions
 from app.web.analysis_view import AnalysisSession
+from app.web.debounce import Debouncer
 from app.web.drag import DragPipeline
+from app.web.history import History, entry_of
 from app.web.map_layer import attach_map_layer
+from app.web.messages import STANDING
 from app.web.metrics import MAX_SAMPLES, Metrics, keep
 from app.web.panel import Panel
 from app.web.request import Request, merge_requests
@@ -86,6 +89,10 @@ class ClientSession:
         self.last_error: str | None = None
         self._last_note: tuple[str, str, float] = ("", "", 0.0)
         self._closed = False
+        #: undo / redo (app.web.history)
+        self.history = History()
+        #: typed numbers are applied once their input has not changed for a moment (app.web.debounce)
+        self.inputs = Debouncer(planner.server._event_loop, planner.input_delay)
         self.actions = Actions(self)
         self.actions.wire()
         self.guard = MessageGuard(client, planner.upload_budget, lambda t, b: self.notify(t, b, "red"))
@@ -140,6 +147,7 @@ class ClientSession:
 
     def begin_close(self) -> None:
         self._closed = True
+        self.inputs.close()
         self.drag.worker.close()
         self.worker.close()
         self.analysis.close()
@@ -162,7 +170,8 @@ class ClientSession:
     def wait_idle(self, timeout: float = 10.0) -> bool:
         """Block until no drag event and no solve is pending (the pointer jobs first: they request solves)."""
         deadline = time.monotonic() + timeout
-        return (self.drag.worker.wait_idle(timeout)
+        return (self.inputs.wait_idle(timeout)
+                and self.drag.worker.wait_idle(max(0.0, deadline - time.monotonic()))
                 and self.worker.wait_idle(max(0.0, deadline - time.monotonic())))
 
     def _executor_for_next_solve(self) -> Executor:
@@ -184,8 +193,9 @@ class ClientSession:
         keep(self.notifications, (title, body))
         if self._closed:
             return
-        try:
-            self.client.add_notification(title, body, auto_close_seconds=8.0, color=color)
+        try:  # errors stay until dismissed; every message is also in the panel's log (app.web.messages)
+            self.panel.log_message(title, body, color)
+            self.panel.messages.show(self.client, title, body, color)
         except Exception:
             log.exception("notification failed")
 
@@ -217,6 +227,8 @@ class ClientSession:
             return  # a newer result is on screen already
         self.analysis.after_solve(solved, dragging=req.kind == "drag" and not req.final)
         self.last_error = None
+        if version == self.state.version and (req.kind != "drag" or req.final):
+            self.history.record(entry_of(self.state, load=req.kind == "load"))
         t_solved = time.perf_counter()
         try:
             self._draw(solved, req, current=version == self.state.version)
@@ -233,6 +245,8 @@ class ClientSession:
                             "yellow")
             elif not solved.plan.stable:
                 self.notify("No stable mode", no_stable_reason(solved.plan), "yellow")
+        if solved.plan.stable and solved.plan.status is not PlanStatus.TIME_LIMIT:
+            self.panel.messages.withdraw(*STANDING)  # the plan on screen no longer has that problem
 
     def _failed(self, req: Request, version: int, message: str) -> None:
         self.last_error = message
@@ -241,6 +255,7 @@ class ClientSession:
         if self.state.revert(version) and self.state.good is not None:
             self._draw(self.state.good, dataclasses.replace(req, t_event=None, camera=False), current=True,
                        note=f"last change rejected: {message}")
+            self.actions.resync_later()  # the field typed in keeps the refused text for a moment
 
     def _draw(self, solved: Solved, req: Request, *, current: bool, note: str = "") -> None:
         self.edges = floor_edges(solved.scenario, solved.pose)
