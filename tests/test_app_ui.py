@@ -375,7 +375,8 @@ def test_while_dragging_the_point_is_shown_and_cones_are_outlines():
         drag_on_loop(planner, s, 1, "end", good.pose.to_world(np.array([0.3, -1.0, 0.1])))
         assert s.wait_idle(10)
         assert "/object/drag_point" not in nodes and "/object/fingers/1/cone" in nodes
-        assert s.panel.finger_point._impl.props.step == pytest.approx(0.001)  # 3 decimals, as the table
+        props: Any = s.panel.finger_point._impl.props
+        assert props.step == pytest.approx(0.001)  # 3 decimals, as the table
         c.close()
 
 
