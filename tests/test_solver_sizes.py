@@ -1,5 +1,5 @@
-"""The house's size limits hold in the solver's numerics (solver/formulation, solver/exact, solver/backends):
-no function over 80 lines, no class over 300, no file over 600."""
+"""The house's size limits hold in solver/ and app/: no function over 80 lines, no class over 300, no file
+over 600; and the solver's numerics (solver/formulation, solver/exact, solver/backends) have no knots."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ import pytest
 from tests.helpers import ROOT
 
 ROOMS = ("solver/formulation", "solver/exact", "solver/backends")
-FILES = sorted(p for room in ROOMS for p in (ROOT / room).glob("*.py"))
+FILES = sorted(p for package in ("solver", "app") for p in (ROOT / package).rglob("*.py"))
 
 
 def _spans(tree: ast.AST) -> list[tuple[str, str, int]]:
@@ -39,7 +39,7 @@ def test_size_limits(path: Path) -> None:
 
 def test_the_rooms_have_files() -> None:
     """The test looks at something (a moved room would make it pass vacuously)."""
-    assert len(FILES) >= 15
+    assert len(FILES) >= 60
 
 
 def test_complexity_limits() -> None:
