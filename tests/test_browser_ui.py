@@ -116,6 +116,15 @@ def _drag_back_finger(page: Any, session: Any, n_steps: int = 15) -> np.ndarray:
     sx, sy = project(cam, good.pose.to_world(sphere))
     tx, ty = project(cam, good.pose.to_world(np.array([0.45, 1.0, 0.2])))
     page.mouse.move(sx, sy)
+    # hovering a fingertip: viser outlines it and sets a pointer cursor, which the planner's style makes a hand
+    cursor = ""
+    for _ in range(20):
+        page.wait_for_timeout(100)
+        cursor = page.evaluate("() => Array.from(document.querySelectorAll('canvas'))"
+                               ".map(c => getComputedStyle(c).cursor).join(' ')")
+        if "grab" in cursor:
+            break
+    assert "grab" in cursor, f"no grab cursor over the fingertip: {cursor!r}"
     page.mouse.down()
     for k in range(1, n_steps + 1):
         a = k / n_steps
