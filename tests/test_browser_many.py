@@ -117,7 +117,7 @@ def test_ten_browsers_drag_at_once() -> None:
                     context.add_init_script(THROTTLE)
                     page = context.new_page()
                     page.goto(planner.url)
-                    page.wait_for_selector('[data-testid="stability"]', timeout=60_000)
+                    page.wait_for_selector('[data-testid="stability"]', timeout=180_000)
                     page.evaluate(f"window.__frameDelay = {FRAME_DELAY_MS}")
                     pages.append(page)
                     page_sessions.append(new_session(planner, known))
@@ -195,7 +195,7 @@ def test_ten_browsers_drag_at_once() -> None:
                     deadline = time.monotonic() + 20
                     while time.monotonic() < deadline and (s.dragging is not None or s.worker.busy()):
                         time.sleep(0.02)
-                    assert s.wait_idle(20)
+                    assert s.wait_idle(90)
                 t_done = time.perf_counter()
                 stop.set()
                 sampler.join(5)

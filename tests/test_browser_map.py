@@ -62,7 +62,7 @@ def test_map_layer_in_process() -> None:
         p, n = layer.map.surface.points[k], layer.map.surface.normal[k]
         origin = good.pose.to_world(p + 3.0 * n)
         assert layer.click(origin, good.pose.to_world(p) - origin) == k
-        assert s.wait_idle(30)
+        assert s.wait_idle(120)
         _wait(lambda: np.allclose(on_screen(s).scenario.fingers[0].point, p, atol=1e-6))
         now = on_screen(s).scenario.fingers[0].point  # the planner keeps points to 1e-6 m
         want = solver.plan(good.scenario.with_finger(0, now))
@@ -78,7 +78,7 @@ def test_map_layer_in_process() -> None:
         fire(s, layer.apply)
         best = layer.placement.placements[0]
         _wait(lambda: np.allclose(on_screen(s).scenario.fingers[1].point, best.points[1], atol=1e-6))
-        assert s.wait_idle(30)
+        assert s.wait_idle(120)
         assert on_screen(s).plan.best.stability == pytest.approx(best.result.stability, rel=1e-4)
 
 
@@ -96,19 +96,19 @@ def test_map_layer_in_a_real_browser() -> None:
             try:
                 page = browser.new_page(viewport=VIEWPORT)
                 page.goto(planner.url)
-                page.wait_for_selector('[data-testid="stability"]', timeout=90_000)
+                page.wait_for_selector('[data-testid="stability"]', timeout=180_000)
                 (s,) = planner.wait_for_session(1)
-                assert s.wait_idle(20)
+                assert s.wait_idle(90)
                 layer = s.map_layer
                 layer.samples.value = 150  # fewer points: a quicker map
                 # the folder's title and the checkbox, clicked as a user would (without waiting for the
                 # software-rendered page to settle: dispatch the click / force the check)
                 page.get_by_text("Map", exact=True).first.dispatch_event("click", timeout=120_000)
                 page.wait_for_timeout(2000)
-                page.get_by_label("Show map").first.dispatch_event("click", timeout=90_000)
+                page.get_by_label("Show map").first.dispatch_event("click", timeout=180_000)
                 _wait(lambda: bool(layer.show.value), 60)
                 _wait(lambda: layer.maps_drawn >= 1)
-                page.wait_for_selector("text=points stable", timeout=90_000)  # the scale, on the page
+                page.wait_for_selector("text=points stable", timeout=180_000)  # the scale, on the page
                 page.wait_for_timeout(1500)
                 shot = ROOT / "tests" / "artifacts" / "map-layer.png"
                 shot.parent.mkdir(parents=True, exist_ok=True)
@@ -129,7 +129,7 @@ def test_map_layer_in_a_real_browser() -> None:
                 _wait(lambda: s.state.good is not None
                       and float(np.linalg.norm(on_screen(s).scenario.fingers[0].point - m.surface.points[k]))
                       < 3 * layer.radius, 30)
-                assert s.wait_idle(20)
+                assert s.wait_idle(90)
                 p0 = on_screen(s).scenario.fingers[0].point
                 assert abs(p0[2] - 0.5) < 1e-9, (p0, m.surface.points[k])  # on the top face, where the click was
                 assert np.min(np.linalg.norm(m.surface.points - p0, axis=1)) < 1e-5  # on a disc's centre

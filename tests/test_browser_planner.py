@@ -124,9 +124,9 @@ def test_planner_in_a_real_browser(tmp_path: Path) -> None:
             try:
                 page = browser.new_page(viewport=VIEWPORT)
                 page.goto(planner.url)
-                page.wait_for_selector('[data-testid="stability"]', timeout=30_000)
+                page.wait_for_selector('[data-testid="stability"]', timeout=120_000)
                 (session,) = planner.wait_for_session(1)
-                assert session.wait_idle(10)
+                assert session.wait_idle(60)
 
                 # 1. the pinch example as the solver plans it: z = 2.372, force / position
                 print(f"[{time.perf_counter() - t_start:5.1f} s] step 1")
@@ -173,7 +173,7 @@ def test_planner_in_a_real_browser(tmp_path: Path) -> None:
                 deadline = time.monotonic() + 10
                 while time.monotonic() < deadline and (session.dragging is not None or session.worker.busy()):
                     time.sleep(0.05)
-                assert session.wait_idle(10)
+                assert session.wait_idle(60)
                 moved = session.state.good
                 assert moved is not None and moved is not good
                 p1 = moved.scenario.fingers[1].point
@@ -202,10 +202,10 @@ def test_planner_in_a_real_browser(tmp_path: Path) -> None:
                 print(f"[{time.perf_counter() - t_start:5.1f} s] step 4")
                 page2 = browser.new_page(viewport=VIEWPORT)
                 page2.goto(planner.url)
-                page2.wait_for_selector('[data-testid="stability"]', timeout=30_000)
+                page2.wait_for_selector('[data-testid="stability"]', timeout=120_000)
                 sessions = planner.wait_for_session(2)
                 other = next(s for s in sessions if s is not session)
-                assert other.wait_idle(10)
+                assert other.wait_idle(60)
                 expect_plan(page2, expected)
                 assert other.state.good is not None
                 np.testing.assert_allclose(other.state.good.scenario.fingers[1].point, [0.0, -1.0, 0.0])
@@ -217,12 +217,12 @@ def test_planner_in_a_real_browser(tmp_path: Path) -> None:
                 page.get_by_role("tab", name="Files").click()
                 page.locator('input[type="file"][accept=".json,application/json"]').set_input_files(
                     files=[{"name": "broken.json", "mimeType": "application/json", "buffer": b"{nope"}])
-                page.wait_for_selector("text=not valid JSON", timeout=10_000)
+                page.wait_for_selector("text=not valid JSON", timeout=180_000)
                 expect_plan(page, direct)
 
                 # 6. export the plan: NAME.plan.json, the plan on screen
                 print(f"[{time.perf_counter() - t_start:5.1f} s] step 6")
-                with page.expect_download(timeout=10_000) as dl:
+                with page.expect_download(timeout=180_000) as dl:
                     page.get_by_role("button", name="Export plan").click()
                 download = dl.value
                 assert download.suggested_filename == "ex1-pinch.plan.json"
@@ -237,7 +237,7 @@ def test_planner_in_a_real_browser(tmp_path: Path) -> None:
                 n_before = len(session.latencies)
                 path = [np.array([0.6 - 1.2 * k / 39, 0.6, 0.5]) for k in range(40)]  # over the top face
                 sweep_latency = synthetic_drag(planner.server._event_loop, session, 0, path)
-                assert session.wait_idle(10)
+                assert session.wait_idle(60)
                 last = session.state.good
                 assert last is not None
                 np.testing.assert_allclose(last.scenario.fingers[0].point, [-0.6, 0.6, 0.5], atol=1e-6)

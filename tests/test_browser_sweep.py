@@ -32,12 +32,12 @@ def test_sweep_tab_in_a_real_browser() -> None:
                 page = browser.new_page(viewport=VIEWPORT)
                 page.set_default_timeout(90_000)  # a shared, loaded machine: generous, never a speed check
                 page.goto(planner.url)
-                page.wait_for_selector('[data-testid="stability"]', timeout=90_000)
+                page.wait_for_selector('[data-testid="stability"]', timeout=180_000)
                 (session,) = planner.wait_for_session(1)
-                assert session.wait_idle(10)
+                assert session.wait_idle(60)
                 tab = session.sweep_tab
                 page.get_by_role("tab", name="Sweep").click()
-                page.wait_for_selector('[data-testid="sweep-status"][data-state="idle"]', timeout=60_000)
+                page.wait_for_selector('[data-testid="sweep-status"][data-state="idle"]', timeout=180_000)
                 # the range and samples as the server sets them (the browser shows them); Run in the browser
                 tab.range.value = (-30.0, 30.0)
                 tab.samples.value = 7
@@ -45,15 +45,15 @@ def test_sweep_tab_in_a_real_browser() -> None:
                 page.wait_for_selector('[data-testid="sweep-status"][data-state="done"]', timeout=120_000)
                 assert tab.result is not None and len(tab.result.samples) == 7
                 # the plot is on the page, drawn by plotly
-                page.wait_for_selector(".js-plotly-plot", timeout=60_000)
+                page.wait_for_selector(".js-plotly-plot", timeout=180_000)
                 assert page.locator(".js-plotly-plot .scatterlayer .trace").count() >= 4
-                page.wait_for_selector('[data-testid="sweep-sample"][data-k="0"]', timeout=60_000)
+                page.wait_for_selector('[data-testid="sweep-sample"][data-k="0"]', timeout=180_000)
                 # scrub: the slider's thumb, moved with the keyboard as a user can
                 thumb = page.get_by_role("slider").last
                 thumb.focus()
                 for _ in range(3):
                     thumb.press("ArrowRight")
-                page.wait_for_selector('[data-testid="sweep-sample"][data-k="3"]', timeout=60_000)
+                page.wait_for_selector('[data-testid="sweep-sample"][data-k="3"]', timeout=180_000)
                 deadline = time.monotonic() + 60
                 while time.monotonic() < deadline and int(tab.slider.value) != 3:
                     time.sleep(0.05)

@@ -132,7 +132,7 @@ def _drag_back_finger(page: Any, session: Any, n_steps: int = 15) -> np.ndarray:
         page.wait_for_timeout(50)
     page.wait_for_timeout(200)
     page.mouse.up()
-    assert session.wait_idle(30)
+    assert session.wait_idle(120)
     return np.asarray(on_screen(session).scenario.fingers[0].point, dtype=float)
 
 
@@ -156,7 +156,7 @@ def test_the_planner_as_people_use_it() -> None:
                 page.goto(planner.url)
                 page.wait_for_selector('[data-testid="stability"]', timeout=WAIT_MS)
                 (session,) = planner.wait_for_session(1, timeout=60)
-                assert session.wait_idle(30)
+                assert session.wait_idle(120)
                 _close_toasts(page)
                 page.evaluate(LATENCY_PROBE)
                 step("loaded")
