@@ -116,6 +116,7 @@ def test_ten_browsers_drag_at_once() -> None:
                     context = browser.new_context(viewport=VIEWPORT)
                     context.add_init_script(THROTTLE)
                     page = context.new_page()
+                    page.set_default_timeout(180_000)  # a shared, loaded machine: generous, never a speed check
                     page.goto(planner.url)
                     page.wait_for_selector('[data-testid="stability"]', timeout=180_000)
                     page.evaluate(f"window.__frameDelay = {FRAME_DELAY_MS}")
@@ -144,7 +145,9 @@ def test_ten_browsers_drag_at_once() -> None:
                     good = on_screen(s)
                     assert good is not None
                     name, owner = "/object/fingers/0/sphere", str(s.client.client_id)
-                    c.drag(name, "start", good.pose.to_world(ws_point(k, 0)), owner)
+                    # pressed away from the sphere: the finger follows the face under the pointer (a drag that
+                    # starts on the fingertip would keep it on its own face, app.state.edits.drag_ray)
+                    c.drag(name, "start", good.pose.to_world(np.array([0.0, 0.0, -50.0])), owner)
                     t0 = time.perf_counter()
                     j = 0
                     while j < MAX_UPDATES and (j < MIN_UPDATES or not pages_done.is_set()):

@@ -49,7 +49,8 @@ def test_sweep_tab_in_a_real_browser() -> None:
                 assert page.locator(".js-plotly-plot .scatterlayer .trace").count() >= 4
                 page.wait_for_selector('[data-testid="sweep-sample"][data-k="0"]', timeout=180_000)
                 # scrub: the slider's thumb, moved with the keyboard as a user can
-                thumb = page.get_by_role("slider").last
+                # the Sweep tab's "Sample" slider: the one whose range is the 7 samples (0 to 6)
+                thumb = page.locator('[role="slider"][aria-valuemax="6"]').first
                 thumb.focus()
                 for _ in range(3):
                     thumb.press("ArrowRight")

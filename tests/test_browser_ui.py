@@ -145,7 +145,7 @@ def test_the_planner_as_people_use_it() -> None:
     def step(msg: str) -> None:
         print(f"[{time.perf_counter() - t_start:6.1f} s] {msg}", flush=True)
 
-    planner = Planner(SCEN, port=0)
+    planner = Planner(SCEN, port=0, input_delay=2.0)  # keystrokes on a loaded machine come slowly
     try:
         with sync_playwright() as pw:
             browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=ARGS)
