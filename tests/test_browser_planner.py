@@ -9,7 +9,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import shutil
 import time
 from pathlib import Path
 from typing import Any
@@ -146,9 +145,7 @@ def test_planner_in_a_real_browser(tmp_path: Path) -> None:
                 page.wait_for_timeout(1500)
                 shot = ROOT / "tests" / "artifacts" / "planner.png"
                 shot.parent.mkdir(parents=True, exist_ok=True)
-                page.screenshot(path=str(shot))
-                (ROOT / "docs").mkdir(exist_ok=True)
-                shutil.copyfile(shot, ROOT / "docs" / "planner.png")
+                page.screenshot(path=str(shot))  # docs/planner.png is chosen by hand, never written by a test
 
                 # 3. drag finger 1 from the front face (y = -1) onto the right face (x = +1)
                 print(f"[{time.perf_counter() - t_start:5.1f} s] step 3")
