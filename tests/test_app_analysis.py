@@ -130,7 +130,10 @@ def test_a_fast_analysis_stays_live_and_the_bracket_never_runs_in_a_solve(pinch:
     a.last_cheap_seconds = 0.0
     view = a.on_solved(pinch.plan, dragging=True)
     assert view.cheap is not None and view.bracket is None and view.pending and a.bracket_runs == 0
-    assert not a.live(dragging=True) or a.last_cheap_seconds <= AS.LIVE_ANALYSIS_SECONDS
+    a.last_cheap_seconds = 0.0  # the rule, not the machine's speed: a fast analysis stays live in a drag
+    assert a.live(dragging=True)
+    a.last_cheap_seconds = 2 * AS.LIVE_ANALYSIS_SECONDS  # a slow one waits for the drag's end
+    assert not a.live(dragging=True)
     assert a.live(dragging=False)
 
 

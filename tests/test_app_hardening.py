@@ -13,7 +13,6 @@ import asyncio
 import functools
 import logging
 import threading
-import time
 import urllib.request
 from types import SimpleNamespace
 from typing import Any
@@ -25,7 +24,7 @@ import viser
 from websockets.exceptions import ConnectionClosed, InvalidStatus
 from websockets.sync.client import connect as ws_connect
 
-from app.web.drag import DRAG_BURST, MAX_DRAG_RATE
+from app.web.drag import DRAG_BURST, MAX_DRAG_RATE, RateLimit
 from app.web.security import MAX_WS_MESSAGE_BYTES, TOKEN_COOKIE, Access, host_of, is_loopback
 from app.web.uploads import gui_update_problem, upload_start_problem
 from tests.app_harness import connect, drag_event, on_screen, running_planner
@@ -170,13 +169,20 @@ def test_a_drag_flood_is_rate_limited_and_another_browser_is_served():
         pose = on_screen(fs).pose
         point = pose.to_world(np.array([0.3, 0.6, 0.0]))
         handler = fs.drag.callback(0)
+        ticks = [0.0]
+
+        def clock() -> float:  # the limiter's own clock: 1 ms a reading, whatever the machine's speed
+            ticks[0] += 1e-3
+            return ticks[0]
+
+        fs.drag.limit = RateLimit(clock=clock)
 
         async def burst(n: int) -> float:
             await handler(drag_event(fs, "start", point))
-            t = time.monotonic()
+            t = ticks[0]
             for _ in range(n):
                 await handler(drag_event(fs, "update", point))
-            return time.monotonic() - t
+            return ticks[0] - t
 
         n = 3000
         elapsed = asyncio.run_coroutine_threadsafe(burst(n), planner.server._event_loop).result(60)

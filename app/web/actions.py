@@ -16,9 +16,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import viser
 
-from app.state.planner_state import PlannerState, classify_motion, surface_normal_hint
+from app.state.planner_state import classify_motion, surface_normal_hint
 from app.web.inputs import number, numbers, whole
-from app.web.panel import LABEL_TO_MOTION, SENSES, SHAPES, TYPING_GRACE, Panel, put
+from app.web.panel import LABEL_TO_MOTION, SENSES, SHAPES, TYPING_GRACE, put
 from app.web.presets import PresetsAndHistory
 from app.web.request import Request
 from solver import GrasplessError, ScenarioError
@@ -37,15 +37,7 @@ class Actions(PresetsAndHistory):
         self.session = session
         self._last_mesh: tuple[str, bytes] | None = None  # the last mesh uploaded (for Shape -> mesh)
 
-    # the session's parts the actions use
-    @property
-    def state(self) -> PlannerState:
-        return self.session.state
-
-    @property
-    def panel(self) -> Panel:
-        return self.session.panel
-
+    # the session's parts the actions use (``state`` and ``panel`` come from PresetsAndHistory)
     @property
     def selected(self) -> int:
         return self.session.selected

@@ -56,13 +56,14 @@ class Pointer:
 class RateLimit:
     """A token bucket: ``allow()`` at most ``rate`` times per second after a burst of ``burst``."""
 
-    def __init__(self, rate: float = MAX_DRAG_RATE, burst: float = DRAG_BURST) -> None:
-        self.rate, self.burst = rate, burst
+    def __init__(self, rate: float = MAX_DRAG_RATE, burst: float = DRAG_BURST,
+                 clock: Callable[[], float] = time.monotonic) -> None:
+        self.rate, self.burst, self.clock = rate, burst, clock
         self._tokens = burst
-        self._t = time.monotonic()
+        self._t = clock()
 
     def allow(self) -> bool:
-        now = time.monotonic()
+        now = self.clock()
         self._tokens = min(self.burst, self._tokens + (now - self._t) * self.rate)
         self._t = now
         if self._tokens >= 1.0:
