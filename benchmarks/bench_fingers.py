@@ -35,6 +35,7 @@ def main() -> None:
     base = None
     for n in sizes:
         sc = solver.load_scenario(box_with(n, 0))
+        solver.plan(sc)  # warm-up: the first plan of a process pays for imports and caches
         times = []
         for _ in range(args.repeats if n <= 12 else 1):
             t0 = time.perf_counter()

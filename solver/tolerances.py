@@ -98,6 +98,9 @@ class Tolerances:
         A problem (8) point must keep b^T k = 1 to this (``checks``).
     matrix_noise : float
         LP coefficients below this, relative to the largest one, are dropped.
+    binding : float
+        A vertex block binds at commands f when it is infeasible at z (1 + binding),
+        z the stability there (the limiting disturbance of ``exact.fixed_commands``).
     qp_eps : float
         OSQP's absolute and relative tolerance for the nominal forces.
     qp_regularisation : float
@@ -132,6 +135,7 @@ class Tolerances:
     check_margin: float = 10.0
     normalisation: float = 1e-6
     matrix_noise: float = 1e-12
+    binding: float = 1e-7
     qp_eps: float = 1e-9
     qp_regularisation: float = 1e-9
     lp_time_limit: float = 10.0

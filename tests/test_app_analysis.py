@@ -220,8 +220,17 @@ def test_the_session_draws_and_highlights() -> None:
                 time.sleep(0.05)
             assert "true 3.03-3.03" in a.panel.text.content
             nodes = set(a.layer.nodes)
-            assert {"/object/analysis/band/0", "/object/analysis/limiting_disturbance/force",
-                    "/object/analysis/limiting_disturbance/moment_arc"} <= nodes
+            cheap = a.state.view().cheap
+            assert cheap is not None and cheap.limiting is not None
+            limit = cheap.limiting
+            # the limiting vertex may be any of the binding ones (a symmetric grasp ties several): its parts
+            want = {"/object/analysis/band/0", "/object/analysis/limiting_disturbance/label"}
+            if np.linalg.norm(limit[:3]) > 0:
+                want.add("/object/analysis/limiting_disturbance/force")
+            if np.linalg.norm(limit[3:]) > 0:
+                want |= {"/object/analysis/limiting_disturbance/moment_arc",
+                         "/object/analysis/limiting_disturbance/moment_head"}
+            assert want <= nodes
             assert not any(p.startswith("/object/analysis/witness") for p in nodes)
             fire(s, a.panel.highlight, "#0 PP")
             assert {"/object/analysis/witness/fingers/0", "/object/analysis/witness/fingers/1"} <= set(a.layer.nodes)
@@ -254,3 +263,25 @@ def test_the_session_draws_and_highlights() -> None:
         finally:
             for c in clients:
                 c.close()
+
+
+@pytest.mark.parametrize(("wrench", "parts"), [
+    ((0.0, 3.0, 0.0, 0.0, 0.0, 0.0), {"force"}),
+    ((0.0, 0.0, 0.0, 0.0, 0.0, 2.0), {"moment_arc", "moment_head"}),
+    ((1.0, -1.0, 1.0, -1.0, 1.0, -1.0), {"force", "moment_arc", "moment_head"}),
+])
+def test_the_limiting_disturbance_draws_its_force_and_moment(wrench: tuple[float, ...], parts: set[str]) -> None:
+    import viser
+
+    from app.web.analysis_view import _draw_limiting
+    from app.web.scene import Retained, Sizes
+
+    server = viser.ViserServer(port=0, verbose=False)
+    try:
+        R = Retained(server.scene)
+        R.begin()
+        _draw_limiting(R, np.zeros(3), np.array(wrench), Sizes(1.0))
+        base = "/object/analysis/limiting_disturbance"
+        assert set(R.nodes) == {f"{base}/{p}" for p in parts | {"label"}}
+    finally:
+        server.stop()

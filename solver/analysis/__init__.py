@@ -24,6 +24,7 @@ from solver.analysis.limiting import limiting_disturbance
 from solver.analysis.min_force import LeastForce, least_force
 from solver.analysis.settings import DEFAULT_SETTINGS, AnalysisSettings
 from solver.analysis.witness import Witness, internal_force_witness
+from solver.exact.fixed_commands import FixedCommands
 from solver.formulation.search import Combination
 from solver.mechanics.model import GraspModel
 from solver.tolerances import DEFAULT, Tolerances
@@ -72,9 +73,10 @@ def analyse_plan(
         z = float(b.stability) if b.stability is not None else 0.0
         if z > 0.0:
             f = _commands(b)
-            band = f_com_band(model, b.force, f, z, settings.band_fraction, tol)
+            fixed = FixedCommands(model, b.force, f, tol)  # the blocks' checks, shared by band and limit
+            band = f_com_band(model, b.force, f, z, settings.band_fraction, tol, fixed)
             bracket = stability_bracket(model, b.force, f, z, tol, settings)
-            found = limiting_disturbance(model, b.force, f, z, tol)
+            found = limiting_disturbance(model, b.force, f, z, tol, fixed)
             limit = found[0] if found is not None else None
     return PlanAnalysis(settings.band_fraction, band, bracket, limit, tuple(witnesses), time.perf_counter() - t0)
 

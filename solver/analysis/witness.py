@@ -6,8 +6,10 @@ forces that balance among themselves.  Its support (the environment contacts
 and position fingers with k > 0) is the witness.  A smaller one is sought
 greedily: each contact of the support in turn is forbidden (its columns
 bounded to 0) and kept out when problem (8) stays feasible, so the witness
-is minimal (no contact can be dropped from it), at one LP per contact of
-the first support.
+is minimal (no contact can be dropped from it), at one problem (8) per
+contact of the first support.  Each is settled by its NNLS certificate where
+one exists (``internal_force.decide_columns``: a feasible point, or a Farkas
+vector with margin), else by the LP.
 """
 
 from __future__ import annotations
@@ -19,8 +21,12 @@ from numpy.typing import NDArray
 
 from solver.analysis.settings import DEFAULT_SETTINGS, AnalysisSettings
 from solver.backends import highs
-from solver.formulation.internal_force import build_internal_force_lp
-from solver.formulation.lp import LinearProgram
+from solver.formulation.internal_force import (
+    build_internal_force_lp,
+    decide_columns,
+    internal_force_bounds,
+    scaled_internal_force_rows,
+)
 from solver.mechanics.model import GraspModel
 from solver.tolerances import DEFAULT, Tolerances
 
@@ -55,8 +61,12 @@ def _support(k: FloatArray, columns: list[slice], rel: float) -> list[int]:
     return [j for j, v in enumerate(sums) if top > 0.0 and v > rel * top]
 
 
-def _feasible(lp: LinearProgram, tol: Tolerances) -> FloatArray | None:
-    res = highs.solve(lp, tol)
+def _feasible(model: GraspModel, rows: FloatArray, upper: FloatArray, tol: Tolerances) -> FloatArray | None:
+    """A solution of problem (8)'s feasibility form (``rows``) with column bounds [0, ``upper``]."""
+    res = decide_columns(rows, upper > 0.0, tol)
+    if res is None:
+        lp = build_internal_force_lp(model, np.zeros(model.n, dtype=bool))
+        res = highs.solve(replace(lp, col_upper=upper), tol)
     return res.x if res.ok else None
 
 
@@ -65,13 +75,13 @@ def internal_force_witness(
     settings: AnalysisSettings = DEFAULT_SETTINGS,
 ) -> Witness | None:
     """A minimal witness of excessive internal force for mode mask ``force``; None when there is none."""
-    lp = build_internal_force_lp(model, force)
-    k = _feasible(lp, tol)
+    rows = scaled_internal_force_rows(model)
+    upper = internal_force_bounds(model, force)[1]
+    k = _feasible(model, rows, upper, tol)
     if k is None:
         return None
     columns = contact_columns(model)
     support = _support(k, columns, settings.support)
-    upper = lp.col_upper.copy()
     for j in set(range(len(columns))) - set(support):  # only the support may carry force from here on
         upper[columns[j]] = 0.0
     tried: set[int] = set()
@@ -83,7 +93,7 @@ def internal_force_witness(
         tried.add(j)
         trial = upper.copy()
         trial[columns[j]] = 0.0
-        k_trial = _feasible(replace(lp, col_upper=trial), tol)
+        k_trial = _feasible(model, rows, trial, tol)
         if k_trial is not None:
             support = _support(k_trial, columns, settings.support)
             upper = trial

@@ -105,6 +105,16 @@ PROBE_TRIES = 3
 #: (5 was the fastest of 2 to 6 over the paper's and the generated scenarios).
 PROBE_PIVOTS = 5
 
+#: Above this many rows of B (more than four fingers) a probe pivots ``rows`` times: five pivots of an
+#: 18-row block seldom reach a ray, and every block left open went to NNLS (12 fingers: 380 NNLS calls;
+#: 16 fingers 1,195).  rows - 4 and rows - 2 were measured too: the same within noise.
+PROBE_ROWS = 10
+
+
+def probe_pivots(rows: int) -> int:
+    """Pivots per block at a probe of blocks of ``rows`` rows."""
+    return PROBE_PIVOTS if rows <= PROBE_ROWS else max(PROBE_PIVOTS, rows)
+
 
 class CheckRequest(NamedTuple):
     """One check a mask's run needs: its blocks' bases, right-hand sides (N, rows), scales (N,), the pivots
@@ -175,7 +185,7 @@ class _Run:
         ab = np.abs(b)
         scale = np.maximum(1.0, ab[np.arange(self.N), ab.argmax(axis=1)])
         if self.probing:  # the probe's bases are a poor start near the optimum: not kept
-            return CheckRequest(self.bases, b, scale, PROBE_PIVOTS, False)
+            return CheckRequest(self.bases, b, scale, probe_pivots(self.bases.rows), False)
         return CheckRequest(self.bases, b, scale, PIVOTS, True)
 
     def settle(self, ask: CheckRequest, answer: BlockAnswer) -> list[FloatArray]:

@@ -26,6 +26,7 @@ each LP either confirms a frontier set or finds a new witness.
 from __future__ import annotations
 
 import enum
+import heapq
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -217,14 +218,18 @@ class InternalForceLattice:
         return Decision(False, res.status, DecidedBy.LP)
 
     def frontier(self, rank: Callable[[int], int]) -> list[tuple[int, Decision]]:
-        """The minimal admissible force sets (bit masks) in the order of ``rank``, with their decisions."""
-        transversals = [0]
+        """The minimal admissible force sets (bit masks) in the order of ``rank``, with their decisions.
+
+        The transversals wait in a heap by rank; one that a new witness replaced is skipped when it
+        comes up (``family`` holds the current ones).
+        """
+        transversals, family = [0], {0}
+        heap = [(rank(0), 0)]
         confirmed: dict[int, Decision] = {}
-        while True:
-            pending = [t for t in transversals if t not in confirmed]
-            if not pending:
-                break
-            t = min(pending, key=rank)
+        while heap:
+            _, t = heapq.heappop(heap)
+            if t not in family or t in confirmed:
+                continue
             d = self.decide(self.full & ~t)
             if not d.internal:
                 confirmed[t] = d
@@ -232,4 +237,9 @@ class InternalForceLattice:
             witness = self.stats.witnesses[-1] if d.by is not DecidedBy.WITNESS else None
             assert witness is not None and witness & t == 0, "a transversal's position set met a known witness"
             transversals = add_witness(transversals, witness)
+            grown = set(transversals)
+            new = grown - family
+            family = grown
+            for g in new:
+                heapq.heappush(heap, (rank(g), g))
         return sorted(((t, confirmed[t]) for t in transversals), key=lambda td: rank(td[0]))

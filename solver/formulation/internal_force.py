@@ -85,6 +85,12 @@ def decide_by_certificate(
     keep = np.empty(A.shape[1], dtype=bool)  # the columns left in: the environment's, the position fingers'
     keep[: model.m_k] = True
     keep[model.m_k :] = (~force).repeat(model.s)
+    return decide_columns(A, keep, tol)
+
+
+def decide_columns(A: FloatArray, keep: NDArray[np.bool_], tol: Tolerances = DEFAULT) -> LPResult | None:
+    """``decide_by_certificate`` on the columns ``keep`` (cols,) bool of the feasibility form's rows ``A``
+    (``scaled_internal_force_rows``): OPTIMAL with x (cols,) a feasible point, INFEASIBLE, or None."""
     cols = keep.nonzero()[0]
     e = np.zeros(A.shape[0])
     e[-1] = 1.0
