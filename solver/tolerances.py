@@ -98,6 +98,10 @@ class Tolerances:
         A problem (8) point must keep b^T k = 1 to this (``checks``).
     matrix_noise : float
         LP coefficients below this, relative to the largest one, are dropped.
+    infeasible_margin : float
+        Cutting planes call problem (5) infeasible themselves only when their cuts exclude
+        every z >= 0 even with each right-hand side loosened by this, relative (else the
+        combination goes to constraint generation).
     binding : float
         A vertex block binds at commands f when it is infeasible at z (1 + binding),
         z the stability there (the limiting disturbance of ``exact.fixed_commands``).
@@ -136,6 +140,7 @@ class Tolerances:
     normalisation: float = 1e-6
     matrix_noise: float = 1e-12
     binding: float = 1e-7
+    infeasible_margin: float = 1e-6
     qp_eps: float = 1e-9
     qp_regularisation: float = 1e-9
     lp_time_limit: float = 10.0

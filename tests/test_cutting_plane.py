@@ -75,9 +75,47 @@ def _compare(model: solver.GraspModel) -> int:
             assert status is LPStatus.OPTIMAL
             assert math.isclose(res.objective, z, rel_tol=1e-7, abs_tol=1e-9)
             check_stability(model, force, res.x, layout_of(model), STRICT)  # every block, wrench balance, cones
+        elif res.detail == cp.PROVED_INFEASIBLE:  # settled infeasible by the cuts, with margin
+            settled += 1
+            assert status is LPStatus.INFEASIBLE
         else:
             assert res.status is not LPStatus.OPTIMAL  # handed on, never a wrong answer
     return settled
+
+
+def test_cuts_exclude_reads_the_box_with_margin() -> None:
+    no_f = np.zeros((1, 0))
+    assert cp.cuts_exclude(np.array([1.0]), no_f, np.array([-1.0]), np.zeros(0), 1e-6)  # z <= -1
+    assert not cp.cuts_exclude(np.array([1.0]), no_f, np.array([0.0]), np.zeros(0), 1e-6)  # z = 0 holds
+    assert not cp.cuts_exclude(np.array([1.0]), no_f, np.array([-1e-7]), np.zeros(0), 1e-6)  # within margin
+    hi = np.array([10.0])
+    # f >= 6 and f <= 5 (with z >= 0): empty; f >= 4 and f <= 5: room
+    assert cp.cuts_exclude(np.array([1.0, 0.0]), np.array([[-1.0], [1.0]]), np.array([-6.0, 5.0]), hi, 1e-6)
+    assert not cp.cuts_exclude(np.array([1.0, 0.0]), np.array([[-1.0], [1.0]]), np.array([-4.0, 5.0]), hi, 1e-6)
+    assert cp.cuts_exclude(np.array([0.5]), np.array([[-1.0]]), np.array([-11.0]), hi, 1e-6)  # f >= 11 > f_max
+    assert not cp.cuts_exclude(np.array([0.5]), np.array([[-1.0]]), np.array([-10.0 - 1e-7]), hi, 1e-6)
+    assert not cp.cuts_exclude(np.array([1.0]), np.array([[1.0, 1.0]]), np.array([-1.0]), np.ones(2), 1e-6)  # k = 2
+
+
+def test_infeasible_by_cuts_is_infeasible_for_the_full_lp_over_a_map() -> None:
+    """Map points of the Example 1 pinch: most cannot hold; each mask the cuts call infeasible is
+    infeasible for HiGHS on all 76 blocks, and the plans equal the reference method's."""
+    from solver.studies.stability_map import moved
+    from solver.studies.surface_points import surface_points
+
+    sc = solver.load_scenario(SCENARIOS / "ex1-pinch.json")
+    sp = surface_points(sc.body, 40, None, 3)
+    proved = 0
+    for point, normal in zip(sp.points, sp.normal):
+        model = solver.build_model(moved(sc, [(0, point, -normal)]))
+        planes = cp.CuttingPlane(model, STRICT)
+        for mask in itertools.product([False, True], repeat=model.n):
+            force = np.array(mask)
+            res = planes.solve(force)
+            if res.detail == cp.PROVED_INFEASIBLE:
+                proved += 1
+                assert _full(model, force)[0] is LPStatus.INFEASIBLE
+    assert proved >= 10  # the case is exercised
 
 
 @pytest.mark.parametrize("path", PAPER, ids=lambda p: p.stem)

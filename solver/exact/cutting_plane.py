@@ -127,6 +127,37 @@ class CheckRequest(NamedTuple):
     keep: bool
 
 
+#: ``LPResult.detail`` of a mask whose cuts leave no z >= 0 with margin: INFEASIBLE, settled here.
+PROVED_INFEASIBLE = "cutting planes: the cuts admit no z >= 0 (with margin)"
+
+
+def cuts_exclude(H: FloatArray, G: FloatArray, r: FloatArray, hi: FloatArray, margin: float) -> bool:
+    """Whether cuts z h_e + g_e^T f <= r_e (h_e >= 0) admit no z >= 0 with 0 <= f <= ``hi`` (k <= 1 free
+    commands), even with every r_e loosened by ``margin`` max(1, |r_e|, |g_e| hi).
+
+    z = 0 is the most room the cuts leave (h_e >= 0), so the cuts' system is infeasible exactly when
+    g_e^T f <= r_e has no solution in the box.  The loosening covers what HiGHS's tolerance and a cut
+    valid only to ``tol.cut`` could let through: where it matters the mask is handed on instead.
+    """
+    k = G.shape[1]
+    if k > 1 or not len(r):
+        return False
+    g = G[:, 0] if k else np.zeros(len(r))
+    top = float(hi[0]) if k else 0.0
+    room = r + margin * np.maximum(np.maximum(1.0, np.abs(r)), np.abs(g) * top)
+    up, down = g > 0.0, g < 0.0
+    flat = ~(up | down)
+    if np.any(room[flat] < 0.0):
+        return True
+    high = min(top, float((room[up] / g[up]).min(initial=np.inf)))
+    low = max(0.0, float((room[down] / g[down]).max(initial=-np.inf)))
+    return low > high
+
+
+class _Infeasible(Exception):
+    """The cuts exclude every z >= 0 with margin: problem (5) of this mask is infeasible."""
+
+
 class _Unsettled(Exception):
     """The method cannot settle this mask (``status``, ``reason``): the caller hands it on."""
 
@@ -267,6 +298,8 @@ class _Run:
                 self.several = master.SeveralCommands(self.model, self.force, free, tol)
             out, self.settled_master = self.several.solve(self.H, self.G, self.r_e)
         if out is None:
+            if cuts_exclude(self.H, self.G, self.r_e, self.model.f_max[free], self.tol.infeasible_margin):
+                raise _Infeasible()
             raise _Unsettled(LPStatus.INFEASIBLE, "the cuts admit no z >= 0")
         self.stalled = out[0] == self.z and np.array_equal(out[1], f[free])  # the new cuts did not move it
         self.z, f_free = out
@@ -410,6 +443,9 @@ class CuttingPlane:
                     continue
                 run.next_master()
             raise _Unsettled(LPStatus.ITERATION_LIMIT, f"{ROUNDS} rounds")
+        except _Infeasible:
+            return LPResult(LPStatus.INFEASIBLE, np.zeros(0), float("nan"), 0, time.perf_counter() - t0,
+                            PROVED_INFEASIBLE)
         except _Unsettled as why:
             return LPResult(why.status, np.zeros(0), float("nan"), 0, time.perf_counter() - t0,
                             f"cutting planes: {why.reason}")
@@ -431,6 +467,6 @@ def _batches(asks: dict[int, CheckRequest]) -> dict[tuple[object, ...], list[int
 
 
 __all__ = [
-    "PIVOTS", "ROUNDS", "BlockBases", "CheckRequest", "Columns", "CuttingPlane", "check_groups", "check_together",
-    "initial_basis",
+    "PIVOTS", "PROVED_INFEASIBLE", "ROUNDS", "BlockBases", "CheckRequest", "Columns", "CuttingPlane",
+    "check_groups", "check_together", "cuts_exclude", "initial_basis",
 ]
