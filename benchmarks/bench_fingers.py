@@ -32,18 +32,21 @@ def main() -> None:
     args = ap.parse_args()
     sizes = [n for n in (2, 4, 6, 8, 10, 12, 16, 20) if n <= args.max]
     print(f"{'n':>3}{'median ms':>12}{'x n=2':>9}{'(8) own':>9}{'(8) LP':>8}{'(5)':>6}{'2^n':>9}")
-    base = None
-    for n in sizes:
-        sc = solver.load_scenario(box_with(n, 0))
-        solver.plan(sc)  # warm-up: the first plan of a process pays for imports and caches
-        times = []
-        for _ in range(args.repeats if n <= 12 else 1):
+    cases = {n: solver.load_scenario(box_with(n, 0)) for n in sizes}
+    plans = {n: solver.plan(sc) for n, sc in cases.items()}  # warm-up: imports and caches
+    times: dict[int, list[float]] = {n: [] for n in sizes}
+    # interleaved: every round times each size once, so a drift of the machine's speed hits all alike
+    for rnd in range(args.repeats):
+        for n in sizes:
+            if n > 12 and rnd >= max(1, args.repeats // 5):
+                continue  # the large ones are long: fewer rounds
             t0 = time.perf_counter()
-            p = solver.plan(sc)
-            times.append(time.perf_counter() - t0)
-        ms = statistics.median(times) * 1e3
-        base = base or ms
-        st = p.stats
+            plans[n] = solver.plan(cases[n])
+            times[n].append(time.perf_counter() - t0)
+    base = statistics.median(times[sizes[0]]) * 1e3
+    for n in sizes:
+        ms = statistics.median(times[n]) * 1e3
+        st = plans[n].stats
         print(f"{n:>3}{ms:>12.1f}{ms / base:>9.1f}{st.lp8_solved:>9}{st.lp8_by_lp:>8}{st.lp5_solved:>6}{2 ** n:>9}")
 
 

@@ -165,3 +165,14 @@ def test_a_compact_plan_matches_the_schema() -> None:
 
     p = solver.plan(solver.load_scenario(box_with(12, 2)), analyse=False)
     validate(json.loads(p.to_json()), "plan")
+
+
+@pytest.mark.parametrize("n", [1, 2, 5, 8])
+def test_the_frontier_order_key_sorts_as_the_search_order(n: int) -> None:
+    from solver.exact.lattice import InternalForceLattice
+    from solver.modes import force_bits, search_order
+
+    lattice = InternalForceLattice.__new__(InternalForceLattice)
+    lattice.n = n
+    masks = [force_bits(m) for m in search_order(n)]
+    assert sorted(masks, key=lattice.order_key) == masks

@@ -217,14 +217,21 @@ class InternalForceLattice:
         self.stats.refutations.append(position)
         return Decision(False, res.status, DecidedBy.LP)
 
+    def order_key(self, mask: int) -> tuple[int, int]:
+        """A key that sorts force sets as ``modes.search_order`` does: by size, then lexicographically by
+        their fingers (for sets of one size, the set whose least differing finger is smaller comes first:
+        its bit-reversed mask is the larger)."""
+        return mask.bit_count(), -int(format(mask, f"0{self.n}b")[::-1], 2)
+
     def frontier(self, rank: Callable[[int], int]) -> list[tuple[int, Decision]]:
         """The minimal admissible force sets (bit masks) in the order of ``rank``, with their decisions.
 
-        The transversals wait in a heap by rank; one that a new witness replaced is skipped when it
-        comes up (``family`` holds the current ones).
+        The transversals wait in a heap in the order of ``rank`` (kept by ``order_key``, cheaper); one
+        that a new witness replaced is skipped when it comes up (``family`` holds the current ones).
         """
         transversals, family = [0], {0}
-        heap = [(rank(0), 0)]
+        key = self.order_key
+        heap = [(key(0), 0)]
         confirmed: dict[int, Decision] = {}
         while heap:
             _, t = heapq.heappop(heap)
@@ -241,5 +248,5 @@ class InternalForceLattice:
             new = grown - family
             family = grown
             for g in new:
-                heapq.heappush(heap, (rank(g), g))
+                heapq.heappush(heap, (key(g), g))
         return sorted(((t, confirmed[t]) for t in transversals), key=lambda td: rank(td[0]))

@@ -249,8 +249,10 @@ def _lattice_search(model: GraspModel, lps: Method, exhaustive: bool, tol: Toler
     else:
         solve5 = front
     results: dict[int, Stability] = {}
-    for level in range(n + 1):
-        group = [b for b in solve5 if b.bit_count() == level]
+    # the frontier's masks all together (their checks share loops of pivots); the exhaustive search's
+    # up-closure level by level (all 2^n at once would hold every mask's bases in memory together)
+    groups = [[b for b in solve5 if b.bit_count() == level] for level in range(n + 1)] if exhaustive else [solve5]
+    for group in groups:
         if group:
             masks = [np.array(mask_of_bits(b, n), dtype=bool) for b in group]
             results.update(zip(group, lps.solve_many(masks)))
