@@ -85,18 +85,24 @@ def main() -> int:
     finally:
         for ex in clusters.values():
             ex.close()
-    print(f"\nplacement (budget {budget}) against random search of the same budget, best z:")
+    print(f"\nplacement (budget {budget}) against random search of the same budget, best z, seeds 0-2:")
     cases = [(p.stem, solver.load_scenario(p)) for p in PAPER if p.stem in ("ex1-pinch", "ex2-pinch", "ex3-pinch-x")]
+    ratios, worst = [], []
     for name, case in [*cases, ("gen-3", solver.load_scenario(generated(3)))]:
         t = time.perf_counter()
-        ours = place(case, budget=budget, seed=0)
-        t_ours = time.perf_counter() - t
-        rand = random_search(case, budget=budget, seed=0)
-        four = random_search(case, budget=4 * budget, seed=1)
-        zo = ours.best.z if ours.best else float("nan")
-        zr = rand.best.z if rand.best else float("nan")
+        ours = [place(case, budget=budget, seed=seed) for seed in range(3)]
+        t_ours = (time.perf_counter() - t) / 3
+        rand = [random_search(case, budget=budget, seed=seed) for seed in range(3)]
+        four = random_search(case, budget=4 * budget, seed=9)
+        zo = [p.best.z if p.best else float("nan") for p in ours]
+        zr = [p.best.z if p.best else float("nan") for p in rand]
         z4 = four.best.z if four.best else float("nan")
-        print(f"  {name:<10} place {zo:8.4f} ({t_ours:.1f} s)   random {zr:8.4f}   random x4 budget {z4:8.4f}")
+        ratios.append(statistics.mean(zo) / statistics.mean(zr))
+        worst.append(min(zo) / max(zr))
+        print(f"  {name:<11} place {' '.join(f'{z:7.4f}' for z in zo)} ({t_ours:.1f} s each)   random "
+              f"{' '.join(f'{z:7.4f}' for z in zr)}   random x4 budget {z4:7.4f}")
+    print(f"  place / random, mean over seeds: {' '.join(f'{r:.3f}' for r in ratios)}; "
+          f"worst place / best random: {' '.join(f'{r:.3f}' for r in worst)}")
     return 0
 
 

@@ -161,7 +161,18 @@ def plan(
     fingers); otherwise only those decided by their own LP, with ``summary``.
     """
     goal = _objective(objective, min_stability)
-    model = build_model(scenario, tol)
+    return plan_model(scenario, build_model(scenario, tol), exhaustive=exhaustive, method=method, tol=tol,
+                      warm=warm, analyse=analyse, settings=settings, goal=goal, all_combinations=all_combinations)
+
+
+def plan_model(
+    scenario: Scenario, model: GraspModel, *, exhaustive: bool = False, method: str = DEFAULT_METHOD,
+    tol: Tolerances = DEFAULT, warm: WarmStart | None = None, analyse: bool = False,
+    settings: AnalysisSettings | None = None, goal: Objective | None = None, all_combinations: bool | None = None,
+) -> Plan:
+    """``plan`` of a scenario whose model is built already (``build_model(scenario, tol)``; a study that
+    moves only fingers builds it with the environment's contacts kept).  ``goal``: None maximises z."""
+    goal = goal if goal is not None else Objective()
     result = search(model, exhaustive=exhaustive, tol=tol, warm=warm, method=method,
                     all_combinations=all_combinations)
     combos = result.combinations
@@ -243,4 +254,4 @@ def _least_force(
     return tuple(out), tied[0], tied[1:]
 
 
-__all__ = ["PLAN_FORMAT", "Choice", "Objective", "Plan", "PlanStatus", "choose_best", "plan", "read_plan"]
+__all__ = ["PLAN_FORMAT", "Choice", "Objective", "Plan", "PlanStatus", "choose_best", "plan", "plan_model", "read_plan"]

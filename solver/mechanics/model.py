@@ -158,9 +158,14 @@ class GraspModel:
         return self.G_rob[:, i * self.s : (i + 1) * self.s]
 
 
-def build_model(scenario: Scenario, tol: Tolerances = DEFAULT) -> GraspModel:
-    """Assemble the model of eq. (3), (4), (6), (7) for a scenario."""
-    env = env_contacts(scenario, tol)
+def build_model(scenario: Scenario, tol: Tolerances = DEFAULT,
+                env: tuple[EnvContact, ...] | None = None) -> GraspModel:
+    """Assemble the model of eq. (3), (4), (6), (7) for a scenario.
+
+    ``env``: ``env_contacts(scenario, tol)`` when the caller has it already (a study that moves only
+    fingers keeps the environment's contacts for every placement).
+    """
+    env = env_contacts(scenario, tol) if env is None else env
     active = [c for c in env if c.edges.shape[1] > 0]
     fingers = finger_contacts(scenario)
     com = scenario.body.com

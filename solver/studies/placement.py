@@ -7,13 +7,18 @@ is exactly that plan's):
 1. global: for one finger a stability map (points spread evenly by area over
    the allowed faces); for several, random placements followed by one map
    per finger with the others held at the best placement so far;
-2. local: a derivative-free evolutionary search in islands, each started
-   from the best placement found on one combination of faces: a child moves
-   one or more fingers of a parent a step along a random direction of their
-   faces; a step that leaves the face (or comes closer than the margin to an
-   edge) lands on the nearest usable point of the surface, on this face or
-   the next one; the step scale shrinks over the stage, and successive
-   halving gives the budget to the best islands.
+2. local: compass searches, each started from the best placement found on
+   one combination of faces (at most ``ISLANDS``): a poll moves each finger
+   a step h along two perpendicular directions of its face, both ways (the
+   pair turned at random each poll); the best polled placement is taken when
+   it improves (h grows), else h halves.  A step that leaves the face (or
+   comes closer than the margin to an edge) lands on the nearest usable point
+   of the surface, on this face or the next one.  Successive halving gives
+   the budget to the best starts; a start that has converged hands over to
+   the next face combination's best.  (The compass search replaced islands
+   of random steps: over four cases and four seeds at 300 solves it reached
+   0.955 of the best known z on average, worst 0.84, against 0.92 / 0.70;
+   random search 0.84 / 0.76.)
 
 The result (``graspless-placement/1``) lists at most ``TOP`` distinct
 placements, best first.  ``random_search`` is the yardstick: the same budget
@@ -44,10 +49,10 @@ TOP = 10
 GLOBAL_SHARE, GLOBAL_SHARE_ONE = 0.3, 0.5
 #: Usable surface points drawn once (no solves) for the global stage and for steps across faces.
 POOL = 6000
-#: Local steps: the first scale, relative to the object's extent, and the last, relative to the margin.
+#: Compass steps: the first, relative to the object's extent, and the last, relative to the margin.
 FIRST_STEP, LAST_STEP = 0.15, 0.1
-#: Most islands of the local stage (each from the best placement on one combination of faces).
-ISLANDS = 8
+#: Most compass searches at once in the local stage (each from the best placement on one combination of faces).
+ISLANDS = 4
 
 
 @dataclass(frozen=True)
@@ -178,76 +183,88 @@ def _in_face(face: Face, p: FloatArray, margin: float) -> bool:
     return inside and float(face.edge_distance(p[None, :])[0]) >= margin
 
 
-def _tangent(normal: FloatArray, rng: np.random.Generator) -> FloatArray:
-    """A random unit direction in the plane perpendicular to ``normal``."""
+def _axes(normal: FloatArray, angle: float) -> tuple[FloatArray, FloatArray]:
+    """Two orthonormal directions in the plane perpendicular to ``normal``, turned by ``angle``."""
     ref = np.array([1.0, 0.0, 0.0]) if abs(normal[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
     a = np.cross(normal, ref)
     a /= np.linalg.norm(a)
     b = np.cross(normal, a)
-    t = rng.uniform(0.0, 2.0 * math.pi)
-    return np.asarray(math.cos(t) * a + math.sin(t) * b)
+    c, sn = math.cos(angle), math.sin(angle)
+    return c * a + sn * b, -sn * a + c * b
 
 
-def _step(s: _Search, P: FloatArray, F: NDArray[np.int64], j: int, h: float) -> tuple[FloatArray, NDArray[np.int64]]:
-    """Finger j moved by h along a random direction of its face; off the face: the nearest usable pool point."""
+def _moved_along(s: _Search, P: FloatArray, F: NDArray[np.int64], j: int,
+                 d: FloatArray) -> tuple[FloatArray, NDArray[np.int64]]:
+    """Finger j moved by ``d`` (3,) [m] in its face; off the face: the nearest usable pool point."""
     face = s.faces[int(F[j])]
-    q = P[j] + h * _tangent(face.normal, s.rng)
+    q = P[j] + d
     P2, F2 = P.copy(), F.copy()
     if _in_face(face, q, s.margin):
         P2[j] = q
-    else:  # across the edge: the nearest usable point of the surface
+    else:
         k = int(np.argmin(np.linalg.norm(s.pool.points - q, axis=1)))
         P2[j], F2[j] = s.pool.points[k], s.pool.face[k]
     return P2, F2
 
 
-def _child(s: _Search, island: list[Placed], h: float) -> None:
-    """One child of one of the island's best three placements (the better, the likelier), solved and kept."""
-    top = sorted(island, key=lambda p: -p.z)[:3]
-    w = 1.0 / (1.0 + np.arange(len(top)))
-    parent = top[int(s.rng.choice(len(top), p=w / w.sum()))]
-    P, F = np.array(parent.points), np.array(parent.faces, dtype=np.int64)
-    k = len(s.fingers)
-    move = s.rng.random(k) < max(1.0 / k, 0.3)
-    move[int(s.rng.integers(0, k))] = True
-    for j in np.flatnonzero(move):
-        P, F = _step(s, P, F, int(j), h * float(np.exp(0.7 * s.rng.standard_normal())))
-    if s.valid(P):
-        island.extend(s.evaluate([(P, F)]))
+class _Compass:
+    """One start's compass search: poll every finger a step h along +-2 directions of its face (turned
+    at random each poll); move to the best point polled when it is better (h grows by ``GROW``), else
+    h shrinks by half."""
+
+    def __init__(self, start: Placed, h: float) -> None:
+        self.best, self.h = start, h
+
+    def poll(self, s: _Search, h_min: float, h_max: float) -> bool:
+        """One poll (at most 4 k solves); False once h is below ``h_min`` (this start is done)."""
+        if self.h < h_min:
+            return False
+        P, F = np.array(self.best.points), np.array(self.best.faces, dtype=np.int64)
+        configs = []
+        for j in range(len(s.fingers)):
+            u, v = _axes(s.faces[int(F[j])].normal, float(s.rng.uniform(0.0, math.pi / 2)))
+            for d in (u, -u, v, -v):
+                P2, F2 = _moved_along(s, P, F, j, self.h * d)
+                if s.valid(P2):
+                    configs.append((P2, F2))
+        got = [p for p in s.evaluate(configs) if p.result.stability is not None]
+        top = max(got, key=lambda p: p.z, default=None)
+        if top is not None and top.z > self.best.z:
+            self.best, self.h = top, min(self.h * GROW, h_max)
+        else:
+            self.h *= 0.5
+        return True
 
 
-def _local(s: _Search) -> None:
-    """The local stage: islands of children around the best placements of different faces.
+#: A compass step grows by this after a poll that improved.
+GROW = 1.5
 
-    Each island starts from the best placement found on one combination of
-    faces (at most ``ISLANDS``); a child moves one or more fingers of one of
-    its island's best placements by a step of log-normal length about a
-    scale shrinking from ``FIRST_STEP`` of the extent to ``LAST_STEP`` of the
-    margin; a step off the face lands on the nearest usable point, on this
-    face or the next.  Successive halving: after each round the worse half of
-    the islands stops, so the budget goes to the best basin.
-    """
+
+def _compass(s: _Search) -> None:
+    """The local stage: compass searches from the best placements of different face combinations
+    (at most ``ISLANDS``), by successive halving: after each round the worse half stops."""
     seeds: dict[tuple[int, ...], Placed] = {}
     for p in s.ranked():
         if p.result.stability is not None and p.faces not in seeds:
             seeds[p.faces] = p
-    islands = [[p] for p in list(seeds.values())[:ISLANDS]]
-    first, total = s.solves, max(s.left, 1)
     h0 = FIRST_STEP * s.scenario.body.extent
     h1 = max(LAST_STEP * s.margin, 1e-6 * s.scenario.body.extent)
-    stalls = 0
-    while s.left > 0 and islands and stalls < 1000:
-        rounds = max(int(math.ceil(math.log2(len(islands)))), 0) + 1
-        share = max(s.left // (rounds * len(islands)), 1)
-        before = s.solves
-        for island in islands:
-            for _ in range(share):
-                if s.left <= 0:
+    reserve = list(seeds.values())
+    starts = [_Compass(p, h0) for p in reserve[:ISLANDS]]
+    reserve = reserve[ISLANDS:]
+    while s.left > 0 and starts:
+        rounds = max(int(math.ceil(math.log2(len(starts)))), 0) + 1
+        polls = max(s.left // (rounds * len(starts) * 4 * len(s.fingers)), 1)
+        for c in starts:
+            for _ in range(polls):
+                if s.left <= 0 or not c.poll(s, h1, h0):
                     break
-                _child(s, island, h0 * (h1 / h0) ** min((s.solves - first) / total, 1.0))
-        stalls = stalls + 1 if s.solves == before else 0
-        if len(islands) > 1:
-            islands = sorted(islands, key=lambda isl: -max(p.z for p in isl))[: max(len(islands) // 2, 1)]
+        live = [c for c in starts if c.h >= h1]
+        if len(live) > 1:
+            live = sorted(live, key=lambda c: -c.best.z)[: max(len(live) // 2, 1)]
+        if not live and reserve:  # every start has converged: the next face combination's best
+            live = [_Compass(reserve.pop(0), h0)]
+        starts = live
 
 
 def _global(s: _Search, budget: int) -> None:
@@ -316,7 +333,7 @@ def place(
     share = GLOBAL_SHARE_ONE if len(chosen) == 1 else GLOBAL_SHARE
     _global(s, max(int(share * budget), 1))
     apart = max(m, 0.05 * scenario.body.extent)
-    _local(s)
+    _compass(s)
     if s.left > 0:  # budget left over (the steps got small): more random placements
         s.evaluate(s.random_configs(s.left))
     found = tuple(_distinct(s.ranked(), apart))

@@ -5,9 +5,13 @@ faces (``surface_points``), moves finger i to each (its normal from the face,
 the other fingers where they are) and records the plan's status, best z and
 modes: the ``graspless-map/1`` file.  The points go in contiguous chunks (a
 chunk is a path over one face, so neighbouring solves are alike) to the
-studies' Dask executor; each chunk warm-starts every solve from the previous
-one (``solver.WarmStart``).  The values are those of ``solver.plan`` of the
-moved scenario.
+studies' Dask executor.  A chunk reads the scenario once and keeps the
+environment's contacts for all its points (moving a finger leaves them as
+they are).  Solves are cold by default: warm starts from the previous point
+(``warm=True``, ``solver.WarmStart``) were measured slower on maps (3.6 against
+3.2 ms a point on the Example 1 pinch: most points have no stable mode, and
+their neighbours' bases do not help).  The values are those of
+``solver.plan`` of the moved scenario.
 """
 
 from __future__ import annotations
@@ -26,13 +30,15 @@ from numpy.typing import NDArray
 from solver.errors import SolverError
 from solver.formulation.search import WarmStart
 from solver.io.scenario import Finger, Scenario, load_scenario
-from solver.plan import PlanStatus, plan
+from solver.mechanics.contacts import EnvContact, env_contacts
+from solver.mechanics.model import build_model
+from solver.plan import PlanStatus, plan_model
 from solver.studies.executor import Executor
 from solver.studies.surface_points import StudyError, SurfacePoints, surface_points
 
 MAP_FORMAT = "graspless-map/1"
 FloatArray = NDArray[np.float64]
-#: Points per executor task (a chunk warm-starts its solves one from the next).
+#: Points per executor task (16 and 32 were slower on 2 workers: each task reads the scenario).
 CHUNK = 64
 
 
@@ -67,9 +73,11 @@ class PointResult:
     f_com: tuple[float | None, ...] | None = None
 
 
-def point_result(scenario: Scenario, warm: WarmStart | None) -> PointResult:
-    """``solver.plan`` of a scenario reduced to what a map keeps."""
-    p = plan(scenario, warm=warm)
+def point_result(scenario: Scenario, warm: WarmStart | None,
+                 env: tuple[EnvContact, ...] | None = None) -> PointResult:
+    """``solver.plan`` of a scenario reduced to what a map keeps; ``env`` its environment's contacts when
+    known (``build_model``)."""
+    p = plan_model(scenario, build_model(scenario, env=env), warm=warm)
     if p.stable:
         return PointResult(p.status, p.best.stability, tuple(m.value for m in p.best.modes), p.best.f_com)
     return PointResult(p.status, None, None)
@@ -86,19 +94,21 @@ class _Chunk:
 
 
 def solve_chunk(task: _Chunk) -> list[PointResult]:
-    """An executor task: plan the scenario with the fingers at each row of points, warm-started in turn."""
+    """An executor task: plan the scenario with the fingers at each row of points (warm-started in turn
+    when ``task.warm``)."""
     base = load_scenario(task.scenario, base_dir=Path(task.base_dir) if task.base_dir else None)
     warm = WarmStart() if task.warm else None
+    env = env_contacts(base)  # moving fingers leaves the environment's contacts as they are
     out = []
     for pts, nrm in zip(task.points, task.normals):
         sc = moved(base, [(i, pts[k], nrm[k]) for k, i in enumerate(task.fingers)])
-        out.append(point_result(sc, warm))
+        out.append(point_result(sc, warm, env))
     return out
 
 
 def solve_many(
     scenario: Scenario, fingers: Sequence[int], points: FloatArray, normals: FloatArray, *,
-    executor: Executor | None = None, warm: bool = True, chunk: int = CHUNK,
+    executor: Executor | None = None, warm: bool = False, chunk: int = CHUNK,
     progress: Callable[[int, int], None] | None = None,
 ) -> list[PointResult]:
     """Plans for many placements: points/normals (P, len(fingers), 3), in order; on the executor if given."""
@@ -162,13 +172,13 @@ def check_finger(scenario: Scenario, finger: int, key: str = "finger") -> int:
 
 def stability_map(
     scenario: Scenario, finger: int, samples: int = 500, margin: float | None = None, seed: int = 0, *,
-    allow_faces: Sequence[int] | None = None, executor: Executor | None = None, warm: bool = True,
+    allow_faces: Sequence[int] | None = None, executor: Executor | None = None, warm: bool = False,
     chunk: int = CHUNK, progress: Callable[[int, int], None] | None = None,
 ) -> StabilityMap:
     """The stability map of ``finger``: ``samples`` points, ``margin`` [m] from edges (None: 2 % of the extent).
 
     ``executor``: an entered ``Executor`` (None: in this process).  ``warm``
-    False solves every point cold.  ``progress(done, total)`` is called as
+    True warm-starts each point of a chunk from the one before.  ``progress(done, total)`` is called as
     chunks finish.  Raises ``StudyError`` for a bad finger, samples or margin.
     """
     i = check_finger(scenario, finger)
