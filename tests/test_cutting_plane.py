@@ -75,7 +75,7 @@ def _compare(model: solver.GraspModel) -> int:
             assert status is LPStatus.OPTIMAL
             assert math.isclose(res.objective, z, rel_tol=1e-7, abs_tol=1e-9)
             check_stability(model, force, res.x, layout_of(model), STRICT)  # every block, wrench balance, cones
-        elif res.detail == cp.PROVED_INFEASIBLE:  # settled infeasible by the cuts, with margin
+        elif res.detail in (cp.PROVED_INFEASIBLE, cp.NO_EQUILIBRIUM):  # settled infeasible, with margin
             settled += 1
             assert status is LPStatus.INFEASIBLE
         else:
@@ -105,17 +105,39 @@ def test_infeasible_by_cuts_is_infeasible_for_the_full_lp_over_a_map() -> None:
 
     sc = solver.load_scenario(SCENARIOS / "ex1-pinch.json")
     sp = surface_points(sc.body, 40, None, 3)
-    proved = 0
+    proved = {cp.PROVED_INFEASIBLE: 0, cp.NO_EQUILIBRIUM: 0}
     for point, normal in zip(sp.points, sp.normal):
         model = solver.build_model(moved(sc, [(0, point, -normal)]))
         planes = cp.CuttingPlane(model, STRICT)
+        without = cp.CuttingPlane(model, STRICT)
+        without._no_equilibrium = False  # the cuts alone, as before the equilibrium check
         for mask in itertools.product([False, True], repeat=model.n):
             force = np.array(mask)
-            res = planes.solve(force)
-            if res.detail == cp.PROVED_INFEASIBLE:
-                proved += 1
-                assert _full(model, force)[0] is LPStatus.INFEASIBLE
-    assert proved >= 10  # the case is exercised
+            for res in (planes.solve(force), without.solve(force)):
+                if res.detail in proved:
+                    proved[res.detail] += 1
+                    assert _full(model, force)[0] is LPStatus.INFEASIBLE
+    assert min(proved.values()) >= 10, proved  # both ways are exercised
+
+
+def test_the_equilibrium_check_refutes_only_what_cannot_hold() -> None:
+    """On the paper's scenarios (each has a stable mode) the check never fires; pushed off the object
+    (a finger's normal reversed: it pulls), nothing holds and it does."""
+    for path in PAPER:
+        model = solver.build_model(solver.load_scenario(path))
+        plane = cp.CuttingPlane(model, STRICT)
+        assert not cp.no_equilibrium(plane._columns.P, plane.c_position, STRICT)
+    lifted = solver.load_scenario({
+        "format": "graspless-scenario/1", "object": {"shape": {"box": [1, 1, 1]}, "mass": 1.0},
+        "environment": {"floor": {"mu": 0.5}}, "motion": {"linear": [0, 0, 1]},
+        "finger_defaults": {"mu": 0.5, "f_max": 10.0}, "fingers": [{"point": [0.5, 0.0, 0.0]}],
+    })  # lifted off the floor with one finger on a side: nothing carries the weight
+    model = solver.build_model(lifted)
+    plane = cp.CuttingPlane(model, STRICT)
+    assert cp.no_equilibrium(plane._columns.P, plane.c_position, STRICT)
+    for mask in ([False], [True]):
+        assert _full(model, np.array(mask))[0] is LPStatus.INFEASIBLE
+        assert plane.solve(np.array(mask)).detail == cp.NO_EQUILIBRIUM
 
 
 @pytest.mark.parametrize("path", PAPER, ids=lambda p: p.stem)

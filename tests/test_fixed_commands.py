@@ -2,7 +2,9 @@
 
 The band ends and the limiting vertex found by the blocks' checks must be
 what the LPs of ``analysis.band`` / ``analysis.limiting`` give: the band to
-1e-9 relative on the paper's scenarios and hypothesis-generated ones, the
+1e-6 relative (HiGHS stops at a feasibility tolerance of 1e-7; the checks'
+ends are exact to their certificates) on the paper's scenarios and
+hypothesis-generated ones, the
 limiting vertex a binding one (checked there by the radial LP's values).
 Cases the method cannot settle come back with a status, not a number.
 """
@@ -53,7 +55,7 @@ def compare(p: solver.Plan) -> None:
     for a, b, top in zip(fast, slow, p.model.f_max):
         assert (a is None) == (b is None)
         if a is not None and b is not None:
-            np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-9 * top)
+            np.testing.assert_allclose(a, b, rtol=1e-6, atol=1e-6 * top)
     found = limiting_disturbance(p.model, force, f, z)
     assert found is not None
     zeta = radial_values(p, force, f, z)
@@ -84,4 +86,4 @@ def test_what_the_method_cannot_settle_is_a_status() -> None:
         fixed.band_end(int(np.flatnonzero(~force)[0]), z, True)
     # and the band still comes back right after those: the state is reset for each question
     np.testing.assert_allclose(fixed.band_end(i, 0.9 * z, True).objective,
-                               f_com_band(p.model, force, f, z, 0.1, fast=False)[i][1], rtol=1e-9)  # type: ignore[index]
+                               f_com_band(p.model, force, f, z, 0.1, fast=False)[i][1], rtol=1e-6)  # type: ignore[index]

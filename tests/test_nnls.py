@@ -32,3 +32,10 @@ def test_iteration_limit_and_bad_arguments_as_scipy() -> None:
         fast.nnls(A, np.ones(5), maxiter=100)
     x, _ = fast.nnls(A.astype(np.float32), b, maxiter=400)  # not float64: scipy converts
     assert x.shape == (40,)
+
+
+def test_a_matrix_without_columns_is_answered_not_aborted() -> None:
+    from solver.backends.nnls import nnls as fast_nnls
+
+    x, r = fast_nnls(np.zeros((6, 0)), np.arange(6.0), maxiter=10)
+    assert x.shape == (0,) and r == pytest.approx(float(np.linalg.norm(np.arange(6.0))))

@@ -63,8 +63,11 @@ def _public(A: FloatArray, b: FloatArray, maxiter: int) -> tuple[FloatArray, flo
 def nnls(A: FloatArray, b: FloatArray, maxiter: int) -> tuple[FloatArray, float]:
     """(x, ||A x - b||) with x = argmin ||A x - b||, x >= 0; ``A`` (m, n), ``b`` (m,), finite.
 
-    Raises ``RuntimeError`` after ``maxiter`` iterations, as ``scipy.optimize.nnls``.
+    Raises ``RuntimeError`` after ``maxiter`` iterations, as ``scipy.optimize.nnls``.  A matrix
+    without columns gives x = [] and ||b|| (the compiled routine aborts the process on one).
     """
+    if A.ndim == 2 and A.shape[1] == 0:
+        return np.zeros(0), float(np.linalg.norm(b))
     if (_routine is None or A.dtype != np.float64 or b.dtype != np.float64 or A.ndim != 2 or b.ndim != 1
             or A.shape[0] != b.shape[0]):
         return _public(A, b, maxiter)

@@ -154,6 +154,33 @@ def cuts_exclude(H: FloatArray, G: FloatArray, r: FloatArray, hi: FloatArray, ma
     return low > high
 
 
+#: ``LPResult.detail`` of every mask of a model that no contact forces hold in equilibrium even at z = 0.
+NO_EQUILIBRIUM = "cutting planes: no equilibrium even at z = 0 (a cut of the all-position block)"
+
+
+def no_equilibrium(P: FloatArray, c: FloatArray, tol: Tolerances) -> bool:
+    """Whether ``P k = c, k >= 0`` (the all-position block at z = 0: ``Columns.P``, ``c_position``) is
+    refuted by a cut with margin: rho = the NNLS residual, scaled to max |rho_i| = 1, valid
+    (P^T rho <= ``tol.cut`` max|P|) and broken by more than ``tol.infeasible_margin`` max(1, |c|).
+
+    At z = 0 every vertex block is the same system, and a force finger's row (its command free in
+    [0, f_max]) allows what a position finger's does (a slack): so no mask then has a feasible z >= 0.
+    """
+    if P.shape[1] == 0 or not (np.isfinite(P).all() and np.isfinite(c).all()):
+        return False  # (the method hands such a model on: no regular basis)
+    try:
+        k, r = nnls(P, c, maxiter=50 * P.shape[1])
+    except RuntimeError:
+        return False
+    big = max(float(np.abs(c).max(initial=0.0)), 1.0)
+    if r <= tol.certificate * big:
+        return False
+    y = c - P @ k
+    rho = y / float(np.abs(y).max())
+    valid = float((P.T @ rho).max(initial=0.0)) <= tol.cut * max(float(np.abs(P).max(initial=0.0)), 1.0)
+    return valid and float(rho @ c) > tol.infeasible_margin * big
+
+
 class _Infeasible(Exception):
     """The cuts exclude every z >= 0 with margin: problem (5) of this mask is infeasible."""
 
@@ -332,6 +359,7 @@ class CuttingPlane:
         self._bases: dict[Mask, BlockBases | None] = {}
         self._columns = Columns(model, self.d, self.block)  # every mask's B is taken from these
         self._mirrors = Mirrors(model, self._columns, self.d, self.block, tol)
+        self._no_equilibrium: bool | None = None  # computed on the first solve with free commands
 
     def bases_for(self, force: BoolArray, B: FloatArray, b_eq: FloatArray) -> BlockBases | None:
         """The blocks' bases of mask ``force``: kept from the last call, else warm, else from a start basis."""
@@ -370,6 +398,12 @@ class CuttingPlane:
         """
         masks = [np.asarray(force, dtype=bool) for force in forces]
         given = list(f_coms) if f_coms is not None else [None] * len(masks)
+        if all(fc is None for fc in given):
+            if self._no_equilibrium is None:
+                self._no_equilibrium = no_equilibrium(self._columns.P, self.c_position, self.tol)
+            if self._no_equilibrium:  # (most points of a map: a finger where nothing can hold the object)
+                return [LPResult(LPStatus.INFEASIBLE, np.zeros(0), float("nan"), 0, 0.0, NO_EQUILIBRIUM)
+                        for _ in masks]
         images = self._mirrors.images(masks) if len(masks) > 1 and all(fc is None for fc in given) else {}
         first = [i for i in range(len(masks)) if i not in images]
         out = dict(zip(first, self._drive([self._run(masks[i], given[i]) for i in first])))
@@ -467,6 +501,6 @@ def _batches(asks: dict[int, CheckRequest]) -> dict[tuple[object, ...], list[int
 
 
 __all__ = [
-    "PIVOTS", "PROVED_INFEASIBLE", "ROUNDS", "BlockBases", "CheckRequest", "Columns", "CuttingPlane",
-    "check_groups", "check_together", "cuts_exclude", "initial_basis",
+    "NO_EQUILIBRIUM", "PIVOTS", "PROVED_INFEASIBLE", "ROUNDS", "BlockBases", "CheckRequest", "Columns", "CuttingPlane",
+    "check_groups", "check_together", "cuts_exclude", "initial_basis", "no_equilibrium",
 ]

@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from solver.backends import highs
-from solver.exact.cutting_plane import PROVED_INFEASIBLE, CuttingPlane
+from solver.exact.cutting_plane import NO_EQUILIBRIUM, PROVED_INFEASIBLE, CuttingPlane
 from solver.exact.vertex_generation import VertexGeneration
 from solver.exact.warm import FastStore, WarmStart
 from solver.formulation.checks import check_internal_force
@@ -36,6 +36,10 @@ from solver.tolerances import DEFAULT, Tolerances
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
+
+
+#: Cutting-plane answers other than OPTIMAL that are final (proved with margin), not handed on.
+SETTLED = (PROVED_INFEASIBLE, NO_EQUILIBRIUM)
 
 
 class FastMethod:
@@ -83,7 +87,7 @@ class FastMethod:
             self._cutting = CuttingPlane(self.model, self.tol, self.warm)
         out = []
         for force, f_com, res in zip(forces, given, self._cutting.solve_many(forces, given)):
-            if not res.ok and res.detail != PROVED_INFEASIBLE:  # not settled: constraint generation decides
+            if not res.ok and res.detail not in SETTLED:  # not settled: constraint generation decides
                 self.handed_on += 1
                 if self._generation is None:
                     self._generation = VertexGeneration(self.model, self.tol, self.warm)
