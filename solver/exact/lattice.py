@@ -86,14 +86,14 @@ def add_witness(transversals: list[int], witness: int) -> list[int]:
     """
     if len(transversals) <= SMALL_FAMILY:  # plain integers: numpy's overhead dominates a few sets
         kept_small = [t for t in transversals if t & witness]
+        missing_small = [t for t in transversals if not t & witness]
         grown_small: set[int] = set()
-        for t in transversals:
-            if t & witness:
-                continue
-            for v in bits(witness):
-                c = t | (1 << v)
-                if not any(h & ~c == 0 for h in kept_small if (h >> v) & 1):
-                    grown_small.add(c)
+        for v in bits(witness):
+            b = 1 << v
+            rest = [h & ~b for h in kept_small if h & b]  # a holder h lies in t + {v} iff h - {v} lies in t
+            for t in missing_small:
+                if not any(r & ~t == 0 for r in rest):
+                    grown_small.add(t | b)
         return kept_small + sorted(grown_small)
     arr = np.array(transversals, dtype=np.int64)
     hits = (arr & witness) != 0
