@@ -50,6 +50,7 @@ _EXPORTS: dict[str, str] = {
     "Plan": "solver.plan",
     "PlanStatus": "solver.plan",
     "plan": "solver.plan",
+    "plan_model": "solver.plan",
     "Placement": "solver.studies.placement",
     "place": "solver.studies.placement",
     "StabilityMap": "solver.studies.stability_map",
@@ -66,7 +67,8 @@ __all__ = [
     "DEFAULT", "FORMAT", "METHODS", "PLAN_FORMAT", "Choice", "Combination", "GraspModel", "GrasplessError",
     "LPStatus", "MethodError", "Mode", "NominalForces", "NominalStatus", "Plan", "PlanFormatError", "PlanStatus",
     "PostConditionError", "Scenario", "ScenarioError", "SearchResult", "SolverError", "SweepError", "SweepResult",
-    "Tolerances", "WarmStart", "__version__", "build_model", "load_scenario", "plan", "read_plan", "read_sweep",
+    "Tolerances", "WarmStart", "__version__", "build_model", "load_scenario", "plan", "plan_model", "read_plan",
+    "read_sweep",
     "search", "sweep", "Placement", "StabilityMap", "place", "stability_map",
 ]
 
@@ -88,7 +90,7 @@ if TYPE_CHECKING:  # the names as mypy and editors see them
     from solver.mechanics.model import GraspModel, build_model
     from solver.methods import METHODS
     from solver.modes import Mode
-    from solver.plan import Choice, Plan, PlanStatus, plan
+    from solver.plan import Choice, Plan, PlanStatus, plan, plan_model
     from solver.studies.placement import Placement, place
     from solver.studies.stability_map import StabilityMap, stability_map
     from solver.studies.sweep import SweepError, SweepResult, read_sweep, sweep

@@ -101,9 +101,9 @@ def add_witness(transversals: list[int], witness: int) -> list[int]:
     out = [int(t) for t in kept]
     grown: set[int] = set()
     for v in bits(witness):
-        b = np.int64(1 << v)
-        cand = missing | b
-        holders = kept[(kept & b) != 0]
+        bit = np.int64(1 << v)
+        cand = missing | bit
+        holders = kept[(kept & bit) != 0]
         if holders.size:
             covered = ((holders[None, :] & ~cand[:, None]) == 0).any(axis=1)
             cand = cand[~covered]
