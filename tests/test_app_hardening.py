@@ -185,12 +185,14 @@ def test_a_drag_flood_is_rate_limited_and_another_browser_is_served():
             return ticks[0] - t
 
         n = 3000
-        elapsed = asyncio.run_coroutine_threadsafe(burst(n), planner.server._event_loop).result(60)
+        # seconds on the fake clock above (a count of its readings), never the machine's time
+        ticked = asyncio.run_coroutine_threadsafe(burst(n), planner.server._event_loop).result(60)
         m = fs.metrics
         accepted = m.drag_events - m.dropped_drags
+        allowed = DRAG_BURST + MAX_DRAG_RATE * ticked + 1
         assert m.drag_events == n
-        assert accepted <= DRAG_BURST + MAX_DRAG_RATE * elapsed + 1
-        assert m.dropped_drags >= n - (DRAG_BURST + MAX_DRAG_RATE * elapsed + 1)
+        assert accepted <= allowed
+        assert m.dropped_drags >= n - allowed
 
         # a flood over the wire while the other browser edits: every edit of the other browser is solved
         stop = threading.Event()
@@ -215,7 +217,7 @@ def test_a_drag_flood_is_rate_limited_and_another_browser_is_served():
             t.join(30)
         asyncio.run_coroutine_threadsafe(handler(drag_event(fs, "end", point)), planner.server._event_loop).result(10)
         assert fs.wait_idle(30) and fs.dragging is None  # an end is never dropped
-        print(f"\nburst: {n} updates in {elapsed * 1e3:.0f} ms on the loop, {accepted} processed; over the wire "
+        print(f"\nburst: {n} updates in {ticked * 1e3:.0f} ms of the fake clock, {accepted} processed; over the wire "
               f"{m.drag_events - n} more, {m.dropped_drags} dropped in all, {fs.worker.ran} solves")
 
 

@@ -55,17 +55,16 @@ def f_com_band(
     if not 0.0 <= band_fraction < 1.0:
         raise ValueError(f"band_fraction: must be in [0, 1), got {band_fraction}")
     out: list[tuple[float, float] | None] = []
+    if fast and fixed is None and math.isfinite(z) and np.any(force):
+        fixed = FixedCommands(model, force, f_com, tol)
+    floor = (1.0 - band_fraction) * z
     for i in range(model.n):
         if not force[i] or not math.isfinite(z):
             out.append(None)
             continue
         ends = []
-        floor = (1.0 - band_fraction) * z
         for upward in (False, True):
-            res = None
-            if fast:
-                fixed = fixed if fixed is not None else FixedCommands(model, force, f_com, tol)
-                res = fixed.band_end(i, floor, upward)
+            res = fixed.band_end(i, floor, upward) if fast and fixed is not None else None
             if res is None or not res.ok:
                 res = highs.solve(band_lp(model, force, f_com, i, floor, upward), tol)
             if not res.ok:  # the command itself reaches z*, so the band is never empty

@@ -15,6 +15,7 @@ vector with margin), else by the LP.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
@@ -27,6 +28,7 @@ from solver.formulation.internal_force import (
     internal_force_bounds,
     scaled_internal_force_rows,
 )
+from solver.formulation.lp import LinearProgram
 from solver.mechanics.model import GraspModel
 from solver.tolerances import DEFAULT, Tolerances
 
@@ -61,13 +63,24 @@ def _support(k: FloatArray, columns: list[slice], rel: float) -> list[int]:
     return [j for j, v in enumerate(sums) if top > 0.0 and v > rel * top]
 
 
-def _feasible(model: GraspModel, rows: FloatArray, upper: FloatArray, tol: Tolerances) -> FloatArray | None:
-    """A solution of problem (8)'s feasibility form (``rows``) with column bounds [0, ``upper``]."""
-    res = decide_columns(rows, upper > 0.0, tol)
-    if res is None:
-        lp = build_internal_force_lp(model, np.zeros(model.n, dtype=bool))
-        res = highs.solve(replace(lp, col_upper=upper), tol)
-    return res.x if res.ok else None
+class _Problem8:
+    """Problem (8)'s feasibility form of one model on chosen columns: by its NNLS certificate, else (the LP
+    built once, on first need) by HiGHS."""
+
+    def __init__(self, model: GraspModel, tol: Tolerances) -> None:
+        self.model, self.tol = model, tol
+        self.rows = scaled_internal_force_rows(model)
+
+    @cached_property
+    def lp(self) -> LinearProgram:
+        return build_internal_force_lp(self.model, np.zeros(self.model.n, dtype=bool))
+
+    def feasible(self, upper: FloatArray) -> FloatArray | None:
+        """A solution with column bounds [0, ``upper``], or None when there is none."""
+        res = decide_columns(self.rows, upper > 0.0, self.tol)
+        if res is None:
+            res = highs.solve(replace(self.lp, col_upper=upper), self.tol)
+        return res.x if res.ok else None
 
 
 def internal_force_witness(
@@ -75,9 +88,9 @@ def internal_force_witness(
     settings: AnalysisSettings = DEFAULT_SETTINGS,
 ) -> Witness | None:
     """A minimal witness of excessive internal force for mode mask ``force``; None when there is none."""
-    rows = scaled_internal_force_rows(model)
+    problem = _Problem8(model, tol)
     upper = internal_force_bounds(model, force)[1]
-    k = _feasible(model, rows, upper, tol)
+    k = problem.feasible(upper)
     if k is None:
         return None
     columns = contact_columns(model)
@@ -93,7 +106,7 @@ def internal_force_witness(
         tried.add(j)
         trial = upper.copy()
         trial[columns[j]] = 0.0
-        k_trial = _feasible(model, rows, trial, tol)
+        k_trial = problem.feasible(trial)
         if k_trial is not None:
             support = _support(k_trial, columns, settings.support)
             upper = trial

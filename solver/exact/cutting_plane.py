@@ -145,13 +145,7 @@ def cuts_exclude(H: FloatArray, G: FloatArray, r: FloatArray, hi: FloatArray, ma
     g = G[:, 0] if k else np.zeros(len(r))
     top = float(hi[0]) if k else 0.0
     room = r + margin * np.maximum(np.maximum(1.0, np.abs(r)), np.abs(g) * top)
-    up, down = g > 0.0, g < 0.0
-    flat = ~(up | down)
-    if np.any(room[flat] < 0.0):
-        return True
-    high = min(top, float((room[up] / g[up]).min(initial=np.inf)))
-    low = max(0.0, float((room[down] / g[down]).max(initial=-np.inf)))
-    return low > high
+    return master.command_interval(g, room, 0.0, top) is None
 
 
 #: ``LPResult.detail`` of every mask of a model that no contact forces hold in equilibrium even at z = 0.

@@ -34,6 +34,7 @@ from numpy.typing import NDArray
 
 from solver.exact.block_simplex import PIVOTS, check_groups
 from solver.exact.cutting_plane import ROUNDS, CuttingPlane, _Run, _Unsettled
+from solver.exact.master import command_interval
 from solver.formulation.lp import LPResult, LPStatus
 from solver.mechanics.model import GraspModel
 from solver.tolerances import DEFAULT, Tolerances
@@ -69,8 +70,6 @@ class FixedCommands:
         cuts hold at every (z, f) (facets of the blocks' cone), so each question starts from all found."""
         if self._run is None:
             self._run = _Run(self.plane, self.force, None)  # raises _Unsettled without a regular basis
-            self._run.H, self._run.r_e = np.zeros(0), np.zeros(0)
-            self._run.G, self._run.n_cuts = np.zeros((0, len(self._run.free))), 0
         run = self._run
         run.probing, run.stalled, run.settled_master = False, False, True
         self._place(run, z, f)
@@ -117,16 +116,11 @@ class FixedCommands:
         """The master in one variable: f_i to the end of [0, f_max_i] that the cuts allow, each cut read as
         z_floor h + g_i f_i + g_others^T f_others <= r (the other commands at f*)."""
         room = run.r_e - z_floor * run.H - run.G[:, others] @ run.f[run.free[others]]
-        g = run.G[:, p]
-        flat = np.abs(g) <= self.tol.cut
-        if np.any(room[flat] < -self.tol.cut * np.maximum(1.0, np.abs(run.r_e[flat]))):
-            raise _Unsettled(LPStatus.INFEASIBLE, "a cut without f_i excludes z_floor")
-        up, down = g > self.tol.cut, g < -self.tol.cut
-        high = min(f_max, float((room[up] / g[up]).min(initial=np.inf)))
-        low = max(0.0, float((room[down] / g[down]).max(initial=-np.inf)))
-        if low > high:
-            raise _Unsettled(LPStatus.INFEASIBLE, "the cuts leave no command")
-        new = high if upward else low
+        cut = self.tol.cut
+        interval = command_interval(run.G[:, p], room, 0.0, f_max, cut, cut * np.maximum(1.0, np.abs(run.r_e)))
+        if interval is None:
+            raise _Unsettled(LPStatus.INFEASIBLE, "the cuts leave no command at z_floor")
+        new = interval[1] if upward else interval[0]
         run.stalled = new == run.f[i]
         f = self.f_star.copy()
         f[i] = new

@@ -235,6 +235,24 @@ def _walk_left(c: FloatArray, s: FloatArray, lo: float, f: float, eps: float, v:
     return m, f
 
 
+def command_interval(
+    g: FloatArray, room: FloatArray, lo: float, hi: float, flat_below: float = 0.0,
+    flat_room: FloatArray | None = None,
+) -> tuple[float, float] | None:
+    """{f in [lo, hi] : g_e f <= room_e for every e}, one command's interval, or None when it is empty.
+
+    A cut with |g_e| <= ``flat_below`` does not bound f; it must have room_e >= -``flat_room``_e (0 when
+    None) or no f holds.
+    """
+    flat = np.abs(g) <= flat_below
+    if flat.any() and np.any(room[flat] < (0.0 if flat_room is None else -flat_room[flat])):
+        return None
+    up, down = g > flat_below, g < -flat_below
+    high = min(hi, float((room[up] / g[up]).min(initial=np.inf)))
+    low = max(lo, float((room[down] / g[down]).max(initial=-np.inf)))
+    return None if low > high else (low, high)
+
+
 def closed_form(
     H: FloatArray, G: FloatArray, r: FloatArray, free: IntArray, f_max: FloatArray, flat_below: float,
     start: FloatArray | None = None, peak: float = DEFAULT.peak,
@@ -249,15 +267,10 @@ def closed_form(
     if float(np.minimum.reduce(H, initial=np.inf)) <= flat_below:
         flat = H <= flat_below
         # cuts without z bound the command alone: g f <= r
-        for ge, re in zip(g[flat], r[flat]):
-            if ge > 0.0:
-                hi = min(hi, re / ge)
-            elif ge < 0.0:
-                lo = max(lo, re / ge)
-            elif re < 0.0:
-                return None
-        if lo > hi:
+        interval = command_interval(g[flat], r[flat], lo, hi)
+        if interval is None:
             return None
+        lo, hi = interval
         steep = ~flat
         if not steep.any():
             return None
