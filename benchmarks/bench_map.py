@@ -1,11 +1,12 @@
 """Benchmark: stability maps (points per second; 1 vs 2 workers; warm vs cold) and placement vs random search.
 
-    python benchmarks/bench_map.py [--samples 500] [--repeats 3] [--quick]
+    python benchmarks/bench_map.py [--samples 500] [--repeats 5] [--quick] [--no-placement]
 
 The reference is ``solver.plan(..., method="reference")`` (the paper's LPs
 built densely and solved directly), timed on the
 map's own moved scenarios in the same run: "x ref" is the reference's
-per-point time over the map's wall time per point.  Dask clusters are
+per-point time over the map's wall time per point, the configurations and
+the reference timed in turn in every repeat.  Dask clusters are
 started and warmed up (a small map) before they are timed: the figures are
 those of a planner or batch that keeps its cluster.  Not a test: the machine
 is shared, only ratios measured in the same run mean something.
@@ -31,9 +32,10 @@ from solver.studies.placement import place, random_search  # noqa: E402
 from solver.studies.stability_map import moved, stability_map  # noqa: E402
 
 
-def reference_per_point(sc: solver.Scenario, m: solver.StabilityMap, count: int) -> float:
-    """Median seconds of the reference method on ``count`` of the map's moved scenarios."""
-    idx = np.linspace(0, len(m.results) - 1, count).astype(int)
+def reference_per_point(sc: solver.Scenario, m: solver.StabilityMap, count: int, offset: int = 0) -> float:
+    """Median seconds of the reference method on ``count`` of the map's moved scenarios (spread over the
+    map, shifted by ``offset`` so that each repeat times other points)."""
+    idx = (np.linspace(0, len(m.results) - 1, count).astype(int) + offset) % len(m.results)
     times = []
     for k in idx:
         s = moved(sc, [(m.finger, m.surface.points[k], -m.surface.normal[k])])
@@ -43,48 +45,62 @@ def reference_per_point(sc: solver.Scenario, m: solver.StabilityMap, count: int)
     return statistics.median(times)
 
 
-def time_map(sc: solver.Scenario, samples: int, repeats: int, ex: Executor | None, warm: bool) -> float:
-    out = []
-    for r in range(repeats):
-        t = time.perf_counter()
-        stability_map(sc, 0, samples, seed=r, executor=ex, warm=warm)
-        out.append(time.perf_counter() - t)
-    return statistics.median(out)
+CONFIGS = [("in process, cold", False, 0), ("in process, warm", True, 0), ("Dask 1 worker, cold", False, 1),
+           ("Dask 2 workers, cold", False, 2), ("Dask 2 workers, warm", True, 2)]
+
+
+def bench_maps(sc: solver.Scenario, samples: int, repeats: int, ref_points: int) -> None:
+    """Every configuration once per repeat, in turn, beside the reference on points of that repeat's map:
+    the machine's drift touches all of them alike; "x ref" is the median over repeats of each repeat's
+    reference per point over the map's wall time per point."""
+    clusters: dict[int, Executor] = {}
+    times: dict[str, list[float]] = {name: [] for name, _, _ in CONFIGS}
+    ratios: dict[str, list[float]] = {name: [] for name, _, _ in CONFIGS}
+    refs = []
+    try:
+        for workers in sorted({w for _, _, w in CONFIGS if w}):
+            clusters[workers] = Executor(workers=workers).__enter__()
+            stability_map(sc, 0, 16 * workers, executor=clusters[workers])  # start, import, read the scenario
+        for r in range(repeats):
+            m = None
+            for name, warm, workers in CONFIGS:
+                t = time.perf_counter()
+                m = stability_map(sc, 0, samples, seed=r, executor=clusters.get(workers), warm=warm)
+                times[name].append(time.perf_counter() - t)
+            assert m is not None
+            refs.append(reference_per_point(sc, m, ref_points, offset=r))
+            for name, _, _ in CONFIGS:
+                ratios[name].append(refs[-1] * samples / times[name][-1])
+    finally:
+        for ex in clusters.values():
+            ex.close()
+    print(f"reference (method='reference') per point: median {statistics.median(refs) * 1e3:.1f} ms "
+          f"(repeats {' '.join(f'{x * 1e3:.1f}' for x in refs)})")
+    print(f"{'configuration':<26}{'map s':>8}{'points/s':>10}{'x ref':>8}   x ref per repeat")
+    for name, _, _ in CONFIGS:
+        sec = statistics.median(times[name])
+        print(f"{name:<26}{sec:>8.3f}{samples / sec:>10.0f}{statistics.median(ratios[name]):>8.1f}   "
+              f"{' '.join(f'{x:.1f}' for x in ratios[name])}")
+    one, two = times["Dask 1 worker, cold"], times["Dask 2 workers, cold"]
+    print(f"2 workers / 1 worker (cold): {statistics.median([a / b for a, b in zip(one, two)]):.2f}x (median)")
 
 
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--samples", type=int, default=500)
-    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--budget", type=int, default=300, help="placement budget")
     ap.add_argument("--quick", action="store_true", help="100 points, 1 repeat, budget 100")
+    ap.add_argument("--no-placement", action="store_true", help="the maps only")
     args = ap.parse_args()
     samples, repeats, budget = (100, 1, 100) if args.quick else (args.samples, args.repeats, args.budget)
     path = next(p for p in PAPER if p.stem == "ex1-pinch")
     sc = solver.load_scenario(path)
     print(f"machine: {machine()}")
     print(f"map of finger 0 of {path.stem} (two fingers), {samples} points, median of {repeats}")
-    m = stability_map(sc, 0, samples)
-    ref = reference_per_point(sc, m, 5 if args.quick else 15)
-    print(f"reference (method='reference') per point: {ref * 1e3:.1f} ms")
-    print(f"{'configuration':<34}{'map s':>8}{'points/s':>10}{'x ref':>8}")
-    rows = [("in process, warm", None, True, 0), ("in process, cold", None, False, 0),
-            ("Dask 1 worker, warm", None, True, 1), ("Dask 2 workers, warm", None, True, 2),
-            ("Dask 2 workers, cold", None, False, 2)]
-    clusters: dict[int, Executor] = {}
-    try:
-        for name, _, warm, workers in rows:
-            ex = None
-            if workers:
-                if workers not in clusters:
-                    clusters[workers] = Executor(workers=workers).__enter__()
-                    stability_map(sc, 0, 4 * workers, executor=clusters[workers])  # start and import
-                ex = clusters[workers]
-            sec = time_map(sc, samples, repeats, ex, warm)
-            print(f"{name:<34}{sec:>8.2f}{samples / sec:>10.0f}{ref * samples / sec:>8.1f}")
-    finally:
-        for ex in clusters.values():
-            ex.close()
+    bench_maps(sc, samples, repeats, 3 if args.quick else 7)
+    if args.no_placement:
+        return 0
     print(f"\nplacement (budget {budget}) against random search of the same budget, best z, seeds 0-2:")
     cases = [(p.stem, solver.load_scenario(p)) for p in PAPER if p.stem in ("ex1-pinch", "ex2-pinch", "ex3-pinch-x")]
     ratios, worst = [], []

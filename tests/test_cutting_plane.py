@@ -468,3 +468,34 @@ def test_a_master_that_does_not_move(monkeypatch: pytest.MonkeyPatch) -> None:
         status, z = _full(model, force)
         assert status is LPStatus.OPTIMAL and math.isclose(res.objective, z, rel_tol=1e-9)
         check_stability(model, force, res.x, layout_of(model), STRICT)
+
+
+def test_carried_cuts_are_rechecked_and_give_the_cold_optimum() -> None:
+    """A warm start carries a mask's cut rays to the next model: each is kept only where valid for the new
+    B, and the optimum is the cold one.  Junk rays (random vectors) carried in change nothing either."""
+    from solver.exact.warm import WarmStart, dims_of
+    from solver.mechanics.model import build_model
+    from solver.studies.stability_map import moved
+    from solver.studies.surface_points import surface_points
+
+    sc = solver.load_scenario(SCENARIOS / "ex2-pinch.json")
+    sp = surface_points(sc.body, 40, seed=4)
+    warm = WarmStart()
+    skipped = 0
+    rng = np.random.default_rng(0)
+    for k, (p, n) in enumerate(zip(sp.points, sp.normal)):
+        model = build_model(moved(sc, [(0, p, -n)]))
+        masks = [np.array(m, dtype=bool) for m in itertools.product([False, True], repeat=model.n)]
+        if k % 3 == 2:  # junk in the store for every mask
+            dims = dims_of(model.n, model.m_k, model.s, len(model.l))
+            for m in masks:
+                warm.fast.rays.put((dims, tuple(bool(x) for x in m)), rng.normal(size=(20, 6 + model.n)))
+        hits = warm.fast.rays.hits
+        hot = cp.CuttingPlane(model, STRICT, warm.fast).solve_many(masks)
+        skipped += warm.fast.rays.hits > hits
+        for force, res, cold in zip(masks, hot, cp.CuttingPlane(model, STRICT).solve_many(masks)):
+            assert res.status is cold.status, force
+            if cold.ok:
+                assert res.objective == pytest.approx(cold.objective, rel=1e-9, abs=1e-12)
+                check_stability(model, force, res.x, layout_of(model), STRICT)
+    assert skipped > 10  # the rays were carried

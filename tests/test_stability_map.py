@@ -182,3 +182,82 @@ def test_cli_map_bad_scenario_exit_2(tmp_path: Path) -> None:
     assert r.returncode == 2 and "fingers[0].point" in r.stderr
     assert not (tmp_path / "m.json").exists()
     assert math.isfinite(0.0)
+
+
+@given(st.integers(0, 10_000), st.integers(1, 40))
+@settings(max_examples=25, deadline=None)
+def test_farthest_points_is_greedy_farthest_point_sampling(seed: int, n: int) -> None:
+    """Each pick is the point farthest from the picks before it (the definition, with norms)."""
+    from solver.studies.surface_points import farthest_points
+
+    pts = np.random.default_rng(seed).normal(size=(60, 3))
+    pick = farthest_points(pts, n)
+    assert len(pick) == min(n, 60) and len(set(pick.tolist())) == len(pick)
+    centre = pts.mean(axis=0)
+    assert pick[0] == int(np.argmax(np.linalg.norm(pts - centre, axis=1)))
+    for k in range(1, len(pick)):
+        d = np.min(np.linalg.norm(pts[:, None, :] - pts[pick[:k]][None, :, :], axis=2), axis=1)
+        assert d[pick[k]] == pytest.approx(d.max(), rel=1e-12)
+
+
+@pytest.mark.parametrize("name", ["ex1-pinch", "ex2-pinch", "mesh-wedge"])
+def test_a_model_from_a_base_equals_the_model_from_scratch(name: str) -> None:
+    """``build_model(..., base=)`` (a map's points) gives every array of the model built from scratch."""
+    from solver.mechanics.model import build_model
+
+    sc = solver.load_scenario(SCENARIOS / f"{name}.json")
+    base = build_model(sc)
+    sp = surface_points(sc.body, 6, seed=1)
+    for p, n in zip(sp.points, sp.normal):
+        s = moved(sc, [(0, p, -n)])
+        fresh, quick = build_model(s), build_model(s, base=base)
+        for field in ("W_env", "C_env", "G_env", "W_rob", "C_rob", "N_rob", "G_rob", "rob_edges_normal",
+                      "Q_known", "R_half", "f_max", "l"):
+            assert np.array_equal(getattr(fresh, field), getattr(quick, field)), field
+        assert quick.fingers[1] is base.fingers[1]  # the finger that stayed: its contact reused
+        assert np.array_equal(quick.fingers[0].edges, fresh.fingers[0].edges)
+    with pytest.raises(solver.ScenarioError, match="fingers"):
+        build_model(sc, base=build_model(solver.load_scenario(box_scenario([1, 1, 1], [[0.5, 0, 0]]))))
+
+
+def test_points_without_equilibrium_skip_the_search_with_the_plans_answer() -> None:
+    """A map point the all-position block refutes at z = 0 is the plan's NO_STABLE_MODE, every
+    combination of its plan infeasible; the check never fires where the plan is stable."""
+    from solver.exact.cutting_plane import model_without_equilibrium
+    from solver.mechanics.model import build_model
+
+    sc = solver.load_scenario(SCENARIOS / "ex1-pinch.json")
+    sp = surface_points(sc.body, 40, seed=3)
+    fired = 0
+    for p, n in zip(sp.points, sp.normal):
+        s = moved(sc, [(0, p, -n)])
+        model = build_model(s)
+        ref = solver.plan(s)
+        if model_without_equilibrium(model):
+            fired += 1
+            assert ref.status is solver.PlanStatus.NO_STABLE_MODE
+            assert all(c.stability is None or c.stability <= ref.tol.stable_z for c in ref.combinations)
+        assert model_without_equilibrium(model) is model_without_equilibrium(model)  # remembered per model
+    assert 0 < fired < len(sp.points)
+
+
+def test_chunks_and_the_workers_scenario_cache() -> None:
+    from solver.studies import stability_map as sm
+
+    assert sm.chunk_size(500, None) == sm.CHUNK
+
+    class Two:
+        threads = 2
+
+    assert sm.chunk_size(500, Two()) == 32  # type: ignore[arg-type]
+    assert sm.chunk_size(20, Two()) == sm.MIN_CHUNK  # type: ignore[arg-type]
+    sc = solver.load_scenario(SCENARIOS / "ex1-pinch.json")
+    data = sc.to_dict()
+    key = sm._digest(data, None)
+    pts = np.zeros((0, 1, 3))
+    a = sm._read(sm._Chunk(data, None, (0,), pts, pts, False, key))
+    b = sm._read(sm._Chunk(data, None, (0,), pts, pts, False, key))
+    assert a is b  # read and built once
+    other = sc.with_finger(1, np.array(sc.fingers[0].point)).to_dict()
+    assert sm._digest(other, None) != key  # another finger placement: another scenario
+    assert len(sm._READ) <= sm._READ_KEEP

@@ -59,6 +59,7 @@ again (``mirror.Mirrors``; solved as usual where one fails).
 from __future__ import annotations
 
 import time
+import weakref
 from collections.abc import Generator, Sequence
 from typing import NamedTuple
 
@@ -127,6 +128,10 @@ class CheckRequest(NamedTuple):
     keep: bool
 
 
+#: The most cut rays a warm start carries from a mask's run to the next search of it (the latest ones).
+RAYS_KEPT = 48
+
+
 #: ``LPResult.detail`` of a mask whose cuts leave no z >= 0 with margin: INFEASIBLE, settled here.
 PROVED_INFEASIBLE = "cutting planes: the cuts admit no z >= 0 (with margin)"
 
@@ -175,6 +180,29 @@ def no_equilibrium(P: FloatArray, c: FloatArray, tol: Tolerances) -> bool:
     return valid and float(rho @ c) > tol.infeasible_margin * big
 
 
+def model_without_equilibrium(model: GraspModel, tol: Tolerances = DEFAULT) -> bool:
+    """Whether ``no_equilibrium`` refutes every mode mask of ``model`` at once: problem (5) is then
+    infeasible for every combination, so no plan of the model has a stable mode.
+
+    The check ``CuttingPlane.solve_many`` makes first, without the rest of its set-up (a stability map's
+    finger where nothing holds the object: most points of a map).
+    """
+    known = _EQUILIBRIUM.get(model)
+    if known is not None and known[0] == tol:
+        return known[1]
+    d = wrench_row_scale(model)
+    position = np.zeros(model.n, dtype=bool)
+    P = block_generators(model, position, d, stability_block(model, d))
+    c = block_rhs(model, position, 0.0, np.zeros(model.n), d, np.zeros(1, dtype=np.int64))[0]
+    verdict = no_equilibrium(P, c, tol)
+    _EQUILIBRIUM[model] = (tol, verdict)
+    return verdict
+
+
+#: ``model_without_equilibrium``'s verdicts (with their tolerances), for the model's cutting planes to reuse.
+_EQUILIBRIUM: weakref.WeakKeyDictionary[GraspModel, tuple[Tolerances, bool]] = weakref.WeakKeyDictionary()
+
+
 class _Infeasible(Exception):
     """The cuts exclude every z >= 0 with margin: problem (5) of this mask is infeasible."""
 
@@ -195,7 +223,8 @@ class _Run:
     commands' coefficients.
     """
 
-    def __init__(self, plane: CuttingPlane, force: BoolArray, f_com: FloatArray | None) -> None:
+    def __init__(self, plane: CuttingPlane, force: BoolArray, f_com: FloatArray | None,
+                 carried: FloatArray | None = None) -> None:
         m, tol, N = plane.model, plane.tol, plane.N
         self.model, self.tol, self.force, self.N, self.layout = m, tol, force, N, plane.layout
         fixed = f_com is not None
@@ -229,6 +258,19 @@ class _Run:
         self.probing, self.tries = True, 0
         self.stalled = False  # the last master gave the point before it again
         self.settled_master = True  # the last master's optimum is exact (``master``)
+        self.rays: list[FloatArray] = []  # the valid cuts' rays (a warm start carries them to the next search)
+        if carried is not None and len(carried) and not fixed:
+            self.carry(carried)
+
+    def carry(self, carried: FloatArray) -> None:
+        """Start from the rays of a similar model's cuts (a warm start): those valid for this B are cuts
+        here too (checked as every new cut is); when they bound z the probe is skipped."""
+        try:
+            self.add_cuts([carried])
+        except _Unsettled:  # none valid here
+            return
+        if self.bounded:
+            self.next_master()
 
     def request(self) -> CheckRequest:
         """The check of every block at the current (z, f)."""
@@ -301,6 +343,7 @@ class _Run:
                 raise _Unsettled(LPStatus.ERROR, "no valid cut")
             cuts, at = cuts[valid], at[:n_valid]
         self.n_cuts += n_valid
+        self.rays.append(Y[valid] if n_valid < len(Y) else Y)
         on_vertices = cuts[:, width : width + N]
         h_new = on_vertices[at, on_vertices.argmax(axis=1)]
         self.H = np.concatenate([self.H, h_new])
@@ -394,7 +437,9 @@ class CuttingPlane:
         given = list(f_coms) if f_coms is not None else [None] * len(masks)
         if all(fc is None for fc in given):
             if self._no_equilibrium is None:
-                self._no_equilibrium = no_equilibrium(self._columns.P, self.c_position, self.tol)
+                known = _EQUILIBRIUM.get(self.model)
+                self._no_equilibrium = (known[1] if known is not None and known[0] == self.tol
+                                        else no_equilibrium(self._columns.P, self.c_position, self.tol))
             if self._no_equilibrium:  # (most points of a map: a finger where nothing can hold the object)
                 return [LPResult(LPStatus.INFEASIBLE, np.zeros(0), float("nan"), 0, 0.0, NO_EQUILIBRIUM)
                         for _ in masks]
@@ -451,7 +496,10 @@ class CuttingPlane:
         """The method for one mask; yields each check it needs (``_drive`` runs them) and returns the result."""
         t0 = time.perf_counter()
         try:
-            run = _Run(self, force, f_com)
+            carried = None
+            if self.warm is not None and f_com is None:
+                carried = self.warm.rays.get((self._dims, mask_key(force)))
+            run = _Run(self, force, f_com, carried)
             for rnd in range(ROUNDS):
                 if time.perf_counter() - t0 > self.tol.lp_time_limit:  # one LP's limit holds for the method
                     raise _Unsettled(LPStatus.TIME_LIMIT, f"time limit after {rnd} rounds")
@@ -464,6 +512,8 @@ class CuttingPlane:
                         continue
                     result = run.optimal(answer, rnd + 1, t0)
                     self._remember(mask_key(force), run.bases.basis)
+                    if self.warm is not None and f_com is None and run.rays:
+                        self.warm.rays.put((self._dims, mask_key(force)), np.vstack(run.rays)[-RAYS_KEPT:])
                     return result
                 run.add_cuts(rays)
                 if not run.bounded:  # no cut bounds z yet
@@ -496,5 +546,5 @@ def _batches(asks: dict[int, CheckRequest]) -> dict[tuple[object, ...], list[int
 
 __all__ = [
     "NO_EQUILIBRIUM", "PIVOTS", "PROVED_INFEASIBLE", "ROUNDS", "BlockBases", "CheckRequest", "Columns", "CuttingPlane",
-    "check_groups", "check_together", "cuts_exclude", "initial_basis", "no_equilibrium",
+    "check_groups", "check_together", "cuts_exclude", "initial_basis", "model_without_equilibrium", "no_equilibrium",
 ]

@@ -59,20 +59,24 @@ class FastStore:
     """The ``fast`` method's warm state.
 
     ``block_bases[(dims, mask)]`` (N, 6 + n): each vertex block's basis at the mask's last optimum
-    (``cutting_plane``).  ``vertices[dims]``: the vertex set J of the constraint generation;
+    (``cutting_plane``); ``rays[(dims, mask)]`` (k, 6 + n): the rays of that run's cuts, which the next
+    run checks against its own B and keeps where valid (so that it may skip its probe).
+    ``vertices[dims]``: the vertex set J of the constraint generation;
     ``relaxation_bases[(dims, J)]``: its relaxation's optimal basis; ``supports[(dims, mask)]``: the
     mask's support library (``vertex_generation``).
     """
 
     def __init__(self, capacity: int) -> None:
         self.block_bases: Store[tuple[Dims, Mask], IntArray] = Store(capacity)
+        self.rays: Store[tuple[Dims, Mask], NDArray[np.float64]] = Store(capacity)
         self.vertices: Store[Dims, tuple[int, ...]] = Store(capacity)
         self.relaxation_bases: Store[tuple[Dims, tuple[int, ...]], Basis] = Store(capacity)
         self.supports: Store[tuple[Dims, Mask], list[IntArray]] = Store(capacity)
 
     @property
     def hits(self) -> int:
-        return self.block_bases.hits + self.vertices.hits + self.relaxation_bases.hits + self.supports.hits
+        stores = (self.block_bases, self.rays, self.vertices, self.relaxation_bases, self.supports)
+        return sum(st.hits for st in stores)
 
 
 class WarmStart:

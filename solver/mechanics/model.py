@@ -22,7 +22,7 @@ from numpy.typing import NDArray
 
 from solver.errors import ScenarioError
 from solver.io.scenario import Scenario
-from solver.mechanics.contacts import EnvContact, FingerContact, env_contacts, finger_contacts
+from solver.mechanics.contacts import EnvContact, FingerContact, cone_edges, env_contacts, finger_contacts
 from solver.tolerances import DEFAULT, Tolerances
 
 FloatArray = NDArray[np.float64]
@@ -159,27 +159,56 @@ class GraspModel:
 
 
 def build_model(scenario: Scenario, tol: Tolerances = DEFAULT,
-                env: tuple[EnvContact, ...] | None = None) -> GraspModel:
+                env: tuple[EnvContact, ...] | None = None, base: GraspModel | None = None) -> GraspModel:
     """Assemble the model of eq. (3), (4), (6), (7) for a scenario.
 
     ``env``: ``env_contacts(scenario, tol)`` when the caller has it already (a study that moves only
-    fingers keeps the environment's contacts for every placement).
+    fingers keeps the environment's contacts for every placement).  ``base``: the model of this scenario
+    with some fingers elsewhere (a map's or a placement's other points): its environment's contacts and
+    blocks, known wrench and scaling are taken as they are, and so is each finger contact it has at the
+    same point with the same normal, mu and f_max.  Either way the model is the one built from scratch.
     """
+    if base is not None:
+        return _moved_fingers(scenario, base)
     env = env_contacts(scenario, tol) if env is None else env
     active = [c for c in env if c.edges.shape[1] > 0]
     fingers = finger_contacts(scenario)
     com = scenario.body.com
-    s = scenario.model.cone_edges
     W_env = wrench_matrix(np.array([c.point - com for c in active]).reshape(-1, 3))
     C_env = block_diag([c.edges for c in active]) if active else np.zeros((0, 0))
+    G_env = W_env @ C_env if active else np.zeros((6, 0))
+    weight = scenario.rotation.T @ np.array([0.0, 0.0, -scenario.body.mass * scenario.gravity])
+    Q_known = np.concatenate([weight, np.zeros(3)]) + scenario.external_wrench
+    return _assemble(scenario, env, fingers, (W_env, C_env, G_env), Q_known, scaling_half(scenario))
+
+
+def _moved_fingers(scenario: Scenario, base: GraspModel) -> GraspModel:
+    """``build_model`` of ``scenario`` from ``base``, a model of it with other finger placements."""
+    if len(base.fingers) != len(scenario.fingers) or base.s != scenario.model.cone_edges:
+        raise ScenarioError("fingers", f"the base model has {len(base.fingers)} fingers of {base.s} cone edges, "
+                            f"the scenario {len(scenario.fingers)} of {scenario.model.cone_edges}")
+    s, phase = scenario.model.cone_edges, scenario.model.cone_phase_deg
+    fingers = tuple(
+        old if (old.mu == f.mu and old.f_max == f.f_max and np.array_equal(old.point, f.point)
+                and np.array_equal(old.normal, f.normal))
+        else FingerContact(f.point, f.normal, f.mu, f.f_max, cone_edges(f.normal, f.mu, s, phase))
+        for old, f in zip(base.fingers, scenario.fingers)
+    )
+    return _assemble(scenario, base.env, fingers, (base.W_env, base.C_env, base.G_env), base.Q_known, base.R_half)
+
+
+def _assemble(scenario: Scenario, env: tuple[EnvContact, ...], fingers: tuple[FingerContact, ...],
+              env_blocks: tuple[FloatArray, FloatArray, FloatArray], Q_known: FloatArray,
+              R_half: FloatArray) -> GraspModel:
+    """The model from its contacts: the fingers' blocks built, the environment's (W_env, C_env, G_env) given."""
+    W_env, C_env, G_env = env_blocks
+    com = scenario.body.com
+    s = scenario.model.cone_edges
     W_rob = wrench_matrix(np.array([f.point - com for f in fingers]).reshape(-1, 3))
     C_rob = block_diag([f.edges for f in fingers]) if fingers else np.zeros((0, 0))
     N_rob = block_diag([f.normal[:, None] for f in fingers]) if fingers else np.zeros((0, 0))
-    G_env = W_env @ C_env if active else np.zeros((6, 0))
     G_rob = W_rob @ C_rob if fingers else np.zeros((6, 0))
     rob_edges_normal = np.array([f.normal @ f.edges for f in fingers]).reshape(len(fingers), s)
-    weight = scenario.rotation.T @ np.array([0.0, 0.0, -scenario.body.mass * scenario.gravity])
-    Q_known = np.concatenate([weight, np.zeros(3)]) + scenario.external_wrench
     return GraspModel(
         env=env,
         fingers=fingers,
@@ -192,7 +221,7 @@ def build_model(scenario: Scenario, tol: Tolerances = DEFAULT,
         G_rob=G_rob,
         rob_edges_normal=rob_edges_normal,
         Q_known=Q_known,
-        R_half=scaling_half(scenario),
+        R_half=R_half,
         f_max=np.array([f.f_max for f in fingers]),
         l=sphere_vertices(scenario.model.sphere),
         s=s,

@@ -5,9 +5,12 @@ faces (``surface_points``), moves finger i to each (its normal from the face,
 the other fingers where they are) and records the plan's status, best z and
 modes: the ``graspless-map/1`` file.  The points go in contiguous chunks (a
 chunk is a path over one face, so neighbouring solves are alike) to the
-studies' Dask executor.  A chunk reads the scenario once and keeps the
-environment's contacts for all its points (moving a finger leaves them as
-they are).  Solves are cold by default: warm starts from the previous point
+studies' Dask executor, about eight tasks per worker thread.  A worker reads
+each scenario once and builds its model once: each point's model takes the
+environment's contacts and blocks from it (moving a finger leaves them as
+they are).  A point where nothing can hold
+the object even at z = 0 (``cutting_plane.model_without_equilibrium``, most
+points of a map) is answered without the search.  Solves are cold by default: warm starts from the previous point
 (``warm=True``, ``solver.WarmStart``) were measured slower on maps (3.6 against
 3.2 ms a point on the Example 1 pinch: most points have no stable mode, and
 their neighbours' bases do not help).  The values are those of
@@ -17,8 +20,12 @@ their neighbours' bases do not help).  The values are those of
 from __future__ import annotations
 
 import dataclasses
+import hashlib
+import json
 import math
+import threading
 import time
+from collections import OrderedDict
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,18 +35,18 @@ import numpy as np
 from numpy.typing import NDArray
 
 from solver.errors import SolverError
+from solver.exact.cutting_plane import model_without_equilibrium
 from solver.formulation.search import WarmStart
 from solver.io.scenario import Finger, Scenario, load_scenario
-from solver.mechanics.contacts import EnvContact, env_contacts
-from solver.mechanics.model import build_model
+from solver.mechanics.model import GraspModel, build_model
 from solver.plan import PlanStatus, plan_model
 from solver.studies.executor import Executor
 from solver.studies.surface_points import StudyError, SurfacePoints, surface_points
 
 MAP_FORMAT = "graspless-map/1"
 FloatArray = NDArray[np.float64]
-#: Points per executor task (16 and 32 were slower on 2 workers: each task reads the scenario).
-CHUNK = 64
+#: Most points per executor task, and the fewest a cluster's task gets (``chunk_size``).
+CHUNK, MIN_CHUNK = 64, 8
 
 
 def moved(scenario: Scenario, placements: Sequence[tuple[int, FloatArray, FloatArray]]) -> Scenario:
@@ -73,11 +80,13 @@ class PointResult:
     f_com: tuple[float | None, ...] | None = None
 
 
-def point_result(scenario: Scenario, warm: WarmStart | None,
-                 env: tuple[EnvContact, ...] | None = None) -> PointResult:
-    """``solver.plan`` of a scenario reduced to what a map keeps; ``env`` its environment's contacts when
-    known (``build_model``)."""
-    p = plan_model(scenario, build_model(scenario, env=env), warm=warm)
+def point_result(scenario: Scenario, warm: WarmStart | None, base: GraspModel | None = None) -> PointResult:
+    """``solver.plan`` of a scenario reduced to what a map keeps; ``base`` the model of the scenario with
+    its fingers elsewhere, when known (``build_model``)."""
+    model = build_model(scenario, base=base)
+    if model_without_equilibrium(model):  # every combination infeasible: the plan's answer, at a tenth of its cost
+        return PointResult(PlanStatus.NO_STABLE_MODE, None, None)
+    p = plan_model(scenario, model, warm=warm)
     if p.stable:
         return PointResult(p.status, p.best.stability, tuple(m.value for m in p.best.modes), p.best.f_com)
     return PointResult(p.status, None, None)
@@ -91,31 +100,70 @@ class _Chunk:
     points: FloatArray  # (k, len(fingers), 3)
     normals: FloatArray  # (k, len(fingers), 3), inward
     warm: bool
+    key: str = ""  # the scenario's digest (``_digest``): a worker reads each scenario once
+
+
+#: Scenarios a worker process has read (with their environment's contacts), by digest: the last few.
+_READ: OrderedDict[str, tuple[Scenario, GraspModel]] = OrderedDict()
+_READ_KEEP = 4
+_READ_LOCK = threading.Lock()
+
+
+def _digest(data: dict[str, Any], base_dir: str | None) -> str:
+    return hashlib.sha1(json.dumps([data, base_dir], sort_keys=True, default=str).encode()).hexdigest()
+
+
+def _read(task: _Chunk) -> tuple[Scenario, GraspModel]:
+    """The chunk's scenario and its model, read and built once per worker process."""
+    with _READ_LOCK:  # (the planner's map runs in a thread of its own)
+        if task.key and task.key in _READ:
+            _READ.move_to_end(task.key)
+            return _READ[task.key]
+    base = load_scenario(task.scenario, base_dir=Path(task.base_dir) if task.base_dir else None)
+    read = (base, build_model(base))  # moving fingers leaves the environment's contacts and blocks as they are
+    if task.key:
+        with _READ_LOCK:
+            _READ[task.key] = read
+            while len(_READ) > _READ_KEEP:
+                _READ.popitem(last=False)
+    return read
 
 
 def solve_chunk(task: _Chunk) -> list[PointResult]:
     """An executor task: plan the scenario with the fingers at each row of points (warm-started in turn
     when ``task.warm``)."""
-    base = load_scenario(task.scenario, base_dir=Path(task.base_dir) if task.base_dir else None)
+    base, model = _read(task)
     warm = WarmStart() if task.warm else None
-    env = env_contacts(base)  # moving fingers leaves the environment's contacts as they are
     out = []
     for pts, nrm in zip(task.points, task.normals):
         sc = moved(base, [(i, pts[k], nrm[k]) for k, i in enumerate(task.fingers)])
-        out.append(point_result(sc, warm, env))
+        out.append(point_result(sc, warm, model))
     return out
+
+
+def chunk_size(points: int, executor: Executor | None) -> int:
+    """Points per task: ``CHUNK`` in this process; on a cluster about 8 tasks per worker thread (the
+    tail of uneven chunks stays short), at least ``MIN_CHUNK``."""
+    threads = executor.threads if executor is not None else 1
+    if threads <= 1:
+        return CHUNK
+    return max(MIN_CHUNK, min(CHUNK, math.ceil(points / (8 * threads))))
 
 
 def solve_many(
     scenario: Scenario, fingers: Sequence[int], points: FloatArray, normals: FloatArray, *,
-    executor: Executor | None = None, warm: bool = False, chunk: int = CHUNK,
+    executor: Executor | None = None, warm: bool = False, chunk: int | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> list[PointResult]:
-    """Plans for many placements: points/normals (P, len(fingers), 3), in order; on the executor if given."""
+    """Plans for many placements: points/normals (P, len(fingers), 3), in order; on the executor if given.
+
+    ``chunk``: points per task (None: ``chunk_size``)."""
     data = scenario.to_dict()
     base = str(scenario.base_dir) if scenario.base_dir is not None else None
-    tasks = [_Chunk(data, base, tuple(fingers), points[a:a + chunk], normals[a:a + chunk], warm)
-             for a in range(0, len(points), chunk)]
+    key = _digest(data, base)
+    size = chunk if chunk is not None else chunk_size(len(points), executor)
+    tasks = [_Chunk(data, base, tuple(fingers), points[a:a + size], normals[a:a + size], warm, key)
+             for a in range(0, len(points), size)]
     ex = executor if executor is not None else Executor(workers=0)
     results: list[list[PointResult] | None] = [None] * len(tasks)
     done = 0
@@ -173,7 +221,7 @@ def check_finger(scenario: Scenario, finger: int, key: str = "finger") -> int:
 def stability_map(
     scenario: Scenario, finger: int, samples: int = 500, margin: float | None = None, seed: int = 0, *,
     allow_faces: Sequence[int] | None = None, executor: Executor | None = None, warm: bool = False,
-    chunk: int = CHUNK, progress: Callable[[int, int], None] | None = None,
+    chunk: int | None = None, progress: Callable[[int, int], None] | None = None,
 ) -> StabilityMap:
     """The stability map of ``finger``: ``samples`` points, ``margin`` [m] from edges (None: 2 % of the extent).
 

@@ -136,30 +136,45 @@ def surface_points(
 
 
 def farthest_points(points: FloatArray, n: int) -> NDArray[np.int64]:
-    """Indices of ``n`` of ``points`` (P, 3) chosen greedily, each the farthest from those before."""
+    """Indices of ``n`` of ``points`` (P, 3) chosen greedily, each the farthest from those before.
+
+    Squared distances on the three coordinate columns, updated in place: the same choices as
+    distances (a monotone map), at an eighth of the time of ``np.linalg.norm`` on (P, 3) rows.
+    """
     n = min(n, len(points))
     centre = points.mean(axis=0)
     first = int(np.argmax(np.linalg.norm(points - centre, axis=1)))
-    out = [first]
-    d = np.linalg.norm(points - points[first], axis=1)
-    for _ in range(n - 1):
-        j = int(np.argmax(d))
-        out.append(j)
-        d = np.minimum(d, np.linalg.norm(points - points[j], axis=1))
-    return np.array(out, dtype=np.int64)
+    out = np.empty(n, dtype=np.int64)
+    out[0] = first
+    x, y, z = (np.ascontiguousarray(points[:, k]) for k in range(3))
+    d = (x - x[first]) ** 2 + (y - y[first]) ** 2 + (z - z[first]) ** 2
+    t, u = np.empty_like(d), np.empty_like(d)
+    for k in range(1, n):
+        j = int(d.argmax())
+        out[k] = j
+        for c in (x, y, z):
+            np.subtract(c, c[j], out=u)
+            np.multiply(u, u, out=u)
+            if c is x:
+                t[:] = u
+            else:
+                t += u
+        np.minimum(d, t, out=d)
+    return out
 
 
 def _path_order(pool: SurfacePoints, pick: NDArray[np.int64]) -> NDArray[np.int64]:
-    """``pick`` reordered by face, then greedily nearest-next within each face."""
+    """``pick`` reordered by face, then greedily nearest-next within each face (ties: the earlier pick)."""
     out: list[int] = []
     for f in np.unique(pool.face[pick]):
-        rest = [int(i) for i in pick if pool.face[i] == f]
-        cur = min(rest, key=lambda i: tuple(pool.points[i]))
-        rest.remove(cur)
-        out.append(cur)
-        while rest:
-            p = pool.points[rest]
-            j = int(np.argmin(np.linalg.norm(p - pool.points[cur], axis=1)))
-            cur = rest.pop(j)
-            out.append(cur)
+        rest = pick[pool.face[pick] == f]
+        p = pool.points[rest]
+        d2 = ((p[:, None, :] - p[None, :, :]) ** 2).sum(axis=2)
+        cur = min(range(len(rest)), key=lambda i: tuple(p[i]))
+        d2[:, cur] = np.inf
+        out.append(int(rest[cur]))
+        for _ in range(len(rest) - 1):
+            cur = int(d2[cur].argmin())
+            d2[:, cur] = np.inf
+            out.append(int(rest[cur]))
     return np.array(out, dtype=np.int64)
