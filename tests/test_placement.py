@@ -114,3 +114,44 @@ def test_cli_place_errors_exit_2_and_write_nothing(tmp_path: Path, args: list[st
     r = run("place", str(SCENARIOS / "ex1-pinch.json"), *args, "-o", str(tmp_path / "p.json"))
     assert r.returncode == 2 and option in r.stderr, r.stderr
     assert list(tmp_path.iterdir()) == []
+
+
+def test_the_global_stage_covers_every_combination_of_faces_alike() -> None:
+    """Two fingers on a box: six faces, 36 combinations; 72 draws put two on each (the valid ones)."""
+    from solver.studies.placement import _Search
+
+    sc = solver.load_scenario(SCENARIOS / "ex1-pinch.json")
+    s = _Search(sc, (0, 1), 100, 0.04, None, 0, None, None)
+    configs = s.stratified_configs(72)
+    counts: dict[tuple[int, int], int] = {}
+    for P, F in configs:
+        assert s.valid(P)
+        counts[(int(F[0]), int(F[1]))] = counts.get((int(F[0]), int(F[1])), 0) + 1
+    assert len(counts) == 36 and set(counts.values()) == {2}
+    assert len(s.stratified_configs(20)) == 20  # fewer draws than combinations: uniform random
+
+
+def test_a_run_that_solves_nothing_new_ends(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Fingers that can never be far enough apart: every candidate is invalid and no solve is spent; each
+    run ends after ``IDLE`` such generations (without the rule: 89 here, until CMA-ES's spread collapses)."""
+    from solver.studies import cma_es
+    from solver.studies import placement as pl
+
+    asks = [0]
+    ask = cma_es.CMAES.ask
+
+    def counted(self: cma_es.CMAES) -> np.ndarray:
+        asks[0] += 1
+        return ask(self)
+
+    monkeypatch.setattr(cma_es.CMAES, "ask", counted)
+    sc = solver.load_scenario(SCENARIOS / "ex1-pinch.json")
+    s = pl._Search(sc, (0,), 50, 0.04, None, 0, None, None)
+    pl._global(s, 10)
+    runs = len({p.faces for p in s.seen.values() if p.result.stability is not None})
+    assert runs >= 1
+    s.sep = 1e9  # no placement is valid any more
+    before = s.solves
+    pl._local(s)
+    assert s.solves == before
+    assert 1 <= asks[0] <= runs * pl.IDLE

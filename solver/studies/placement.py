@@ -5,20 +5,24 @@
 is exactly that plan's):
 
 1. global: for one finger a stability map (points spread evenly by area over
-   the allowed faces); for several, random placements followed by one map
-   per finger with the others held at the best placement so far;
-2. local: compass searches, each started from the best placement found on
-   one combination of faces (at most ``ISLANDS``): a poll moves each finger
-   a step h along two perpendicular directions of its face, both ways (the
-   pair turned at random each poll); the best polled placement is taken when
-   it improves (h grows), else h halves.  A step that leaves the face (or
-   comes closer than the margin to an edge) lands on the nearest usable point
-   of the surface, on this face or the next one.  Successive halving gives
-   the budget to the best starts; a start that has converged hands over to
-   the next face combination's best.  (The compass search replaced islands
-   of random steps: over four cases and four seeds at 300 solves it reached
-   0.955 of the best known z on average, worst 0.84, against 0.92 / 0.70;
-   random search 0.84 / 0.76.)
+   the allowed faces); for several, placements drawn on every combination of
+   faces alike (one face per finger, as many on each as the share allows;
+   uniform random when the combinations outnumber them), then one map per
+   finger with the others held at the best placement so far;
+2. local: CMA-ES (``cma_es``) over the fingers' offsets in their faces'
+   planes, one run from the best placement of each of the best combinations
+   of faces (at most ``ISLANDS`` at once), by successive halving: after each
+   round the worse half stops; a run that has converged hands over to the
+   next combination's best.  A candidate off the usable part of its face is
+   pulled back onto it along the ray from the run's start (the optima often
+   lie at the margin from an edge).
+
+Design measured over six cases (the paper's three pinches, a generated three-
+finger case, two boxes) and four seeds against the best z known
+(docs/performance.md): at 1000 solves 0.982 of it on average, 0.900 at worst,
+where a compass search (one finger along two axes at a time, the design
+before) reached 0.947 / 0.771 and random search 0.860 / 0.696; at 300 solves
+0.918 / 0.694 against 0.906 / 0.739 and 0.805 / 0.502.
 
 The result (``graspless-placement/1``) lists at most ``TOP`` distinct
 placements, best first.  ``random_search`` is the yardstick: the same budget
@@ -27,6 +31,7 @@ of placements drawn uniformly by area.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -37,6 +42,7 @@ from numpy.typing import NDArray
 
 from solver.io.scenario import Scenario
 from solver.mechanics.faces import Face, faces_of
+from solver.studies.cma_es import CMAES
 from solver.studies.executor import Executor
 from solver.studies.stability_map import PointResult, check_finger, solve_many
 from solver.studies.surface_points import StudyError, SurfacePoints, candidates, default_margin, farthest_points
@@ -47,12 +53,18 @@ FloatArray = NDArray[np.float64]
 TOP = 10
 #: Share of the budget spent on the global stage (several fingers; one finger: a map).
 GLOBAL_SHARE, GLOBAL_SHARE_ONE = 0.3, 0.5
-#: Usable surface points drawn once (no solves) for the global stage and for steps across faces.
+#: Usable surface points drawn once (no solves) for the global stage.
 POOL = 6000
-#: Compass steps: the first, relative to the object's extent, and the last, relative to the margin.
-FIRST_STEP, LAST_STEP = 0.15, 0.1
-#: Most compass searches at once in the local stage (each from the best placement on one combination of faces).
+#: CMA-ES's first step, relative to the object's extent (0.1 was measured worse: 0.908 / 0.654 at 300
+#: solves), and its last, relative to the margin: a run whose spread falls below it has converged.
+FIRST_STEP, LAST_STEP = 0.3, 0.1
+#: Most CMA-ES runs at once in the local stage (each from the best placement on one combination of faces;
+#: 8 was measured no better).
 ISLANDS = 4
+#: Bisections that pull a candidate back onto its face.
+CLAMP_STEPS = 8
+#: Generations in a row without a new solve (every candidate seen before, or fingers too close) that end a run.
+IDLE = 5
 
 
 @dataclass(frozen=True)
@@ -134,7 +146,7 @@ class _Search:
         """Solve the placements not seen yet (within the budget), on the executor; all of them back."""
         new: dict[tuple[float, ...], tuple[FloatArray, NDArray[np.int64]]] = {}
         for P, F in configs:
-            key = tuple(np.round(P, 12).ravel().tolist())
+            key = _key(P)
             if key not in self.seen and key not in new and len(new) < self.left:
                 new[key] = (P, F)
         if new:
@@ -150,7 +162,7 @@ class _Search:
             self.solves += len(new)
         out = []
         for P, _ in configs:
-            hit = self.seen.get(tuple(np.round(P, 12).ravel().tolist()))
+            hit = self.seen.get(_key(P))
             if hit is not None:
                 out.append(hit)
         return out
@@ -165,6 +177,29 @@ class _Search:
             P = self.pool.points[idx]
             if self.valid(P):
                 out.append((P, self.pool.face[idx]))
+        return out
+
+    def stratified_configs(self, count: int) -> list[tuple[FloatArray, NDArray[np.int64]]]:
+        """About ``count`` valid placements, as many on every combination of faces (one face per finger)
+        as the count allows, each drawn uniformly by area on its faces; uniform random when there are
+        more combinations than placements."""
+        faces = sorted(self.allowed)
+        combos = list(itertools.product(faces, repeat=len(self.fingers)))
+        if len(combos) > count:
+            return self.random_configs(count)
+        on = {f: np.flatnonzero(self.pool.face == f) for f in faces}
+        out: list[tuple[FloatArray, NDArray[np.int64]]] = []
+        per = count // len(combos)
+        extra = set(self.rng.choice(len(combos), size=count - per * len(combos), replace=False).tolist())
+        for c, combo in enumerate(combos):
+            want, tries = per + (c in extra), 0
+            while want > 0 and tries < 20:
+                tries += 1
+                idx = np.array([self.rng.choice(on[f]) for f in combo])
+                P = self.pool.points[idx]
+                if self.valid(P):
+                    out.append((P, self.pool.face[idx]))
+                    want -= 1
         return out
 
     def ranked(self) -> list[Placed]:
@@ -193,77 +228,95 @@ def _axes(normal: FloatArray, angle: float) -> tuple[FloatArray, FloatArray]:
     return c * a + sn * b, -sn * a + c * b
 
 
-def _moved_along(s: _Search, P: FloatArray, F: NDArray[np.int64], j: int,
-                 d: FloatArray) -> tuple[FloatArray, NDArray[np.int64]]:
-    """Finger j moved by ``d`` (3,) [m] in its face; off the face: the nearest usable pool point."""
-    face = s.faces[int(F[j])]
-    q = P[j] + d
-    P2, F2 = P.copy(), F.copy()
-    if _in_face(face, q, s.margin):
-        P2[j] = q
-    else:
-        k = int(np.argmin(np.linalg.norm(s.pool.points - q, axis=1)))
-        P2[j], F2[j] = s.pool.points[k], s.pool.face[k]
-    return P2, F2
+class _Evolution:
+    """One start's CMA-ES (``cma_es``) over the chosen fingers' offsets in their faces' planes (two
+    coordinates per finger, along fixed face axes, from the start's points).  A candidate off the usable
+    part of its face is pulled back along the ray from the start's point (bisection) and told as pulled
+    back; fingers too close together, or no stable mode, rank last."""
 
+    def __init__(self, s: _Search, start: Placed, sigma0: float) -> None:
+        self.best = start
+        self.P0, self.F = np.array(start.points), np.array(start.faces, dtype=np.int64)
+        self.axes = [_axes(s.faces[int(f)].normal, 0.0) for f in self.F]
+        self.es = CMAES(np.zeros(2 * len(self.F)), sigma0, s.rng)
+        self.h = sigma0
+        self.idle = 0  # generations in a row that solved nothing new
 
-class _Compass:
-    """One start's compass search: poll every finger a step h along +-2 directions of its face (turned
-    at random each poll); move to the best point polled when it is better (h grows by ``GROW``), else
-    h shrinks by half."""
+    def _at(self, s: _Search, x: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """(points (k, 3), x pulled back onto the usable faces)."""
+        P, xr = self.P0.copy(), np.array(x, dtype=float)
+        for j, (u, v) in enumerate(self.axes):
+            d = x[2 * j] * u + x[2 * j + 1] * v
+            face = s.faces[int(self.F[j])]
+            if not _in_face(face, self.P0[j] + d, s.margin):
+                lo, hi = 0.0, 1.0
+                for _ in range(CLAMP_STEPS):
+                    mid = 0.5 * (lo + hi)
+                    lo, hi = (mid, hi) if _in_face(face, self.P0[j] + mid * d, s.margin) else (lo, mid)
+                d, xr[2 * j : 2 * j + 2] = lo * d, lo * xr[2 * j : 2 * j + 2]
+            P[j] = self.P0[j] + d
+        return P, xr
 
-    def __init__(self, start: Placed, h: float) -> None:
-        self.best, self.h = start, h
-
-    def poll(self, s: _Search, h_min: float, h_max: float) -> bool:
-        """One poll (at most 4 k solves); False once h is below ``h_min`` (this start is done)."""
+    def step(self, s: _Search, h_min: float) -> bool:
+        """One generation (lambda solves at most); False once the search distribution's spread is below
+        ``h_min`` (converged) or the budget is spent."""
+        self.h = self.es.scale
         if self.h < h_min:
             return False
-        P, F = np.array(self.best.points), np.array(self.best.faces, dtype=np.int64)
-        configs = []
-        for j in range(len(s.fingers)):
-            u, v = _axes(s.faces[int(F[j])].normal, float(s.rng.uniform(0.0, math.pi / 2)))
-            for d in (u, -u, v, -v):
-                P2, F2 = _moved_along(s, P, F, j, self.h * d)
-                if s.valid(P2):
-                    configs.append((P2, F2))
-        got = [p for p in s.evaluate(configs) if p.result.stability is not None]
-        top = max(got, key=lambda p: p.z, default=None)
-        if top is not None and top.z > self.best.z:
-            self.best, self.h = top, min(self.h * GROW, h_max)
-        else:
-            self.h *= 0.5
+        X = self.es.ask()
+        at = [self._at(s, x) for x in X]
+        solves = s.solves
+        got = {_key(np.array(p.points)): p for p in s.evaluate([(P, self.F) for P, _ in at if s.valid(P)])}
+        self.idle = 0 if s.solves > solves else self.idle + 1
+        if self.idle >= IDLE:  # generations of placements all solved before or all invalid: it ends
+            self.h = 0.0
+            return False
+        f = np.full(len(X), BARRED)  # fingers too close, no stable mode: ranked last
+        for i, (P, _) in enumerate(at):
+            hit = got.get(_key(P))
+            if hit is not None and hit.result.stability is not None:
+                f[i] = -hit.z
+                if hit.z > self.best.z:
+                    self.best = hit
+        if s.left <= 0:  # (some candidates may not have been solved: the run ends here)
+            return False
+        self.es.tell(np.array([xr for _, xr in at]), f)
         return True
 
 
-#: A compass step grows by this after a poll that improved.
-GROW = 1.5
+#: The value CMA-ES is told for a candidate with no stable mode (it minimises -z; only the order counts).
+BARRED = 1e300
 
 
-def _compass(s: _Search) -> None:
-    """The local stage: compass searches from the best placements of different face combinations
-    (at most ``ISLANDS``), by successive halving: after each round the worse half stops."""
+def _key(P: FloatArray) -> tuple[float, ...]:
+    """A placement's key in the search's cache of solves."""
+    return tuple(np.round(P, 12).ravel().tolist())
+
+
+def _local(s: _Search) -> None:
+    """The local stage: CMA-ES runs from the best placements of different face combinations (at most
+    ``ISLANDS`` at once), by successive halving: after each round the worse half stops."""
     seeds: dict[tuple[int, ...], Placed] = {}
     for p in s.ranked():
         if p.result.stability is not None and p.faces not in seeds:
             seeds[p.faces] = p
-    h0 = FIRST_STEP * s.scenario.body.extent
-    h1 = max(LAST_STEP * s.margin, 1e-6 * s.scenario.body.extent)
+    extent = s.scenario.body.extent
+    h1 = max(LAST_STEP * s.margin, 1e-6 * extent)
     reserve = list(seeds.values())
-    starts = [_Compass(p, h0) for p in reserve[:ISLANDS]]
+    starts = [_Evolution(s, p, FIRST_STEP * extent) for p in reserve[:ISLANDS]]
     reserve = reserve[ISLANDS:]
     while s.left > 0 and starts:
         rounds = max(int(math.ceil(math.log2(len(starts)))), 0) + 1
-        polls = max(s.left // (rounds * len(starts) * 4 * len(s.fingers)), 1)
+        generations = max(s.left // (rounds * len(starts) * starts[0].es.lam), 1)
         for c in starts:
-            for _ in range(polls):
-                if s.left <= 0 or not c.poll(s, h1, h0):
+            for _ in range(generations):
+                if s.left <= 0 or not c.step(s, h1):
                     break
         live = [c for c in starts if c.h >= h1]
         if len(live) > 1:
             live = sorted(live, key=lambda c: -c.best.z)[: max(len(live) // 2, 1)]
-        if not live and reserve:  # every start has converged: the next face combination's best
-            live = [_Compass(reserve.pop(0), h0)]
+        if not live and reserve:  # every run has converged: the next face combination's best
+            live = [_Evolution(s, reserve.pop(0), FIRST_STEP * extent)]
         starts = live
 
 
@@ -273,7 +326,7 @@ def _global(s: _Search, budget: int) -> None:
         pick = farthest_points(s.pool.points, max(budget, 1))
         s.evaluate([(s.pool.points[[i]], s.pool.face[[i]]) for i in pick])
         return
-    s.evaluate(s.random_configs(max(budget // 2, 1)))
+    s.evaluate(s.stratified_configs(max(budget // 2, 1)))
     per = max((budget - budget // 2) // len(s.fingers), 1)
     for j in range(len(s.fingers)):
         best = s.ranked()[0] if s.seen else None
@@ -333,7 +386,7 @@ def place(
     share = GLOBAL_SHARE_ONE if len(chosen) == 1 else GLOBAL_SHARE
     _global(s, max(int(share * budget), 1))
     apart = max(m, 0.05 * scenario.body.extent)
-    _compass(s)
+    _local(s)
     if s.left > 0:  # budget left over (the steps got small): more random placements
         s.evaluate(s.random_configs(s.left))
     found = tuple(_distinct(s.ranked(), apart))
