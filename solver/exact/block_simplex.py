@@ -122,8 +122,8 @@ class Columns:
     each barred from the columns its B lacks.
     """
 
-    def __init__(self, model: GraspModel, d: FloatArray, block: FloatArray) -> None:
-        self.P = block_generators(model, np.zeros(model.n, dtype=bool), d, block)
+    def __init__(self, model: GraspModel, d: FloatArray, block: FloatArray, P: FloatArray | None = None) -> None:
+        self.P = block_generators(model, np.zeros(model.n, dtype=bool), d, block) if P is None else P
         self.PT = np.ascontiguousarray(self.P.T)[:, :, None]  # (W, rows, 1)
         self._core = block.shape[1]
 

@@ -180,26 +180,51 @@ def no_equilibrium(P: FloatArray, c: FloatArray, tol: Tolerances) -> bool:
     return valid and float(rho @ c) > tol.infeasible_margin * big
 
 
+class Prepared(NamedTuple):
+    """What every mask's cutting planes of one model share: the wrench-row scale ``d`` (6,), the block's
+    columns ``block``, the all-position block's columns ``P`` (``Columns.P``) and its z = 0 right-hand side
+    ``c_position`` (6 + n,)."""
+
+    d: FloatArray
+    block: FloatArray
+    P: FloatArray
+    c_position: FloatArray
+
+
+def prepared(model: GraspModel) -> Prepared:
+    """``Prepared`` of ``model``, built once per model (kept while the model lives)."""
+    known = _PREPARED.get(model)
+    if known is None:
+        d = wrench_row_scale(model)
+        block = stability_block(model, d)
+        position = np.zeros(model.n, dtype=bool)
+        P = block_generators(model, position, d, block)
+        c = block_rhs(model, position, 0.0, np.zeros(model.n), d, np.zeros(1, dtype=np.int64))[0]
+        for a in (d, block, P, c):
+            a.setflags(write=False)  # shared by every cutting plane of the model
+        known = _PREPARED[model] = Prepared(d, block, P, c)
+    return known
+
+
 def model_without_equilibrium(model: GraspModel, tol: Tolerances = DEFAULT) -> bool:
     """Whether ``no_equilibrium`` refutes every mode mask of ``model`` at once: problem (5) is then
     infeasible for every combination, so no plan of the model has a stable mode.
 
     The check ``CuttingPlane.solve_many`` makes first, without the rest of its set-up (a stability map's
-    finger where nothing holds the object: most points of a map).
+    finger where nothing holds the object: most points of a map).  Its verdict is kept with the model.
     """
     known = _EQUILIBRIUM.get(model)
     if known is not None and known[0] == tol:
         return known[1]
-    d = wrench_row_scale(model)
-    position = np.zeros(model.n, dtype=bool)
-    P = block_generators(model, position, d, stability_block(model, d))
-    c = block_rhs(model, position, 0.0, np.zeros(model.n), d, np.zeros(1, dtype=np.int64))[0]
-    verdict = no_equilibrium(P, c, tol)
+    prep = prepared(model)
+    verdict = no_equilibrium(prep.P, prep.c_position, tol)
     _EQUILIBRIUM[model] = (tol, verdict)
     return verdict
 
 
-#: ``model_without_equilibrium``'s verdicts (with their tolerances), for the model's cutting planes to reuse.
+#: ``prepared`` per model, and ``model_without_equilibrium``'s verdicts (with their tolerances): the model's
+#: cutting planes reuse them.
+_PREPARED: weakref.WeakKeyDictionary[GraspModel, Prepared] = weakref.WeakKeyDictionary()
 _EQUILIBRIUM: weakref.WeakKeyDictionary[GraspModel, tuple[Tolerances, bool]] = weakref.WeakKeyDictionary()
 
 
@@ -386,15 +411,14 @@ class CuttingPlane:
         self._dims: Dims = (model.n, model.m_k, model.s, len(model.l))
         self.layout = layout_of(model)
         self.N = len(model.l)
-        self.d = wrench_row_scale(model)
-        self.block = stability_block(model, self.d)
+        prep = prepared(model)
+        self.d, self.block = prep.d, prep.block
         self.A = np.zeros((self.N, 6 + model.n))  # b_j = c_0 + F f + z a_j: the a_j = [D l_j; 0]
         self.A[:, :6] = model.l * self.d[None, :]
         # the z = 0, f = 0 right-hand side with every finger position-controlled (f_max in its row)
-        self.c_position = block_rhs(model, np.zeros(model.n, dtype=bool), 0.0, np.zeros(model.n), self.d,
-                                    np.zeros(1, dtype=np.int64))[0]
+        self.c_position = prep.c_position.copy()
         self._bases: dict[Mask, BlockBases | None] = {}
-        self._columns = Columns(model, self.d, self.block)  # every mask's B is taken from these
+        self._columns = Columns(model, self.d, self.block, prep.P)  # every mask's B is taken from these
         self._mirrors = Mirrors(model, self._columns, self.d, self.block, tol)
         self._no_equilibrium: bool | None = None  # computed on the first solve with free commands
 

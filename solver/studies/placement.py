@@ -17,12 +17,13 @@ is exactly that plan's):
    pulled back onto it along the ray from the run's start (the optima often
    lie at the margin from an edge).
 
-Design measured over six cases (the paper's three pinches, a generated three-
-finger case, two boxes) and four seeds against the best z known
-(docs/performance.md): at 1000 solves 0.982 of it on average, 0.900 at worst,
-where a compass search (one finger along two axes at a time, the design
-before) reached 0.947 / 0.771 and random search 0.860 / 0.696; at 300 solves
-0.918 / 0.694 against 0.906 / 0.739 and 0.805 / 0.502.
+Measured over six cases (the paper's three pinches, a generated three-finger
+case, two boxes) against the best z known (``benchmarks/bench_placement.py``,
+docs/performance.md): at 300 solves, over eight seeds, 0.929 of it on average
+(0.692 at worst) where random search of the same budget reached 0.790 (0.501),
+and a compass search (one finger along two axes at a time, the design before)
+0.906 (0.739) over four; at 1000 solves, four seeds, 0.982 (0.900) against
+random search's 0.860 (0.695) and the compass search's 0.947 (0.771).
 
 The result (``graspless-placement/1``) lists at most ``TOP`` distinct
 placements, best first.  ``random_search`` is the yardstick: the same budget
@@ -51,8 +52,11 @@ PLACEMENT_FORMAT = "graspless-placement/1"
 FloatArray = NDArray[np.float64]
 #: Most placements reported.
 TOP = 10
-#: Share of the budget spent on the global stage (several fingers; one finger: a map).
-GLOBAL_SHARE, GLOBAL_SHARE_ONE = 0.3, 0.5
+#: Share of the budget spent on the global stage: for several fingers at least the first and at most the
+#: second, and enough for ``DRAWS`` placements on every combination of faces in its first half (at 300 solves
+#: and two fingers on a box, 0.48: over eight seeds 0.931 of the best z known on average against 0.906 with
+#: 0.3; at 1000 solves it stays 0.3, where 0.45 was measured worse); one finger: a map.
+GLOBAL_SHARE, GLOBAL_SHARE_ONE, DRAWS = (0.3, 0.5), 0.5, 2
 #: Usable surface points drawn once (no solves) for the global stage.
 POOL = 6000
 #: CMA-ES's first step, relative to the object's extent (0.1 was measured worse: 0.908 / 0.654 at 300
@@ -320,6 +324,15 @@ def _local(s: _Search) -> None:
         starts = live
 
 
+def _global_share(s: _Search) -> float:
+    """The share of the budget the global stage spends (``GLOBAL_SHARE``)."""
+    if len(s.fingers) == 1:
+        return GLOBAL_SHARE_ONE
+    low, high = GLOBAL_SHARE
+    combinations = len(s.allowed) ** len(s.fingers)
+    return min(max(2 * DRAWS * combinations / s.budget, low), high)
+
+
 def _global(s: _Search, budget: int) -> None:
     """A map (one finger) or random placements then one map per finger (several)."""
     if len(s.fingers) == 1:
@@ -383,8 +396,7 @@ def place(
     chosen = _check(scenario, fingers, budget)
     m = default_margin(scenario.body) if margin is None else float(margin)
     s = _Search(scenario, chosen, int(budget), m, allow_faces, seed, executor, progress)
-    share = GLOBAL_SHARE_ONE if len(chosen) == 1 else GLOBAL_SHARE
-    _global(s, max(int(share * budget), 1))
+    _global(s, max(int(_global_share(s) * budget), 1))
     apart = max(m, 0.05 * scenario.body.extent)
     _local(s)
     if s.left > 0:  # budget left over (the steps got small): more random placements

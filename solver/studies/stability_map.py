@@ -86,7 +86,8 @@ def point_result(scenario: Scenario, warm: WarmStart | None, base: GraspModel | 
     model = build_model(scenario, base=base)
     if model_without_equilibrium(model):  # every combination infeasible: the plan's answer, at a tenth of its cost
         return PointResult(PlanStatus.NO_STABLE_MODE, None, None)
-    p = plan_model(scenario, model, warm=warm)
+    # the combinations decided by their own LP: the best is among them (the frontier), so it is the plan's
+    p = plan_model(scenario, model, warm=warm, all_combinations=False)
     if p.stable:
         return PointResult(p.status, p.best.stability, tuple(m.value for m in p.best.modes), p.best.f_com)
     return PointResult(p.status, None, None)
