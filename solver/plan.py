@@ -171,7 +171,7 @@ def plan_model(
     settings: AnalysisSettings | None = None, goal: Objective | None = None, all_combinations: bool | None = None,
 ) -> Plan:
     """``plan`` of a scenario whose model is built already (``build_model(scenario, tol)``; a study that
-    moves only fingers builds it with the environment's contacts kept).  ``goal``: None maximises z."""
+    moves only fingers builds it from the scenario's model, ``base=``).  ``goal``: None maximises z."""
     goal = goal if goal is not None else Objective()
     result = search(model, exhaustive=exhaustive, tol=tol, warm=warm, method=method,
                     all_combinations=all_combinations)

@@ -461,9 +461,7 @@ class CuttingPlane:
         given = list(f_coms) if f_coms is not None else [None] * len(masks)
         if all(fc is None for fc in given):
             if self._no_equilibrium is None:
-                known = _EQUILIBRIUM.get(self.model)
-                self._no_equilibrium = (known[1] if known is not None and known[0] == self.tol
-                                        else no_equilibrium(self._columns.P, self.c_position, self.tol))
+                self._no_equilibrium = model_without_equilibrium(self.model, self.tol)
             if self._no_equilibrium:  # (most points of a map: a finger where nothing can hold the object)
                 return [LPResult(LPStatus.INFEASIBLE, np.zeros(0), float("nan"), 0, 0.0, NO_EQUILIBRIUM)
                         for _ in masks]

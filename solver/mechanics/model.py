@@ -158,19 +158,17 @@ class GraspModel:
         return self.G_rob[:, i * self.s : (i + 1) * self.s]
 
 
-def build_model(scenario: Scenario, tol: Tolerances = DEFAULT,
-                env: tuple[EnvContact, ...] | None = None, base: GraspModel | None = None) -> GraspModel:
+def build_model(scenario: Scenario, tol: Tolerances = DEFAULT, base: GraspModel | None = None) -> GraspModel:
     """Assemble the model of eq. (3), (4), (6), (7) for a scenario.
 
-    ``env``: ``env_contacts(scenario, tol)`` when the caller has it already (a study that moves only
-    fingers keeps the environment's contacts for every placement).  ``base``: the model of this scenario
+    ``base``: the model of this scenario
     with some fingers elsewhere (a map's or a placement's other points): its environment's contacts and
     blocks, known wrench and scaling are taken as they are, and so is each finger contact it has at the
     same point with the same normal, mu and f_max.  Either way the model is the one built from scratch.
     """
     if base is not None:
         return _moved_fingers(scenario, base)
-    env = env_contacts(scenario, tol) if env is None else env
+    env = env_contacts(scenario, tol)
     active = [c for c in env if c.edges.shape[1] > 0]
     fingers = finger_contacts(scenario)
     com = scenario.body.com

@@ -54,7 +54,7 @@ FloatArray = NDArray[np.float64]
 TOP = 10
 #: Share of the budget spent on the global stage: for several fingers at least the first and at most the
 #: second, and enough for ``DRAWS`` placements on every combination of faces in its first half (at 300 solves
-#: and two fingers on a box, 0.48: over eight seeds 0.931 of the best z known on average against 0.906 with
+#: and two fingers on a box, 0.48: over eight seeds 0.929 of the best z known on average against 0.906 with
 #: 0.3; at 1000 solves it stays 0.3, where 0.45 was measured worse); one finger: a map.
 GLOBAL_SHARE, GLOBAL_SHARE_ONE, DRAWS = (0.3, 0.5), 0.5, 2
 #: Usable surface points drawn once (no solves) for the global stage.
@@ -222,14 +222,12 @@ def _in_face(face: Face, p: FloatArray, margin: float) -> bool:
     return inside and float(face.edge_distance(p[None, :])[0]) >= margin
 
 
-def _axes(normal: FloatArray, angle: float) -> tuple[FloatArray, FloatArray]:
-    """Two orthonormal directions in the plane perpendicular to ``normal``, turned by ``angle``."""
+def _axes(normal: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Two orthonormal directions in the plane perpendicular to ``normal``."""
     ref = np.array([1.0, 0.0, 0.0]) if abs(normal[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
     a = np.cross(normal, ref)
     a /= np.linalg.norm(a)
-    b = np.cross(normal, a)
-    c, sn = math.cos(angle), math.sin(angle)
-    return c * a + sn * b, -sn * a + c * b
+    return a, np.cross(normal, a)
 
 
 class _Evolution:
@@ -241,7 +239,7 @@ class _Evolution:
     def __init__(self, s: _Search, start: Placed, sigma0: float) -> None:
         self.best = start
         self.P0, self.F = np.array(start.points), np.array(start.faces, dtype=np.int64)
-        self.axes = [_axes(s.faces[int(f)].normal, 0.0) for f in self.F]
+        self.axes = [_axes(s.faces[int(f)].normal) for f in self.F]
         self.es = CMAES(np.zeros(2 * len(self.F)), sigma0, s.rng)
         self.h = sigma0
         self.idle = 0  # generations in a row that solved nothing new

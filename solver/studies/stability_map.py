@@ -8,13 +8,13 @@ chunk is a path over one face, so neighbouring solves are alike) to the
 studies' Dask executor, about eight tasks per worker thread.  A worker reads
 each scenario once and builds its model once: each point's model takes the
 environment's contacts and blocks from it (moving a finger leaves them as
-they are).  A point where nothing can hold
-the object even at z = 0 (``cutting_plane.model_without_equilibrium``, most
-points of a map) is answered without the search.  Solves are cold by default: warm starts from the previous point
-(``warm=True``, ``solver.WarmStart``) were measured slower on maps (3.6 against
-3.2 ms a point on the Example 1 pinch: most points have no stable mode, and
-their neighbours' bases do not help).  The values are those of
-``solver.plan`` of the moved scenario.
+they are).  A point where nothing can hold the object even at z = 0
+(``cutting_plane.model_without_equilibrium``, most points of a map) is
+answered without the search.  Solves are cold by default, so that every value
+is exactly that of ``solver.plan`` of the moved scenario whatever the chunks;
+``warm=True`` starts each point of a chunk from the one before (the blocks'
+bases and the cuts' rays, ``solver.WarmStart``): the same values to 1e-13,
+up to 13 % faster where most points are stable.
 """
 
 from __future__ import annotations
@@ -84,7 +84,7 @@ def point_result(scenario: Scenario, warm: WarmStart | None, base: GraspModel | 
     """``solver.plan`` of a scenario reduced to what a map keeps; ``base`` the model of the scenario with
     its fingers elsewhere, when known (``build_model``)."""
     model = build_model(scenario, base=base)
-    if model_without_equilibrium(model):  # every combination infeasible: the plan's answer, at a tenth of its cost
+    if model_without_equilibrium(model):  # every combination infeasible: the plan's answer, without its search
         return PointResult(PlanStatus.NO_STABLE_MODE, None, None)
     # the combinations decided by their own LP: the best is among them (the frontier), so it is the plan's
     p = plan_model(scenario, model, warm=warm, all_combinations=False)
@@ -101,10 +101,10 @@ class _Chunk:
     points: FloatArray  # (k, len(fingers), 3)
     normals: FloatArray  # (k, len(fingers), 3), inward
     warm: bool
-    key: str = ""  # the scenario's digest (``_digest``): a worker reads each scenario once
+    key: str  # the scenario's digest (``_digest``): a worker reads each scenario once
 
 
-#: Scenarios a worker process has read (with their environment's contacts), by digest: the last few.
+#: Scenarios a worker process has read (with their models), by digest: the last few.
 _READ: OrderedDict[str, tuple[Scenario, GraspModel]] = OrderedDict()
 _READ_KEEP = 4
 _READ_LOCK = threading.Lock()
@@ -117,16 +117,15 @@ def _digest(data: dict[str, Any], base_dir: str | None) -> str:
 def _read(task: _Chunk) -> tuple[Scenario, GraspModel]:
     """The chunk's scenario and its model, read and built once per worker process."""
     with _READ_LOCK:  # (the planner's map runs in a thread of its own)
-        if task.key and task.key in _READ:
+        if task.key in _READ:
             _READ.move_to_end(task.key)
             return _READ[task.key]
     base = load_scenario(task.scenario, base_dir=Path(task.base_dir) if task.base_dir else None)
     read = (base, build_model(base))  # moving fingers leaves the environment's contacts and blocks as they are
-    if task.key:
-        with _READ_LOCK:
-            _READ[task.key] = read
-            while len(_READ) > _READ_KEEP:
-                _READ.popitem(last=False)
+    with _READ_LOCK:
+        _READ[task.key] = read
+        while len(_READ) > _READ_KEEP:
+            _READ.popitem(last=False)
     return read
 
 

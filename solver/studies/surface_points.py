@@ -152,13 +152,12 @@ def farthest_points(points: FloatArray, n: int) -> NDArray[np.int64]:
     for k in range(1, n):
         j = int(d.argmax())
         out[k] = j
-        for c in (x, y, z):
+        np.subtract(x, x[j], out=t)
+        np.multiply(t, t, out=t)
+        for c in (y, z):
             np.subtract(c, c[j], out=u)
             np.multiply(u, u, out=u)
-            if c is x:
-                t[:] = u
-            else:
-                t += u
+            t += u
         np.minimum(d, t, out=d)
     return out
 
