@@ -5,8 +5,11 @@
 The reference is ``solver.plan(..., method="reference")`` (the paper's LPs
 built densely and solved directly), timed on the
 map's own moved scenarios in the same run: "x ref" is the reference's
-per-point time over the map's wall time per point, the configurations and
-the reference timed in turn in every repeat.  Dask clusters are
+mean time per point (over 25 of the map's points, so what the reference
+would take for the map, per point) over the map's wall time per point;
+"x ref md" uses the points' median instead (lower: the reference takes
+longer on the stable points), as this benchmark did before.  The
+configurations and the reference are timed in turn in every repeat.  Dask clusters are
 started and warmed up (a small map) before they are timed: the figures are
 those of a planner or batch that keeps its cluster.  Not a test: the machine
 is shared, only ratios measured in the same run mean something.
@@ -32,9 +35,12 @@ from solver.studies.placement import place, random_search  # noqa: E402
 from solver.studies.stability_map import moved, stability_map  # noqa: E402
 
 
-def reference_per_point(sc: solver.Scenario, m: solver.StabilityMap, count: int, offset: int = 0) -> float:
-    """Median seconds of the reference method on ``count`` of the map's moved scenarios (spread over the
-    map, shifted by ``offset`` so that each repeat times other points)."""
+def reference_per_point(sc: solver.Scenario, m: solver.StabilityMap, count: int, offset: int = 0
+                        ) -> tuple[float, float]:
+    """(mean, median) seconds of the reference method on ``count`` of the map's moved scenarios, spread
+    over the map and shifted by ``offset`` so that each repeat times other points.  The mean is what a
+    map of N points would take per point (stable points cost the reference more: 45.7 against 33.4 ms
+    mean on ex1-pinch, so the median is lower than the mean)."""
     idx = (np.linspace(0, len(m.results) - 1, count).astype(int) + offset) % len(m.results)
     times = []
     for k in idx:
@@ -42,7 +48,7 @@ def reference_per_point(sc: solver.Scenario, m: solver.StabilityMap, count: int,
         t = time.perf_counter()
         solver.plan(s, method="reference")
         times.append(time.perf_counter() - t)
-    return statistics.median(times)
+    return statistics.fmean(times), statistics.median(times)
 
 
 CONFIGS = [("in process, cold", False, 0), ("in process, warm", True, 0), ("Dask 1 worker, cold", False, 1),
@@ -56,7 +62,8 @@ def bench_maps(sc: solver.Scenario, samples: int, repeats: int, ref_points: int)
     clusters: dict[int, Executor] = {}
     times: dict[str, list[float]] = {name: [] for name, _, _ in CONFIGS}
     ratios: dict[str, list[float]] = {name: [] for name, _, _ in CONFIGS}
-    refs = []
+    by_median: dict[str, list[float]] = {name: [] for name, _, _ in CONFIGS}
+    refs, medians = [], []
     try:
         for workers in sorted({w for _, _, w in CONFIGS if w}):
             clusters[workers] = Executor(workers=workers).__enter__()
@@ -68,19 +75,23 @@ def bench_maps(sc: solver.Scenario, samples: int, repeats: int, ref_points: int)
                 m = stability_map(sc, 0, samples, seed=r, executor=clusters.get(workers), warm=warm)
                 times[name].append(time.perf_counter() - t)
             assert m is not None
-            refs.append(reference_per_point(sc, m, ref_points, offset=r))
+            mean, median = reference_per_point(sc, m, ref_points, offset=r)
+            refs.append(mean)
+            medians.append(median)
             for name, _, _ in CONFIGS:
                 ratios[name].append(refs[-1] * samples / times[name][-1])
+                by_median[name].append(medians[-1] * samples / times[name][-1])
     finally:
         for ex in clusters.values():
             ex.close()
-    print(f"reference (method='reference') per point: median {statistics.median(refs) * 1e3:.1f} ms "
-          f"(repeats {' '.join(f'{x * 1e3:.1f}' for x in refs)})")
-    print(f"{'configuration':<26}{'map s':>8}{'points/s':>10}{'x ref':>8}   x ref per repeat")
+    print(f"reference (method='reference') per point, mean of {ref_points} points: median over repeats "
+          f"{statistics.median(refs) * 1e3:.1f} ms (repeats {' '.join(f'{x * 1e3:.1f}' for x in refs)}); "
+          f"the points' median: {statistics.median(medians) * 1e3:.1f} ms")
+    print(f"{'configuration':<26}{'map s':>8}{'points/s':>10}{'x ref':>8}{'x ref md':>10}   x ref per repeat")
     for name, _, _ in CONFIGS:
         sec = statistics.median(times[name])
-        print(f"{name:<26}{sec:>8.3f}{samples / sec:>10.0f}{statistics.median(ratios[name]):>8.1f}   "
-              f"{' '.join(f'{x:.1f}' for x in ratios[name])}")
+        print(f"{name:<26}{sec:>8.3f}{samples / sec:>10.0f}{statistics.median(ratios[name]):>8.1f}"
+              f"{statistics.median(by_median[name]):>10.1f}   {' '.join(f'{x:.1f}' for x in ratios[name])}")
     one, two = times["Dask 1 worker, cold"], times["Dask 2 workers, cold"]
     print(f"2 workers / 1 worker (cold): {statistics.median([a / b for a, b in zip(one, two)]):.2f}x (median)")
 
@@ -98,7 +109,7 @@ def main() -> int:
     sc = solver.load_scenario(path)
     print(f"machine: {machine()}")
     print(f"map of finger 0 of {path.stem} (two fingers), {samples} points, median of {repeats}")
-    bench_maps(sc, samples, repeats, 3 if args.quick else 7)
+    bench_maps(sc, samples, repeats, 5 if args.quick else 25)
     if args.no_placement:
         return 0
     print(f"\nplacement (budget {budget}) against random search of the same budget, best z, seeds 0-2:")

@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 import pytest
 import scipy.linalg
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 
 import solver
 from benchmarks.cases import generated
@@ -73,7 +73,9 @@ def _compare(model: solver.GraspModel) -> int:
         if res.ok:
             settled += 1
             assert status is LPStatus.OPTIMAL
-            assert math.isclose(res.objective, z, rel_tol=1e-7, abs_tol=1e-9)
+            # a cut is valid to tol.cut max|B|, which can move a z near zero by some tens of tol.cut (the
+            # example below: 9.84e-8 against HiGHS's 1.19e-7, a near-degenerate sliding direction)
+            assert math.isclose(res.objective, z, rel_tol=1e-7, abs_tol=100 * STRICT.cut)
             check_stability(model, force, res.x, layout_of(model), STRICT)  # every block, wrench balance, cones
         elif res.detail in (cp.PROVED_INFEASIBLE, cp.NO_EQUILIBRIUM):  # settled infeasible, with margin
             settled += 1
@@ -153,6 +155,11 @@ def test_cutting_planes_equal_the_full_lp_four_fingers() -> None:
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(scenarios(n_min=1, n_max=3))
+@example({"format": "graspless-scenario/1", "object": {"shape": {"box": [1.0, 1.0, 1.0]}, "mass": 0.5},
+          "environment": {"floor": {"mu": 0.25}}, "motion": {"linear": [0.9999999999999929, 1.192092896e-07, 0.0]},
+          "gravity": 9.8, "fingers": [{"point": [-0.5, 0.0, 0.0], "mu": 1.0, "f_max": 1.0},
+                                      {"point": [-0.5, -0.25, 0.0], "mu": 1.0, "f_max": 1.0}],
+          "model": {"cone_edges": 4}})  # z ~ 1e-7: found by hypothesis, before and after the probe's early end
 def test_cutting_planes_equal_the_full_lp(data: dict[str, Any]) -> None:
     model = solver.build_model(solver.load_scenario(data))
     _compare(model)
@@ -253,6 +260,64 @@ def test_block_bases_certificates_and_cuts() -> None:
             assert ok.all()
 
 
+@pytest.mark.parametrize("path", PAPER, ids=lambda p: p.stem)
+def test_prepared_is_the_all_position_block(path: Any) -> None:
+    """``prepared`` writes the all-position block and its z = 0 right-hand side in one array: the same
+    numbers as ``block_generators`` of ``stability_block`` and ``block_rhs``."""
+    model = solver.build_model(solver.load_scenario(path))
+    prep = cp.prepared(model)
+    d = wrench_row_scale(model)
+    position = np.zeros(model.n, dtype=bool)
+    np.testing.assert_array_equal(prep.d, d)
+    np.testing.assert_array_equal(prep.block, stability_block(model, d))
+    np.testing.assert_array_equal(prep.P, block_generators(model, position, d, stability_block(model, d)))
+    rhs = block_rhs(model, position, 0.0, np.zeros(model.n), d, np.zeros(1, dtype=np.int64))[0]
+    np.testing.assert_array_equal(prep.c_position, rhs)
+    assert not (prep.P.flags.writeable or prep.c_position.flags.writeable)
+
+
+def test_wrench_row_scale_reads_each_models_own_vertices() -> None:
+    """The sphere's per-axis maximum is kept per vertex array: a model with other vertices (the analysis
+    puts its own in) gets its own scale, and the model's again its own."""
+    from dataclasses import replace
+
+    model = solver.build_model(solver.load_scenario(SCENARIOS / "ex1-pinch.json"))
+    def by_hand(m: solver.GraspModel) -> np.ndarray:
+        big = np.maximum(np.abs(m.R_half_G).max(axis=1), np.abs(m.l).max(axis=0))
+        return 1.0 / np.where(big > 0.0, big, 1.0)
+
+    wide = replace(model, l=model.l * 1e3)
+    for m in (model, wide, model, wide):
+        np.testing.assert_array_equal(wrench_row_scale(m), by_hand(m))
+    assert not np.array_equal(wrench_row_scale(model), wrench_row_scale(wide))
+
+
+def test_a_probe_ends_once_enough_blocks_have_answered() -> None:
+    """A far probe with ``enough`` (k, share): the pivots stop after the first round past k with at most
+    that share of the blocks open; the blocks that answered are those of the full probe up to then, the
+    rest are open (no certificate, no cut), and the pivots made are fewer.  A share of 0 changes nothing."""
+    sc = solver.load_scenario(SCENARIOS / "ex2-pinch.json")
+    model = solver.build_model(sc)
+    force = np.array([True, False])
+    f = np.where(force, 8.0, 0.0)
+    d = wrench_row_scale(model)
+    b = block_rhs(model, force, 500.0, f, d, np.arange(len(model.l)))
+    scale = np.maximum(1.0, np.abs(b).max(axis=1))
+    runs = {}
+    for enough in (None, (0, 0.0), (1, 0.95), (2, 0.95)):
+        bases = _start(model, force, f)
+        ok, K, rays = bases.check(b, scale, cp.probe_pivots(bases.rows), keep=False, enough=enough)
+        runs[enough] = (ok | (np.abs(rays).max(axis=1) > 0), bases.pivots, rays)
+    answered, pivots, rays = runs[None]
+    assert runs[(0, 0.0)][1] == pivots and np.array_equal(runs[(0, 0.0)][2], rays)
+    for k in (1, 2):
+        early, made, early_rays = runs[(k, 0.95)]
+        assert made < pivots and early.sum() < answered.sum()
+        assert (~early).sum() <= 0.95 * len(early)  # ended with at most that share open
+        assert not (early & ~answered).any()  # what answered early answers in the full probe too
+        np.testing.assert_array_equal(early_rays[early], rays[early])
+
+
 def test_handed_on_to_constraint_generation(monkeypatch: pytest.MonkeyPatch) -> None:
     """When cutting planes cannot settle a combination (here: no round allowed), the search's answers
     are those of constraint generation, the same as before."""
@@ -310,12 +375,14 @@ def test_masks_solved_together_as_alone(data: Any) -> None:
                 check_stability(model, force, a.x, layout_of(model), STRICT)  # a block's k may differ (degenerate)
 
 
+@pytest.mark.parametrize("enough", [None, (1, 0.7), (2, 0.5)], ids=["all-pivots", "early-1", "early-2"])
 @pytest.mark.parametrize("shared", [True, False], ids=["shared-columns", "side-by-side"])
-def test_check_together_equals_each_check(shared: bool) -> None:
+def test_check_together_equals_each_check(shared: bool, enough: tuple[int, float] | None) -> None:
     """Three masks' blocks (two levels: B of two widths) checked in one loop: the same certificates,
     cuts, bases and pivot counts as each mask's check alone (so the joint loop cannot mix up whose B a
     block has, nor let a block pivot on a column its B lacks), and every block's stored inverse inverts
-    its basis.  Both ways of a joint loop: on the model's shared columns, and on the B side by side."""
+    its basis.  Both ways of a joint loop: on the model's shared columns, and on the B side by side.
+    With a probe's early end (``enough``) each group ends by its own blocks, as alone."""
     model = solver.build_model(solver.load_scenario(SCENARIOS / "ex2-pinch.json"))
     d = wrench_row_scale(model)
     N = len(model.l)
@@ -330,9 +397,9 @@ def test_check_together_equals_each_check(shared: bool) -> None:
     for step in range(3):
         bs = [inp[step] for inp in inputs]
         scales = [np.maximum(1.0, np.abs(b).max(axis=1)) for b in bs]
-        joint = cp.check_together(groups, bs, scales, cp.PIVOTS, keep=step != 2)
+        joint = cp.check_together(groups, bs, scales, cp.PIVOTS, keep=step != 2, enough=enough)
         for g, twin, b, sc, out in zip(groups, twins, bs, scales, joint):
-            ok, K, rays = twin.check(b, sc, cp.PIVOTS, keep=step != 2)
+            ok, K, rays = twin.check(b, sc, cp.PIVOTS, keep=step != 2, enough=enough)
             np.testing.assert_array_equal(out[0], ok)
             np.testing.assert_array_equal(out[3], np.abs(rays).max(axis=1) > 0)
             np.testing.assert_allclose(out[1], K, rtol=0, atol=1e-12)

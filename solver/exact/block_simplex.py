@@ -184,7 +184,8 @@ class BlockBases:
         self.pivots = 0
 
     def check(
-        self, b: FloatArray, scale: FloatArray, pivots: int = PIVOTS, keep: bool = True
+        self, b: FloatArray, scale: FloatArray, pivots: int = PIVOTS, keep: bool = True,
+        enough: tuple[int, float] | None = None,
     ) -> tuple[NDArray[np.bool_], FloatArray, FloatArray]:
         """Certify or cut every block ``b`` (N, rows); ``scale`` (N,) = max(1, |b_j|).
 
@@ -196,7 +197,7 @@ class BlockBases:
         ``keep`` False the blocks keep the bases they had (after a probe far
         out: its bases are a poor start near the optimum, measured).
         """
-        answer = check_groups([self], [b], [scale], pivots, keep)[0]
+        answer = check_groups([self], [b], [scale], pivots, keep, enough)[0]
         return answer.ok, answer.K, answer.rays
 
 
@@ -304,6 +305,13 @@ class _Ended:
         self.rows_y: list[FloatArray] = []
         self.pivots = 0
 
+    def finish(self, active: _Active, rnd: int) -> None:
+        """The blocks still in the loop end (open) in round ``rnd``, with their inverses."""
+        if len(active.index):
+            self.blocks.append(active.index)
+            self.inverses.append(active.inverse)
+            self.rounds.append(rnd)
+
     def leave(self, active: _Active, which: IntArray, rnd: int) -> IntArray:
         """Blocks at positions ``which`` end in round ``rnd``: keep their inverses; their indices."""
         gone = active.index.take(which)
@@ -314,15 +322,18 @@ class _Ended:
         return gone
 
 
-def _pivot(stack: _Stack, tol: Tolerances, pivots: int, keep: bool) -> _Ended:
+def _pivot(stack: _Stack, tol: Tolerances, pivots: int, keep: bool, enough: tuple[int, float] | None = None) -> _Ended:
     """Up to ``pivots`` dual simplex pivots on every block of ``stack`` (its ``basis`` updated in place).
 
     Each round: the basic solution x = B_b^-1 b of every block; non-negative (to ``tol.support`` scale):
     certified.  Else its most negative row p leaves; the entering column q is the largest pivot among
-    those that raise x_p (alpha_q < 0); none below ``ray_floor`` max|y|: a ray (a cut).  Written for
-    numpy's per-call cost: no reduction along a short axis (an argmax and a gather instead).
+    those that raise x_p (alpha_q < 0); none below ``ray_floor`` max|y|: a ray (a cut).  ``enough``
+    (pivots, share): after that many pivots, a group with at most that share of its blocks still open
+    ends (a probe's early end).  Written for numpy's per-call cost: no reduction along a short axis (an
+    argmax and a gather instead).
     """
     active, ended = _Active(stack, tol), _Ended(keep)
+    last = pivots  # the round the blocks still open end in
     positions = np.arange(len(stack.rhs))  # positions[: len(active.index)]: the blocks in the loop
     for rnd in range(pivots + 1):
         a = positions[: len(active.index)]
@@ -339,9 +350,7 @@ def _pivot(stack: _Stack, tol: Tolerances, pivots: int, keep: bool) -> _Ended:
                 break
             a = positions[: len(active.index)]
         y = active.inverse[a, p]  # (a, rows): row p of each basis inverse
-        alpha = y @ stack.P  # (a, W): row p of the tableau
-        if active.owner is not None and stack.barred is not None:
-            alpha += stack.barred[active.owner]  # never a column of another group
+        alpha = _tableau_row(stack, active, y)
         q = alpha.argmin(axis=1)
         pivot = alpha[a, q]
         # first screened with the largest |y| of all (a superset of the rays; the exact test only if any)
@@ -360,17 +369,56 @@ def _pivot(stack: _Stack, tol: Tolerances, pivots: int, keep: bool) -> _Ended:
             a = positions[: len(active.index)]
         if rnd == pivots:
             break
+        if enough is not None and rnd >= enough[0]:  # groups whose blocks have answered enough end
+            stop, (p, q, y, pivot) = _early_end(stack, active, ended, enough[1], rnd, (p, q, y, pivot))
+            if stop:
+                last = rnd
+                break
+            a = positions[: len(active.index)]
         stack.basis[active.index, p] = q
         entering = (active.inverse @ stack.PT[q])[:, :, 0]
         row = y / pivot[:, None]
         active.inverse -= np.einsum("ni,nj->nij", entering, row)
         active.inverse[a, p] = row
         ended.pivots += len(active.index)
-    if len(active.index):
-        ended.blocks.append(active.index)
-        ended.inverses.append(active.inverse)
-        ended.rounds.append(pivots)
+    ended.finish(active, last)
     return ended
+
+
+def _tableau_row(stack: _Stack, active: _Active, y: FloatArray) -> FloatArray:
+    """(a, W) row p of each block's tableau, y P, +inf on the columns its group's B lacks."""
+    alpha = y @ stack.P
+    if active.owner is not None and stack.barred is not None:
+        alpha += stack.barred[active.owner]  # never a column of another group
+    return np.asarray(alpha)
+
+
+def _early_end(stack: _Stack, active: _Active, ended: _Ended, share: float, rnd: int,
+               arrays: tuple[IntArray, IntArray, FloatArray, FloatArray]
+               ) -> tuple[bool, tuple[IntArray, IntArray, FloatArray, FloatArray]]:
+    """The blocks of every group with at most ``share`` of its blocks open end open in round ``rnd``:
+    (whether every block in the loop ends so, the loop's (p, q, y, pivot) of the blocks that stay)."""
+    done = _enough(stack, active, share)
+    if done is None:
+        return False, arrays
+    if done.all():
+        return True, arrays
+    ended.leave(active, done.nonzero()[0], rnd)
+    stay = (~done).nonzero()[0]
+    active.keep(stay)
+    p, q, y, pivot = arrays
+    return False, (p.take(stay), q.take(stay), y.take(stay, axis=0), pivot.take(stay))
+
+
+def _enough(stack: _Stack, active: _Active, share: float) -> BoolArray | None:
+    """Which blocks in ``active`` belong to a group with at most ``share`` of its blocks still open (None:
+    none do)."""
+    if active.owner is None:
+        return np.ones(len(active.index), dtype=bool) if len(active.index) <= share * len(stack.rhs) else None
+    assert stack.owner is not None
+    size = np.bincount(stack.owner)
+    done = np.bincount(active.owner, minlength=len(size)) <= share * size
+    return done[active.owner] if done.any() else None
 
 
 def _answers(stack: _Stack, ended: _Ended, tol: Tolerances) -> tuple[BoolArray, FloatArray, FloatArray, BoolArray]:
@@ -397,19 +445,20 @@ def _answers(stack: _Stack, ended: _Ended, tol: Tolerances) -> tuple[BoolArray, 
 
 def check_groups(
     groups: Sequence[BlockBases], bs: Sequence[FloatArray], scales: Sequence[FloatArray],
-    pivots: int = PIVOTS, keep: bool = True,
+    pivots: int = PIVOTS, keep: bool = True, enough: tuple[int, float] | None = None,
 ) -> list[BlockAnswer]:
     """``BlockBases.check`` of several groups (mode masks with B of as many rows) in one loop of pivots.
 
     A round is some twenty numpy calls on small arrays: one on 152 blocks costs about 1.8x one on 76, so
     masks checked together share part of it.  Groups taken from the same ``Columns`` pivot on its P, each
     barred from the columns its B lacks (others: on their B side by side); the pivots are those each group
-    makes alone.  With ``keep`` False the groups keep the bases they had.  Raises ``SolverError`` when the
-    groups' B differ in rows.
+    makes alone.  With ``keep`` False the groups keep the bases they had.  ``enough`` (pivots, share): a
+    group ends once, after that many pivots, at most that share of its blocks is still open (each group
+    by its own blocks, as alone).  Raises ``SolverError`` when the groups' B differ in rows.
     """
     first = groups[0]
     stack = _stack(groups, bs, scales, keep)
-    ended = _pivot(stack, first.tol, pivots, keep)
+    ended = _pivot(stack, first.tol, pivots, keep, enough)
     left = np.concatenate(ended.blocks) if ended.blocks else np.zeros(0, dtype=np.int64)
     if keep and ended.inverses:  # else the bases stay as they were
         stack.inverse[left] = np.concatenate(ended.inverses)
@@ -435,11 +484,11 @@ def check_groups(
 
 def check_together(
     groups: Sequence[BlockBases], bs: Sequence[FloatArray], scales: Sequence[FloatArray],
-    pivots: int = PIVOTS, keep: bool = True,
+    pivots: int = PIVOTS, keep: bool = True, enough: tuple[int, float] | None = None,
 ) -> list[tuple[BoolArray, FloatArray, FloatArray, BoolArray]]:
     """``check_groups`` with K in each group's own columns (N, width): per group (ok, K, rays, cut)."""
     return [(a.ok, a.K if a.columns is None else a.K[:, a.columns], a.rays, a.cut)
-            for a in check_groups(groups, bs, scales, pivots, keep)]
+            for a in check_groups(groups, bs, scales, pivots, keep, enough)]
 
 
 __all__ = ["PIVOTS", "BlockAnswer", "BlockBases", "Columns", "check_groups", "check_together", "initial_basis"]

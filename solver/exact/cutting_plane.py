@@ -83,9 +83,7 @@ from solver.exact.warm import Dims, FastStore, Mask, mask_key
 from solver.formulation.lp import LPResult, LPStatus
 from solver.formulation.stability import (
     block_generators,
-    block_rhs,
     layout_of,
-    stability_block,
     wrench_row_scale,
 )
 from solver.mechanics.model import GraspModel
@@ -111,6 +109,13 @@ PROBE_PIVOTS = 5
 #: 16 fingers 1,195).  rows - 4 and rows - 2 were measured too: the same within noise.
 PROBE_ROWS = 10
 
+#: A probe ends early once, after at least PROBE_ENOUGH[0] pivots, no more than the share PROBE_ENOUGH[1] of
+#: a mask's blocks is still open (neither certified nor cut): the later pivots of a probe cost as much as
+#: the first and cut few blocks more, and the check at the master's optimum finds any cut still needed.
+#: (1, 0.7) took 8-11 % of the instructions off maps of the paper's pinches and 0.4 % off its plans
+#: (docs/performance.md).
+PROBE_ENOUGH: tuple[int, float] = (1, 0.7)
+
 
 def probe_pivots(rows: int) -> int:
     """Pivots per block at a probe of blocks of ``rows`` rows."""
@@ -126,6 +131,7 @@ class CheckRequest(NamedTuple):
     scale: FloatArray
     pivots: int
     keep: bool
+    enough: tuple[int, float] | None = None  # a probe's early end (``PROBE_ENOUGH``)
 
 
 #: The most cut rays a warm start carries from a mask's run to the next search of it (the latest ones).
@@ -196,10 +202,17 @@ def prepared(model: GraspModel) -> Prepared:
     known = _PREPARED.get(model)
     if known is None:
         d = wrench_row_scale(model)
-        block = stability_block(model, d)
-        position = np.zeros(model.n, dtype=bool)
-        P = block_generators(model, position, d, block)
-        c = block_rhs(model, position, 0.0, np.zeros(model.n), d, np.zeros(1, dtype=np.int64))[0]
+        n, width = model.n, model.m_k + model.n * model.s
+        # block_generators(model, all position, d, stability_block(model, d)), written into one array
+        P = np.zeros((6 + n, width + n))
+        np.multiply(d[:, None], model.R_half_G, out=P[:6, :width])
+        for i in range(n):
+            P[6 + i, model.m_k + i * model.s : model.m_k + (i + 1) * model.s] = model.rob_edges_normal[i]
+        P[6 + np.arange(n), width + np.arange(n)] = 1.0
+        c = np.empty(6 + n)  # block_rhs(model, all position, z = 0, ...): [-D R^(1/2) Q_known; f_max]
+        np.subtract(0.0, d * (model.R_half @ model.Q_known), out=c[:6])
+        c[6:] = model.f_max
+        block = P[:, :width].copy()
         for a in (d, block, P, c):
             a.setflags(write=False)  # shared by every cutting plane of the model
         known = _PREPARED[model] = Prepared(d, block, P, c)
@@ -304,7 +317,7 @@ class _Run:
         ab = np.abs(b)
         scale = np.maximum(1.0, ab[np.arange(self.N), ab.argmax(axis=1)])
         if self.probing:  # the probe's bases are a poor start near the optimum: not kept
-            return CheckRequest(self.bases, b, scale, probe_pivots(self.bases.rows), False)
+            return CheckRequest(self.bases, b, scale, probe_pivots(self.bases.rows), False, PROBE_ENOUGH)
         return CheckRequest(self.bases, b, scale, PIVOTS, True)
 
     def settle(self, ask: CheckRequest, answer: BlockAnswer) -> list[FloatArray]:
@@ -497,7 +510,7 @@ class CuttingPlane:
         if len(runs) == 1:  # alone: no batches to form
             while asks:
                 ask = asks.pop(0)
-                advance(0, check_groups([ask.bases], [ask.b], [ask.scale], ask.pivots, ask.keep)[0])
+                advance(0, check_groups([ask.bases], [ask.b], [ask.scale], ask.pivots, ask.keep, ask.enough)[0])
         while asks:
             pending = dict(asks)
             asks.clear()
@@ -505,7 +518,7 @@ class CuttingPlane:
             for members in _batches(pending).values():
                 same = pending[members[0]]
                 outs = check_groups([pending[i].bases for i in members], [pending[i].b for i in members],
-                                    [pending[i].scale for i in members], same.pivots, same.keep)
+                                    [pending[i].scale for i in members], same.pivots, same.keep, same.enough)
                 answers.update(zip(members, outs))
             for i in sorted(answers):
                 advance(i, answers[i])
@@ -557,10 +570,10 @@ def _batches(asks: dict[int, CheckRequest]) -> dict[tuple[object, ...], list[int
     batches: dict[tuple[object, ...], list[int]] = {}
     for i, ask in asks.items():
         within = ask.bases.within
-        shared = batches.setdefault((ask.pivots, ask.keep, ask.bases.rows,
+        shared = batches.setdefault((ask.pivots, ask.keep, ask.enough, ask.bases.rows,
                                      id(within[0]) if within is not None else id(ask.bases)), [])
         if any(asks[j].bases is ask.bases for j in shared):
-            batches[(ask.pivots, ask.keep, (i,))] = [i]
+            batches[(ask.pivots, ask.keep, ask.enough, (i,))] = [i]
         else:
             shared.append(i)
     return batches

@@ -83,10 +83,25 @@ def layout_of(model: GraspModel) -> StabilityLayout:
 
 
 def wrench_row_scale(model: GraspModel) -> FloatArray:
-    """(6,) float: 1 / largest coefficient of each wrench row of R^(1/2) [G_env, G_rob]."""
-    top = model.R_half_G
-    big = np.maximum(np.abs(top).max(axis=1, initial=0.0), np.abs(model.l).max(axis=0))
-    return 1.0 / np.where(big > 0.0, big, 1.0)
+    """(6,) float: 1 / largest coefficient of each wrench row of R^(1/2) [G_env, G_rob] (or of the sphere's
+    vertices l, when larger)."""
+    big = np.maximum(np.maximum.reduce(np.abs(model.R_half_G), axis=1, initial=0.0), _vertex_top(model.l))
+    return np.asarray(1.0 / np.where(big > 0.0, big, 1.0))
+
+
+_VERTEX_TOP: dict[int, tuple[FloatArray, FloatArray]] = {}
+
+
+def _vertex_top(l: FloatArray) -> FloatArray:
+    """(6,) float: max_j |l_j,r| per coordinate, kept per array of vertices (the same few every model uses)."""
+    known = _VERTEX_TOP.get(id(l))
+    if known is not None and known[0] is l:
+        return known[1]
+    top = np.abs(l).max(axis=0)
+    if len(_VERTEX_TOP) > 16:
+        _VERTEX_TOP.clear()
+    _VERTEX_TOP[id(l)] = (l, top)  # (holding l: its id is not reused while it is here)
+    return top
 
 
 def stability_block(model: GraspModel, d: FloatArray | None = None) -> FloatArray:

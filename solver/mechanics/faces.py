@@ -50,13 +50,32 @@ class Face:
 
 
 def segment_distance(points: FloatArray, segments: FloatArray) -> FloatArray:
-    """(P,) distance from points (P, 3) to the nearest of the segments (E, 2, 3)."""
-    a = segments[:, 0, :][None, :, :]
-    d = (segments[:, 1, :] - segments[:, 0, :])[None, :, :]
-    p = points[:, None, :]
-    t = np.clip(np.sum((p - a) * d, axis=2) / np.maximum(np.sum(d * d, axis=2), 1e-300), 0.0, 1.0)
-    closest = a + t[:, :, None] * d
-    return np.asarray(np.min(np.linalg.norm(p - closest, axis=2), axis=1))
+    """(P,) distance from points (P, 3) to the nearest of the segments (E, 2, 3).
+
+    Per segment on the coordinate columns (E is a face's few edges, P the many points): the foot
+    t = clip((p - a) . d / |d|^2, 0, 1), then the squared distance, its least over the segments rooted.
+    """
+    x, y, z = (np.ascontiguousarray(points[:, k]) for k in range(3))
+    best = np.full(len(points), np.inf)
+    for a, b in segments:
+        d = b - a
+        dd = max(float(d @ d), 1e-300)
+        ux, uy, uz = x - a[0], y - a[1], z - a[2]
+        t = ux * d[0]
+        t += uy * d[1]
+        t += uz * d[2]
+        t /= dd
+        np.clip(t, 0.0, 1.0, out=t)
+        ux -= t * d[0]
+        uy -= t * d[1]
+        uz -= t * d[2]
+        ux *= ux
+        uy *= uy
+        uz *= uz
+        ux += uy
+        ux += uz
+        np.minimum(best, ux, out=best)
+    return np.asarray(np.sqrt(best))
 
 
 @lru_cache(maxsize=32)

@@ -15,13 +15,14 @@ Built once per scenario; the LP builders read it.  Shapes:
 from __future__ import annotations
 
 import functools
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
 from solver.errors import ScenarioError
-from solver.io.scenario import Scenario
+from solver.io.scenario import Finger, Scenario
 from solver.mechanics.contacts import EnvContact, FingerContact, cone_edges, env_contacts, finger_contacts
 from solver.tolerances import DEFAULT, Tolerances
 
@@ -148,8 +149,8 @@ class GraspModel:
     @functools.cached_property
     def R_half_G(self) -> FloatArray:
         """(6, m_k + n s) float: R^(1/2) [G_env, G_rob], every cone edge's wrench in the norm of eq. (6)
-        (computed once, read-only)."""
-        a = self.R_half @ np.hstack([self.G_env, self.G_rob])
+        (``weighted``; computed once, read-only; a model built from a base gets it with its arrays)."""
+        a = weighted_model(self.R_half, self.G_env, self.G_rob, self.s)
         a.flags.writeable = False
         return a
 
@@ -182,32 +183,89 @@ def build_model(scenario: Scenario, tol: Tolerances = DEFAULT, base: GraspModel 
 
 def _moved_fingers(scenario: Scenario, base: GraspModel) -> GraspModel:
     """``build_model`` of ``scenario`` from ``base``, a model of it with other finger placements."""
-    if len(base.fingers) != len(scenario.fingers) or base.s != scenario.model.cone_edges:
+    return model_with_fingers(scenario, base, scenario.fingers)
+
+
+def model_with_fingers(scenario: Scenario, base: GraspModel, fingers: Sequence[Finger]) -> GraspModel:
+    """``build_model(scenario with these fingers, base=base)`` without the scenario: a map's point whose
+    plan may not be needed (nothing holds the object there) builds only its model."""
+    if len(base.fingers) != len(fingers) or base.s != scenario.model.cone_edges:
         raise ScenarioError("fingers", f"the base model has {len(base.fingers)} fingers of {base.s} cone edges, "
-                            f"the scenario {len(scenario.fingers)} of {scenario.model.cone_edges}")
+                            f"the scenario {len(fingers)} of {scenario.model.cone_edges}")
     s, phase = scenario.model.cone_edges, scenario.model.cone_phase_deg
-    fingers = tuple(
-        old if (old.mu == f.mu and old.f_max == f.f_max and np.array_equal(old.point, f.point)
-                and np.array_equal(old.normal, f.normal))
+    contacts = tuple(
+        old if (old.mu == f.mu and old.f_max == f.f_max and old.point.tobytes() == f.point.tobytes()
+                and old.normal.tobytes() == f.normal.tobytes())
         else FingerContact(f.point, f.normal, f.mu, f.f_max, cone_edges(f.normal, f.mu, s, phase))
-        for old, f in zip(base.fingers, scenario.fingers)
+        for old, f in zip(base.fingers, fingers)
     )
-    return _assemble(scenario, base.env, fingers, (base.W_env, base.C_env, base.G_env), base.Q_known, base.R_half)
+    return _assemble(scenario, base.env, contacts, (base.W_env, base.C_env, base.G_env), base.Q_known,
+                     base.R_half, base)
+
+
+def weighted(R_half: FloatArray, G: FloatArray) -> FloatArray:
+    """(6, k) float: R_half @ G, one product per block of columns the model is built from (the
+    environment's, then each finger's s), so that a model built from a base has the very numbers of the
+    model built from scratch (a product's rounding may depend on its shape)."""
+    return np.asarray(R_half @ np.ascontiguousarray(G))
+
+
+def weighted_model(R_half: FloatArray, G_env: FloatArray, G_rob: FloatArray, s: int) -> FloatArray:
+    """(6, m_k + n s) float: R^(1/2) [G_env, G_rob] by ``weighted`` blocks."""
+    out = np.empty((6, G_env.shape[1] + G_rob.shape[1]))
+    m_k = G_env.shape[1]
+    out[:, :m_k] = weighted(R_half, G_env)
+    for c in range(0, G_rob.shape[1], max(s, 1)):
+        out[:, m_k + c : m_k + c + s] = weighted(R_half, G_rob[:, c : c + s])
+    return out
+
+
+def finger_terms(r: FloatArray, f: FingerContact) -> tuple[FloatArray, FloatArray]:
+    """(G_i (6, s), n_i^T C_rob_i (s,)) of finger contact ``f`` at ``r`` = point - com [m]: the wrenches
+    [c_j; r x c_j] of its cone edges and their normal components, finger by finger (each finger's numbers
+    are the same whichever other fingers it is built with)."""
+    E = f.edges
+    G = np.empty((6, E.shape[1]))
+    G[:3] = E
+    np.matmul(skew(r), E, out=G[3:])
+    return G, np.asarray(f.normal @ E)
 
 
 def _assemble(scenario: Scenario, env: tuple[EnvContact, ...], fingers: tuple[FingerContact, ...],
               env_blocks: tuple[FloatArray, FloatArray, FloatArray], Q_known: FloatArray,
-              R_half: FloatArray) -> GraspModel:
-    """The model from its contacts: the fingers' blocks built, the environment's (W_env, C_env, G_env) given."""
+              R_half: FloatArray, base: GraspModel | None = None) -> GraspModel:
+    """The model from its contacts: the fingers' blocks built, the environment's (W_env, C_env, G_env) given.
+
+    ``base``: a model of the same environment, R_half and cone edges whose finger contacts that are in
+    ``fingers`` (the same objects) are reused with their blocks; only the others are built.
+    """
     W_env, C_env, G_env = env_blocks
     com = scenario.body.com
-    s = scenario.model.cone_edges
-    W_rob = wrench_matrix(np.array([f.point - com for f in fingers]).reshape(-1, 3))
-    C_rob = block_diag([f.edges for f in fingers]) if fingers else np.zeros((0, 0))
-    N_rob = block_diag([f.normal[:, None] for f in fingers]) if fingers else np.zeros((0, 0))
-    G_rob = W_rob @ C_rob if fingers else np.zeros((6, 0))
-    rob_edges_normal = np.array([f.normal @ f.edges for f in fingers]).reshape(len(fingers), s)
-    return GraspModel(
+    n, s, m_k = len(fingers), scenario.model.cone_edges, G_env.shape[1]
+    if base is None:
+        W_rob = wrench_matrix(np.array([f.point - com for f in fingers]).reshape(-1, 3))
+        C_rob = block_diag([f.edges for f in fingers]) if fingers else np.zeros((0, 0))
+        N_rob = block_diag([f.normal[:, None] for f in fingers]) if fingers else np.zeros((0, 0))
+        G_rob, normal_parts = np.empty((6, n * s)), np.empty((n, s))
+        RG = np.empty((6, m_k + n * s))
+        RG[:, :m_k] = weighted(R_half, G_env)  # (as ``weighted_model``)
+        todo = list(range(n))
+    else:
+        W_rob, C_rob, N_rob = base.W_rob.copy(), base.C_rob.copy(), base.N_rob.copy()
+        G_rob, normal_parts, RG = base.G_rob.copy(), base.rob_edges_normal.copy(), base.R_half_G.copy()
+        todo = [i for i, (f, old) in enumerate(zip(fingers, base.fingers)) if f is not old]
+    for i in todo:
+        f, cols = fingers[i], slice(i * s, (i + 1) * s)
+        r = f.point - com
+        G_i, normal_parts[i] = finger_terms(r, f)
+        G_rob[:, cols] = G_i
+        RG[:, m_k + i * s : m_k + (i + 1) * s] = weighted(R_half, G_i)
+        if base is not None:
+            W_rob[3:, 3 * i : 3 * i + 3] = skew(r)
+            C_rob[3 * i : 3 * i + 3] = 0.0
+            C_rob[3 * i : 3 * i + 3, cols] = f.edges
+            N_rob[3 * i : 3 * i + 3, i] = f.normal
+    model = GraspModel(
         env=env,
         fingers=fingers,
         W_env=W_env,
@@ -217,7 +275,7 @@ def _assemble(scenario: Scenario, env: tuple[EnvContact, ...], fingers: tuple[Fi
         N_rob=N_rob,
         G_env=G_env,
         G_rob=G_rob,
-        rob_edges_normal=rob_edges_normal,
+        rob_edges_normal=normal_parts,
         Q_known=Q_known,
         R_half=R_half,
         f_max=np.array([f.f_max for f in fingers]),
@@ -225,3 +283,6 @@ def _assemble(scenario: Scenario, env: tuple[EnvContact, ...], fingers: tuple[Fi
         s=s,
         length=scenario.body.extent,
     )
+    RG.flags.writeable = False
+    model.__dict__["R_half_G"] = RG  # functools.cached_property's own slot: computed here with the blocks
+    return model

@@ -38,7 +38,7 @@ from solver.errors import SolverError
 from solver.exact.cutting_plane import model_without_equilibrium
 from solver.formulation.search import WarmStart
 from solver.io.scenario import Finger, Scenario, load_scenario
-from solver.mechanics.model import GraspModel, build_model
+from solver.mechanics.model import GraspModel, build_model, model_with_fingers
 from solver.plan import PlanStatus, plan_model
 from solver.studies.executor import Executor
 from solver.studies.surface_points import StudyError, SurfacePoints, surface_points
@@ -49,25 +49,37 @@ FloatArray = NDArray[np.float64]
 CHUNK, MIN_CHUNK = 64, 8
 
 
+def placed(scenario: Scenario, placements: Sequence[tuple[int, FloatArray, FloatArray]]) -> tuple[Finger, ...]:
+    """The scenario's fingers with some moved: ``(i, point (3,) [m], inward unit normal (3,))`` each (the
+    normal made unit as the scenario reader makes a given one)."""
+    fingers = list(scenario.fingers)
+    for i, point, normal in placements:
+        nrm = np.array(normal, dtype=float)
+        nrm = nrm / float(np.max(np.abs(nrm)))
+        nrm = nrm / np.linalg.norm(nrm)
+        fingers[i] = Finger(np.array(point, dtype=float), nrm, fingers[i].mu, fingers[i].f_max)
+    return tuple(fingers)
+
+
+def with_fingers(scenario: Scenario, fingers: tuple[Finger, ...]) -> Scenario:
+    """The scenario with these fingers (points and normals; ``placed``), its data to match."""
+    data = dict(scenario.data)
+    data["fingers"] = list(data["fingers"])
+    for i, (old, new) in enumerate(zip(scenario.fingers, fingers)):
+        if new is not old:
+            fd = dict(data["fingers"][i])
+            fd["point"], fd["normal"] = new.point.tolist(), new.normal.tolist()
+            data["fingers"][i] = fd
+    return dataclasses.replace(scenario, fingers=fingers, data=data)
+
+
 def moved(scenario: Scenario, placements: Sequence[tuple[int, FloatArray, FloatArray]]) -> Scenario:
     """The scenario with fingers moved: ``(i, point (3,) [m], inward unit normal (3,))`` each.
 
     The same scenario as ``Scenario.with_finger`` with that normal gives
     (same fingers, same data), without reading the whole scenario again.
     """
-    fingers = list(scenario.fingers)
-    data = dict(scenario.data)
-    data["fingers"] = list(data["fingers"])
-    for i, point, normal in placements:
-        p = np.array(point, dtype=float)
-        nrm = np.array(normal, dtype=float)
-        nrm = nrm / float(np.max(np.abs(nrm)))  # as the scenario reader makes a given normal unit
-        nrm = nrm / np.linalg.norm(nrm)
-        fingers[i] = Finger(p, nrm, fingers[i].mu, fingers[i].f_max)
-        fd = dict(data["fingers"][i])
-        fd["point"], fd["normal"] = p.tolist(), nrm.tolist()
-        data["fingers"][i] = fd
-    return dataclasses.replace(scenario, fingers=tuple(fingers), data=data)
+    return with_fingers(scenario, placed(scenario, placements))
 
 
 @dataclass(frozen=True)
@@ -80,14 +92,16 @@ class PointResult:
     f_com: tuple[float | None, ...] | None = None
 
 
-def point_result(scenario: Scenario, warm: WarmStart | None, base: GraspModel | None = None) -> PointResult:
-    """``solver.plan`` of a scenario reduced to what a map keeps; ``base`` the model of the scenario with
-    its fingers elsewhere, when known (``build_model``)."""
-    model = build_model(scenario, base=base)
+def point_result(scenario: Scenario, base: GraspModel, placements: Sequence[tuple[int, FloatArray, FloatArray]],
+                 warm: WarmStart | None = None) -> PointResult:
+    """``solver.plan`` of ``moved(scenario, placements)`` reduced to what a map keeps; ``base`` the model
+    of ``scenario`` (``build_model``: each point's model is built from it)."""
+    fingers = placed(scenario, placements)
+    model = model_with_fingers(scenario, base, fingers)
     if model_without_equilibrium(model):  # every combination infeasible: the plan's answer, without its search
         return PointResult(PlanStatus.NO_STABLE_MODE, None, None)
     # the combinations decided by their own LP: the best is among them (the frontier), so it is the plan's
-    p = plan_model(scenario, model, warm=warm, all_combinations=False)
+    p = plan_model(with_fingers(scenario, fingers), model, warm=warm, all_combinations=False)
     if p.stable:
         return PointResult(p.status, p.best.stability, tuple(m.value for m in p.best.modes), p.best.f_com)
     return PointResult(p.status, None, None)
@@ -136,8 +150,7 @@ def solve_chunk(task: _Chunk) -> list[PointResult]:
     warm = WarmStart() if task.warm else None
     out = []
     for pts, nrm in zip(task.points, task.normals):
-        sc = moved(base, [(i, pts[k], nrm[k]) for k, i in enumerate(task.fingers)])
-        out.append(point_result(sc, warm, model))
+        out.append(point_result(base, model, [(i, pts[k], nrm[k]) for k, i in enumerate(task.fingers)], warm))
     return out
 
 

@@ -169,7 +169,7 @@ def _path_order(pool: SurfacePoints, pick: NDArray[np.int64]) -> NDArray[np.int6
         rest = pick[pool.face[pick] == f]
         p = pool.points[rest]
         d2 = ((p[:, None, :] - p[None, :, :]) ** 2).sum(axis=2)
-        cur = min(range(len(rest)), key=lambda i: tuple(p[i]))
+        cur = int(np.lexsort((p[:, 2], p[:, 1], p[:, 0]))[0])  # the least (x, y, z), the earliest of ties
         d2[:, cur] = np.inf
         out.append(int(rest[cur]))
         for _ in range(len(rest) - 1):
