@@ -262,8 +262,8 @@ def test_block_bases_certificates_and_cuts() -> None:
 
 @pytest.mark.parametrize("path", PAPER, ids=lambda p: p.stem)
 def test_prepared_is_the_all_position_block(path: Any) -> None:
-    """``prepared`` writes the all-position block and its z = 0 right-hand side in one array: the same
-    numbers as ``block_generators`` of ``stability_block`` and ``block_rhs``."""
+    """``prepared``: the all-position block and its z = 0 right-hand side of ``block_generators``,
+    ``stability_block`` and ``block_rhs``, read-only (shared by every cutting plane of the model)."""
     model = solver.build_model(solver.load_scenario(path))
     prep = cp.prepared(model)
     d = wrench_row_scale(model)

@@ -83,7 +83,9 @@ from solver.exact.warm import Dims, FastStore, Mask, mask_key
 from solver.formulation.lp import LPResult, LPStatus
 from solver.formulation.stability import (
     block_generators,
+    block_rhs,
     layout_of,
+    stability_block,
     wrench_row_scale,
 )
 from solver.mechanics.model import GraspModel
@@ -202,17 +204,10 @@ def prepared(model: GraspModel) -> Prepared:
     known = _PREPARED.get(model)
     if known is None:
         d = wrench_row_scale(model)
-        n, width = model.n, model.m_k + model.n * model.s
-        # block_generators(model, all position, d, stability_block(model, d)), written into one array
-        P = np.zeros((6 + n, width + n))
-        np.multiply(d[:, None], model.R_half_G, out=P[:6, :width])
-        for i in range(n):
-            P[6 + i, model.m_k + i * model.s : model.m_k + (i + 1) * model.s] = model.rob_edges_normal[i]
-        P[6 + np.arange(n), width + np.arange(n)] = 1.0
-        c = np.empty(6 + n)  # block_rhs(model, all position, z = 0, ...): [-D R^(1/2) Q_known; f_max]
-        np.subtract(0.0, d * (model.R_half @ model.Q_known), out=c[:6])
-        c[6:] = model.f_max
-        block = P[:, :width].copy()
+        block = stability_block(model, d)
+        position = np.zeros(model.n, dtype=bool)
+        P = block_generators(model, position, d, block)
+        c = block_rhs(model, position, 0.0, np.zeros(model.n), d, np.zeros(1, dtype=np.int64))[0]
         for a in (d, block, P, c):
             a.setflags(write=False)  # shared by every cutting plane of the model
         known = _PREPARED[model] = Prepared(d, block, P, c)

@@ -99,9 +99,14 @@ def unit(value: Any, key: str, tol: Tolerances) -> FloatArray:
         raise ScenarioError(key, "must be a non-zero vector")
     if abs(norm - 1.0) > tol.unit_normal:
         raise ScenarioError(key, f"must be a unit vector, has length {norm:.6g}")
-    big = float(np.max(np.abs(v)))
-    u = v / big
-    return u / np.linalg.norm(u)
+    return normalised(v)
+
+
+def normalised(v: FloatArray) -> FloatArray:
+    """A non-zero (3,) vector made unit, scaled by its largest component first (no overflow or underflow):
+    how the scenario reader makes every given normal unit."""
+    u = v / float(np.max(np.abs(v)))
+    return np.asarray(u / np.linalg.norm(u))
 
 
 def mapping(value: Any, key: str) -> Mapping[str, Any]:

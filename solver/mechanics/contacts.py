@@ -22,7 +22,7 @@ from solver.mechanics.geometry import cross3, robust_norm
 from solver.tolerances import DEFAULT, Tolerances
 
 if TYPE_CHECKING:
-    from solver.io.scenario import Scenario
+    from solver.io.scenario import Finger, Scenario
 
 FloatArray = NDArray[np.float64]
 
@@ -148,7 +148,9 @@ def env_contacts(scenario: Scenario, tol: Tolerances = DEFAULT) -> tuple[EnvCont
 def finger_contacts(scenario: Scenario) -> tuple[FingerContact, ...]:
     """The fingertip contacts with their friction cones (eq. 2)."""
     s, phase = scenario.model.cone_edges, scenario.model.cone_phase_deg
-    return tuple(
-        FingerContact(f.point, f.normal, f.mu, f.f_max, cone_edges(f.normal, f.mu, s, phase))
-        for f in scenario.fingers
-    )
+    return tuple(finger_contact(f, s, phase) for f in scenario.fingers)
+
+
+def finger_contact(f: Finger, s: int, phase_deg: float) -> FingerContact:
+    """One fingertip's contact: its friction cone of ``s`` edges (eq. 2)."""
+    return FingerContact(f.point, f.normal, f.mu, f.f_max, cone_edges(f.normal, f.mu, s, phase_deg))

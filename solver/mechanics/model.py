@@ -23,7 +23,7 @@ from numpy.typing import NDArray
 
 from solver.errors import ScenarioError
 from solver.io.scenario import Finger, Scenario
-from solver.mechanics.contacts import EnvContact, FingerContact, cone_edges, env_contacts, finger_contacts
+from solver.mechanics.contacts import EnvContact, FingerContact, env_contacts, finger_contact, finger_contacts
 from solver.tolerances import DEFAULT, Tolerances
 
 FloatArray = NDArray[np.float64]
@@ -196,7 +196,7 @@ def model_with_fingers(scenario: Scenario, base: GraspModel, fingers: Sequence[F
     contacts = tuple(
         old if (old.mu == f.mu and old.f_max == f.f_max and old.point.tobytes() == f.point.tobytes()
                 and old.normal.tobytes() == f.normal.tobytes())
-        else FingerContact(f.point, f.normal, f.mu, f.f_max, cone_edges(f.normal, f.mu, s, phase))
+        else finger_contact(f, s, phase)
         for old, f in zip(base.fingers, fingers)
     )
     return _assemble(scenario, base.env, contacts, (base.W_env, base.C_env, base.G_env), base.Q_known,
@@ -247,24 +247,26 @@ def _assemble(scenario: Scenario, env: tuple[EnvContact, ...], fingers: tuple[Fi
         C_rob = block_diag([f.edges for f in fingers]) if fingers else np.zeros((0, 0))
         N_rob = block_diag([f.normal[:, None] for f in fingers]) if fingers else np.zeros((0, 0))
         G_rob, normal_parts = np.empty((6, n * s)), np.empty((n, s))
-        RG = np.empty((6, m_k + n * s))
-        RG[:, :m_k] = weighted(R_half, G_env)  # (as ``weighted_model``)
         todo = list(range(n))
     else:
         W_rob, C_rob, N_rob = base.W_rob.copy(), base.C_rob.copy(), base.N_rob.copy()
-        G_rob, normal_parts, RG = base.G_rob.copy(), base.rob_edges_normal.copy(), base.R_half_G.copy()
+        G_rob, normal_parts = base.G_rob.copy(), base.rob_edges_normal.copy()
         todo = [i for i, (f, old) in enumerate(zip(fingers, base.fingers)) if f is not old]
     for i in todo:
         f, cols = fingers[i], slice(i * s, (i + 1) * s)
         r = f.point - com
-        G_i, normal_parts[i] = finger_terms(r, f)
-        G_rob[:, cols] = G_i
-        RG[:, m_k + i * s : m_k + (i + 1) * s] = weighted(R_half, G_i)
+        G_rob[:, cols], normal_parts[i] = finger_terms(r, f)
         if base is not None:
             W_rob[3:, 3 * i : 3 * i + 3] = skew(r)
             C_rob[3 * i : 3 * i + 3] = 0.0
             C_rob[3 * i : 3 * i + 3, cols] = f.edges
             N_rob[3 * i : 3 * i + 3, i] = f.normal
+    if base is None:
+        RG = weighted_model(R_half, G_env, G_rob, s)
+    else:  # the base's columns, the moved fingers' computed as ``weighted_model`` does
+        RG = base.R_half_G.copy()
+        for i in todo:
+            RG[:, m_k + i * s : m_k + (i + 1) * s] = weighted(R_half, G_rob[:, i * s : (i + 1) * s])
     model = GraspModel(
         env=env,
         fingers=fingers,

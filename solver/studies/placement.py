@@ -42,6 +42,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from solver.io.scenario import Scenario
+from solver.mechanics.contacts import tangent_basis
 from solver.mechanics.faces import Face, faces_of
 from solver.studies.cma_es import CMAES
 from solver.studies.executor import Executor
@@ -223,11 +224,10 @@ def _in_face(face: Face, p: FloatArray, margin: float) -> bool:
 
 
 def _axes(normal: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Two orthonormal directions in the plane perpendicular to ``normal``."""
-    ref = np.array([1.0, 0.0, 0.0]) if abs(normal[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    a = np.cross(normal, ref)
-    a /= np.linalg.norm(a)
-    return a, np.cross(normal, a)
+    """Two orthonormal directions in the plane perpendicular to ``normal``: the cone convention's tangents
+    (``contacts.tangent_basis``), as (t2, -t1)."""
+    t1, t2 = tangent_basis(normal)
+    return t2, -t1
 
 
 class _Evolution:

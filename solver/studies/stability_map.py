@@ -37,6 +37,7 @@ from numpy.typing import NDArray
 from solver.errors import SolverError
 from solver.exact.cutting_plane import model_without_equilibrium
 from solver.formulation.search import WarmStart
+from solver.io.fields import normalised
 from solver.io.scenario import Finger, Scenario, load_scenario
 from solver.mechanics.model import GraspModel, build_model, model_with_fingers
 from solver.plan import PlanStatus, plan_model
@@ -54,9 +55,7 @@ def placed(scenario: Scenario, placements: Sequence[tuple[int, FloatArray, Float
     normal made unit as the scenario reader makes a given one)."""
     fingers = list(scenario.fingers)
     for i, point, normal in placements:
-        nrm = np.array(normal, dtype=float)
-        nrm = nrm / float(np.max(np.abs(nrm)))
-        nrm = nrm / np.linalg.norm(nrm)
+        nrm = normalised(np.array(normal, dtype=float))
         fingers[i] = Finger(np.array(point, dtype=float), nrm, fingers[i].mu, fingers[i].f_max)
     return tuple(fingers)
 
