@@ -110,12 +110,23 @@ def test_map_file_and_determinism() -> None:
     assert [p["point"] for p in a["points"]] != [p["point"] for p in c["points"]]
 
 
-def test_map_on_dask_equals_in_process() -> None:
+def test_map_on_dask_equals_in_process(monkeypatch: pytest.MonkeyPatch) -> None:
+    from solver.studies import stability_map as sm
+
     sc = solver.load_scenario(SCENARIOS / "ex1-pinch.json")
     here = stability_map(sc, 1, samples=20, chunk=7)
+    monkeypatch.setattr(sm, "TASK_MOST", 6)  # 20 points: four tasks, the points dealt to them in turn
+    monkeypatch.setattr(sm, "WARM_RUN", 3)
     with Executor(workers=1) as ex:
         there = stability_map(sc, 1, samples=20, chunk=7, executor=ex)
-    assert [r.stability for r in here.results] == [r.stability for r in there.results]
+        dealt = stability_map(sc, 1, samples=20, executor=ex)
+        warm = stability_map(sc, 1, samples=20, executor=ex, warm=True)
+        assert len(sm.task_points(20, ex.threads, False)) == 4
+    assert here.results == there.results == dealt.results  # every point back in its place, exactly
+    assert any(r.stability is not None for r in here.results) and any(r.stability is None for r in here.results)
+    assert [r.status for r in warm.results] == [r.status for r in here.results]
+    assert [r.stability or 0.0 for r in warm.results] == pytest.approx([r.stability or 0.0 for r in here.results],
+                                                                       rel=1e-12)
 
 
 def test_bad_options_name_the_key() -> None:
@@ -241,16 +252,9 @@ def test_points_without_equilibrium_skip_the_search_with_the_plans_answer() -> N
     assert 0 < fired < len(sp.points)
 
 
-def test_chunks_and_the_workers_scenario_cache() -> None:
+def test_the_workers_scenario_cache() -> None:
     from solver.studies import stability_map as sm
 
-    assert sm.chunk_size(500, None) == sm.CHUNK
-
-    class Two:
-        threads = 2
-
-    assert sm.chunk_size(500, Two()) == 32  # type: ignore[arg-type]
-    assert sm.chunk_size(20, Two()) == sm.MIN_CHUNK  # type: ignore[arg-type]
     sc = solver.load_scenario(SCENARIOS / "ex1-pinch.json")
     data = sc.to_dict()
     key = sm._digest(data, None)
@@ -261,3 +265,41 @@ def test_chunks_and_the_workers_scenario_cache() -> None:
     other = sc.with_finger(1, np.array(sc.fingers[0].point)).to_dict()
     assert sm._digest(other, None) != key  # another finger placement: another scenario
     assert len(sm._READ) <= sm._READ_KEEP
+
+
+@pytest.mark.parametrize("points, threads, warm, chunk", [
+    (500, None, False, None), (500, None, True, 16), (500, 2, False, None), (500, 2, True, None),
+    (2000, 2, False, None), (2000, 2, True, None), (3, 4, False, None), (0, 2, False, None), (500, 2, False, 7),
+    (37, 1, True, None),
+])
+def test_task_points_cover_every_point_once(points: int, threads: int | None, warm: bool, chunk: int | None
+                                            ) -> None:
+    from solver.studies import stability_map as sm
+
+    tasks = sm.task_points(points, threads, warm, chunk)
+    if not points:
+        assert tasks == []
+        return
+    assert sorted(np.concatenate([np.zeros(0, dtype=np.int64), *tasks]).tolist()) == list(range(points))
+    assert all(len(t) for t in tasks)
+    if threads is None or chunk is not None:  # consecutive chunks, in order
+        size = chunk or sm.CHUNK
+        assert [t.tolist() for t in tasks] == [list(range(a, min(a + size, points))) for a in range(0, points, size)]
+        return
+    want = threads * -(-points // (threads * sm.TASK_MOST))
+    assert len(tasks) == min(want, points)  # one per thread up to TASK_MOST points each
+    assert max(map(len, tasks)) - min(map(len, tasks)) <= (sm.WARM_RUN if warm else 1)  # dealt evenly
+    run = sm.WARM_RUN if warm else 1
+    for t in tasks:  # whole runs of consecutive points (a warm start follows a path), in order
+        assert np.all(np.diff(t) > 0)
+        for r in np.unique(t // run):
+            assert t[t // run == r].tolist() == list(range(r * run, min((r + 1) * run, points)))
+    if points >= 4 * threads:  # every task spans the surface, not one face of it
+        assert all(t.min() < points // 4 and t.max() >= 3 * points // 4 for t in tasks)
+
+
+def test_task_points_reject_a_chunk_of_no_points() -> None:
+    from solver.studies import stability_map as sm
+
+    with pytest.raises(StudyError, match="chunk"):
+        sm.task_points(10, None, False, 0)

@@ -47,6 +47,11 @@ from solver.errors import ClusterError
 T = TypeVar("T")
 R = TypeVar("R")
 
+#: Dask settings of the local cluster's workers: no statistical profiler (it samples the running task's
+#: stack every 10 ms for a dashboard the local cluster does not start; off, a map on two workers took
+#: 0.917 of the time, paired median of 7; docs/performance.md).
+LOCAL_WORKER_CONFIG: dict[str, object] = {"distributed.worker.profile.enabled": False}
+
 #: Largest chunk ``auto_chunk_size`` picks (keeps the progress bar moving and the tail short).
 MAX_AUTO_CHUNK = 64
 
@@ -145,10 +150,12 @@ class Executor:
         if self.scheduler is not None:
             self._client = self._connect(self.scheduler)
         elif self.workers > 0:
+            import dask.config
             from distributed import Client, LocalCluster
 
             try:
-                with warnings.catch_warnings():  # "Port 8787 is already in use": another cluster's, not ours
+                with warnings.catch_warnings(), dask.config.set(LOCAL_WORKER_CONFIG):
+                    # "Port 8787 is already in use": another cluster's, not ours
                     warnings.filterwarnings("ignore", message="Port .* is already in use")
                     self._cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
                                                  dashboard_address=None, silence_logs=logging.ERROR)
@@ -203,6 +210,11 @@ class Executor:
         if self.scheduler is not None:
             return f"Dask cluster at {self.scheduler}"
         return f"local Dask cluster, {self.workers} worker(s)" if self.workers else "this process"
+
+    @property
+    def distributed(self) -> bool:
+        """Whether the tasks go to a Dask cluster (False: they run in this process)."""
+        return self._client is not None
 
     @property
     def threads(self) -> int:

@@ -3,9 +3,10 @@
 ``stability_map(scenario, finger)`` spreads points evenly by area over the
 faces (``surface_points``), moves finger i to each (its normal from the face,
 the other fingers where they are) and records the plan's status, best z and
-modes: the ``graspless-map/1`` file.  The points go in contiguous chunks (a
-chunk is a path over one face, so neighbouring solves are alike) to the
-studies' Dask executor, about eight tasks per worker thread.  A worker reads
+modes: the ``graspless-map/1`` file.  The points go to the studies' Dask
+executor in a few large tasks, one per worker thread for a map of a few
+hundred points, each dealt points from all over the surface so that the tasks
+cost alike (``task_points``).  A worker reads
 each scenario once and builds its model once: each point's model takes the
 environment's contacts and blocks from it (moving a finger leaves them as
 they are).  A point where nothing can hold the object even at z = 0
@@ -46,8 +47,10 @@ from solver.studies.surface_points import StudyError, SurfacePoints, surface_poi
 
 MAP_FORMAT = "graspless-map/1"
 FloatArray = NDArray[np.float64]
-#: Most points per executor task, and the fewest a cluster's task gets (``chunk_size``).
-CHUNK, MIN_CHUNK = 64, 8
+#: Points per task in this process (progress moves task by task), the most a cluster's task gets, and the
+#: run of consecutive points (a path over a face) a warm task keeps together (``task_points``).
+CHUNK, TASK_MOST, WARM_RUN = 64, 256, 32
+IntArray = NDArray[np.int64]
 
 
 def placed(scenario: Scenario, placements: Sequence[tuple[int, FloatArray, FloatArray]]) -> tuple[Finger, ...]:
@@ -153,13 +156,26 @@ def solve_chunk(task: _Chunk) -> list[PointResult]:
     return out
 
 
-def chunk_size(points: int, executor: Executor | None) -> int:
-    """Points per task: ``CHUNK`` in this process; on a cluster about 8 tasks per worker thread (the
-    tail of uneven chunks stays short), at least ``MIN_CHUNK``."""
-    threads = executor.threads if executor is not None else 1
-    if threads <= 1:
-        return CHUNK
-    return max(MIN_CHUNK, min(CHUNK, math.ceil(points / (8 * threads))))
+def task_points(points: int, threads: int | None, warm: bool, chunk: int | None = None) -> list[IntArray]:
+    """The indices of the points of each executor task.
+
+    In this process (``threads`` None), or with ``chunk`` given: consecutive chunks of ``chunk`` (default
+    ``CHUNK``) points.  On a cluster of ``threads`` worker threads: ``threads`` ceil(points / (threads
+    ``TASK_MOST``)) tasks, one per thread for a map of a few hundred points, with runs of consecutive points
+    (1 point cold, ``WARM_RUN`` warm: a warm start follows a path) dealt to them in turn.  Every task then
+    has points from all over the surface and they cost alike, though a stable point costs some ten times
+    another and the stable points lie on a few faces; and few tasks cost little (a Dask task costs some
+    5 ms of the client's CPU and as much of the worker's).
+    """
+    size = chunk if chunk is not None else CHUNK
+    if size < 1:
+        raise StudyError("chunk", f"must be 1 or more points per task, got {size}")
+    if threads is None or chunk is not None:
+        return [np.arange(a, min(a + size, points)) for a in range(0, points, size)]
+    tasks = min(max(1, threads) * math.ceil(points / (max(1, threads) * TASK_MOST)), points)
+    run = WARM_RUN if warm else 1
+    runs = np.arange(points) // run  # each point's run; run r goes to task r mod tasks
+    return [np.flatnonzero(runs % tasks == t) for t in range(tasks)]
 
 
 def solve_many(
@@ -169,24 +185,24 @@ def solve_many(
 ) -> list[PointResult]:
     """Plans for many placements: points/normals (P, len(fingers), 3), in order; on the executor if given.
 
-    ``chunk``: points per task (None: ``chunk_size``)."""
+    ``chunk``: consecutive points per task (None: ``task_points``'s choice)."""
     data = scenario.to_dict()
     base = str(scenario.base_dir) if scenario.base_dir is not None else None
     key = _digest(data, base)
-    size = chunk if chunk is not None else chunk_size(len(points), executor)
-    tasks = [_Chunk(data, base, tuple(fingers), points[a:a + size], normals[a:a + size], warm, key)
-             for a in range(0, len(points), size)]
     ex = executor if executor is not None else Executor(workers=0)
-    results: list[list[PointResult] | None] = [None] * len(tasks)
+    which = task_points(len(points), ex.threads if ex.distributed else None, warm, chunk)
+    tasks = [_Chunk(data, base, tuple(fingers), points[k], normals[k], warm, key) for k in which]
+    results: list[PointResult | None] = [None] * len(points)
     done = 0
     for o in ex.map(solve_chunk, tasks):
-        if o.error is not None:
+        if o.error is not None or o.value is None:
             raise SolverError(f"a chunk of the study failed: {o.error}")
-        results[o.index] = o.value
-        done += len(tasks[o.index].points)
+        for k, r in zip(which[o.index], o.value):
+            results[k] = r
+        done += len(o.value)
         if progress is not None:
             progress(done, len(points))
-    return [r for rs in results if rs is not None for r in rs]
+    return [r for r in results if r is not None]
 
 
 @dataclass(frozen=True, eq=False)
