@@ -13,9 +13,9 @@ they are).  A point where nothing can hold the object even at z = 0
 (``cutting_plane.model_without_equilibrium``, most points of a map) is
 answered without the search.  Solves are cold by default, so that every value
 is exactly that of ``solver.plan`` of the moved scenario whatever the chunks;
-``warm=True`` starts each point of a chunk from the one before (the blocks'
+``warm=True`` starts each point of a task from the one before (the blocks'
 bases and the cuts' rays, ``solver.WarmStart``): the same values to 1e-13,
-up to 13 % faster where most points are stable.
+about 10 % faster on two of the paper's pinches, 9 % slower on the third.
 """
 
 from __future__ import annotations
