@@ -122,6 +122,9 @@ def test_map_on_dask_equals_in_process(monkeypatch: pytest.MonkeyPatch) -> None:
         dealt = stability_map(sc, 1, samples=20, executor=ex)
         warm = stability_map(sc, 1, samples=20, executor=ex, warm=True)
         assert len(sm.task_points(20, ex.threads, False)) == 4
+        assert ex.distributed and not Executor(workers=0).distributed
+        profiling = ex._client.run(lambda: __import__("dask").config.get("distributed.worker.profile.enabled"))
+        assert list(profiling.values()) == [False]  # the local workers' profiler is off (LOCAL_WORKER_CONFIG)
     assert here.results == there.results == dealt.results  # every point back in its place, exactly
     assert any(r.stability is not None for r in here.results) and any(r.stability is None for r in here.results)
     assert [r.status for r in warm.results] == [r.status for r in here.results]
