@@ -168,7 +168,7 @@ def build_model(scenario: Scenario, tol: Tolerances = DEFAULT, base: GraspModel 
     same point with the same normal, mu and f_max.  Either way the model is the one built from scratch.
     """
     if base is not None:
-        return _moved_fingers(scenario, base)
+        return model_with_fingers(scenario, base, scenario.fingers)
     env = env_contacts(scenario, tol)
     active = [c for c in env if c.edges.shape[1] > 0]
     fingers = finger_contacts(scenario)
@@ -179,11 +179,6 @@ def build_model(scenario: Scenario, tol: Tolerances = DEFAULT, base: GraspModel 
     weight = scenario.rotation.T @ np.array([0.0, 0.0, -scenario.body.mass * scenario.gravity])
     Q_known = np.concatenate([weight, np.zeros(3)]) + scenario.external_wrench
     return _assemble(scenario, env, fingers, (W_env, C_env, G_env), Q_known, scaling_half(scenario))
-
-
-def _moved_fingers(scenario: Scenario, base: GraspModel) -> GraspModel:
-    """``build_model`` of ``scenario`` from ``base``, a model of it with other finger placements."""
-    return model_with_fingers(scenario, base, scenario.fingers)
 
 
 def model_with_fingers(scenario: Scenario, base: GraspModel, fingers: Sequence[Finger]) -> GraspModel:
@@ -220,14 +215,14 @@ def weighted_model(R_half: FloatArray, G_env: FloatArray, G_rob: FloatArray, s: 
     return out
 
 
-def finger_terms(r: FloatArray, f: FingerContact) -> tuple[FloatArray, FloatArray]:
-    """(G_i (6, s), n_i^T C_rob_i (s,)) of finger contact ``f`` at ``r`` = point - com [m]: the wrenches
-    [c_j; r x c_j] of its cone edges and their normal components, finger by finger (each finger's numbers
-    are the same whichever other fingers it is built with)."""
+def finger_terms(r_cross: FloatArray, f: FingerContact) -> tuple[FloatArray, FloatArray]:
+    """(G_i (6, s), n_i^T C_rob_i (s,)) of finger contact ``f`` with ``r_cross`` = skew(point - com) (3, 3):
+    the wrenches [c_j; r x c_j] of its cone edges and their normal components, finger by finger (each
+    finger's numbers are the same whichever other fingers it is built with)."""
     E = f.edges
     G = np.empty((6, E.shape[1]))
     G[:3] = E
-    np.matmul(skew(r), E, out=G[3:])
+    np.matmul(r_cross, E, out=G[3:])
     return G, np.asarray(f.normal @ E)
 
 
@@ -254,10 +249,10 @@ def _assemble(scenario: Scenario, env: tuple[EnvContact, ...], fingers: tuple[Fi
         todo = [i for i, (f, old) in enumerate(zip(fingers, base.fingers)) if f is not old]
     for i in todo:
         f, cols = fingers[i], slice(i * s, (i + 1) * s)
-        r = f.point - com
-        G_rob[:, cols], normal_parts[i] = finger_terms(r, f)
+        r_cross = skew(f.point - com)
+        G_rob[:, cols], normal_parts[i] = finger_terms(r_cross, f)
         if base is not None:
-            W_rob[3:, 3 * i : 3 * i + 3] = skew(r)
+            W_rob[3:, 3 * i : 3 * i + 3] = r_cross
             C_rob[3 * i : 3 * i + 3] = 0.0
             C_rob[3 * i : 3 * i + 3, cols] = f.edges
             N_rob[3 * i : 3 * i + 3, i] = f.normal

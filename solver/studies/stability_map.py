@@ -172,7 +172,8 @@ def task_points(points: int, threads: int | None, warm: bool, chunk: int | None 
         raise StudyError("chunk", f"must be 1 or more points per task, got {size}")
     if threads is None or chunk is not None:
         return [np.arange(a, min(a + size, points)) for a in range(0, points, size)]
-    tasks = min(max(1, threads) * math.ceil(points / (max(1, threads) * TASK_MOST)), points)
+    threads = max(1, threads)
+    tasks = min(threads * math.ceil(points / (threads * TASK_MOST)), points)
     run = WARM_RUN if warm else 1
     runs = np.arange(points) // run  # each point's run; run r goes to task r mod tasks
     return [np.flatnonzero(runs % tasks == t) for t in range(tasks)]
