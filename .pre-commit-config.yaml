@@ -11,6 +11,12 @@ repos:
         language: system
         types: [python]
         pass_filenames: false
+      - id: ruff-format
+        name: ruff format (check)
+        entry: bash -c 'exec "$(test -x .venv/bin/ruff && echo .venv/bin/ruff || echo ruff)" format --check solver app tests benchmarks scripts'
+        language: system
+        types: [python]
+        pass_filenames: false
       - id: mypy
         name: "mypy over solver, app, tests and benchmarks (pyproject's [tool.mypy] files)"
         entry: bash -c 'exec "$(test -x .venv/bin/python && echo .venv/bin/python || echo python3)" -m mypy'

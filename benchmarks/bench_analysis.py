@@ -22,12 +22,12 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-import numpy as np  # noqa: E402
+import numpy as np
 
-import solver  # noqa: E402
-from benchmarks.cases import PAPER  # noqa: E402
-from solver.analysis import f_com_band, internal_force_witness, limiting_disturbance, stability_bracket  # noqa: E402
-from solver.modes import mask_of  # noqa: E402
+import solver
+from benchmarks.cases import PAPER
+from solver.analysis import f_com_band, internal_force_witness, limiting_disturbance, stability_bracket
+from solver.modes import mask_of
 
 
 def median_ms(fn: Callable[[], object], repeats: int) -> float:
@@ -40,7 +40,7 @@ def median_ms(fn: Callable[[], object], repeats: int) -> float:
 
 
 def analysis(model: solver.GraspModel, force: np.ndarray, f: np.ndarray, z: float, admitted: list[np.ndarray]) -> None:
-    """The analysis without the bracket: band, limiting disturbance, witnesses."""
+    """Run the analysis without the bracket: band, limiting disturbance, witnesses."""
     f_com_band(model, force, f, z, 0.1)
     limiting_disturbance(model, force, f, z)
     for mask in admitted:
@@ -51,8 +51,10 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeats", type=int, default=9)
     args = ap.parse_args()
-    print(f"{'scenario':<16}{'plan ms':>9}{'analysis ms':>13}{'x plan':>8}{'bracket ms':>12}{'x plan':>8}"
-          f"{'upper/lower':>13}{'dirs':>6}")
+    print(
+        f"{'scenario':<16}{'plan ms':>9}{'analysis ms':>13}{'x plan':>8}{'bracket ms':>12}{'x plan':>8}"
+        f"{'upper/lower':>13}{'dirs':>6}"
+    )
     ratios = []
     for path in PAPER:
         sc = solver.load_scenario(path)
@@ -67,10 +69,14 @@ def main() -> None:
         br = stability_bracket(p.model, force, f, z)
         br_ms = median_ms(functools.partial(stability_bracket, p.model, force, f, z), max(3, args.repeats // 3))
         ratios.append(an_ms / plan_ms)
-        print(f"{path.stem:<16}{plan_ms:>9.2f}{an_ms:>13.2f}{an_ms / plan_ms:>8.1f}{br_ms:>12.1f}"
-              f"{br_ms / plan_ms:>8.1f}{br.ratio:>13.4f}{br.directions:>6}")
-    print(f"analysis (bracket aside) / plan, median over the paper scenarios: {statistics.median(ratios):.1f}x "
-          "(goal: at most 3x added)")
+        print(
+            f"{path.stem:<16}{plan_ms:>9.2f}{an_ms:>13.2f}{an_ms / plan_ms:>8.1f}{br_ms:>12.1f}"
+            f"{br_ms / plan_ms:>8.1f}{br.ratio:>13.4f}{br.directions:>6}"
+        )
+    print(
+        f"analysis (bracket aside) / plan, median over the paper scenarios: {statistics.median(ratios):.1f}x "
+        "(goal: at most 3x added)"
+    )
 
 
 if __name__ == "__main__":

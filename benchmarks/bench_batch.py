@@ -34,12 +34,12 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-import solver  # noqa: E402
-from benchmarks.batch_cases import write_variants  # noqa: E402
-from benchmarks.bench_solver import machine  # noqa: E402
-from solver.io.atomic import atomic_write  # noqa: E402
-from solver.studies.batch import BatchTask, collect_inputs, run_batch, solve_task  # noqa: E402
-from solver.studies.executor import Executor  # noqa: E402
+import solver
+from benchmarks.batch_cases import write_variants
+from benchmarks.bench_solver import machine
+from solver.io.atomic import atomic_write
+from solver.studies.batch import BatchTask, collect_inputs, run_batch, solve_task
+from solver.studies.executor import Executor
 
 
 def plain_loop(paths: list[Path], out: Path) -> None:
@@ -50,7 +50,7 @@ def plain_loop(paths: list[Path], out: Path) -> None:
 
 def warm(ex: Executor, folder: Path) -> None:
     ex.preload("solver.studies.batch")
-    tasks = [BatchTask(i.name, i.kind, i.data or {}, str(folder)) for i in collect_inputs([folder])[:4 * ex.threads]]
+    tasks = [BatchTask(i.name, i.kind, i.data or {}, str(folder)) for i in collect_inputs([folder])[: 4 * ex.threads]]
     for o in ex.map(solve_task, tasks):
         assert o.error is None, o.error
 
@@ -63,20 +63,32 @@ def timed_batch(ex: Executor, paths: list[Path], out: Path, chunk: int | None) -
     return seconds
 
 
-def measure(paths: list[Path], out: Path, clusters: dict[int, Executor], chunks: dict[str, int | None],
-            blocks: int, in_process: bool) -> dict[str, list[float]]:
-    """Seconds per block of inputs and configuration; the configurations alternate within each block
-    (in an order rotated from block to block), so a change of the machine's load hits them alike."""
+def measure(
+    paths: list[Path],
+    out: Path,
+    clusters: dict[int, Executor],
+    chunks: dict[str, int | None],
+    blocks: int,
+    in_process: bool,
+) -> dict[str, list[float]]:
+    """Time each configuration on each block of inputs, in seconds.
+
+    The configurations alternate within each block (in an order rotated from block to block), so a change
+    of the machine's load hits them alike.
+    """
     configs: list[tuple[str, Any]] = [("plain loop", None)]
     if in_process:
         configs.append(("batch, 0 workers", (Executor(workers=0), None)))
-    configs += [(f"batch, {w} worker{'s' if w > 1 else ''}, chunks {c}", (ex, size))
-                for w, ex in clusters.items() for c, size in chunks.items()]
+    configs += [
+        (f"batch, {w} worker{'s' if w > 1 else ''}, chunks {c}", (ex, size))
+        for w, ex in clusters.items()
+        for c, size in chunks.items()
+    ]
     times: dict[str, list[float]] = {name: [] for name, _ in configs}
     size = -(-len(paths) // blocks)
     for b in range(blocks):
-        block = paths[b * size:(b + 1) * size]
-        order = configs[b % len(configs):] + configs[:b % len(configs)]
+        block = paths[b * size : (b + 1) * size]
+        order = configs[b % len(configs) :] + configs[: b % len(configs)]
         for name, how in order:
             target = out / name.replace(" ", "").replace(",", "-")
             if how is None:
@@ -92,8 +104,9 @@ def measure(paths: list[Path], out: Path, clusters: dict[int, Executor], chunks:
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--n", type=int, default=1000)
-    ap.add_argument("--blocks", type=int, default=5, help="the inputs in this many blocks, configurations "
-                    "alternating within each")
+    ap.add_argument(
+        "--blocks", type=int, default=5, help="the inputs in this many blocks, configurations alternating within each"
+    )
     ap.add_argument("--chunk-sizes", default="auto", help="comma-separated: numbers or auto (e.g. 1,auto)")
     ap.add_argument("--in-process", action="store_true", help="also run_batch in this process (0 workers)")
     ap.add_argument("--quick", action="store_true", help="100 scenarios in 2 blocks: a smoke run")
@@ -129,9 +142,11 @@ def report(times: dict[str, list[float]], chunks: dict[str, int | None], n: int,
         one, two = times[f"batch, 1 worker, chunks {c}"], times[f"batch, 2 workers, chunks {c}"]
         speedup = statistics.median([a / b for a, b in zip(one, two)])
         overhead = statistics.median([(a - p) / per_block for a, p in zip(one, plain)])
-        print(f"chunks {c}: 2 workers / 1 worker = {speedup:.2f}x, median over blocks (goal >= 1.8); "
-              f"overhead per task, median of (1 worker - plain loop) / tasks = {1000 * overhead:+.2f} ms; "
-              f"plain loop / 2 workers = {statistics.median([p / b for p, b in zip(plain, two)]):.2f}x")
+        print(
+            f"chunks {c}: 2 workers / 1 worker = {speedup:.2f}x, median over blocks (goal >= 1.8); "
+            f"overhead per task, median of (1 worker - plain loop) / tasks = {1000 * overhead:+.2f} ms; "
+            f"plain loop / 2 workers = {statistics.median([p / b for p, b in zip(plain, two)]):.2f}x"
+        )
 
 
 if __name__ == "__main__":

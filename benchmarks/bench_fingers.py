@@ -22,9 +22,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-import solver  # noqa: E402
-from benchmarks.cases import PAPER  # noqa: E402
-from tests.test_lattice import box_with  # noqa: E402
+import solver
+from benchmarks.cases import PAPER
+from tests.test_lattice import box_with
 
 
 def main() -> None:
@@ -58,8 +58,10 @@ def main() -> None:
     for n in sizes:
         ms = statistics.median(times[n]) * 1e3
         st = plans[n].stats
-        print(f"{n:>3}{ms:>12.1f}{ms / base:>9.1f}{ms / pinch:>9.1f}{st.lp8_solved:>9}{st.lp8_by_lp:>8}"
-              f"{st.lp5_solved:>6}{2 ** n:>9}")
+        print(
+            f"{n:>3}{ms:>12.1f}{ms / base:>9.1f}{ms / pinch:>9.1f}{st.lp8_solved:>9}{st.lp8_by_lp:>8}"
+            f"{st.lp5_solved:>6}{2**n:>9}"
+        )
     print(f"x pinch: against the median of the two-finger paper pinches, {pinch:.2f} ms in the same rounds")
 
 

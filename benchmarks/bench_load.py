@@ -28,10 +28,10 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-import numpy as np  # noqa: E402
+import numpy as np
 
-from app.web.server import Planner  # noqa: E402
-from tests.viser_client import ViserWsClient  # noqa: E402
+from app.web.server import Planner
+from tests.viser_client import ViserWsClient
 
 PINCH = Path(__file__).resolve().parent.parent / "assets" / "scenarios" / "ex1-pinch.json"
 
@@ -99,8 +99,10 @@ def run(n: int, seconds: float, rate: float) -> dict[str, Any]:
             s.wait_idle(60)
         t_drag = time.perf_counter()
         sent = [0] * n
-        threads = [threading.Thread(target=lambda k=k, c=c, s=s: sent.__setitem__(k, drag(c, s, seconds, rate, k / n)))
-                   for k, (c, s) in enumerate(zip(clients, sessions))]
+        threads = [
+            threading.Thread(target=lambda k=k, c=c, s=s: sent.__setitem__(k, drag(c, s, seconds, rate, k / n)))
+            for k, (c, s) in enumerate(zip(clients, sessions))
+        ]
         for th in threads:
             th.start()
         for th in threads:
@@ -111,11 +113,19 @@ def run(n: int, seconds: float, rate: float) -> dict[str, Any]:
         lat = np.concatenate([np.asarray(s.latencies) for s in sessions]) * 1e3
         move = np.concatenate([np.asarray(s.move_latencies) for s in sessions]) * 1e3
         return {
-            "n": n, "sent": sum(sent), "solved": len(lat), "dropped": sum(s.metrics.dropped_drags for s in sessions),
-            "p50": float(np.percentile(lat, 50)), "p95": float(np.percentile(lat, 95)), "max": float(lat.max()),
-            "move_p50": float(np.percentile(move, 50)), "move_p95": float(np.percentile(move, 95)),
-            "loop_p95": float(np.percentile(np.asarray(loop) * 1e3, 95)), "loop_max": float(max(loop) * 1e3),
-            "drain": t_done - t_drag - seconds, "rss": rss,
+            "n": n,
+            "sent": sum(sent),
+            "solved": len(lat),
+            "dropped": sum(s.metrics.dropped_drags for s in sessions),
+            "p50": float(np.percentile(lat, 50)),
+            "p95": float(np.percentile(lat, 95)),
+            "max": float(lat.max()),
+            "move_p50": float(np.percentile(move, 50)),
+            "move_p95": float(np.percentile(move, 95)),
+            "loop_p95": float(np.percentile(np.asarray(loop) * 1e3, 95)),
+            "loop_max": float(max(loop) * 1e3),
+            "drain": t_done - t_drag - seconds,
+            "rss": rss,
         }
     finally:
         stop.set()
@@ -133,21 +143,29 @@ def main() -> int:
     args = ap.parse_args()
     results = [run(n, args.seconds, args.rate) for n in [1, *args.browsers]]
     base = results[0]
-    print(f"{args.seconds:g} s of dragging at {args.rate:g} updates/s per browser; latencies in ms "
-          "(drag event received -> re-solved scene sent)")
-    print(f"{'browsers':>8} {'sent':>6} {'solved':>6} {'dropped':>7} {'p50':>7} {'p95':>7} {'max':>7} "
-          f"{'x p50':>6} {'move p50':>8} {'p95':>6} {'loop p95':>8} {'max':>6} {'drain s':>7} {'RSS MB':>16}")
+    print(
+        f"{args.seconds:g} s of dragging at {args.rate:g} updates/s per browser; latencies in ms "
+        "(drag event received -> re-solved scene sent)"
+    )
+    print(
+        f"{'browsers':>8} {'sent':>6} {'solved':>6} {'dropped':>7} {'p50':>7} {'p95':>7} {'max':>7} "
+        f"{'x p50':>6} {'move p50':>8} {'p95':>6} {'loop p95':>8} {'max':>6} {'drain s':>7} {'RSS MB':>16}"
+    )
     for r in results:
         mem = [m for _, m in r["rss"]]
-        print(f"{r['n']:8d} {r['sent']:6d} {r['solved']:6d} {r['dropped']:7d} {r['p50']:7.1f} {r['p95']:7.1f} "
-              f"{r['max']:7.1f} {r['p50'] / base['p50']:6.2f} {r['move_p50']:8.1f} {r['move_p95']:6.1f} "
-              f"{r['loop_p95']:8.1f} {r['loop_max']:6.1f} {r['drain']:7.2f} "
-              f"{mem[0]:5.0f} -> {max(mem):4.0f} -> {mem[-1]:4.0f}")
+        print(
+            f"{r['n']:8d} {r['sent']:6d} {r['solved']:6d} {r['dropped']:7d} {r['p50']:7.1f} {r['p95']:7.1f} "
+            f"{r['max']:7.1f} {r['p50'] / base['p50']:6.2f} {r['move_p50']:8.1f} {r['move_p95']:6.1f} "
+            f"{r['loop_p95']:8.1f} {r['loop_max']:6.1f} {r['drain']:7.2f} "
+            f"{mem[0]:5.0f} -> {max(mem):4.0f} -> {mem[-1]:4.0f}"
+        )
     for r in results[1:]:
         trace = " ".join(f"{t:.0f}s:{m:.0f}" for t, m in r["rss"][:: max(1, len(r["rss"]) // 12)])
         print(f"RSS over time, {r['n']} browsers [s:MB]: {trace}")
-    print(f"median of the per-load p50 ratios to one browser: "
-          f"{statistics.median(r['p50'] / base['p50'] for r in results[1:]):.2f}")
+    print(
+        f"median of the per-load p50 ratios to one browser: "
+        f"{statistics.median(r['p50'] / base['p50'] for r in results[1:]):.2f}"
+    )
     return 0
 
 

@@ -25,22 +25,25 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-import numpy as np  # noqa: E402
+import numpy as np
 
-import solver  # noqa: E402
-from benchmarks.bench_solver import machine  # noqa: E402
-from benchmarks.cases import PAPER, generated  # noqa: E402
-from solver.studies.executor import Executor  # noqa: E402
-from solver.studies.placement import place, random_search  # noqa: E402
-from solver.studies.stability_map import moved, stability_map  # noqa: E402
+import solver
+from benchmarks.bench_solver import machine
+from benchmarks.cases import PAPER, generated
+from solver.studies.executor import Executor
+from solver.studies.placement import place, random_search
+from solver.studies.stability_map import moved, stability_map
 
 
-def reference_per_point(sc: solver.Scenario, m: solver.StabilityMap, count: int, offset: int = 0
-                        ) -> tuple[float, float]:
-    """(mean, median) seconds of the reference method on ``count`` of the map's moved scenarios, spread
-    over the map and shifted by ``offset`` so that each repeat times other points.  The mean is what a
-    map of N points would take per point (stable points cost the reference more: 45.7 against 33.4 ms
-    mean on ex1-pinch, so the median is lower than the mean)."""
+def reference_per_point(
+    sc: solver.Scenario, m: solver.StabilityMap, count: int, offset: int = 0
+) -> tuple[float, float]:
+    """Time the reference method on ``count`` of the map's moved scenarios: (mean, median) seconds.
+
+    The points are spread over the map and shifted by ``offset`` so that each repeat times other points.
+    The mean is what a map of N points would take per point (stable points cost the reference more, so
+    the median is lower than the mean).
+    """
     idx = (np.linspace(0, len(m.results) - 1, count).astype(int) + offset) % len(m.results)
     times = []
     for k in idx:
@@ -51,14 +54,21 @@ def reference_per_point(sc: solver.Scenario, m: solver.StabilityMap, count: int,
     return statistics.fmean(times), statistics.median(times)
 
 
-CONFIGS = [("in process, cold", False, 0), ("in process, warm", True, 0), ("Dask 1 worker, cold", False, 1),
-           ("Dask 2 workers, cold", False, 2), ("Dask 2 workers, warm", True, 2)]
+CONFIGS = [
+    ("in process, cold", False, 0),
+    ("in process, warm", True, 0),
+    ("Dask 1 worker, cold", False, 1),
+    ("Dask 2 workers, cold", False, 2),
+    ("Dask 2 workers, warm", True, 2),
+]
 
 
 def bench_maps(sc: solver.Scenario, samples: int, repeats: int, ref_points: int) -> None:
-    """Every configuration once per repeat, in turn, beside the reference on points of that repeat's map:
-    the machine's drift touches all of them alike; "x ref" is the median over repeats of each repeat's
-    reference per point over the map's wall time per point."""
+    """Time every configuration once per repeat, in turn, beside the reference on that repeat's points.
+
+    The machine's drift touches all of them alike; "x ref" is the median over repeats of each repeat's
+    reference per point over the map's wall time per point.
+    """
     clusters: dict[int, Executor] = {}
     times: dict[str, list[float]] = {name: [] for name, _, _ in CONFIGS}
     ratios: dict[str, list[float]] = {name: [] for name, _, _ in CONFIGS}
@@ -84,14 +94,18 @@ def bench_maps(sc: solver.Scenario, samples: int, repeats: int, ref_points: int)
     finally:
         for ex in clusters.values():
             ex.close()
-    print(f"reference (method='reference') per point, mean of {ref_points} points: median over repeats "
-          f"{statistics.median(refs) * 1e3:.1f} ms (repeats {' '.join(f'{x * 1e3:.1f}' for x in refs)}); "
-          f"the points' median: {statistics.median(medians) * 1e3:.1f} ms")
+    print(
+        f"reference (method='reference') per point, mean of {ref_points} points: median over repeats "
+        f"{statistics.median(refs) * 1e3:.1f} ms (repeats {' '.join(f'{x * 1e3:.1f}' for x in refs)}); "
+        f"the points' median: {statistics.median(medians) * 1e3:.1f} ms"
+    )
     print(f"{'configuration':<26}{'map s':>8}{'points/s':>10}{'x ref':>8}{'x ref md':>10}   x ref per repeat")
     for name, _, _ in CONFIGS:
         sec = statistics.median(times[name])
-        print(f"{name:<26}{sec:>8.3f}{samples / sec:>10.0f}{statistics.median(ratios[name]):>8.1f}"
-              f"{statistics.median(by_median[name]):>10.1f}   {' '.join(f'{x:.1f}' for x in ratios[name])}")
+        print(
+            f"{name:<26}{sec:>8.3f}{samples / sec:>10.0f}{statistics.median(ratios[name]):>8.1f}"
+            f"{statistics.median(by_median[name]):>10.1f}   {' '.join(f'{x:.1f}' for x in ratios[name])}"
+        )
     one, two = times["Dask 1 worker, cold"], times["Dask 2 workers, cold"]
     print(f"2 workers / 1 worker (cold): {statistics.median([a / b for a, b in zip(one, two)]):.2f}x (median)")
 
@@ -126,10 +140,14 @@ def main() -> int:
         z4 = four.best.z if four.best else float("nan")
         ratios.append(statistics.mean(zo) / statistics.mean(zr))
         worst.append(min(zo) / max(zr))
-        print(f"  {name:<11} place {' '.join(f'{z:7.4f}' for z in zo)} ({t_ours:.1f} s each)   random "
-              f"{' '.join(f'{z:7.4f}' for z in zr)}   random x4 budget {z4:7.4f}")
-    print(f"  place / random, mean over seeds: {' '.join(f'{r:.3f}' for r in ratios)}; "
-          f"worst place / best random: {' '.join(f'{r:.3f}' for r in worst)}")
+        print(
+            f"  {name:<11} place {' '.join(f'{z:7.4f}' for z in zo)} ({t_ours:.1f} s each)   random "
+            f"{' '.join(f'{z:7.4f}' for z in zr)}   random x4 budget {z4:7.4f}"
+        )
+    print(
+        f"  place / random, mean over seeds: {' '.join(f'{r:.3f}' for r in ratios)}; "
+        f"worst place / best random: {' '.join(f'{r:.3f}' for r in worst)}"
+    )
     return 0
 
 

@@ -22,26 +22,41 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-import solver  # noqa: E402
-from benchmarks.bench_solver import machine  # noqa: E402
-from benchmarks.cases import PAPER, generated  # noqa: E402
-from solver.studies.placement import Placement, place, random_search  # noqa: E402
+import solver
+from benchmarks.bench_solver import machine
+from benchmarks.cases import PAPER, generated
+from solver.studies.placement import Placement, place, random_search
 
 
-def _box(size: list[float], fingers: list[list[float]], linear: list[float], mu_env: float,
-         mu: float) -> dict[str, Any]:
-    return {"format": "graspless-scenario/1", "name": "box", "object": {"shape": {"box": size}, "mass": 1.0},
-            "environment": {"floor": {"mu": mu_env}}, "motion": {"linear": linear},
-            "finger_defaults": {"mu": mu, "f_max": 10.0}, "fingers": [{"point": p} for p in fingers]}
+def _box(
+    size: list[float], fingers: list[list[float]], linear: list[float], mu_env: float, mu: float
+) -> dict[str, Any]:
+    return {
+        "format": "graspless-scenario/1",
+        "name": "box",
+        "object": {"shape": {"box": size}, "mass": 1.0},
+        "environment": {"floor": {"mu": mu_env}},
+        "motion": {"linear": linear},
+        "finger_defaults": {"mu": mu, "f_max": 10.0},
+        "fingers": [{"point": p} for p in fingers],
+    }
 
 
 def cases() -> list[tuple[str, solver.Scenario]]:
     out = [(p.stem, solver.load_scenario(p)) for p in PAPER if p.stem in ("ex1-pinch", "ex2-pinch", "ex3-pinch-x")]
     out.append(("generated-3", solver.load_scenario(generated(3))))
-    out.append(("box-y", solver.load_scenario(_box([1.5, 1.0, 0.8], [[0.75, 0.0, 0.1], [-0.75, 0.2, 0.0]],
-                                                   [0, 1, 0], 0.2, 0.3))))
-    out.append(("box-xy", solver.load_scenario(_box([1.0, 2.0, 1.0], [[0.2, 1.0, 0.0], [0.0, -1.0, 0.2]],
-                                                    [1, 1, 0], 0.4, 0.5))))
+    out.append(
+        (
+            "box-y",
+            solver.load_scenario(_box([1.5, 1.0, 0.8], [[0.75, 0.0, 0.1], [-0.75, 0.2, 0.0]], [0, 1, 0], 0.2, 0.3)),
+        )
+    )
+    out.append(
+        (
+            "box-xy",
+            solver.load_scenario(_box([1.0, 2.0, 1.0], [[0.2, 1.0, 0.0], [0.0, -1.0, 0.2]], [1, 1, 0], 0.4, 0.5)),
+        )
+    )
     return out
 
 
@@ -73,11 +88,15 @@ def main() -> int:
         ours_all += [z / top for z in ours]
         rand_all += [z / top for z in rand]
         ahead += sum(z > max(rand) for z in ours)
-        print(f"  {name:<12} place {_shares(ours, top)} ({t_ours:.1f} s each)   random {_shares(rand, top)}   "
-              f"random x4 {_shares(four, top)}   best known z {top:.4f}")
-    print(f"place: mean {statistics.mean(ours_all):.3f}, worst {min(ours_all):.3f}; random: mean "
-          f"{statistics.mean(rand_all):.3f}, worst {min(rand_all):.3f}; runs ahead of every random run of their "
-          f"case: {ahead} of {len(ours_all)}")
+        print(
+            f"  {name:<12} place {_shares(ours, top)} ({t_ours:.1f} s each)   random {_shares(rand, top)}   "
+            f"random x4 {_shares(four, top)}   best known z {top:.4f}"
+        )
+    print(
+        f"place: mean {statistics.mean(ours_all):.3f}, worst {min(ours_all):.3f}; random: mean "
+        f"{statistics.mean(rand_all):.3f}, worst {min(rand_all):.3f}; runs ahead of every random run of their "
+        f"case: {ahead} of {len(ours_all)}"
+    )
     return 0
 
 

@@ -26,14 +26,14 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-import numpy as np  # noqa: E402
+import numpy as np
 
-import solver  # noqa: E402
-from benchmarks.cases import PAPER, generated  # noqa: E402
+import solver
+from benchmarks.cases import PAPER, generated
 
 
 def baseline_plan(sc: solver.Scenario) -> solver.Plan:
-    """The baseline: the reference method (``solver.formulation.reference``)."""
+    """Plan with the baseline: the reference method (``solver.formulation.reference``)."""
     return solver.plan(sc, method="reference")
 
 
@@ -107,7 +107,7 @@ def determinations(cases: list[tuple[str, solver.Scenario]], repeats: int) -> No
 
 
 def drags(repeats: int) -> None:
-    """A drag over each paper scenario: the fast method warm and cold, and the reference; prints the table."""
+    """Time a drag over each paper scenario (the fast method warm and cold, the reference); print the table."""
     print("drag: finger 0 sweeps its face in 20 steps; solver with a WarmStart (as the web planner) vs baseline")
     print(f"{'case':<14}{'warm ms':>10}{'cold ms':>10}{'baseline ms':>12}{'ratio':>8}")
     drag_ratios = []
@@ -121,7 +121,7 @@ def drags(repeats: int) -> None:
         for _ in range(max(1, repeats // 5)):
             for k, moved in enumerate(seq):
                 # warm and cold take turns to run first, right after the baseline's large LPs
-                for use in ((warm, None) if k % 2 == 0 else (None, warm)):
+                for use in (warm, None) if k % 2 == 0 else (None, warm):
                     t = time.perf_counter()
                     solver.plan(moved, warm=use)
                     (tw if use is not None else tc).append(time.perf_counter() - t)

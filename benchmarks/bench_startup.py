@@ -60,21 +60,28 @@ def report(root: Path, times: dict[str, list[float]], repeats: int) -> None:
     print(f"{'case':28s} {'median s':>9s} {'x bare':>8s} {'x numpy+highspy':>16s}")
     for name, m in med.items():
         print(f"{name:28s} {m:9.3f} {m / bare:8.2f} {m / numpy_highspy:16.2f}")
-    print(f"goals: --version {med['graspless --version'] / bare:.2f}x bare (<= 5); "
-          f"solve ex1-pinch {med['solve ex1-pinch (box)'] / numpy_highspy:.2f}x numpy+highspy (<= 4)\n")
+    print(
+        f"goals: --version {med['graspless --version'] / bare:.2f}x bare (<= 5); "
+        f"solve ex1-pinch {med['solve ex1-pinch (box)'] / numpy_highspy:.2f}x numpy+highspy (<= 4)\n"
+    )
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=15)
-    ap.add_argument("--root", type=Path, action="append",
-                    help="a checkout to measure (default: this one); several are measured round robin")
+    ap.add_argument(
+        "--root",
+        type=Path,
+        action="append",
+        help="a checkout to measure (default: this one); several are measured round robin",
+    )
     args = ap.parse_args()
     roots = [r.resolve() for r in (args.root or [HERE])]
     with tempfile.TemporaryDirectory() as tmp:
         tables = {root: cases(root, Path(tmp) / f"p{i}.plan.json") for i, root in enumerate(roots)}
         times: dict[Path, dict[str, list[float]]] = {
-            root: {name: [] for name in table} for root, table in tables.items()}
+            root: {name: [] for name in table} for root, table in tables.items()
+        }
         for root, table in tables.items():  # warm the file cache once
             for cmd in table.values():
                 run_once(cmd, root)

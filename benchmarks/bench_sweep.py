@@ -28,9 +28,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-import solver  # noqa: E402
-from benchmarks.bench_solver import machine  # noqa: E402
-from solver.studies.sweep import Sweep, make_schedule, read_sweep, sweep  # noqa: E402
+import solver
+from benchmarks.bench_solver import machine
+from solver.studies.sweep import Sweep, make_schedule, read_sweep, sweep
 
 ROOT = Path(__file__).resolve().parent.parent
 GOAL_SECONDS = 0.5
@@ -46,6 +46,7 @@ def the_sweep(samples: int) -> Sweep:
 def reference(sw: Sweep) -> tuple[str, Callable[[], object]]:
     def run_method() -> object:
         return [solver.plan(sw.scenario(k), exhaustive=True, method="reference") for k in range(sw.samples)]
+
     return 'solver.plan(method="reference")', run_method
 
 
@@ -77,14 +78,20 @@ def main() -> int:
     print(f"sweep: {sw.name}, {sw.samples} samples, 2 fingers; repeats: {args.repeats} (alternating)")
     print(f"reference: {ref_name}")
     for k in runs:
-        print(f"  {k:<10} median {med[k]:8.3f} s   {med[k] / sw.samples * 1e3:7.2f} ms/sample   "
-              f"runs {', '.join(f'{t:.3f}' for t in times[k])}")
+        print(
+            f"  {k:<10} median {med[k]:8.3f} s   {med[k] / sw.samples * 1e3:7.2f} ms/sample   "
+            f"runs {', '.join(f'{t:.3f}' for t in times[k])}"
+        )
     print(f"  schedule DP alone: {dp * 1e3:.2f} ms")
-    print(f"ratios of medians: reference / cold = {med['reference'] / med['cold']:.2f}, "
-          f"reference / warm = {med['reference'] / med['warm']:.2f}, cold / warm = {med['cold'] / med['warm']:.2f}")
+    print(
+        f"ratios of medians: reference / cold = {med['reference'] / med['cold']:.2f}, "
+        f"reference / warm = {med['reference'] / med['warm']:.2f}, cold / warm = {med['cold'] / med['warm']:.2f}"
+    )
     best = min(med["cold"], med["warm"])
-    print(f"goal: {sw.samples} samples in <= {GOAL_SECONDS} s; reached {best:.3f} s "
-          f"({'met' if best <= GOAL_SECONDS else 'not met'})")
+    print(
+        f"goal: {sw.samples} samples in <= {GOAL_SECONDS} s; reached {best:.3f} s "
+        f"({'met' if best <= GOAL_SECONDS else 'not met'})"
+    )
     return 0
 
 

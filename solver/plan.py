@@ -118,9 +118,7 @@ class Plan:
         return plan_file.plan_to_json(self, indent)
 
 
-def choose_best(
-    combinations: tuple[Combination, ...], tol: Tolerances = DEFAULT
-) -> tuple[int | None, list[int]]:
+def choose_best(combinations: tuple[Combination, ...], tol: Tolerances = DEFAULT) -> tuple[int | None, list[int]]:
     """Index of ``best`` and of the combinations tying with it (spec's rule).
 
     Among combinations whose stability is within ``tol.tie`` (relative) of the
@@ -140,9 +138,16 @@ def choose_best(
 
 
 def plan(
-    scenario: Scenario, *, exhaustive: bool = False, method: str = DEFAULT_METHOD, tol: Tolerances = DEFAULT,
-    warm: WarmStart | None = None, analyse: bool = False, settings: AnalysisSettings | None = None,
-    objective: ObjectiveKind = "max-stability", min_stability: float | None = None,
+    scenario: Scenario,
+    *,
+    exhaustive: bool = False,
+    method: str = DEFAULT_METHOD,
+    tol: Tolerances = DEFAULT,
+    warm: WarmStart | None = None,
+    analyse: bool = False,
+    settings: AnalysisSettings | None = None,
+    objective: ObjectiveKind = "max-stability",
+    min_stability: float | None = None,
     all_combinations: bool | None = None,
 ) -> Plan:
     """Determine the finger control modes of a scenario (Section III).
@@ -161,20 +166,37 @@ def plan(
     fingers); otherwise only those decided by their own LP, with ``summary``.
     """
     goal = _objective(objective, min_stability)
-    return plan_model(scenario, build_model(scenario, tol), exhaustive=exhaustive, method=method, tol=tol,
-                      warm=warm, analyse=analyse, settings=settings, goal=goal, all_combinations=all_combinations)
+    return plan_model(
+        scenario,
+        build_model(scenario, tol),
+        exhaustive=exhaustive,
+        method=method,
+        tol=tol,
+        warm=warm,
+        analyse=analyse,
+        settings=settings,
+        goal=goal,
+        all_combinations=all_combinations,
+    )
 
 
 def plan_model(
-    scenario: Scenario, model: GraspModel, *, exhaustive: bool = False, method: str = DEFAULT_METHOD,
-    tol: Tolerances = DEFAULT, warm: WarmStart | None = None, analyse: bool = False,
-    settings: AnalysisSettings | None = None, goal: Objective | None = None, all_combinations: bool | None = None,
+    scenario: Scenario,
+    model: GraspModel,
+    *,
+    exhaustive: bool = False,
+    method: str = DEFAULT_METHOD,
+    tol: Tolerances = DEFAULT,
+    warm: WarmStart | None = None,
+    analyse: bool = False,
+    settings: AnalysisSettings | None = None,
+    goal: Objective | None = None,
+    all_combinations: bool | None = None,
 ) -> Plan:
     """``plan`` of a scenario whose model is built already (``build_model(scenario, tol)``; a study that
     moves only fingers builds it from the scenario's model, ``base=``).  ``goal``: None maximises z."""
     goal = goal if goal is not None else Objective()
-    result = search(model, exhaustive=exhaustive, tol=tol, warm=warm, method=method,
-                    all_combinations=all_combinations)
+    result = search(model, exhaustive=exhaustive, tol=tol, warm=warm, method=method, all_combinations=all_combinations)
     combos = result.combinations
     if goal.kind == "min-force":
         combos, best_i, tied = _least_force(model, combos, float(goal.min_stability or 0.0), tol)

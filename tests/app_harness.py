@@ -95,12 +95,21 @@ def type_value(session: ClientSession, handle: Any, value: Any = None) -> None:
 
 def drag_event(session: ClientSession, phase: str, pointer: Any) -> Any:
     p = tuple(float(v) for v in np.asarray(pointer, dtype=float).reshape(3))
-    return SimpleNamespace(phase=phase, client=session.client, end_position=p, start_position=p, target=None,
-                           modifier=None, button="left", instance_index=None)
+    return SimpleNamespace(
+        phase=phase,
+        client=session.client,
+        end_position=p,
+        start_position=p,
+        target=None,
+        modifier=None,
+        button="left",
+        instance_index=None,
+    )
 
 
-def drag_on_loop(planner: Planner, session: ClientSession, i: int, phase: str, pointer: Any,
-                 timeout: float = 10.0) -> None:
+def drag_on_loop(
+    planner: Planner, session: ClientSession, i: int, phase: str, pointer: Any, timeout: float = 10.0
+) -> None:
     """One drag event into finger ``i``'s handler on the server's event loop (waits until handled)."""
     handler = session._drag_callback(i)
     loop = planner.server._event_loop
@@ -109,6 +118,7 @@ def drag_on_loop(planner: Planner, session: ClientSession, i: int, phase: str, p
 
 def loop_roundtrip(planner: Planner, timeout: float = 10.0) -> float:
     """Seconds for the server's event loop to run a no-op coroutine: its responsiveness."""
+
     async def nop() -> None:
         return None
 
@@ -138,8 +148,10 @@ def equal_plan(a: solver.Plan, b: solver.Plan) -> str:
         assert a.best.stability is None
         return "same"
     assert a.best.stability == pytest.approx(b.best.stability, rel=1e-9)
-    if all((fa is None) == (fb is None) and (fa is None or fa == pytest.approx(fb, rel=1e-9))
-           for fa, fb in zip(a.best.f_com, b.best.f_com)):
+    if all(
+        (fa is None) == (fb is None) and (fa is None or fa == pytest.approx(fb, rel=1e-9))
+        for fa, fb in zip(a.best.f_com, b.best.f_com)
+    ):
         return "same"
     from solver.formulation.search import maximise_stability
     from solver.modes import mask_of

@@ -25,7 +25,13 @@ from tests.helpers import SCENARIOS, STRICT
 GOLDEN_DIR = Path(__file__).resolve().parent / "golden"
 #: The seven scenarios of the paper's Section IV.
 PAPER_SCENARIOS = (
-    "ex1-push", "ex1-pinch", "ex1-drag", "ex2-pinch", "ex2-top-side", "ex3-pinch-x", "ex3-pinch-y",
+    "ex1-push",
+    "ex1-pinch",
+    "ex1-drag",
+    "ex2-pinch",
+    "ex2-top-side",
+    "ex3-pinch-x",
+    "ex3-pinch-y",
 )
 #: Agreement asked of stability z and f_com [N]: absolute, plus as much relative.
 GOLDEN_TOL = 1e-6
@@ -74,7 +80,7 @@ def differences(got: dict[str, Any], want: dict[str, Any]) -> list[str]:
         for i, (g, w) in enumerate(zip(got["equivalent"], want["equivalent"])):
             out += _choice_differences(f"equivalent[{i}]", g, w)
     if len(got["combinations"]) != len(want["combinations"]):
-        return out + [f"combinations: {len(got['combinations'])} != {len(want['combinations'])}"]
+        return [*out, f"combinations: {len(got['combinations'])} != {len(want['combinations'])}"]
     for i, (g, w) in enumerate(zip(got["combinations"], want["combinations"])):
         out += _choice_differences(f"combinations[{i}]", g, w)
         for key in ("internal_force", "pruned", "stability_lp"):

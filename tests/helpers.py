@@ -20,8 +20,14 @@ def asset(name: str) -> dict[str, Any]:
 
 
 def box_scenario(
-    size: list[float], fingers: list[list[float]], *, linear: list[float] | None = None,
-    mu_env: float = 0.2, mu: float = 0.5, f_max: float = 10.0, **extra: Any,
+    size: list[float],
+    fingers: list[list[float]],
+    *,
+    linear: list[float] | None = None,
+    mu_env: float = 0.2,
+    mu: float = 0.5,
+    f_max: float = 10.0,
+    **extra: Any,
 ) -> dict[str, Any]:
     d: dict[str, Any] = {
         "format": "graspless-scenario/1",

@@ -34,9 +34,7 @@ def validator(kind: str) -> Draft202012Validator:
     schemas = _schemas()
     if kind not in schemas:
         raise KeyError(f"no schema {kind!r} in {SCHEMAS} (have {sorted(schemas)})")
-    registry: Registry = Registry().with_resources(
-        (s["$id"], Resource.from_contents(s)) for s in schemas.values()
-    )
+    registry: Registry = Registry().with_resources((s["$id"], Resource.from_contents(s)) for s in schemas.values())
     return Draft202012Validator(schemas[kind], registry=registry)
 
 

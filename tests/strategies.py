@@ -16,8 +16,10 @@ def finger_point(draw: st.DrawFn, size: list[float]) -> list[float]:
     u = draw(st.floats(-0.8, 0.8))
     v = draw(st.floats(-0.8, 0.8))
     return {
-        "+x": [a, u * b, v * c], "-x": [-a, u * b, v * c],
-        "+y": [u * a, b, v * c], "-y": [u * a, -b, v * c],
+        "+x": [a, u * b, v * c],
+        "-x": [-a, u * b, v * c],
+        "+y": [u * a, b, v * c],
+        "-y": [u * a, -b, v * c],
         "+z": [u * a, v * b, c],
     }[face]
 
@@ -43,8 +45,9 @@ def scenarios(draw: st.DrawFn, n_min: int = 2, n_max: int = 3) -> dict[str, Any]
     return _box_scenario(draw, size, fingers, motion)
 
 
-def _box_scenario(draw: st.DrawFn, size: list[float], fingers: list[dict[str, Any]], motion: dict[str, Any]
-                  ) -> dict[str, Any]:
+def _box_scenario(
+    draw: st.DrawFn, size: list[float], fingers: list[dict[str, Any]], motion: dict[str, Any]
+) -> dict[str, Any]:
     """A box of ``size`` on the floor with ``fingers`` and ``motion``; its mass, the floor's mu and the
     cone edges drawn."""
     return {
@@ -66,12 +69,27 @@ def mirrored_scenarios(draw: st.DrawFn) -> dict[str, Any]:
     a, b, c = (s / 2 for s in size)
     u, v = draw(st.floats(-0.8, 0.8)), draw(st.floats(-0.8, 0.8))
     mu, f_max = draw(st.floats(0.1, 1.0)), draw(st.floats(1.0, 20.0))
-    fingers: list[dict[str, Any]] = [{"point": [u * a, b, v * c], "mu": mu, "f_max": f_max},
-                                     {"point": [u * a, -b, v * c], "mu": mu, "f_max": f_max}]
+    fingers: list[dict[str, Any]] = [
+        {"point": [u * a, b, v * c], "mu": mu, "f_max": f_max},
+        {"point": [u * a, -b, v * c], "mu": mu, "f_max": f_max},
+    ]
     if draw(st.booleans()):
-        fingers.insert(draw(st.integers(0, 2)), {"point": [a, 0.0, draw(st.floats(-0.8, 0.8)) * c],
-                                                 "mu": draw(st.floats(0.1, 1.0)), "f_max": draw(st.floats(1.0, 20.0))})
-    motion: dict[str, Any] = draw(st.sampled_from([
-        {"linear": [1.0, 0.0, 0.0]}, {"linear": [-1.0, 0.0, 0.0]}, {}, {"angular": [0, 1, 0], "about": [a, 0, -c]},
-    ]))
+        fingers.insert(
+            draw(st.integers(0, 2)),
+            {
+                "point": [a, 0.0, draw(st.floats(-0.8, 0.8)) * c],
+                "mu": draw(st.floats(0.1, 1.0)),
+                "f_max": draw(st.floats(1.0, 20.0)),
+            },
+        )
+    motion: dict[str, Any] = draw(
+        st.sampled_from(
+            [
+                {"linear": [1.0, 0.0, 0.0]},
+                {"linear": [-1.0, 0.0, 0.0]},
+                {},
+                {"angular": [0, 1, 0], "about": [a, 0, -c]},
+            ]
+        )
+    )
     return _box_scenario(draw, size, fingers, motion)

@@ -32,8 +32,15 @@ def stability_of(p: solver.Plan) -> float:
     return float(p.best.stability)
 
 
-def problem5(model: solver.GraspModel, force: np.ndarray, V: np.ndarray, f_fixed: np.ndarray | None = None,
-             free: int | None = None, z_floor: float = 0.0, cost: np.ndarray | None = None):
+def problem5(
+    model: solver.GraspModel,
+    force: np.ndarray,
+    V: np.ndarray,
+    f_fixed: np.ndarray | None = None,
+    free: int | None = None,
+    z_floor: float = 0.0,
+    cost: np.ndarray | None = None,
+):
     """Problem (5) over vertices V (N, 6), dense-in-spirit, solved by linprog.  Columns [z, f (n), k_1..k_N]."""
     n, m_k, s = model.n, model.m_k, model.s
     w = m_k + n * s
@@ -50,8 +57,8 @@ def problem5(model: solver.GraspModel, force: np.ndarray, V: np.ndarray, f_fixed
         base = 1 + n + j * w
         for a in range(6):
             rows += [r] * (w + 1)
-            cols += [0] + list(range(base, base + w))
-            vals += [-V[j, a]] + list(G[a])
+            cols += [0, *list(range(base, base + w))]
+            vals += [-V[j, a], *list(G[a])]
             lo_list.append(rhs[a])
             hi_list.append(rhs[a])
             r += 1
@@ -59,8 +66,8 @@ def problem5(model: solver.GraspModel, force: np.ndarray, V: np.ndarray, f_fixed
             e = model.rob_edges_normal[i]
             c0 = base + m_k + i * s
             rows += [r] * (s + 1)
-            cols += list(range(c0, c0 + s)) + [1 + i]
-            vals += list(e) + [-1.0 if force[i] else 0.0]
+            cols += [*list(range(c0, c0 + s)), 1 + i]
+            vals += [*list(e), -1.0 if force[i] else 0.0]
             lo_list.append(0.0 if force[i] else -np.inf)
             hi_list.append(0.0 if force[i] else model.f_max[i])
             r += 1
@@ -81,9 +88,15 @@ def problem5(model: solver.GraspModel, force: np.ndarray, V: np.ndarray, f_fixed
         c[0] = -1.0
     else:
         c[: len(cost)] = cost
-    res = linprog(c, A_ub=sp.vstack([A[~eq], -A[~eq & np.isfinite(lo)]]),
-                  b_ub=np.concatenate([hi[~eq], -lo[~eq & np.isfinite(lo)]]),
-                  A_eq=A[eq], b_eq=lo[eq], bounds=bounds, method="highs")
+    res = linprog(
+        c,
+        A_ub=sp.vstack([A[~eq], -A[~eq & np.isfinite(lo)]]),
+        b_ub=np.concatenate([hi[~eq], -lo[~eq & np.isfinite(lo)]]),
+        A_eq=A[eq],
+        b_eq=lo[eq],
+        bounds=bounds,
+        method="highs",
+    )
     return res
 
 

@@ -39,7 +39,7 @@ SCEN = ROOT / "assets" / "scenarios"
 
 def solved_of(name: str, **plan_options: object) -> Solved:
     st_ = PlannerState.from_file(SCEN / f"{name}.json")
-    version, data, base, hints, _, _ = st_.snapshot()
+    _version, data, base, hints, _, _ = st_.snapshot()
     out = solve_data(data, base, hints, plan_options=dict(plan_options))
     st_.close()
     return out
@@ -99,8 +99,7 @@ def test_bands_join_the_results_table(pinch: Solved, pinch_done: AnalysisState) 
 
     table = results_html(pinch)
     once = with_bands(table, pinch_done.view(), pinch.plan)
-    assert re.search(r'data-testid="fcom-0">6\.480 / 10</span><span data-testid="fcom-band-0"> \(6\.03-6\.83\)<',
-                     once)
+    assert re.search(r'data-testid="fcom-0">6\.480 / 10</span><span data-testid="fcom-band-0"> \(6\.03-6\.83\)<', once)
     assert "fcom-band-1" not in once
     assert with_bands(once, pinch_done.view(), pinch.plan) == once  # replaced, not added twice
     assert with_bands(once, AnalysisState().view(), pinch.plan) == table  # no analysis: no band
@@ -228,8 +227,10 @@ def test_the_session_draws_and_highlights() -> None:
             if np.linalg.norm(limit[:3]) > 0:
                 want.add("/object/analysis/limiting_disturbance/force")
             if np.linalg.norm(limit[3:]) > 0:
-                want |= {"/object/analysis/limiting_disturbance/moment_arc",
-                         "/object/analysis/limiting_disturbance/moment_head"}
+                want |= {
+                    "/object/analysis/limiting_disturbance/moment_arc",
+                    "/object/analysis/limiting_disturbance/moment_head",
+                }
             assert want <= nodes
             assert not any(p.startswith("/object/analysis/witness") for p in nodes)
             fire(s, a.panel.highlight, "#0 PP")
@@ -265,11 +266,14 @@ def test_the_session_draws_and_highlights() -> None:
                 c.close()
 
 
-@pytest.mark.parametrize(("wrench", "parts"), [
-    ((0.0, 3.0, 0.0, 0.0, 0.0, 0.0), {"force"}),
-    ((0.0, 0.0, 0.0, 0.0, 0.0, 2.0), {"moment_arc", "moment_head"}),
-    ((1.0, -1.0, 1.0, -1.0, 1.0, -1.0), {"force", "moment_arc", "moment_head"}),
-])
+@pytest.mark.parametrize(
+    ("wrench", "parts"),
+    [
+        ((0.0, 3.0, 0.0, 0.0, 0.0, 0.0), {"force"}),
+        ((0.0, 0.0, 0.0, 0.0, 0.0, 2.0), {"moment_arc", "moment_head"}),
+        ((1.0, -1.0, 1.0, -1.0, 1.0, -1.0), {"force", "moment_arc", "moment_head"}),
+    ],
+)
 def test_the_limiting_disturbance_draws_its_force_and_moment(wrench: tuple[float, ...], parts: set[str]) -> None:
     import viser
 

@@ -51,43 +51,104 @@ from tests.app_harness import (
 from tests.viser_client import ViserWsClient
 
 #: 200 examples of 1-3 actions (about 450 callbacks, ~20 s); FUZZ_EXAMPLES=N FUZZ_RANDOM=1 for a longer, random run.
-FUZZ = settings(max_examples=int(os.environ.get("FUZZ_EXAMPLES", "200")), deadline=None,
-                derandomize=not os.environ.get("FUZZ_RANDOM"), database=None,
-                suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
-                                       HealthCheck.function_scoped_fixture])
+FUZZ = settings(
+    max_examples=int(os.environ.get("FUZZ_EXAMPLES", "200")),
+    deadline=None,
+    derandomize=not os.environ.get("FUZZ_RANDOM"),
+    database=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large, HealthCheck.function_scoped_fixture],
+)
 
 INTERNAL = ("Something went wrong", "Drag failed", "Display error")
 ERROR_TITLES = ("Cannot apply this change", "Scenario rejected", "Cannot move the finger", "Upload refused")
 
 # ---------------------------------------------------------------- hostile values
 
-EXTREMES = [math.nan, math.inf, -math.inf, 0.0, -0.0, -1.0, 5e-324, 1e-300, 1e-9, 1e9, 1e300, -1e300, 1.7e308,
-            0.2, 1.0, 10.0, 2.0, 100.0]
-hostile_float = st.one_of(st.sampled_from(EXTREMES), st.floats(allow_nan=True, allow_infinity=True),
-                          st.floats(-5.0, 5.0))
+EXTREMES = [
+    math.nan,
+    math.inf,
+    -math.inf,
+    0.0,
+    -0.0,
+    -1.0,
+    5e-324,
+    1e-300,
+    1e-9,
+    1e9,
+    1e300,
+    -1e300,
+    1.7e308,
+    0.2,
+    1.0,
+    10.0,
+    2.0,
+    100.0,
+]
+hostile_float = st.one_of(
+    st.sampled_from(EXTREMES), st.floats(allow_nan=True, allow_infinity=True), st.floats(-5.0, 5.0)
+)
 NUMBERS = ["mass", "pyramid_height", "env_mu", "finger_mu", "f_max", "gravity", "tilt_angle"]
-VECTORS = {"box": 3, "pyramid_base": 2, "tilt_axis": 3, "slide": 3, "linear": 3, "angular": 3, "about": 3,
-           "finger_point": 3}
+VECTORS = {
+    "box": 3,
+    "pyramid_base": 2,
+    "tilt_axis": 3,
+    "slide": 3,
+    "linear": 3,
+    "angular": 3,
+    "about": 3,
+    "finger_point": 3,
+}
 DROPDOWNS = ["preset", "shape", "motion", "edge", "sense", "finger"]
-text = st.one_of(st.text(max_size=30), st.sampled_from(["", "-1", "0", "1", "7", "8", "99", "1e9", "nan", "mesh",
-                                                          "box", "pyramid", "ex1-push", "../../etc", "٣"]))
+text = st.one_of(
+    st.text(max_size=30),
+    st.sampled_from(
+        ["", "-1", "0", "1", "7", "8", "99", "1e9", "nan", "mesh", "box", "pyramid", "ex1-push", "../../etc", "٣"]
+    ),
+)
 
 
 def _json_values() -> st.SearchStrategy[Any]:
-    leaf = st.one_of(st.none(), st.booleans(), st.integers(-10**30, 10**30), st.floats(allow_nan=False),
-                     st.text(max_size=8))
-    return st.recursive(leaf, lambda c: st.one_of(st.lists(c, max_size=4),
-                                                  st.dictionaries(st.text(max_size=8), c, max_size=4)),
-                        max_leaves=20)
+    leaf = st.one_of(
+        st.none(), st.booleans(), st.integers(-(10**30), 10**30), st.floats(allow_nan=False), st.text(max_size=8)
+    )
+    return st.recursive(
+        leaf,
+        lambda c: st.one_of(st.lists(c, max_size=4), st.dictionaries(st.text(max_size=8), c, max_size=4)),
+        max_leaves=20,
+    )
 
 
 PINCH_DATA = json.loads(PINCH.read_text())
-KEYS = [("object", "mass"), ("object", "shape"), ("object", "shape", "box"), ("fingers",), ("fingers", 0, "point"),
-        ("fingers", 1, "normal"), ("environment",), ("environment", "floor", "mu"), ("motion", "linear"),
-        ("gravity",), ("model", "cone_edges"), ("finger_defaults", "f_max"), ("pose", "rotation", "angle_deg"),
-        ("format",), ("external_wrench",)]
-BAD_MESH_PATHS = ["/etc/passwd", "../../../../etc/hostname", "..\\..\\x.stl", "C:/x.stl", "meshes/../meshes/wedge.stl",
-                  "scenarios/ex1-pinch.json", "nope.stl", "", "x\x00.stl", "a" * 300 + ".stl", "meshes/wedge.stl"]
+KEYS = [
+    ("object", "mass"),
+    ("object", "shape"),
+    ("object", "shape", "box"),
+    ("fingers",),
+    ("fingers", 0, "point"),
+    ("fingers", 1, "normal"),
+    ("environment",),
+    ("environment", "floor", "mu"),
+    ("motion", "linear"),
+    ("gravity",),
+    ("model", "cone_edges"),
+    ("finger_defaults", "f_max"),
+    ("pose", "rotation", "angle_deg"),
+    ("format",),
+    ("external_wrench",),
+]
+BAD_MESH_PATHS = [
+    "/etc/passwd",
+    "../../../../etc/hostname",
+    "..\\..\\x.stl",
+    "C:/x.stl",
+    "meshes/../meshes/wedge.stl",
+    "scenarios/ex1-pinch.json",
+    "nope.stl",
+    "",
+    "x\x00.stl",
+    "a" * 300 + ".stl",
+    "meshes/wedge.stl",
+]
 HUGE_JSON = b'{"format": "graspless-scenario/1", "pad": "' + b"a" * MAX_UPLOAD_BYTES + b'"}'
 
 
@@ -130,26 +191,39 @@ scenario_bytes = st.one_of(
     st.builds(_mutated, st.sampled_from(KEYS), _json_values() | hostile_float),
     st.sampled_from(BAD_MESH_PATHS).map(_mesh_scenario),
     st.sampled_from(sorted(SCEN.glob("*.json"))).map(lambda p: p.read_bytes()),
-    st.just(b"\xef\xbb\xbf{}"), st.just(b"[" * 100_000), st.just(b'{"format": "graspless-plan/1", "scenario": 5}'),
+    st.just(b"\xef\xbb\xbf{}"),
+    st.just(b"[" * 100_000),
+    st.just(b'{"format": "graspless-plan/1", "scenario": 5}'),
 )
 mesh_upload = st.tuples(
     st.sampled_from(["part.stl", "part.obj", "part.ply", "part.txt", "part", ".stl", "a" * 300 + ".stl"]),
-    st.one_of(st.binary(max_size=300), st.just(b"\0" * (MAX_UPLOAD_BYTES + 1)), st.just(_mesh_bytes("box")),
-              st.just(_mesh_bytes("open")), st.just(b"solid x\nfacet normal 0 0 1\nendsolid x\n")),
+    st.one_of(
+        st.binary(max_size=300),
+        st.just(b"\0" * (MAX_UPLOAD_BYTES + 1)),
+        st.just(_mesh_bytes("box")),
+        st.just(_mesh_bytes("open")),
+        st.just(b"solid x\nfacet normal 0 0 1\nendsolid x\n"),
+    ),
 )
 pointer = st.one_of(
     st.tuples(st.just("surface"), st.floats(-0.95, 0.95), st.floats(-0.95, 0.95)),  # on the top face
     st.tuples(st.just("raw"), st.tuples(hostile_float, hostile_float, hostile_float)),
 )
-drag = st.tuples(st.integers(-2, 9), st.lists(pointer, min_size=0, max_size=4), st.booleans(),
-                 st.none() | st.tuples(hostile_float, hostile_float, hostile_float))
+drag = st.tuples(
+    st.integers(-2, 9),
+    st.lists(pointer, min_size=0, max_size=4),
+    st.booleans(),
+    st.none() | st.tuples(hostile_float, hostile_float, hostile_float),
+)
 
 action = st.one_of(
     st.tuples(st.just("number"), st.sampled_from(NUMBERS), hostile_float),
     st.sampled_from(list(VECTORS)).flatmap(
-        lambda k: st.tuples(st.just("vector"), st.just(k), st.tuples(*[hostile_float] * VECTORS[k]))),
-    st.tuples(st.just("cone_edges"),
-              st.one_of(st.integers(-2**70, 2**70), st.sampled_from([0, 1, 2, 3, 24, 128, 129]))),
+        lambda k: st.tuples(st.just("vector"), st.just(k), st.tuples(*[hostile_float] * VECTORS[k]))
+    ),
+    st.tuples(
+        st.just("cone_edges"), st.one_of(st.integers(-(2**70), 2**70), st.sampled_from([0, 1, 2, 3, 24, 128, 129]))
+    ),
     st.tuples(st.just("dropdown"), st.sampled_from(DROPDOWNS), text),
     st.tuples(st.just("button"), st.sampled_from(["add_finger", "remove_finger"]), st.integers(1, 100)),
     st.tuples(st.just("button"), st.sampled_from(["export_plan", "save_scenario", "reset_view"]), st.just(1)),
@@ -178,8 +252,9 @@ def rig() -> Any:
     logging.getLogger("app").addHandler(errors)
     try:
         (client,), (session,) = connect(planner)
-        yield SimpleNamespace(planner=planner, client=client, s=session, errors=errors, counts={},
-                              t0=time.perf_counter())
+        yield SimpleNamespace(
+            planner=planner, client=client, s=session, errors=errors, counts={}, t0=time.perf_counter()
+        )
         client.close()
     finally:
         logging.getLogger("app").removeHandler(errors)
@@ -251,8 +326,9 @@ def _check(rig: Any, act: tuple[Any, ...], good_before: Any, notes_before: int, 
     assert s.wait_idle(30), f"still solving after {act[0]}"
     st_ = s.state
     new_notes = s.notifications[notes_before:]
-    assert not rig.errors.records, [(r.getMessage(), logging.Formatter().formatException(r.exc_info))
-                                    for r in rig.errors.records if r.exc_info]
+    assert not rig.errors.records, [
+        (r.getMessage(), logging.Formatter().formatException(r.exc_info)) for r in rig.errors.records if r.exc_info
+    ]
     for title, body in new_notes:
         assert title not in INTERNAL and "internal error" not in body, (act[0], title, body)
     good = st_.good
@@ -292,8 +368,10 @@ def test_hostile_input_ends_in_a_notification_and_the_last_good_state(rig, actio
     for act in actions:
         s._last_note = ("", "", 0.0)  # count every notification (the session drops repeats within 4 s)
         good_before, notes_before = s.state.good, len(s.notifications)
-        before = {"n": len(s.state.data["fingers"]),
-                  "options": tuple(getattr(s.panel, act[1]).options) if act[0] == "dropdown" else ()}
+        before = {
+            "n": len(s.state.data["fingers"]),
+            "options": tuple(getattr(s.panel, act[1]).options) if act[0] == "dropdown" else (),
+        }
         _do(rig, act)
         _check(rig, act, good_before, notes_before, before)
     print(f"event loop round trip after the fuzzing: {loop_roundtrip(rig.planner) * 1e3:.1f} ms")  # answers
@@ -302,9 +380,11 @@ def test_hostile_input_ends_in_a_notification_and_the_last_good_state(rig, actio
 def test_the_server_still_answers_after_the_fuzzing(rig):
     """Runs after the fuzz test (same module fixture): the fuzzed browser and a new one are served."""
     s = rig.s
-    print(f"\nfuzzed actions: {dict(sorted(rig.counts.items()))}; {len(s.notifications)} notifications, "
-          f"{s.ignored_drags} drag events ignored, {s.worker.ran} solves; "
-          f"{time.perf_counter() - rig.t0:.1f} s")
+    print(
+        f"\nfuzzed actions: {dict(sorted(rig.counts.items()))}; {len(s.notifications)} notifications, "
+        f"{s.ignored_drags} drag events ignored, {s.worker.ran} solves; "
+        f"{time.perf_counter() - rig.t0:.1f} s"
+    )
     assert rig.client.error is None
     choose_preset(s, "ex1-push")
     assert s.wait_idle(10)
@@ -323,8 +403,10 @@ def test_the_server_still_answers_after_the_fuzzing(rig):
         assert uuid is not None
         want = fmt_z(solver.plan(solver.load_scenario(PINCH)).best.stability)
         assert fresh.wait_for(lambda: stability_on_page(fresh.content(uuid)) == want, 20)
-        print(f"a new browser got its plan {time.perf_counter() - t:.2f} s after connecting; event loop round "
-              f"trip {loop_roundtrip(rig.planner) * 1e3:.2f} ms")
+        print(
+            f"a new browser got its plan {time.perf_counter() - t:.2f} s after connecting; event loop round "
+            f"trip {loop_roundtrip(rig.planner) * 1e3:.2f} ms"
+        )
     finally:
         fresh.close()
 
@@ -344,9 +426,19 @@ def test_hostile_wire_messages_do_not_stop_the_server():
         garbage_c.send_raw(b"\x00\x01not msgpack at all")
         assert good_c.wait_for(lambda: garbage_s.closed and not garbage_s.upload_dir.exists(), 10)
         # 2. a NaN camera, then drags: ignored (no hit), nothing solved, nothing logged
-        evil_c.send(M.ViewerCameraMessage(wxyz=(1.0, 0.0, 0.0, 0.0), position=(math.nan, 0.0, math.inf), fov=0.8,
-                                          near=0.01, far=100.0, image_height=600, image_width=800,
-                                          look_at=(0.0, 0.0, 0.0), up_direction=(0.0, 0.0, 1.0)))
+        evil_c.send(
+            M.ViewerCameraMessage(
+                wxyz=(1.0, 0.0, 0.0, 0.0),
+                position=(math.nan, 0.0, math.inf),
+                fov=0.8,
+                near=0.01,
+                far=100.0,
+                image_height=600,
+                image_width=800,
+                look_at=(0.0, 0.0, 0.0),
+                up_direction=(0.0, 0.0, 1.0),
+            )
+        )
         name, owner = "/object/fingers/0/sphere", str(evil_s.client.client_id)
         before = on_screen(evil_s)
         for phase in ("start", "update", "update", "end"):
@@ -364,9 +456,10 @@ def test_hostile_wire_messages_do_not_stop_the_server():
         evil_c.drag("/object/fingers/42/sphere", "update", (0.0, 0.0, 1.0), owner)
         evil_c.gui_update(evil_s.panel.finger._impl.uuid, value="-1")
         refused = "Cannot apply this change"
-        assert evil_c.wait_for(lambda: sum(t == refused for t, _ in evil_c.notifications) >= 1
-                               and evil_s.guard.refused_gui_updates == 3, 10), \
-            (evil_c.notifications, evil_s.notifications, evil_s.guard.refused_gui_updates)
+        assert evil_c.wait_for(
+            lambda: sum(t == refused for t, _ in evil_c.notifications) >= 1 and evil_s.guard.refused_gui_updates == 3,
+            10,
+        ), (evil_c.notifications, evil_s.notifications, evil_s.guard.refused_gui_updates)
         assert evil_s.wait_idle(10) and on_screen(evil_s).scenario.body.mass == 1.0
         # 4. and the good browser is served promptly throughout
         good = on_screen(good_s)
@@ -374,11 +467,14 @@ def test_hostile_wire_messages_do_not_stop_the_server():
         t = time.perf_counter()
         good_c.drag(name, "start", good.pose.to_world(p), str(good_s.client.client_id))
         good_c.drag(name, "end", good.pose.to_world(p), str(good_s.client.client_id))
-        assert good_c.wait_for(lambda: on_screen(good_s).scenario.fingers[0].point.tolist() == p.tolist()
-                               and not good_s.worker.busy(), 10)
-        print(f"\nafter the hostile messages, a drag of another browser answered in "
-              f"{(time.perf_counter() - t) * 1e3:.0f} ms; notifications to the hostile one: "
-              f"{[t for t, _ in evil_c.notifications]}")
+        assert good_c.wait_for(
+            lambda: on_screen(good_s).scenario.fingers[0].point.tolist() == p.tolist() and not good_s.worker.busy(), 10
+        )
+        print(
+            f"\nafter the hostile messages, a drag of another browser answered in "
+            f"{(time.perf_counter() - t) * 1e3:.0f} ms; notifications to the hostile one: "
+            f"{[t for t, _ in evil_c.notifications]}"
+        )
         assert not errors.records, [r.getMessage() for r in errors.records]
         for c in clients:
             c.close()

@@ -23,6 +23,7 @@ import pytest
 import viser
 from websockets.exceptions import ConnectionClosed, InvalidStatus
 from websockets.sync.client import connect as ws_connect
+from websockets.typing import Subprotocol
 
 from app.web.drag import DRAG_BURST, MAX_DRAG_RATE, RateLimit
 from app.web.security import MAX_WS_MESSAGE_BYTES, TOKEN_COOKIE, Access, host_of, is_loopback
@@ -46,15 +47,22 @@ def _floor_mu_is(session: Any, value: float) -> bool:
 def test_a_message_over_the_limit_closes_only_that_browser(capfd):
     with running_planner() as planner:
         (bad, good), (sb, sg) = connect(planner, 2)
-        big = msgspec.msgpack.encode({"type": "GuiUpdateMessage", "uuid": sb.panel.mass._impl.uuid,
-                                      "updates": {"value": b"x" * (2 * MAX_WS_MESSAGE_BYTES)}})
+        big = msgspec.msgpack.encode(
+            {
+                "type": "GuiUpdateMessage",
+                "uuid": sb.panel.mass._impl.uuid,
+                "updates": {"value": b"x" * (2 * MAX_WS_MESSAGE_BYTES)},
+            }
+        )
         bad.send_raw(big)
         assert bad.wait_for(lambda: bad.error is not None, 10), "the server kept a connection sending 2 MiB"
         assert isinstance(bad.error, ConnectionClosed) and bad.error.rcvd is not None
         assert bad.error.rcvd.code == 1009  # message too big
         good.gui_update(sg.panel.mass._impl.uuid, value=2.5)
-        assert good.wait_for(lambda: sg.state.good is not None
-                             and on_screen(sg).data["object"]["mass"] == 2.5 and not sg.worker.busy(), 20)
+        assert good.wait_for(
+            lambda: sg.state.good is not None and on_screen(sg).data["object"]["mass"] == 2.5 and not sg.worker.busy(),
+            20,
+        )
         assert on_screen(sb).data["object"]["mass"] != 2.5
     out, err = capfd.readouterr()
     print(f"\nclosed with {bad.error.rcvd.code}; {len(out) + len(err)} characters of output")
@@ -67,8 +75,11 @@ def test_a_mistyped_or_huge_gui_value_is_dropped_with_a_short_log_line(caplog, v
         (c,), (s,) = connect(planner)
         caplog.set_level(logging.WARNING)
         mass = on_screen(s).data["object"]["mass"]
-        c.send_raw(msgspec.msgpack.encode({"type": "GuiUpdateMessage", "uuid": s.panel.mass._impl.uuid,
-                                           "updates": {"value": value}}))
+        c.send_raw(
+            msgspec.msgpack.encode(
+                {"type": "GuiUpdateMessage", "uuid": s.panel.mass._impl.uuid, "updates": {"value": value}}
+            )
+        )
         assert c.wait_for(lambda: s.guard.refused_gui_updates == 1, 10)
         assert s.wait_idle(10) and on_screen(s).data["object"]["mass"] == mass
         c.gui_update(s.panel.mass._impl.uuid, value=mass + 1.0)  # the browser still works
@@ -111,13 +122,16 @@ def test_a_message_sets_no_property_but_value():
         assert on_screen(s).data["object"]["mass"] == mass
 
 
-@pytest.mark.parametrize("size, parts, words", [
-    (803, 10**12, "1000000000000 parts for 803 bytes"),
-    (-5, 1, "negative size (-5 bytes"),
-    (100, 0, "100 bytes in 0 parts"),
-    (0, 0, "empty"),
-    (2**40, 3, f"{2**40} bytes"),
-])
+@pytest.mark.parametrize(
+    "size, parts, words",
+    [
+        (803, 10**12, "1000000000000 parts for 803 bytes"),
+        (-5, 1, "negative size (-5 bytes"),
+        (100, 0, "100 bytes in 0 parts"),
+        (0, 0, "empty"),
+        (2**40, 3, f"{2**40} bytes"),
+    ],
+)
 def test_upload_refusals_tell_the_sizes_as_announced(size, parts, words):
     assert words in (upload_start_problem(size, parts) or "")
     with running_planner() as planner:
@@ -200,8 +214,12 @@ def test_a_drag_flood_is_rate_limited_and_another_browser_is_served():
         def flood() -> None:
             k = 0
             while not stop.is_set() and k < 20_000:
-                fc.drag("/object/fingers/0/sphere", "update", point + [0.0, 0.0, 1e-4 * (k % 7)],
-                        owner=str(fs.client.client_id))
+                fc.drag(
+                    "/object/fingers/0/sphere",
+                    "update",
+                    [*point, 0.0, 0.0, 0.0001 * (k % 7)],
+                    owner=str(fs.client.client_id),
+                )
                 k += 1
 
         t = threading.Thread(target=flood)
@@ -210,15 +228,18 @@ def test_a_drag_flood_is_rate_limited_and_another_browser_is_served():
             for k in range(4):
                 value = 0.3 + 0.05 * k
                 vc.gui_update(vs.panel.env_mu._impl.uuid, value=value)
-                assert vc.wait_for(functools.partial(_floor_mu_is, vs, value)
-                                   , 30), "the flood held up the other browser"
+                assert vc.wait_for(functools.partial(_floor_mu_is, vs, value), 30), (
+                    "the flood held up the other browser"
+                )
         finally:
             stop.set()
             t.join(30)
         asyncio.run_coroutine_threadsafe(handler(drag_event(fs, "end", point)), planner.server._event_loop).result(10)
         assert fs.wait_idle(30) and fs.dragging is None  # an end is never dropped
-        print(f"\nburst: {n} updates in {ticked * 1e3:.0f} ms of the fake clock, {accepted} processed; over the wire "
-              f"{m.drag_events - n} more, {m.dropped_drags} dropped in all, {fs.worker.ran} solves")
+        print(
+            f"\nburst: {n} updates in {ticked * 1e3:.0f} ms of the fake clock, {accepted} processed; over the wire "
+            f"{m.drag_events - n} more, {m.dropped_drags} dropped in all, {fs.worker.ran} solves"
+        )
 
 
 # ---- 14: Origin, Host, token
@@ -233,19 +254,20 @@ def test_access_rules():
     assert loop.refusal(fake_request(Host="127.0.0.1:8080")) is None
     assert loop.refusal(fake_request(Host="127.0.0.1:8080", Origin="http://127.0.0.1:8080")) is None
     assert loop.refusal(fake_request(Host="localhost:8080", Origin="http://localhost:8080")) is None
-    assert "another origin" in (loop.refusal(fake_request(Host="127.0.0.1:8080", Origin="https://evil.example"))
-                                or "")
+    assert "another origin" in (loop.refusal(fake_request(Host="127.0.0.1:8080", Origin="https://evil.example")) or "")
     assert "another origin" in (loop.refusal(fake_request(Host="127.0.0.1:8080", Origin="null")) or "")
     # DNS rebinding: a foreign name resolving to 127.0.0.1, its page of the same "origin"
-    assert "localhost" in (loop.refusal(fake_request(Host="evil.example:8080", Origin="http://evil.example:8080"))
-                           or "")
+    assert "localhost" in (
+        loop.refusal(fake_request(Host="evil.example:8080", Origin="http://evil.example:8080")) or ""
+    )
     tok = Access("s3cret", loopback=False)
     assert "token" in (tok.refusal(fake_request(Host="10.0.0.2:8080")) or "")
     assert tok.refusal(fake_request("/?token=s3cret", Host="10.0.0.2:8080")) is None
     assert tok.refusal(fake_request(Host="10.0.0.2:8080", Cookie=f"{TOKEN_COOKIE}=s3cret")) is None
     assert "token" in (tok.refusal(fake_request(Host="10.0.0.2:8080", Cookie=f"{TOKEN_COOKIE}=guess")) or "")
-    assert "another origin" in (tok.refusal(fake_request("/?token=s3cret", Host="10.0.0.2:8080",
-                                                         Origin="http://evil.example")) or "")
+    assert "another origin" in (
+        tok.refusal(fake_request("/?token=s3cret", Host="10.0.0.2:8080", Origin="http://evil.example")) or ""
+    )
     assert is_loopback("::1") and is_loopback("127.0.0.2") and is_loopback("localhost")
     assert not is_loopback("0.0.0.0") and not is_loopback("10.0.0.2") and not is_loopback("evil.example")
     assert host_of("[::1]:8080") == "::1" and host_of("a.b:1") == "a.b"
@@ -254,8 +276,12 @@ def test_access_rules():
 def handshake(port: int, path: str = "/", **kw: Any) -> int:
     """The HTTP status of a websocket handshake with the planner (101 when it is accepted)."""
     try:
-        with ws_connect(f"ws://127.0.0.1:{port}{path}", subprotocols=[PROTOCOL], open_timeout=10,  # type: ignore[list-item]
-                        **kw):
+        with ws_connect(
+            f"ws://127.0.0.1:{port}{path}",
+            subprotocols=[Subprotocol(PROTOCOL)],
+            open_timeout=10,
+            **kw,
+        ):
             return 101
     except InvalidStatus as exc:
         return exc.response.status_code
@@ -266,9 +292,9 @@ def test_a_page_of_another_origin_cannot_open_the_planner():
         port = planner.port
         assert planner.token is None and "token" not in planner.url
         assert handshake(port) == 101
-        assert handshake(port, origin=f"http://127.0.0.1:{port}") == 101  # type: ignore[arg-type]
-        assert handshake(port, origin="http://evil.example") == 403  # type: ignore[arg-type]
-        assert handshake(port, origin=f"http://localhost:{port + 1}") == 403  # type: ignore[arg-type]
+        assert handshake(port, origin=f"http://127.0.0.1:{port}") == 101
+        assert handshake(port, origin="http://evil.example") == 403
+        assert handshake(port, origin=f"http://localhost:{port + 1}") == 403
 
 
 def test_beyond_loopback_a_token_is_needed():

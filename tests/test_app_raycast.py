@@ -87,14 +87,22 @@ def test_world_to_object_frame():
 @settings(max_examples=60, deadline=None)
 @given(
     size=st.tuples(*[st.floats(0.2, 3.0)] * 3),
-    u=st.floats(-0.45, 0.45), v=st.floats(-0.45, 0.45),
+    u=st.floats(-0.45, 0.45),
+    v=st.floats(-0.45, 0.45),
     face=st.integers(0, 5),
-    theta=st.floats(0.0, 6.28), phi=st.floats(0.05, 1.45),
+    theta=st.floats(0.0, 6.28),
+    phi=st.floats(0.05, 1.45),
 )
 def test_aimed_rays_land_on_the_surface_in_front_of_the_target(size, u, v, face, theta, phi):
     """A ray from outside aimed at a surface point hits the surface no farther than that point."""
-    sc = solver.load_scenario({"format": "graspless-scenario/1", "object": {"shape": {"box": list(size)}},
-                               "environment": {"floor": {"mu": 0.2}}, "fingers": []})
+    sc = solver.load_scenario(
+        {
+            "format": "graspless-scenario/1",
+            "object": {"shape": {"box": list(size)}},
+            "environment": {"floor": {"mu": 0.2}},
+            "fingers": [],
+        }
+    )
     half = np.asarray(size) / 2.0
     axis, sign = face // 2, 1.0 if face % 2 else -1.0
     target = np.zeros(3)

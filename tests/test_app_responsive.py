@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import functools
 import time
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import pytest
@@ -39,7 +39,9 @@ def top(x: float, y: float = 0.6) -> np.ndarray:
     return np.array([x, y, 0.5])
 
 
-def drag_over_wire(c: ViserWsClient, s: ClientSession, i: int, phase: str, p_obj: np.ndarray) -> None:
+def drag_over_wire(
+    c: ViserWsClient, s: ClientSession, i: int, phase: Literal["start", "update", "end"], p_obj: np.ndarray
+) -> None:
     good = on_screen(s)
     assert good is not None
     c.drag(f"/object/fingers/{i}/sphere", phase, good.pose.to_world(p_obj), owner=str(s.client.client_id))
@@ -107,10 +109,12 @@ def test_a_slow_browser_does_not_hold_up_the_others(slow_plan):
         slow_done = time.perf_counter() - t_end
         assert s1.last_solve_seconds >= SLOW_SOLVE_SECONDS
         equal_plan(on_screen(s1).plan, direct({0: p1}))
-        print(f"\nphase 1: fast browser drag, end to end, during a {SLOW:g} s solve elsewhere: "
-              f"median {np.median(fast) * 1e3:.0f} ms, max {max(fast) * 1e3:.0f} ms; event loop round trip max "
-              f"{max(loop) * 1e3:.1f} ms; slow browser's last drag shown {slow_done:.2f} s after it ended "
-              f"({s1.worker.submitted} requests, {s1.worker.ran} solves)")
+        print(
+            f"\nphase 1: fast browser drag, end to end, during a {SLOW:g} s solve elsewhere: "
+            f"median {np.median(fast) * 1e3:.0f} ms, max {max(fast) * 1e3:.0f} ms; event loop round trip max "
+            f"{max(loop) * 1e3:.1f} ms; slow browser's last drag shown {slow_done:.2f} s after it ended "
+            f"({s1.worker.submitted} requests, {s1.worker.ran} solves)"
+        )
         # not a wall-clock bound: the order of events shows the fast browser was not held up
         assert shown_during_slow[0], "the fast browser's first drag waited for the slow solve elsewhere"
 
@@ -141,15 +145,16 @@ def test_a_slow_browser_does_not_hold_up_the_others(slow_plan):
         # a GUI edit of the fast browser is answered promptly too
         t = time.perf_counter()
         cf.gui_update(sf.panel.env_mu._impl.uuid, value=0.3)
-        assert cf.wait_for(lambda: on_screen(sf).data["environment"]["floor"]["mu"] == 0.3
-                           and not sf.worker.busy(), 5)
+        assert cf.wait_for(lambda: on_screen(sf).data["environment"]["floor"]["mu"] == 0.3 and not sf.worker.busy(), 5)
         gui_latency = time.perf_counter() - t
         assert c1.wait_for(lambda: shows_point(c1, s1, 1, q1) and shows_point(c2, s2, 1, q2), 6 * SLOW + 5)
         equal_plan(on_screen(s1).plan, direct({0: p1, 1: q1}))
         equal_plan(on_screen(s2).plan, direct({0: top(0.3), 1: q2}))
-        print(f"phase 2: two browsers solving slowly at once; fast browser drag median "
-              f"{np.median(fast2) * 1e3:.0f} ms, max {max(fast2) * 1e3:.0f} ms; "
-              f"its GUI edit {gui_latency * 1e3:.0f} ms")
+        print(
+            f"phase 2: two browsers solving slowly at once; fast browser drag median "
+            f"{np.median(fast2) * 1e3:.0f} ms, max {max(fast2) * 1e3:.0f} ms; "
+            f"its GUI edit {gui_latency * 1e3:.0f} ms"
+        )
         assert shown_during_slow2[0], "the fast browser's drag waited for the two slow solves"
         for c in clients:
             c.close()
@@ -214,8 +219,10 @@ def test_latest_only_moves_to_the_pool_the_route_names():
             slow["on"] = True  # this browser has become slow
             gate.wait(5)
 
-    with ThreadPoolExecutor(1, thread_name_prefix="fast") as fast, \
-            ThreadPoolExecutor(1, thread_name_prefix="slow") as slow_pool:
+    with (
+        ThreadPoolExecutor(1, thread_name_prefix="fast") as fast,
+        ThreadPoolExecutor(1, thread_name_prefix="slow") as slow_pool,
+    ):
         w: LatestOnly[int] = LatestOnly(fast, job, route=lambda: slow_pool if slow["on"] else fast)
         w.submit(0)
         time.sleep(0.05)

@@ -32,6 +32,7 @@ def drawn(server: viser.ViserServer, name: str, edit: Any = None) -> tuple[Scene
     if edit is not None:
         edit(st)
     solved = st.solve_now()
+
     async def ignore(event: Any) -> None:
         del event
 
@@ -69,8 +70,11 @@ def test_pinch_scene_follows_the_plan(server):
         # nominal force arrow along the plan's nominal force
         f = node(v, f"/object/contacts/{k}/force").values["points"][0]
         assert plan.nominal is not None
-        np.testing.assert_allclose((f[1] - f[0]) / np.linalg.norm(f[1] - f[0]),
-                                   plan.nominal.env[k] / np.linalg.norm(plan.nominal.env[k]), atol=1e-5)
+        np.testing.assert_allclose(
+            (f[1] - f[0]) / np.linalg.norm(f[1] - f[0]),
+            plan.nominal.env[k] / np.linalg.norm(plan.nominal.env[k]),
+            atol=1e-5,
+        )
     # the finger cones are the plan's cone edges
     verts = node(v, "/object/fingers/1/cone").values["vertices"]
     fc = plan.model.fingers[1]
@@ -121,23 +125,25 @@ def test_no_stable_mode_uses_the_third_colour_and_draws_no_forces(server):
 
 
 def test_redraw_updates_nodes_in_place_and_removes_stale_ones(server):
-    v, solved, st = drawn(server, "ex1-pinch")
+    v, _solved, st = drawn(server, "ex1-pinch")
     sphere = node(v, "/object/fingers/1/sphere").handle
     mesh_nodes = {p: n.handle for p, n in v.retained.nodes.items() if p.startswith("/object/mesh/")}
     created = v.retained.created
     st.move_finger(1, np.array([1.0, -0.5, 0.0]))
     v.draw(st.solve_now())
     assert node(v, "/object/fingers/1/sphere").handle is sphere  # same node, moved
-    np.testing.assert_allclose(node(v, "/object/fingers/1/sphere").values["position"],
-                               [1.0 + Sizes(2.0).finger_radius, -0.5, 0.0], atol=1e-9)
+    np.testing.assert_allclose(
+        node(v, "/object/fingers/1/sphere").values["position"], [1.0 + Sizes(2.0).finger_radius, -0.5, 0.0], atol=1e-9
+    )
     assert all(v.retained.nodes[p].handle is h for p, h in mesh_nodes.items())
     assert v.retained.created - created <= 3  # only what changed kind (e.g. a command arrow)
     # while finger 1 is dragged the redraw leaves its sphere where the pointer put it
     v.move_finger(1, np.array([1.0, -0.2, 0.1]), np.array([-1.0, 0.0, 0.0]))
     st.move_finger(0, np.array([0.2, 1.0, 0.0]))
     v.draw(st.solve_now(), dragging=1)
-    np.testing.assert_allclose(node(v, "/object/fingers/1/sphere").values["position"],
-                               [1.0 + Sizes(2.0).finger_radius, -0.2, 0.1], atol=1e-6)
+    np.testing.assert_allclose(
+        node(v, "/object/fingers/1/sphere").values["position"], [1.0 + Sizes(2.0).finger_radius, -0.2, 0.1], atol=1e-6
+    )
     # three fingers, then two: finger 2's nodes go
     st.add_finger()
     v.draw(st.solve_now())

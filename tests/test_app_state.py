@@ -134,7 +134,7 @@ def test_a_rejected_edit_keeps_the_last_good_state():
     st = state_of("ex1-pinch")
     good = st.good
     st.move_finger(0, np.array([0.0, 3.0, 0.0]))  # off the surface
-    version, data, base, hints, *_ = st.snapshot()
+    version, _data, _base, _hints, *_ = st.snapshot()
     with pytest.raises(ScenarioError) as exc:
         st.solve_current()
     assert exc.value.key == "fingers[0].point"
@@ -281,7 +281,7 @@ def test_upload_mesh_becomes_the_object(ext):
     solved = st.solve_now()
     assert "mesh" in solved.data["object"]["shape"]
     same_plan(solved.plan, direct("ex1-pinch", {}))
-    name, content = st.scenario_file()
+    _name, content = st.scenario_file()
     saved = json.loads(content)
     assert "vertices" in saved["object"]["shape"]  # self-contained download
     same_plan(solver.plan(solver.load_scenario(saved)), solved.plan)

@@ -179,7 +179,7 @@ def test_dragging_the_back_finger_of_the_pinch_keeps_it_on_the_back_face():
         c.close()
 
 
-def _ray_in_object(good, cam, w):  # type: ignore[no-untyped-def]
+def _ray_in_object(good, cam, w):
     from app.web.raycast import to_object_frame
 
     return to_object_frame(cam, w, good.pose.rotation, good.pose.position)
@@ -193,8 +193,10 @@ def test_errors_stay_until_dismissed_and_every_message_is_logged():
         (c,), (s,) = connect(planner)
         fire(s, s.panel.cone_edges, 1)  # refused by the solver
         assert s.wait_idle(10)
-        assert "Scenario rejected" in s.panel.messages.on_screen() or \
-            "Cannot apply this change" in s.panel.messages.on_screen()
+        assert (
+            "Scenario rejected" in s.panel.messages.on_screen()
+            or "Cannot apply this change" in s.panel.messages.on_screen()
+        )
         assert c.wait_for(lambda: any("3 to 128" in b or "cone_edges" in b for _, b in c.notifications), 5)
         log = s.panel.message_log.content
         assert "model.cone_edges" in log
@@ -213,7 +215,7 @@ def test_errors_stay_until_dismissed_and_every_message_is_logged():
 
 
 def test_a_rejected_upload_says_so_and_nothing_green():
-    from viser import UploadedFile  # type: ignore[attr-defined]
+    from viser import UploadedFile
 
     with running_planner() as planner:
         (c,), (s,) = connect(planner)
@@ -232,7 +234,7 @@ def test_a_rejected_upload_says_so_and_nothing_green():
 
 def test_a_mesh_upload_reframes_the_camera_and_names_the_mesh():
     import trimesh
-    from viser import UploadedFile  # type: ignore[attr-defined]
+    from viser import UploadedFile
 
     with running_planner() as planner:
         (c,), (s,) = connect(planner)
@@ -241,8 +243,13 @@ def test_a_mesh_upload_reframes_the_camera_and_names_the_mesh():
         stl = big.export(file_type="stl")
         fire(s, s.panel.upload_mesh, UploadedFile("crate.stl", bytes(stl)))
         assert s.wait_idle(20)
-        assert c.wait_for(lambda: np.linalg.norm(np.asarray(s.client.camera.position)
-                                                 - np.asarray(s.client.camera.look_at)) > 2.5 * before, 5)
+        assert c.wait_for(
+            lambda: (
+                np.linalg.norm(np.asarray(s.client.camera.position) - np.asarray(s.client.camera.look_at))
+                > 2.5 * before
+            ),
+            5,
+        )
         assert "crate" in s.panel.title.content
         c.close()
 
@@ -354,8 +361,7 @@ def test_the_scene_has_object_and_world_axes_and_a_grid_scale():
     with running_planner() as planner:
         (c,), (s,) = connect(planner)
         nodes = s.view.retained.nodes
-        for path in ("/object/axes", "/world/axes", "/world/axes/x", "/world/axes/y", "/world/axes/z",
-                     "/world/scale"):
+        for path in ("/object/axes", "/world/axes", "/world/axes/x", "/world/axes/y", "/world/axes/z", "/world/scale"):
             assert path in nodes, path
         assert "grid 0.5 m" in nodes["/world/scale"].values["text"]
         c.close()
@@ -395,7 +401,7 @@ def test_help_is_one_click_away():
         c.close()
 
 
-def _pixels(cam, points):  # type: ignore[no-untyped-def]
+def _pixels(cam, points):
     """Screen pixels of world points for a camera given by position, look_at, up and vertical fov."""
     pos, at = np.asarray(cam.position, float), np.asarray(cam.look_at, float)
     fwd = (at - pos) / np.linalg.norm(at - pos)
@@ -405,8 +411,9 @@ def _pixels(cam, points):  # type: ignore[no-untyped-def]
     f = 0.5 * cam.image_height / math.tan(0.5 * cam.fov)
     rel = np.asarray(points, float) - pos
     depth = rel @ fwd
-    return np.stack([f * (rel @ right) / depth + 0.5 * cam.image_width,
-                     f * (rel @ down) / depth + 0.5 * cam.image_height], axis=1)
+    return np.stack(
+        [f * (rel @ right) / depth + 0.5 * cam.image_width, f * (rel @ down) / depth + 0.5 * cam.image_height], axis=1
+    )
 
 
 @pytest.mark.parametrize("size", [(800, 600), (1400, 900)])
@@ -423,8 +430,10 @@ def test_the_view_frames_the_object_in_the_part_the_panel_leaves(size):
             good = on_screen(s)
             px = _pixels(s.client.camera, good.pose.to_world(good.scenario.body.hull_vertices))
             free = size[0] - PANEL_PX
-            print(f"\n{size}: object spans x {px[:, 0].min():.0f}..{px[:, 0].max():.0f} px "
-                  f"(free 0..{free}), y {px[:, 1].min():.0f}..{px[:, 1].max():.0f} px")
+            print(
+                f"\n{size}: object spans x {px[:, 0].min():.0f}..{px[:, 0].max():.0f} px "
+                f"(free 0..{free}), y {px[:, 1].min():.0f}..{px[:, 1].max():.0f} px"
+            )
             assert px[:, 0].min() > 0 and px[:, 0].max() < free, "the panel covers part of the object"
             assert px[:, 1].min() > 0 and px[:, 1].max() < size[1]
             assert px[:, 0].max() - px[:, 0].min() > 0.25 * free, "the object is tiny"

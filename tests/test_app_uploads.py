@@ -84,8 +84,10 @@ def solved_state(tmp_path: Path) -> PlannerState:
 
 def test_the_upload_limit_is_one_constant_within_the_solvers():
     assert 0 < MAX_UPLOAD_BYTES <= MAX_FILE_BYTES
-    print(f"\nMAX_UPLOAD_BYTES = {MAX_UPLOAD_BYTES} ({MAX_UPLOAD_BYTES / 2**20:g} MiB); "
-          f"solver MAX_FILE_BYTES = {MAX_FILE_BYTES}")
+    print(
+        f"\nMAX_UPLOAD_BYTES = {MAX_UPLOAD_BYTES} ({MAX_UPLOAD_BYTES / 2**20:g} MiB); "
+        f"solver MAX_FILE_BYTES = {MAX_FILE_BYTES}"
+    )
 
 
 def test_an_oversized_scenario_is_refused_before_parsing(tmp_path, monkeypatch):
@@ -200,15 +202,39 @@ def two_browsers(tmp_path: Path) -> Any:
 
 def hostile_paths(secret: Path, other: Path) -> list[Any]:
     return [
-        str(secret), str(other), "/etc/hostname", "/etc/passwd", str(WEDGE),  # absolute, even into assets
-        "../../secret/part.stl", "sub/../../../secret/part.stl", "./../client-B/" + other.name,
-        f"../client-B/{other.name}", other.name,  # another browser's upload, by escape or by name
-        "..\\..\\secret\\part.stl", "C:\\secret\\part.stl", "c:/secret/part.stl", "\\\\host\\share\\part.stl",
-        "link.stl", "linkdir/part.stl", "loop.stl", "rel-link.stl",  # symbolic links leading out
-        "meshes/../../tests/../assets/meshes/wedge.stl", "meshes/../meshes/wedge.stl",  # '..' even if inside
-        "scenarios/ex1-pinch.json", "../app/server.py",  # not a mesh
-        "part.stl\x00.json", "", "   ", "x" * 1000 + ".stl", "%2e%2e/secret/part.stl", "file:///etc/passwd",
-        5, None, ["meshes/wedge.stl"], {"path": "meshes/wedge.stl"}, True,
+        str(secret),
+        str(other),
+        "/etc/hostname",
+        "/etc/passwd",
+        str(WEDGE),  # absolute, even into assets
+        "../../secret/part.stl",
+        "sub/../../../secret/part.stl",
+        "./../client-B/" + other.name,
+        f"../client-B/{other.name}",
+        other.name,  # another browser's upload, by escape or by name
+        "..\\..\\secret\\part.stl",
+        "C:\\secret\\part.stl",
+        "c:/secret/part.stl",
+        "\\\\host\\share\\part.stl",
+        "link.stl",
+        "linkdir/part.stl",
+        "loop.stl",
+        "rel-link.stl",  # symbolic links leading out
+        "meshes/../../tests/../assets/meshes/wedge.stl",
+        "meshes/../meshes/wedge.stl",  # '..' even if inside
+        "scenarios/ex1-pinch.json",
+        "../app/server.py",  # not a mesh
+        "part.stl\x00.json",
+        "",
+        "   ",
+        "x" * 1000 + ".stl",
+        "%2e%2e/secret/part.stl",
+        "file:///etc/passwd",
+        5,
+        None,
+        ["meshes/wedge.stl"],
+        {"path": "meshes/wedge.stl"},
+        True,
     ]
 
 
@@ -369,8 +395,13 @@ def test_a_bad_mesh_upload_keeps_the_last_good_state(tmp_path):
     st = solved_state(tmp_path)
     good = st.good
     data = copy.deepcopy(st.data)
-    for name, content in [("a.stl", b"solid x\nfacet nonsense\n"), ("b.obj", os.urandom(200)), ("c.ply", b"ply\n"),
-                          ("d.txt", b"hello"), ("e.stl", b"")]:
+    for name, content in [
+        ("a.stl", b"solid x\nfacet nonsense\n"),
+        ("b.obj", os.urandom(200)),
+        ("c.ply", b"ply\n"),
+        ("d.txt", b"hello"),
+        ("e.stl", b""),
+    ]:
         with pytest.raises(ScenarioError) as exc:
             st.upload_mesh(name, content)
         assert exc.value.key.startswith("object.shape")

@@ -69,15 +69,18 @@ class CommandCluster:
         self.address = ""
 
     def _spawn(self, name: str, args: list[str]) -> None:
-        log = open(self.folder / f"{name}.log", "wb")  # noqa: SIM115 - closed with the process
-        self.procs[name] = subprocess.Popen([sys.executable, "-m", "dask", *args], env=self.env, cwd=self.folder,
-                                            stdout=log, stderr=subprocess.STDOUT)
+        log = open(self.folder / f"{name}.log", "wb")
+        self.procs[name] = subprocess.Popen(
+            [sys.executable, "-m", "dask", *args], env=self.env, cwd=self.folder, stdout=log, stderr=subprocess.STDOUT
+        )
         log.close()
 
     def start(self, workers: list[str]) -> None:
         sched_file = self.folder / "scheduler.json"
-        self._spawn("scheduler", ["scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
-                                  "--scheduler-file", str(sched_file)])
+        self._spawn(
+            "scheduler",
+            ["scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard", "--scheduler-file", str(sched_file)],
+        )
         deadline = time.monotonic() + STARTUP
         while not sched_file.exists() or not sched_file.read_text().strip():
             if self.procs["scheduler"].poll() is not None or time.monotonic() > deadline:
@@ -86,8 +89,23 @@ class CommandCluster:
         time.sleep(0.1)  # the file is written in one go, but let the writer finish
         self.address = json.loads(sched_file.read_text())["address"]
         for name in workers:
-            self._spawn(name, ["worker", self.address, "--name", name, "--nthreads", "1", "--no-nanny",
-                               "--no-dashboard", "--host", "127.0.0.1", "--death-timeout", "60"])
+            self._spawn(
+                name,
+                [
+                    "worker",
+                    self.address,
+                    "--name",
+                    name,
+                    "--nthreads",
+                    "1",
+                    "--no-nanny",
+                    "--no-dashboard",
+                    "--host",
+                    "127.0.0.1",
+                    "--death-timeout",
+                    "60",
+                ],
+            )
         from distributed import Client
 
         with Client(self.address, timeout=f"{STARTUP}s") as c:
@@ -191,8 +209,9 @@ def test_unreachable_scheduler_is_a_clear_error(tmp_path: Path) -> None:
         with Executor(scheduler=address, connect_timeout=0.5):
             pass
     out = tmp_path / "out"
-    code = main(["batch", str(SCENARIOS / "ex1-pinch.json"), "-o", str(out), "--scheduler", address,
-                 "--timeout", "0.5", "-q"])
+    code = main(
+        ["batch", str(SCENARIOS / "ex1-pinch.json"), "-o", str(out), "--scheduler", address, "--timeout", "0.5", "-q"]
+    )
     assert code == 2 and not out.exists()  # nothing written
 
 
@@ -262,8 +281,9 @@ def test_local_cluster_same_answers_as_plan(tmp_path: Path) -> None:
     with Executor(workers=2) as ex:
         report = run_batch(inputs, tmp_path / "out", ex, chunk_size=1)
     by_name = {line["name"]: line for line in report.lines}
-    assert sorted(by_name) == sorted([p.stem for p in SCENARIOS.glob("*.json")]
-                                     + ["not-json", "off-surface", "other-format"])
+    assert sorted(by_name) == sorted(
+        [p.stem for p in SCENARIOS.glob("*.json")] + ["not-json", "off-surface", "other-format"]
+    )
     assert report.failed == 3 and report.solved == len(by_name) - 3 and report.skipped == 0
     assert "fingers[1].point" in by_name["off-surface"]["error"]
     assert all(line["worker"].startswith("tcp://127.0.0.1:") for line in report.lines if line["error"] is None)
@@ -334,9 +354,20 @@ def test_cli_bad_inputs_among_good(tmp_path: Path, capsys: pytest.CaptureFixture
     (tmp_path / "other").mkdir()
     (tmp_path / "other" / "gen-0000.json").write_text((good / "gen-0001.json").read_text())
     out = tmp_path / "out"
-    code = main(["batch", str(good), str(tmp_path / "bad"), str(tmp_path / "missing.json"),
-                 str(tmp_path / "bad" / "sub" / "gen-0000.json"),  # met twice: counts once
-                 str(tmp_path / "other" / "gen-0000.json"), "-o", str(out), "--workers", "0"])
+    code = main(
+        [
+            "batch",
+            str(good),
+            str(tmp_path / "bad"),
+            str(tmp_path / "missing.json"),
+            str(tmp_path / "bad" / "sub" / "gen-0000.json"),  # met twice: counts once
+            str(tmp_path / "other" / "gen-0000.json"),
+            "-o",
+            str(out),
+            "--workers",
+            "0",
+        ]
+    )
     err = capsys.readouterr().err
     assert code == 2
     lines = [json.loads(x) for x in (out / SUMMARY_NAME).read_text().splitlines()]
@@ -348,7 +379,11 @@ def test_cli_bad_inputs_among_good(tmp_path: Path, capsys: pytest.CaptureFixture
     assert "not found" in errors["missing"]
     assert "also the NAME of" in errors["gen-0000"] and str(good / "gen-0000.json") in errors["gen-0000"]
     assert sorted(p.relative_to(out).as_posix() for p in out.rglob("*.plan.json")) == [
-        "gen-0000.plan.json", "gen-0001.plan.json", "gen-0002.plan.json", "sub/gen-0000.plan.json"]
+        "gen-0000.plan.json",
+        "gen-0001.plan.json",
+        "gen-0002.plan.json",
+        "sub/gen-0000.plan.json",
+    ]
     assert json.loads((out / "gen-0000.plan.json").read_text())["scenario"]["name"].endswith("(variant 0)")
     assert "4 solved, 0 up to date, 5 failed" in err and "fingers[1].point" in err
 
@@ -366,8 +401,12 @@ def test_cli_bad_command_line_writes_nothing(tmp_path: Path, capsys: pytest.Capt
 
 
 def test_sweep_files_dispatch(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    sweep = {"format": "graspless-sweep/1", "scenario": "ex2-pinch.json", "samples": 3,
-             "vary": [{"key": "pose.rotation.angle_deg", "from": 0, "to": 60}]}
+    sweep = {
+        "format": "graspless-sweep/1",
+        "scenario": "ex2-pinch.json",
+        "samples": 3,
+        "vary": [{"key": "pose.rotation.angle_deg", "from": 0, "to": 60}],
+    }
     (tmp_path / "tumble.json").write_text(json.dumps(sweep))
     out = tmp_path / "out"
     fake = types.ModuleType("solver.studies.sweep")
@@ -383,7 +422,11 @@ def test_sweep_files_dispatch(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -
         report = run_batch(collect_inputs([tmp_path], outdir=out), out, ex)
     (line,) = report.lines
     assert (line["kind"], line["status"], line["best_stability"], line["result"]) == (
-        "sweep", "complete", 1.5, "tumble.schedule.json")
+        "sweep",
+        "complete",
+        1.5,
+        "tumble.schedule.json",
+    )
     assert seen == [(sweep, tmp_path.resolve())]
     assert json.loads((out / "tumble.schedule.json").read_text())["status"] == "complete"
     monkeypatch.setitem(sys.modules, "solver.studies.sweep", types.ModuleType("solver.studies.sweep"))
@@ -394,10 +437,18 @@ def test_sweep_files_dispatch(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -
 
 
 def test_batch_help_stays_light() -> None:
-    code = ("import sys; from app.cli.main import build_parser; build_parser(); "
-            "print(sorted(m for m in ('numpy', 'solver.plan', 'distributed', 'dask', 'tqdm') if m in sys.modules))")
-    r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=120,
-                       env={**os.environ, "PYTHONPATH": str(ROOT)})
+    code = (
+        "import sys; from app.cli.main import build_parser; build_parser(); "
+        "print(sorted(m for m in ('numpy', 'solver.plan', 'distributed', 'dask', 'tqdm') if m in sys.modules))"
+    )
+    r = subprocess.run(
+        [sys.executable, "-c", code],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip() == "[]"
 

@@ -27,8 +27,10 @@ TIMEOUT = 180.0
 
 def text_of(page: Any, testid: str) -> str:
     """The text of ``[data-testid=testid]`` ("" when absent), in one round trip."""
-    got = page.evaluate("(id) => { const e = document.querySelector(`[data-testid=\"${id}\"]`); "
-                        "return e ? e.textContent : ''; }", testid)
+    got = page.evaluate(
+        "(id) => { const e = document.querySelector(`[data-testid=\"${id}\"]`); return e ? e.textContent : ''; }",
+        testid,
+    )
     return str(got).strip()
 
 
@@ -46,8 +48,10 @@ def wait_text(page: Any, testid: str, want: str, timeout: float = TIMEOUT) -> st
 
 def close_toasts(page: Any) -> None:
     """Hide the software-rendering notice (it would cover the picture)."""
-    page.evaluate("() => document.querySelectorAll('.mantine-Notification-root').forEach("
-                  "(e) => { if (e.textContent.includes('Software WebGL')) e.style.display = 'none'; })")
+    page.evaluate(
+        "() => document.querySelectorAll('.mantine-Notification-root').forEach("
+        "(e) => { if (e.textContent.includes('Software WebGL')) e.style.display = 'none'; })"
+    )
 
 
 def test_reading_a_plan_in_a_real_browser() -> None:

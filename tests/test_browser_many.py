@@ -202,10 +202,12 @@ def test_ten_browsers_drag_at_once() -> None:
                 t_done = time.perf_counter()
                 stop.set()
                 sampler.join(5)
-                print(f"drag phase {t_sent - t_drag:.1f} s (pages' mouse drags {t_pages - t_drag:.1f} s, one mouse "
-                      f"move p50 {np.median(mouse) * 1e3:.0f} ms, max {max(mouse) * 1e3:.0f} ms; websocket browsers "
-                      f"{min(sent)}-{max(sent)} updates each); every browser's last plan drawn "
-                      f"{(t_done - t_sent) * 1e3:.0f} ms after the last event")
+                print(
+                    f"drag phase {t_sent - t_drag:.1f} s (pages' mouse drags {t_pages - t_drag:.1f} s, one mouse "
+                    f"move p50 {np.median(mouse) * 1e3:.0f} ms, max {max(mouse) * 1e3:.0f} ms; websocket browsers "
+                    f"{min(sent)}-{max(sent)} updates each); every browser's last plan drawn "
+                    f"{(t_done - t_sent) * 1e3:.0f} ms after the last event"
+                )
 
                 # ---- each websocket browser: its own final point, every event handled, the plan it sees
                 rows = []
@@ -235,27 +237,37 @@ def test_ten_browsers_drag_at_once() -> None:
                     expect_plan(page, want)
                     assert s.drag_events >= PAGE_STEPS, f"page {k}: only {s.drag_events} drag events"
                     rows.append((f"page{k}", s, 0))
-                finals = [tuple(np.round(on_screen(s).scenario.fingers[0 if n.startswith("ws") else 1].point, 6))
-                          for n, s, _ in rows]
+                finals = [
+                    tuple(np.round(on_screen(s).scenario.fingers[0 if n.startswith("ws") else 1].point, 6))
+                    for n, s, _ in rows
+                ]
                 assert len(set(finals)) == len(finals), "two browsers ended at the same point"
-                print(f"final plans vs direct solver.plan: {outcomes.count('same')} the same, "
-                      f"{outcomes.count('another optimal f_com')} with another optimal f_com (same modes and z)")
+                print(
+                    f"final plans vs direct solver.plan: {outcomes.count('same')} the same, "
+                    f"{outcomes.count('another optimal f_com')} with another optimal f_com (same modes and z)"
+                )
 
                 # ---- what was measured
                 all_lat = np.concatenate([np.array(s.latencies) for _, s, _ in rows]) * 1e3
-                print(f"{'browser':8} {'events':>6} {'moves':>6} {'solves':>6} {'coalesced':>9} {'lat p50':>8} "
-                      f"{'p95':>7} {'max':>7} [ms]  received")
+                print(
+                    f"{'browser':8} {'events':>6} {'moves':>6} {'solves':>6} {'coalesced':>9} {'lat p50':>8} "
+                    f"{'p95':>7} {'max':>7} [ms]  received"
+                )
                 for name, s, nbytes in rows:
                     lat = np.array(s.latencies) * 1e3
                     assert len(lat) >= 2, f"{name}: the server re-solved its drag fewer than twice"
-                    print(f"{name:8} {s.drag_events:6d} {len(s.move_latencies):6d} {len(lat):6d} "
-                          f"{s.worker.coalesced:9d} "
-                          f"{np.percentile(lat, 50):8.1f} {np.percentile(lat, 95):7.1f} {lat.max():7.1f}"
-                          + (f"       {nbytes / 1024:.0f} KiB" if nbytes else ""))
+                    print(
+                        f"{name:8} {s.drag_events:6d} {len(s.move_latencies):6d} {len(lat):6d} "
+                        f"{s.worker.coalesced:9d} "
+                        f"{np.percentile(lat, 50):8.1f} {np.percentile(lat, 95):7.1f} {lat.max():7.1f}"
+                        + (f"       {nbytes / 1024:.0f} KiB" if nbytes else "")
+                    )
                 loop_ms = np.array(loop_samples) * 1e3
-                print(f"all: {len(all_lat)} re-solved drag updates, latency p50 {np.percentile(all_lat, 50):.1f} ms, "
-                      f"p95 {np.percentile(all_lat, 95):.1f} ms, max {all_lat.max():.1f} ms; event loop round trip "
-                      f"p95 {np.percentile(loop_ms, 95):.1f} ms, max {loop_ms.max():.1f} ms over {len(loop_ms)}")
+                print(
+                    f"all: {len(all_lat)} re-solved drag updates, latency p50 {np.percentile(all_lat, 50):.1f} ms, "
+                    f"p95 {np.percentile(all_lat, 95):.1f} ms, max {all_lat.max():.1f} ms; event loop round trip "
+                    f"p95 {np.percentile(loop_ms, 95):.1f} ms, max {loop_ms.max():.1f} ms over {len(loop_ms)}"
+                )
                 # No wall-clock assertion (the figures depend on the machine and its load; see
                 # benchmarks/bench_load.py): every browser was answered (above), and the loop kept answering.
                 assert len(loop_ms) > 0, "the event loop was never sampled"

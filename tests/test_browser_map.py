@@ -116,8 +116,11 @@ def test_map_layer_in_a_real_browser() -> None:
                 # click the best disc the camera sees on the top face (normal +z), away from the fingers
                 m, good = layer.map, on_screen(s)
                 cam = s.client.camera
-                top = [k for k in range(len(m.results)) if m.surface.normal[k][2] > 0.5
-                       and m.results[k].stability is not None]
+                top = [
+                    k
+                    for k in range(len(m.results))
+                    if m.surface.normal[k][2] > 0.5 and m.results[k].stability is not None
+                ]
                 assert top, "some stable points on the top face"
                 from solver.mechanics.faces import faces_of
 
@@ -126,9 +129,14 @@ def test_map_layer_in_a_real_browser() -> None:
                 x, y = project(cam, good.pose.to_world(m.surface.points[k]))
                 assert 0 < x < cam.image_width and 0 < y < cam.image_height
                 page.mouse.click(x, y)
-                _wait(lambda: s.state.good is not None
-                      and float(np.linalg.norm(on_screen(s).scenario.fingers[0].point - m.surface.points[k]))
-                      < 3 * layer.radius, 30)
+                _wait(
+                    lambda: (
+                        s.state.good is not None
+                        and float(np.linalg.norm(on_screen(s).scenario.fingers[0].point - m.surface.points[k]))
+                        < 3 * layer.radius
+                    ),
+                    30,
+                )
                 assert s.wait_idle(90)
                 p0 = on_screen(s).scenario.fingers[0].point
                 assert abs(p0[2] - 0.5) < 1e-9, (p0, m.surface.points[k])  # on the top face, where the click was

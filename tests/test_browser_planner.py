@@ -21,8 +21,14 @@ import solver
 ROOT = Path(__file__).resolve().parent.parent
 SCEN = ROOT / "assets" / "scenarios" / "ex1-pinch.json"
 CHROMIUM = Path("/usr/bin/chromium")
-ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
-        "--no-first-run", "--disable-sync"]
+ARGS = [
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--no-first-run",
+    "--disable-sync",
+]
 VIEWPORT = {"width": 1400, "height": 900}
 
 pytestmark = pytest.mark.browser
@@ -48,11 +54,13 @@ def _require_browser() -> Any:
 def project(camera: Any, p_world: np.ndarray) -> tuple[float, float]:
     """Screen pixel of a world point for viser's camera (OpenCV convention, vertical fov)."""
     w, x, y, z = (float(v) for v in camera.wxyz)
-    R = np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-    ])
+    R = np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
     pc = R.T @ (np.asarray(p_world, float) - np.asarray(camera.position, float))
     H, W = float(camera.image_height), float(camera.image_width)
     f = 0.5 * H / math.tan(0.5 * float(camera.fov))
@@ -73,15 +81,15 @@ def expect_plan(page: Any, plan: solver.Plan, timeout: float = 10.0) -> None:
     while time.monotonic() < deadline:
         got = read_plan(page, plan.model.n)
         z_ok = (want_z is None and got[0] is None) or (
-            want_z is not None and got[0] is not None and abs(got[0] - want_z) <= 5e-4 * max(1.0, abs(want_z)))
+            want_z is not None and got[0] is not None and abs(got[0] - want_z) <= 5e-4 * max(1.0, abs(want_z))
+        )
         if z_ok and got[1] == want_modes:
             return
         time.sleep(0.1)
     raise AssertionError(f"page shows z={got[0]} modes={got[1]}, solver says z={want_z} modes={want_modes}")
 
 
-def synthetic_drag(loop: Any, session: Any, i: int, points_obj: list[np.ndarray],
-                   period: float = 0.05) -> list[float]:
+def synthetic_drag(loop: Any, session: Any, i: int, points_obj: list[np.ndarray], period: float = 0.05) -> list[float]:
     """Feed drag events (start, updates through ``points_obj``, end) to finger i's handler at the browser's rate.
 
     The pointer of each event is the point itself (world frame), so the ray from
@@ -95,8 +103,14 @@ def synthetic_drag(loop: Any, session: Any, i: int, points_obj: list[np.ndarray]
     times = []
 
     def event(phase: str, p: np.ndarray) -> Any:
-        return SimpleNamespace(phase=phase, client=session.client, end_position=tuple(good.pose.to_world(p)),
-                               start_position=tuple(good.pose.to_world(p)), target=None, modifier=None)
+        return SimpleNamespace(
+            phase=phase,
+            client=session.client,
+            end_position=tuple(good.pose.to_world(p)),
+            start_position=tuple(good.pose.to_world(p)),
+            target=None,
+            modifier=None,
+        )
 
     def run(ev: Any) -> None:  # on the server's event loop, like the browser's events
         asyncio.run_coroutine_threadsafe(handler(ev), loop).result(5)
@@ -152,8 +166,9 @@ def test_planner_in_a_real_browser(tmp_path: Path) -> None:
                 good = session.state.good
                 assert good is not None
                 cam = session.client.camera
-                sphere = session.view.finger_sphere_center(good.scenario.fingers[1].point,
-                                                           good.scenario.fingers[1].normal)
+                sphere = session.view.finger_sphere_center(
+                    good.scenario.fingers[1].point, good.scenario.fingers[1].normal
+                )
                 sx, sy = project(cam, good.pose.to_world(sphere))
                 target_obj = np.array([1.0, -0.45, 0.05])
                 tx, ty = project(cam, good.pose.to_world(target_obj))
@@ -186,14 +201,21 @@ def test_planner_in_a_real_browser(tmp_path: Path) -> None:
                 lat = np.array(session.latencies) * 1e3
                 mov = np.array(session.move_latencies) * 1e3
                 assert len(lat) >= 10, "the drag should have produced many re-solved updates"
-                print(f"drag: {len(mov)} drag events, {len(lat)} re-solved scene updates, "
-                      f"{session.worker.coalesced} coalesced")
-                print(f"drag latency (event -> re-solved scene sent): p50 {np.percentile(lat, 50):.1f} ms, "
-                      f"p95 {np.percentile(lat, 95):.1f} ms, max {lat.max():.1f} ms")
+                print(
+                    f"drag: {len(mov)} drag events, {len(lat)} re-solved scene updates, "
+                    f"{session.worker.coalesced} coalesced"
+                )
+                print(
+                    f"drag latency (event -> re-solved scene sent): p50 {np.percentile(lat, 50):.1f} ms, "
+                    f"p95 {np.percentile(lat, 95):.1f} ms, max {lat.max():.1f} ms"
+                )
                 print(f"fingertip move latency (event -> sphere sent): p95 {np.percentile(mov, 95):.2f} ms")
                 parts = np.array(session.breakdown) * 1e3
-                print("  median parts: wait {:.1f} ms, load + plan {:.1f} ms, draw + send {:.1f} ms".format(
-                    *np.median(parts, axis=0)))
+                print(
+                    "  median parts: wait {:.1f} ms, load + plan {:.1f} ms, draw + send {:.1f} ms".format(
+                        *np.median(parts, axis=0)
+                    )
+                )
 
                 # 4. a second browser has its own state: it still shows the unmoved pinch
                 print(f"[{time.perf_counter() - t_start:5.1f} s] step 4")
@@ -213,7 +235,8 @@ def test_planner_in_a_real_browser(tmp_path: Path) -> None:
                 print(f"[{time.perf_counter() - t_start:5.1f} s] step 5")
                 page.get_by_role("tab", name="Files").click()
                 page.locator('input[type="file"][accept=".json,application/json"]').set_input_files(
-                    files=[{"name": "broken.json", "mimeType": "application/json", "buffer": b"{nope"}])
+                    files=[{"name": "broken.json", "mimeType": "application/json", "buffer": b"{nope"}]
+                )
                 page.wait_for_selector("text=not valid JSON", timeout=180_000)
                 expect_plan(page, direct)
 
@@ -238,12 +261,18 @@ def test_planner_in_a_real_browser(tmp_path: Path) -> None:
                 last = session.state.good
                 assert last is not None
                 np.testing.assert_allclose(last.scenario.fingers[0].point, [-0.6, 0.6, 0.5], atol=1e-6)
-                expect_plan(page, solver.plan(solver.load_scenario(SCEN).with_finger(1, p1).with_finger(
-                    0, last.scenario.fingers[0].point)))
+                expect_plan(
+                    page,
+                    solver.plan(
+                        solver.load_scenario(SCEN).with_finger(1, p1).with_finger(0, last.scenario.fingers[0].point)
+                    ),
+                )
                 lat2 = np.array(session.latencies[n_before:]) * 1e3
-                print(f"sweep: 40 drag events at 20 Hz -> {len(lat2)} re-solved updates; latency p50 "
-                      f"{np.percentile(lat2, 50):.1f} ms, p95 {np.percentile(lat2, 95):.1f} ms "
-                      f"(handler {np.percentile(sweep_latency, 95) * 1e3:.2f} ms p95)")
+                print(
+                    f"sweep: 40 drag events at 20 Hz -> {len(lat2)} re-solved updates; latency p50 "
+                    f"{np.percentile(lat2, 50):.1f} ms, p95 {np.percentile(lat2, 95):.1f} ms "
+                    f"(handler {np.percentile(sweep_latency, 95) * 1e3:.2f} ms p95)"
+                )
                 assert np.percentile(lat2, 95) < 500.0, "drag updates must not queue up"
             finally:
                 browser.close()

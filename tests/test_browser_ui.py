@@ -78,8 +78,9 @@ def _tab(page: Any, name: str) -> None:
 def _number_field(page: Any, handle: Any) -> Any:
     """The text box of a viser number input or slider (its label points at the slider, not the box)."""
     label = page.locator(f'label[for="{handle._impl.uuid}"]').first
-    return label.locator("xpath=ancestor::*[.//input[not(@type=\'hidden\')]][1]").locator(
-        "input:not([type=hidden])").first
+    return (
+        label.locator("xpath=ancestor::*[.//input[not(@type='hidden')]][1]").locator("input:not([type=hidden])").first
+    )
 
 
 def _pick(page: Any, label: str, option: str) -> None:
@@ -120,8 +121,9 @@ def _drag_back_finger(page: Any, session: Any, n_steps: int = 15) -> np.ndarray:
     cursor = ""
     for _ in range(20):
         page.wait_for_timeout(100)
-        cursor = page.evaluate("() => Array.from(document.querySelectorAll('canvas'))"
-                               ".map(c => getComputedStyle(c).cursor).join(' ')")
+        cursor = page.evaluate(
+            "() => Array.from(document.querySelectorAll('canvas')).map(c => getComputedStyle(c).cursor).join(' ')"
+        )
         if "grab" in cursor:
             break
     assert "grab" in cursor, f"no grab cursor over the fingertip: {cursor!r}"
@@ -168,20 +170,24 @@ def test_the_planner_as_people_use_it() -> None:
                 assert abs(p0[0]) > 0.1, "the finger did not move"
                 n_moves, lat = _latency(page)
                 assert n_moves > 0 and lat, "no pointermove or no panel change seen in the page"
-                print(f"browser-side latency (pointermove -> panel text changed) at {VIEWPORT['width']}x"
-                      f"{VIEWPORT['height']}: {len(lat)} changes for {n_moves} pointermoves, p50 "
-                      f"{np.percentile(lat, 50):.0f} ms, p95 {np.percentile(lat, 95):.0f} ms, max {max(lat):.0f} ms; "
-                      f"server-side p95 {session.drag_latency_p95() * 1e3:.0f} ms")
+                print(
+                    f"browser-side latency (pointermove -> panel text changed) at {VIEWPORT['width']}x"
+                    f"{VIEWPORT['height']}: {len(lat)} changes for {n_moves} pointermoves, p50 "
+                    f"{np.percentile(lat, 50):.0f} ms, p95 {np.percentile(lat, 95):.0f} ms, max {max(lat):.0f} ms; "
+                    f"server-side p95 {session.drag_latency_p95() * 1e3:.0f} ms"
+                )
                 assert on_screen(session).scenario.fingers[0].normal == pytest.approx([0.0, -1.0, 0.0])
 
                 # 6. Ctrl+Z takes the drag back, Ctrl+Shift+Z redoes it (the page's keys click Undo / Redo)
                 page.mouse.click(5, VIEWPORT["height"] - 5)  # focus on the page, not on a field
                 page.keyboard.press("Control+z")
-                assert _wait(lambda: on_screen(session).scenario.fingers[0].point == pytest.approx([0, 1, 0]), 60), \
+                assert _wait(lambda: on_screen(session).scenario.fingers[0].point == pytest.approx([0, 1, 0]), 60), (
                     "Ctrl+Z did not undo the drag"
+                )
                 page.keyboard.press("Control+Shift+z")
-                assert _wait(lambda: on_screen(session).scenario.fingers[0].point == pytest.approx(p0), 60), \
+                assert _wait(lambda: on_screen(session).scenario.fingers[0].point == pytest.approx(p0), 60), (
                     "Ctrl+Shift+Z did not redo the drag"
+                )
                 step("undo / redo by keys")
 
                 # 1. custom twist is reachable and its inputs appear
@@ -201,8 +207,12 @@ def test_the_planner_as_people_use_it() -> None:
                 field.fill("")  # an empty box sends nothing (viser ignores partial input)
                 field.press_sequentially("12", delay=60)  # key by key: the page sends 1, then 12
                 ok = _wait(lambda: session.wait_idle(1) and on_screen(session).scenario.model.cone_edges == 12, 60)
-                assert ok, (field.input_value(), session.panel.cone_edges.value,
-                            on_screen(session).scenario.model.cone_edges, session.notifications[notes:])
+                assert ok, (
+                    field.input_value(),
+                    session.panel.cone_edges.value,
+                    on_screen(session).scenario.model.cone_edges,
+                    session.notifications[notes:],
+                )
                 page.wait_for_timeout(1000)
                 assert field.input_value() == "12", f"the field shows {field.input_value()!r}"
                 assert session.notifications[notes:] == [], session.notifications[notes:]
@@ -212,7 +222,8 @@ def test_the_planner_as_people_use_it() -> None:
                 # 4. a refused upload: a red note that stays, in the log, and no green "uploaded successfully"
                 _tab(page, "Files")
                 page.locator('input[type="file"][accept=".json,application/json"]').set_input_files(
-                    files=[{"name": "broken.json", "mimeType": "application/json", "buffer": b"{nope"}])
+                    files=[{"name": "broken.json", "mimeType": "application/json", "buffer": b"{nope"}]
+                )
                 page.wait_for_selector("text=not valid JSON", timeout=WAIT_MS)
                 page.wait_for_timeout(9000)  # longer than the 8 s the notes used to stay
                 assert page.locator(".mantine-Notification-root", has_text="not valid JSON").first.is_visible()

@@ -48,8 +48,9 @@ def test_vertex_blocks_are_the_full_problem(path: Any) -> None:
     for q, j in enumerate([40, 3]):
         block = A[j * rb : (j + 1) * rb]
         assert np.array_equal(rows[q * rb : (q + 1) * rb], block[:, :first])
-        assert np.array_equal(cols[24 + q * rb : 24 + (q + 1) * rb, q * w : (q + 1) * w],
-                              block[:, first + j * w : first + (j + 1) * w])
+        assert np.array_equal(
+            cols[24 + q * rb : 24 + (q + 1) * rb, q * w : (q + 1) * w], block[:, first + j * w : first + (j + 1) * w]
+        )
     start = relaxation_start(model, force)
     assert start.shape == (0, 1 + model.n) and start.maximize and start.c[0] == 1.0
 
@@ -148,7 +149,7 @@ def test_internal_force_certificate_agrees_with_lp_paper(path: Any) -> None:
         if cert is not None:
             decided += 1
             assert cert.status == _lp8_status(model, force)
-    assert decided >= 2 ** model.n - 1
+    assert decided >= 2**model.n - 1
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])

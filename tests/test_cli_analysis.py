@@ -14,8 +14,7 @@ from tests.helpers import ROOT, SCENARIOS
 
 
 def run(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "app", *args], cwd=ROOT, capture_output=True, text=True,
-                          timeout=120)
+    return subprocess.run([sys.executable, "-m", "app", *args], cwd=ROOT, capture_output=True, text=True, timeout=120)
 
 
 def test_analyse_writes_the_plan_analysis_keys(tmp_path: Path) -> None:
@@ -33,21 +32,25 @@ def test_analyse_writes_the_plan_analysis_keys(tmp_path: Path) -> None:
 
 def test_min_force_writes_the_objective(tmp_path: Path) -> None:
     out = tmp_path / "p.json"
-    r = run("solve", str(SCENARIOS / "ex1-drag.json"), "--objective", "min-force", "--min-stability", "1", "-o",
-            str(out))
+    r = run(
+        "solve", str(SCENARIOS / "ex1-drag.json"), "--objective", "min-force", "--min-stability", "1", "-o", str(out)
+    )
     assert r.returncode == 0, r.stderr
     d = json.loads(out.read_text())
     assert d["objective"] == {"kind": "min-force", "min_stability": 1.0}
     assert d["best"]["stability"] >= 1.0 - 1e-9
 
 
-@pytest.mark.parametrize(("args", "option"), [
-    (["--objective", "min-force"], "--min-stability"),
-    (["--objective", "min-force", "--min-stability", "-1"], "--min-stability"),
-    (["--min-stability", "1"], "--min-stability"),
-    (["--analyse", "--band-fraction", "1.5"], "--band-fraction"),
-    (["--analyse", "--bracket-seconds", "nan"], "--bracket-seconds"),
-])
+@pytest.mark.parametrize(
+    ("args", "option"),
+    [
+        (["--objective", "min-force"], "--min-stability"),
+        (["--objective", "min-force", "--min-stability", "-1"], "--min-stability"),
+        (["--min-stability", "1"], "--min-stability"),
+        (["--analyse", "--band-fraction", "1.5"], "--band-fraction"),
+        (["--analyse", "--bracket-seconds", "nan"], "--bracket-seconds"),
+    ],
+)
 def test_bad_options_name_the_option_and_write_nothing(tmp_path: Path, args: list[str], option: str) -> None:
     out = tmp_path / "p.json"
     r = run("solve", str(SCENARIOS / "ex1-pinch.json"), *args, "-o", str(out))

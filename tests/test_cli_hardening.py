@@ -39,8 +39,10 @@ def pinch() -> dict:
 def test_the_cap_counts_everything_but_the_mesh_arrays():
     d = pinch()
     check_values_outside_mesh(d)
-    d["object"]["shape"] = {"vertices": [[0.0, 0.0, 0.0]] * (2 * MAX_VALUES_OUTSIDE_MESH),
-                            "faces": [[0, 1, 2]] * MAX_VALUES_OUTSIDE_MESH}
+    d["object"]["shape"] = {
+        "vertices": [[0.0, 0.0, 0.0]] * (2 * MAX_VALUES_OUTSIDE_MESH),
+        "faces": [[0, 1, 2]] * MAX_VALUES_OUTSIDE_MESH,
+    }
     check_values_outside_mesh(d)  # the mesh arrays have limits of their own
     for where in ("junk", "fingers", "object.shape.extra"):
         d = pinch()
@@ -56,8 +58,9 @@ def test_the_cap_counts_everything_but_the_mesh_arrays():
         assert exc.value.key == where and "MAX_VALUES_OUTSIDE_MESH" in exc.value.reason
 
 
-@pytest.mark.parametrize("count, key, words", [(100_000, "junk", "MAX_VALUES_OUTSIDE_MESH"),
-                                               (700_000, "file", "MAX_CONTAINERS")])
+@pytest.mark.parametrize(
+    "count, key, words", [(100_000, "junk", "MAX_VALUES_OUTSIDE_MESH"), (700_000, "file", "MAX_CONTAINERS")]
+)
 def test_the_cli_refuses_many_empty_lists_under_an_unknown_key(tmp_path, capsys, count, key, words):
     """100k: parsed, then refused by the cap; 700k (the issue's 2 MiB upload): refused before parsing."""
     d = pinch()
@@ -135,8 +138,9 @@ def archive(kind: str, content: bytes) -> bytes:
     return buf.getvalue()
 
 
-@pytest.mark.parametrize("name, kind", [("box.stl.bz2", "bz2"), ("box.zip", "zip"), ("box.tar.gz", "tar"),
-                                        ("box.stl.gz", "gz")])
+@pytest.mark.parametrize(
+    "name, kind", [("box.stl.bz2", "bz2"), ("box.zip", "zip"), ("box.tar.gz", "tar"), ("box.stl.gz", "gz")]
+)
 def test_a_compressed_mesh_is_refused_not_unpacked(tmp_path, capsys, name, kind):
     (tmp_path / name).write_bytes(archive(kind, stl_bytes()))
     d = pinch()

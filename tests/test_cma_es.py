@@ -9,7 +9,7 @@ import pytest
 from solver.studies.cma_es import CMAES
 
 
-def _run(f, x0: np.ndarray, sigma0: float, seed: int, generations: int) -> CMAES:  # type: ignore[no-untyped-def]
+def _run(f, x0: np.ndarray, sigma0: float, seed: int, generations: int) -> CMAES:
     es = CMAES(x0, sigma0, np.random.default_rng(seed))
     for _ in range(generations):
         X = es.ask()

@@ -42,8 +42,9 @@ GENERATED: dict[str, Any] = {
 }
 
 
-def _start(model: solver.GraspModel, force: np.ndarray, f: np.ndarray,
-           columns: cp.Columns | None = None) -> cp.BlockBases:
+def _start(
+    model: solver.GraspModel, force: np.ndarray, f: np.ndarray, columns: cp.Columns | None = None
+) -> cp.BlockBases:
     """Every block of mask ``force`` at its start basis (the NNLS support at z = 0, commands ``f``);
     with ``columns``, B is known as taken from them (as ``CuttingPlane`` builds it)."""
     d = wrench_row_scale(model)
@@ -129,11 +130,16 @@ def test_the_equilibrium_check_refutes_only_what_cannot_hold() -> None:
         model = solver.build_model(solver.load_scenario(path))
         plane = cp.CuttingPlane(model, STRICT)
         assert not cp.no_equilibrium(plane._columns.P, plane.c_position, STRICT)
-    lifted = solver.load_scenario({
-        "format": "graspless-scenario/1", "object": {"shape": {"box": [1, 1, 1]}, "mass": 1.0},
-        "environment": {"floor": {"mu": 0.5}}, "motion": {"linear": [0, 0, 1]},
-        "finger_defaults": {"mu": 0.5, "f_max": 10.0}, "fingers": [{"point": [0.5, 0.0, 0.0]}],
-    })  # lifted off the floor with one finger on a side: nothing carries the weight
+    lifted = solver.load_scenario(
+        {
+            "format": "graspless-scenario/1",
+            "object": {"shape": {"box": [1, 1, 1]}, "mass": 1.0},
+            "environment": {"floor": {"mu": 0.5}},
+            "motion": {"linear": [0, 0, 1]},
+            "finger_defaults": {"mu": 0.5, "f_max": 10.0},
+            "fingers": [{"point": [0.5, 0.0, 0.0]}],
+        }
+    )  # lifted off the floor with one finger on a side: nothing carries the weight
     model = solver.build_model(lifted)
     plane = cp.CuttingPlane(model, STRICT)
     assert cp.no_equilibrium(plane._columns.P, plane.c_position, STRICT)
@@ -155,11 +161,20 @@ def test_cutting_planes_equal_the_full_lp_four_fingers() -> None:
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(scenarios(n_min=1, n_max=3))
-@example({"format": "graspless-scenario/1", "object": {"shape": {"box": [1.0, 1.0, 1.0]}, "mass": 0.5},
-          "environment": {"floor": {"mu": 0.25}}, "motion": {"linear": [0.9999999999999929, 1.192092896e-07, 0.0]},
-          "gravity": 9.8, "fingers": [{"point": [-0.5, 0.0, 0.0], "mu": 1.0, "f_max": 1.0},
-                                      {"point": [-0.5, -0.25, 0.0], "mu": 1.0, "f_max": 1.0}],
-          "model": {"cone_edges": 4}})  # z ~ 1e-7: found by hypothesis, before and after the probe's early end
+@example(
+    {
+        "format": "graspless-scenario/1",
+        "object": {"shape": {"box": [1.0, 1.0, 1.0]}, "mass": 0.5},
+        "environment": {"floor": {"mu": 0.25}},
+        "motion": {"linear": [0.9999999999999929, 1.192092896e-07, 0.0]},
+        "gravity": 9.8,
+        "fingers": [
+            {"point": [-0.5, 0.0, 0.0], "mu": 1.0, "f_max": 1.0},
+            {"point": [-0.5, -0.25, 0.0], "mu": 1.0, "f_max": 1.0},
+        ],
+        "model": {"cone_edges": 4},
+    }
+)  # z ~ 1e-7: found by hypothesis, before and after the probe's early end
 def test_cutting_planes_equal_the_full_lp(data: dict[str, Any]) -> None:
     model = solver.build_model(solver.load_scenario(data))
     _compare(model)
@@ -171,16 +186,23 @@ SMALL_Z: dict[str, Any] = {  # found by hypothesis: both fingers force-controlle
     "environment": {"floor": {"mu": 0.25}},
     "motion": {"linear": [0.9999999981373549, 6.103515621210439e-05, 0.0]},
     "gravity": 9.8,
-    "fingers": [{"point": [-0.65625, 0.0, 0.0], "mu": 1.0, "f_max": 2.0},
-                {"point": [-0.65625, -0.3125, 0.0], "mu": 1.0, "f_max": 1.0}],
+    "fingers": [
+        {"point": [-0.65625, 0.0, 0.0], "mu": 1.0, "f_max": 2.0},
+        {"point": [-0.65625, -0.3125, 0.0], "mu": 1.0, "f_max": 1.0},
+    ],
     "model": {"cone_edges": 8},
 }
 
 
 def _no_dual_simplex(monkeypatch: pytest.MonkeyPatch) -> None:
     """Every dual simplex master gives no answer: ``SeveralCommands`` goes on in HiGHS."""
-    monkeypatch.setattr(master.DualSimplex, "solve", lambda self, *a, **k: master.MasterResult(
-        LPStatus.ITERATION_LIMIT, float("nan"), np.zeros(self.k), 0, "patched"))
+    monkeypatch.setattr(
+        master.DualSimplex,
+        "solve",
+        lambda self, *a, **k: master.MasterResult(
+            LPStatus.ITERATION_LIMIT, float("nan"), np.zeros(self.k), 0, "patched"
+        ),
+    )
 
 
 @pytest.mark.parametrize("way", ["dual-simplex", "highs"])
@@ -282,6 +304,7 @@ def test_wrench_row_scale_reads_each_models_own_vertices() -> None:
     from dataclasses import replace
 
     model = solver.build_model(solver.load_scenario(SCENARIOS / "ex1-pinch.json"))
+
     def by_hand(m: solver.GraspModel) -> np.ndarray:
         big = np.maximum(np.abs(m.R_half_G).max(axis=1), np.abs(m.l).max(axis=0))
         return 1.0 / np.where(big > 0.0, big, 1.0)
@@ -306,7 +329,7 @@ def test_a_probe_ends_once_enough_blocks_have_answered() -> None:
     runs = {}
     for enough in (None, (0, 0.0), (1, 0.95), (2, 0.95)):
         bases = _start(model, force, f)
-        ok, K, rays = bases.check(b, scale, cp.probe_pivots(bases.rows), keep=False, enough=enough)
+        ok, _K, rays = bases.check(b, scale, cp.probe_pivots(bases.rows), keep=False, enough=enough)
         runs[enough] = (ok | (np.abs(rays).max(axis=1) > 0), bases.pivots, rays)
     answered, pivots, rays = runs[None]
     assert runs[(0, 0.0)][1] == pivots and np.array_equal(runs[(0, 0.0)][2], rays)
@@ -355,8 +378,11 @@ def _levels(n: int) -> list[list[np.ndarray]]:
     return [[np.array([i in c for i in range(n)]) for c in itertools.combinations(range(n), k)] for k in range(n + 1)]
 
 
-@pytest.mark.parametrize("data", [SCENARIOS / "ex2-pinch.json", SCENARIOS / "ex3-pinch-y.json", GENERATED],
-                         ids=["ex2-pinch", "ex3-pinch-y", "four-fingers"])
+@pytest.mark.parametrize(
+    "data",
+    [SCENARIOS / "ex2-pinch.json", SCENARIOS / "ex3-pinch-y.json", GENERATED],
+    ids=["ex2-pinch", "ex3-pinch-y", "four-fingers"],
+)
 def test_masks_solved_together_as_alone(data: Any) -> None:
     """``solve_many`` on each level of the search gives every mask the answer ``solve`` gives it alone:
     the same status, z and commands up to rounding (the loops of pivots are shared, nothing else; the
@@ -433,8 +459,9 @@ def test_stored_bases_start_every_block_or_none() -> None:
     bad = stored.copy()
     bad[0, 1] = bad[0, 0]  # a repeated column: singular
     assert cp.BlockBases.stored(B, bad, STRICT) is None
-    start = cp.initial_basis(B, block_rhs(model, force, 0.0, np.where(force, 5.0, 0.0), d,
-                                          np.zeros(1, dtype=np.int64))[0], STRICT)
+    start = cp.initial_basis(
+        B, block_rhs(model, force, 0.0, np.where(force, 5.0, 0.0), d, np.zeros(1, dtype=np.int64))[0], STRICT
+    )
     assert start is not None
     mixed = cp.BlockBases(B, start, len(model.l), STRICT, bad)
     np.testing.assert_array_equal(mixed.basis[0], start)
@@ -512,9 +539,11 @@ STALLS: dict[str, Any] = {  # found by hypothesis: fingers 0 and 2 force-control
     "environment": {"floor": {"mu": 0.05}},
     "motion": {},
     "gravity": 9.8,
-    "fingers": [{"point": [0.25, 0.5, 0.4375], "mu": 0.5, "f_max": 3.0},
-                {"point": [0.5, 0.0, 0.0], "mu": 1.0, "f_max": 1.0},
-                {"point": [0.25, -0.5, 0.4375], "mu": 0.5, "f_max": 3.0}],
+    "fingers": [
+        {"point": [0.25, 0.5, 0.4375], "mu": 0.5, "f_max": 3.0},
+        {"point": [0.5, 0.0, 0.0], "mu": 1.0, "f_max": 1.0},
+        {"point": [0.25, -0.5, 0.4375], "mu": 0.5, "f_max": 3.0},
+    ],
     "model": {"cone_edges": 6},
 }
 

@@ -87,7 +87,7 @@ def test_the_readme_keeps_its_quick_start_and_links_the_documentation() -> None:
     assert "bash scripts/setup.sh --browser && .venv/bin/python -m pytest" in readme
     assert (ROOT / "scripts" / "setup.sh").is_file()
     assert (ROOT / "assets" / "scenarios" / "ex1-pinch.json").is_file()  # what `graspless serve` opens
-    section = readme[readme.index("## Documentation"):]
+    section = readme[readme.index("## Documentation") :]
     section = section[: section.index("\n## ", 1)]
     for target in ("docs/file-formats.md", "docs/schemas/", "CONTRIBUTING.md", "CHANGELOG.md"):
         assert f"]({target})" in section, target
@@ -95,7 +95,7 @@ def test_the_readme_keeps_its_quick_start_and_links_the_documentation() -> None:
 
 def test_the_readme_keeps_a_summary_of_performance_and_the_history_elsewhere() -> None:
     readme = (ROOT / "README.md").read_text()
-    section = readme[readme.index("## Performance"):]
+    section = readme[readme.index("## Performance") :]
     section = section[: section.index("\n## ", 1)]
     assert "](docs/performance.md)" in section
     assert len(section.splitlines()) <= 40, "the benchmark diary belongs in docs/performance.md"
@@ -106,8 +106,9 @@ def test_the_documented_limits_are_the_codes() -> None:
     from solver.io import scenario
     from solver.mechanics import geometry
 
-    rows = re.findall(r"^\| `((?:MAX|MIN)_\w+)` \| ([^|]+) \|", (ROOT / "docs" / "file-formats.md").read_text(),
-                      flags=re.M)
+    rows = re.findall(
+        r"^\| `((?:MAX|MIN)_\w+)` \| ([^|]+) \|", (ROOT / "docs" / "file-formats.md").read_text(), flags=re.M
+    )
     assert len(rows) >= 15
     for name, value in rows:
         code = getattr(scenario, name, None)

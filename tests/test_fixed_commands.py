@@ -85,5 +85,6 @@ def test_what_the_method_cannot_settle_is_a_status() -> None:
     with pytest.raises(ValueError, match="position-controlled"):
         fixed.band_end(int(np.flatnonzero(~force)[0]), z, True)
     # and the band still comes back right after those: the state is reset for each question
-    np.testing.assert_allclose(fixed.band_end(i, 0.9 * z, True).objective,
-                               f_com_band(p.model, force, f, z, 0.1, fast=False)[i][1], rtol=1e-6)  # type: ignore[index]
+    band = f_com_band(p.model, force, f, z, 0.1, fast=False)[i]
+    assert band is not None
+    np.testing.assert_allclose(fixed.band_end(i, 0.9 * z, True).objective, band[1], rtol=1e-6)

@@ -37,7 +37,7 @@ def test_pose_rotation_about_vertical_changes_nothing() -> None:
     assert p.best.stability == pytest.approx(ref.best.stability, rel=1e-7)
 
 
-def test_mesh_file_is_read(tmp_path) -> None:  # type: ignore[no-untyped-def]
+def test_mesh_file_is_read(tmp_path) -> None:
     box = trimesh.creation.box(extents=[2, 2, 1])
     box.export(tmp_path / "box.stl")
     d = asset("ex1-pinch")
@@ -52,8 +52,9 @@ def test_explicit_contacts_equal_floor() -> None:
     """The floor's four corner contacts given explicitly: the same plan."""
     ref = solver.plan(solver.load_scenario(asset("ex1-pinch")), tol=STRICT)
     d = asset("ex1-pinch")
-    d["environment"] = {"contacts": [{"point": [x, y, -0.5], "normal": [0, 0, 1], "mu": 0.2}
-                                     for x in (-1, 1) for y in (-1, 1)]}
+    d["environment"] = {
+        "contacts": [{"point": [x, y, -0.5], "normal": [0, 0, 1], "mu": 0.2} for x in (-1, 1) for y in (-1, 1)]
+    }
     p = solver.plan(solver.load_scenario(d), tol=STRICT)
     assert p.best.modes == ref.best.modes
     assert p.best.stability == pytest.approx(ref.best.stability, rel=1e-9)
@@ -70,7 +71,7 @@ def test_identity_scaling_and_phase_options() -> None:
     assert q.best.stability != pytest.approx(p.best.stability, rel=1e-6)  # the phase is part of the model
 
 
-def test_body_cache_sees_a_changed_mesh_file(tmp_path) -> None:  # type: ignore[no-untyped-def]
+def test_body_cache_sees_a_changed_mesh_file(tmp_path) -> None:
     """Bodies are reused between loads (a drag), but a rewritten mesh file is read again."""
     import json
     import os

@@ -16,9 +16,16 @@ from solver.formulation.search import maximise_stability
 from tests.helpers import SCENARIOS, STRICT, box_scenario, plan_of
 
 
-def lp(c, A, lo, hi, cl, cu, maximize=False) -> LinearProgram:  # type: ignore[no-untyped-def]
-    return LinearProgram(np.array(c, float), sp.csc_matrix(np.array(A, float)), np.array(lo, float),
-                         np.array(hi, float), np.array(cl, float), np.array(cu, float), maximize)
+def lp(c, A, lo, hi, cl, cu, maximize=False) -> LinearProgram:
+    return LinearProgram(
+        np.array(c, float),
+        sp.csc_matrix(np.array(A, float)),
+        np.array(lo, float),
+        np.array(hi, float),
+        np.array(cl, float),
+        np.array(cu, float),
+        maximize,
+    )
 
 
 def test_optimal() -> None:

@@ -47,15 +47,16 @@ from tests.helpers import SCENARIOS, asset, box_scenario
 #: GRASPLESS_HOSTILE_EXAMPLES=5000 python -m pytest tests/test_hostile.py
 _HUNT = os.environ.get("GRASPLESS_HOSTILE_EXAMPLES")
 FAST = settings(
-    max_examples=int(_HUNT or "300"), deadline=None, derandomize=_HUNT is None,
+    max_examples=int(_HUNT or "300"),
+    deadline=None,
+    derandomize=_HUNT is None,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large, HealthCheck.filter_too_much],
 )
 
 #: ``file``, or dotted names with list indices: ``fingers[3].point[1]``, ``object.shape.faces[7]``.
 KEY = re.compile(r"file|[A-Za-z_][A-Za-z0-9_]*(\[\d+\])*(\.[A-Za-z_][A-Za-z0-9_]*(\[\d+\])*)*")
 
-PRESETS = ["ex1-pinch", "ex1-push", "ex1-drag", "ex2-pinch", "ex2-top-side", "ex3-pinch-x", "ex3-pinch-y",
-           "mesh-wedge"]
+PRESETS = ["ex1-pinch", "ex1-push", "ex1-drag", "ex2-pinch", "ex2-top-side", "ex3-pinch-x", "ex3-pinch-y", "mesh-wedge"]
 BASES = {name: asset(name) for name in PRESETS}
 
 
@@ -92,22 +93,66 @@ def outcome(data: Any, *, base_dir: Path | None = SCENARIOS, plan: bool = True) 
 
 
 NAMES = st.from_regex(r"[a-z_]{1,8}", fullmatch=True)
-EXTREME = st.sampled_from([
-    0, -0.0, 1, -1, 1e300, -1e300, 1e-300, -1e-300, 5e-324, 1.7976931348623157e308, 1e20, 1e12, 1e6, 1e-12,
-    math.nan, math.inf, -math.inf, 10**400, -(10**400), 2**63, 0.5, 3, 128, 129, 2, 12, 13,
-])
+EXTREME = st.sampled_from(
+    [
+        0,
+        -0.0,
+        1,
+        -1,
+        1e300,
+        -1e300,
+        1e-300,
+        -1e-300,
+        5e-324,
+        1.7976931348623157e308,
+        1e20,
+        1e12,
+        1e6,
+        1e-12,
+        math.nan,
+        math.inf,
+        -math.inf,
+        10**400,
+        -(10**400),
+        2**63,
+        0.5,
+        3,
+        128,
+        129,
+        2,
+        12,
+        13,
+    ]
+)
 SCALARS = st.one_of(
-    st.none(), st.booleans(), st.integers(-(10**6), 10**6), st.floats(), EXTREME,
-    st.text(max_size=6), st.sampled_from(["", "0.5", "nan", "box", "paper-76", "inertia", "../x.stl"]),
+    st.none(),
+    st.booleans(),
+    st.integers(-(10**6), 10**6),
+    st.floats(),
+    EXTREME,
+    st.text(max_size=6),
+    st.sampled_from(["", "0.5", "nan", "box", "paper-76", "inertia", "../x.stl"]),
 )
 JSONISH = st.recursive(
-    SCALARS, lambda inner: st.lists(inner, max_size=4) | st.dictionaries(NAMES, inner, max_size=3), max_leaves=8,
+    SCALARS,
+    lambda inner: st.lists(inner, max_size=4) | st.dictionaries(NAMES, inner, max_size=3),
+    max_leaves=8,
 )
 #: Python values that are not JSON at all.
-NOT_JSON = st.sampled_from([
-    {1, 2}, b"bytes", object(), np.array([0.0, 1.0, 0.0]), np.int64(6), (1 + 2j), {1: "int key"}, frozenset(),
-    {("tuple", "key"): 1}, range(3),
-])
+NOT_JSON = st.sampled_from(
+    [
+        {1, 2},
+        b"bytes",
+        object(),
+        np.array([0.0, 1.0, 0.0]),
+        np.int64(6),
+        (1 + 2j),
+        {1: "int key"},
+        frozenset(),
+        {("tuple", "key"): 1},
+        range(3),
+    ]
+)
 GARBAGE = st.one_of(JSONISH, NOT_JSON, st.lists(EXTREME, min_size=1, max_size=7))
 
 
@@ -237,16 +282,41 @@ def test_extreme_numbers(name: str, data: st.DataObject) -> None:
     check(d, [k for k, _ in chosen])
 
 
-MU = st.sampled_from([0, 0.0, 1e-300, 5e-324, 1e-9, 1e-6, 1e-4, 0.2, 1.0, 10.0, 100.0, 100.00000000000003, 1e3, 1e6,
-                      1e300, -0.1, math.nan, math.inf, "0.5", None, True])
-FMAX = st.sampled_from([0, 1e-300, 1e-12, 1e-3, 10.0, 1e6, 1e12, 1.0000001e12, 1e300, -1.0, math.nan, math.inf,
-                        "10", None, False])
+MU = st.sampled_from(
+    [
+        0,
+        0.0,
+        1e-300,
+        5e-324,
+        1e-9,
+        1e-6,
+        1e-4,
+        0.2,
+        1.0,
+        10.0,
+        100.0,
+        100.00000000000003,
+        1e3,
+        1e6,
+        1e300,
+        -0.1,
+        math.nan,
+        math.inf,
+        "0.5",
+        None,
+        True,
+    ]
+)
+FMAX = st.sampled_from(
+    [0, 1e-300, 1e-12, 1e-3, 10.0, 1e6, 1e12, 1.0000001e12, 1e300, -1.0, math.nan, math.inf, "10", None, False]
+)
 
 
 @FAST
 @given(st.sampled_from(PRESETS), MU, MU, MU, FMAX, FMAX, st.booleans())
-def test_absurd_friction_and_force_limits(name: str, mu_floor: Any, mu_def: Any, mu_0: Any, fmax_def: Any,
-                                          fmax_1: Any, per_finger: bool) -> None:
+def test_absurd_friction_and_force_limits(
+    name: str, mu_floor: Any, mu_def: Any, mu_0: Any, fmax_def: Any, fmax_1: Any, per_finger: bool
+) -> None:
     d = copy.deepcopy(BASES[name])
     d["environment"]["floor"]["mu"] = mu_floor
     d["finger_defaults"] = {"mu": mu_def, "f_max": fmax_def}
@@ -265,8 +335,9 @@ def _closed_mesh(kind: str, points: list[list[float]]) -> trimesh.Trimesh:
     if kind == "box":
         return trimesh.creation.box(extents=[2.0, 1.0, 0.5])
     if kind == "tetra":
-        return trimesh.Trimesh([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]],
-                               [[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]])
+        return trimesh.Trimesh(
+            [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], [[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]]
+        )
     if kind == "wedge":
         mesh = trimesh.load(SCENARIOS.parent / "meshes" / "wedge.stl", force="mesh")
         assert isinstance(mesh, trimesh.Trimesh)
@@ -276,9 +347,27 @@ def _closed_mesh(kind: str, points: list[list[float]]) -> trimesh.Trimesh:
     return trimesh.convex.convex_hull(np.asarray(points, dtype=float))
 
 
-CORRUPTIONS = ["none", "drop-face", "flip-face", "duplicate-face", "zero-area-face", "collapse-vertex",
-               "inside-out", "self-intersect", "two-overlapping", "nested-inverted", "tiny", "huge", "far",
-               "flat", "bad-index", "repeated-index", "nan-vertex", "open-sheet", "non-manifold"]
+CORRUPTIONS = [
+    "none",
+    "drop-face",
+    "flip-face",
+    "duplicate-face",
+    "zero-area-face",
+    "collapse-vertex",
+    "inside-out",
+    "self-intersect",
+    "two-overlapping",
+    "nested-inverted",
+    "tiny",
+    "huge",
+    "far",
+    "flat",
+    "bad-index",
+    "repeated-index",
+    "nan-vertex",
+    "open-sheet",
+    "non-manifold",
+]
 
 
 def corrupt(mesh: trimesh.Trimesh, how: str, k: int) -> tuple[list[Any], list[Any]]:
@@ -358,17 +447,23 @@ def finger_point(V: np.ndarray, F: np.ndarray, where: str, k: int) -> list[float
 @given(
     st.sampled_from(["box", "tetra", "wedge", "sphere", "hull"]),
     st.lists(st.lists(st.floats(-1, 1), min_size=3, max_size=3), min_size=4, max_size=9),
-    st.sampled_from(CORRUPTIONS), st.integers(0, 1000),
+    st.sampled_from(CORRUPTIONS),
+    st.integers(0, 1000),
     st.lists(st.tuples(st.sampled_from(FINGER_SPOTS), st.integers(0, 1000), st.booleans()), max_size=3),
     st.sampled_from([[-1, 0, 0], [0, 0, 0], [0, 1, 0], [0, 0, 1]]),
 )
 @example(  # found by hypothesis: coincident fingertips with different normals; HiGHS ends in "unknown"
     # on problem (5) whatever its options, and a Farkas certificate shows there is no equilibrium
-    kind="wedge", points=[[0.0, 0.0, 0.0]] * 4, how="zero-area-face", k=0,
-    fingers=[("edge-mid", 1, True), ("near-edge", 205, False), ("near-edge", 205, True)], linear=[-1, 0, 0],
+    kind="wedge",
+    points=[[0.0, 0.0, 0.0]] * 4,
+    how="zero-area-face",
+    k=0,
+    fingers=[("edge-mid", 1, True), ("near-edge", 205, False), ("near-edge", 205, True)],
+    linear=[-1, 0, 0],
 )
-def test_hostile_meshes(kind: str, points: list[list[float]], how: str, k: int,
-                        fingers: list[tuple[str, int, bool]], linear: list[float]) -> None:
+def test_hostile_meshes(
+    kind: str, points: list[list[float]], how: str, k: int, fingers: list[tuple[str, int, bool]], linear: list[float]
+) -> None:
     """Vertex/face meshes: degenerate, open, inside-out, self-intersecting, with fingers anywhere on them."""
     try:
         mesh = _closed_mesh(kind, points)
@@ -404,11 +499,15 @@ def test_coincident_fingertips_on_a_vertex() -> None:
     F = [[0, 1, 2], [3, 4, 5], [4, 0, 2], [5, 4, 2], [3, 5, 2], [1, 3, 2], [3, 1, 0], [4, 3, 0]]
     down = [0.0, 0.0, -1.0]
     d: dict[str, Any] = {
-        "format": "graspless-scenario/1", "object": {"shape": {"vertices": V, "faces": F}, "mass": 1.0},
-        "environment": {"floor": {"mu": 0.3}}, "motion": {"linear": [0, 1, 0]},
-        "fingers": [{"point": [-1.0, -1.0, 1.0], "normal": down},
-                    {"point": [-0.999998, -1.0, 0.999999], "normal": down},
-                    {"point": [-0.999998, -1.0, 0.999999], "normal": down}],
+        "format": "graspless-scenario/1",
+        "object": {"shape": {"vertices": V, "faces": F}, "mass": 1.0},
+        "environment": {"floor": {"mu": 0.3}},
+        "motion": {"linear": [0, 1, 0]},
+        "fingers": [
+            {"point": [-1.0, -1.0, 1.0], "normal": down},
+            {"point": [-0.999998, -1.0, 0.999999], "normal": down},
+            {"point": [-0.999998, -1.0, 0.999999], "normal": down},
+        ],
     }
     for pair in ([0, 1], [1, 2], [0, 2]):
         e = copy.deepcopy(d)
@@ -448,11 +547,13 @@ def test_hostile_fingers(name: str, n: int, data: st.DataObject) -> None:
     V, F = sc.body.vertices, sc.body.faces
     point = st.one_of(
         st.tuples(st.sampled_from(FINGER_SPOTS), st.integers(0, 100)).map(lambda t: finger_point(V, F, *t)),
-        st.lists(EXTREME, min_size=3, max_size=3), GARBAGE,
+        st.lists(EXTREME, min_size=3, max_size=3),
+        GARBAGE,
     )
     normal = st.one_of(
-        st.none(), st.just("face"), st.sampled_from([[0, 0, 0], [0, 0, 1e-300], [0, 0, 2], [0, 0, 1], [0, 0, -1],
-                                                      [1, 0, 0], [math.nan, 0, 1]]),
+        st.none(),
+        st.just("face"),
+        st.sampled_from([[0, 0, 0], [0, 0, 1e-300], [0, 0, 2], [0, 0, 1], [0, 0, -1], [1, 0, 0], [math.nan, 0, 1]]),
         GARBAGE,
     )
     fingers = []
@@ -494,12 +595,14 @@ def _as_point(v: Any) -> np.ndarray | None:
 @given(
     st.sampled_from(["ex1-pinch", "ex2-pinch", "ex3-pinch-x"]),
     st.sampled_from(["diag", "near-singular", "random", "asymmetric", "negative", "scaled", "garbage"]),
-    st.floats(-12, 12), st.lists(st.floats(-1, 1), min_size=9, max_size=9),
+    st.floats(-12, 12),
+    st.lists(st.floats(-1, 1), min_size=9, max_size=9),
     st.sampled_from([1.0, 1e-300, 1e-9, 1e6, 1e11, 1e12, 5e-324]),
     st.data(),
 )
-def test_hostile_inertia(name: str, kind: str, log_eps: float, r: list[float], mass: float,
-                         data: st.DataObject) -> None:
+def test_hostile_inertia(
+    name: str, kind: str, log_eps: float, r: list[float], mass: float, data: st.DataObject
+) -> None:
     """Given inertia tensors: near-singular, indefinite, asymmetric, tiny and huge, with extreme masses."""
     d = copy.deepcopy(BASES[name])
     eps = 10.0**log_eps
@@ -528,15 +631,30 @@ def test_hostile_inertia(name: str, kind: str, log_eps: float, r: list[float], m
 
 
 @FAST
-@given(st.one_of(
-    st.binary(max_size=64),
-    JSONISH.map(lambda v: json.dumps(v, allow_nan=True).encode() if _dumpable(v) else b"{"),
-    st.sampled_from(PRESETS).flatmap(lambda n: st.tuples(st.just(n), st.integers(0, 2000), st.binary(max_size=3)))
-    .map(lambda t: _splice((SCENARIOS / f"{t[0]}.json").read_bytes(), t[1], t[2])),
-    st.sampled_from([b"NaN", b'{"a": Infinity}', b'{"gravity": -Infinity}', b'{"a": 1e999}', b"[" * 5000,
-                     b'{"a": ' + b"9" * 5000 + b"}", b"\xef\xbb\xbf{}", b"\xff\xfe{\x00}\x00", b"\x00" * 10,
-                     "{\"name\": \"\ud800\"}".encode("utf-8", "surrogatepass"), b'{"format": "graspless-scenario/1"}']),
-))
+@given(
+    st.one_of(
+        st.binary(max_size=64),
+        JSONISH.map(lambda v: json.dumps(v, allow_nan=True).encode() if _dumpable(v) else b"{"),
+        st.sampled_from(PRESETS)
+        .flatmap(lambda n: st.tuples(st.just(n), st.integers(0, 2000), st.binary(max_size=3)))
+        .map(lambda t: _splice((SCENARIOS / f"{t[0]}.json").read_bytes(), t[1], t[2])),
+        st.sampled_from(
+            [
+                b"NaN",
+                b'{"a": Infinity}',
+                b'{"gravity": -Infinity}',
+                b'{"a": 1e999}',
+                b"[" * 5000,
+                b'{"a": ' + b"9" * 5000 + b"}",
+                b"\xef\xbb\xbf{}",
+                b"\xff\xfe{\x00}\x00",
+                b"\x00" * 10,
+                '{"name": "\ud800"}'.encode("utf-8", "surrogatepass"),
+                b'{"format": "graspless-scenario/1"}',
+            ]
+        ),
+    )
+)
 def test_garbage_bytes(content: bytes) -> None:
     """Bytes to ``parse_scenario_json``: key ``file`` for anything that is not a JSON object; what parses goes on."""
     try:
@@ -558,7 +676,7 @@ def _dumpable(v: Any) -> bool:
 
 def _splice(content: bytes, at: int, junk: bytes) -> bytes:
     at %= len(content)
-    return content[:at] + junk + content[at + len(junk) // 2 + 1:]
+    return content[:at] + junk + content[at + len(junk) // 2 + 1 :]
 
 
 def test_parse_refuses_non_text() -> None:
@@ -575,17 +693,20 @@ def pinch() -> dict[str, Any]:
     return copy.deepcopy(BASES["ex1-pinch"])
 
 
-@pytest.mark.parametrize("where,value,key", [
-    (("extra",), math.nan, "extra"),
-    (("fingers", 0, "note"), math.inf, "fingers[0].note"),
-    (("model", "notes"), [1, {"x": -math.inf}], "model.notes[1].x"),
-    (("extra",), {1, 2}, "extra"),
-    (("extra",), {3: "int key"}, "extra"),
-    (("object", "mass"), 10**400, "object.mass"),
-    (("fingers", 1, "point"), [0, -(10**400), 0], "fingers[1].point[1]"),
-    (("fingers", 1, "point"), np.array([0.0, -1.0, 0.0]), "fingers[1].point"),
-    (("model", "cone_edges"), np.int64(6), "model.cone_edges"),
-])
+@pytest.mark.parametrize(
+    "where,value,key",
+    [
+        (("extra",), math.nan, "extra"),
+        (("fingers", 0, "note"), math.inf, "fingers[0].note"),
+        (("model", "notes"), [1, {"x": -math.inf}], "model.notes[1].x"),
+        (("extra",), {1, 2}, "extra"),
+        (("extra",), {3: "int key"}, "extra"),
+        (("object", "mass"), 10**400, "object.mass"),
+        (("fingers", 1, "point"), [0, -(10**400), 0], "fingers[1].point[1]"),
+        (("fingers", 1, "point"), np.array([0.0, -1.0, 0.0]), "fingers[1].point"),
+        (("model", "cone_edges"), np.int64(6), "model.cone_edges"),
+    ],
+)
 def test_values_a_plan_could_not_carry(where: tuple[Any, ...], value: Any, key: str) -> None:
     """Found: unknown keys were copied into the plan unchecked, so ``to_json`` failed on NaN or a set;
     a huge integer raised OverflowError."""
@@ -611,28 +732,31 @@ def test_self_containing_and_deep_scenarios() -> None:
     assert isinstance(res, ScenarioError) and res.key.startswith("extra[0]") and "MAX_DEPTH" in res.reason
 
 
-@pytest.mark.parametrize("where,value,key,words", [
-    (("object", "mass"), 1e300, "object.mass", "MAX_FORCE"),
-    (("gravity",), 1e300, "gravity", "MAX_GRAVITY"),
-    (("external_wrench",), [1e300, 0, 0, 0, 0, 0], "external_wrench[0]", "MAX_FORCE"),
-    (("external_wrench",), [0, 0, 0, 0, 0, 1e300], "external_wrench[5]", "MAX_FORCE"),
-    (("object", "shape", "box"), [1e300, 2, 1], "object.shape.box[0]", "MAX_COORDINATE"),
-    (("object", "shape", "box"), [1e-300, 2, 1], "object.shape", "zero-volume"),
-    (("object", "shape", "box"), [1e-7, 1e-7, 1e-7], "object.shape", "MIN_EXTENT"),
-    (("finger_defaults", "f_max"), 1e300, "finger_defaults.f_max", "MAX_FORCE"),
-    (("finger_defaults", "mu"), 1e300, "finger_defaults.mu", "MAX_MU"),
-    (("fingers", 0, "mu"), 1e3, "fingers[0].mu", "MAX_MU"),
-    (("environment", "floor", "mu"), 1e300, "environment.floor.mu", "MAX_MU"),
-    (("environment", "floor", "mu"), 1e-6, "environment.floor.mu", "MIN_MU"),
-    (("finger_defaults", "mu"), 1e-300, "finger_defaults.mu", "MIN_MU"),
-    (("fingers", 1, "mu"), 5e-324, "fingers[1].mu", "MIN_MU"),
-    (("motion", "linear"), [-1e300, 0, 0], "motion.linear[0]", "MAX_SPEED"),
-    (("motion", "angular"), [0, 1e300, 0], "motion.angular[1]", "MAX_SPEED"),
-    (("motion", "about"), [1e300, 0, 0], "motion.about[0]", "MAX_COORDINATE"),
-    (("fingers", 0, "normal"), [0, 1, 0], "fingers[0].normal", "into the object"),
-    (("object", "mass"), 1e-300, "finger_defaults.f_max", "MAX_FORCE_RATIO"),
-    (("object", "inertia"), [[1, 1, 0], [0, 1, 0], [0, 0, 1]], "object.inertia", "symmetric"),
-])
+@pytest.mark.parametrize(
+    "where,value,key,words",
+    [
+        (("object", "mass"), 1e300, "object.mass", "MAX_FORCE"),
+        (("gravity",), 1e300, "gravity", "MAX_GRAVITY"),
+        (("external_wrench",), [1e300, 0, 0, 0, 0, 0], "external_wrench[0]", "MAX_FORCE"),
+        (("external_wrench",), [0, 0, 0, 0, 0, 1e300], "external_wrench[5]", "MAX_FORCE"),
+        (("object", "shape", "box"), [1e300, 2, 1], "object.shape.box[0]", "MAX_COORDINATE"),
+        (("object", "shape", "box"), [1e-300, 2, 1], "object.shape", "zero-volume"),
+        (("object", "shape", "box"), [1e-7, 1e-7, 1e-7], "object.shape", "MIN_EXTENT"),
+        (("finger_defaults", "f_max"), 1e300, "finger_defaults.f_max", "MAX_FORCE"),
+        (("finger_defaults", "mu"), 1e300, "finger_defaults.mu", "MAX_MU"),
+        (("fingers", 0, "mu"), 1e3, "fingers[0].mu", "MAX_MU"),
+        (("environment", "floor", "mu"), 1e300, "environment.floor.mu", "MAX_MU"),
+        (("environment", "floor", "mu"), 1e-6, "environment.floor.mu", "MIN_MU"),
+        (("finger_defaults", "mu"), 1e-300, "finger_defaults.mu", "MIN_MU"),
+        (("fingers", 1, "mu"), 5e-324, "fingers[1].mu", "MIN_MU"),
+        (("motion", "linear"), [-1e300, 0, 0], "motion.linear[0]", "MAX_SPEED"),
+        (("motion", "angular"), [0, 1e300, 0], "motion.angular[1]", "MAX_SPEED"),
+        (("motion", "about"), [1e300, 0, 0], "motion.about[0]", "MAX_COORDINATE"),
+        (("fingers", 0, "normal"), [0, 1, 0], "fingers[0].normal", "into the object"),
+        (("object", "mass"), 1e-300, "finger_defaults.f_max", "MAX_FORCE_RATIO"),
+        (("object", "inertia"), [[1, 1, 0], [0, 1, 0], [0, 0, 1]], "object.inertia", "symmetric"),
+    ],
+)
 def test_absurd_magnitudes_are_refused(where: tuple[Any, ...], value: Any, key: str, words: str) -> None:
     """Found: these overflowed (OverflowError in trimesh), made HiGHS reject its LP (SolverError), or
     were taken silently (an asymmetric inertia, a normal pointing out of the object)."""
@@ -642,14 +766,23 @@ def test_absurd_magnitudes_are_refused(where: tuple[Any, ...], value: Any, key: 
     assert isinstance(res, ScenarioError) and res.key == key and words in res.reason, res
 
 
-@pytest.mark.parametrize("where,value", [
-    (("finger_defaults", "mu"), 1e-4), (("finger_defaults", "mu"), 100), (("environment", "floor", "mu"), 0.0),
-    (("environment", "floor", "mu"), 100.0), (("finger_defaults", "f_max"), 1e-300),
-    (("finger_defaults", "f_max"), 1e12), (("object", "mass"), 1e-9), (("gravity",), 0.0),
-    (("motion", "linear"), [-1e-300, 0, 0]),
-    (("model", "cone_phase_deg"), 1e300), (("pose", "rotation"), {"axis": [1e-300, 0, 0], "angle_deg": 1e300}),
-    (("pose", "rotation"), {"axis": [0, 1e300, 0], "angle_deg": 0}),
-])
+@pytest.mark.parametrize(
+    "where,value",
+    [
+        (("finger_defaults", "mu"), 1e-4),
+        (("finger_defaults", "mu"), 100),
+        (("environment", "floor", "mu"), 0.0),
+        (("environment", "floor", "mu"), 100.0),
+        (("finger_defaults", "f_max"), 1e-300),
+        (("finger_defaults", "f_max"), 1e12),
+        (("object", "mass"), 1e-9),
+        (("gravity",), 0.0),
+        (("motion", "linear"), [-1e-300, 0, 0]),
+        (("model", "cone_phase_deg"), 1e300),
+        (("pose", "rotation"), {"axis": [1e-300, 0, 0], "angle_deg": 1e300}),
+        (("pose", "rotation"), {"axis": [0, 1e300, 0], "angle_deg": 0}),
+    ],
+)
 def test_extreme_but_allowed_values_give_a_plan(where: tuple[Any, ...], value: Any) -> None:
     d = pinch()
     _set(d, where, value)
@@ -676,11 +809,14 @@ def test_tiny_friction_is_refused_and_min_mu_plans() -> None:
             assert isinstance(outcome(d), solver.Plan), (mu_floor, mu_fingers, f_max, mass)
 
 
-@pytest.mark.parametrize("name,mu_floor,mu_fingers,f_max", [
-    ("ex2-pinch", 1e6, 1.0, 1e-300),      # problem (8): HiGHS "unknown"
-    ("ex3-pinch-x", 1e4, 100.0, 1e12),    # problem (5): HiGHS "not set"
-    ("ex3-pinch-x", 1e3, 1e3, 1e12),      # problem (5) "unbounded": z = inf from nearly flat cones
-])
+@pytest.mark.parametrize(
+    "name,mu_floor,mu_fingers,f_max",
+    [
+        ("ex2-pinch", 1e6, 1.0, 1e-300),  # problem (8): HiGHS "unknown"
+        ("ex3-pinch-x", 1e4, 100.0, 1e12),  # problem (5): HiGHS "not set"
+        ("ex3-pinch-x", 1e3, 1e3, 1e12),  # problem (5) "unbounded": z = inf from nearly flat cones
+    ],
+)
 def test_wide_friction_cones_are_refused(name: str, mu_floor: float, mu_fingers: float, f_max: float) -> None:
     """Found by hypothesis and a sweep: friction coefficients of 1e3 .. 1e6 made the LPs ill-posed.
     Above MAX_MU is now refused; at MAX_MU the same forces give a finite plan."""
@@ -896,8 +1032,22 @@ def test_limit_file_bytes(tmp_path: Path) -> None:
 
 def test_every_limit_is_named_in_the_module_docstring() -> None:
     doc = scn.__doc__ or ""
-    for name in ("MAX_FILE_BYTES", "MAX_FINGERS", "MAX_CONTACTS", "MAX_CONE_EDGES", "MAX_DEPTH", "MAX_VALUES",
-                 "MAX_VERTICES", "MAX_FACES", "MAX_COORDINATE", "MIN_EXTENT", "MAX_GRAVITY", "MAX_FORCE",
-                 "MAX_FORCE_RATIO", "MIN_MU", "MAX_MU", "MAX_SPEED"):
+    for name in (
+        "MAX_FILE_BYTES",
+        "MAX_FINGERS",
+        "MAX_CONTACTS",
+        "MAX_CONE_EDGES",
+        "MAX_DEPTH",
+        "MAX_VALUES",
+        "MAX_VERTICES",
+        "MAX_FACES",
+        "MAX_COORDINATE",
+        "MIN_EXTENT",
+        "MAX_GRAVITY",
+        "MAX_FORCE",
+        "MAX_FORCE_RATIO",
+        "MIN_MU",
+        "MAX_MU",
+        "MAX_SPEED",
+    ):
         assert name in doc, name
-

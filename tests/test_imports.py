@@ -23,7 +23,7 @@ def modules_after(code: str) -> set[str]:
     r = subprocess.run([sys.executable, "-c", script], cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr[-2000:]
     line = [x for x in r.stdout.splitlines() if x.startswith("MODULES ")][-1]
-    return set(json.loads(line[len("MODULES "):]))
+    return set(json.loads(line[len("MODULES ") :]))
 
 
 def top_level(modules: set[str]) -> set[str]:
@@ -72,7 +72,7 @@ def test_plan_of_a_box_or_pyramid_imports_no_trimesh_nor_scipy_optimize(name: st
     assert not top_level(mods) & {"viser", "dask", "distributed", "plotly", "rtree"}
 
 
-def test_cli_solve_of_a_box_imports_no_trimesh(tmp_path) -> None:  # type: ignore[no-untyped-def]
+def test_cli_solve_of_a_box_imports_no_trimesh(tmp_path) -> None:
     out = tmp_path / "p.json"
     mods = modules_after(cli("solve", str(SCENARIOS / "ex1-pinch.json"), "-o", str(out), "-q"))
     assert json.loads(out.read_text())["status"] == "stable"

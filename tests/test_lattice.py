@@ -66,17 +66,17 @@ def assert_same_as_one_by_one(p: solver.Plan) -> None:
 
 
 @pytest.mark.parametrize("path", PAPER, ids=lambda p: p.stem)
-def test_paper_scenarios_as_one_by_one(path) -> None:  # type: ignore[no-untyped-def]
+def test_paper_scenarios_as_one_by_one(path) -> None:
     assert_same_as_one_by_one(solver.plan(solver.load_scenario(path)))
 
 
 @SETTINGS
 @given(scenarios(n_min=2, n_max=6))
-def test_generated_scenarios_as_one_by_one(data: dict) -> None:  # type: ignore[type-arg]
+def test_generated_scenarios_as_one_by_one(data: dict) -> None:
     assert_same_as_one_by_one(solver.plan(solver.load_scenario(data)))
 
 
-def box_with(n: int, seed: int) -> dict:  # type: ignore[type-arg]
+def box_with(n: int, seed: int) -> dict:
     """A sliding 2 x 2 x 1 box with n fingertips on its sides and top (the benchmark's cases)."""
     rng = np.random.default_rng(seed)
     faces = [(0, 1.0), (0, -1.0), (1, 1.0), (1, -1.0), (2, 0.5)]
@@ -87,15 +87,21 @@ def box_with(n: int, seed: int) -> dict:  # type: ignore[type-arg]
         p[2] = rng.uniform(-0.4, 0.4)
         p[axis] = value
         fingers.append({"point": [float(x) for x in p]})
-    return {"format": "graspless-scenario/1", "name": f"{n} fingers", "object": {"shape": {"box": [2, 2, 1]},
-            "mass": 1.0}, "environment": {"floor": {"mu": 0.2}}, "motion": {"linear": [-1, 0, 0]},
-            "finger_defaults": {"mu": 0.5, "f_max": 10.0}, "fingers": fingers}
+    return {
+        "format": "graspless-scenario/1",
+        "name": f"{n} fingers",
+        "object": {"shape": {"box": [2, 2, 1]}, "mass": 1.0},
+        "environment": {"floor": {"mu": 0.2}},
+        "motion": {"linear": [-1, 0, 0]},
+        "finger_defaults": {"mu": 0.5, "f_max": 10.0},
+        "fingers": fingers,
+    }
 
 
 @pytest.mark.parametrize(("n", "seed"), [(8, 0), (10, 1)])
 def test_many_fingers_as_one_by_one(n: int, seed: int) -> None:
     p = solver.plan(solver.load_scenario(box_with(n, seed)))
-    assert p.stats.lp8_solved < 2 ** n // 4  # decided from far fewer problems (8) than combinations
+    assert p.stats.lp8_solved < 2**n // 4  # decided from far fewer problems (8) than combinations
     assert_same_as_one_by_one(p)
 
 
@@ -140,7 +146,7 @@ def test_twenty_fingers_are_allowed_and_twenty_one_refused() -> None:
 
 
 @settings(max_examples=200, deadline=None)
-@given(st.integers(1, 7).flatmap(lambda n: st.tuples(st.just(n), st.lists(st.integers(1, 2 ** n - 1), max_size=7))))
+@given(st.integers(1, 7).flatmap(lambda n: st.tuples(st.just(n), st.lists(st.integers(1, 2**n - 1), max_size=7))))
 def test_incremental_transversals_are_the_minimal_hitting_sets(case: tuple[int, list[int]]) -> None:
     n, family = case
     tr = [0]

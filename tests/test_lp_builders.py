@@ -63,9 +63,16 @@ def test_scaling_eq7(pinch: solver.GraspModel) -> None:
     assert np.allclose(R[:3, :3], np.eye(3)) and np.allclose(R[3:, 3:], np.linalg.inv(J))
     assert np.allclose(np.triu(R_half), R_half)  # upper Cholesky factor
     # a non-diagonal inertia: ||Q||_R == ||R_half Q||
-    sc = solver.load_scenario({**solver.load_scenario(SCENARIOS / "ex1-pinch.json").to_dict(),
-                               "object": {"shape": {"box": [2, 2, 1]}, "mass": 2.0,
-                                          "inertia": [[1, 0.2, 0.1], [0.2, 1.5, 0.0], [0.1, 0.0, 2.0]]}})
+    sc = solver.load_scenario(
+        {
+            **solver.load_scenario(SCENARIOS / "ex1-pinch.json").to_dict(),
+            "object": {
+                "shape": {"box": [2, 2, 1]},
+                "mass": 2.0,
+                "inertia": [[1, 0.2, 0.1], [0.2, 1.5, 0.0], [0.1, 0.0, 2.0]],
+            },
+        }
+    )
     Rh = scaling_half(sc)
     Jn = np.array([[1, 0.2, 0.1], [0.2, 1.5, 0.0], [0.1, 0.0, 2.0]])
     Q = np.array([1.0, -2.0, 0.5, 0.3, 0.7, -0.4])
@@ -131,12 +138,16 @@ def test_stability_lp_structure(pinch: solver.GraspModel) -> None:
     # the numpy assembly equals a scipy kron assembly
     import scipy.sparse as sp
 
-    ref = sp.hstack([
-        sp.csc_matrix(np.kron(np.ones((N, 1)), np.vstack([np.zeros((6, 1)), np.zeros((n, 1))]))
-                      - np.concatenate([np.hstack([d * pinch.l[q], np.zeros(n)]) for q in range(N)])[:, None]),
-        sp.csc_matrix(np.kron(np.ones((N, 1)), np.vstack([np.zeros((6, n)), -np.eye(n)]))),
-        sp.kron(sp.identity(N), sp.csc_matrix(B)),
-    ]).toarray()
+    ref = sp.hstack(
+        [
+            sp.csc_matrix(
+                np.kron(np.ones((N, 1)), np.vstack([np.zeros((6, 1)), np.zeros((n, 1))]))
+                - np.concatenate([np.hstack([d * pinch.l[q], np.zeros(n)]) for q in range(N)])[:, None]
+            ),
+            sp.csc_matrix(np.kron(np.ones((N, 1)), np.vstack([np.zeros((6, n)), -np.eye(n)]))),
+            sp.kron(sp.identity(N), sp.csc_matrix(B)),
+        ]
+    ).toarray()
     assert np.allclose(lp.A.toarray(), ref)
     # fixing f_com fixes the column
     fixed, _ = build_stability_lp(pinch, force, np.array([7.5, np.nan]))

@@ -4,6 +4,7 @@ the dual simplex gives no answer."""
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -23,19 +24,29 @@ def _reference(H: np.ndarray, G: np.ndarray, r: np.ndarray, hi: np.ndarray) -> t
     k = len(hi)
     c = np.zeros(1 + k)
     c[0] = -1.0
-    res = scipy.optimize.linprog(c, A_ub=np.column_stack([H, G]), b_ub=r,
-                                 bounds=[(0, None)] + [(0, float(h)) for h in hi], method="highs")
+    res = scipy.optimize.linprog(
+        c, A_ub=np.column_stack([H, G]), b_ub=r, bounds=[(0, None)] + [(0, float(h)) for h in hi], method="highs"
+    )
     return res.status, (-res.fun if res.status == 0 else math.nan)
 
 
 tenths = st.integers(-30, 30).map(lambda v: v / 10)  # well-scaled numbers, ties and zeros among them
-masters = st.integers(2, 4).flatmap(lambda k: st.tuples(
-    st.just(k),
-    st.lists(st.tuples(st.integers(0, 30).map(lambda v: v / 10), st.lists(tenths, min_size=k, max_size=k),
-                       st.integers(-20, 80).map(lambda v: v / 10)), min_size=1, max_size=40),
-    st.lists(st.integers(5, 100).map(lambda v: v / 10), min_size=k, max_size=k),
-    st.integers(1, 4),
-))
+masters = st.integers(2, 4).flatmap(
+    lambda k: st.tuples(
+        st.just(k),
+        st.lists(
+            st.tuples(
+                st.integers(0, 30).map(lambda v: v / 10),
+                st.lists(tenths, min_size=k, max_size=k),
+                st.integers(-20, 80).map(lambda v: v / 10),
+            ),
+            min_size=1,
+            max_size=40,
+        ),
+        st.lists(st.integers(5, 100).map(lambda v: v / 10), min_size=k, max_size=k),
+        st.integers(1, 4),
+    )
+)
 
 
 @settings(max_examples=300, deadline=None)
@@ -53,7 +64,7 @@ def test_dual_simplex_equals_highs(case: tuple[int, list, list, int]) -> None:
     simplex = master.DualSimplex(np.zeros(k), hi, STRICT)
     ends = np.linspace(0, len(H), batches + 1).round().astype(int)
     got = None
-    for a, b in zip(ends[:-1], ends[1:]):
+    for a, b in itertools.pairwise(ends):
         simplex.add(H[a:b], G[a:b], r[a:b])
         if b > 0 and (H[:b] > STRICT.cut).any():
             got = simplex.solve(STRICT.cut)
@@ -104,14 +115,18 @@ def test_no_cut_bounds_z() -> None:
 def test_several_commands_go_on_in_highs(monkeypatch: pytest.MonkeyPatch) -> None:
     """From the first round the dual simplex gives no answer, ``SeveralCommands`` asks HiGHS, with every
     cut so far: the same z, at an exact vertex."""
-    model = solver.build_model(solver.load_scenario({
-        "format": "graspless-scenario/1",
-        "object": {"shape": {"box": [2, 2, 1]}, "mass": 1.0},
-        "environment": {"floor": {"mu": 0.2}},
-        "motion": {"linear": [-1, 0, 0]},
-        "finger_defaults": {"mu": 0.5, "f_max": 10.0},
-        "fingers": [{"point": p} for p in ([1, 0.5, 0], [0, 1, 0], [0, -1, 0])],
-    }))
+    model = solver.build_model(
+        solver.load_scenario(
+            {
+                "format": "graspless-scenario/1",
+                "object": {"shape": {"box": [2, 2, 1]}, "mass": 1.0},
+                "environment": {"floor": {"mu": 0.2}},
+                "motion": {"linear": [-1, 0, 0]},
+                "finger_defaults": {"mu": 0.5, "f_max": 10.0},
+                "fingers": [{"point": p} for p in ([1, 0.5, 0], [0, 1, 0], [0, -1, 0])],
+            }
+        )
+    )
     force = np.array([True, True, True])
     free = force.nonzero()[0]
     rng = np.random.default_rng(5)
@@ -119,8 +134,13 @@ def test_several_commands_go_on_in_highs(monkeypatch: pytest.MonkeyPatch) -> Non
     both = master.SeveralCommands(model, force, free, STRICT)
     first, exact = both.solve(H[:10], G[:10], r[:10])
     assert first is not None and exact and both.simplex is not None
-    monkeypatch.setattr(master.DualSimplex, "solve", lambda self, *a, **k: master.MasterResult(
-        LPStatus.ITERATION_LIMIT, float("nan"), np.zeros(self.k), 0, "patched"))
+    monkeypatch.setattr(
+        master.DualSimplex,
+        "solve",
+        lambda self, *a, **k: master.MasterResult(
+            LPStatus.ITERATION_LIMIT, float("nan"), np.zeros(self.k), 0, "patched"
+        ),
+    )
     out, exact = both.solve(H, G, r)
     assert both.simplex is None and both.session is not None and exact
     assert out is not None
@@ -131,7 +151,9 @@ def test_several_commands_go_on_in_highs(monkeypatch: pytest.MonkeyPatch) -> Non
 @settings(max_examples=300, deadline=None)
 @given(
     st.lists(st.tuples(st.floats(-5, 5), st.floats(-5, 5)), min_size=1, max_size=12),
-    st.floats(0, 3), st.floats(0, 3), st.none() | st.floats(-1, 7),
+    st.floats(0, 3),
+    st.floats(0, 3),
+    st.none() | st.floats(-1, 7),
     st.booleans(),
 )
 def test_master_peak_is_the_maximum(
@@ -159,5 +181,3 @@ def test_master_peak_is_the_maximum(
         between = np.linspace(min(f, f0), max(f, f0), 101)
         flat = (c[None, :] + s[None, :] * between[:, None]).min(axis=1)
         assert np.all(flat >= z0 - 1e-12 * max(1.0, abs(z0)))
-
-

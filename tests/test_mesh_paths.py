@@ -66,8 +66,13 @@ def test_relative_path_inside_the_folder_loads(folders: tuple[Path, Path]) -> No
 
 def test_absolute_path_refused(folders: tuple[Path, Path]) -> None:
     inside, outside = folders
-    for rel in (str(outside / "secret.stl"), str(inside / "wedge.stl"), "/etc/passwd", "\\\\server\\share\\x.stl",
-                "C:\\mesh.stl"):
+    for rel in (
+        str(outside / "secret.stl"),
+        str(inside / "wedge.stl"),
+        "/etc/passwd",
+        "\\\\server\\share\\x.stl",
+        "C:\\mesh.stl",
+    ):
         expect(wedge_scenario(rel), "absolute", base_dir=inside)
 
 
@@ -144,8 +149,10 @@ def test_dict_with_base_dir_reads_nothing_else(folders: tuple[Path, Path]) -> No
             solver.load_scenario(wedge_scenario(rel), base_dir=inside)
         assert info.value.key == "object.shape.mesh"
     # The scenario JSON itself, the test files, the repository: all outside.
-    for rel in (os.path.relpath(ROOT / "pyproject.toml", inside), os.path.relpath(ROOT / "solver" / "scenario.py",
-                                                                                    inside)):
+    for rel in (
+        os.path.relpath(ROOT / "pyproject.toml", inside),
+        os.path.relpath(ROOT / "solver" / "scenario.py", inside),
+    ):
         expect(wedge_scenario(rel), "leaves", base_dir=inside)
 
 
@@ -172,9 +179,14 @@ def test_assets_folder_from_the_environment(tmp_path: Path) -> None:
         "    print(e.key, '|', e.reason)\n"
     )
     env = {**os.environ, "GRASPLESS_ASSETS": str(copy), "PYTHONPATH": str(ROOT)}
-    r = subprocess.run([sys.executable, "-c", code, str(copy / "scenarios" / "mesh-wedge.json"),
-                        str(SCENARIOS / "mesh-wedge.json")], env=env, cwd=tmp_path, capture_output=True, text=True,
-                       timeout=120)
+    r = subprocess.run(
+        [sys.executable, "-c", code, str(copy / "scenarios" / "mesh-wedge.json"), str(SCENARIOS / "mesh-wedge.json")],
+        env=env,
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert r.returncode == 0, r.stderr
     lines = r.stdout.splitlines()
     assert Path(lines[0]) == copy.resolve()
@@ -203,7 +215,9 @@ def test_mesh_preset_solves_to_a_stable_plan() -> None:
     # the same wedge given inline as vertices and faces plans the same
     inline = asset("mesh-wedge")
     mesh = load_wedge()
-    inline["object"]["shape"] = {"vertices": np.asarray(mesh.vertices).tolist(),
-                                 "faces": np.asarray(mesh.faces).tolist()}
+    inline["object"]["shape"] = {
+        "vertices": np.asarray(mesh.vertices).tolist(),
+        "faces": np.asarray(mesh.faces).tolist(),
+    }
     q = solver.plan(solver.load_scenario(inline), tol=STRICT)
     assert q.best.modes == p.best.modes and q.best.stability == pytest.approx(p.best.stability, rel=1e-9)

@@ -56,11 +56,15 @@ def test_one_finger_reaches_the_best_of_a_dense_map() -> None:
     assert res.placements[0].z >= best * (1 - 1e-6), (res.placements[0].z, best)
 
 
-@pytest.mark.parametrize("case", [
-    generated(3),
-    box_scenario([1.5, 1.0, 0.8], [[0.75, 0.0, 0.1], [-0.75, 0.2, 0.0]], linear=[0, 1, 0], mu=0.3),
-    box_scenario([1.0, 2.0, 1.0], [[0.2, 1.0, 0.0], [0.0, -1.0, 0.2]], linear=[1, 1, 0], mu_env=0.4),
-], ids=["generated-3", "box-y", "box-xy"])
+@pytest.mark.parametrize(
+    "case",
+    [
+        generated(3),
+        box_scenario([1.5, 1.0, 0.8], [[0.75, 0.0, 0.1], [-0.75, 0.2, 0.0]], linear=[0, 1, 0], mu=0.3),
+        box_scenario([1.0, 2.0, 1.0], [[0.2, 1.0, 0.0], [0.0, -1.0, 0.2]], linear=[1, 1, 0], mu_env=0.4),
+    ],
+    ids=["generated-3", "box-y", "box-xy"],
+)
 def test_placement_beats_random_search_of_the_same_budget(case: dict[str, object]) -> None:
     # below ~200 solves the search is about as good as random sampling (benchmarks/bench_map.py)
     sc = solver.load_scenario(case)
@@ -79,11 +83,18 @@ def test_allowed_faces_and_fixed_fingers() -> None:
         assert _replan(sc, res, k).best.stability == res.placements[k].result.stability
 
 
-@pytest.mark.parametrize(("kw", "key"), [
-    ({"budget": 0}, "budget"), ({"budget": -3}, "budget"), ({"fingers": [2]}, "fingers"),
-    ({"fingers": [0, 0]}, "fingers"), ({"fingers": []}, "fingers"), ({"allow_faces": [9]}, "allow_faces"),
-    ({"margin": 1.5}, "margin"),
-])
+@pytest.mark.parametrize(
+    ("kw", "key"),
+    [
+        ({"budget": 0}, "budget"),
+        ({"budget": -3}, "budget"),
+        ({"fingers": [2]}, "fingers"),
+        ({"fingers": [0, 0]}, "fingers"),
+        ({"fingers": []}, "fingers"),
+        ({"allow_faces": [9]}, "allow_faces"),
+        ({"margin": 1.5}, "margin"),
+    ],
+)
 def test_bad_options_name_the_key(kw: dict[str, object], key: str) -> None:
     sc = solver.load_scenario(SCENARIOS / "ex1-pinch.json")
     with pytest.raises(StudyError) as e:
@@ -92,24 +103,41 @@ def test_bad_options_name_the_key(kw: dict[str, object], key: str) -> None:
 
 
 def run(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "app", *args], cwd=ROOT, capture_output=True, text=True,
-                          timeout=300)
+    return subprocess.run([sys.executable, "-m", "app", *args], cwd=ROOT, capture_output=True, text=True, timeout=300)
 
 
 def test_cli_place(tmp_path: Path) -> None:
     out = tmp_path / "p.json"
-    r = run("place", str(SCENARIOS / "ex1-pinch.json"), "--fingers", "0", "--budget", "30", "--workers", "0",
-            "--allow-faces", "2,3,4,5", "-o", str(out))
+    r = run(
+        "place",
+        str(SCENARIOS / "ex1-pinch.json"),
+        "--fingers",
+        "0",
+        "--budget",
+        "30",
+        "--workers",
+        "0",
+        "--allow-faces",
+        "2,3,4,5",
+        "-o",
+        str(out),
+    )
     assert r.returncode == 0, r.stderr
     data = json.loads(out.read_text())
     assert data["format"] == PLACEMENT_FORMAT and data["fingers"] == [0] and data["solves"] <= 30
     assert "wrote" in r.stdout
 
 
-@pytest.mark.parametrize(("args", "option"), [
-    (["--budget", "0"], "--budget"), (["--fingers", "0,7"], "--fingers"), (["--fingers", "a"], "--fingers"),
-    (["--allow-faces", "6"], "--allow-faces"), (["--margin", "3"], "--margin"),
-])
+@pytest.mark.parametrize(
+    ("args", "option"),
+    [
+        (["--budget", "0"], "--budget"),
+        (["--fingers", "0,7"], "--fingers"),
+        (["--fingers", "a"], "--fingers"),
+        (["--allow-faces", "6"], "--allow-faces"),
+        (["--margin", "3"], "--margin"),
+    ],
+)
 def test_cli_place_errors_exit_2_and_write_nothing(tmp_path: Path, args: list[str], option: str) -> None:
     r = run("place", str(SCENARIOS / "ex1-pinch.json"), *args, "-o", str(tmp_path / "p.json"))
     assert r.returncode == 2 and option in r.stderr, r.stderr

@@ -31,10 +31,15 @@ def test_round_trip_of_a_plan_file(tmp_path: Path) -> None:
         ("[1, 2]", "file"),
         ("{not json", "file"),
         ('{"format": "graspless-plan/0"}', "format"),
-        ('{"format": "graspless-plan/1", "scenario": {}, "status": "stable", "best": {}, "equivalent": []}',
-         "combinations"),
-        ('{"format": "graspless-plan/1", "scenario": {"format": "x"}, "status": "stable", "best": {}, '
-         '"equivalent": [], "combinations": []}', "scenario.format"),
+        (
+            '{"format": "graspless-plan/1", "scenario": {}, "status": "stable", "best": {}, "equivalent": []}',
+            "combinations",
+        ),
+        (
+            '{"format": "graspless-plan/1", "scenario": {"format": "x"}, "status": "stable", "best": {}, '
+            '"equivalent": [], "combinations": []}',
+            "scenario.format",
+        ),
     ],
 )
 def test_bad_plan_files_name_the_key(tmp_path: Path, content: str, key: str) -> None:

@@ -171,8 +171,9 @@ def test_residuals(data: dict[str, Any]) -> None:
         assert violation < 1e-7
 
 
-@pytest.mark.parametrize("name,mask", [("ex1-pinch", (True, False)), ("ex2-top-side", (False, False)),
-                                       ("ex3-pinch-x", (False, True))])
+@pytest.mark.parametrize(
+    "name,mask", [("ex1-pinch", (True, False)), ("ex2-top-side", (False, False)), ("ex3-pinch-x", (False, True))]
+)
 def test_z_converges_with_cone_edges(name: str, mask: tuple[bool, bool]) -> None:
     """Doubling s nests the cones (edges of s are edges of 2s): z never falls, and the
     last step is small, both against z and against the largest earlier step."""

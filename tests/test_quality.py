@@ -19,11 +19,22 @@ def _tool(name: str) -> list[str]:
 
 
 def test_ruff_clean() -> None:
-    r = subprocess.run([*_tool("ruff"), "check", "solver", "app", "tests", "benchmarks"],
-                       cwd=ROOT, capture_output=True, text=True)
+    r = subprocess.run(
+        [*_tool("ruff"), "check", "solver", "app", "tests", "benchmarks"], cwd=ROOT, capture_output=True, text=True
+    )
     assert r.returncode == 0, r.stdout + r.stderr
 
 
 def test_mypy_clean() -> None:
     r = subprocess.run([sys.executable, "-m", "mypy"], cwd=ROOT, capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout + r.stderr
+
+
+def test_ruff_format_clean() -> None:
+    r = subprocess.run(
+        [*_tool("ruff"), "format", "--check", "solver", "app", "tests", "benchmarks", "scripts"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 0, r.stdout + r.stderr

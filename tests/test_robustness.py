@@ -95,16 +95,20 @@ BOX = (2.0, 2.0, 1.0)
 
 
 @pytest.mark.parametrize("s", [5e-4, 1.0])
-@pytest.mark.parametrize("edge_point,offset,normal", [
-    ((1, 1, 0.1), (-1, 0, 0), (0, -1, 0)),       # +y face, 1e-6 m from the edge x = 1
-    ((1, 1, 0.1), (0, -1, 0), (-1, 0, 0)),       # +x face, 1e-6 m from the same edge
-    ((0.3, 1, 0.5), (0, 0, -1), (0, -1, 0)),     # +y face, 1e-6 m from the top edge
-    ((0.3, 1, 0.5), (0, -1, 0), (0, 0, -1)),     # top face, 1e-6 m from the +y edge
-    ((1, 1, 0.5), (-1, 0, -1), (0, -1, 0)),      # +y face, 1e-6 m from two edges (near a corner)
-    ((-1, -1, -0.5), (0, 1, 1), (1, 0, 0)),      # -x face near the bottom corner
-])
-def test_box_finger_near_an_edge_gets_the_face_normal(s: float, edge_point: tuple[float, ...],
-                                                      offset: tuple[float, ...], normal: tuple[float, ...]) -> None:
+@pytest.mark.parametrize(
+    "edge_point,offset,normal",
+    [
+        ((1, 1, 0.1), (-1, 0, 0), (0, -1, 0)),  # +y face, 1e-6 m from the edge x = 1
+        ((1, 1, 0.1), (0, -1, 0), (-1, 0, 0)),  # +x face, 1e-6 m from the same edge
+        ((0.3, 1, 0.5), (0, 0, -1), (0, -1, 0)),  # +y face, 1e-6 m from the top edge
+        ((0.3, 1, 0.5), (0, -1, 0), (0, 0, -1)),  # top face, 1e-6 m from the +y edge
+        ((1, 1, 0.5), (-1, 0, -1), (0, -1, 0)),  # +y face, 1e-6 m from two edges (near a corner)
+        ((-1, -1, -0.5), (0, 1, 1), (1, 0, 0)),  # -x face near the bottom corner
+    ],
+)
+def test_box_finger_near_an_edge_gets_the_face_normal(
+    s: float, edge_point: tuple[float, ...], offset: tuple[float, ...], normal: tuple[float, ...]
+) -> None:
     """1e-6 m from an edge, on the paper's box (2 m) and on a 1 mm box."""
     size = [x * s for x in BOX]
     p = [s * e + 1e-6 * o for e, o in zip(edge_point, offset)]
@@ -138,14 +142,14 @@ def test_mesh_finger_near_every_edge_gets_the_face_normal(name: str, s: float) -
 
 
 EDGE_POINTS = [
-    ("ex1-pinch", [1, 1, 0]),            # box edge
-    ("ex1-pinch", [0, 1, 0.5]),          # box top edge
-    ("ex1-pinch", [1, 1, 0.5]),          # box corner
-    ("ex3-pinch-y", [0.5, 0.5, 0.5]),    # pyramid: edge between two side faces
-    ("ex3-pinch-y", [0, 1, -0.5]),       # pyramid: base edge
-    ("ex3-pinch-y", [0, 0, 1.5]),        # pyramid: apex
-    ("mesh-wedge", [1, 0, 0]),           # wedge: slope meets bottom
-    ("mesh-wedge", [-1, 0.2, 1]),        # wedge: slope meets back
+    ("ex1-pinch", [1, 1, 0]),  # box edge
+    ("ex1-pinch", [0, 1, 0.5]),  # box top edge
+    ("ex1-pinch", [1, 1, 0.5]),  # box corner
+    ("ex3-pinch-y", [0.5, 0.5, 0.5]),  # pyramid: edge between two side faces
+    ("ex3-pinch-y", [0, 1, -0.5]),  # pyramid: base edge
+    ("ex3-pinch-y", [0, 0, 1.5]),  # pyramid: apex
+    ("mesh-wedge", [1, 0, 0]),  # wedge: slope meets bottom
+    ("mesh-wedge", [-1, 0.2, 1]),  # wedge: slope meets back
 ]
 
 

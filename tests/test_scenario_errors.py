@@ -46,7 +46,7 @@ def test_finger_on_edge_needs_normal() -> None:
     expect(d, "fingers[0].normal", "edge")
     d["fingers"][0]["normal"] = [-0.7071067811865476, -0.7071067811865476, 0]
     sc = solver.load_scenario(d)
-    assert sc.fingers[0].normal == pytest.approx([-2**-0.5, -2**-0.5, 0])
+    assert sc.fingers[0].normal == pytest.approx([-(2**-0.5), -(2**-0.5), 0])
 
 
 def test_typed_decimals_accepted() -> None:
@@ -128,8 +128,10 @@ def test_open_mesh() -> None:
 
 def test_zero_volume_mesh() -> None:
     d = pinch()
-    d["object"]["shape"] = {"vertices": [[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]],
-                            "faces": [[0, 1, 2], [1, 3, 2], [0, 2, 1], [1, 2, 3]]}
+    d["object"]["shape"] = {
+        "vertices": [[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]],
+        "faces": [[0, 1, 2], [1, 3, 2], [0, 2, 1], [1, 2, 3]],
+    }
     with pytest.raises(ScenarioError) as info:
         solver.load_scenario(d)
     assert info.value.key.startswith("object.shape")
@@ -137,8 +139,10 @@ def test_zero_volume_mesh() -> None:
 
 def test_bad_face_index() -> None:
     d = pinch()
-    d["object"]["shape"] = {"vertices": [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]],
-                            "faces": [[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 7]]}
+    d["object"]["shape"] = {
+        "vertices": [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]],
+        "faces": [[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 7]],
+    }
     expect(d, "object.shape.faces[3]", "index 7")
 
 
@@ -190,6 +194,7 @@ def test_lp_size_is_bounded() -> None:
     d = pinch()
     d["motion"] = {}
     d["model"]["cone_edges"] = 128
-    d["environment"] = {"contacts": [{"point": [x, y, -0.5], "normal": [0, 0, 1], "mu": 0.2}
-                                     for x in (-1, 1) for y in (-1, 1)] * 5}
+    d["environment"] = {
+        "contacts": [{"point": [x, y, -0.5], "normal": [0, 0, 1], "mu": 0.2} for x in (-1, 1) for y in (-1, 1)] * 5
+    }
     expect(d, "model.cone_edges", "MAX_BLOCK_COLUMNS = 2048")

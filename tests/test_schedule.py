@@ -33,7 +33,10 @@ def test_a_swap_counts_two_switches() -> None:
 def test_following_the_best_would_switch_but_the_schedule_holds_one_combination() -> None:
     # the best alternates FP / PF; FP stays eligible throughout: 0 switches, not 4
     stages: list[list[Candidate]] = [
-        [(FP, 2.0), (PF, 1.9)], [(FP, 1.9), (PF, 2.0)], [(FP, 2.0), (PF, 1.9)], [(FP, 1.9), (PF, 2.0)],
+        [(FP, 2.0), (PF, 1.9)],
+        [(FP, 1.9), (PF, 2.0)],
+        [(FP, 2.0), (PF, 1.9)],
+        [(FP, 1.9), (PF, 2.0)],
         [(FP, 2.0)],
     ]
     s = schedule(stages)
@@ -99,8 +102,8 @@ def _brute(stages: list[list[Candidate]]) -> tuple[int, float]:
         while k + 1 < len(stages) and stages[k + 1]:
             k += 1
         best: tuple[int, float] | None = None
-        for pick in itertools.product(*stages[first:k + 1]):
-            s = sum(switches_between(a[0], b[0]) for a, b in zip(pick, pick[1:]))
+        for pick in itertools.product(*stages[first : k + 1]):
+            s = sum(switches_between(a[0], b[0]) for a, b in itertools.pairwise(pick))
             z = sum(c[1] for c in pick)
             if best is None or (s, -z) < (best[0], -best[1]):
                 best = (s, z)

@@ -73,8 +73,9 @@ def test_assets_hold_the_papers_scenarios_and_the_mesh_one() -> None:
     assert set(PAPER) | {"mesh-wedge"} <= names
 
 
-@pytest.mark.parametrize("path", asset_documents() + stored_documents("tests"),
-                         ids=lambda p: p.relative_to(ROOT).as_posix())
+@pytest.mark.parametrize(
+    "path", asset_documents() + stored_documents("tests"), ids=lambda p: p.relative_to(ROOT).as_posix()
+)
 def test_every_stored_file_follows_its_schema(path: Path) -> None:
     """Every file in assets/, and any stored in tests/ (golden plans, for instance)."""
     data = json.loads(path.read_text())
@@ -104,8 +105,12 @@ def test_exhaustive_unstable_and_fingerless_plans_follow_the_plan_schema() -> No
 
 def test_a_plan_with_an_unbounded_combination_follows_the_plan_schema() -> None:
     """Static contacts on two opposite walls: problem (5) is unbounded, written as null + a flag."""
-    walls = [{"point": [x, y, z], "normal": [0, -y, 0], "mu": 0.8}
-             for y in (1.0, -1.0) for x in (-0.9, 0.9) for z in (-0.4, 0.4)]
+    walls = [
+        {"point": [x, y, z], "normal": [0, -y, 0], "mu": 0.8}
+        for y in (1.0, -1.0)
+        for x in (-0.9, 0.9)
+        for z in (-0.4, 0.4)
+    ]
     d = box_scenario([2, 2, 1], [[1, 0, 0], [-1, 0, 0]], linear=[0, 0, 0])
     d["environment"] = {"contacts": walls}
     plan = plan_of(d, exhaustive=True).to_dict()
@@ -200,8 +205,11 @@ BAD = [
     ("scenario", "object.shape.box", [1, 0, 1]),
     ("scenario", "object.mass", 0),
     ("scenario", "object.mass", "1 kg"),
-    ("scenario", "environment", {"floor": {"mu": 0.2}, "contacts": [{"point": [0, 0, 0], "normal": [0, 0, 1],
-                                                                     "mu": 0.2}]}),
+    (
+        "scenario",
+        "environment",
+        {"floor": {"mu": 0.2}, "contacts": [{"point": [0, 0, 0], "normal": [0, 0, 1], "mu": 0.2}]},
+    ),
     ("scenario", "environment", {}),
     ("scenario", "environment.floor.mu", 0.00001),
     ("scenario", "environment.floor.mu", -0.1),
@@ -246,11 +254,28 @@ def test_a_known_key_of_the_wrong_shape_fails(kind: str, path: str, value: Any) 
     assert errors(_set(good(kind), path, value), kind)
 
 
-@pytest.mark.parametrize("path", [
-    "format", "name", "object", "object.shape", "object.mass", "pose", "pose.rotation.axis", "environment",
-    "environment.floor.mu", "motion", "gravity", "finger_defaults", "finger_defaults.f_max", "fingers",
-    "fingers[0].point", "model", "model.cone_edges",
-])
+@pytest.mark.parametrize(
+    "path",
+    [
+        "format",
+        "name",
+        "object",
+        "object.shape",
+        "object.mass",
+        "pose",
+        "pose.rotation.axis",
+        "environment",
+        "environment.floor.mu",
+        "motion",
+        "gravity",
+        "finger_defaults",
+        "finger_defaults.f_max",
+        "fingers",
+        "fingers[0].point",
+        "model",
+        "model.cone_edges",
+    ],
+)
 def test_the_scenario_schema_requires_what_the_reader_requires(path: str) -> None:
     """A key left out: the schema refuses the scenario exactly when ``load_scenario`` does."""
     d = _set(asset("ex1-pinch"), path, ...)
@@ -282,8 +307,13 @@ ANALYSIS_BAD = [
 def analysed_plan() -> dict[str, Any]:
     """The pinch plan with every optional analysis key (values of the right shape)."""
     d = json.loads(solver.plan(solver.load_scenario(SCENARIOS / "ex1-pinch.json")).to_json())
-    d["best"].update(f_com_band=[[5.1, 7.9], None], band_fraction=0.1, stability_bracket=[2.37, 2.6],
-                     stability_bracket_directions=76, limiting_disturbance=[0, 0, -2.37, 0, 0, 0])
+    d["best"].update(
+        f_com_band=[[5.1, 7.9], None],
+        band_fraction=0.1,
+        stability_bracket=[2.37, 2.6],
+        stability_bracket_directions=76,
+        limiting_disturbance=[0, 0, -2.37, 0, 0, 0],
+    )
     d["combinations"][0]["witness"] = {"environment": [0, 1], "fingers": [0, 1]}
     d["objective"] = {"kind": "min-force", "min_stability": 1.0}
     return d

@@ -53,8 +53,10 @@ def test_box_in_closed_form_is_trimesh_box(a: float, b: float, c: float, mass: f
 @given(a=LENGTH, b=LENGTH, h=LENGTH, mass=MASS)
 def test_pyramid_in_closed_form_is_its_mesh(a: float, b: float, h: float, mass: float) -> None:
     base = np.array([a, b])
-    same_outcome(lambda: solids.pyramid_body(base, h, mass),
-                 lambda: geometry.body_from_mesh(geometry.pyramid_mesh(base, h), mass))
+    same_outcome(
+        lambda: solids.pyramid_body(base, h, mass),
+        lambda: geometry.body_from_mesh(geometry.pyramid_mesh(base, h), mass),
+    )
 
 
 def test_known_mass_properties() -> None:

@@ -49,6 +49,10 @@ def test_complexity_limits() -> None:
     exe = shutil.which("ruff", path=here) or shutil.which("ruff")
     if exe is None:
         pytest.fail("ruff is not installed (pip install -e '.[test]')")
-    r = subprocess.run([exe, "check", "--isolated", "--select", "C901,PLR0911,PLR0912,PLR0915",
-                        "--output-format", "concise", *ROOMS], cwd=ROOT, capture_output=True, text=True)
+    r = subprocess.run(
+        [exe, "check", "--isolated", "--select", "C901,PLR0911,PLR0912,PLR0915", "--output-format", "concise", *ROOMS],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 0, r.stdout + r.stderr

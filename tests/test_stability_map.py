@@ -48,8 +48,12 @@ def test_box_faces_are_six_rectangles() -> None:
 
 
 @settings(max_examples=15, deadline=None)
-@given(size=st.lists(st.floats(0.2, 3.0), min_size=3, max_size=3), rel=st.floats(0.0, 0.08),
-       n=st.integers(1, 60), seed=st.integers(0, 2**31))
+@given(
+    size=st.lists(st.floats(0.2, 3.0), min_size=3, max_size=3),
+    rel=st.floats(0.0, 0.08),
+    n=st.integers(1, 60),
+    seed=st.integers(0, 2**31),
+)
 def test_points_property(size: list[float], rel: float, n: int, seed: int) -> None:
     sc = solver.load_scenario(box_scenario(size, [[size[0] / 2, 0, 0]]))
     margin = rel * min(size)
@@ -128,8 +132,9 @@ def test_map_on_dask_equals_in_process(monkeypatch: pytest.MonkeyPatch) -> None:
     assert here.results == there.results == dealt.results  # every point back in its place, exactly
     assert any(r.stability is not None for r in here.results) and any(r.stability is None for r in here.results)
     assert [r.status for r in warm.results] == [r.status for r in here.results]
-    assert [r.stability or 0.0 for r in warm.results] == pytest.approx([r.stability or 0.0 for r in here.results],
-                                                                       rel=1e-12)
+    assert [r.stability or 0.0 for r in warm.results] == pytest.approx(
+        [r.stability or 0.0 for r in here.results], rel=1e-12
+    )
 
 
 def test_bad_options_name_the_key() -> None:
@@ -158,14 +163,26 @@ def test_a_margin_too_large_for_some_faces_keeps_the_others() -> None:
 
 
 def run(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "app", *args], cwd=ROOT, capture_output=True, text=True,
-                          timeout=300)
+    return subprocess.run([sys.executable, "-m", "app", *args], cwd=ROOT, capture_output=True, text=True, timeout=300)
 
 
 def test_cli_map_writes_the_file_and_a_plot(tmp_path: Path) -> None:
     out = tmp_path / "m.json"
-    r = run("map", str(SCENARIOS / "ex1-pinch.json"), "--finger", "1", "--samples", "16", "--workers", "0",
-            "-q", "--plot", str(tmp_path / "m.html"), "-o", str(out))
+    r = run(
+        "map",
+        str(SCENARIOS / "ex1-pinch.json"),
+        "--finger",
+        "1",
+        "--samples",
+        "16",
+        "--workers",
+        "0",
+        "-q",
+        "--plot",
+        str(tmp_path / "m.html"),
+        "-o",
+        str(out),
+    )
     assert r.returncode == 0, r.stderr
     data = json.loads(out.read_text())
     assert data["format"] == MAP_FORMAT and len(data["points"]) == 16 and data["finger"] == 1
@@ -173,14 +190,17 @@ def test_cli_map_writes_the_file_and_a_plot(tmp_path: Path) -> None:
     assert r.stderr == ""  # -q: no progress bar
 
 
-@pytest.mark.parametrize(("args", "option"), [
-    (["--finger", "2"], "--finger"),
-    (["--finger", "-1"], "--finger"),
-    (["--finger", "0", "--margin", "5"], "--margin"),
-    (["--finger", "0", "--samples", "0"], "--samples"),
-    (["--finger", "0", "--plot", "x.svg"], "--plot"),
-    (["--finger", "0", "--workers", "-2"], "--workers"),
-])
+@pytest.mark.parametrize(
+    ("args", "option"),
+    [
+        (["--finger", "2"], "--finger"),
+        (["--finger", "-1"], "--finger"),
+        (["--finger", "0", "--margin", "5"], "--margin"),
+        (["--finger", "0", "--samples", "0"], "--samples"),
+        (["--finger", "0", "--plot", "x.svg"], "--plot"),
+        (["--finger", "0", "--workers", "-2"], "--workers"),
+    ],
+)
 def test_cli_map_errors_exit_2_and_write_nothing(tmp_path: Path, args: list[str], option: str) -> None:
     out = tmp_path / "m.json"
     r = run("map", str(SCENARIOS / "ex1-pinch.json"), *args, "-o", str(out))
@@ -225,8 +245,20 @@ def test_a_model_from_a_base_equals_the_model_from_scratch(name: str) -> None:
     for p, n in zip(sp.points, sp.normal):
         s = moved(sc, [(0, p, -n)])
         fresh, quick = build_model(s), build_model(s, base=base)
-        for field in ("W_env", "C_env", "G_env", "W_rob", "C_rob", "N_rob", "G_rob", "rob_edges_normal",
-                      "Q_known", "R_half", "f_max", "l"):
+        for field in (
+            "W_env",
+            "C_env",
+            "G_env",
+            "W_rob",
+            "C_rob",
+            "N_rob",
+            "G_rob",
+            "rob_edges_normal",
+            "Q_known",
+            "R_half",
+            "f_max",
+            "l",
+        ):
             assert np.array_equal(getattr(fresh, field), getattr(quick, field)), field
         assert quick.fingers[1] is base.fingers[1]  # the finger that stayed: its contact reused
         assert np.array_equal(quick.fingers[0].edges, fresh.fingers[0].edges)
@@ -270,13 +302,22 @@ def test_the_workers_scenario_cache() -> None:
     assert len(sm._READ) <= sm._READ_KEEP
 
 
-@pytest.mark.parametrize("points, threads, warm, chunk", [
-    (500, None, False, None), (500, None, True, 16), (500, 2, False, None), (500, 2, True, None),
-    (2000, 2, False, None), (2000, 2, True, None), (3, 4, False, None), (0, 2, False, None), (500, 2, False, 7),
-    (37, 1, True, None),
-])
-def test_task_points_cover_every_point_once(points: int, threads: int | None, warm: bool, chunk: int | None
-                                            ) -> None:
+@pytest.mark.parametrize(
+    "points, threads, warm, chunk",
+    [
+        (500, None, False, None),
+        (500, None, True, 16),
+        (500, 2, False, None),
+        (500, 2, True, None),
+        (2000, 2, False, None),
+        (2000, 2, True, None),
+        (3, 4, False, None),
+        (0, 2, False, None),
+        (500, 2, False, 7),
+        (37, 1, True, None),
+    ],
+)
+def test_task_points_cover_every_point_once(points: int, threads: int | None, warm: bool, chunk: int | None) -> None:
     from solver.studies import stability_map as sm
 
     tasks = sm.task_points(points, threads, warm, chunk)

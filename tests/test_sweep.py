@@ -73,26 +73,32 @@ def test_interpolation_and_values() -> None:
     assert tumble.min_stability == 0.2 and tumble.min_fraction == 0.8
 
 
-@pytest.mark.parametrize(("change", "key", "words"), [
-    ({"vary": [{"key": "fingers[0].pointy", "from": [0, 1, 0], "to": [0, 1, 0]}]}, "vary[0].key", "not a key"),
-    ({"vary": [{"key": "fingers[5].point", "from": [0, 1, 0], "to": [0, 1, 0]}]}, "vary[0].key", "not a key"),
-    ({"vary": [{"key": "fingers[0].point", "values": [[0, 1, 0]] * 3}]}, "vary[0].values", "samples = 9"),
-    ({"vary": [{"key": "fingers[0].point", "from": [0, 1], "to": [0, 1, 0]}]}, "vary[0].from", "3 numbers"),
-    ({"vary": [{"key": "gravity", "from": 9.8, "to": [1, 2]}]}, "vary[0].to", "finite number"),
-    ({"vary": [{"key": "name", "values": ["a"] * 9}]}, "vary[0].values[0]", "not a number"),
-    ({"vary": [{"key": "gravity", "from": 1}]}, "vary[0]", "from and to"),
-    ({"vary": [{"key": "gravity", "from": 1, "to": 2}, {"key": "gravity", "from": 1, "to": 2}]}, "vary[1].key",
-     "twice"),
-    ({"vary": []}, "vary", "1 to"),
-    ({"samples": 1}, "samples", "from 2 to 10000"),
-    ({"samples": 10001}, "samples", "from 2 to 10000"),
-    ({"samples": 2.5}, "samples", "integer"),
-    ({"samples": True}, "samples", "integer"),
-    ({"format": "graspless-sweep/2"}, "format", "graspless-sweep/1"),
-    ({"schedule": {"min_fraction": 1.5}}, "schedule.min_fraction", "from 0 to 1"),
-    ({"schedule": {"min_stability": -1}}, "schedule.min_stability", "0 or more"),
-    ({"scenario": {"format": "graspless-scenario/1"}}, "scenario.object", ""),
-])
+@pytest.mark.parametrize(
+    ("change", "key", "words"),
+    [
+        ({"vary": [{"key": "fingers[0].pointy", "from": [0, 1, 0], "to": [0, 1, 0]}]}, "vary[0].key", "not a key"),
+        ({"vary": [{"key": "fingers[5].point", "from": [0, 1, 0], "to": [0, 1, 0]}]}, "vary[0].key", "not a key"),
+        ({"vary": [{"key": "fingers[0].point", "values": [[0, 1, 0]] * 3}]}, "vary[0].values", "samples = 9"),
+        ({"vary": [{"key": "fingers[0].point", "from": [0, 1], "to": [0, 1, 0]}]}, "vary[0].from", "3 numbers"),
+        ({"vary": [{"key": "gravity", "from": 9.8, "to": [1, 2]}]}, "vary[0].to", "finite number"),
+        ({"vary": [{"key": "name", "values": ["a"] * 9}]}, "vary[0].values[0]", "not a number"),
+        ({"vary": [{"key": "gravity", "from": 1}]}, "vary[0]", "from and to"),
+        (
+            {"vary": [{"key": "gravity", "from": 1, "to": 2}, {"key": "gravity", "from": 1, "to": 2}]},
+            "vary[1].key",
+            "twice",
+        ),
+        ({"vary": []}, "vary", "1 to"),
+        ({"samples": 1}, "samples", "from 2 to 10000"),
+        ({"samples": 10001}, "samples", "from 2 to 10000"),
+        ({"samples": 2.5}, "samples", "integer"),
+        ({"samples": True}, "samples", "integer"),
+        ({"format": "graspless-sweep/2"}, "format", "graspless-sweep/1"),
+        ({"schedule": {"min_fraction": 1.5}}, "schedule.min_fraction", "from 0 to 1"),
+        ({"schedule": {"min_stability": -1}}, "schedule.min_stability", "0 or more"),
+        ({"scenario": {"format": "graspless-scenario/1"}}, "scenario.object", ""),
+    ],
+)
 def test_bad_sweeps_name_the_key(change: dict[str, Any], key: str, words: str) -> None:
     with pytest.raises(SweepError) as e:
         read_sweep({**slide(9), **change})
@@ -101,8 +107,13 @@ def test_bad_sweeps_name_the_key(change: dict[str, Any], key: str, words: str) -
 
 
 def test_a_finger_leaving_the_surface_names_the_key_and_the_sample() -> None:
-    d = slide(4, vary=[{"key": "gravity", "from": 9.8, "to": 9.8},
-                       {"key": "fingers[0].point", "values": [[0, 1, 0], [0.5, 1, 0], [0, 1.2, 0], [0, 1.3, 0]]}])
+    d = slide(
+        4,
+        vary=[
+            {"key": "gravity", "from": 9.8, "to": 9.8},
+            {"key": "fingers[0].point", "values": [[0, 1, 0], [0.5, 1, 0], [0, 1.2, 0], [0, 1.3, 0]]},
+        ],
+    )
     with pytest.raises(SweepError) as e:
         sweep(read_sweep(d))
     assert e.value.key == "vary[1]" and e.value.sample == 2
@@ -176,8 +187,9 @@ def test_tumble_known_answer() -> None:
 
 @settings(max_examples=40, deadline=None)
 @given(zmin=st.sampled_from([0.0, 0.5, 1.0, 2.0, 10.0]) | st.floats(0, 3), frac=st.floats(0, 1))
-def test_schedule_never_below_threshold_and_never_more_switches(slide_result: SweepResult, zmin: float,
-                                                                frac: float) -> None:
+def test_schedule_never_below_threshold_and_never_more_switches(
+    slide_result: SweepResult, zmin: float, frac: float
+) -> None:
     sw = copy.copy(slide_result.sweep)
     object.__setattr__(sw, "min_stability", zmin)
     object.__setattr__(sw, "min_fraction", frac)
@@ -186,8 +198,9 @@ def test_schedule_never_below_threshold_and_never_more_switches(slide_result: Sw
     for k, c in enumerate(r.scheduled):
         thr = r.thresholds[k]
         if c is None:
-            assert thr is None or all(a.stability is None or a.stability < thr or a.stability <= 1e-9
-                                      for a in r.samples[k].admissible)
+            assert thr is None or all(
+                a.stability is None or a.stability < thr or a.stability <= 1e-9 for a in r.samples[k].admissible
+            )
             continue
         assert thr is not None and c.stability is not None
         assert c.stability >= thr and c.stability >= zmin
@@ -228,23 +241,29 @@ def test_cli_writes_the_schedule_and_plot(tmp_path: Path, capsys: pytest.Capture
     assert "sweep" in capsys.readouterr().err  # the progress bar and the summary
 
 
-@pytest.mark.parametrize(("data", "words"), [
-    (slide(5, vary=[{"key": "fingers[0].nose", "from": [0, 1, 0], "to": [0, 1, 0]}]), "vary[0].key"),
-    (slide(5, vary=[{"key": "fingers[0].point", "values": [[0, 1, 0]] * 4}]), "vary[0].values"),
-    (slide(3, vary=[{"key": "fingers[0].point", "values": [[0, 1, 0], [0, 1, 0], [0, 1.5, 0]]}]),
-     "vary[0] at sample 2: fingers[0].point"),
-    (slide(0), "samples"),
-    (slide(20000), "samples"),
-])
-def test_cli_errors_exit_2_and_write_nothing(tmp_path: Path, capsys: pytest.CaptureFixture[str],
-                                            data: dict[str, Any], words: str) -> None:
+@pytest.mark.parametrize(
+    ("data", "words"),
+    [
+        (slide(5, vary=[{"key": "fingers[0].nose", "from": [0, 1, 0], "to": [0, 1, 0]}]), "vary[0].key"),
+        (slide(5, vary=[{"key": "fingers[0].point", "values": [[0, 1, 0]] * 4}]), "vary[0].values"),
+        (
+            slide(3, vary=[{"key": "fingers[0].point", "values": [[0, 1, 0], [0, 1, 0], [0, 1.5, 0]]}]),
+            "vary[0] at sample 2: fingers[0].point",
+        ),
+        (slide(0), "samples"),
+        (slide(20000), "samples"),
+    ],
+)
+def test_cli_errors_exit_2_and_write_nothing(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], data: dict[str, Any], words: str
+) -> None:
     code, files = _cli(tmp_path, data, "-q")
     assert code == 2 and files == []
     assert words in capsys.readouterr().err
 
 
 def test_cli_bad_plot_name(tmp_path: Path) -> None:
-    code, files = _cli(tmp_path, slide(3))  # fine
+    code, _files = _cli(tmp_path, slide(3))  # fine
     assert code == 0
     src = tmp_path / "in" / "s.json"
     assert main(["sweep", str(src), "-o", str(tmp_path / "x.json"), "--plot", str(tmp_path / "x.svg"), "-q"]) == 2
@@ -255,8 +274,10 @@ def test_cli_help_stays_light() -> None:
     import subprocess
     import sys
 
-    code = ("import sys; from app.cli.main import build_parser; build_parser(); "
-            "print('numpy' in sys.modules or 'solver.plan' in sys.modules)")
+    code = (
+        "import sys; from app.cli.main import build_parser; build_parser(); "
+        "print('numpy' in sys.modules or 'solver.plan' in sys.modules)"
+    )
     r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=60)
     assert r.stdout.strip() == "False", r.stderr
 
@@ -280,8 +301,9 @@ def test_files_match_the_json_schemas(slide_result: SweepResult) -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(not os.environ.get("GRASPLESS_DASK_TESTS"), reason="starts a local Dask cluster: set "
-                    "GRASPLESS_DASK_TESTS=1")
+@pytest.mark.skipif(
+    not os.environ.get("GRASPLESS_DASK_TESTS"), reason="starts a local Dask cluster: set GRASPLESS_DASK_TESTS=1"
+)
 def test_a_local_dask_cluster_gives_the_same_schedule(slide_result: SweepResult) -> None:
     with Executor(workers=2) as ex:
         r = sweep(slide_result.sweep, executor=ex, chunk=2)
@@ -290,8 +312,10 @@ def test_a_local_dask_cluster_gives_the_same_schedule(slide_result: SweepResult)
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(not os.environ.get("GRASPLESS_DASK_TESTS"), reason="waits for Dask's 20 s connect timeout: "
-                    "set GRASPLESS_DASK_TESTS=1")
+@pytest.mark.skipif(
+    not os.environ.get("GRASPLESS_DASK_TESTS"),
+    reason="waits for Dask's 20 s connect timeout: set GRASPLESS_DASK_TESTS=1",
+)
 def test_cli_unreachable_scheduler_fails_cleanly(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     src = tmp_path / "s.json"
     src.write_text(json.dumps(slide(3)))

@@ -17,7 +17,7 @@ import threading
 import time
 import uuid as uuid_mod
 from collections.abc import Callable
-from typing import Any
+from typing import Any, Literal
 
 import msgspec
 import numpy as np
@@ -28,8 +28,15 @@ from websockets.sync.client import ClientConnection, connect
 
 #: A camera looking at the origin from the front right, above (like the planner's own view).
 DEFAULT_CAMERA = dict(
-    wxyz=(1.0, 0.0, 0.0, 0.0), position=(3.0, -4.4, 2.9), fov=0.785, near=0.01, far=1000.0,
-    image_height=900, image_width=1400, look_at=(0.0, 0.0, 0.0), up_direction=(0.0, 0.0, 1.0),
+    wxyz=(1.0, 0.0, 0.0, 0.0),
+    position=(3.0, -4.4, 2.9),
+    fov=0.785,
+    near=0.01,
+    far=1000.0,
+    image_height=900,
+    image_width=1400,
+    look_at=(0.0, 0.0, 0.0),
+    up_direction=(0.0, 0.0, 1.0),
 )
 
 
@@ -42,15 +49,21 @@ def decode_window(raw: bytes) -> list[dict[str, Any]]:
     """The messages of one server -> client window (binary arrays left as placeholders)."""
     inner_len = int.from_bytes(raw[0:8], "little")
     comp_len = int.from_bytes(raw[8:16], "little")
-    inner = zstandard.ZstdDecompressor().decompress(raw[16:16 + comp_len], max_output_size=inner_len)
+    inner = zstandard.ZstdDecompressor().decompress(raw[16 : 16 + comp_len], max_output_size=inner_len)
     return list(msgspec.msgpack.decode(inner)["messages"])
 
 
 class ViserWsClient:
     """One fake browser.  ``ViserWsClient(port)`` connects; ``close()`` disconnects."""
 
-    def __init__(self, port: int, *, camera: dict[str, Any] | None = None, host: str = "127.0.0.1",
-                 on_message: Callable[[dict[str, Any]], None] | None = None) -> None:
+    def __init__(
+        self,
+        port: int,
+        *,
+        camera: dict[str, Any] | None = None,
+        host: str = "127.0.0.1",
+        on_message: Callable[[dict[str, Any]], None] | None = None,
+    ) -> None:
         self.url = f"ws://{host}:{port}"
         self.lock = threading.Lock()
         self.contents: dict[str, str] = {}  # GUI uuid -> latest "content" (HTML, markdown)
@@ -61,8 +74,12 @@ class ViserWsClient:
         self.last_message_time = 0.0
         self.error: BaseException | None = None
         self._on_message = on_message
-        self._ws: ClientConnection = connect(self.url, subprotocols=[f"viser-v{viser.__version__}"],  # type: ignore[list-item]
-                                             max_size=None, open_timeout=10)
+        self._ws: ClientConnection = connect(
+            self.url,
+            subprotocols=[f"viser-v{viser.__version__}"],  # type: ignore[list-item]
+            max_size=None,
+            open_timeout=10,
+        )
         self._send_lock = threading.Lock()
         self._closed = False
         self._thread = threading.Thread(target=self._reader, daemon=True, name="viser-ws-client")
@@ -79,29 +96,57 @@ class ViserWsClient:
         with self._send_lock:
             self._ws.send(data)
 
-    def drag(self, name: str, phase: str, point: Any, owner: str) -> None:
+    def drag(self, name: str, phase: Literal["start", "update", "end"], point: Any, owner: str) -> None:
         """A drag message on scene node ``name`` with the pointer at world ``point``."""
-        p = tuple(float(v) for v in np.asarray(point, dtype=float))
-        self.send(M.SceneNodeDragMessage(
-            phase=phase, name=name, instance_index=None,  # type: ignore[arg-type]
-            start_position=p, start_screen_pos=(0.0, 0.0), end_position=p, end_screen_pos=(0.0, 0.0),  # type: ignore[arg-type]
-            button="left", modifier=None, owner=owner))
+        x, y, z = (float(v) for v in np.asarray(point, dtype=float))
+        p = (x, y, z)
+        self.send(
+            M.SceneNodeDragMessage(
+                phase=phase,
+                name=name,
+                instance_index=None,
+                start_position=p,
+                start_screen_pos=(0.0, 0.0),
+                end_position=p,
+                end_screen_pos=(0.0, 0.0),
+                button="left",
+                modifier=None,
+                owner=owner,
+            )
+        )
 
     def gui_update(self, uuid: str, **updates: Any) -> None:
         self.send(M.GuiUpdateMessage(uuid, updates))
 
-    def upload(self, component_uuid: str, filename: str, content: bytes, *, declared_size: int | None = None,
-               part_size: int = 512 * 1024, parts: int | None = None) -> str:
+    def upload(
+        self,
+        component_uuid: str,
+        filename: str,
+        content: bytes,
+        *,
+        declared_size: int | None = None,
+        part_size: int = 512 * 1024,
+        parts: int | None = None,
+    ) -> str:
         """Upload a file through an upload button, in parts like the browser (sizes may be lied about)."""
         transfer = uuid_mod.uuid4().hex
-        chunks = [content[i:i + part_size] for i in range(0, len(content), part_size)]
-        self.send(M.FileTransferStartUpload(
-            source_component_uuid=component_uuid, transfer_uuid=transfer, filename=filename,
-            mime_type="application/octet-stream", part_count=len(chunks) if parts is None else parts,
-            size_bytes=len(content) if declared_size is None else declared_size))
+        chunks = [content[i : i + part_size] for i in range(0, len(content), part_size)]
+        self.send(
+            M.FileTransferStartUpload(
+                source_component_uuid=component_uuid,
+                transfer_uuid=transfer,
+                filename=filename,
+                mime_type="application/octet-stream",
+                part_count=len(chunks) if parts is None else parts,
+                size_bytes=len(content) if declared_size is None else declared_size,
+            )
+        )
         for k, c in enumerate(chunks):
-            self.send(M.FileTransferPart(source_component_uuid=component_uuid, transfer_uuid=transfer,
-                                         part_index=k, content=c))
+            self.send(
+                M.FileTransferPart(
+                    source_component_uuid=component_uuid, transfer_uuid=transfer, part_index=k, content=c
+                )
+            )
         return transfer
 
     # ---- receiving

@@ -11,18 +11,43 @@ HELP = "solve many scenario / sweep files (or folders of them) on a local or exi
 
 
 def configure(s: argparse.ArgumentParser) -> None:
-    s.add_argument("inputs", nargs="+", metavar="INPUT",
-                   help="scenario files, sweep files, or folders of them (searched recursively)")
-    s.add_argument("-o", "--output", metavar="OUTDIR", required=True,
-                   help="folder for NAME.plan.json / NAME.schedule.json and summary.jsonl")
-    s.add_argument("--scheduler", metavar="ADDRESS",
-                   help="an existing Dask cluster's scheduler, e.g. tcp://127.0.0.1:8786 (default: a local one)")
-    s.add_argument("--workers", type=int, metavar="N",
-                   help="worker processes of the local cluster (default: one per core; 0: in this process)")
-    s.add_argument("--chunk-size", type=int, metavar="K",
-                   help="inputs per Dask task (default: picked from the number of inputs and workers)")
-    s.add_argument("--timeout", type=float, default=10.0, metavar="SECONDS",
-                   help="how long to wait for the scheduler given by --scheduler (default 10)")
+    s.add_argument(
+        "inputs",
+        nargs="+",
+        metavar="INPUT",
+        help="scenario files, sweep files, or folders of them (searched recursively)",
+    )
+    s.add_argument(
+        "-o",
+        "--output",
+        metavar="OUTDIR",
+        required=True,
+        help="folder for NAME.plan.json / NAME.schedule.json and summary.jsonl",
+    )
+    s.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="an existing Dask cluster's scheduler, e.g. tcp://127.0.0.1:8786 (default: a local one)",
+    )
+    s.add_argument(
+        "--workers",
+        type=int,
+        metavar="N",
+        help="worker processes of the local cluster (default: one per core; 0: in this process)",
+    )
+    s.add_argument(
+        "--chunk-size",
+        type=int,
+        metavar="K",
+        help="inputs per Dask task (default: picked from the number of inputs and workers)",
+    )
+    s.add_argument(
+        "--timeout",
+        type=float,
+        default=10.0,
+        metavar="SECONDS",
+        help="how long to wait for the scheduler given by --scheduler (default 10)",
+    )
     s.add_argument("--force", action="store_true", help="solve again inputs whose results are up to date")
     s.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no summary")
 
@@ -71,8 +96,9 @@ def run(args: argparse.Namespace) -> int:
 
     try:
         with Executor(scheduler=args.scheduler, workers=args.workers, connect_timeout=args.timeout) as ex:
-            report = run_batch(inputs, out, ex, force=args.force, progress=step, chunk_size=args.chunk_size,
-                               on_ready=ready)
+            report = run_batch(
+                inputs, out, ex, force=args.force, progress=step, chunk_size=args.chunk_size, on_ready=ready
+            )
     except ClusterError as exc:
         print(f"graspless batch: {exc}", file=sys.stderr)
         return 2
@@ -86,6 +112,9 @@ def run(args: argparse.Namespace) -> int:
         for line in report.lines:
             if line["error"] is not None:
                 print(f"{line['input']}: {line['error']}", file=sys.stderr)
-        print(f"{report.solved} solved, {report.skipped} up to date, {report.failed} failed "
-              f"({ex.description}); summary in {report.summary_path}", file=sys.stderr)
+        print(
+            f"{report.solved} solved, {report.skipped} up to date, {report.failed} failed "
+            f"({ex.description}); summary in {report.summary_path}",
+            file=sys.stderr,
+        )
     return 2 if report.failed else 0

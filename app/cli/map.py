@@ -49,8 +49,9 @@ def run(args: argparse.Namespace) -> int:
     update, close = progress_bar(args.quiet, args.samples, "point")
     try:
         with Executor(scheduler=args.scheduler, workers=args.workers) as ex:
-            result = stability_map(scenario, args.finger, args.samples, args.margin, args.seed, executor=ex,
-                                   progress=update)
+            result = stability_map(
+                scenario, args.finger, args.samples, args.margin, args.seed, executor=ex, progress=update
+            )
     finally:
         close()
     data = result.to_dict()

@@ -24,24 +24,56 @@ def map_figure(data: dict[str, Any]) -> Any:
     z = np.array([np.nan if p["stability"] is None else p["stability"] for p in pts], dtype=float)
     ok = ~np.isnan(z)
     traces = [
-        go.Mesh3d(x=v[:, 0], y=v[:, 1], z=v[:, 2], i=f[:, 0], j=f[:, 1], k=f[:, 2], color="#dddddd", opacity=0.25,
-                  hoverinfo="skip", name="object"),
-        go.Scatter3d(x=xyz[ok, 0], y=xyz[ok, 1], z=xyz[ok, 2], mode="markers", name="stable",
-                     marker={"size": 4, "color": z[ok], "colorscale": "Viridis",
-                             "colorbar": {"title": {"text": "stability z"}}},
-                     text=[f"z = {t:.3g}" for t in z[ok]]),
-        go.Scatter3d(x=xyz[~ok, 0], y=xyz[~ok, 1], z=xyz[~ok, 2], mode="markers", name="no stable mode",
-                     marker={"size": 3, "color": GREY}),
+        go.Mesh3d(
+            x=v[:, 0],
+            y=v[:, 1],
+            z=v[:, 2],
+            i=f[:, 0],
+            j=f[:, 1],
+            k=f[:, 2],
+            color="#dddddd",
+            opacity=0.25,
+            hoverinfo="skip",
+            name="object",
+        ),
+        go.Scatter3d(
+            x=xyz[ok, 0],
+            y=xyz[ok, 1],
+            z=xyz[ok, 2],
+            mode="markers",
+            name="stable",
+            marker={"size": 4, "color": z[ok], "colorscale": "Viridis", "colorbar": {"title": {"text": "stability z"}}},
+            text=[f"z = {t:.3g}" for t in z[ok]],
+        ),
+        go.Scatter3d(
+            x=xyz[~ok, 0],
+            y=xyz[~ok, 1],
+            z=xyz[~ok, 2],
+            mode="markers",
+            name="no stable mode",
+            marker={"size": 3, "color": GREY},
+        ),
     ]
     others = [fg["point"] for k, fg in enumerate(data["scenario"]["fingers"]) if k != data["finger"]]
     if others:
         o = np.array(others, dtype=float)
-        traces.append(go.Scatter3d(x=o[:, 0], y=o[:, 1], z=o[:, 2], mode="markers", name="other fingers",
-                                   marker={"size": 8, "color": "#d62728", "symbol": "diamond"}))
+        traces.append(
+            go.Scatter3d(
+                x=o[:, 0],
+                y=o[:, 1],
+                z=o[:, 2],
+                mode="markers",
+                name="other fingers",
+                marker={"size": 8, "color": "#d62728", "symbol": "diamond"},
+            )
+        )
     fig = go.Figure(traces)
-    fig.update_layout(title=f"Stability map of finger {data['finger']}: {scenario.name}",
-                      scene={"aspectmode": "data"}, legend={"x": 0.0, "y": 1.0},
-                      margin={"l": 0, "r": 0, "t": 40, "b": 0})
+    fig.update_layout(
+        title=f"Stability map of finger {data['finger']}: {scenario.name}",
+        scene={"aspectmode": "data"},
+        legend={"x": 0.0, "y": 1.0},
+        margin={"l": 0, "r": 0, "t": 40, "b": 0},
+    )
     return fig
 
 

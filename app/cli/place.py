@@ -57,8 +57,9 @@ def run(args: argparse.Namespace) -> int:
     update, close = progress_bar(args.quiet, args.budget, "solve")
     try:
         with Executor(scheduler=args.scheduler, workers=args.workers) as ex:
-            result = place(scenario, fingers, args.budget, faces, args.seed, margin=args.margin, executor=ex,
-                           progress=update)
+            result = place(
+                scenario, fingers, args.budget, faces, args.seed, margin=args.margin, executor=ex, progress=update
+            )
     finally:
         close()
     atomic_write(Path(args.output), json.dumps(result.to_dict(), indent=1, allow_nan=False) + "\n")

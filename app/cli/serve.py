@@ -10,12 +10,16 @@ HELP = "start the web planner"
 
 
 def configure(v: argparse.ArgumentParser) -> None:
-    v.add_argument("scenario", nargs="?", metavar="SCENARIO.json",
-                   help="scenario to open (default: the paper's Example 1 pinch)")
+    v.add_argument(
+        "scenario", nargs="?", metavar="SCENARIO.json", help="scenario to open (default: the paper's Example 1 pinch)"
+    )
     v.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1)")
     v.add_argument("--port", type=int, default=8080, help="port (default 8080)")
-    v.add_argument("--no-auth", action="store_true",
-                   help="no token even when listening beyond loopback (the Origin check stays; see docs/security.md)")
+    v.add_argument(
+        "--no-auth",
+        action="store_true",
+        help="no token even when listening beyond loopback (the Origin check stays; see docs/security.md)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:

@@ -13,25 +13,49 @@ HELP = "determine the control modes of scenario files"
 
 def configure(s: argparse.ArgumentParser) -> None:
     s.add_argument("scenarios", nargs="+", metavar="SCENARIO.json")
-    s.add_argument("-o", "--output", metavar="OUT",
-                   help="plan file (one scenario) or folder for NAME.plan.json files")
-    s.add_argument("--exhaustive", action="store_true",
-                   help="solve every combination instead of pruning by the monotonicity properties")
-    s.add_argument("--all-combinations", action="store_true", default=None,
-                   help="list every combination in the plan (default: all up to 10 fingers; above, the decided "
-                        "ones and a summary)")
+    s.add_argument("-o", "--output", metavar="OUT", help="plan file (one scenario) or folder for NAME.plan.json files")
+    s.add_argument(
+        "--exhaustive",
+        action="store_true",
+        help="solve every combination instead of pruning by the monotonicity properties",
+    )
+    s.add_argument(
+        "--all-combinations",
+        action="store_true",
+        default=None,
+        help="list every combination in the plan (default: all up to 10 fingers; above, the decided "
+        "ones and a summary)",
+    )
     s.add_argument("-q", "--quiet", action="store_true", help="no summary, only the plan JSON")
     a = s.add_argument_group("reading the plan")
-    a.add_argument("--analyse", "--analyze", action="store_true",
-                   help="add the f_com band, the bracket on the true stability, the limiting disturbance "
-                        "and the internal-force witnesses")
-    a.add_argument("--band-fraction", type=float, default=0.1, metavar="B",
-                   help="the f_com band keeps z >= (1 - B) z* (default 0.1)")
-    a.add_argument("--bracket-seconds", type=float, default=1.0, metavar="S",
-                   help="time budget of the stability bracket per plan (default 1 s)")
+    a.add_argument(
+        "--analyse",
+        "--analyze",
+        action="store_true",
+        help="add the f_com band, the bracket on the true stability, the limiting disturbance "
+        "and the internal-force witnesses",
+    )
+    a.add_argument(
+        "--band-fraction",
+        type=float,
+        default=0.1,
+        metavar="B",
+        help="the f_com band keeps z >= (1 - B) z* (default 0.1)",
+    )
+    a.add_argument(
+        "--bracket-seconds",
+        type=float,
+        default=1.0,
+        metavar="S",
+        help="time budget of the stability bracket per plan (default 1 s)",
+    )
     o = s.add_argument_group("objective")
-    o.add_argument("--objective", choices=("max-stability", "min-force"), default="max-stability",
-                   help="max-stability (the paper) or min-force: least total command at z >= --min-stability")
+    o.add_argument(
+        "--objective",
+        choices=("max-stability", "min-force"),
+        default="max-stability",
+        help="max-stability (the paper) or min-force: least total command at z >= --min-stability",
+    )
     o.add_argument("--min-stability", type=float, metavar="Z", help="the stability floor of --objective min-force")
 
 
@@ -73,9 +97,17 @@ def run(args: argparse.Namespace) -> int:
     plans = []
     for p, sc in zip(paths, scenarios):
         try:
-            plans.append(solver.plan(sc, exhaustive=args.exhaustive, analyse=args.analyse, settings=settings,
-                                     objective=args.objective, min_stability=args.min_stability,
-                                     all_combinations=args.all_combinations))
+            plans.append(
+                solver.plan(
+                    sc,
+                    exhaustive=args.exhaustive,
+                    analyse=args.analyse,
+                    settings=settings,
+                    objective=args.objective,
+                    min_stability=args.min_stability,
+                    all_combinations=args.all_combinations,
+                )
+            )
         except GrasplessError as exc:
             print(f"{p}: {exc}", file=sys.stderr)
             return 2 if isinstance(exc, ScenarioError) else 1

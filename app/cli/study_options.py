@@ -11,8 +11,16 @@ from collections.abc import Callable
 from typing import Any
 
 #: A study's option key (``StudyError.key``) -> the command-line option that sets it.
-OPTION = {"finger": "--finger", "fingers": "--fingers", "samples": "--samples", "margin": "--margin",
-          "budget": "--budget", "allow_faces": "--allow-faces", "workers": "--workers", "seed": "--seed"}
+OPTION = {
+    "finger": "--finger",
+    "fingers": "--fingers",
+    "samples": "--samples",
+    "margin": "--margin",
+    "budget": "--budget",
+    "allow_faces": "--allow-faces",
+    "workers": "--workers",
+    "seed": "--seed",
+}
 
 
 class OptionError(ValueError):
@@ -20,12 +28,17 @@ class OptionError(ValueError):
 
 
 def add_common(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--margin", type=float, metavar="M",
-                   help="least distance of a point from its face's edges, metres (default: 2%% of the largest extent)")
+    p.add_argument(
+        "--margin",
+        type=float,
+        metavar="M",
+        help="least distance of a point from its face's edges, metres (default: 2%% of the largest extent)",
+    )
     p.add_argument("--seed", type=int, default=0, metavar="S", help="seed of the point sampling (default 0)")
     p.add_argument("--scheduler", metavar="ADDR", help="run on an existing Dask cluster (tcp://HOST:PORT)")
-    p.add_argument("--workers", type=int, metavar="N",
-                   help="local worker processes (default: one per core; 0: in this process)")
+    p.add_argument(
+        "--workers", type=int, metavar="N", help="local worker processes (default: one per core; 0: in this process)"
+    )
     p.add_argument("-o", "--output", required=True, metavar="FILE.json", help="the result file")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no summary")
 

@@ -22,13 +22,18 @@ HELP = "solve a sweep along a manipulation and schedule the modes with the fewes
 
 def configure(s: argparse.ArgumentParser) -> None:
     s.add_argument("sweep", metavar="SWEEP.json", help="a graspless-sweep/1 file")
-    s.add_argument("-o", "--output", metavar="SCHEDULE.json", required=True,
-                   help="the graspless-schedule/1 file to write")
+    s.add_argument(
+        "-o", "--output", metavar="SCHEDULE.json", required=True, help="the graspless-schedule/1 file to write"
+    )
     s.add_argument("--plot", metavar="FILE.html|FILE.png", help="also write the plot (plotly HTML, or PNG)")
     s.add_argument("-q", "--quiet", action="store_true", help="no progress bar and no summary")
     s.add_argument("--scheduler", metavar="ADDRESS", help="run the samples on this Dask cluster (tcp://HOST:PORT)")
-    s.add_argument("--workers", type=int, metavar="N",
-                   help="spread the samples over a local Dask cluster of N processes (default: this process)")
+    s.add_argument(
+        "--workers",
+        type=int,
+        metavar="N",
+        help="spread the samples over a local Dask cluster of N processes (default: this process)",
+    )
 
 
 def _write_plot(result: object, target: Path) -> None:
@@ -94,7 +99,10 @@ def run(args: argparse.Namespace) -> int:
     if plot is not None:
         _write_plot(result, plot)
     if not args.quiet:
-        print(f"{sw.name or args.sweep}: {result.status}, {result.switches} switches "
-              f"(following the per-sample best: {result.best_switches}); wrote {out}"
-              + (f" and {plot}" if plot is not None else ""), file=sys.stderr)
+        print(
+            f"{sw.name or args.sweep}: {result.status}, {result.switches} switches "
+            f"(following the per-sample best: {result.best_switches}); wrote {out}"
+            + (f" and {plot}" if plot is not None else ""),
+            file=sys.stderr,
+        )
     return 0

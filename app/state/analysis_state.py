@@ -205,7 +205,8 @@ class AnalysisState:
                 self._cheap = cheap
             self._pending = _best(plan) is not None
             if self.highlight is not None and not (
-                    self.highlight < len(plan.combinations) and plan.combinations[self.highlight].internal_force):
+                self.highlight < len(plan.combinations) and plan.combinations[self.highlight].internal_force
+            ):
                 self.highlight = None
         return self.view()
 
@@ -255,11 +256,19 @@ class AnalysisState:
 
     def view(self) -> AnalysisView:
         with self.lock:
-            return AnalysisView(self._plan, self._cheap, self._bracket, self._pending, self.highlight, self.goal,
-                                self._error)
+            return AnalysisView(
+                self._plan, self._cheap, self._bracket, self._pending, self.highlight, self.goal, self._error
+            )
 
 
 __all__ = [
-    "LIVE_ANALYSIS_SECONDS", "MAX_MIN_STABILITY", "AnalysisState", "AnalysisView", "CheapAnalysis", "Goal",
-    "bracket_analysis", "cheap_analysis", "make_goal",
+    "LIVE_ANALYSIS_SECONDS",
+    "MAX_MIN_STABILITY",
+    "AnalysisState",
+    "AnalysisView",
+    "CheapAnalysis",
+    "Goal",
+    "bracket_analysis",
+    "cheap_analysis",
+    "make_goal",
 ]

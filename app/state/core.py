@@ -32,8 +32,7 @@ class StateCore:
     ``version`` counts edits, so a solve can tell whether it is still current.
     """
 
-    def __init__(self, data: dict[str, Any], base_dir: Path | None, name: str,
-                 upload_dir: Path | None = None) -> None:
+    def __init__(self, data: dict[str, Any], base_dir: Path | None, name: str, upload_dir: Path | None = None) -> None:
         self.lock = threading.RLock()
         self.data: dict[str, Any] = copy.deepcopy(data)
         self.base_dir = base_dir
@@ -52,8 +51,9 @@ class StateCore:
         #: garbage-collected or the interpreter exits) unless one was given
         self._own_upload_dir = upload_dir is None
         self.upload_dir = upload_dir if upload_dir is not None else Path(tempfile.mkdtemp(prefix="graspless-upload-"))
-        self._cleanup = (weakref.finalize(self, shutil.rmtree, str(self.upload_dir), True)
-                         if self._own_upload_dir else None)
+        self._cleanup = (
+            weakref.finalize(self, shutil.rmtree, str(self.upload_dir), True) if self._own_upload_dir else None
+        )
         self.closed = False
 
     # ---- construction and lifetime
@@ -71,12 +71,10 @@ class StateCore:
 
     # ---- solving
 
-    def snapshot(self) -> tuple[int, dict[str, Any], Path | None, dict[int, list[float]], str,
-                                tuple[str, int] | None]:
+    def snapshot(self) -> tuple[int, dict[str, Any], Path | None, dict[int, list[float]], str, tuple[str, int] | None]:
         """The desired dict as it is (not copied: it is never changed in place) and what a solve needs."""
         with self.lock:
-            return (self.version, self.data, self.base_dir, dict(self.hints), self.name,
-                    self.uploaded_mesh)
+            return (self.version, self.data, self.base_dir, dict(self.hints), self.name, self.uploaded_mesh)
 
     def solve_current(self) -> tuple[int, Solved]:
         """Solve a snapshot of the desired state (outside the lock).  Raises ``GrasplessError``."""

@@ -65,8 +65,9 @@ class Edits(StateCore):
         data["fingers"] = fingers
         with self.lock:
             if self.version != version:
-                raise ScenarioError("object.shape", "the scenario changed while the new shape was being read; "
-                                                    "try again")
+                raise ScenarioError(
+                    "object.shape", "the scenario changed while the new shape was being read; try again"
+                )
             self.data, self.hints, self.base_dir, self.uploaded_mesh = data, hints, base, uploaded
             self.version += 1
             v = self.version
@@ -83,8 +84,9 @@ class Edits(StateCore):
         return v
 
     @staticmethod
-    def _carry_point(p: FloatArray, old: Scenario, old_shape: dict[str, Any], new: Scenario,
-                     shape: dict[str, Any]) -> FloatArray:
+    def _carry_point(
+        p: FloatArray, old: Scenario, old_shape: dict[str, Any], new: Scenario, shape: dict[str, Any]
+    ) -> FloatArray:
         if "box" in shape and "box" in old_shape:
             return np.asarray(p) * np.asarray(shape["box"], float) / np.asarray(old_shape["box"], float)
         if "pyramid" in shape and "pyramid" in old_shape:
@@ -104,18 +106,24 @@ class Edits(StateCore):
 
     def set_tilt(self, axis: tuple[float, float, float], angle_deg: float) -> int:
         def fn(d: dict[str, Any]) -> None:
-            d["pose"] = {**d.get("pose", {}), "rotation": {"axis": [float(v) for v in axis],
-                                                          "angle_deg": float(angle_deg)}}
+            d["pose"] = {
+                **d.get("pose", {}),
+                "rotation": {"axis": [float(v) for v in axis], "angle_deg": float(angle_deg)},
+            }
+
         return self.edit(fn)
 
     def set_motion(self, linear: FloatArray, angular: FloatArray, about: FloatArray | None) -> int:
         def fn(d: dict[str, Any]) -> None:
             # not rounded: a rounded direction can push into the floor by a hair, which the solver rejects
-            m: dict[str, Any] = {"linear": [float(v) + 0.0 for v in linear],
-                                 "angular": [float(v) + 0.0 for v in angular]}
+            m: dict[str, Any] = {
+                "linear": [float(v) + 0.0 for v in linear],
+                "angular": [float(v) + 0.0 for v in angular],
+            }
             if about is not None:
                 m["about"] = [float(v) + 0.0 for v in about]
             d["motion"] = m
+
         return self.edit(fn)
 
     def set_slide(self, direction_world: tuple[float, float, float]) -> int:
@@ -138,8 +146,11 @@ class Edits(StateCore):
         with self.lock:
             d = copy_data(self.data)
             base, hints = self.base_dir, dict(self.hints)
-        d["motion"] = {"linear": [0.0, 0.0, 0.0], "angular": [float(v) * sense for v in edge.axis],
-                       "about": [float(v) for v in edge.midpoint]}
+        d["motion"] = {
+            "linear": [0.0, 0.0, 0.0],
+            "angular": [float(v) * sense for v in edge.axis],
+            "about": [float(v) for v in edge.midpoint],
+        }
         try:
             scenario, _ = load_with_hints(d, base, hints)
             solver.build_model(scenario)
@@ -157,10 +168,12 @@ class Edits(StateCore):
                 env["floor"] = {**env["floor"], "mu": float(mu)}
             for c in env.get("contacts", []) or []:
                 c["mu"] = float(mu)
+
         return self.edit(fn)
 
     def set_finger_defaults(self, *, mu: float | None = None, f_max: float | None = None) -> int:
         """Friction coefficient / force limit of every finger (per-finger overrides are dropped)."""
+
         def fn(d: dict[str, Any]) -> None:
             fd = dict(d.get("finger_defaults", {}))
             for key, val in (("mu", mu), ("f_max", f_max)):
@@ -169,22 +182,26 @@ class Edits(StateCore):
                     for f in d["fingers"]:
                         f.pop(key, None)
             d["finger_defaults"] = fd
+
         return self.edit(fn)
 
     def set_model(self, **changes: Any) -> int:
         def fn(d: dict[str, Any]) -> None:
             d["model"] = {**d.get("model", {}), **changes}
+
         return self.edit(fn)
 
     def set_gravity(self, g: float) -> int:
         def fn(d: dict[str, Any]) -> None:
             d["gravity"] = float(g)
+
         return self.edit(fn)
 
     def set_mass(self, mass: float) -> int:
         def fn(d: dict[str, Any]) -> None:
             d["object"] = {**d["object"], "mass": float(mass)}
             d["object"].pop("inertia", None)
+
         return self.edit(fn)
 
     def move_finger(self, i: int, point: FloatArray, normal_hint: FloatArray | None = None) -> int:
@@ -215,8 +232,9 @@ class Edits(StateCore):
         body = good.scenario.body
         with self.lock:
             fingers = self.data.get("fingers", [])
-            near = (np.asarray(fingers[i]["point"], dtype=float) if stay and 0 <= i < len(fingers)
-                    else np.full(3, np.nan))
+            near = (
+                np.asarray(fingers[i]["point"], dtype=float) if stay and 0 <= i < len(fingers) else np.full(3, np.nan)
+            )
         hit = raycast_near(o, d, body.vertices, body.faces, body.face_normals, near, DRAG_JUMP * body.extent)
         if hit.hit:
             self.move_finger(i, hit.point, hit.normal)
@@ -270,6 +288,7 @@ class Edits(StateCore):
 
             def fn(d: dict[str, Any]) -> None:
                 d["fingers"].append(f)
+
             return self.edit(fn)
 
     def remove_finger(self, i: int) -> int:
@@ -283,4 +302,5 @@ class Edits(StateCore):
 
             def fn(d: dict[str, Any]) -> None:
                 del d["fingers"][i]
+
             return self.edit(fn)

@@ -91,9 +91,9 @@ def classify_motion(scenario: Scenario, pose: Pose, edges: list[FloorEdge]) -> M
     base = dict(slide_world=slide, linear=t3(lin), angular=t3(ang), about=t3(about))
     nl, na = float(np.linalg.norm(lin)), float(np.linalg.norm(ang))
     if nl == 0.0 and na == 0.0:
-        return MotionView("still", edge=-1, sense=1, **base)  # type: ignore[arg-type]
+        return MotionView("still", edge=-1, sense=1, **base)
     if na == 0.0:
-        return MotionView("slide", edge=-1, sense=1, **base)  # type: ignore[arg-type]
+        return MotionView("slide", edge=-1, sense=1, **base)
     if nl == 0.0:
         w = ang / na
         for i, e in enumerate(edges):
@@ -101,5 +101,5 @@ def classify_motion(scenario: Scenario, pose: Pose, edges: list[FloorEdge]) -> M
             off = about - e.a
             on_line = np.linalg.norm(off - (off @ ax) * ax) <= 1e-6 * L
             if on_line and abs(abs(float(w @ ax)) - 1.0) <= 1e-9:
-                return MotionView("tumble", edge=i, sense=1 if w @ ax > 0 else -1, **base)  # type: ignore[arg-type]
-    return MotionView("custom", edge=-1, sense=1, **base)  # type: ignore[arg-type]
+                return MotionView("tumble", edge=i, sense=1 if w @ ax > 0 else -1, **base)
+    return MotionView("custom", edge=-1, sense=1, **base)

@@ -78,8 +78,9 @@ class PlannerState(Edits):
                 data = data["scenario"]  # a plan file: open its scenario
             fingers = data.get("fingers")
             if isinstance(fingers, list) and len(fingers) > MAX_FINGERS:
-                raise ScenarioError("fingers", f"{len(fingers)} fingers, more than the planner's limit "
-                                               f"MAX_FINGERS = {MAX_FINGERS}")
+                raise ScenarioError(
+                    "fingers", f"{len(fingers)} fingers, more than the planner's limit MAX_FINGERS = {MAX_FINGERS}"
+                )
             base = confine_mesh_path(data, self.upload_dir)
             sc = solver.load_scenario(data, base_dir=base)
             return self.replace(sc.to_dict(), base, file_stem(filename), fresh=True)
@@ -164,9 +165,32 @@ class PlannerState(Edits):
 
 
 __all__ = [
-    "ASSETS_DIR", "MAX_FINGERS", "MAX_UPLOAD_BYTES", "MAX_UPLOAD_FILES", "MESH_TYPES", "MIN_FINGERS",
-    "MOTION_KINDS", "POINT_DIGITS", "PRESET_DIR", "FloorEdge", "GrasplessError", "MotionView", "PlannerState",
-    "Solved", "StateCore", "check_upload_size", "classify_motion", "confine_mesh_path", "copy_data", "file_stem",
-    "floor_edges", "load_with_hints", "mesh_roots", "no_stable_reason", "preset_paths", "solve_data",
-    "surface_normal_hint", "upload_limit_error",
+    "ASSETS_DIR",
+    "MAX_FINGERS",
+    "MAX_UPLOAD_BYTES",
+    "MAX_UPLOAD_FILES",
+    "MESH_TYPES",
+    "MIN_FINGERS",
+    "MOTION_KINDS",
+    "POINT_DIGITS",
+    "PRESET_DIR",
+    "FloorEdge",
+    "GrasplessError",
+    "MotionView",
+    "PlannerState",
+    "Solved",
+    "StateCore",
+    "check_upload_size",
+    "classify_motion",
+    "confine_mesh_path",
+    "copy_data",
+    "file_stem",
+    "floor_edges",
+    "load_with_hints",
+    "mesh_roots",
+    "no_stable_reason",
+    "preset_paths",
+    "solve_data",
+    "surface_normal_hint",
+    "upload_limit_error",
 ]

@@ -61,15 +61,25 @@ def load_with_hints(
             m = _NORMAL_KEY.fullmatch(exc.key)
             k = int(m.group(1)) if m else -1
             fingers = d.get("fingers")
-            if (m is None or k not in hints or not isinstance(fingers, list) or k >= len(fingers)
-                    or "normal" in fingers[k]):
+            if (
+                m is None
+                or k not in hints
+                or not isinstance(fingers, list)
+                or k >= len(fingers)
+                or "normal" in fingers[k]
+            ):
                 raise
             fingers[k] = {**fingers[k], "normal": list(hints[k])}
     raise ScenarioError("fingers", "could not resolve the fingertip normals")
 
 
-def solve_data(data: dict[str, Any], base_dir: Path | None, hints: dict[int, list[float]] | None = None,
-               warm: solver.WarmStart | None = None, plan_options: dict[str, Any] | None = None) -> Solved:
+def solve_data(
+    data: dict[str, Any],
+    base_dir: Path | None,
+    hints: dict[int, list[float]] | None = None,
+    warm: solver.WarmStart | None = None,
+    plan_options: dict[str, Any] | None = None,
+) -> Solved:
     """Load and plan a scenario dict.  Raises ``GrasplessError`` (``ScenarioError`` for bad input).
 
     ``warm``: the browser's ``solver.WarmStart`` (one per session, used by one solve at a time).
@@ -106,7 +116,6 @@ def round_point(p: FloatArray) -> list[float]:
     return [round(float(v), POINT_DIGITS) + 0.0 for v in p]
 
 
-
 def no_stable_reason(plan: Plan) -> str:
     """Why a plan has no stable mode, in words (from its combinations)."""
     combos = plan.combinations
@@ -117,13 +126,18 @@ def no_stable_reason(plan: Plan) -> str:
     if plan.status is solver.PlanStatus.TIME_LIMIT:
         return "an LP hit its time limit; the result may be incomplete"
     if internal == len(combos):
-        return (f"all {len(combos)} combinations allow excessive internal force "
-                "(two position-controlled fingers could squeeze the object)")
+        return (
+            f"all {len(combos)} combinations allow excessive internal force "
+            "(two position-controlled fingers could squeeze the object)"
+        )
     if not solved:
         extra = f" ({internal} of {len(combos)} combinations allow excessive internal force)" if internal else ""
-        return ("problem (5) is infeasible for every admissible combination: the fingers cannot hold the "
-                f"object in this motion within their friction cones and f_max{extra}")
+        return (
+            "problem (5) is infeasible for every admissible combination: the fingers cannot hold the "
+            f"object in this motion within their friction cones and f_max{extra}"
+        )
     zmax = max(c.stability for c in solved if c.stability is not None)
-    return (f"the best admissible combination has stability z = {zmax:.4g} <= 0: "
-            "it cannot resist every disturbance direction")
-
+    return (
+        f"the best admissible combination has stability z = {zmax:.4g} <= 0: "
+        "it cannot resist every disturbance direction"
+    )

@@ -60,8 +60,11 @@ def _mib(n: int) -> str:
 
 def upload_limit_error(key: str, what: str, size: int) -> ScenarioError:
     """The error for an upload over ``MAX_UPLOAD_BYTES`` (it names the limit)."""
-    return ScenarioError(key, f"the {what} is {size} bytes ({_mib(size)}), more than the planner's upload limit "
-                              f"MAX_UPLOAD_BYTES = {MAX_UPLOAD_BYTES} bytes ({_mib(MAX_UPLOAD_BYTES)})")
+    return ScenarioError(
+        key,
+        f"the {what} is {size} bytes ({_mib(size)}), more than the planner's upload limit "
+        f"MAX_UPLOAD_BYTES = {MAX_UPLOAD_BYTES} bytes ({_mib(MAX_UPLOAD_BYTES)})",
+    )
 
 
 def check_upload_size(key: str, what: str, size: int) -> None:
@@ -91,4 +94,3 @@ def confine_mesh_path(data: Any, upload_dir: Path) -> Path:
     if not isinstance(shape, dict) or "mesh" not in shape:
         return upload_dir
     return confine_mesh_file(shape["mesh"], mesh_roots(upload_dir), uploaded=True).root
-

@@ -86,12 +86,14 @@ class Actions(PresetsAndHistory):
         p.upload_scenario.on_upload(self._guard(self._upload_scenario))
         p.upload_mesh.on_upload(self._guard(self._upload_mesh))
 
-    def _guard(self, action: Callable[[], Any], handle: viser.GuiInputHandle[Any] | None = None
-               ) -> Callable[[Any], None]:
+    def _guard(
+        self, action: Callable[[], Any], handle: viser.GuiInputHandle[Any] | None = None
+    ) -> Callable[[Any], None]:
         def cb(event: Any) -> None:
             if getattr(event, "client", None) is None or self.session.closed:
                 return  # set by the program (panel sync), not by the user
             self._safe(action, handle)
+
         return cb
 
     def _click(self, handle: viser.GuiButtonHandle, action: Callable[[], Any]) -> None:
@@ -99,6 +101,7 @@ class Actions(PresetsAndHistory):
 
     def _on(self, handle: viser.GuiInputHandle[Any], action: Callable[[], Any], *, debounce: bool = False) -> None:
         if debounce:
+
             async def typed(event: Any) -> None:
                 # On the event loop: hold the input (panel syncs keep off it) until its value is applied.
                 if getattr(event, "client", None) is None or self.session.closed:
@@ -171,11 +174,14 @@ class Actions(PresetsAndHistory):
             return
         try:
             with self.session.client.atomic():
-                self.panel.sync(good, self.session.edges, classify_motion(good.scenario, good.pose, self.session.edges),
-                                self.selected)
+                self.panel.sync(
+                    good,
+                    self.session.edges,
+                    classify_motion(good.scenario, good.pose, self.session.edges),
+                    self.selected,
+                )
         except Exception:
             log.exception("panel sync failed")
-
 
     def _choose_shape(self) -> int | None:
         good = self.state.good
@@ -189,8 +195,14 @@ class Actions(PresetsAndHistory):
         if kind == "box" and "box" not in current:
             return self.state.set_shape({"box": [round(float(v), 4) for v in size]})
         if kind == "pyramid" and "pyramid" not in current:
-            return self.state.set_shape({"pyramid": {"base": [round(float(size[0]), 4), round(float(size[1]), 4)],
-                                                     "height": round(float(size[2]), 4)}})
+            return self.state.set_shape(
+                {
+                    "pyramid": {
+                        "base": [round(float(size[0]), 4), round(float(size[1]), 4)],
+                        "height": round(float(size[2]), 4),
+                    }
+                }
+            )
         if kind == "mesh" and ("box" in current or "pyramid" in current):
             if self._last_mesh is None:
                 raise ScenarioError("object.shape", "upload a mesh file first (STL, OBJ or PLY, button below)")
@@ -199,21 +211,32 @@ class Actions(PresetsAndHistory):
 
     def _set_pyramid(self) -> int:
         p = self.panel
-        return self.state.set_shape({"pyramid": {
-            "base": list(numbers(p.pyramid_base.value, "object.shape.pyramid.base", 2)),
-            "height": number(p.pyramid_height.value, "object.shape.pyramid.height")}})
+        return self.state.set_shape(
+            {
+                "pyramid": {
+                    "base": list(numbers(p.pyramid_base.value, "object.shape.pyramid.base", 2)),
+                    "height": number(p.pyramid_height.value, "object.shape.pyramid.height"),
+                }
+            }
+        )
 
     def _set_tilt(self) -> int:
         p = self.panel
-        return self.state.set_tilt(numbers(p.tilt_axis.value, "pose.rotation.axis", 3),  # type: ignore[arg-type]
-                                   number(p.tilt_angle.value, "pose.rotation.angle_deg"))
+        return self.state.set_tilt(
+            numbers(p.tilt_axis.value, "pose.rotation.axis", 3),  # type: ignore[arg-type]
+            number(p.tilt_angle.value, "pose.rotation.angle_deg"),
+        )
 
     def _set_motion(self, source: Any = None) -> int | None:
         p = self.panel
         if source is not None and hasattr(source, "options") and source.value not in source.options:
             raise ScenarioError("motion", f"{str(source.value)[:60]!r} is not one of the menu's options")
-        inputs = {id(p.slide): "motion.linear", id(p.linear): "motion.linear", id(p.angular): "motion.angular",
-                  id(p.about): "motion.about"}
+        inputs = {
+            id(p.slide): "motion.linear",
+            id(p.linear): "motion.linear",
+            id(p.angular): "motion.angular",
+            id(p.about): "motion.about",
+        }
         if id(source) in inputs:  # checked even when hidden (not used by this kind of motion)
             numbers(source.value, inputs[id(source)], 3)
         if p.motion.value not in LABEL_TO_MOTION:
@@ -231,17 +254,20 @@ class Actions(PresetsAndHistory):
         if kind == "tumble":
             labels = [e.label for e in self.session.edges]
             if not labels:
-                raise ScenarioError("motion", "there is no floor edge to tumble about (the object touches "
-                                              "the floor at fewer than two points)")
+                raise ScenarioError(
+                    "motion",
+                    "there is no floor edge to tumble about (the object touches the floor at fewer than two points)",
+                )
             if p.edge.value not in labels:
                 raise ScenarioError("motion", f"no floor edge {str(p.edge.value)[:80]!r}")
             edge = self.session.edges[labels.index(p.edge.value)]
             # a new edge or kind: take the sense the solver accepts; the sense menu itself is obeyed
-            return self.state.set_tumble(edge, 1 if p.sense.value == SENSES[0] else -1,
-                                         auto=source is not p.sense)
-        return self.state.set_motion(np.array(numbers(p.linear.value, "motion.linear", 3)),
-                                     np.array(numbers(p.angular.value, "motion.angular", 3)),
-                                     np.array(numbers(p.about.value, "motion.about", 3)))
+            return self.state.set_tumble(edge, 1 if p.sense.value == SENSES[0] else -1, auto=source is not p.sense)
+        return self.state.set_motion(
+            np.array(numbers(p.linear.value, "motion.linear", 3)),
+            np.array(numbers(p.angular.value, "motion.angular", 3)),
+            np.array(numbers(p.about.value, "motion.about", 3)),
+        )
 
     def _select_finger(self) -> None:
         value = str(self.panel.finger.value)

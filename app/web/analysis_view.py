@@ -54,11 +54,13 @@ GOALS = {"max stability": "max-stability", "min force at z ≥ Z": "min-force"}
 GOAL_LABELS = {v: k for k, v in GOALS.items()}
 NO_HIGHLIGHT = "none"
 
-Z_TOOLTIP = ("z is the stability of eq. (9): the radius of the largest ball of disturbance wrenches "
-             "(in the norm of eq. (6)) that the grasp resists in the 76 vertex directions of its "
-             "polytope approximation, at the commanded forces; larger is safer. 'true' is a certified "
-             "bracket [lower-upper] on that radius over every direction of disturbance and every command "
-             "within the limits.")
+Z_TOOLTIP = (
+    "z is the stability of eq. (9): the radius of the largest ball of disturbance wrenches "
+    "(in the norm of eq. (6)) that the grasp resists in the 76 vertex directions of its "
+    "polytope approximation, at the commanded forces; larger is safer. 'true' is a certified "
+    "bracket [lower-upper] on that radius over every direction of disturbance and every command "
+    "within the limits."
+)
 
 
 def fmt3(x: float) -> str:
@@ -128,16 +130,21 @@ def analysis_html(solved: Solved, view: AnalysisView) -> str:
     cheap = view.cheap if mine else None
     z = plan.best.stability if plan.stable else None
     shown = view if mine else AnalysisView(plan, None, None, False, None, view.goal)
-    parts = ['<div style="font-size:0.85em;line-height:1.4">',
-             f'<div><span data-testid="bracket" title="{html.escape(Z_TOOLTIP)}" '
-             f'style="font-weight:600;border-bottom:1px dotted #667;cursor:help">'
-             f"{html.escape(bracket_text(z, shown))}</span> "
-             f'<span title="{html.escape(Z_TOOLTIP)}" style="color:#667;cursor:help">(what is z?)</span></div>']
+    parts = [
+        '<div style="font-size:0.85em;line-height:1.4">',
+        f'<div><span data-testid="bracket" title="{html.escape(Z_TOOLTIP)}" '
+        f'style="font-weight:600;border-bottom:1px dotted #667;cursor:help">'
+        f"{html.escape(bracket_text(z, shown))}</span> "
+        f'<span title="{html.escape(Z_TOOLTIP)}" style="color:#667;cursor:help">(what is z?)</span></div>',
+    ]
     if view.goal.kind == "min-force":
         total = sum(f for f in plan.best.f_com if f is not None) if plan.stable else None
-        parts.append(f'<div data-testid="objective">objective: least total force at z ≥ '
-                     f"{view.goal.min_stability:.3g}" + (f", total {fmt3(total)} N" if total is not None else
-                                                         ": out of reach") + "</div>")
+        parts.append(
+            f'<div data-testid="objective">objective: least total force at z ≥ '
+            f"{view.goal.min_stability:.3g}"
+            + (f", total {fmt3(total)} N" if total is not None else ": out of reach")
+            + "</div>"
+        )
     else:
         parts.append('<div data-testid="objective">objective: max stability</div>')
     if cheap is not None and cheap.band is not None:
@@ -145,12 +152,16 @@ def analysis_html(solved: Solved, view: AnalysisView) -> str:
         for i, b in enumerate(cheap.band):
             f = plan.best.f_com[i]
             if b is not None and f is not None:
-                parts.append(f'<div>F{i} f_com <span data-testid="band-{i}">{band_text(f, b)}</span>'
-                             f' <span style="color:#667">(z ≥ {100 - float(pct):g} % of z*)</span></div>')
+                parts.append(
+                    f'<div>F{i} f_com <span data-testid="band-{i}">{band_text(f, b)}</span>'
+                    f' <span style="color:#667">(z ≥ {100 - float(pct):g} % of z*)</span></div>'
+                )
     if cheap is not None and cheap.limiting is not None:
         F, M = cheap.limiting[:3], cheap.limiting[3:]
-        parts.append(f'<div data-testid="limiting">limiting disturbance: |F| {fmt3(float(np.linalg.norm(F)))} N, '
-                     f"|M| {fmt3(float(np.linalg.norm(M)))} N m (red arrow and arc at the centre of mass)</div>")
+        parts.append(
+            f'<div data-testid="limiting">limiting disturbance: |F| {fmt3(float(np.linalg.norm(F)))} N, '
+            f"|M| {fmt3(float(np.linalg.norm(M)))} N m (red arrow and arc at the centre of mass)</div>"
+        )
     elif cheap is None and mine and plan.stable:
         parts.append('<div style="color:#667">band and limiting disturbance: after the drag…</div>')
     if view.highlight is not None and mine:
@@ -159,8 +170,10 @@ def analysis_html(solved: Solved, view: AnalysisView) -> str:
             text = f"#{view.highlight}: finding the squeezing contacts…"
         else:
             env = ", ".join(map(str, w.environment)) or "none"
-            text = (f"#{view.highlight} squeezes: environment contacts {env}; "
-                    f"fingers {', '.join(map(str, w.fingers)) or 'none'} (yellow)")
+            text = (
+                f"#{view.highlight} squeezes: environment contacts {env}; "
+                f"fingers {', '.join(map(str, w.fingers)) or 'none'} (yellow)"
+            )
         parts.append(f'<div data-testid="witness">{html.escape(text)}</div>')
     if view.error and mine:
         parts.append(f'<div style="color:#a02">{html.escape(view.error)}</div>')
@@ -174,22 +187,32 @@ class AnalysisPanel:
     def __init__(self, gui: viser.GuiApi, order: float | None = None) -> None:
         with gui.add_folder("Reading the plan", expand_by_default=True, order=order):
             self.text = gui.add_html("<i>analysing…</i>")
-            self.highlight = gui.add_dropdown("Highlight combination", [NO_HIGHLIGHT], initial_value=NO_HIGHLIGHT,
-                                              hint="a combination with internal force: its squeezing contacts "
-                                                   "and fingers turn yellow in the scene")
-            self.goal = gui.add_button_group("Objective", list(GOALS),
-                                             hint="max stability (the paper), or the least total finger force "
-                                                  "keeping z ≥ Z (Section IV-D)")
-            self.min_stability = gui.add_slider("Z (min force)", min=0.0, max=MAX_MIN_STABILITY, step=0.05,
-                                                initial_value=1.0, hint="the stability floor of 'min force'")
+            self.highlight = gui.add_dropdown(
+                "Highlight combination",
+                [NO_HIGHLIGHT],
+                initial_value=NO_HIGHLIGHT,
+                hint="a combination with internal force: its squeezing contacts and fingers turn yellow in the scene",
+            )
+            self.goal = gui.add_button_group(
+                "Objective",
+                list(GOALS),
+                hint="max stability (the paper), or the least total finger force keeping z ≥ Z (Section IV-D)",
+            )
+            self.min_stability = gui.add_slider(
+                "Z (min force)",
+                min=0.0,
+                max=MAX_MIN_STABILITY,
+                step=0.05,
+                initial_value=1.0,
+                hint="the stability floor of 'min force'",
+            )
 
     def show(self, solved: Solved, view: AnalysisView) -> None:
         self.text.content = analysis_html(solved, view)
         opts = highlight_options(solved)
         if tuple(self.highlight.options) != tuple(opts):
             self.highlight.options = opts
-        want = next((o for o in opts if view.highlight is not None and option_index(o) == view.highlight),
-                    NO_HIGHLIGHT)
+        want = next((o for o in opts if view.highlight is not None and option_index(o) == view.highlight), NO_HIGHLIGHT)
         menu: Any = self.highlight  # set by the program: its callbacks see no client
         if menu.value != want:
             menu.value = want
@@ -205,8 +228,12 @@ def tube(a: FloatArray, b: FloatArray, radius: float, sides: int = 14) -> tuple[
     k = np.arange(sides)
     k1 = (k + 1) % sides
     side = np.vstack([np.stack([k, k1, sides + k], 1), np.stack([k1, sides + k1, sides + k], 1)])
-    caps = np.vstack([np.stack([np.full(sides, 2 * sides), k1, k], 1),
-                      np.stack([np.full(sides, 2 * sides + 1), sides + k, sides + k1], 1)])
+    caps = np.vstack(
+        [
+            np.stack([np.full(sides, 2 * sides), k1, k], 1),
+            np.stack([np.full(sides, 2 * sides + 1), sides + k, sides + k1], 1),
+        ]
+    )
     return verts, np.vstack([side, caps]).astype(np.int64)
 
 
@@ -227,8 +254,9 @@ def draw_layer(R: Retained, solved: Solved, view: AnalysisView) -> None:
             if float(np.linalg.norm(hi - lo)) < 1e-3 * S.L:
                 hi = lo - fc.normal * 1e-3 * S.L
             verts, faces = tube(lo, hi, 3.2 * S.shaft)
-            R.mesh(f"/object/analysis/band/{i}", verts, faces, BAND_COLOR, opacity=0.45, side="double",
-                   flat_shading=False)
+            R.mesh(
+                f"/object/analysis/band/{i}", verts, faces, BAND_COLOR, opacity=0.45, side="double", flat_shading=False
+            )
     com = solved.scenario.body.com
     if cheap.limiting is not None:
         _draw_limiting(R, com, cheap.limiting, S)
@@ -236,16 +264,29 @@ def draw_layer(R: Retained, solved: Solved, view: AnalysisView) -> None:
         w = cheap.witnesses.get(view.highlight)
         if w is not None:
             for k in w.environment:
-                R.sphere(f"/object/analysis/witness/contacts/{k}", 2.2 * S.contact_radius, SQUEEZE_COLOR,
-                         plan.model.env[k].point, opacity=0.75)
+                R.sphere(
+                    f"/object/analysis/witness/contacts/{k}",
+                    2.2 * S.contact_radius,
+                    SQUEEZE_COLOR,
+                    plan.model.env[k].point,
+                    opacity=0.75,
+                )
             for i in w.fingers:
-                R.sphere(f"/object/analysis/witness/fingers/{i}", 1.6 * S.finger_radius, SQUEEZE_COLOR,
-                         plan.model.fingers[i].point - S.finger_radius * plan.model.fingers[i].normal, opacity=0.5)
+                R.sphere(
+                    f"/object/analysis/witness/fingers/{i}",
+                    1.6 * S.finger_radius,
+                    SQUEEZE_COLOR,
+                    plan.model.fingers[i].point - S.finger_radius * plan.model.fingers[i].normal,
+                    opacity=0.5,
+                )
             pts = [plan.model.env[k].point for k in w.environment] + [plan.model.fingers[i].point for i in w.fingers]
             if pts:
                 up = solved.pose.up_in_object()
-                R.label("/object/analysis/witness/label", f"#{view.highlight} squeezes",
-                        np.mean(pts, axis=0) + 0.3 * S.L * up)
+                R.label(
+                    "/object/analysis/witness/label",
+                    f"#{view.highlight} squeezes",
+                    np.mean(pts, axis=0) + 0.3 * S.L * up,
+                )
 
 
 def _draw_limiting(R: Retained, com: FloatArray, wrench: FloatArray, S: Sizes) -> None:
@@ -255,16 +296,28 @@ def _draw_limiting(R: Retained, com: FloatArray, wrench: FloatArray, S: Sizes) -
     tip = com
     if nF > 0:
         tip = com + 0.55 * S.L * F / nF
-        R.arrows(f"{base}/force", np.array([[com, tip]]), LIMIT_COLOR, shaft=1.2 * S.shaft,
-                 head_radius=1.2 * S.head_radius, head_length=S.head_length)
+        R.arrows(
+            f"{base}/force",
+            np.array([[com, tip]]),
+            LIMIT_COLOR,
+            shaft=1.2 * S.shaft,
+            head_radius=1.2 * S.head_radius,
+            head_length=S.head_length,
+        )
     if nM > 0:
         w = M / nM
         arc = V.rotation_arc(com, w, 0.22 * S.L, 270.0)
         R.lines(f"{base}/moment_arc", np.stack([arc[:-1], arc[1:]], axis=1), LIMIT_COLOR, thickness=3.0)
         tangent = arc[-1] - arc[-2]
         tangent /= np.linalg.norm(tangent)
-        R.arrows(f"{base}/moment_head", np.array([[arc[-1] - 0.02 * S.L * tangent, arc[-1] + 0.05 * S.L * tangent]]),
-                 LIMIT_COLOR, shaft=0.5 * S.shaft, head_radius=0.9 * S.head_radius, head_length=0.8 * S.head_length)
+        R.arrows(
+            f"{base}/moment_head",
+            np.array([[arc[-1] - 0.02 * S.L * tangent, arc[-1] + 0.05 * S.L * tangent]]),
+            LIMIT_COLOR,
+            shaft=0.5 * S.shaft,
+            head_radius=0.9 * S.head_radius,
+            head_length=0.8 * S.head_length,
+        )
     R.label(f"{base}/label", f"limiting disturbance {nF:.3g} N, {nM:.3g} N m", tip, anchor="top-center")
 
 
@@ -362,5 +415,15 @@ class AnalysisSession:
             log.exception("analysis drawing failed")
 
 
-__all__ = ["AnalysisPanel", "AnalysisSession", "analysis_html", "band_text", "bracket_text", "draw_layer",
-           "highlight_options", "option_index", "tube", "with_bands"]
+__all__ = [
+    "AnalysisPanel",
+    "AnalysisSession",
+    "analysis_html",
+    "band_text",
+    "bracket_text",
+    "draw_layer",
+    "highlight_options",
+    "option_index",
+    "tube",
+    "with_bands",
+]

@@ -56,8 +56,9 @@ class Pointer:
 class RateLimit:
     """A token bucket: ``allow()`` at most ``rate`` times per second after a burst of ``burst``."""
 
-    def __init__(self, rate: float = MAX_DRAG_RATE, burst: float = DRAG_BURST,
-                 clock: Callable[[], float] = time.monotonic) -> None:
+    def __init__(
+        self, rate: float = MAX_DRAG_RATE, burst: float = DRAG_BURST, clock: Callable[[], float] = time.monotonic
+    ) -> None:
         self.rate, self.burst, self.clock = rate, burst, clock
         self._tokens = burst
         self._t = clock()
@@ -86,6 +87,7 @@ class DragPipeline:
 
     def callback(self, i: int) -> Callable[[viser.SceneNodeDragEvent[Any]], Coroutine[Any, Any, None]]:
         """The ``on_drag`` handler of finger ``i``'s sphere."""
+
         async def on_drag(event: viser.SceneNodeDragEvent[Any]) -> None:
             t0 = time.perf_counter()
             try:
@@ -162,5 +164,11 @@ class DragPipeline:
         if ptr.final and s.dragging == i:
             s.dragging = None
         if hit_point is not None or ptr.final:
-            s.request(Request("drag-end" if ptr.final else "drag",
-                              t_event=ptr.t0 if hit_point is not None else None, notify=False, final=ptr.final))
+            s.request(
+                Request(
+                    "drag-end" if ptr.final else "drag",
+                    t_event=ptr.t0 if hit_point is not None else None,
+                    notify=False,
+                    final=ptr.final,
+                )
+            )

@@ -82,9 +82,11 @@ canvas[style*="cursor: pointer"]:active { cursor: grabbing !important; }
 
 def page_extras_html() -> str:
     """A ``<style>`` and a one-off script (run by an image's ``onerror``: innerHTML runs no ``<script>``)."""
-    return (f"<style>{_STYLE}</style>"
-            f'<img alt="" src="data:,x" style="display:none" data-testid="page-extras" '
-            f'onerror="{html.escape(" ".join(_KEYS_JS.split()), quote=True)}">')
+    return (
+        f"<style>{_STYLE}</style>"
+        f'<img alt="" src="data:,x" style="display:none" data-testid="page-extras" '
+        f'onerror="{html.escape(" ".join(_KEYS_JS.split()), quote=True)}">'
+    )
 
 
 __all__ = ["HELP_MARKDOWN", "page_extras_html"]

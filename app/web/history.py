@@ -67,7 +67,7 @@ class History:
         with self._lock:
             if self.index >= 0 and self._same(self.entries[self.index], entry):
                 return False
-            del self.entries[self.index + 1:]
+            del self.entries[self.index + 1 :]
             self.entries.append(entry)
             if len(self.entries) > MAX_HISTORY:
                 del self.entries[: len(self.entries) - MAX_HISTORY]

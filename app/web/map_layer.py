@@ -55,8 +55,9 @@ def colormap(t: FloatArray) -> NDArray[np.uint8]:
     return np.asarray(np.round(STOPS[k] * (1 - f) + STOPS[k + 1] * f), dtype=np.uint8)
 
 
-def disc_colors(z: FloatArray, modes: list[tuple[str, ...] | None], current: tuple[str, ...] | None,
-                z_range: tuple[float, float]) -> NDArray[np.uint8]:
+def disc_colors(
+    z: FloatArray, modes: list[tuple[str, ...] | None], current: tuple[str, ...] | None, z_range: tuple[float, float]
+) -> NDArray[np.uint8]:
     """(N, 3) colours: by z over ``z_range``, grey where z is NaN, pale where modes differ from ``current``."""
     lo, hi = z_range
     c = colormap((np.nan_to_num(z, nan=lo) - lo) / max(hi - lo, 1e-12)).astype(float)
@@ -143,8 +144,9 @@ class MapLayer:
         self.maps_drawn = 0
         self.radius = 0.0
         with gui.add_folder("Map", expand_by_default=False):
-            self.show = gui.add_checkbox("Show map", initial_value=False,
-                                         hint="paint the selected finger's best stability over the faces")
+            self.show = gui.add_checkbox(
+                "Show map", initial_value=False, hint="paint the selected finger's best stability over the faces"
+            )
             self.samples = gui.add_slider("Map points", min=50, max=1000, step=50, initial_value=DEFAULT_SAMPLES)
             self.bar = gui.add_image(colorbar_image(), label="z")
             self.scale = gui.add_markdown("Map off.")
@@ -265,8 +267,17 @@ class MapLayer:
                 if self.discs is not None:
                     self.discs.remove()
                 self.discs = self.client.scene.add_batched_meshes_simple(
-                    "/object/map/discs", v * self.radius, f, wxyz, pos, batched_colors=colors, lod="off",
-                    cast_shadow=False, receive_shadow=False, side="double")
+                    "/object/map/discs",
+                    v * self.radius,
+                    f,
+                    wxyz,
+                    pos,
+                    batched_colors=colors,
+                    lod="off",
+                    cast_shadow=False,
+                    receive_shadow=False,
+                    side="double",
+                )
                 self.discs.on_click(lambda e: self._safe_click(e))
             else:
                 self.discs.batched_wxyzs, self.discs.batched_positions = wxyz, pos
@@ -275,8 +286,10 @@ class MapLayer:
             self.scale.content = (
                 f"Finger {m.finger}: z from **{lo:.3g}** (dark) to **{hi:.3g}** (yellow); {stable} of {len(z)} "
                 f"points stable, grey: no stable mode, pale: other modes than now. Click a disc to move "
-                f"finger {m.finger} there." if stable else
-                f"Finger {m.finger}: no stable mode at any of the {len(z)} points (all grey).")
+                f"finger {m.finger} there."
+                if stable
+                else f"Finger {m.finger}: no stable mode at any of the {len(z)} points (all grey)."
+            )
         self.client.flush()
         self.maps_drawn += 1
 
@@ -329,14 +342,20 @@ class MapLayer:
             self.progress.visible = False
             self.place.disabled = False
         self.placement = res
-        labels = [f"{k + 1}: z = {p.result.stability:.4g}, faces {list(p.faces)}"
-                  for k, p in enumerate(res.placements) if p.result.stability is not None]
+        labels = [
+            f"{k + 1}: z = {p.result.stability:.4g}, faces {list(p.faces)}"
+            for k, p in enumerate(res.placements)
+            if p.result.stability is not None
+        ]
         with self.client.atomic():
             self.choices.options = labels or ["(nothing stable found)"]
             if labels:
                 self.choices.value = labels[0]
-        self.session.notify("Placement", f"{len(labels)} placements from {res.solves} solves; preview or apply "
-                            "them from the Map folder.", "green")
+        self.session.notify(
+            "Placement",
+            f"{len(labels)} placements from {res.solves} solves; preview or apply them from the Map folder.",
+            "green",
+        )
 
     def chosen(self) -> Any:
         res = self.placement
@@ -354,11 +373,21 @@ class MapLayer:
         with self.client.atomic():
             self._clear_ghosts()
             for j, (pt, n) in enumerate(zip(p.points, p.normals)):
-                self.ghosts.append(self.client.scene.add_icosphere(
-                    f"/object/map/preview/{j}", radius=r, color=(255, 140, 0), opacity=0.6,
-                    position=np.array(pt) - r * np.array(n)))
-        self.session.notify("Preview", f"z = {p.result.stability:.4g} with modes "
-                            f"{', '.join(p.result.modes or ())} (orange: where the fingers would go)", "blue")
+                self.ghosts.append(
+                    self.client.scene.add_icosphere(
+                        f"/object/map/preview/{j}",
+                        radius=r,
+                        color=(255, 140, 0),
+                        opacity=0.6,
+                        position=np.array(pt) - r * np.array(n),
+                    )
+                )
+        self.session.notify(
+            "Preview",
+            f"z = {p.result.stability:.4g} with modes "
+            f"{', '.join(p.result.modes or ())} (orange: where the fingers would go)",
+            "blue",
+        )
 
     def _clear_ghosts(self) -> None:
         for g in self.ghosts:

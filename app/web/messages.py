@@ -60,8 +60,13 @@ class MessageLog:
             old = [e for e in self._shown if e[0] == title and (title in STANDING or e[1] == body)]
             self._shown = [e for e in self._shown if e not in old]
         self._remove([h for _, _, h in old])
-        handle = client.add_notification(title, body, auto_close_seconds=None if color == "red" else NOTE_SECONDS,
-                                         color=color, with_close_button=True)
+        handle = client.add_notification(
+            title,
+            body,
+            auto_close_seconds=None if color == "red" else NOTE_SECONDS,
+            color=color,
+            with_close_button=True,
+        )
         with self._lock:
             self._shown.append((title, body, handle))
             extra, self._shown = self._shown[:-MAX_ON_SCREEN], self._shown[-MAX_ON_SCREEN:]
@@ -97,9 +102,13 @@ class MessageLog:
         rows = "".join(
             f'<div style="margin:2px 0;border-left:3px solid {_COLORS.get(m.color, "#667")};padding-left:4px">'
             f'<span style="color:#889">{m.clock}</span> <b>{html.escape(m.title)}</b><br>'
-            f"{html.escape(m.body)}</div>" for m in entries)
-        return (f'<div style="font-size:0.78em;line-height:1.3;max-height:220px;overflow-y:auto" '
-                f'data-testid="messages">{rows}</div>')
+            f"{html.escape(m.body)}</div>"
+            for m in entries
+        )
+        return (
+            f'<div style="font-size:0.78em;line-height:1.3;max-height:220px;overflow-y:auto" '
+            f'data-testid="messages">{rows}</div>'
+        )
 
 
 __all__ = ["MAX_LOG", "MAX_ON_SCREEN", "NOTE_SECONDS", "STANDING", "Message", "MessageLog"]

@@ -45,10 +45,12 @@ class PresetsAndHistory:
             good = self.state.good
             label = self._label_of(good.name) if good is not None else stem
             put(self.panel.preset, label)
-            self.panel.confirm("Discard your edits?",
-                               f"Loading **{stem}** replaces the scenario you have edited "
-                               "(Undo brings it back).", f"Load {stem}",
-                               lambda: self._safe(lambda: self._load_preset(stem)))
+            self.panel.confirm(
+                "Discard your edits?",
+                f"Loading **{stem}** replaces the scenario you have edited (Undo brings it back).",
+                f"Load {stem}",
+                lambda: self._safe(lambda: self._load_preset(stem)),
+            )
             return None
         return self._load_preset(stem)
 
@@ -66,8 +68,7 @@ class PresetsAndHistory:
         history = self.session.history
         entry = history.redo() if redo else history.undo()
         if entry is None:
-            self.session.notify("Nothing to redo" if redo else "Nothing to undo", "no further edits recorded",
-                                "blue")
+            self.session.notify("Nothing to redo" if redo else "Nothing to undo", "no further edits recorded", "blue")
             return None
         restore(self.state, entry)
         self.panel.forget_typing()

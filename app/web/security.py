@@ -109,6 +109,7 @@ class Access:
 
     def process_request(self, inner: ProcessRequest | None) -> ProcessRequest:
         """viser's ``process_request`` with the checks in front (websocket) and the token cookie (page)."""
+
         def process(connection: Any, request: Any) -> Any:
             if request.headers.get("Upgrade", "").lower() == "websocket":
                 reason = self.refusal(request)
@@ -117,9 +118,9 @@ class Access:
                 return None
             response = inner(connection, request) if inner is not None else None
             if response is not None and self.token is not None and self._token_ok(request):
-                response.headers["Set-Cookie"] = (f"{TOKEN_COOKIE}={self.token}; Path=/; HttpOnly; "
-                                                  "SameSite=Strict")
+                response.headers["Set-Cookie"] = f"{TOKEN_COOKIE}={self.token}; Path=/; HttpOnly; SameSite=Strict"
             return response
+
         return process
 
 

@@ -48,9 +48,19 @@ class Planner:
     the browser leaves; ``stop()`` deletes ``upload_root``.
     """
 
-    def __init__(self, scenario_path: Path | str = DEFAULT_SCENARIO, host: str = "127.0.0.1", port: int = 8080,
-                 *, workers: int = 2, slow_workers: int = 1, verbose: bool = False, auth: bool | None = None,
-                 token: str | None = None, input_delay: float = INPUT_DELAY) -> None:
+    def __init__(
+        self,
+        scenario_path: Path | str = DEFAULT_SCENARIO,
+        host: str = "127.0.0.1",
+        port: int = 8080,
+        *,
+        workers: int = 2,
+        slow_workers: int = 1,
+        verbose: bool = False,
+        auth: bool | None = None,
+        token: str | None = None,
+        input_delay: float = INPUT_DELAY,
+    ) -> None:
         self.scenario_path = Path(scenario_path)
         #: seconds a typed number waits for the next keystroke before it is applied (app.web.debounce)
         self.input_delay = input_delay
@@ -77,8 +87,7 @@ class Planner:
         except BaseException:
             shutil.rmtree(self.upload_root, ignore_errors=True)
             raise
-        self.server.gui.configure_theme(control_width="large", show_share_button=False,
-                                        brand_color=(31, 119, 180))
+        self.server.gui.configure_theme(control_width="large", show_share_button=False, brand_color=(31, 119, 180))
         self.server.on_client_connect(self._connect)
         self.server.on_client_disconnect(self._disconnect)
 
@@ -200,6 +209,19 @@ def serve(scenario_path: Path, host: str = "127.0.0.1", port: int = 8080, *, aut
 
 
 __all__ = [
-    "MAX_ACTIVE_UPLOADS", "MAX_INPUT", "MAX_NOTE_CHARS", "MAX_POINTER", "MAX_SAMPLES", "SLOW_SOLVE_SECONDS",
-    "ClientSession", "Planner", "Request", "merge_requests", "number", "numbers", "percentile", "serve", "whole",
+    "MAX_ACTIVE_UPLOADS",
+    "MAX_INPUT",
+    "MAX_NOTE_CHARS",
+    "MAX_POINTER",
+    "MAX_SAMPLES",
+    "SLOW_SOLVE_SECONDS",
+    "ClientSession",
+    "Planner",
+    "Request",
+    "merge_requests",
+    "number",
+    "numbers",
+    "percentile",
+    "serve",
+    "whole",
 ]

@@ -78,8 +78,9 @@ class ClientSession:
         except BaseException:
             shutil.rmtree(self.upload_dir, ignore_errors=True)
             raise
-        self.worker: LatestOnly[Request] = LatestOnly(planner.executor, self._run, merge_requests,
-                                                      route=self._executor_for_next_solve)
+        self.worker: LatestOnly[Request] = LatestOnly(
+            planner.executor, self._run, merge_requests, route=self._executor_for_next_solve
+        )
         self.dragging: int | None = None
         self.selected = 0
         self.edges: list[FloorEdge] = []
@@ -170,9 +171,11 @@ class ClientSession:
     def wait_idle(self, timeout: float = 10.0) -> bool:
         """Block until no drag event and no solve is pending (the pointer jobs first: they request solves)."""
         deadline = time.monotonic() + timeout
-        return (self.inputs.wait_idle(timeout)
-                and self.drag.worker.wait_idle(max(0.0, deadline - time.monotonic()))
-                and self.worker.wait_idle(max(0.0, deadline - time.monotonic())))
+        return (
+            self.inputs.wait_idle(timeout)
+            and self.drag.worker.wait_idle(max(0.0, deadline - time.monotonic()))
+            and self.worker.wait_idle(max(0.0, deadline - time.monotonic()))
+        )
 
     def _executor_for_next_solve(self) -> Executor:
         """The planner's slow pool once this browser's solves take ``SLOW_SOLVE_SECONDS`` or more."""
@@ -207,8 +210,11 @@ class ClientSession:
         t_start = time.perf_counter()
         version, data, base, hints, name, mesh = self.state.snapshot()
         try:
-            solved = dataclasses.replace(solve_data(data, base, hints, self.state.warm,
-                                                    self.analysis.plan_options()), name=name, uploaded_mesh=mesh)
+            solved = dataclasses.replace(
+                solve_data(data, base, hints, self.state.warm, self.analysis.plan_options()),
+                name=name,
+                uploaded_mesh=mesh,
+            )
         except GrasplessError as exc:
             self.last_solve_seconds = time.perf_counter() - t_start
             if not self._closed:
@@ -240,9 +246,12 @@ class ClientSession:
             keep(self.metrics.breakdown, (t_start - req.t_event, t_solved - t_start, time.perf_counter() - t_solved))
         if req.notify or req.final:
             if solved.plan.status is PlanStatus.TIME_LIMIT:
-                self.notify("Time limit", f"{no_stable_reason(solved.plan)} (each LP may take at most "
-                                          f"{solver.DEFAULT.lp_time_limit:g} s); the plan is not shown as stable",
-                            "yellow")
+                self.notify(
+                    "Time limit",
+                    f"{no_stable_reason(solved.plan)} (each LP may take at most "
+                    f"{solver.DEFAULT.lp_time_limit:g} s); the plan is not shown as stable",
+                    "yellow",
+                )
             elif not solved.plan.stable:
                 self.notify("No stable mode", no_stable_reason(solved.plan), "yellow")
         if solved.plan.stable and solved.plan.status is not PlanStatus.TIME_LIMIT:
@@ -253,16 +262,22 @@ class ClientSession:
         if req.notify or req.final:
             self.notify("Scenario rejected", f"{message}. The last valid scenario stays on screen.", "red")
         if self.state.revert(version) and self.state.good is not None:
-            self._draw(self.state.good, dataclasses.replace(req, t_event=None, camera=False), current=True,
-                       note=f"last change rejected: {message}")
+            self._draw(
+                self.state.good,
+                dataclasses.replace(req, t_event=None, camera=False),
+                current=True,
+                note=f"last change rejected: {message}",
+            )
             self.actions.resync_later()  # the field typed in keeps the refused text for a moment
 
     def _draw(self, solved: Solved, req: Request, *, current: bool, note: str = "") -> None:
         self.edges = floor_edges(solved.scenario, solved.pose)
         motion = classify_motion(solved.scenario, solved.pose, self.edges)
         if not note and self.latencies:
-            note = (f"drag: last update {self.latencies[-1] * 1e3:.0f} ms, "
-                    f"p95 {self.metrics.drag_latency_p95() * 1e3:.0f} ms over {len(self.latencies)}")
+            note = (
+                f"drag: last update {self.latencies[-1] * 1e3:.0f} ms, "
+                f"p95 {self.metrics.drag_latency_p95() * 1e3:.0f} ms over {len(self.latencies)}"
+            )
         with self.view.lock, self.client.atomic():
             self.view.draw(solved, dragging=self.dragging)
             self.panel.show(solved, note)

@@ -63,8 +63,17 @@ def rotation_about(axis_world: np.ndarray, deg: float, R0: np.ndarray) -> tuple[
     return [float(x) + 0.0 for x in axis], math.degrees(angle)
 
 
-def build_vary(kind: str, data: dict[str, Any], rotation: np.ndarray, lo: float, hi: float, samples: int,
-               finger: int, start: list[float] | None, end: list[float] | None) -> list[dict[str, Any]]:
+def build_vary(
+    kind: str,
+    data: dict[str, Any],
+    rotation: np.ndarray,
+    lo: float,
+    hi: float,
+    samples: int,
+    finger: int,
+    start: list[float] | None,
+    end: list[float] | None,
+) -> list[dict[str, Any]]:
     """The ``vary`` entries of a sweep of ``kind`` from the current scenario ``data`` (as read)."""
     if kind == "tilt":
         w = np.asarray(data.get("motion", {}).get("angular", [0.0, 0.0, 0.0]), float)
@@ -109,19 +118,25 @@ class SweepTab:
         self.end: list[float] | None = None
         with container:
             self.kind = gui.add_dropdown("Varies", list(KINDS.values()), initial_value=KINDS["tilt"])
-            self.range = gui.add_vector2("From, to", (0.0, 30.0), step=0.5,
-                                         hint="tilt: degrees from the current pose; μ, f_max, g: the values")
+            self.range = gui.add_vector2(
+                "From, to", (0.0, 30.0), step=0.5, hint="tilt: degrees from the current pose; μ, f_max, g: the values"
+            )
             self.finger = gui.add_number("Finger", 0, min=0, max=11, step=1, visible=False)
             self.mark_start = gui.add_button("Mark start (finger's point)", visible=False)
             self.mark_end = gui.add_button("Mark end (finger's point)", visible=False)
             self.samples = gui.add_number("Samples", 21, min=2, max=MAX_TAB_SAMPLES, step=1)
-            self.thresholds = gui.add_vector2("min z, min fraction", (0.0, 0.8), step=0.05,
-                                              hint="a scheduled combination reaches max(min z, fraction × best z)")
+            self.thresholds = gui.add_vector2(
+                "min z, min fraction",
+                (0.0, 0.8),
+                step=0.05,
+                hint="a scheduled combination reaches max(min z, fraction × best z)",
+            )
             self.run = gui.add_button("Run sweep", icon=viser.Icon.PLAYER_PLAY)
             self.cancel = gui.add_button("Cancel", icon=viser.Icon.PLAYER_STOP, color="red", disabled=True)
             self.progress = gui.add_progress_bar(0.0, visible=False, animated=True)
-            self.status = gui.add_html('<div data-testid="sweep-status" data-state="idle">'
-                                       "choose what varies and press Run</div>")
+            self.status = gui.add_html(
+                '<div data-testid="sweep-status" data-state="idle">choose what varies and press Run</div>'
+            )
             self.plot = gui.add_plotly(_empty_figure(), aspect=1.1, visible=False)
             self.slider = gui.add_slider("Sample", min=0, max=1, step=1, initial_value=0, visible=False)
             self.sample_info = gui.add_html("", visible=False)
@@ -146,6 +161,7 @@ class SweepTab:
                 if not isinstance(exc, (ValueError, self._errors())):
                     log.exception("sweep tab action failed")
                 self.session.notify("Sweep", str(exc), "red")
+
         return cb
 
     @staticmethod
@@ -172,12 +188,16 @@ class SweepTab:
             raise ValueError(f"Finger: no finger {i} in the scenario")
         p = [float(v) + 0.0 for v in good.scenario.fingers[i].point]
         setattr(self, which, p)
-        self._say("idle", f"path {which}: finger {i} at {_fmt(p)}"
-                  + (f"; start {_fmt(self.start)}" if which == "end" and self.start else ""))
+        self._say(
+            "idle",
+            f"path {which}: finger {i} at {_fmt(p)}"
+            + (f"; start {_fmt(self.start)}" if which == "end" and self.start else ""),
+        )
 
     def _say(self, state: str, text: str) -> None:
-        self.status.content = (f'<div data-testid="sweep-status" data-state="{state}" style="font-size:0.85em">'
-                               f"{html.escape(text)}</div>")
+        self.status.content = (
+            f'<div data-testid="sweep-status" data-state="{state}" style="font-size:0.85em">{html.escape(text)}</div>'
+        )
 
     # ---- running
 
@@ -198,9 +218,17 @@ class SweepTab:
         zmin, frac = (float(v) for v in self.thresholds.value)
         kind = LABEL_TO_KIND.get(self.kind.value, "tilt")
         vary = build_vary(kind, read, R0, lo, hi, samples, int(self.finger.value), self.start, self.end)
-        return ({"format": "graspless-sweep/1", "name": f"{good.scenario.name or 'scenario'}: {KINDS[kind]}",
-                 "scenario": read, "samples": samples, "vary": vary,
-                 "schedule": {"min_stability": zmin, "min_fraction": frac}}, base)
+        return (
+            {
+                "format": "graspless-sweep/1",
+                "name": f"{good.scenario.name or 'scenario'}: {KINDS[kind]}",
+                "scenario": read,
+                "samples": samples,
+                "vary": vary,
+                "schedule": {"min_stability": zmin, "min_fraction": frac},
+            },
+            base,
+        )
 
     def _start(self) -> None:
         from solver.studies.sweep import read_sweep
@@ -232,8 +260,9 @@ class SweepTab:
         from solver.studies.sweep import SweepCancelled, sweep
 
         try:
-            result = sweep(sw, progress=self._progress, chunk=4,
-                           cancelled=lambda: self._cancel.is_set() or self.session.closed)
+            result = sweep(
+                sw, progress=self._progress, chunk=4, cancelled=lambda: self._cancel.is_set() or self.session.closed
+            )
         except SweepCancelled as exc:
             self._finish(None, f"cancelled: {exc}", "cancelled")
             return
@@ -270,8 +299,11 @@ class SweepTab:
         self.result = result
         self._drawn = {}
         fig = sweep_plot.figure(result)
-        fig.update_layout(legend={"orientation": "h", "y": -0.25}, title={"font": {"size": 12}},
-                          margin={"l": 40, "r": 10, "t": 40, "b": 40})  # the panel is narrow
+        fig.update_layout(
+            legend={"orientation": "h", "y": -0.25},
+            title={"font": {"size": 12}},
+            margin={"l": 40, "r": 10, "t": 40, "b": 40},
+        )  # the panel is narrow
         self.plot.figure = fig
         self.plot.visible = True
         k_max = len(result.samples) - 1
@@ -280,8 +312,11 @@ class SweepTab:
         self.slider.visible = True
         self.sample_info.visible = True
         self.export.disabled = False
-        self._say("done", f"{result.status}: {result.switches} switches (following the per-sample best: "
-                          f"{result.best_switches}); drag the Sample slider to scrub the scene")
+        self._say(
+            "done",
+            f"{result.status}: {result.switches} switches (following the per-sample best: "
+            f"{result.best_switches}); drag the Sample slider to scrub the scene",
+        )
 
     # ---- scrubbing and export
 
@@ -301,8 +336,13 @@ class SweepTab:
             plan = dataclasses.replace(plan, status=PlanStatus.NO_STABLE_MODE, best_index=None, equivalent=())
         else:
             idx = next(i for i, x in enumerate(plan.combinations) if x.modes == c.modes)
-            plan = dataclasses.replace(plan, status=PlanStatus.STABLE, best=Choice(c.modes, c.f_com, c.stability),
-                                       best_index=idx, equivalent=())
+            plan = dataclasses.replace(
+                plan,
+                status=PlanStatus.STABLE,
+                best=Choice(c.modes, c.f_com, c.stability),
+                best_index=idx,
+                equivalent=(),
+            )
         _ = plan.nominal  # computed here, not while drawing
         out = dataclasses.replace(solved, plan=plan)
         if len(self._drawn) > 64:
@@ -326,14 +366,16 @@ class SweepTab:
             view.draw(solved)
             self.sample_info.content = (
                 f'<div data-testid="sweep-sample" data-k="{k}" style="font-size:0.82em">sample {k} '
-                f"(t = {r.sweep.t(k):.3g}): {html.escape(values)}<br>scheduled: {html.escape(sched)}</div>")
+                f"(t = {r.sweep.t(k):.3g}): {html.escape(values)}<br>scheduled: {html.escape(sched)}</div>"
+            )
         self.client.flush()
 
     def _export(self) -> None:
         if self.result is None:
             raise ValueError("run a sweep first")
-        self.client.send_file_download("sweep.schedule.json", (self.result.to_json() + "\n").encode(),
-                                       save_immediately=True)
+        self.client.send_file_download(
+            "sweep.schedule.json", (self.result.to_json() + "\n").encode(), save_immediately=True
+        )
 
 
 def _fmt(v: Any) -> str:

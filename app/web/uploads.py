@@ -142,17 +142,25 @@ class MessageGuard:
         gui = self.client.gui
         states = getattr(gui, "_current_file_upload_states", None)
         handlers = getattr(conn, "_incoming_handlers", None)
-        wrappers = {M.GuiUpdateMessage: ("_handle_gui_updates", self._gui_wrapper),
-                    M.FileTransferStartUpload: ("_handle_file_transfer_start", self._start_wrapper),
-                    M.FileTransferPart: ("_handle_file_transfer_part", self._part_wrapper)}
+        wrappers = {
+            M.GuiUpdateMessage: ("_handle_gui_updates", self._gui_wrapper),
+            M.FileTransferStartUpload: ("_handle_file_transfer_start", self._start_wrapper),
+            M.FileTransferPart: ("_handle_file_transfer_part", self._part_wrapper),
+        }
         if not isinstance(states, dict) or not isinstance(handlers, dict):
             log.warning("viser internals changed: uploads are only size-checked once complete")
             return False
         self._states = states
         for cls, (name, wrap) in wrappers.items():
             cbs = handlers.get(cls, [])
-            k = next((j for j, cb in enumerate(cbs) if getattr(cb, "__self__", None) is gui
-                      and getattr(cb, "__name__", "") == name), None)
+            k = next(
+                (
+                    j
+                    for j, cb in enumerate(cbs)
+                    if getattr(cb, "__self__", None) is gui and getattr(cb, "__name__", "") == name
+                ),
+                None,
+            )
             if k is None:
                 log.warning("viser internals changed: no %s handler to guard", name)
                 continue
@@ -174,6 +182,7 @@ class MessageGuard:
                     log.warning("ignored a GUI update of browser %s: %s", client_id, problem[:200])
                     return
             await original(client_id, message)
+
         return guarded
 
     # ---- uploads
@@ -192,13 +201,16 @@ class MessageGuard:
             if problem is None and len(active) >= MAX_ACTIVE_UPLOADS:
                 problem = f"more than {MAX_ACTIVE_UPLOADS} uploads at once"
             if problem is None and not self.budget.reserve(id(self), str(message.transfer_uuid), int(size)):
-                problem = (f"the planner is receiving other uploads ({_mib(self.budget.used)} buffered, at most "
-                           f"MAX_BUFFERED_UPLOAD_BYTES = {_mib(self.budget.limit)}); try again shortly")
+                problem = (
+                    f"the planner is receiving other uploads ({_mib(self.budget.used)} buffered, at most "
+                    f"MAX_BUFFERED_UPLOAD_BYTES = {_mib(self.budget.limit)}); try again shortly"
+                )
             if problem is not None:
                 self._refuse(message.filename, problem)
                 return
             self._mine[str(message.transfer_uuid)] = int(size)
             original(client_id, message)
+
         return guarded
 
     def _part_wrapper(self, original: Callable[..., Any]) -> Callable[..., Any]:
@@ -218,6 +230,7 @@ class MessageGuard:
             original(client_id, message)
             if transfer in self._mine and transfer not in states:
                 self._finished(transfer)
+
         return guarded
 
     def _finished(self, transfer: str) -> None:
@@ -225,5 +238,11 @@ class MessageGuard:
         self.budget.release(id(self), transfer)
 
 
-__all__ = ["MAX_ACTIVE_UPLOADS", "MAX_BUFFERED_UPLOAD_BYTES", "MessageGuard", "UploadBudget",
-           "gui_update_problem", "upload_start_problem"]
+__all__ = [
+    "MAX_ACTIVE_UPLOADS",
+    "MAX_BUFFERED_UPLOAD_BYTES",
+    "MessageGuard",
+    "UploadBudget",
+    "gui_update_problem",
+    "upload_start_problem",
+]

@@ -143,8 +143,9 @@ def facet_groups(vertices: FloatArray, faces: IntArray, max_groups: int = 48) ->
         return groups
     # Many facets: bin the triangles by the direction of their normal (26 directions of a cube).
     normals = np.asarray(mesh.face_normals)
-    dirs = np.array([(x, y, z) for x in (-1, 0, 1) for y in (-1, 0, 1) for z in (-1, 0, 1)
-                     if (x, y, z) != (0, 0, 0)], dtype=float)
+    dirs = np.array(
+        [(x, y, z) for x in (-1, 0, 1) for y in (-1, 0, 1) for z in (-1, 0, 1) if (x, y, z) != (0, 0, 0)], dtype=float
+    )
     dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
     label = np.argmax(normals @ dirs.T, axis=1)
     return [np.flatnonzero(label == k) for k in range(len(dirs)) if np.any(label == k)]
@@ -175,8 +176,9 @@ def perpendicular(v: FloatArray) -> tuple[FloatArray, FloatArray]:
     return a, b
 
 
-def rotation_arc(centre: FloatArray, axis: FloatArray, radius: float, sweep_deg: float = 270.0,
-                 n: int = 24) -> FloatArray:
+def rotation_arc(
+    centre: FloatArray, axis: FloatArray, radius: float, sweep_deg: float = 270.0, n: int = 24
+) -> FloatArray:
     """Points (n, 3) of an arc about unit ``axis`` through ``centre``, turning right-handed."""
     a, b = perpendicular(axis)
     t = np.linspace(0.0, math.radians(sweep_deg), n)

@@ -30,8 +30,13 @@ class LatestOnly(Generic[R]):
     keep the newer); use it to keep flags such as "notify the user".
     """
 
-    def __init__(self, executor: Executor, fn: Callable[[R], None],
-                 merge: Callable[[R, R], R] | None = None, route: Callable[[], Executor] | None = None) -> None:
+    def __init__(
+        self,
+        executor: Executor,
+        fn: Callable[[R], None],
+        merge: Callable[[R, R], R] | None = None,
+        route: Callable[[], Executor] | None = None,
+    ) -> None:
         self._executor = executor
         self._route = route
         self._current: Executor = executor

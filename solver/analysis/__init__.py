@@ -32,9 +32,19 @@ from solver.tolerances import DEFAULT, Tolerances
 FloatArray = NDArray[np.float64]
 
 __all__ = [
-    "AnalysisSettings", "BracketStatus", "LeastForce", "PlanAnalysis", "StabilityBracket", "Witness",
-    "analyse_plan", "analysis_keys", "f_com_band", "internal_force_witness", "least_force",
-    "limiting_disturbance", "stability_bracket",
+    "AnalysisSettings",
+    "BracketStatus",
+    "LeastForce",
+    "PlanAnalysis",
+    "StabilityBracket",
+    "Witness",
+    "analyse_plan",
+    "analysis_keys",
+    "f_com_band",
+    "internal_force_witness",
+    "least_force",
+    "limiting_disturbance",
+    "stability_bracket",
 ]
 
 
@@ -55,8 +65,11 @@ def _commands(c: Combination) -> FloatArray:
 
 
 def analyse_plan(
-    model: GraspModel, combinations: tuple[Combination, ...], best_index: int | None,
-    settings: AnalysisSettings = DEFAULT_SETTINGS, tol: Tolerances = DEFAULT,
+    model: GraspModel,
+    combinations: tuple[Combination, ...],
+    best_index: int | None,
+    settings: AnalysisSettings = DEFAULT_SETTINGS,
+    tol: Tolerances = DEFAULT,
 ) -> PlanAnalysis:
     """Band, bracket and limiting disturbance of ``combinations[best_index]``; witnesses of every
     combination with internal force (decided by problem (8), not pruned)."""

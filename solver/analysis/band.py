@@ -30,8 +30,9 @@ from solver.tolerances import DEFAULT, Tolerances
 FloatArray = NDArray[np.float64]
 
 
-def band_lp(model: GraspModel, force: NDArray[np.bool_], f_com: FloatArray, i: int, z_floor: float,
-            upward: bool) -> LinearProgram:
+def band_lp(
+    model: GraspModel, force: NDArray[np.bool_], f_com: FloatArray, i: int, z_floor: float, upward: bool
+) -> LinearProgram:
     """Problem (5) with f_com_i free in [0, f_max_i], the other commands fixed, z >= ``z_floor``:
     maximise f_i (``upward``) or -f_i."""
     lp, _ = build_stability_lp(model, force, np.nan_to_num(np.asarray(f_com, dtype=float)))
@@ -44,8 +45,14 @@ def band_lp(model: GraspModel, force: NDArray[np.bool_], f_com: FloatArray, i: i
 
 
 def f_com_band(
-    model: GraspModel, force: NDArray[np.bool_], f_com: FloatArray, z: float, band_fraction: float,
-    tol: Tolerances = DEFAULT, fixed: FixedCommands | None = None, fast: bool = True,
+    model: GraspModel,
+    force: NDArray[np.bool_],
+    f_com: FloatArray,
+    z: float,
+    band_fraction: float,
+    tol: Tolerances = DEFAULT,
+    fixed: FixedCommands | None = None,
+    fast: bool = True,
 ) -> tuple[tuple[float, float] | None, ...]:
     """Per finger: ``(low, high)`` [N] for a force finger, None for a position finger (or z unbounded).
 

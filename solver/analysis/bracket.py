@@ -77,8 +77,9 @@ class StabilityBracket:
         return self.upper / self.lower if self.lower > 0.0 else math.inf
 
 
-def _radial(model: GraspModel, force: NDArray[np.bool_], f_com: FloatArray, D: FloatArray, cap: float,
-            tol: Tolerances) -> FloatArray:
+def _radial(
+    model: GraspModel, force: NDArray[np.bool_], f_com: FloatArray, D: FloatArray, cap: float, tol: Tolerances
+) -> FloatArray:
     """h_f of every direction of ``D`` (N, 6) at commands ``f_com``, capped at ``cap``."""
     lp, _ = build_radial_lp(model, force, f_com, D, cap)
     res = highs.solve(lp, tol)
@@ -119,8 +120,9 @@ def _distinct(normals: FloatArray, known: FloatArray, count: int, close: float) 
     return np.array(out).reshape(-1, 6)
 
 
-def _upper(model: GraspModel, force: NDArray[np.bool_], U: FloatArray, tol: Tolerances,
-           settings: AnalysisSettings) -> tuple[float, FloatArray]:
+def _upper(
+    model: GraspModel, force: NDArray[np.bool_], U: FloatArray, tol: Tolerances, settings: AnalysisSettings
+) -> tuple[float, FloatArray]:
     """Problem (5) over unit directions U: its dual-certified value (an upper bound on r*) and its commands."""
     lp, _ = build_stability_lp(replace(model, l=U), force)
     res = highs.solve(lp, tol)
@@ -133,8 +135,12 @@ def _upper(model: GraspModel, force: NDArray[np.bool_], U: FloatArray, tol: Tole
 
 
 def stability_bracket(
-    model: GraspModel, force: NDArray[np.bool_], f_com: FloatArray, z: float,
-    tol: Tolerances = DEFAULT, settings: AnalysisSettings = DEFAULT_SETTINGS,
+    model: GraspModel,
+    force: NDArray[np.bool_],
+    f_com: FloatArray,
+    z: float,
+    tol: Tolerances = DEFAULT,
+    settings: AnalysisSettings = DEFAULT_SETTINGS,
 ) -> StabilityBracket:
     """Bracket the true stability of combination ``force`` whose problem (5) gave ``z`` at ``f_com`` (n,) [N]."""
     t0 = time.perf_counter()
@@ -159,5 +165,6 @@ def stability_bracket(
         upper = min(upper, up)
     status = BracketStatus.CONVERGED if upper <= settings.bracket_target * lower else BracketStatus.BUDGET
     lower, upper = lower * (1.0 - settings.margin), upper * (1.0 + settings.margin)
-    return StabilityBracket(status, lower, upper, len(U), rounds, time.perf_counter() - t0,
-                            tuple(float(x) for x in f_lower))
+    return StabilityBracket(
+        status, lower, upper, len(U), rounds, time.perf_counter() - t0, tuple(float(x) for x in f_lower)
+    )

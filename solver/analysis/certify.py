@@ -48,7 +48,8 @@ def dual_bound(lp: LinearProgram, y: FloatArray, slack: float) -> float:
     scale = max(float(np.abs(lp.c).max(initial=0.0)), 1.0)
     for yy in (y, -y):
         r = lp.c - lp.A.T @ yy
-        b = (_box_max(r, lp.col_lower, lp.col_upper, slack * scale)
-             + _box_max(yy, lp.row_lower, lp.row_upper, slack * scale))
+        b = _box_max(r, lp.col_lower, lp.col_upper, slack * scale) + _box_max(
+            yy, lp.row_lower, lp.row_upper, slack * scale
+        )
         best = min(best, b)
     return best

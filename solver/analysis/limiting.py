@@ -31,8 +31,13 @@ FloatArray = NDArray[np.float64]
 
 
 def limiting_disturbance(
-    model: GraspModel, force: NDArray[np.bool_], f_com: FloatArray, z: float, tol: Tolerances = DEFAULT,
-    fixed: FixedCommands | None = None, fast: bool = True,
+    model: GraspModel,
+    force: NDArray[np.bool_],
+    f_com: FloatArray,
+    z: float,
+    tol: Tolerances = DEFAULT,
+    fixed: FixedCommands | None = None,
+    fast: bool = True,
 ) -> tuple[FloatArray, int] | None:
     """(R^(-1/2) z l_j* (6,), j*) at the commands ``f_com`` (n,) [N]; None when z is unbounded or not positive.
 

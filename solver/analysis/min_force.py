@@ -52,8 +52,9 @@ def least_force_lp(model: GraspModel, force: NDArray[np.bool_], min_stability: f
     return replace(lp, c=c, col_lower=col_lower)
 
 
-def least_force(model: GraspModel, force: NDArray[np.bool_], min_stability: float,
-                tol: Tolerances = DEFAULT) -> LeastForce:
+def least_force(
+    model: GraspModel, force: NDArray[np.bool_], min_stability: float, tol: Tolerances = DEFAULT
+) -> LeastForce:
     """The least total command of mode mask ``force`` keeping z >= ``min_stability``."""
     if not math.isfinite(min_stability) or min_stability < 0.0:
         raise ValueError(f"min_stability: must be a finite number >= 0, got {min_stability}")

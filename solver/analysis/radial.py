@@ -81,8 +81,9 @@ def build_radial_lp(
     c[:N] = 1.0
     col_upper = np.full(cols, np.inf)
     col_upper[:N] = cap
-    lp = LinearProgram(c=c, A=A, row_lower=row_lower, row_upper=row_upper,
-                       col_lower=np.zeros(cols), col_upper=col_upper, maximize=True)
+    lp = LinearProgram(
+        c=c, A=A, row_lower=row_lower, row_upper=row_upper, col_lower=np.zeros(cols), col_upper=col_upper, maximize=True
+    )
     return lp, RadialLayout(N, w)
 
 

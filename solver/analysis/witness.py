@@ -84,7 +84,9 @@ class _Problem8:
 
 
 def internal_force_witness(
-    model: GraspModel, force: NDArray[np.bool_], tol: Tolerances = DEFAULT,
+    model: GraspModel,
+    force: NDArray[np.bool_],
+    tol: Tolerances = DEFAULT,
     settings: AnalysisSettings = DEFAULT_SETTINGS,
 ) -> Witness | None:
     """A minimal witness of excessive internal force for mode mask ``force``; None when there is none."""

@@ -166,13 +166,24 @@ class HighsSession:
             raise SolverError(f"blocks start at row {blocks.first_row}, the LP has {self.shape[0]} rows")
         h = self.highs
         status = h.addRows(
-            blocks.n_rows, _f64(blocks.row_lower), _f64(blocks.row_upper),
-            len(blocks.row_index), blocks.row_starts, blocks.row_index, blocks.row_value,
+            blocks.n_rows,
+            _f64(blocks.row_lower),
+            _f64(blocks.row_upper),
+            len(blocks.row_index),
+            blocks.row_starts,
+            blocks.row_index,
+            blocks.row_value,
         )
         if status != highspy.HighsStatus.kError:
             status = h.addCols(
-                blocks.n_cols, np.zeros(blocks.n_cols), _f64(blocks.col_lower), _f64(blocks.col_upper),
-                len(blocks.col_index), blocks.col_starts, blocks.col_index, blocks.col_value,
+                blocks.n_cols,
+                np.zeros(blocks.n_cols),
+                _f64(blocks.col_lower),
+                _f64(blocks.col_upper),
+                len(blocks.col_index),
+                blocks.col_starts,
+                blocks.col_index,
+                blocks.col_value,
             )
         if status == highspy.HighsStatus.kError:
             raise SolverError("HiGHS rejected the appended rows or columns")
@@ -221,8 +232,10 @@ class HighsSession:
     def basis_status(self) -> tuple[np.ndarray, np.ndarray]:
         """(columns, rows) of the current basis as ``BasisStatus`` codes (int arrays)."""
         b = self.highs.getBasis()
-        return (np.fromiter(map(int, b.col_status), dtype=np.int64, count=len(b.col_status)),
-                np.fromiter(map(int, b.row_status), dtype=np.int64, count=len(b.row_status)))
+        return (
+            np.fromiter(map(int, b.col_status), dtype=np.int64, count=len(b.col_status)),
+            np.fromiter(map(int, b.row_status), dtype=np.int64, count=len(b.row_status)),
+        )
 
     def start_from(self, basis: Basis) -> None:
         """Start the next solve from ``basis`` (of an LP with the same shape)."""
@@ -245,13 +258,21 @@ def _pass_model(h: highspy.Highs, lp: LinearProgram) -> None:
         A = A.sorted_indices()
     sense = highspy.ObjSense.kMaximize if lp.maximize else highspy.ObjSense.kMinimize
     status = h.passModel(
-        int(A.shape[1]), int(A.shape[0]), int(A.nnz),
-        int(highspy.MatrixFormat.kColwise), int(sense), 0.0,
+        int(A.shape[1]),
+        int(A.shape[0]),
+        int(A.nnz),
+        int(highspy.MatrixFormat.kColwise),
+        int(sense),
+        0.0,
         np.ascontiguousarray(lp.c, dtype=np.float64),
-        _f64(lp.col_lower), _f64(lp.col_upper),
-        _f64(lp.row_lower), _f64(lp.row_upper),
-        A.indptr.astype(np.int32, copy=False), A.indices.astype(np.int32, copy=False),
-        A.data.astype(np.float64, copy=False), np.zeros(A.shape[1], dtype=np.int32),
+        _f64(lp.col_lower),
+        _f64(lp.col_upper),
+        _f64(lp.row_lower),
+        _f64(lp.row_upper),
+        A.indptr.astype(np.int32, copy=False),
+        A.indices.astype(np.int32, copy=False),
+        A.data.astype(np.float64, copy=False),
+        np.zeros(A.shape[1], dtype=np.int32),
     )
     if status == highspy.HighsStatus.kError:
         raise SolverError("HiGHS rejected the LP data")
@@ -307,8 +328,12 @@ def _run(h: highspy.Highs, shape: tuple[int, int], t0: float, seconds: float) ->
             {"presolve": "choose", "solver": "ipm", "run_crossover": "off"},
         )
         defaults: dict[str, str | int | float] = {
-            "presolve": str(presolve), "solver": "choose", "simplex_strategy": 1, "run_crossover": "on",
-            "dual_simplex_cost_perturbation_multiplier": 1.0, "primal_simplex_bound_perturbation_multiplier": 1.0,
+            "presolve": str(presolve),
+            "solver": "choose",
+            "simplex_strategy": 1,
+            "run_crossover": "on",
+            "dual_simplex_cost_perturbation_multiplier": 1.0,
+            "primal_simplex_bound_perturbation_multiplier": 1.0,
         }
         for options in attempts:
             for name, value in {**defaults, **options}.items():
@@ -364,8 +389,14 @@ def solve_dense(lp: DenseLP, tol: Tolerances = DEFAULT) -> LPResult:
 
     if lp.shape[1] == 0:  # no columns: every row's activity is 0
         feasible = bool(np.all(lp.b_eq == 0.0) and np.all(lp.b_ub >= 0.0))
-        return LPResult(LPStatus.OPTIMAL if feasible else LPStatus.INFEASIBLE, np.zeros(0),
-                        0.0 if feasible else float("nan"), 0, 0.0, "no columns")
+        return LPResult(
+            LPStatus.OPTIMAL if feasible else LPStatus.INFEASIBLE,
+            np.zeros(0),
+            0.0 if feasible else float("nan"),
+            0,
+            0.0,
+            "no columns",
+        )
     t0 = time.perf_counter()
     res = linprog(
         lp.c,

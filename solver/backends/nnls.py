@@ -68,8 +68,14 @@ def nnls(A: FloatArray, b: FloatArray, maxiter: int) -> tuple[FloatArray, float]
     """
     if A.ndim == 2 and A.shape[1] == 0:
         return np.zeros(0), float(np.linalg.norm(b))
-    if (_routine is None or A.dtype != np.float64 or b.dtype != np.float64 or A.ndim != 2 or b.ndim != 1
-            or A.shape[0] != b.shape[0]):
+    if (
+        _routine is None
+        or A.dtype != np.float64
+        or b.dtype != np.float64
+        or A.ndim != 2
+        or b.ndim != 1
+        or A.shape[0] != b.shape[0]
+    ):
         return _public(A, b, maxiter)
     x, r, info = _routine(np.ascontiguousarray(A), np.ascontiguousarray(b), maxiter)
     if info == 3:

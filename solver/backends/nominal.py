@@ -82,8 +82,17 @@ def nominal_forces(
     P, q, A, lo, hi = build_nominal_qp(model, force, np.nan_to_num(f_com), tol.qp_regularisation)
     solver = osqp.OSQP()
     solver.setup(
-        P, q, A, lo, hi, verbose=False, eps_abs=tol.qp_eps, eps_rel=tol.qp_eps, polishing=True,
-        max_iter=10000, time_limit=5.0,
+        P,
+        q,
+        A,
+        lo,
+        hi,
+        verbose=False,
+        eps_abs=tol.qp_eps,
+        eps_rel=tol.qp_eps,
+        polishing=True,
+        max_iter=10000,
+        time_limit=5.0,
     )
     res = solver.solve(raise_error=False)
     text = str(res.info.status).lower()

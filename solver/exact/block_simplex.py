@@ -140,8 +140,15 @@ class BlockBases:
     from the same columns (the masks of one model); else B is its own.
     """
 
-    def __init__(self, B: FloatArray, basis: IntArray, N: int, tol: Tolerances = DEFAULT,
-                 bases: IntArray | None = None, within: tuple[Columns, IntArray] | None = None) -> None:
+    def __init__(
+        self,
+        B: FloatArray,
+        basis: IntArray,
+        N: int,
+        tol: Tolerances = DEFAULT,
+        bases: IntArray | None = None,
+        within: tuple[Columns, IntArray] | None = None,
+    ) -> None:
         self._share(B, tol, within)
         self.basis = np.empty((N, self.rows), dtype=np.int64)
         self.basis[:] = basis
@@ -160,8 +167,9 @@ class BlockBases:
             self.inverse[good] = inv[good]
 
     @classmethod
-    def stored(cls, B: FloatArray, bases: IntArray, tol: Tolerances = DEFAULT,
-               within: tuple[Columns, IntArray] | None = None) -> BlockBases | None:
+    def stored(
+        cls, B: FloatArray, bases: IntArray, tol: Tolerances = DEFAULT, within: tuple[Columns, IntArray] | None = None
+    ) -> BlockBases | None:
         """Every block from its stored basis (a warm start), or None unless all of them are regular here
         (then the caller starts from ``initial_basis``, warm where it can)."""
         if bases.ndim != 2 or bases.shape[1] != B.shape[0] or int(bases.max(initial=0)) >= B.shape[1]:
@@ -184,7 +192,11 @@ class BlockBases:
         self.pivots = 0
 
     def check(
-        self, b: FloatArray, scale: FloatArray, pivots: int = PIVOTS, keep: bool = True,
+        self,
+        b: FloatArray,
+        scale: FloatArray,
+        pivots: int = PIVOTS,
+        keep: bool = True,
         enough: tuple[int, float] | None = None,
     ) -> tuple[NDArray[np.bool_], FloatArray, FloatArray]:
         """Certify or cut every block ``b`` (N, rows); ``scale`` (N,) = max(1, |b_j|).
@@ -199,7 +211,6 @@ class BlockBases:
         """
         answer = check_groups([self], [b], [scale], pivots, keep, enough)[0]
         return answer.ok, answer.K, answer.rays
-
 
 
 class BlockAnswer(NamedTuple):
@@ -239,8 +250,7 @@ class _Stack(NamedTuple):
     ray_floor: FloatArray | float
 
 
-def _stack(groups: Sequence[BlockBases], bs: Sequence[FloatArray], scales: Sequence[FloatArray],
-           keep: bool) -> _Stack:
+def _stack(groups: Sequence[BlockBases], bs: Sequence[FloatArray], scales: Sequence[FloatArray], keep: bool) -> _Stack:
     """The groups' blocks side by side: on their shared ``Columns`` where they have them, else each B."""
     first = groups[0]
     if len(groups) == 1:
@@ -264,8 +274,18 @@ def _stack(groups: Sequence[BlockBases], bs: Sequence[FloatArray], scales: Seque
     basis = np.concatenate([c[g.basis] for g, c in zip(groups, cols)])
     owner = np.arange(len(groups)).repeat([len(b) for b in bs])
     ray_floor = (-first.tol.cut * np.array([g.big for g in groups]))[owner]
-    return _Stack(P, PT, cols, barred, basis, np.concatenate([g.inverse for g in groups]), np.concatenate(bs),
-                  np.concatenate(scales), owner, ray_floor)
+    return _Stack(
+        P,
+        PT,
+        cols,
+        barred,
+        basis,
+        np.concatenate([g.inverse for g in groups]),
+        np.concatenate(bs),
+        np.concatenate(scales),
+        owner,
+        ray_floor,
+    )
 
 
 class _Active:
@@ -393,9 +413,14 @@ def _tableau_row(stack: _Stack, active: _Active, y: FloatArray) -> FloatArray:
     return np.asarray(alpha)
 
 
-def _early_end(stack: _Stack, active: _Active, ended: _Ended, share: float, rnd: int,
-               arrays: tuple[IntArray, IntArray, FloatArray, FloatArray]
-               ) -> tuple[bool, tuple[IntArray, IntArray, FloatArray, FloatArray]]:
+def _early_end(
+    stack: _Stack,
+    active: _Active,
+    ended: _Ended,
+    share: float,
+    rnd: int,
+    arrays: tuple[IntArray, IntArray, FloatArray, FloatArray],
+) -> tuple[bool, tuple[IntArray, IntArray, FloatArray, FloatArray]]:
     """The blocks of every group with at most ``share`` of its blocks open end open in round ``rnd``:
     (whether every block in the loop ends so, the loop's (p, q, y, pivot) of the blocks that stay)."""
     done = _enough(stack, active, share)
@@ -444,8 +469,12 @@ def _answers(stack: _Stack, ended: _Ended, tol: Tolerances) -> tuple[BoolArray, 
 
 
 def check_groups(
-    groups: Sequence[BlockBases], bs: Sequence[FloatArray], scales: Sequence[FloatArray],
-    pivots: int = PIVOTS, keep: bool = True, enough: tuple[int, float] | None = None,
+    groups: Sequence[BlockBases],
+    bs: Sequence[FloatArray],
+    scales: Sequence[FloatArray],
+    pivots: int = PIVOTS,
+    keep: bool = True,
+    enough: tuple[int, float] | None = None,
 ) -> list[BlockAnswer]:
     """``BlockBases.check`` of several groups (mode masks with B of as many rows) in one loop of pivots.
 
@@ -483,12 +512,18 @@ def check_groups(
 
 
 def check_together(
-    groups: Sequence[BlockBases], bs: Sequence[FloatArray], scales: Sequence[FloatArray],
-    pivots: int = PIVOTS, keep: bool = True, enough: tuple[int, float] | None = None,
+    groups: Sequence[BlockBases],
+    bs: Sequence[FloatArray],
+    scales: Sequence[FloatArray],
+    pivots: int = PIVOTS,
+    keep: bool = True,
+    enough: tuple[int, float] | None = None,
 ) -> list[tuple[BoolArray, FloatArray, FloatArray, BoolArray]]:
     """``check_groups`` with K in each group's own columns (N, width): per group (ok, K, rays, cut)."""
-    return [(a.ok, a.K if a.columns is None else a.K[:, a.columns], a.rays, a.cut)
-            for a in check_groups(groups, bs, scales, pivots, keep, enough)]
+    return [
+        (a.ok, a.K if a.columns is None else a.K[:, a.columns], a.rays, a.cut)
+        for a in check_groups(groups, bs, scales, pivots, keep, enough)
+    ]
 
 
 __all__ = ["PIVOTS", "BlockAnswer", "BlockBases", "Columns", "check_groups", "check_together", "initial_basis"]

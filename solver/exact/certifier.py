@@ -140,9 +140,7 @@ class SupportLibrary:
             K[np.broadcast_to(t[:, None], c.shape)[keep], c[keep]] = vals[keep]
         return ok, K
 
-    def solve_on_basis(
-        self, idx: IntArray, b: FloatArray, scale: FloatArray
-    ) -> tuple[NDArray[np.bool_], FloatArray]:
+    def solve_on_basis(self, idx: IntArray, b: FloatArray, scale: FloatArray) -> tuple[NDArray[np.bool_], FloatArray]:
         """``solve_all`` for one square support ``idx`` (rows,): one LAPACK solve, no library bookkeeping."""
         A = self.B[:, idx]
         K = np.zeros((len(b), self.width))
@@ -154,9 +152,7 @@ class SupportLibrary:
         K[np.ix_(good, idx)] = Y[:, good].T
         return good, K
 
-    def _accepted(
-        self, A: FloatArray, Y: NDArray[np.floating], b: FloatArray, scale: FloatArray
-    ) -> NDArray[np.bool_]:
+    def _accepted(self, A: FloatArray, Y: NDArray[np.floating], b: FloatArray, scale: FloatArray) -> NDArray[np.bool_]:
         """Which columns of ``Y`` (..., r, t) certify blocks ``b`` (t, rows) on supports ``A`` (..., rows, r):
         Y >= 0 (tiny negatives set to 0 in place) and |A Y - b| <= ``tol.certificate`` max(1, |b|)."""
         Y[(Y < 0.0) & (Y >= -self.tol.support * scale)] = 0.0
@@ -238,8 +234,9 @@ class Certifier:
                 break
         return ok, K, bad
 
-    def _by_nnls(self, b: FloatArray, scale: FloatArray, todo: IntArray, ok: BoolArray, K: FloatArray,
-                 bad: BoolArray) -> bool:
+    def _by_nnls(
+        self, b: FloatArray, scale: FloatArray, todo: IntArray, ok: BoolArray, K: FloatArray, bad: BoolArray
+    ) -> bool:
         """NNLS on the first block of ``todo``; ``ok``, ``K`` and ``bad`` updated in place.  True when it is
         certified (its support then tried on the rest), False when shown infeasible (its cut kept)."""
         q = int(todo[0])

@@ -256,8 +256,9 @@ class _Run:
     commands' coefficients.
     """
 
-    def __init__(self, plane: CuttingPlane, force: BoolArray, f_com: FloatArray | None,
-                 carried: FloatArray | None = None) -> None:
+    def __init__(
+        self, plane: CuttingPlane, force: BoolArray, f_com: FloatArray | None, carried: FloatArray | None = None
+    ) -> None:
         m, tol, N = plane.model, plane.tol, plane.N
         self.model, self.tol, self.force, self.N, self.layout = m, tol, force, N, plane.layout
         fixed = f_com is not None
@@ -355,8 +356,9 @@ class _Run:
         x[0] = self.z
         x[1 : 1 + self.model.n] = self.f
         x[lay.first :] = (K[:, : lay.width] if columns is None else K[:, columns[: lay.width]]).reshape(-1)
-        return LPResult(LPStatus.OPTIMAL, x, self.z, self.bases.pivots - self.pivots0, time.perf_counter() - t0,
-                        f"cutting planes: {rounds} rounds, {self.n_cuts} cuts")
+        pivots, seconds = self.bases.pivots - self.pivots0, time.perf_counter() - t0
+        note = f"cutting planes: {rounds} rounds, {self.n_cuts} cuts"
+        return LPResult(LPStatus.OPTIMAL, x, self.z, pivots, seconds, note)
 
     def add_cuts(self, rays: list[FloatArray]) -> None:
         """Scale each ray to max |rho_i| = 1 and keep the valid ones (B^T rho <= ``tol.cut`` max|B|)."""
@@ -436,8 +438,7 @@ class CuttingPlane:
         if key not in self._bases:
             within = self._columns.of(force)
             stored = self.warm.block_bases.get((self._dims, key)) if self.warm is not None else None
-            warm = (None if stored is None or len(stored) != self.N
-                    else BlockBases.stored(B, stored, self.tol, within))
+            warm = None if stored is None or len(stored) != self.N else BlockBases.stored(B, stored, self.tol, within)
             if warm is not None:  # every block warm: no start basis needed
                 self._bases[key] = warm
                 return warm
@@ -471,8 +472,7 @@ class CuttingPlane:
             if self._no_equilibrium is None:
                 self._no_equilibrium = model_without_equilibrium(self.model, self.tol)
             if self._no_equilibrium:  # (most points of a map: a finger where nothing can hold the object)
-                return [LPResult(LPStatus.INFEASIBLE, np.zeros(0), float("nan"), 0, 0.0, NO_EQUILIBRIUM)
-                        for _ in masks]
+                return [LPResult(LPStatus.INFEASIBLE, np.zeros(0), float("nan"), 0, 0.0, NO_EQUILIBRIUM) for _ in masks]
         images = self._mirrors.images(masks) if len(masks) > 1 and all(fc is None for fc in given) else {}
         first = [i for i in range(len(masks)) if i not in images]
         out = dict(zip(first, self._drive([self._run(masks[i], given[i]) for i in first])))
@@ -512,8 +512,9 @@ class CuttingPlane:
             answers: dict[int, BlockAnswer] = {}
             for members in _batches(pending).values():
                 same = pending[members[0]]
-                outs = check_groups([pending[i].bases for i in members], [pending[i].b for i in members],
-                                    [pending[i].scale for i in members], same.pivots, same.keep, same.enough)
+                group = [pending[i] for i in members]
+                bases, rhs, scales = [g.bases for g in group], [g.b for g in group], [g.scale for g in group]
+                outs = check_groups(bases, rhs, scales, same.pivots, same.keep, same.enough)
                 answers.update(zip(members, outs))
             for i in sorted(answers):
                 advance(i, answers[i])
@@ -552,11 +553,13 @@ class CuttingPlane:
                 run.next_master()
             raise _Unsettled(LPStatus.ITERATION_LIMIT, f"{ROUNDS} rounds")
         except _Infeasible:
-            return LPResult(LPStatus.INFEASIBLE, np.zeros(0), float("nan"), 0, time.perf_counter() - t0,
-                            PROVED_INFEASIBLE)
+            return LPResult(
+                LPStatus.INFEASIBLE, np.zeros(0), float("nan"), 0, time.perf_counter() - t0, PROVED_INFEASIBLE
+            )
         except _Unsettled as why:
-            return LPResult(why.status, np.zeros(0), float("nan"), 0, time.perf_counter() - t0,
-                            f"cutting planes: {why.reason}")
+            return LPResult(
+                why.status, np.zeros(0), float("nan"), 0, time.perf_counter() - t0, f"cutting planes: {why.reason}"
+            )
 
 
 def _batches(asks: dict[int, CheckRequest]) -> dict[tuple[object, ...], list[int]]:
@@ -565,8 +568,10 @@ def _batches(asks: dict[int, CheckRequest]) -> dict[tuple[object, ...], list[int
     batches: dict[tuple[object, ...], list[int]] = {}
     for i, ask in asks.items():
         within = ask.bases.within
-        shared = batches.setdefault((ask.pivots, ask.keep, ask.enough, ask.bases.rows,
-                                     id(within[0]) if within is not None else id(ask.bases)), [])
+        shared = batches.setdefault(
+            (ask.pivots, ask.keep, ask.enough, ask.bases.rows, id(within[0]) if within is not None else id(ask.bases)),
+            [],
+        )
         if any(asks[j].bases is ask.bases for j in shared):
             batches[(ask.pivots, ask.keep, ask.enough, (i,))] = [i]
         else:
@@ -575,6 +580,18 @@ def _batches(asks: dict[int, CheckRequest]) -> dict[tuple[object, ...], list[int
 
 
 __all__ = [
-    "NO_EQUILIBRIUM", "PIVOTS", "PROVED_INFEASIBLE", "ROUNDS", "BlockBases", "CheckRequest", "Columns", "CuttingPlane",
-    "check_groups", "check_together", "cuts_exclude", "initial_basis", "model_without_equilibrium", "no_equilibrium",
+    "NO_EQUILIBRIUM",
+    "PIVOTS",
+    "PROVED_INFEASIBLE",
+    "ROUNDS",
+    "BlockBases",
+    "CheckRequest",
+    "Columns",
+    "CuttingPlane",
+    "check_groups",
+    "check_together",
+    "cuts_exclude",
+    "initial_basis",
+    "model_without_equilibrium",
+    "no_equilibrium",
 ]

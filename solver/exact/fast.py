@@ -50,8 +50,7 @@ class FastMethod:
 
     name = "fast"
 
-    def __init__(self, model: GraspModel, tol: Tolerances = DEFAULT,
-                 warm: WarmStart | FastStore | None = None) -> None:
+    def __init__(self, model: GraspModel, tol: Tolerances = DEFAULT, warm: WarmStart | FastStore | None = None) -> None:
         self.model, self.tol = model, tol
         self.warm = warm.fast if isinstance(warm, WarmStart) else warm
         self.layout = layout_of(model)

@@ -105,14 +105,21 @@ class FixedCommands:
             rays = run.settle(ask, answer)
             if np.count_nonzero(answer.ok) == run.N:
                 x = np.concatenate([[z_floor], run.f])
-                return LPResult(LPStatus.OPTIMAL, x, float(run.f[i]), 0, time.perf_counter() - t0,
-                                f"fixed commands: {rnd + 1} rounds, {run.n_cuts} cuts")
+                return LPResult(
+                    LPStatus.OPTIMAL,
+                    x,
+                    float(run.f[i]),
+                    0,
+                    time.perf_counter() - t0,
+                    f"fixed commands: {rnd + 1} rounds, {run.n_cuts} cuts",
+                )
             run.add_cuts(rays)
             self._move(run, i, p, others, z_floor, f_max, upward)
         raise _Unsettled(LPStatus.ITERATION_LIMIT, f"{ROUNDS} rounds")
 
-    def _move(self, run: _Run, i: int, p: int, others: NDArray[np.int64], z_floor: float, f_max: float,
-              upward: bool) -> None:
+    def _move(
+        self, run: _Run, i: int, p: int, others: NDArray[np.int64], z_floor: float, f_max: float, upward: bool
+    ) -> None:
         """The master in one variable: f_i to the end of [0, f_max_i] that the cuts allow, each cut read as
         z_floor h + g_i f_i + g_others^T f_others <= r (the other commands at f*)."""
         room = run.r_e - z_floor * run.H - run.G[:, others] @ run.f[run.free[others]]

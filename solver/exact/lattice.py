@@ -129,8 +129,9 @@ class InternalForceLattice:
     non-negative least squares do not (a nearly feasible problem).
     """
 
-    def __init__(self, model: GraspModel, solve_lp: Callable[[NDArray[np.bool_]], LPResult],
-                 tol: Tolerances = DEFAULT) -> None:
+    def __init__(
+        self, model: GraspModel, solve_lp: Callable[[NDArray[np.bool_]], LPResult], tol: Tolerances = DEFAULT
+    ) -> None:
         self.model, self.tol, self.solve_lp = model, tol, solve_lp
         self.n = model.n
         self.full = (1 << self.n) - 1

@@ -117,8 +117,7 @@ class DualSimplex:
         top = np.maximum.reduce
         scale_r = max(1.0, float(top(np.abs(r))))
 
-        def stop(status: LPStatus, detail: str, z: float = float("nan"), f: FloatArray | None = None
-                 ) -> MasterResult:
+        def stop(status: LPStatus, detail: str, z: float = float("nan"), f: FloatArray | None = None) -> MasterResult:
             self.basis, self._inv = basis, inv  # the next solve goes on from here
             self.pivots += pivots_made
             return MasterResult(status, z, np.zeros(k) if f is None else f, pivots_made, detail)
@@ -136,8 +135,9 @@ class DualSimplex:
                 except np.linalg.LinAlgError:
                     return stop(LPStatus.ERROR, "singular basis")
                 room = tol.rounding * max(scale_r, float(top(np.abs(u))))
-                if (float(top(A @ u - r)) <= room
-                        and float(lam.min()) >= -tol.rounding * max(1.0, float(top(np.abs(lam))))):
+                if float(top(A @ u - r)) <= room and float(lam.min()) >= -tol.rounding * max(
+                    1.0, float(top(np.abs(lam)))
+                ):
                     return stop(LPStatus.OPTIMAL, "", max(float(u[0]), 0.0), np.clip(u[1:], self.lo, self.hi))
                 if refreshed:
                     return stop(LPStatus.ERROR, "the vertex breaks a row or a dual after a refresh")
@@ -183,12 +183,12 @@ def master_peak(
 _TINY = 1e-290
 
 
-def _walk(c: FloatArray, s: FloatArray, lo: float, hi: float, start: float | None, peak: float
-          ) -> tuple[float, float]:
+def _walk(c: FloatArray, s: FloatArray, lo: float, hi: float, start: float | None, peak: float) -> tuple[float, float]:
     # ufunc reductions called directly (the array methods add a Python layer; this runs every round)
     top, low = np.maximum.reduce, np.minimum.reduce
-    scale = max(float(top(np.abs(c), initial=0.0)), float(top(np.abs(s), initial=0.0)) * max(abs(lo), abs(hi), 1.0),
-                1.0)
+    scale = max(
+        float(top(np.abs(c), initial=0.0)), float(top(np.abs(s), initial=0.0)) * max(abs(lo), abs(hi), 1.0), 1.0
+    )
     eps = peak * scale
     f = lo if start is None else min(max(float(start), lo), hi)
     v = c + s * f
@@ -212,8 +212,9 @@ def _walk(c: FloatArray, s: FloatArray, lo: float, hi: float, start: float | Non
     return m, f
 
 
-def _walk_left(c: FloatArray, s: FloatArray, lo: float, f: float, eps: float, v: FloatArray, m: float,
-               slopes: FloatArray) -> tuple[float, float]:
+def _walk_left(
+    c: FloatArray, s: FloatArray, lo: float, f: float, eps: float, v: FloatArray, m: float, slopes: FloatArray
+) -> tuple[float, float]:
     """``master_peak`` from a point where phi does not rise to the right: left while it does not fall.
 
     ``v`` = c + s f, ``m`` its minimum and ``slopes`` those of the lines attaining it, at the start f.
@@ -236,7 +237,11 @@ def _walk_left(c: FloatArray, s: FloatArray, lo: float, f: float, eps: float, v:
 
 
 def command_interval(
-    g: FloatArray, room: FloatArray, lo: float, hi: float, flat_below: float = 0.0,
+    g: FloatArray,
+    room: FloatArray,
+    lo: float,
+    hi: float,
+    flat_below: float = 0.0,
     flat_room: FloatArray | None = None,
 ) -> tuple[float, float] | None:
     """{f in [lo, hi] : g_e f <= room_e for every e}, one command's interval, or None when it is empty.
@@ -254,8 +259,14 @@ def command_interval(
 
 
 def closed_form(
-    H: FloatArray, G: FloatArray, r: FloatArray, free: IntArray, f_max: FloatArray, flat_below: float,
-    start: FloatArray | None = None, peak: float = DEFAULT.peak,
+    H: FloatArray,
+    G: FloatArray,
+    r: FloatArray,
+    free: IntArray,
+    f_max: FloatArray,
+    flat_below: float,
+    start: FloatArray | None = None,
+    peak: float = DEFAULT.peak,
 ) -> tuple[float, FloatArray] | None:
     """The master with at most one free command, in closed form (None when infeasible).
 
@@ -294,12 +305,21 @@ def highs_master(
     nz = coef != 0.0
     starts = np.zeros(len(H), dtype=np.int32)
     np.cumsum(nz.sum(axis=1)[:-1], out=starts[1:])
-    session.append(LPAppend(
-        first_row=session.shape[0], row_lower=np.full(len(H), -np.inf), row_upper=r,
-        row_starts=starts, row_index=np.nonzero(nz)[1].astype(np.int32), row_value=coef[nz],
-        col_lower=np.zeros(0), col_upper=np.zeros(0), col_starts=np.zeros(0, dtype=np.int32),
-        col_index=np.zeros(0, dtype=np.int32), col_value=np.zeros(0),
-    ))
+    session.append(
+        LPAppend(
+            first_row=session.shape[0],
+            row_lower=np.full(len(H), -np.inf),
+            row_upper=r,
+            row_starts=starts,
+            row_index=np.nonzero(nz)[1].astype(np.int32),
+            row_value=coef[nz],
+            col_lower=np.zeros(0),
+            col_upper=np.zeros(0),
+            col_starts=np.zeros(0, dtype=np.int32),
+            col_index=np.zeros(0, dtype=np.int32),
+            col_value=np.zeros(0),
+        )
+    )
     res = session.solve()
     if not res.ok:
         return None
@@ -308,7 +328,11 @@ def highs_master(
 
 
 def master_vertex(
-    session: highs.HighsSession, H: FloatArray, G: FloatArray, r: FloatArray, free: IntArray,
+    session: highs.HighsSession,
+    H: FloatArray,
+    G: FloatArray,
+    r: FloatArray,
+    free: IntArray,
     tol: Tolerances = DEFAULT,
 ) -> tuple[float, FloatArray] | None:
     """The vertex of the HiGHS master's optimal basis, solved for in float64: (z, f_free), or None.
@@ -376,8 +400,9 @@ class SeveralCommands:
             self.session = highs.HighsSession(relaxation_start(self.model, self.force), self.tol)
             self.session.set_option("primal_feasibility_tolerance", self.tol.master)
             self.session.set_option("dual_feasibility_tolerance", self.tol.master)
-        out = highs_master(self.session, H[self._loaded :], G[self._loaded :], r[self._loaded :], self.free,
-                           self.model.n)
+        out = highs_master(
+            self.session, H[self._loaded :], G[self._loaded :], r[self._loaded :], self.free, self.model.n
+        )
         self._loaded = len(H)
         if out is None:
             return None, True

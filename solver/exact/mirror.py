@@ -34,8 +34,7 @@ class Mirrors:
     one vertex block's columns (``stability.stability_block``).
     """
 
-    def __init__(self, model: GraspModel, columns: Columns, d: FloatArray, block: FloatArray,
-                 tol: Tolerances) -> None:
+    def __init__(self, model: GraspModel, columns: Columns, d: FloatArray, block: FloatArray, tol: Tolerances) -> None:
         self.model, self.columns, self.d, self.block, self.tol = model, columns, d, block, tol
         self.layout = layout_of(model)
         self._candidates: tuple[symmetry.Candidate, ...] | None = None
@@ -98,8 +97,14 @@ class Mirrors:
         x[0] = z
         x[1 : 1 + n] = np.where(image, f, 0.0)
         x[first:] = K.reshape(-1)
-        return LPResult(LPStatus.OPTIMAL, x, answer.objective, 0, time.perf_counter() - t0,
-                        "cutting planes: the mirror image of another mask's answer (a symmetry of the model)")
+        return LPResult(
+            LPStatus.OPTIMAL,
+            x,
+            answer.objective,
+            0,
+            time.perf_counter() - t0,
+            "cutting planes: the mirror image of another mask's answer (a symmetry of the model)",
+        )
 
     def bases(self, source: BoolArray, source_bases: IntArray, image: BoolArray, sym: Symmetry) -> IntArray | None:
         """The image's block bases (N, rows) mapped from the source's (each in its own B's columns), or None

@@ -152,8 +152,7 @@ def candidates(model: GraspModel, tol: Tolerances = DEFAULT) -> tuple[Candidate,
     # what a signed permutation keeps of a point: its sorted |coordinates| (plain floats: a few fingers)
     keys = [sorted(map(abs, q)) for q in p.tolist()]
     reach = tol.symmetry * max(1.0, max(k[2] for k in keys))
-    if not any(max(abs(a - b) for a, b in zip(keys[i], keys[j])) <= reach
-               for i in range(n) for j in range(i + 1, n)):
+    if not any(max(abs(a - b) for a, b in zip(keys[i], keys[j])) <= reach for i in range(n) for j in range(i + 1, n)):
         return ()  # no two fingers alike: every map keeps every finger
     S_all, T0_all, _, _ = _stacked()
     # T_0 permutes the columns of G_env and of G_rob and keeps Q_known: it keeps their sums (all 47 at once)
@@ -169,8 +168,9 @@ def candidates(model: GraspModel, tol: Tolerances = DEFAULT) -> tuple[Candidate,
     gap = np.abs((S_all[keep] @ p.T)[:, :, :, None] - p.T[None, :, None, :]).max(axis=1)  # (c, n, n)
     image = gap.argmin(axis=2)  # (c, n): finger i onto image[i]
     close = (gap.min(axis=2).max(axis=1) <= reach) & (image != np.arange(n)).any(axis=1)
-    return tuple(Candidate(a, tuple(pi)) for a, pi in zip(keep[close].tolist(), image[close].tolist())
-                 if len(set(pi)) == n)
+    return tuple(
+        Candidate(a, tuple(pi)) for a, pi in zip(keep[close].tolist(), image[close].tolist()) if len(set(pi)) == n
+    )
 
 
 def symmetries(model: GraspModel, P: FloatArray, d: FloatArray, tol: Tolerances = DEFAULT) -> tuple[Symmetry, ...]:
@@ -183,8 +183,9 @@ def symmetries(model: GraspModel, P: FloatArray, d: FloatArray, tol: Tolerances 
     return tuple(sym for sym in found if sym is not None)
 
 
-def verify(model: GraspModel, P: FloatArray, d: FloatArray, candidate: Candidate, tol: Tolerances = DEFAULT
-           ) -> Symmetry | None:
+def verify(
+    model: GraspModel, P: FloatArray, d: FloatArray, candidate: Candidate, tol: Tolerances = DEFAULT
+) -> Symmetry | None:
     """The symmetry of ``candidate`` (see ``symmetries``), or None where it is none.
 
     The definition, on the rows of problem (5) themselves: P's rows mapped are its columns permuted (the
@@ -203,7 +204,8 @@ def verify(model: GraspModel, P: FloatArray, d: FloatArray, candidate: Candidate
     room = tol.symmetry * max(1.0, float(np.abs(P).max()))
     c0 = np.concatenate([d * (model.R_half @ model.Q_known), model.f_max])
     if np.abs(c0 * signs - c0[rows]).max() > tol.symmetry * max(1.0, float(np.abs(c0).max())) or np.abs(
-            d[perm] - d).max() > tol.symmetry * float(d.max()):
+        d[perm] - d
+    ).max() > tol.symmetry * float(d.max()):
         return None
     W0 = m_k + n * s  # the block's columns: the environment's, then each finger's s
     Pm = np.empty((len(P), W0))

@@ -114,8 +114,9 @@ class VertexGeneration:
 
     def _take_in(self, vertices: list[int], force: NDArray[np.bool_]) -> None:
         assert self._session is not None
-        blocks = vertex_blocks(self.model, np.asarray(vertices, dtype=np.int64), force, self._session.shape[0],
-                               pattern=self._pattern)
+        blocks = vertex_blocks(
+            self.model, np.asarray(vertices, dtype=np.int64), force, self._session.shape[0], pattern=self._pattern
+        )
         self._session.append(blocks)
         self.J.extend(int(j) for j in vertices)
 
@@ -132,9 +133,7 @@ class VertexGeneration:
         if self.warm is not None and (stored := self.warm.vertices.get(self._dims)) is not None:
             first = list(stored)
         self._take_in(first, force)
-        if self.warm is not None and (
-            basis := self.warm.relaxation_bases.get((self._dims, tuple(self.J)))
-        ) is not None:
+        if self.warm is not None and (basis := self.warm.relaxation_bases.get((self._dims, tuple(self.J)))) is not None:
             self._session.start_from(basis)
 
     def _set_mask(self, force: NDArray[np.bool_], f_com: FloatArray | None) -> None:
@@ -176,16 +175,28 @@ class VertexGeneration:
             iterations += res.iterations
             if res.status is LPStatus.ERROR:
                 if no_equilibrium(m, force, f_com, self.tol):
-                    return LPResult(LPStatus.INFEASIBLE, np.zeros(0), float("nan"), iterations,
-                                    time.perf_counter() - t0, "no equilibrium (Farkas certificate)")
+                    return LPResult(
+                        LPStatus.INFEASIBLE,
+                        np.zeros(0),
+                        float("nan"),
+                        iterations,
+                        time.perf_counter() - t0,
+                        "no equilibrium (Farkas certificate)",
+                    )
                 raise SolverError(f"HiGHS could not solve problem (5) over {len(self.J)} vertices: {res.detail}")
             if res.status is LPStatus.UNBOUNDED and len(self.J) < N:
                 # the relaxation may be unbounded where (5) is not: take every vertex in
                 self._take_in([j for j in range(N) if j not in set(self.J)], force)
                 continue
             if not res.ok:
-                return LPResult(res.status, np.zeros(0), res.objective, iterations, time.perf_counter() - t0,
-                                f"{res.detail} ({len(self.J)} of {N} vertices)")
+                return LPResult(
+                    res.status,
+                    np.zeros(0),
+                    res.objective,
+                    iterations,
+                    time.perf_counter() - t0,
+                    f"{res.detail} ({len(self.J)} of {N} vertices)",
+                )
             z = float(res.x[0])
             f = res.x[1 : 1 + n]
             blocks = res.x[lay.first :].reshape(len(self.J), w)
@@ -234,5 +245,11 @@ class VertexGeneration:
 
 
 __all__ = [
-    "INITIAL", "Certifier", "VertexGeneration", "block_generators", "block_rhs", "no_equilibrium", "with_slacks",
+    "INITIAL",
+    "Certifier",
+    "VertexGeneration",
+    "block_generators",
+    "block_rhs",
+    "no_equilibrium",
+    "with_slacks",
 ]

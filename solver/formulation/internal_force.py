@@ -122,6 +122,4 @@ def build_internal_force_lp(model: GraspModel, force: NDArray[np.bool_]) -> Line
     A = sp.csc_matrix(rows)
     rhs = np.concatenate([np.zeros(6), [1.0]])
     lower, upper = internal_force_bounds(model, force)
-    return LinearProgram(
-        c=np.zeros(cols), A=A, row_lower=rhs, row_upper=rhs.copy(), col_lower=lower, col_upper=upper
-    )
+    return LinearProgram(c=np.zeros(cols), A=A, row_lower=rhs, row_upper=rhs.copy(), col_lower=lower, col_upper=upper)

@@ -48,8 +48,10 @@ def dense_internal_force_lp(model: GraspModel, force: BoolArray) -> DenseLP:
     cols = wrench.shape[1]
     return DenseLP(
         c=np.zeros(cols),
-        A_ub=np.zeros((0, cols)), b_ub=np.zeros(0),
-        A_eq=np.vstack([wrench, b[None, :]]), b_eq=np.concatenate([np.zeros(6), [1.0]]),
+        A_ub=np.zeros((0, cols)),
+        b_ub=np.zeros(0),
+        A_eq=np.vstack([wrench, b[None, :]]),
+        b_eq=np.concatenate([np.zeros(6), [1.0]]),
         lower=np.zeros(cols),
         upper=np.concatenate([np.full(model.m_k, np.inf), np.repeat(np.where(force, 0.0, np.inf), model.s)]),
     )
@@ -102,8 +104,10 @@ def dense_stability_lp(model: GraspModel, force: BoolArray, f_com: FloatArray | 
         c=c,
         A_ub=np.vstack(ub_rows) if ub_rows else np.zeros((0, cols)),
         b_ub=np.concatenate(ub_rhs) if ub_rhs else np.zeros(0),
-        A_eq=np.vstack(eq_rows), b_eq=np.concatenate(eq_rhs),
-        lower=lower, upper=upper,
+        A_eq=np.vstack(eq_rows),
+        b_eq=np.concatenate(eq_rhs),
+        lower=lower,
+        upper=upper,
     )
 
 
@@ -141,8 +145,14 @@ class ReferenceMethod:
         res = highs.solve_dense(lp, self.tol)
         if res.status is LPStatus.ERROR and no_equilibrium(self.model, force, f_com, self.tol):
             # HiGHS could not decide, and a Farkas certificate shows there is no equilibrium at all
-            res = LPResult(LPStatus.INFEASIBLE, np.zeros(0), float("nan"), res.iterations, res.seconds,
-                           "no equilibrium (Farkas certificate)")
+            res = LPResult(
+                LPStatus.INFEASIBLE,
+                np.zeros(0),
+                float("nan"),
+                res.iterations,
+                res.seconds,
+                "no equilibrium (Farkas certificate)",
+            )
         return stability_of(self.model, force, checked(res, lp.shape), self.layout, self.tol)
 
 

@@ -163,8 +163,13 @@ def maximise_stability(
 
 
 def search(
-    model: GraspModel, *, exhaustive: bool = False, tol: Tolerances = DEFAULT, warm: WarmStart | None = None,
-    method: str = DEFAULT_METHOD, all_combinations: bool | None = None,
+    model: GraspModel,
+    *,
+    exhaustive: bool = False,
+    tol: Tolerances = DEFAULT,
+    warm: WarmStart | None = None,
+    method: str = DEFAULT_METHOD,
+    all_combinations: bool | None = None,
 ) -> SearchResult:
     """Determine every combination's admissibility and stability (Section III-D).
 
@@ -216,9 +221,7 @@ def _one_by_one(model: GraspModel, lps: Method, exhaustive: bool) -> SearchResul
             admitted.append((idx, force, r8.status, modes))
         if not admitted:
             continue
-        for (idx, force, s8, modes), (r5, z, f_com) in zip(
-            admitted, lps.solve_many([f for _, f, _, _ in admitted])
-        ):
+        for (idx, force, s8, modes), (r5, z, f_com) in zip(admitted, lps.solve_many([f for _, f, _, _ in admitted])):
             n5 += 1
             timed_out |= r5.status is LPStatus.TIME_LIMIT
             out[idx] = Combination(modes, False, z, f_com, s8, r5.status)
@@ -228,9 +231,9 @@ def _one_by_one(model: GraspModel, lps: Method, exhaustive: bool) -> SearchResul
     return SearchResult(combos, SearchStats(n8, n5, time.perf_counter() - t0, timed_out, lps.handed_on))
 
 
-
-def _lattice_search(model: GraspModel, lps: Method, exhaustive: bool, tol: Tolerances,
-                    all_combinations: bool | None) -> SearchResult:
+def _lattice_search(
+    model: GraspModel, lps: Method, exhaustive: bool, tol: Tolerances, all_combinations: bool | None
+) -> SearchResult:
     """Problem (8) over the lattice (``exact.lattice``), problem (5) for the frontier level by level."""
     t0 = time.perf_counter()
     n = model.n
@@ -281,19 +284,35 @@ def _lattice_search(model: GraspModel, lps: Method, exhaustive: bool, tol: Toler
         admissible = _up_closure_size(front, n)
         internal_decided = sum(1 for c in combos if c.internal_force)
         summary = CombinationSummary(
-            total=1 << n, listed=len(combos), admissible=admissible,
-            pruned=0 if exhaustive else admissible - len(front), internal_force=(1 << n) - admissible,
+            total=1 << n,
+            listed=len(combos),
+            admissible=admissible,
+            pruned=0 if exhaustive else admissible - len(front),
+            internal_force=(1 << n) - admissible,
             internal_force_decided=internal_decided,
             witnesses=tuple(tuple(bits(w)) for w in lattice.stats.witnesses),
             refutations=len(lattice.stats.refutations),
         )
     timed_out = lattice.stats.timed_out or any(r.status is LPStatus.TIME_LIMIT for r, _, _ in results.values())
-    stats = SearchStats(lattice.stats.decided, len(results), time.perf_counter() - t0, timed_out, lps.handed_on,
-                        lp8_by_lp=lattice.stats.by_lp)
+    stats = SearchStats(
+        lattice.stats.decided,
+        len(results),
+        time.perf_counter() - t0,
+        timed_out,
+        lps.handed_on,
+        lp8_by_lp=lattice.stats.by_lp,
+    )
     return SearchResult(combos, stats, summary)
 
+
 __all__ = [
-    "LIST_ALL_UP_TO", "Combination", "CombinationSummary",
-    "SearchResult", "SearchStats", "WarmStart", "internal_force_possible", "maximise_stability",
+    "LIST_ALL_UP_TO",
+    "Combination",
+    "CombinationSummary",
+    "SearchResult",
+    "SearchStats",
+    "WarmStart",
+    "internal_force_possible",
+    "maximise_stability",
     "search",
 ]

@@ -232,8 +232,13 @@ def relaxation_start(model: GraspModel, force: NDArray[np.bool_]) -> LinearProgr
     cost = np.zeros(1 + n)
     cost[0] = 1.0
     return LinearProgram(
-        c=cost, A=_no_rows(1 + n), row_lower=np.zeros(0), row_upper=np.zeros(0),
-        col_lower=np.concatenate([[0.0], lo_f]), col_upper=np.concatenate([[np.inf], hi_f]), maximize=True,
+        c=cost,
+        A=_no_rows(1 + n),
+        row_lower=np.zeros(0),
+        row_upper=np.zeros(0),
+        col_lower=np.concatenate([[0.0], lo_f]),
+        col_upper=np.concatenate([[np.inf], hi_f]),
+        maximize=True,
     )
 
 
@@ -304,8 +309,12 @@ def block_pattern(
 
 
 def vertex_blocks(
-    model: GraspModel, vertices: NDArray[np.int64], force: NDArray[np.bool_], first_row: int,
-    noise: float = DEFAULT.matrix_noise, pattern: BlockPattern | None = None,
+    model: GraspModel,
+    vertices: NDArray[np.int64],
+    force: NDArray[np.bool_],
+    first_row: int,
+    noise: float = DEFAULT.matrix_noise,
+    pattern: BlockPattern | None = None,
 ) -> LPAppend:
     """LP data of the blocks of ``vertices`` (k,) for mode mask ``force``, rows from ``first_row`` on.
 
@@ -358,8 +367,13 @@ def build_stability_lp(
     cost = np.zeros(A.shape[1])
     cost[0] = 1.0
     lp = LinearProgram(
-        c=cost, A=A, row_lower=row_lower, row_upper=row_upper,
-        col_lower=col_lower, col_upper=col_upper, maximize=True,
+        c=cost,
+        A=A,
+        row_lower=row_lower,
+        row_upper=row_upper,
+        col_lower=col_lower,
+        col_upper=col_upper,
+        maximize=True,
     )
     return lp, lay
 

@@ -40,8 +40,14 @@ def clip(text: str, size: int = 160) -> str:
 
 
 def number(
-    value: Any, key: str, *, lo: float | None = None, lo_open: bool = False,
-    hi: float | None = None, hi_name: str = "", unit: str = "",
+    value: Any,
+    key: str,
+    *,
+    lo: float | None = None,
+    lo_open: bool = False,
+    hi: float | None = None,
+    hi_name: str = "",
+    unit: str = "",
 ) -> float:
     """A finite float from a JSON number; ``hi`` bounds its magnitude (named ``hi_name`` in the error)."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):

@@ -71,8 +71,10 @@ def _check_name(rel: Any, uploaded: bool) -> str:
     if uploaded:
         parts = [p for p in posix.split("/") if p not in ("", ".")]
         if ".." in parts:
-            raise ScenarioError(MESH_KEY, f"{shown} contains '..': an uploaded scenario may only name a mesh you "
-                                          "uploaded or one in assets/")
+            raise ScenarioError(
+                MESH_KEY,
+                f"{shown} contains '..': an uploaded scenario may only name a mesh you uploaded or one in assets/",
+            )
         if not parts or Path(parts[-1]).suffix.lower().lstrip(".") not in MESH_TYPES:
             raise ScenarioError(MESH_KEY, f"{shown} is not an STL, OBJ or PLY file")
         rel = "/".join(parts)
@@ -108,14 +110,20 @@ def confine_mesh_path(
                 raise ScenarioError(MESH_KEY, f"mesh file {shown} is not a regular file")
             size = path.stat().st_size
             if size > limits().max_file_bytes:
-                raise ScenarioError(MESH_KEY, f"mesh file {shown} is {size} bytes, more than "
-                                              f"{limit_text('MAX_FILE_BYTES', limits().max_file_bytes)}")
+                raise ScenarioError(
+                    MESH_KEY,
+                    f"mesh file {shown} is {size} bytes, more than "
+                    f"{limit_text('MAX_FILE_BYTES', limits().max_file_bytes)}",
+                )
             return MeshLocation(root, path)
     except (OSError, RuntimeError) as exc:  # name too long, permission, symlink loop (RuntimeError in 3.11)
         raise ScenarioError(MESH_KEY, f"cannot open mesh file {shown}: {clip(str(exc))}") from None
     if uploaded:
-        raise ScenarioError(MESH_KEY, f"{shown} is neither a mesh you uploaded nor a file in assets/ "
-                                      "(upload the mesh first, or save scenarios with the mesh inlined)")
+        raise ScenarioError(
+            MESH_KEY,
+            f"{shown} is neither a mesh you uploaded nor a file in assets/ "
+            "(upload the mesh first, or save scenarios with the mesh inlined)",
+        )
     raise ScenarioError(MESH_KEY, f"mesh file {shown} not found")
 
 

@@ -83,7 +83,9 @@ def _contacts(plan: Plan) -> dict[str, list[dict[str, Any]]]:
     env = []
     for i, contact in enumerate(plan.model.env):
         e: dict[str, Any] = {
-            "point": vector(contact.point), "normal": vector(contact.normal), "mu": contact.mu,
+            "point": vector(contact.point),
+            "normal": vector(contact.normal),
+            "mu": contact.mu,
             "state": contact.state.value,
         }
         if nominal is not None:
@@ -92,8 +94,12 @@ def _contacts(plan: Plan) -> dict[str, list[dict[str, Any]]]:
     fingers = []
     for i, f in enumerate(plan.model.fingers):
         fd: dict[str, Any] = {
-            "point": vector(f.point), "normal": vector(f.normal), "mu": f.mu, "f_max": f.f_max,
-            "mode": plan.best.modes[i].value, "f_com": number(plan.best.f_com[i]),
+            "point": vector(f.point),
+            "normal": vector(f.normal),
+            "mu": f.mu,
+            "f_max": f.f_max,
+            "mode": plan.best.modes[i].value,
+            "f_com": number(plan.best.f_com[i]),
         }
         if nominal is not None:
             fd["nominal_force"] = vector(nominal.fingers[i])
@@ -104,10 +110,15 @@ def _contacts(plan: Plan) -> dict[str, list[dict[str, Any]]]:
 def summary_dict(s: CombinationSummary) -> dict[str, Any]:
     """The ``combinations_summary`` key of a compact plan: what the listing leaves out, counted."""
     return {
-        "total": s.total, "listed": s.listed, "admissible": s.admissible, "pruned": s.pruned,
-        "internal_force": s.internal_force, "internal_force_decided": s.internal_force_decided,
+        "total": s.total,
+        "listed": s.listed,
+        "admissible": s.admissible,
+        "pruned": s.pruned,
+        "internal_force": s.internal_force,
+        "internal_force_decided": s.internal_force_decided,
         "internal_force_by_witness": s.internal_force - s.internal_force_decided,
-        "witnesses": [list(w) for w in s.witnesses], "refutations": s.refutations,
+        "witnesses": [list(w) for w in s.witnesses],
+        "refutations": s.refutations,
     }
 
 

@@ -84,12 +84,37 @@ FloatArray = NDArray[np.float64]
 FORMAT = "graspless-scenario/1"
 
 __all__ = [
-    "ASSETS_DIR", "ASSETS_ENV", "BODY_CACHE_SIZE", "FORMAT", "MAX_BLOCK_COLUMNS", "MAX_CONE_EDGES", "MAX_CONTACTS",
-    "MAX_DEPTH", "MAX_FILE_BYTES", "MAX_FINGERS", "MAX_FORCE", "MAX_FORCE_RATIO", "MAX_GRAVITY", "MAX_MU",
-    "MAX_SPEED", "MAX_VALUES", "MIN_MU", "ON_FACE", "EnvContactSpec", "Finger", "ModelOptions", "Scenario",
-    "assets_dir", "check_json_data", "load_mesh_bytes", "load_scenario", "parse_scenario_json",
-    "read_scenario_file", "rotation_matrix",
+    "ASSETS_DIR",
+    "ASSETS_ENV",
+    "BODY_CACHE_SIZE",
+    "FORMAT",
+    "MAX_BLOCK_COLUMNS",
+    "MAX_CONE_EDGES",
+    "MAX_CONTACTS",
+    "MAX_DEPTH",
+    "MAX_FILE_BYTES",
+    "MAX_FINGERS",
+    "MAX_FORCE",
+    "MAX_FORCE_RATIO",
+    "MAX_GRAVITY",
+    "MAX_MU",
+    "MAX_SPEED",
+    "MAX_VALUES",
+    "MIN_MU",
+    "ON_FACE",
+    "EnvContactSpec",
+    "Finger",
+    "ModelOptions",
+    "Scenario",
+    "assets_dir",
+    "check_json_data",
+    "load_mesh_bytes",
+    "load_scenario",
+    "parse_scenario_json",
+    "read_scenario_file",
+    "rotation_matrix",
 ]
+
 
 @dataclass(frozen=True, eq=False)
 class Finger:
@@ -269,8 +294,9 @@ def _pose(data: dict[str, Any]) -> FloatArray:
     return rotation_matrix(axis, angle)
 
 
-def _floor(floor_raw: Any, body: Body, rotation: FloatArray, tol: Tolerances) -> tuple[dict[str, Any],
-                                                                                        list[EnvContactSpec]]:
+def _floor(
+    floor_raw: Any, body: Body, rotation: FloatArray, tol: Tolerances
+) -> tuple[dict[str, Any], list[EnvContactSpec]]:
     """The floor's contacts: the hull vertices lowest along the world's up, within ``tol.floor_height``."""
     floor = dict(mapping(floor_raw, "environment.floor"))
     if "mu" not in floor:
@@ -295,8 +321,9 @@ def _contact_list(contacts: Any, tol: Tolerances) -> list[EnvContactSpec]:
         raise ScenarioError("environment.contacts", "must be a non-empty list")
     cap = limits().max_contacts
     if len(contacts) > cap:
-        raise ScenarioError("environment.contacts", f"{len(contacts)} contacts, more than "
-                                                    f"{limit_text('MAX_CONTACTS', cap)}")
+        raise ScenarioError(
+            "environment.contacts", f"{len(contacts)} contacts, more than {limit_text('MAX_CONTACTS', cap)}"
+        )
     env = []
     for i, c in enumerate(contacts):
         ck = f"environment.contacts[{i}]"
@@ -304,8 +331,11 @@ def _contact_list(contacts: Any, tol: Tolerances) -> list[EnvContactSpec]:
         for req in ("point", "normal", "mu"):
             if req not in c:
                 raise ScenarioError(f"{ck}.{req}", "is required")
-        env.append(EnvContactSpec(point(c["point"], f"{ck}.point"), unit(c["normal"], f"{ck}.normal", tol),
-                                  friction(c["mu"], f"{ck}.mu")))
+        env.append(
+            EnvContactSpec(
+                point(c["point"], f"{ck}.point"), unit(c["normal"], f"{ck}.normal", tol), friction(c["mu"], f"{ck}.mu")
+            )
+        )
     return env
 
 
@@ -337,12 +367,15 @@ def _loads(data: dict[str, Any], body: Body) -> tuple[float, FloatArray, float]:
     """(g [m/s^2], external wrench (6,) [N, N m], the largest known force [N]) within ``MAX_FORCE``."""
     lim = limits()
     mass = body.mass
-    gravity = number(data.get("gravity", 9.8), "gravity", lo=0.0, hi=lim.max_gravity, hi_name="MAX_GRAVITY",
-                     unit="m/s^2")
+    gravity = number(
+        data.get("gravity", 9.8), "gravity", lo=0.0, hi=lim.max_gravity, hi_name="MAX_GRAVITY", unit="m/s^2"
+    )
     data["gravity"] = gravity
     if not mass * gravity <= lim.max_force:
-        raise ScenarioError("object.mass", f"the weight M g = {mass * gravity:g} N is more than "
-                                           f"{limit_text('MAX_FORCE', lim.max_force, 'N')}")
+        raise ScenarioError(
+            "object.mass",
+            f"the weight M g = {mass * gravity:g} N is more than {limit_text('MAX_FORCE', lim.max_force, 'N')}",
+        )
     wrench = vector(data.get("external_wrench", [0] * 6), "external_wrench", 6)
     for i in range(6):
         cap = lim.max_force if i < 3 else lim.max_force * body.extent
@@ -356,8 +389,9 @@ def _loads(data: dict[str, Any], body: Body) -> tuple[float, FloatArray, float]:
     return gravity, wrench, known
 
 
-def _finger(f_raw: Any, i: int, defaults: tuple[float, float], body: Body, known: float,
-            tol: Tolerances) -> tuple[Finger, dict[str, Any]]:
+def _finger(
+    f_raw: Any, i: int, defaults: tuple[float, float], body: Body, known: float, tol: Tolerances
+) -> tuple[Finger, dict[str, Any]]:
     """Finger ``i`` and its entry with defaults filled in; f_max within ``MAX_FORCE_RATIO`` of ``known``."""
     lim = limits()
     fk = f"fingers[{i}]"
@@ -366,8 +400,15 @@ def _finger(f_raw: Any, i: int, defaults: tuple[float, float], body: Body, known
         raise ScenarioError(f"{fk}.point", "is required")
     p = point(f["point"], f"{fk}.point")
     mu = friction(f.get("mu", defaults[0]), f"{fk}.mu")
-    fmax = number(f.get("f_max", defaults[1]), f"{fk}.f_max", lo=0.0, lo_open=True,
-                  hi=lim.max_force, hi_name="MAX_FORCE", unit="N")
+    fmax = number(
+        f.get("f_max", defaults[1]),
+        f"{fk}.f_max",
+        lo=0.0,
+        lo_open=True,
+        hi=lim.max_force,
+        hi_name="MAX_FORCE",
+        unit="N",
+    )
     if known > 0.0 and fmax > lim.max_force_ratio * known:
         raise ScenarioError(
             f"{fk}.f_max" if "f_max" in f else "finger_defaults.f_max",
@@ -383,8 +424,15 @@ def _fingers(data: dict[str, Any], body: Body, known: float, tol: Tolerances) ->
     lim = limits()
     fd = dict(mapping(data.get("finger_defaults", {}), "finger_defaults"))
     mu_def = friction(fd.get("mu", 0.5), "finger_defaults.mu")
-    fmax_def = number(fd.get("f_max", 10.0), "finger_defaults.f_max", lo=0.0, lo_open=True,
-                      hi=lim.max_force, hi_name="MAX_FORCE", unit="N")
+    fmax_def = number(
+        fd.get("f_max", 10.0),
+        "finger_defaults.f_max",
+        lo=0.0,
+        lo_open=True,
+        hi=lim.max_force,
+        hi_name="MAX_FORCE",
+        unit="N",
+    )
     fd["mu"], fd["f_max"] = mu_def, fmax_def
     data["finger_defaults"] = fd
     if "fingers" not in data:
@@ -405,7 +453,8 @@ def _model(data: dict[str, Any]) -> ModelOptions:
     s = md.get("cone_edges", 6)
     if isinstance(s, bool) or not isinstance(s, int) or not 3 <= s <= cap:
         raise ScenarioError(
-            "model.cone_edges", f"must be an integer from 3 to {cap} (the limit MAX_CONE_EDGES), got {brief(s)}",
+            "model.cone_edges",
+            f"must be an integer from 3 to {cap} (the limit MAX_CONE_EDGES), got {brief(s)}",
         )
     phase = number(md.get("cone_phase_deg", 0.0), "model.cone_phase_deg")
     sphere = md.get("sphere", "paper-76")
@@ -454,8 +503,19 @@ def _build(raw: Mapping[str, Any], base: Path | None, tol: Tolerances) -> Scenar
     fingers = _fingers(data, body, known, tol)
     model = _model(data)
     scenario = Scenario(
-        name=name, body=body, rotation=rotation, env=tuple(env), linear=linear, angular=angular, about=about,
-        gravity=gravity, external_wrench=wrench, fingers=tuple(fingers), model=model, data=data, base_dir=base,
+        name=name,
+        body=body,
+        rotation=rotation,
+        env=tuple(env),
+        linear=linear,
+        angular=angular,
+        about=about,
+        gravity=gravity,
+        external_wrench=wrench,
+        fingers=tuple(fingers),
+        model=model,
+        data=data,
+        base_dir=base,
     )
     _check_lp_size(scenario, tol)
     return scenario
@@ -478,8 +538,8 @@ def _finger_normal(body: Body, p: FloatArray, given: Any, key: str, tol: Toleran
         inward = float(np.max(-(near @ n)))
         if not inward > lim.inward_normal:
             raise ScenarioError(
-                f"{key}.normal", f"must point into the object (its component along the face's inward normal is "
-                f"{inward:.3g})",
+                f"{key}.normal",
+                f"must point into the object (its component along the face's inward normal is {inward:.3g})",
             )
         return n
     distinct = [near[0]]

@@ -50,8 +50,9 @@ def load_mesh_bytes(content: bytes, file_type: str, key: str = "object.shape.mes
     if len(content) > cap:
         raise ScenarioError(key, f"mesh is {len(content)} bytes, more than {limit_text('MAX_FILE_BYTES', cap)}")
     if file_type not in MESH_FILE_TYPES:  # never an archive (.bz2, .zip, .tar.gz) trimesh would unpack whole
-        raise ScenarioError(key, f"{brief(file_type)} is not a mesh type the solver reads "
-                                 f"({', '.join(MESH_FILE_TYPES)})")
+        raise ScenarioError(
+            key, f"{brief(file_type)} is not a mesh type the solver reads ({', '.join(MESH_FILE_TYPES)})"
+        )
     import trimesh
 
     try:
@@ -107,8 +108,7 @@ def _pyramid(shape: Mapping[str, Any], mass: float, inertia: FloatArray | None, 
     base = vector(p["base"], f"{KEY}.pyramid.base", 2, hi=cap, hi_name="MAX_COORDINATE", unit="m")
     if np.any(base <= 0.0):
         raise ScenarioError(f"{KEY}.pyramid.base", "every edge must be > 0")
-    h = number(p["height"], f"{KEY}.pyramid.height", lo=0.0, lo_open=True, hi=cap, hi_name="MAX_COORDINATE",
-               unit="m")
+    h = number(p["height"], f"{KEY}.pyramid.height", lo=0.0, lo_open=True, hi=cap, hi_name="MAX_COORDINATE", unit="m")
     return pyramid_body(base, h, mass, inertia, KEY, tol)
 
 
@@ -151,8 +151,9 @@ def cached_body(
         path = scenario_mesh_path(shape["mesh"], base)
         st = path.stat()
         file_part = f"{path}|{st.st_size}|{st.st_mtime_ns}"
-    key = "|".join([text, file_part, repr(mass), repr(None if inertia is None else inertia.tolist()), repr(tol),
-                    repr(limits())])
+    key = "|".join(
+        [text, file_part, repr(mass), repr(None if inertia is None else inertia.tolist()), repr(tol), repr(limits())]
+    )
     with _BODY_CACHE_LOCK:
         body = _BODY_CACHE.get(key)
         if body is not None:

@@ -38,8 +38,11 @@ def check_containers_before_parsing(content: bytes | bytearray | str) -> None:
     else:
         n = content.count(b"[") + content.count(b"{")
     if n > MAX_CONTAINERS:
-        raise ScenarioError("file", f"{n} '[' and '{{' in the text, more lists and objects than a scenario can "
-                                    f"hold (MAX_CONTAINERS = {MAX_CONTAINERS})")
+        raise ScenarioError(
+            "file",
+            f"{n} '[' and '{{' in the text, more lists and objects than a scenario can "
+            f"hold (MAX_CONTAINERS = {MAX_CONTAINERS})",
+        )
 
 
 def _count(value: Any, budget: int) -> int:
@@ -90,5 +93,8 @@ def check_values_outside_mesh(data: Mapping[str, Any], limit: int = MAX_VALUES_O
     for key, value in _parts(data):
         used += _count(value, limit - used)
         if used > limit:
-            raise ScenarioError(key, f"more than MAX_VALUES_OUTSIDE_MESH = {limit} values outside the mesh "
-                                     "arrays in the scenario (a scenario needs a few hundred)")
+            raise ScenarioError(
+                key,
+                f"more than MAX_VALUES_OUTSIDE_MESH = {limit} values outside the mesh "
+                "arrays in the scenario (a scenario needs a few hundred)",
+            )

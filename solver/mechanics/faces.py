@@ -100,7 +100,8 @@ def faces_of(body: Body) -> tuple[Face, ...]:
         normal = body.face_normals[g].mean(axis=0)
         normal /= np.linalg.norm(normal)
         corners = body.vertices[tri]
-        area = float(0.5 * np.linalg.norm(np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]),
-                                          axis=1).sum())
+        area = float(
+            0.5 * np.linalg.norm(np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]), axis=1).sum()
+        )
         out.append(Face(k, corners, normal, area, body.vertices[boundary]))
     return tuple(out)

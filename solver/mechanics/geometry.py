@@ -26,8 +26,19 @@ if TYPE_CHECKING:
 FloatArray = NDArray[np.float64]
 
 __all__ = [
-    "MAX_COORDINATE", "MAX_FACES", "MAX_VERTICES", "MIN_EXTENT", "Body", "body_from_mesh", "box_mesh",
-    "check_extent", "closest_faces", "closest_points_on_triangles", "cross3", "pyramid_mesh", "robust_norm",
+    "MAX_COORDINATE",
+    "MAX_FACES",
+    "MAX_VERTICES",
+    "MIN_EXTENT",
+    "Body",
+    "body_from_mesh",
+    "box_mesh",
+    "check_extent",
+    "closest_faces",
+    "closest_points_on_triangles",
+    "cross3",
+    "pyramid_mesh",
+    "robust_norm",
 ]
 
 
@@ -89,9 +100,7 @@ def pyramid_mesh(base: FloatArray, height: float) -> trimesh.Trimesh:
 
     a, b = float(base[0]) / 2.0, float(base[1]) / 2.0
     zb = -height / 4.0
-    points = np.array(
-        [[-a, -b, zb], [a, -b, zb], [a, b, zb], [-a, b, zb], [0.0, 0.0, 0.75 * height]]
-    )
+    points = np.array([[-a, -b, zb], [a, -b, zb], [a, b, zb], [-a, b, zb], [0.0, 0.0, 0.75 * height]])
     faces = np.array([[0, 2, 1], [0, 3, 2], [0, 1, 4], [1, 2, 4], [2, 3, 4], [3, 0, 4]])
     return trimesh.Trimesh(points, faces, process=False)
 
@@ -116,8 +125,9 @@ def body_from_mesh(
 
     lim = limits()
     if len(mesh.vertices) > lim.max_vertices:
-        raise ScenarioError(key, f"{len(mesh.vertices)} vertices, more than the limit MAX_VERTICES = "
-                            f"{lim.max_vertices}")
+        raise ScenarioError(
+            key, f"{len(mesh.vertices)} vertices, more than the limit MAX_VERTICES = {lim.max_vertices}"
+        )
     if len(mesh.faces) > lim.max_faces:
         raise ScenarioError(key, f"{len(mesh.faces)} faces, more than the limit MAX_FACES = {lim.max_faces}")
     if len(mesh.faces) < 4:
@@ -171,14 +181,16 @@ def check_extent(vertices: FloatArray, key: str) -> float:
         raise ScenarioError(key, "vertices must be finite numbers")
     reach = float(np.max(np.abs(vertices)))
     if reach > lim.max_coordinate:
-        raise ScenarioError(key, f"a vertex coordinate is {reach:g} m, more than the limit MAX_COORDINATE = "
-                            f"{lim.max_coordinate:g} m")
+        raise ScenarioError(
+            key, f"a vertex coordinate is {reach:g} m, more than the limit MAX_COORDINATE = {lim.max_coordinate:g} m"
+        )
     extent = float(np.max(np.ptp(vertices, axis=0)))
     if not extent > 0.0:
         raise ScenarioError(key, "zero-size mesh")
     if extent < lim.min_extent:
-        raise ScenarioError(key, f"the object is {extent:g} m across, less than the limit MIN_EXTENT = "
-                            f"{lim.min_extent:g} m")
+        raise ScenarioError(
+            key, f"the object is {extent:g} m across, less than the limit MIN_EXTENT = {lim.min_extent:g} m"
+        )
     return extent
 
 
@@ -217,12 +229,19 @@ def closest_points_on_triangles(tri: FloatArray, p: FloatArray) -> FloatArray:
         inside = 1.0 / (va + vb + vc)
         # (condition, closest point) by region, first match wins, as Ericson's early returns
         regions = [
-            (d1 <= 0.0) & (d2 <= 0.0), (d3 >= 0.0) & (d4 <= d3),
-            (vc <= 0.0) & (d1 >= 0.0) & (d3 <= 0.0), (d6 >= 0.0) & (d5 <= d6),
-            (vb <= 0.0) & (d2 >= 0.0) & (d6 <= 0.0), (va <= 0.0) & (d4 >= d3) & (d5 >= d6),
+            (d1 <= 0.0) & (d2 <= 0.0),
+            (d3 >= 0.0) & (d4 <= d3),
+            (vc <= 0.0) & (d1 >= 0.0) & (d3 <= 0.0),
+            (d6 >= 0.0) & (d5 <= d6),
+            (vb <= 0.0) & (d2 >= 0.0) & (d6 <= 0.0),
+            (va <= 0.0) & (d4 >= d3) & (d5 >= d6),
         ]
         points = [
-            a, b, a + (d1 / (d1 - d3))[:, None] * ab, c, a + (d2 / (d2 - d6))[:, None] * ac,
+            a,
+            b,
+            a + (d1 / (d1 - d3))[:, None] * ab,
+            c,
+            a + (d2 / (d2 - d6))[:, None] * ac,
             b + ((d4 - d3) / ((d4 - d3) + (d5 - d6)))[:, None] * (c - b),
         ]
         out = a + ab * (vb * inside)[:, None] + ac * (vc * inside)[:, None]

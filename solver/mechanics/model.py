@@ -185,17 +185,26 @@ def model_with_fingers(scenario: Scenario, base: GraspModel, fingers: Sequence[F
     """``build_model(scenario with these fingers, base=base)`` without the scenario: a map's point whose
     plan may not be needed (nothing holds the object there) builds only its model."""
     if len(base.fingers) != len(fingers) or base.s != scenario.model.cone_edges:
-        raise ScenarioError("fingers", f"the base model has {len(base.fingers)} fingers of {base.s} cone edges, "
-                            f"the scenario {len(fingers)} of {scenario.model.cone_edges}")
+        raise ScenarioError(
+            "fingers",
+            f"the base model has {len(base.fingers)} fingers of {base.s} cone edges, "
+            f"the scenario {len(fingers)} of {scenario.model.cone_edges}",
+        )
     s, phase = scenario.model.cone_edges, scenario.model.cone_phase_deg
     contacts = tuple(
-        old if (old.mu == f.mu and old.f_max == f.f_max and old.point.tobytes() == f.point.tobytes()
-                and old.normal.tobytes() == f.normal.tobytes())
+        old
+        if (
+            old.mu == f.mu
+            and old.f_max == f.f_max
+            and old.point.tobytes() == f.point.tobytes()
+            and old.normal.tobytes() == f.normal.tobytes()
+        )
         else finger_contact(f, s, phase)
         for old, f in zip(base.fingers, fingers)
     )
-    return _assemble(scenario, base.env, contacts, (base.W_env, base.C_env, base.G_env), base.Q_known,
-                     base.R_half, base)
+    return _assemble(
+        scenario, base.env, contacts, (base.W_env, base.C_env, base.G_env), base.Q_known, base.R_half, base
+    )
 
 
 def weighted(R_half: FloatArray, G: FloatArray) -> FloatArray:
@@ -226,9 +235,15 @@ def finger_terms(r_cross: FloatArray, f: FingerContact) -> tuple[FloatArray, Flo
     return G, np.asarray(f.normal @ E)
 
 
-def _assemble(scenario: Scenario, env: tuple[EnvContact, ...], fingers: tuple[FingerContact, ...],
-              env_blocks: tuple[FloatArray, FloatArray, FloatArray], Q_known: FloatArray,
-              R_half: FloatArray, base: GraspModel | None = None) -> GraspModel:
+def _assemble(
+    scenario: Scenario,
+    env: tuple[EnvContact, ...],
+    fingers: tuple[FingerContact, ...],
+    env_blocks: tuple[FloatArray, FloatArray, FloatArray],
+    Q_known: FloatArray,
+    R_half: FloatArray,
+    base: GraspModel | None = None,
+) -> GraspModel:
     """The model from its contacts: the fingers' blocks built, the environment's (W_env, C_env, G_env) given.
 
     ``base``: a model of the same environment, R_half and cone edges whose finger contacts that are in

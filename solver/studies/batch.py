@@ -173,8 +173,9 @@ def _classify(path: Path, name: str, explicit: bool) -> BatchInput | None:
         return BatchInput(path, name, SWEEP, data=data)
     if not explicit and isinstance(fmt, str) and fmt.startswith(RESULT_FORMATS):
         return None
-    return BatchInput(path, name, UNKNOWN,
-                      f"ScenarioError: format: must be {FORMAT!r} or {SWEEP_FORMAT!r}, got {fmt!r}")
+    return BatchInput(
+        path, name, UNKNOWN, f"ScenarioError: format: must be {FORMAT!r} or {SWEEP_FORMAT!r}, got {fmt!r}"
+    )
 
 
 def collect_inputs(paths: Iterable[str | Path], outdir: Path | None = None) -> list[BatchInput]:
@@ -202,8 +203,12 @@ def collect_inputs(paths: Iterable[str | Path], outdir: Path | None = None) -> l
         if inp is None:
             continue
         if name in names:
-            inp = BatchInput(f, name, inp.kind, f"name: {name!r} is also the NAME of {str(names[name])!r}; "
-                             "their results would overwrite each other")
+            inp = BatchInput(
+                f,
+                name,
+                inp.kind,
+                f"name: {name!r} is also the NAME of {str(names[name])!r}; their results would overwrite each other",
+            )
         else:
             names[name] = f
         out.append(inp)
@@ -233,14 +238,25 @@ def _best_of(result: Mapping[str, Any]) -> float | None:
     best = result.get("best")
     if isinstance(best, Mapping):
         return _finite(best.get("stability"))
-    values = [_finite(s.get("best", {}).get("stability")) for s in result.get("samples", [])
-              if isinstance(s, Mapping) and isinstance(s.get("best"), Mapping)]
+    values = [
+        _finite(s.get("best", {}).get("stability"))
+        for s in result.get("samples", [])
+        if isinstance(s, Mapping) and isinstance(s.get("best"), Mapping)
+    ]
     finite = [v for v in values if v is not None]
     return max(finite) if finite else None
 
 
-def summary_line(inp: BatchInput, status: str, best: float | None, seconds: float | None, worker: str,
-                 error: str | None, outdir: Path, skipped: bool = False) -> dict[str, Any]:
+def summary_line(
+    inp: BatchInput,
+    status: str,
+    best: float | None,
+    seconds: float | None,
+    worker: str,
+    error: str | None,
+    outdir: Path,
+    skipped: bool = False,
+) -> dict[str, Any]:
     """One line of ``summary.jsonl``.
 
     Keys: ``name`` (NAME), ``input`` (the file as given), ``kind``
@@ -252,9 +268,18 @@ def summary_line(inp: BatchInput, status: str, best: float | None, seconds: floa
     None), ``skipped`` (true: up to date from an earlier run).
     """
     result = inp.result_path(outdir).relative_to(outdir).as_posix() if error is None else None
-    return {"name": inp.name, "input": str(inp.path), "kind": inp.kind, "status": status,
-            "best_stability": best, "seconds": seconds, "worker": worker, "error": error,
-            "result": result, "skipped": skipped}
+    return {
+        "name": inp.name,
+        "input": str(inp.path),
+        "kind": inp.kind,
+        "status": status,
+        "best_stability": best,
+        "seconds": seconds,
+        "worker": worker,
+        "error": error,
+        "result": result,
+        "skipped": skipped,
+    }
 
 
 def _read_summary(path: Path) -> dict[str, dict[str, Any]]:
@@ -291,9 +316,16 @@ def _up_to_date(inp: BatchInput, outdir: Path, previous: Mapping[str, dict[str, 
     return summary_line(inp, result["status"], _best_of(result), seconds, worker, None, outdir, skipped=True)
 
 
-def run_batch(inputs: Sequence[BatchInput], outdir: Path, executor: Executor, *, force: bool = False,
-              progress: Callable[[int, int], None] | None = None, chunk_size: int | None = None,
-              on_ready: Callable[[int], None] | None = None) -> BatchReport:
+def run_batch(
+    inputs: Sequence[BatchInput],
+    outdir: Path,
+    executor: Executor,
+    *,
+    force: bool = False,
+    progress: Callable[[int, int], None] | None = None,
+    chunk_size: int | None = None,
+    on_ready: Callable[[int], None] | None = None,
+) -> BatchReport:
     """Solve ``inputs`` on ``executor``; write each result and ``OUTDIR/summary.jsonl`` atomically.
 
     ``on_ready(n)`` is called with the number of inputs to solve, before the
@@ -315,8 +347,10 @@ def run_batch(inputs: Sequence[BatchInput], outdir: Path, executor: Executor, *,
             lines[k], skipped = old, skipped + 1
         else:
             todo.append(k)
-    tasks = [BatchTask(inputs[k].name, inputs[k].kind, inputs[k].data or {}, str(inputs[k].path.parent.resolve()))
-             for k in todo]
+    tasks = [
+        BatchTask(inputs[k].name, inputs[k].kind, inputs[k].data or {}, str(inputs[k].path.parent.resolve()))
+        for k in todo
+    ]
     if chunk_size is None and any(t.kind == SWEEP for t in tasks):
         chunk_size = 1  # a sweep is many plans: chunks of them would spoil the balance
     if on_ready is not None:
@@ -332,8 +366,9 @@ def run_batch(inputs: Sequence[BatchInput], outdir: Path, executor: Executor, *,
     return BatchReport(ordered, len(ordered) - failed - skipped, skipped, failed, outdir / SUMMARY_NAME)
 
 
-def _record(inp: BatchInput, outdir: Path, value: TaskResult | None, error: str | None, seconds: float,
-            worker: str) -> dict[str, Any]:
+def _record(
+    inp: BatchInput, outdir: Path, value: TaskResult | None, error: str | None, seconds: float, worker: str
+) -> dict[str, Any]:
     """Write one solved input's result (or remove a stale one of a failed input); its summary line."""
     target = inp.result_path(outdir)
     if value is not None:

@@ -101,7 +101,7 @@ def chunked(items: Sequence[T], size: int) -> list[list[T]]:
     """``items`` cut in consecutive pieces of ``size`` (the last one may be shorter), in order."""
     if size < 1:
         raise ValueError(f"chunk_size: must be 1 or more, got {size}")
-    return [list(items[k:k + size]) for k in range(0, len(items), size)]
+    return [list(items[k : k + size]) for k in range(0, len(items), size)]
 
 
 def auto_chunk_size(n_items: int, n_threads: int) -> int:
@@ -131,8 +131,14 @@ class Executor:
     ``connect_timeout``: seconds to wait for the scheduler.
     """
 
-    def __init__(self, scheduler: str | None = None, workers: int | None = None, *,
-                 retries: int = 2, connect_timeout: float = 10.0) -> None:
+    def __init__(
+        self,
+        scheduler: str | None = None,
+        workers: int | None = None,
+        *,
+        retries: int = 2,
+        connect_timeout: float = 10.0,
+    ) -> None:
         if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 0):
             raise ClusterError("workers", f"must be an integer 0 or more, got {workers!r}")
         if scheduler is not None and (not isinstance(scheduler, str) or not scheduler.strip()):
@@ -157,13 +163,20 @@ class Executor:
                 with warnings.catch_warnings(), dask.config.set(LOCAL_WORKER_CONFIG):
                     # "Port 8787 is already in use": another cluster's, not ours
                     warnings.filterwarnings("ignore", message="Port .* is already in use")
-                    self._cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
-                                                 dashboard_address=None, silence_logs=logging.ERROR)
+                    self._cluster = LocalCluster(
+                        n_workers=self.workers,
+                        threads_per_worker=1,
+                        processes=True,
+                        dashboard_address=None,
+                        silence_logs=logging.ERROR,
+                    )
                 self._client = Client(self._cluster)
             except Exception as exc:
                 self.close()
-                raise ClusterError("workers", f"a local Dask cluster of {self.workers} worker(s) did not start: "
-                                   f"{type(exc).__name__}: {exc}") from None
+                raise ClusterError(
+                    "workers",
+                    f"a local Dask cluster of {self.workers} worker(s) did not start: {type(exc).__name__}: {exc}",
+                ) from None
         return self
 
     def _connect(self, address: str) -> Any:
@@ -182,9 +195,12 @@ class Executor:
             client.wait_for_workers(1, timeout=self.connect_timeout)
         except Exception:  # TimeoutError: tasks would wait for ever
             client.close()
-            raise ClusterError("scheduler", f"the Dask scheduler at {address!r} has no workers "
-                               f"(none came within {self.connect_timeout:g} s); start some with "
-                               f"`dask worker {address}`") from None
+            raise ClusterError(
+                "scheduler",
+                f"the Dask scheduler at {address!r} has no workers "
+                f"(none came within {self.connect_timeout:g} s); start some with "
+                f"`dask worker {address}`",
+            ) from None
         return client
 
     def __exit__(self, *exc: object) -> None:
@@ -233,9 +249,13 @@ class Executor:
             else:
                 self._client.run(importlib.import_module, name)
 
-    def map(self, fn: Callable[[T], R], items: Iterable[T],
-            progress: Callable[[int, int], None] | None = None,
-            chunk_size: int | None = 1) -> Iterator[Outcome[R]]:
+    def map(
+        self,
+        fn: Callable[[T], R],
+        items: Iterable[T],
+        progress: Callable[[int, int], None] | None = None,
+        chunk_size: int | None = 1,
+    ) -> Iterator[Outcome[R]]:
         """``fn`` over ``items``, one Outcome per item, yielded in completion order.
 
         ``progress(done, total)`` is called after each yielded Outcome.
@@ -253,8 +273,13 @@ class Executor:
         size = auto_chunk_size(total, self.threads) if chunk_size is None else chunk_size
         yield from self._map_cluster(fn, chunked(todo, size), total, progress)
 
-    def _map_cluster(self, fn: Callable[[T], R], chunks: list[list[tuple[int, T]]], total: int,
-                     progress: Callable[[int, int], None] | None) -> Iterator[Outcome[R]]:
+    def _map_cluster(
+        self,
+        fn: Callable[[T], R],
+        chunks: list[list[tuple[int, T]]],
+        total: int,
+        progress: Callable[[int, int], None] | None,
+    ) -> Iterator[Outcome[R]]:
         from distributed import as_completed
 
         futures = self._client.map(_run_chunk, [fn] * len(chunks), chunks, pure=False, retries=self.retries)

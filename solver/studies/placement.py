@@ -90,8 +90,10 @@ class Placed:
         r = self.result
         z = r.stability
         return {
-            "points": [list(p) for p in self.points], "faces": list(self.faces),
-            "normals": [list(n) for n in self.normals], "status": r.status.value,
+            "points": [list(p) for p in self.points],
+            "faces": list(self.faces),
+            "normals": [list(n) for n in self.normals],
+            "status": r.status.value,
             "stability": None if z is None or not math.isfinite(z) else z,
             "modes": None if r.modes is None else list(r.modes),
             "f_com": None if r.f_com is None else [None if f is None else float(f) + 0.0 for f in r.f_com],
@@ -115,17 +117,31 @@ class Placement:
 
     def to_dict(self) -> dict[str, Any]:
         """The ``graspless-placement/1`` file."""
-        return {"format": PLACEMENT_FORMAT, "scenario": self.scenario.to_dict(), "fingers": list(self.fingers),
-                "budget": self.budget, "solves": self.solves, "margin": self.margin,
-                "placements": [p.to_dict() for p in self.placements]}
+        return {
+            "format": PLACEMENT_FORMAT,
+            "scenario": self.scenario.to_dict(),
+            "fingers": list(self.fingers),
+            "budget": self.budget,
+            "solves": self.solves,
+            "margin": self.margin,
+            "placements": [p.to_dict() for p in self.placements],
+        }
 
 
 class _Search:
     """The budget, the solves done (cached by placement) and the surface of one placement search."""
 
-    def __init__(self, scenario: Scenario, fingers: tuple[int, ...], budget: int, margin: float,
-                 allow_faces: Sequence[int] | None, seed: int, executor: Executor | None,
-                 progress: Callable[[int, int], None] | None) -> None:
+    def __init__(
+        self,
+        scenario: Scenario,
+        fingers: tuple[int, ...],
+        budget: int,
+        margin: float,
+        allow_faces: Sequence[int] | None,
+        seed: int,
+        executor: Executor | None,
+        progress: Callable[[int, int], None] | None,
+    ) -> None:
         self.scenario, self.fingers, self.budget, self.margin = scenario, fingers, budget, margin
         self.rng = np.random.default_rng(seed)
         self.faces = faces_of(scenario.body)
@@ -157,13 +173,23 @@ class _Search:
         if new:
             pts = np.array([P for P, _ in new.values()])
             nrm = np.array([[-self.faces[f].normal for f in F] for _, F in new.values()])
-            start = self.solves
-            res = solve_many(self.scenario, self.fingers, pts, nrm, executor=self.executor, warm=False,
-                             progress=None if self.progress is None else
-                             (lambda d, _t: self.progress(start + d, self.budget)))  # type: ignore[misc]
+            start, report = self.solves, self.progress
+            res = solve_many(
+                self.scenario,
+                self.fingers,
+                pts,
+                nrm,
+                executor=self.executor,
+                warm=False,
+                progress=None if report is None else (lambda d, _t: report(start + d, self.budget)),
+            )
             for (key, (P, F)), r, nr in zip(new.items(), res, nrm):
-                self.seen[key] = Placed(tuple(tuple(float(v) for v in p) for p in P), tuple(int(f) for f in F),
-                                        tuple(tuple(float(v) for v in n) for n in nr), r)
+                self.seen[key] = Placed(
+                    tuple(tuple(float(v) for v in p) for p in P),
+                    tuple(int(f) for f in F),
+                    tuple(tuple(float(v) for v in n) for n in nr),
+                    r,
+                )
             self.solves += len(new)
         out = []
         for P, _ in configs:
@@ -379,9 +405,15 @@ def _check(scenario: Scenario, fingers: Sequence[int] | None, budget: int) -> tu
 
 
 def place(
-    scenario: Scenario, fingers: Sequence[int] | None = None, budget: int = 2000,
-    allow_faces: Sequence[int] | None = None, seed: int = 0, *, margin: float | None = None,
-    executor: Executor | None = None, progress: Callable[[int, int], None] | None = None,
+    scenario: Scenario,
+    fingers: Sequence[int] | None = None,
+    budget: int = 2000,
+    allow_faces: Sequence[int] | None = None,
+    seed: int = 0,
+    *,
+    margin: float | None = None,
+    executor: Executor | None = None,
+    progress: Callable[[int, int], None] | None = None,
 ) -> Placement:
     """The best distinct placements of ``fingers`` (None: all) found with at most ``budget`` solves.
 
@@ -404,8 +436,13 @@ def place(
 
 
 def random_search(
-    scenario: Scenario, fingers: Sequence[int] | None = None, budget: int = 2000,
-    allow_faces: Sequence[int] | None = None, seed: int = 0, *, margin: float | None = None,
+    scenario: Scenario,
+    fingers: Sequence[int] | None = None,
+    budget: int = 2000,
+    allow_faces: Sequence[int] | None = None,
+    seed: int = 0,
+    *,
+    margin: float | None = None,
 ) -> Placement:
     """The yardstick: ``budget`` placements drawn uniformly by area on the allowed faces, the best kept."""
     chosen = _check(scenario, fingers, budget)

@@ -55,8 +55,13 @@ def threshold(best_z: float | None, min_stability: float, min_fraction: float) -
     return max(min_stability, min_fraction * best_z)
 
 
-def eligible(stabilities: Sequence[float | None], best_z: float | None, min_stability: float,
-             min_fraction: float, stable_z: float) -> list[int]:
+def eligible(
+    stabilities: Sequence[float | None],
+    best_z: float | None,
+    min_stability: float,
+    min_fraction: float,
+    stable_z: float,
+) -> list[int]:
     """Indices of the eligible ones among a sample's admissible stabilities (None: not solved/infeasible).
 
     Eligible: z > ``stable_z`` (a stable combination) and z >= the threshold.
@@ -126,7 +131,7 @@ def schedule(stages: Sequence[Sequence[Candidate]]) -> Schedule:
         while k + 1 < len(stages) and stages[k + 1]:
             k += 1
         picks, s, z = _stretch(stages, first, k)
-        chosen[first:k + 1] = picks
+        chosen[first : k + 1] = picks
         stretches.append((first, k))
         switches += s
         total_z += z

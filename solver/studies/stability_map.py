@@ -94,8 +94,12 @@ class PointResult:
     f_com: tuple[float | None, ...] | None = None
 
 
-def point_result(scenario: Scenario, base: GraspModel, placements: Sequence[tuple[int, FloatArray, FloatArray]],
-                 warm: WarmStart | None = None) -> PointResult:
+def point_result(
+    scenario: Scenario,
+    base: GraspModel,
+    placements: Sequence[tuple[int, FloatArray, FloatArray]],
+    warm: WarmStart | None = None,
+) -> PointResult:
     """``solver.plan`` of ``moved(scenario, placements)`` reduced to what a map keeps; ``base`` the model
     of ``scenario`` (``build_model``: each point's model is built from it)."""
     fingers = placed(scenario, placements)
@@ -180,8 +184,14 @@ def task_points(points: int, threads: int | None, warm: bool, chunk: int | None 
 
 
 def solve_many(
-    scenario: Scenario, fingers: Sequence[int], points: FloatArray, normals: FloatArray, *,
-    executor: Executor | None = None, warm: bool = False, chunk: int | None = None,
+    scenario: Scenario,
+    fingers: Sequence[int],
+    points: FloatArray,
+    normals: FloatArray,
+    *,
+    executor: Executor | None = None,
+    warm: bool = False,
+    chunk: int | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> list[PointResult]:
     """Plans for many placements: points/normals (P, len(fingers), 3), in order; on the executor if given.
@@ -230,27 +240,47 @@ class StabilityMap:
         """The ``graspless-map/1`` file."""
         pts = []
         for p, f, n, r in zip(self.surface.points, self.surface.face, self.surface.normal, self.results):
-            pts.append({
-                "point": [float(v) + 0.0 for v in p], "face": int(f), "normal": [float(-v) + 0.0 for v in n],
-                "status": r.status.value,
-                "stability": None if r.stability is None or not math.isfinite(r.stability) else r.stability,
-                "modes": None if r.modes is None else list(r.modes),
-            })
-        return {"format": MAP_FORMAT, "scenario": self.scenario.to_dict(), "finger": self.finger,
-                "samples": len(pts), "margin": self.surface.margin, "seconds": self.seconds, "points": pts}
+            pts.append(
+                {
+                    "point": [float(v) + 0.0 for v in p],
+                    "face": int(f),
+                    "normal": [float(-v) + 0.0 for v in n],
+                    "status": r.status.value,
+                    "stability": None if r.stability is None or not math.isfinite(r.stability) else r.stability,
+                    "modes": None if r.modes is None else list(r.modes),
+                }
+            )
+        return {
+            "format": MAP_FORMAT,
+            "scenario": self.scenario.to_dict(),
+            "finger": self.finger,
+            "samples": len(pts),
+            "margin": self.surface.margin,
+            "seconds": self.seconds,
+            "points": pts,
+        }
 
 
 def check_finger(scenario: Scenario, finger: int, key: str = "finger") -> int:
     if isinstance(finger, bool) or not isinstance(finger, (int, np.integer)) or not 0 <= finger < scenario.n:
-        raise StudyError(key, f"must be a finger index 0 .. {scenario.n - 1} (the scenario has {scenario.n} "
-                         f"fingers), got {finger!r}")
+        raise StudyError(
+            key, f"must be a finger index 0 .. {scenario.n - 1} (the scenario has {scenario.n} fingers), got {finger!r}"
+        )
     return int(finger)
 
 
 def stability_map(
-    scenario: Scenario, finger: int, samples: int = 500, margin: float | None = None, seed: int = 0, *,
-    allow_faces: Sequence[int] | None = None, executor: Executor | None = None, warm: bool = False,
-    chunk: int | None = None, progress: Callable[[int, int], None] | None = None,
+    scenario: Scenario,
+    finger: int,
+    samples: int = 500,
+    margin: float | None = None,
+    seed: int = 0,
+    *,
+    allow_faces: Sequence[int] | None = None,
+    executor: Executor | None = None,
+    warm: bool = False,
+    chunk: int | None = None,
+    progress: Callable[[int, int], None] | None = None,
 ) -> StabilityMap:
     """The stability map of ``finger``: ``samples`` points, ``margin`` [m] from edges (None: 2 % of the extent).
 
@@ -261,6 +291,14 @@ def stability_map(
     i = check_finger(scenario, finger)
     t0 = time.perf_counter()
     sp = surface_points(scenario.body, samples, margin, seed, allow_faces)
-    res = solve_many(scenario, [i], sp.points[:, None, :], -sp.normal[:, None, :], executor=executor, warm=warm,
-                     chunk=chunk, progress=progress)
+    res = solve_many(
+        scenario,
+        [i],
+        sp.points[:, None, :],
+        -sp.normal[:, None, :],
+        executor=executor,
+        warm=warm,
+        chunk=chunk,
+        progress=progress,
+    )
     return StabilityMap(scenario, i, sp, tuple(res), time.perf_counter() - t0)

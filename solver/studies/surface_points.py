@@ -92,8 +92,9 @@ def candidates(
     allp = np.concatenate(pts)
     if len(allp) == 0:
         widest = max(_inradius_guess(faces[f], rng) for f in chosen)
-        raise StudyError("margin", f"{margin:.3g} m leaves no room on any face (the widest face allows about "
-                         f"{widest:.3g} m)")
+        raise StudyError(
+            "margin", f"{margin:.3g} m leaves no room on any face (the widest face allows about {widest:.3g} m)"
+        )
     face = np.concatenate(ids)
     normal = np.array([faces[f].normal for f in face]).reshape(-1, 3)
     return SurfacePoints(allp, face, normal, margin)
@@ -104,8 +105,10 @@ def _allowed(faces: tuple[Face, ...], allow_faces: Sequence[int] | None) -> list
         return list(range(len(faces)))
     bad = [f for f in allow_faces if not 0 <= int(f) < len(faces)]
     if bad or not allow_faces:
-        raise StudyError("allow_faces", f"face indices must be 0 .. {len(faces) - 1} (the object has "
-                         f"{len(faces)} faces), got {list(allow_faces)}")
+        raise StudyError(
+            "allow_faces",
+            f"face indices must be 0 .. {len(faces) - 1} (the object has {len(faces)} faces), got {list(allow_faces)}",
+        )
     return sorted({int(f) for f in allow_faces})
 
 

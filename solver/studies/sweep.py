@@ -184,8 +184,9 @@ def _like(value: Any, current: Any, key: str) -> Any:
     """``value`` checked to have the shape of the scenario's ``current`` value (number, or list of numbers)."""
     if isinstance(current, list):
         if not isinstance(value, list) or len(value) != len(current):
-            raise SweepError(key, f"must be a list of {len(current)} numbers like the scenario's value, "
-                                  f"got {_brief(value)}")
+            raise SweepError(
+                key, f"must be a list of {len(current)} numbers like the scenario's value, got {_brief(value)}"
+            )
         return [_number(x, key) for x in value]
     if isinstance(current, bool) or not isinstance(current, (int, float)):
         raise SweepError(key, f"the scenario's value {_brief(current)} is not a number or a list of numbers")
@@ -245,8 +246,12 @@ def _schedule_options(value: Any) -> tuple[float, float]:
     return zmin, frac
 
 
-def read_sweep(source: str | os.PathLike[str] | Mapping[str, Any], *, base_dir: str | os.PathLike[str] | None = None,
-               tol: Tolerances = DEFAULT) -> Sweep:
+def read_sweep(
+    source: str | os.PathLike[str] | Mapping[str, Any],
+    *,
+    base_dir: str | os.PathLike[str] | None = None,
+    tol: Tolerances = DEFAULT,
+) -> Sweep:
     """Read and check a sweep (a path, or a parsed dict with ``base_dir`` for relative paths).
 
     Checks the structure, the base scenario and every key and value; each
@@ -314,8 +319,9 @@ class _Invalid:
     reason: str
 
 
-def solve_sample(scenario: Any, index: int = 0, tol: Tolerances = DEFAULT,
-                 warm: WarmStart | None = None) -> SampleResult:
+def solve_sample(
+    scenario: Any, index: int = 0, tol: Tolerances = DEFAULT, warm: WarmStart | None = None
+) -> SampleResult:
     """Plan one sample's scenario with the exhaustive search; the admissible combinations in search order.
 
     Without ``warm`` the result is exactly ``solver.plan(scenario, exhaustive=True)``'s.
@@ -384,15 +390,17 @@ class SweepResult:
         rows = []
         for k, s in enumerate(self.samples):
             sc = self.scheduled[k]
-            rows.append({
-                "t": self.sweep.t(k),
-                "values": self.sweep.values(k),
-                "status": s.status.value,
-                "best": s.best.to_dict(),
-                "admissible": [a.to_dict() for a in s.admissible],
-                "threshold": self.thresholds[k],
-                "scheduled": None if sc is None else sc.to_dict(),
-            })
+            rows.append(
+                {
+                    "t": self.sweep.t(k),
+                    "values": self.sweep.values(k),
+                    "status": s.status.value,
+                    "best": s.best.to_dict(),
+                    "admissible": [a.to_dict() for a in s.admissible],
+                    "threshold": self.thresholds[k],
+                    "scheduled": None if sc is None else sc.to_dict(),
+                }
+            )
         return {
             "format": SCHEDULE_FORMAT,
             "sweep": self.sweep.to_dict(),
@@ -423,16 +431,23 @@ def make_schedule(sw: Sweep, samples: Sequence[SampleResult], tol: Tolerances = 
         eligible.append(tuple(el))
         stages.append([(_mask(s.admissible[i]), float(s.admissible[i].stability or 0.0)) for i in el])
     result = sch.schedule(stages)
-    scheduled = tuple(None if c is None else samples[k].admissible[eligible[k][c]]
-                      for k, c in enumerate(result.chosen))
+    scheduled = tuple(None if c is None else samples[k].admissible[eligible[k][c]] for k, c in enumerate(result.chosen))
     best_masks = [_mask(s.best) if result.chosen[k] is not None else None for k, s in enumerate(samples)]
-    return SweepResult(sw, tuple(samples), tuple(thresholds), tuple(eligible), result, scheduled,
-                       sch.count_switches(best_masks))
+    return SweepResult(
+        sw, tuple(samples), tuple(thresholds), tuple(eligible), result, scheduled, sch.count_switches(best_masks)
+    )
 
 
-def sweep(source: Sweep | str | os.PathLike[str] | Mapping[str, Any], *, executor: Any = None,
-          progress: Callable[[int, int], None] | None = None, cancelled: Callable[[], bool] | None = None,
-          warm: bool = False, chunk: int = CHUNK, tol: Tolerances = DEFAULT) -> SweepResult:
+def sweep(
+    source: Sweep | str | os.PathLike[str] | Mapping[str, Any],
+    *,
+    executor: Any = None,
+    progress: Callable[[int, int], None] | None = None,
+    cancelled: Callable[[], bool] | None = None,
+    warm: bool = False,
+    chunk: int = CHUNK,
+    tol: Tolerances = DEFAULT,
+) -> SweepResult:
     """Solve every sample of a sweep and schedule its modes (see the module docstring).
 
     ``executor``: a ``solver.studies.executor.Executor`` (entered), None for
@@ -453,8 +468,10 @@ def sweep(source: Sweep | str | os.PathLike[str] | Mapping[str, Any], *, executo
     base = None if sw.base_dir is None else str(sw.base_dir)
     if chunk < 1:
         raise ValueError(f"chunk: must be 1 or more, got {chunk}")
-    items = [([(k, sw.scenario_data(k)) for k in range(a, min(a + chunk, sw.samples))], base, tol, warm)
-             for a in range(0, sw.samples, chunk)]
+    items = [
+        ([(k, sw.scenario_data(k)) for k in range(a, min(a + chunk, sw.samples))], base, tol, warm)
+        for a in range(0, sw.samples, chunk)
+    ]
     results: list[SampleResult | None] = [None] * sw.samples
     invalid: list[_Invalid] = []
     done = 0

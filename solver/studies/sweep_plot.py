@@ -56,43 +56,84 @@ def _z(z: float | None) -> float | None:
     return z if z is not None and math.isfinite(z) else None
 
 
-def figure(result: SweepResult) -> Any:
-    """The plotly figure of a solved sweep."""
-    import plotly.graph_objects as go
+def _threshold_traces(go: Any, xs: list[float], thresholds: list[float | None]) -> list[Any]:
+    """The grey band below each sample's threshold (a zero line and a fill up to the threshold)."""
+    floor = go.Scatter(
+        x=xs,
+        y=[0.0 if t is not None else None for t in thresholds],
+        mode="lines",
+        line={"width": 0},
+        showlegend=False,
+        hoverinfo="skip",
+    )
+    band = go.Scatter(
+        x=xs,
+        y=thresholds,
+        mode="lines",
+        fill="tonexty",
+        fillcolor="rgba(150,150,150,0.25)",
+        line={"width": 1, "color": "rgba(120,120,120,0.8)"},
+        name="below threshold",
+    )
+    return [floor, band]
 
-    xs, xlabel = x_axis(result)
-    fig = go.Figure()
-    thr = [t if t is not None else None for t in result.thresholds]
-    fig.add_trace(go.Scatter(x=xs, y=[0.0 if t is not None else None for t in thr], mode="lines",
-                             line={"width": 0}, showlegend=False, hoverinfo="skip"))
-    fig.add_trace(go.Scatter(x=xs, y=thr, mode="lines", fill="tonexty", fillcolor="rgba(150,150,150,0.25)",
-                             line={"width": 1, "color": "rgba(120,120,120,0.8)"}, name="below threshold"))
-    sched = [None if c is None else _z(c.stability) for c in result.scheduled]
-    fig.add_trace(go.Scatter(x=xs, y=sched, mode="lines", name=f"schedule ({result.switches} switches)",
-                             line={"color": "rgba(20,20,20,0.45)", "width": 7},
-                             text=[None if c is None else mode_label(c.modes) for c in result.scheduled],
-                             hovertemplate="%{text}: z = %{y:.4g}<extra></extra>"))
+
+def _combination_traces(go: Any, result: SweepResult, xs: list[float]) -> list[Any]:
+    """One line per admissible combination over the samples, and the per-sample best as markers."""
     combos: dict[tuple[Mode, ...], list[float | None]] = {}
     for k, s in enumerate(result.samples):
         for a in s.admissible:
             combos.setdefault(a.modes, [None] * len(xs))[k] = _z(a.stability)
+    traces = []
     for j, (modes, ys) in enumerate(combos.items()):
         dash = DASHES[(j // len(MIXED)) % len(DASHES)]
-        fig.add_trace(go.Scatter(x=xs, y=ys, mode="lines", name=mode_label(modes),
-                                 line={"color": mode_color(modes), "width": 2, "dash": dash}))
+        line = {"color": mode_color(modes), "width": 2, "dash": dash}
+        traces.append(go.Scatter(x=xs, y=ys, mode="lines", name=mode_label(modes), line=line))
     best = [_z(s.best.stability) for s in result.samples]
-    fig.add_trace(go.Scatter(x=xs, y=best, mode="markers", name="per-sample best",
-                             marker={"size": 5, "color": "black", "symbol": "circle-open"}))
+    marker = {"size": 5, "color": "black", "symbol": "circle-open"}
+    traces.append(go.Scatter(x=xs, y=best, mode="markers", name="per-sample best", marker=marker))
+    return traces
+
+
+def _schedule_traces(go: Any, result: SweepResult, xs: list[float], sched: list[float | None]) -> list[Any]:
+    """The scheduled z as a thick line, and a cross at every mode switch."""
+    traces = [
+        go.Scatter(
+            x=xs,
+            y=sched,
+            mode="lines",
+            name=f"schedule ({result.switches} switches)",
+            line={"color": "rgba(20,20,20,0.45)", "width": 7},
+            text=[None if c is None else mode_label(c.modes) for c in result.scheduled],
+            hovertemplate="%{text}: z = %{y:.4g}<extra></extra>",
+        )
+    ]
     sw = result.switch_points()
     if sw:
-        fig.add_trace(go.Scatter(
-            x=[xs[k] for k in sw], y=[sched[k] for k in sw], mode="markers", name="switch",
-            marker={"size": 13, "symbol": "x", "color": "crimson", "line": {"width": 1}},
-            text=[f"{mode_label(result.scheduled[k - 1].modes)} -> {mode_label(result.scheduled[k].modes)}"  # type: ignore[union-attr]
-                  for k in sw], hovertemplate="%{text}<extra></extra>"))
+        labels = []
+        for k in sw:
+            before, after = result.scheduled[k - 1], result.scheduled[k]
+            assert before is not None and after is not None  # a switch joins two scheduled samples
+            labels.append(f"{mode_label(before.modes)} -> {mode_label(after.modes)}")
+        traces.append(
+            go.Scatter(
+                x=[xs[k] for k in sw],
+                y=[sched[k] for k in sw],
+                mode="markers",
+                name="switch",
+                marker={"size": 13, "symbol": "x", "color": "crimson", "line": {"width": 1}},
+                text=labels,
+                hovertemplate="%{text}<extra></extra>",
+            )
+        )
+    return traces
+
+
+def _shade_gaps(fig: Any, result: SweepResult, xs: list[float]) -> None:
+    """A red band over every run of samples without a scheduled combination."""
     half = abs(xs[1] - xs[0]) / 2 if len(xs) > 1 else 0.0
     k = 0
-    while k < len(xs):  # one band per run of gap samples
+    while k < len(xs):
         if result.scheduled[k] is not None:
             k += 1
             continue
@@ -102,11 +143,29 @@ def figure(result: SweepResult) -> Any:
         lo, hi = sorted((xs[first], xs[k]))
         fig.add_vrect(x0=lo - half, x1=hi + half, fillcolor="rgba(200,30,45,0.08)", line_width=0)
         k += 1
+
+
+def figure(result: SweepResult) -> Any:
+    """The plotly figure of a solved sweep."""
+    import plotly.graph_objects as go
+
+    xs, xlabel = x_axis(result)
+    fig = go.Figure()
+    sched = [None if c is None else _z(c.stability) for c in result.scheduled]
+    # drawing order: the threshold band, the schedule under the combinations, then the switches
+    threshold, schedule = _threshold_traces(go, xs, list(result.thresholds)), _schedule_traces(go, result, xs, sched)
+    for trace in [*threshold, schedule[0], *_combination_traces(go, result, xs), *schedule[1:]]:
+        fig.add_trace(trace)
+    _shade_gaps(fig, result, xs)
     title = result.sweep.name or "sweep"
     fig.update_layout(
         title=f"{title}: {result.status}, {result.switches} switches (per-sample best: {result.best_switches})",
-        xaxis_title=xlabel, yaxis_title="stability z", template="plotly_white",
-        legend={"orientation": "v"}, margin={"l": 60, "r": 20, "t": 60, "b": 50})
+        xaxis_title=xlabel,
+        yaxis_title="stability z",
+        template="plotly_white",
+        legend={"orientation": "v"},
+        margin={"l": 60, "r": 20, "t": 60, "b": 50},
+    )
     return fig
 
 
