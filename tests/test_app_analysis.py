@@ -71,7 +71,7 @@ def test_goal_checks_name_the_field() -> None:
 
 
 def test_the_pinch_shows_what_the_solver_finds(pinch: Solved, pinch_done: AnalysisState) -> None:
-    """Example 1 pinch: z = 2.372, finger 0's band 6.03-6.83 N, true stability 3.034 (docs/analysis.md)."""
+    """Example 1 pinch: z = 2.372, finger 0's band 6.03-6.83 N, true stability 3.034 (docs/guide/analysis.md)."""
     direct = solver.plan(pinch.scenario, analyse=True).analysis
     assert direct is not None and direct.f_com_band is not None and direct.bracket is not None
     view = pinch_done.view()

@@ -13,7 +13,7 @@ import pytest
 
 from tests.helpers import ROOT
 
-PAGES = sorted([ROOT / "README.md", ROOT / "CONTRIBUTING.md", ROOT / "CHANGELOG.md", *(ROOT / "docs").glob("*.md")])
+PAGES = sorted([ROOT / "README.md", ROOT / "CONTRIBUTING.md", ROOT / "CHANGELOG.md", *(ROOT / "docs").rglob("*.md")])
 #: ``[text](target)``, ``![alt](target)`` and ``[text](<target with spaces>)``, with an optional title.
 LINK = re.compile(r"!?\[[^\]]*\]\(\s*(?:<([^>]+)>|([^)\s]+))(?:\s+\"[^\"]*\")?\s*\)")
 EXTERNAL = ("http://", "https://", "mailto:")
@@ -54,8 +54,14 @@ def test_link_finder_finds_links_and_skips_code() -> None:
 
 def test_the_pages_exist() -> None:
     names = {p.relative_to(ROOT).as_posix() for p in PAGES}
-    assert {"README.md", "CONTRIBUTING.md", "CHANGELOG.md", "docs/file-formats.md", "docs/performance.md"} <= names
-    assert len(links(ROOT / "README.md")) >= 8 and len(links(ROOT / "docs" / "file-formats.md")) >= 8
+    assert {
+        "README.md",
+        "CONTRIBUTING.md",
+        "CHANGELOG.md",
+        "docs/guide/file-formats.md",
+        "docs/dev/performance.md",
+    } <= names
+    assert len(links(ROOT / "README.md")) >= 8 and len(links(ROOT / "docs" / "guide" / "file-formats.md")) >= 8
 
 
 @pytest.mark.parametrize("page", PAGES, ids=lambda p: p.relative_to(ROOT).as_posix())
@@ -89,7 +95,7 @@ def test_the_readme_keeps_its_quick_start_and_links_the_documentation() -> None:
     assert (ROOT / "assets" / "scenarios" / "ex1-pinch.json").is_file()  # what `graspless serve` opens
     section = readme[readme.index("## Documentation") :]
     section = section[: section.index("\n## ", 1)]
-    for target in ("docs/file-formats.md", "docs/schemas/", "CONTRIBUTING.md", "CHANGELOG.md"):
+    for target in ("docs/guide/file-formats.md", "docs/schemas/", "CONTRIBUTING.md", "CHANGELOG.md"):
         assert f"]({target})" in section, target
 
 
@@ -97,9 +103,9 @@ def test_the_readme_keeps_a_summary_of_performance_and_the_history_elsewhere() -
     readme = (ROOT / "README.md").read_text()
     section = readme[readme.index("## Performance") :]
     section = section[: section.index("\n## ", 1)]
-    assert "](docs/performance.md)" in section
-    assert len(section.splitlines()) <= 40, "the benchmark diary belongs in docs/performance.md"
-    assert "Tried and measured, not kept" in (ROOT / "docs" / "performance.md").read_text()
+    assert "](docs/dev/performance.md)" in section
+    assert len(section.splitlines()) <= 40, "the benchmark diary belongs in docs/dev/performance.md"
+    assert "Tried and measured, not kept" in (ROOT / "docs" / "dev" / "performance.md").read_text()
 
 
 def test_the_documented_limits_are_the_codes() -> None:
@@ -107,14 +113,14 @@ def test_the_documented_limits_are_the_codes() -> None:
     from solver.mechanics import geometry
 
     rows = re.findall(
-        r"^\| `((?:MAX|MIN)_\w+)` \| ([^|]+) \|", (ROOT / "docs" / "file-formats.md").read_text(), flags=re.M
+        r"^\| `((?:MAX|MIN)_\w+)` \| ([^|]+) \|", (ROOT / "docs" / "guide" / "file-formats.md").read_text(), flags=re.M
     )
     assert len(rows) >= 15
     for name, value in rows:
         code = getattr(scenario, name, None)
         if code is None:
             code = getattr(geometry, name)
-        assert float(value) == code, f"docs/file-formats.md says {name} = {value.strip()}, the code {code}"
+        assert float(value) == code, f"docs/guide/file-formats.md says {name} = {value.strip()}, the code {code}"
 
 
 def test_the_changelog_has_the_projects_version() -> None:

@@ -2,7 +2,7 @@
 
 Every file in assets/ (by its ``format``), every plan ``solver.plan`` gives for
 the paper's seven scenarios and the mesh one, plans of generated scenarios, and
-the examples in docs/file-formats.md follow their schema; documents with a
+the examples in docs/guide/file-formats.md follow their schema; documents with a
 required key missing or a known key of the wrong type do not; unknown keys are
 allowed, as every reader ignores them.
 """
@@ -26,7 +26,7 @@ from tests.strategies import scenarios
 KINDS = ["scenario", "plan", "sweep", "schedule", "map", "placement", "batch-summary"]
 #: The ``format`` string of each file format (the batch summary's lines have none).
 FORMATS = {f"graspless-{k}/1": k for k in KINDS if k != "batch-summary"}
-DOC = ROOT / "docs" / "file-formats.md"
+DOC = ROOT / "docs" / "guide" / "file-formats.md"
 PAPER = ["ex1-push", "ex1-pinch", "ex1-drag", "ex2-pinch", "ex2-top-side", "ex3-pinch-x", "ex3-pinch-y"]
 
 
@@ -129,7 +129,7 @@ def test_generated_scenarios_and_their_plans_follow_the_schemas(data: dict[str, 
 
 
 def doc_examples() -> list[dict[str, Any]]:
-    """The ```json blocks of docs/file-formats.md, parsed."""
+    """The ```json blocks of docs/guide/file-formats.md, parsed."""
     blocks = re.findall(r"```json\n(.*?)```", DOC.read_text(), flags=re.S)
     return [json.loads(b) for b in blocks]
 

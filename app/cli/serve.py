@@ -18,7 +18,7 @@ def configure(v: argparse.ArgumentParser) -> None:
     v.add_argument(
         "--no-auth",
         action="store_true",
-        help="no token even when listening beyond loopback (the Origin check stays; see docs/security.md)",
+        help="no token even when listening beyond loopback (the Origin check stays; see docs/guide/security.md)",
     )
 
 

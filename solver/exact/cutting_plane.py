@@ -115,7 +115,7 @@ PROBE_ROWS = 10
 #: a mask's blocks is still open (neither certified nor cut): the later pivots of a probe cost as much as
 #: the first and cut few blocks more, and the check at the master's optimum finds any cut still needed.
 #: (1, 0.7) took 8-11 % of the instructions off maps of the paper's pinches and 0.4 % off its plans
-#: (docs/performance.md).
+#: (docs/dev/performance.md).
 PROBE_ENOUGH: tuple[int, float] = (1, 0.7)
 
 

@@ -1,6 +1,6 @@
 """Reading ``graspless-scenario/1`` files into a checked, frozen ``Scenario``.
 
-Every violation of the contract (the scenario format, ``docs/file-formats.md``)
+Every violation of the contract (the scenario format, ``docs/guide/file-formats.md``)
 raises ``ScenarioError`` naming the key and the reason.  Nothing is written.
 The work is split by responsibility: ``solver.io.reading`` (size-limited
 files, strict JSON), ``solver.io.fields`` (numbers, vectors, JSON data),

@@ -49,7 +49,7 @@ R = TypeVar("R")
 
 #: Dask settings of the local cluster's workers: no statistical profiler (it samples the running task's
 #: stack every 10 ms for a dashboard the local cluster does not start; off, a map on two workers took
-#: 0.917 of the time, paired median of 7; docs/performance.md).
+#: 0.917 of the time, paired median of 7; docs/dev/performance.md).
 LOCAL_WORKER_CONFIG: dict[str, object] = {"distributed.worker.profile.enabled": False}
 
 #: Largest chunk ``auto_chunk_size`` picks (keeps the progress bar moving and the tail short).

@@ -19,7 +19,7 @@ is exactly that plan's):
 
 Measured over six cases (the paper's three pinches, a generated three-finger
 case, two boxes) against the best z known (``benchmarks/bench_placement.py``,
-docs/performance.md): at 300 solves, over eight seeds, 0.929 of it on average
+docs/dev/performance.md): at 300 solves, over eight seeds, 0.929 of it on average
 (0.692 at worst) where random search of the same budget reached 0.790 (0.501),
 and a compass search (one finger along two axes at a time, the design before)
 0.906 (0.739) over four; at 1000 solves, four seeds, 0.982 (0.900) against
