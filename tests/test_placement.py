@@ -162,17 +162,18 @@ def test_the_global_stage_covers_every_combination_of_faces_alike() -> None:
 def test_a_run_that_solves_nothing_new_ends(monkeypatch: pytest.MonkeyPatch) -> None:
     """Fingers that can never be far enough apart: every candidate is invalid and no solve is spent; each
     run ends after ``IDLE`` such generations (without the rule: 89 here, until CMA-ES's spread collapses)."""
-    from solver.studies import cma_es
     from solver.studies import placement as pl
+    from solver.studies.cma_es import _cma
 
+    es_class = _cma().CMAEvolutionStrategy
     asks = [0]
-    ask = cma_es.CMAES.ask
+    ask = es_class.ask
 
-    def counted(self: cma_es.CMAES) -> np.ndarray:
+    def counted(self: object, *args: object, **kwargs: object) -> object:
         asks[0] += 1
-        return ask(self)
+        return ask(self, *args, **kwargs)
 
-    monkeypatch.setattr(cma_es.CMAES, "ask", counted)
+    monkeypatch.setattr(es_class, "ask", counted)
     sc = solver.load_scenario(SCENARIOS / "ex1-pinch.json")
     s = pl._Search(sc, (0,), 50, 0.04, None, 0, None, None)
     pl._global(s, 10)
@@ -183,3 +184,16 @@ def test_a_run_that_solves_nothing_new_ends(monkeypatch: pytest.MonkeyPatch) -> 
     pl._local(s)
     assert s.solves == before
     assert 1 <= asks[0] <= runs * pl.IDLE
+
+
+def test_a_seed_gives_one_placement_whatever_numpys_global_state() -> None:
+    """The same seed, the same file (CMA-ES draws from the search's own generator, never numpy's global one);
+    another seed, another search."""
+    sc = solver.load_scenario(SCENARIOS / "ex1-pinch.json")
+    np.random.seed(1)  # noqa: NPY002 (the legacy global state, on purpose)
+    a = place(sc, budget=90, seed=4).to_dict()
+    np.random.seed(2)  # noqa: NPY002 (the legacy global state, on purpose)
+    b = place(sc, budget=90, seed=4).to_dict()
+    c = place(sc, budget=90, seed=5).to_dict()
+    assert json.dumps(a) == json.dumps(b)
+    assert json.dumps(a) != json.dumps(c)

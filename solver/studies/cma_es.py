@@ -1,81 +1,90 @@
-"""A small CMA-ES (covariance matrix adaptation evolution strategy), ask and tell, for placement search.
+"""CMA-ES for the placement search: pycma's ask-and-tell strategy, quiet, bounded and seeded.
 
-The (mu/mu_w, lambda)-CMA-ES of Hansen's tutorial ("The CMA Evolution
-Strategy: A Tutorial", 2016, Table 1 defaults, with rank-one and rank-mu
-updates and cumulative step-size adaptation), written for the few dimensions
-of a placement (two per finger) and budgets of hundreds of evaluations:
-dense matrices, an eigendecomposition every generation.  It minimises; the
-caller ranks its candidates (only their order counts) and may hand back
-repaired candidates (points moved onto the usable surface) in place of those
-it was asked about.  Draws come from the caller's ``numpy`` generator, so a
-seed gives one run.
+``strategy(x0, sigma0, lower, upper, rng)`` is a ``cma.CMAEvolutionStrategy``
+(pycma, maintained by the algorithm's author) with its defaults (population
+size, recombination weights, active covariance update, cumulative step-size
+adaptation) and its own handling of the box ``[lower, upper]`` (pycma's
+``BoundTransform``).  Its normal draws come from the caller's ``numpy``
+generator (pycma's ``randn`` option, with its ``seed`` option off), so a seed
+gives one run and pycma never reads or reseeds numpy's global random state:
+two searches in two threads do not disturb each other.  It prints nothing and
+writes no files.  It minimises; the caller may tell repaired candidates
+(points moved onto the usable surface) in place of those it was asked about,
+which pycma accepts as such (``tell``'s ``check_points``).
+
+When to stop is the caller's: ``spread(es)``, the largest standard deviation
+of the search distribution, against the caller's resolution; pycma's own
+termination criteria are not consulted.
 """
 
 from __future__ import annotations
 
-import math
+import warnings
+from types import ModuleType
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
+if TYPE_CHECKING:
+    import cma
+
 FloatArray = NDArray[np.float64]
 
 
-class CMAES:
-    """CMA-ES from mean ``x0`` (N,) with step ``sigma0``; ``ask()`` lambda candidates, ``tell(X, f)``."""
-
-    def __init__(self, x0: FloatArray, sigma0: float, rng: np.random.Generator) -> None:
-        n = len(x0)
-        self.n, self.rng = n, rng
-        self.mean, self.sigma = np.array(x0, dtype=float), float(sigma0)
-        self.lam = 4 + int(3 * math.log(n))
-        self.mu = self.lam // 2
-        w = math.log(self.mu + 0.5) - np.log(np.arange(1, self.mu + 1))
-        self.weights = w / w.sum()
-        self.mueff = float(1.0 / np.sum(self.weights**2))
-        me = self.mueff
-        self.cc = (4 + me / n) / (n + 4 + 2 * me / n)
-        self.cs = (me + 2) / (n + me + 5)
-        self.c1 = 2 / ((n + 1.3) ** 2 + me)
-        self.cmu = min(1 - self.c1, 2 * (me - 2 + 1 / me) / ((n + 2) ** 2 + me))
-        self.damps = 1 + 2 * max(0.0, math.sqrt((me - 1) / (n + 1)) - 1) + self.cs
-        self.chi_n = math.sqrt(n) * (1 - 1 / (4 * n) + 1 / (21 * n * n))
-        self.pc, self.ps = np.zeros(n), np.zeros(n)
-        self.C, self.B, self.D = np.eye(n), np.eye(n), np.ones(n)
-        self.generation = 0
-
-    def ask(self) -> FloatArray:
-        """(lambda, N) candidates: mean + sigma B D z, z standard normal."""
-        z = self.rng.standard_normal((self.lam, self.n))
-        return np.asarray(self.mean + self.sigma * (z * self.D) @ self.B.T)
-
-    def tell(self, X: FloatArray, f: FloatArray) -> None:
-        """Update from candidates ``X`` (k, N) with values ``f`` (k,) (smaller is better; k >= mu)."""
-        order = np.argsort(f, kind="stable")[: self.mu]
-        Y = (np.asarray(X)[order] - self.mean) / self.sigma
-        y_w = self.weights @ Y
-        self.mean = self.mean + self.sigma * y_w
-        inv_sqrt = self.B @ np.diag(1.0 / self.D) @ self.B.T
-        self.ps = (1 - self.cs) * self.ps + math.sqrt(self.cs * (2 - self.cs) * self.mueff) * (inv_sqrt @ y_w)
-        self.generation += 1
-        norm_ps = float(np.linalg.norm(self.ps))
-        hsig = norm_ps / math.sqrt(1 - (1 - self.cs) ** (2 * self.generation)) / self.chi_n < 1.4 + 2 / (self.n + 1)
-        self.pc = (1 - self.cc) * self.pc + hsig * math.sqrt(self.cc * (2 - self.cc) * self.mueff) * y_w
-        rank_mu = (Y * self.weights[:, None]).T @ Y
-        self.C = (
-            (1 - self.c1 - self.cmu) * self.C
-            + self.c1 * (np.outer(self.pc, self.pc) + (1 - hsig) * self.cc * (2 - self.cc) * self.C)
-            + self.cmu * rank_mu
-        )
-        self.sigma *= math.exp((self.cs / self.damps) * (norm_ps / self.chi_n - 1))
-        self.C = 0.5 * (self.C + self.C.T)
-        eig, self.B = np.linalg.eigh(self.C)
-        self.D = np.sqrt(np.maximum(eig, 1e-20))
-
-    @property
-    def scale(self) -> float:
-        """The largest standard deviation of the search distribution (sigma times the largest axis)."""
-        return self.sigma * float(self.D.max())
+def _cma() -> ModuleType:
+    """Import ``cma`` on first use (it loads scipy.stats), without its warning about plotting."""
+    with warnings.catch_warnings():
+        # pycma warns at import when matplotlib is missing: only its plots need it
+        warnings.filterwarnings("ignore", message=".*matplotlib.*", category=UserWarning)
+        import cma as module
+    return module
 
 
-__all__ = ["CMAES"]
+def strategy(
+    x0: FloatArray, sigma0: float, lower: FloatArray, upper: FloatArray, rng: np.random.Generator
+) -> cma.CMAEvolutionStrategy:
+    """Start a pycma strategy from mean ``x0`` (N,) with step ``sigma0``, inside the box [``lower``, ``upper``].
+
+    Parameters
+    ----------
+    x0 : (N,) float
+        The first mean; it must lie inside the box.
+    sigma0 : float
+        The first step (the same unit as ``x0``).
+    lower, upper : (N,) float
+        The box pycma's bound handling keeps candidates in (``lower < upper``).
+    rng : numpy.random.Generator
+        The source of every normal draw.
+
+    Returns
+    -------
+    cma.CMAEvolutionStrategy
+        ``ask()`` gives lambda candidates, ``tell(X, f)`` updates from them (smaller ``f`` is better).
+    """
+    module = _cma()
+
+    def randn(*shape: int) -> FloatArray:
+        return rng.standard_normal(shape)
+
+    options = {
+        "bounds": [np.asarray(lower, dtype=float).tolist(), np.asarray(upper, dtype=float).tolist()],
+        "randn": randn,
+        "seed": np.nan,  # pycma's seed reseeds numpy's global generator: the draws are ``rng``'s instead
+        "verbose": -9,
+        "verb_log": 0,
+        "verb_disp": 0,
+    }
+    es: cma.CMAEvolutionStrategy = module.CMAEvolutionStrategy(
+        np.asarray(x0, dtype=float).tolist(), float(sigma0), options
+    )
+    return es
+
+
+def spread(es: cma.CMAEvolutionStrategy) -> float:
+    """Return the largest standard deviation of ``es``'s search distribution: sigma times its longest axis."""
+    axes = np.sqrt(np.maximum(np.asarray(es.sm.eigenspectrum, dtype=float), 0.0))
+    return float(es.sigma * np.max(es.sigma_vec.scaling) * np.max(axes))
+
+
+__all__ = ["spread", "strategy"]

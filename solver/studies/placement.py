@@ -9,10 +9,11 @@ is exactly that plan's):
    faces alike (one face per finger, as many on each as the share allows;
    uniform random when the combinations outnumber them), then one map per
    finger with the others held at the best placement so far;
-2. local: CMA-ES (``cma_es``) over the fingers' offsets in their faces'
-   planes, one run from the best placement of each of the best combinations
-   of faces (at most ``ISLANDS`` at once), by successive halving: after each
-   round the worse half stops; a run that has converged hands over to the
+2. local: CMA-ES (pycma, ``cma_es``) over the fingers' offsets in their
+   faces' planes, bounded by each face's extent along its axes, one run
+   from the best placement of each of the best combinations of faces (at
+   most ``ISLANDS`` at once), by successive halving: after each round the
+   worse half stops; a run that has converged hands over to the
    next combination's best.  A candidate off the usable part of its face is
    pulled back onto it along the ray from the run's start (the optima often
    lie at the margin from an edge).
@@ -44,7 +45,7 @@ from numpy.typing import NDArray
 from solver.io.scenario import Scenario
 from solver.mechanics.contacts import tangent_basis
 from solver.mechanics.faces import Face, faces_of
-from solver.studies.cma_es import CMAES
+from solver.studies.cma_es import spread, strategy
 from solver.studies.executor import Executor
 from solver.studies.stability_map import PointResult, check_finger, solve_many
 from solver.studies.surface_points import StudyError, SurfacePoints, candidates, default_margin, farthest_points
@@ -257,16 +258,19 @@ def _axes(normal: FloatArray) -> tuple[FloatArray, FloatArray]:
 
 
 class _Evolution:
-    """One start's CMA-ES (``cma_es``) over the chosen fingers' offsets in their faces' planes (two
-    coordinates per finger, along fixed face axes, from the start's points).  A candidate off the usable
-    part of its face is pulled back along the ray from the start's point (bisection) and told as pulled
-    back; fingers too close together, or no stable mode, rank last."""
+    """One start's CMA-ES (pycma, ``cma_es``) over the chosen fingers' offsets in their faces' planes (two
+    coordinates per finger, along fixed face axes, from the start's points), inside the box that holds
+    each face's usable part.  A candidate off the usable part of its face is pulled back along the ray
+    from the start's point (bisection) and told as pulled back; fingers too close together, or no stable
+    mode, rank last."""
 
     def __init__(self, s: _Search, start: Placed, sigma0: float) -> None:
         self.best = start
         self.P0, self.F = np.array(start.points), np.array(start.faces, dtype=np.int64)
         self.axes = [_axes(s.faces[int(f)].normal) for f in self.F]
-        self.es = CMAES(np.zeros(2 * len(self.F)), sigma0, s.rng)
+        lower, upper = _box(s, self.P0, self.F, self.axes)
+        self.es = strategy(np.zeros(2 * len(self.F)), sigma0, lower, upper, s.rng)
+        self.lam = int(self.es.popsize)
         self.h = sigma0
         self.idle = 0  # generations in a row that solved nothing new
 
@@ -288,10 +292,10 @@ class _Evolution:
     def step(self, s: _Search, h_min: float) -> bool:
         """One generation (lambda solves at most); False once the search distribution's spread is below
         ``h_min`` (converged) or the budget is spent."""
-        self.h = self.es.scale
+        self.h = spread(self.es)
         if self.h < h_min:
             return False
-        X = self.es.ask()
+        X = np.array(self.es.ask())
         at = [self._at(s, x) for x in X]
         solves = s.solves
         got = {_key(np.array(p.points)): p for p in s.evaluate([(P, self.F) for P, _ in at if s.valid(P)])}
@@ -308,8 +312,25 @@ class _Evolution:
                     self.best = hit
         if s.left <= 0:  # (some candidates may not have been solved: the run ends here)
             return False
-        self.es.tell(np.array([xr for _, xr in at]), f)
+        self.es.tell([xr for _, xr in at], f.tolist())
         return True
+
+
+def _box(
+    s: _Search, P0: FloatArray, F: NDArray[np.int64], axes: list[tuple[FloatArray, FloatArray]]
+) -> tuple[FloatArray, FloatArray]:
+    """The box (lower, upper) (2k,) of offsets from ``P0`` (k, 3) along each face's axes that holds the
+    face's part at least the margin from its edges (a face's vertices' extent along an axis, less the
+    margin at both ends; widened a little so that the start, on the usable part, lies strictly inside)."""
+    lower, upper = np.empty(2 * len(F)), np.empty(2 * len(F))
+    slack = 1e-9 * s.scenario.body.extent
+    for j, (f, (u, v)) in enumerate(zip(F, axes)):
+        corners = s.faces[int(f)].triangles.reshape(-1, 3) - P0[j]
+        for k, axis in enumerate((u, v)):
+            t = corners @ axis
+            lo, hi = float(t.min()) + s.margin, float(t.max()) - s.margin
+            lower[2 * j + k], upper[2 * j + k] = min(lo, 0.0) - slack, max(hi, 0.0) + slack
+    return lower, upper
 
 
 #: The value CMA-ES is told for a candidate with no stable mode (it minimises -z; only the order counts).
@@ -335,7 +356,7 @@ def _local(s: _Search) -> None:
     reserve = reserve[ISLANDS:]
     while s.left > 0 and starts:
         rounds = max(int(math.ceil(math.log2(len(starts)))), 0) + 1
-        generations = max(s.left // (rounds * len(starts) * starts[0].es.lam), 1)
+        generations = max(s.left // (rounds * len(starts) * starts[0].lam), 1)
         for c in starts:
             for _ in range(generations):
                 if s.left <= 0 or not c.step(s, h1):
