@@ -3,7 +3,7 @@
 Data flows scenario -> contacts -> model -> LPs (8) and (5) -> search -> plan::
 
     import solver
-    scenario = solver.load_scenario("assets/scenarios/ex1-pinch.json")
+    scenario = solver.load_scenario(solver.preset("ex1-pinch"))   # or a path, or a dict
     p = solver.plan(scenario)
     p.best.modes, p.best.f_com, p.best.stability
     p.to_dict()          # the graspless-plan/1 file
@@ -41,6 +41,8 @@ _EXPORTS: dict[str, str] = {
     "FORMAT": "solver.io.scenario",
     "Scenario": "solver.io.scenario",
     "load_scenario": "solver.io.scenario",
+    "preset": "solver.io.presets",
+    "presets": "solver.io.presets",
     "PLAN_FORMAT": "solver.io.plan_file",
     "read_plan": "solver.io.plan_file",
     "GraspModel": "solver.mechanics.model",
@@ -94,6 +96,8 @@ __all__ = [
     "load_scenario",
     "plan",
     "plan_model",
+    "preset",
+    "presets",
     "read_plan",
     "read_sweep",
     "search",
@@ -118,6 +122,7 @@ if TYPE_CHECKING:  # the names as mypy and editors see them
     from solver.formulation.lp import LPStatus
     from solver.formulation.search import Combination, SearchResult, search
     from solver.io.plan_file import PLAN_FORMAT, read_plan
+    from solver.io.presets import preset, presets
     from solver.io.scenario import FORMAT, Scenario, load_scenario
     from solver.mechanics.model import GraspModel, build_model
     from solver.methods import METHODS

@@ -119,7 +119,7 @@ def test_the_documented_limits_are_the_codes() -> None:
 
 def test_the_changelog_has_the_projects_version() -> None:
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())
-    assert project["tool"]["setuptools"]["dynamic"]["version"] == {"attr": "solver._version.__version__"}
+    assert project["tool"]["hatch"]["version"] == {"path": "solver/_version.py"}
     import solver
 
     version = solver.__version__

@@ -53,3 +53,20 @@ def result_name(input_path: Path, kind: str) -> str:
 def plan_name(scenario_path: Path) -> str:
     """``NAME.plan.json`` for ``NAME.json``."""
     return result_name(scenario_path, "plan")
+
+
+def input_path(text: str, kind: str = "scenario") -> Path:
+    """The file a command-line argument names: the path itself, or a preset's file for a preset's name.
+
+    A bare name that is no file here but the name of a ``kind`` preset
+    (``ex1-pinch``, ``ex2-tumble.json``) is the preset's file in the assets
+    folder (``solver.io.presets``), so the presets work from any folder and
+    from an installed wheel; anything else is taken as a path.
+    """
+    path = Path(text)
+    if path.exists():
+        return path
+    from solver.io.presets import preset, preset_name
+
+    name = preset_name(text, kind)
+    return path if name is None else preset(name, kind)

@@ -6,7 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
-from app.cli.common import atomic_write
+from app.cli.common import atomic_write, input_path
 from app.cli.study_options import (
     OptionError,
     add_common,
@@ -20,7 +20,7 @@ HELP = "the best stability with one finger at many points of the surface (a stab
 
 
 def configure(p: argparse.ArgumentParser) -> None:
-    p.add_argument("scenario", metavar="SCENARIO.json")
+    p.add_argument("scenario", metavar="SCENARIO.json", help="a scenario file, or a preset by name (ex1-pinch)")
     p.add_argument("--finger", type=int, required=True, metavar="I", help="the finger to move (0-based)")
     p.add_argument("--samples", type=int, default=500, metavar="N", help="number of points (default 500)")
     p.add_argument("--plot", metavar="F.html|F.png", help="also write a 3D plot of the map (plotly)")
@@ -37,7 +37,7 @@ def run(args: argparse.Namespace) -> int:
         check_workers(args)
         if args.plot is not None and Path(args.plot).suffix.lower() not in (".html", ".png"):
             raise OptionError(f"--plot: must end in .html or .png, got {args.plot!r}")
-        scenario = solver.load_scenario(args.scenario)
+        scenario = solver.load_scenario(input_path(args.scenario))
         check_finger(scenario, args.finger)
         surface_points(scenario.body, args.samples, args.margin, args.seed)  # bad margin/samples before any work
     except OptionError as exc:

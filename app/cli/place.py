@@ -6,7 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
-from app.cli.common import atomic_write
+from app.cli.common import atomic_write, input_path
 from app.cli.study_options import (
     OptionError,
     add_common,
@@ -21,7 +21,7 @@ HELP = "search finger placements for the largest stability within a budget of so
 
 
 def configure(p: argparse.ArgumentParser) -> None:
-    p.add_argument("scenario", metavar="SCENARIO.json")
+    p.add_argument("scenario", metavar="SCENARIO.json", help="a scenario file, or a preset by name (ex1-pinch)")
     p.add_argument("--fingers", metavar="0,1", help="the fingers to place (default: all)")
     p.add_argument("--budget", type=int, default=2000, metavar="N", help="most solves (default 2000)")
     p.add_argument("--allow-faces", metavar="0,3,...", help="faces the fingers may go on (default: all)")
@@ -38,7 +38,7 @@ def run(args: argparse.Namespace) -> int:
         check_workers(args)
         fingers = int_list(args.fingers, "--fingers")
         faces = int_list(args.allow_faces, "--allow-faces")
-        scenario = solver.load_scenario(args.scenario)
+        scenario = solver.load_scenario(input_path(args.scenario))
         _check(scenario, fingers, args.budget)
         import numpy as np
 

@@ -4,14 +4,18 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
+
+from app.cli.common import input_path
 
 HELP = "start the web planner"
 
 
 def configure(v: argparse.ArgumentParser) -> None:
     v.add_argument(
-        "scenario", nargs="?", metavar="SCENARIO.json", help="scenario to open (default: the paper's Example 1 pinch)"
+        "scenario",
+        nargs="?",
+        metavar="SCENARIO.json",
+        help="scenario file or preset name to open (default: the paper's Example 1 pinch)",
     )
     v.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1)")
     v.add_argument("--port", type=int, default=8080, help="port (default 8080)")
@@ -28,7 +32,7 @@ def run(args: argparse.Namespace) -> int:
     from solver import ScenarioError
     from solver.io.scenario import ASSETS_DIR
 
-    scenario = Path(args.scenario) if args.scenario else ASSETS_DIR / "scenarios" / "ex1-pinch.json"
+    scenario = input_path(args.scenario) if args.scenario else ASSETS_DIR / "scenarios" / "ex1-pinch.json"
     try:
         solver.load_scenario(scenario)
     except ScenarioError as exc:

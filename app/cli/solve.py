@@ -6,13 +6,15 @@ import argparse
 import sys
 from pathlib import Path
 
-from app.cli.common import atomic_write, bad_path_name, plan_name
+from app.cli.common import atomic_write, bad_path_name, input_path, plan_name
 
 HELP = "determine the control modes of scenario files"
 
 
 def configure(s: argparse.ArgumentParser) -> None:
-    s.add_argument("scenarios", nargs="+", metavar="SCENARIO.json")
+    s.add_argument(
+        "scenarios", nargs="+", metavar="SCENARIO.json", help="scenario files, or presets by name (ex1-pinch)"
+    )
     s.add_argument("-o", "--output", metavar="OUT", help="plan file (one scenario) or folder for NAME.plan.json files")
     s.add_argument(
         "--exhaustive",
@@ -70,7 +72,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"graspless solve: {problem}", file=sys.stderr)
         return 2
     settings = AnalysisSettings(band_fraction=args.band_fraction, bracket_seconds=args.bracket_seconds)
-    paths = [Path(p) for p in args.scenarios]
+    paths = [input_path(p) for p in args.scenarios]
     out = Path(args.output) if args.output else None
     if len(paths) > 1 and out is None:
         print("graspless solve: with several scenarios, -o DIR names the folder for the plans", file=sys.stderr)

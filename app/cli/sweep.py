@@ -15,13 +15,13 @@ import sys
 import tempfile
 from pathlib import Path
 
-from app.cli.common import atomic_write
+from app.cli.common import atomic_write, input_path
 
 HELP = "solve a sweep along a manipulation and schedule the modes with the fewest switches"
 
 
 def configure(s: argparse.ArgumentParser) -> None:
-    s.add_argument("sweep", metavar="SWEEP.json", help="a graspless-sweep/1 file")
+    s.add_argument("sweep", metavar="SWEEP.json", help="a graspless-sweep/1 file, or a preset by name (ex2-tumble)")
     s.add_argument(
         "-o", "--output", metavar="SCHEDULE.json", required=True, help="the graspless-schedule/1 file to write"
     )
@@ -67,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
             print(f"graspless sweep: {target}: is a directory, not a file", file=sys.stderr)
             return 2
     try:
-        sw = read_sweep(args.sweep)
+        sw = read_sweep(input_path(args.sweep, "sweep"))
     except SweepError as exc:
         print(f"{args.sweep}: {exc}", file=sys.stderr)
         return 2

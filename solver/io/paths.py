@@ -2,9 +2,10 @@
 
 A scenario's mesh file is read only from inside given folders: for a scenario
 file its own folder, for a dict its ``base_dir`` (else the working directory),
-and always the assets folder ``ASSETS_DIR`` (``assets/`` beside the package, or
-the folder named by the environment variable ``GRASPLESS_ASSETS``, which is
-then readable by every scenario).  Absolute paths, ``..`` escapes and symbolic
+and always the assets folder ``ASSETS_DIR`` (the presets: ``solver/assets`` in
+an installed wheel, ``assets/`` in a checkout, or the folder named by the
+environment variable ``GRASPLESS_ASSETS``, which is then readable by every
+scenario).  Absolute paths, ``..`` escapes and symbolic
 links leading out are refused.  The web planner's uploads use the same check
 with stricter names (``uploaded=True``: no ``..`` at all, only STL, OBJ, PLY).
 """
@@ -15,6 +16,7 @@ import os
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -32,14 +34,19 @@ MESH_KEY = "object.shape.mesh"
 
 
 def assets_dir() -> Path:
-    """The assets folder: ``$GRASPLESS_ASSETS`` when set, else ``assets/`` beside the package.
+    """The assets folder (scenarios/, sweeps/, meshes/), resolved.
 
-    A non-editable install (``pip install .``) does not carry ``assets/``:
-    there, set ``GRASPLESS_ASSETS`` to a copy of the checkout's ``assets/``.
+    In order: ``$GRASPLESS_ASSETS`` when set; the copy an installed wheel
+    carries (``solver/assets``, found through ``importlib.resources``); the
+    checkout's top-level ``assets/`` (the one source the wheel is built from,
+    used by an editable install and by code run from a checkout).
     """
     env = os.environ.get(ASSETS_ENV, "").strip()
     if env:
         return Path(env).expanduser().resolve()
+    packaged = resources.files("solver") / "assets"
+    if isinstance(packaged, Path) and packaged.is_dir():
+        return packaged.resolve()
     return Path(__file__).resolve().parents[2] / "assets"
 
 
