@@ -7,18 +7,18 @@ repos:
     hooks:
       - id: ruff
         name: ruff check
-        entry: bash -c 'exec "$(test -x .venv/bin/ruff && echo .venv/bin/ruff || echo ruff)" check solver app tests benchmarks'
+        entry: bash -c 'exec "$(test -x .venv/bin/ruff && echo .venv/bin/ruff || echo ruff)" check solver app tests benchmarks examples'
         language: system
         types: [python]
         pass_filenames: false
       - id: ruff-format
         name: ruff format (check)
-        entry: bash -c 'exec "$(test -x .venv/bin/ruff && echo .venv/bin/ruff || echo ruff)" format --check solver app tests benchmarks scripts'
+        entry: bash -c 'exec "$(test -x .venv/bin/ruff && echo .venv/bin/ruff || echo ruff)" format --check solver app tests benchmarks scripts examples'
         language: system
         types: [python]
         pass_filenames: false
       - id: mypy
-        name: "mypy over solver, app, tests and benchmarks (pyproject's [tool.mypy] files)"
+        name: "mypy over solver, app, tests, benchmarks and examples (pyproject's [tool.mypy] files)"
         entry: bash -c 'exec "$(test -x .venv/bin/python && echo .venv/bin/python || echo python3)" -m mypy'
         language: system
         types: [python]
