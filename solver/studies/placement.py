@@ -260,7 +260,7 @@ def _axes(normal: FloatArray) -> tuple[FloatArray, FloatArray]:
 class _Evolution:
     """One start's CMA-ES (pycma, ``cma_es``) over the chosen fingers' offsets in their faces' planes (two
     coordinates per finger, along fixed face axes, from the start's points), inside the box that holds
-    each face's usable part.  A candidate off the usable part of its face is pulled back along the ray
+    each face.  A candidate off the usable part of its face is pulled back along the ray
     from the start's point (bisection) and told as pulled back; fingers too close together, or no stable
     mode, rank last."""
 
@@ -320,15 +320,18 @@ def _box(
     s: _Search, P0: FloatArray, F: NDArray[np.int64], axes: list[tuple[FloatArray, FloatArray]]
 ) -> tuple[FloatArray, FloatArray]:
     """The box (lower, upper) (2k,) of offsets from ``P0`` (k, 3) along each face's axes that holds the
-    face's part at least the margin from its edges (a face's vertices' extent along an axis, less the
-    margin at both ends; widened a little so that the start, on the usable part, lies strictly inside)."""
+    face: its vertices' extent along each axis (widened a little, so that the start lies strictly
+    inside).  The box holds the whole face, not only its part at least the margin from the edges: the
+    candidates between go on to be pulled back onto that part (``_Evolution._at``), and so land on its
+    boundary, where the optima often lie (the box less the margin, pycma's bound handling alone, was
+    measured worse: 0.932 of the best z known on average at 300 solves against 0.943)."""
     lower, upper = np.empty(2 * len(F)), np.empty(2 * len(F))
     slack = 1e-9 * s.scenario.body.extent
     for j, (f, (u, v)) in enumerate(zip(F, axes)):
         corners = s.faces[int(f)].triangles.reshape(-1, 3) - P0[j]
         for k, axis in enumerate((u, v)):
             t = corners @ axis
-            lo, hi = float(t.min()) + s.margin, float(t.max()) - s.margin
+            lo, hi = float(t.min()), float(t.max())
             lower[2 * j + k], upper[2 * j + k] = min(lo, 0.0) - slack, max(hi, 0.0) + slack
     return lower, upper
 
