@@ -24,7 +24,10 @@ docs/performance.md): at 300 solves, over eight seeds, 0.929 of it on average
 (0.692 at worst) where random search of the same budget reached 0.790 (0.501),
 and a compass search (one finger along two axes at a time, the design before)
 0.906 (0.739) over four; at 1000 solves, four seeds, 0.982 (0.900) against
-random search's 0.860 (0.695) and the compass search's 0.947 (0.771).
+random search's 0.860 (0.695) and the compass search's 0.947 (0.771).  Those
+figures are the project's own CMA-ES; pycma in its place, run beside it
+(without the long searches, so shares of the best of the runs): 0.943 against
+0.941 at 300 solves, 0.987 against 0.985 at 1000.
 
 The result (``graspless-placement/1``) lists at most ``TOP`` distinct
 placements, best first.  ``random_search`` is the yardstick: the same budget
