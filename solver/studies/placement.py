@@ -25,6 +25,11 @@ and a compass search (one finger along two axes at a time, the design before)
 0.906 (0.739) over four; at 1000 solves, four seeds, 0.982 (0.900) against
 random search's 0.860 (0.695) and the compass search's 0.947 (0.771).
 
+Along a sweep (``along``: the samples of a motion, ``solver.studies.along``)
+a placement's value is its least z over the samples instead: the fingers
+placed for a whole tumble or slide.  ``seeds`` are placements solved first
+(a grasp kept from a motion before).
+
 The result (``graspless-placement/1``) lists at most ``TOP`` distinct
 placements, best first.  ``random_search`` is the yardstick: the same budget
 of placements drawn uniformly by area.
@@ -44,6 +49,7 @@ from numpy.typing import NDArray
 from solver.io.scenario import Scenario
 from solver.mechanics.contacts import tangent_basis
 from solver.mechanics.faces import Face, faces_of
+from solver.studies.along import solve_along, spread_order
 from solver.studies.cma_es import CMAES
 from solver.studies.executor import Executor
 from solver.studies.stability_map import PointResult, check_finger, solve_many
@@ -102,7 +108,11 @@ class Placed:
 
 @dataclass(frozen=True, eq=False)
 class Placement:
-    """The outcome of ``place``: at most ``TOP`` distinct placements, best first; ``solves`` <= ``budget``."""
+    """The outcome of ``place``: at most ``TOP`` distinct placements, best first; ``solves`` <= ``budget``.
+
+    ``plans``: the plans solved (``solves`` for a placement of one scenario; along a sweep, the samples
+    solved over every placement).
+    """
 
     scenario: Scenario
     fingers: tuple[int, ...]
@@ -110,6 +120,7 @@ class Placement:
     solves: int
     placements: tuple[Placed, ...]
     margin: float
+    plans: int = 0
 
     @property
     def best(self) -> Placed | None:
@@ -141,8 +152,12 @@ class _Search:
         seed: int,
         executor: Executor | None,
         progress: Callable[[int, int], None] | None,
+        along: tuple[tuple[Scenario, ...], float | None] = ((), None),
     ) -> None:
         self.scenario, self.fingers, self.budget, self.margin = scenario, fingers, budget, margin
+        self.along, self.floor = along
+        self.order = spread_order(len(self.along))
+        self.plans = 0
         self.rng = np.random.default_rng(seed)
         self.faces = faces_of(scenario.body)
         self.pool = candidates(scenario.body, POOL, margin, self.rng, allow_faces)
@@ -174,15 +189,7 @@ class _Search:
             pts = np.array([P for P, _ in new.values()])
             nrm = np.array([[-self.faces[f].normal for f in F] for _, F in new.values()])
             start, report = self.solves, self.progress
-            res = solve_many(
-                self.scenario,
-                self.fingers,
-                pts,
-                nrm,
-                executor=self.executor,
-                warm=False,
-                progress=None if report is None else (lambda d, _t: report(start + d, self.budget)),
-            )
+            res = self._solve(pts, nrm, None if report is None else (lambda d, _t: report(start + d, self.budget)))
             for (key, (P, F)), r, nr in zip(new.items(), res, nrm):
                 self.seen[key] = Placed(
                     tuple(tuple(float(v) for v in p) for p in P),
@@ -197,6 +204,31 @@ class _Search:
             if hit is not None:
                 out.append(hit)
         return out
+
+    def _solve(
+        self, pts: FloatArray, nrm: FloatArray, progress: Callable[[int, int], None] | None
+    ) -> list[PointResult]:
+        """The plans of placements (P, k, 3): of the scenario, or their least z along the sweep."""
+        if not self.along:
+            res = solve_many(self.scenario, self.fingers, pts, nrm, executor=self.executor, progress=progress)
+        else:
+            res = solve_along(
+                self.along,
+                self.fingers,
+                pts,
+                nrm,
+                order=self.order,
+                floor=self.floor,
+                executor=self.executor,
+                progress=progress,
+            )
+        self.plans += sum(r.solves for r in res)
+        if self.along:  # the least sample of the best placement so far goes first
+            best = max(self.seen.values(), key=lambda p: p.z, default=None)
+            top = max(res, key=lambda r: -math.inf if r.stability is None else r.stability)
+            if top.stability is not None and (best is None or top.stability > best.z):
+                self.order = spread_order(len(self.along), top.worst)
+        return res
 
     def random_configs(self, count: int) -> list[tuple[FloatArray, NDArray[np.int64]]]:
         """``count`` valid placements drawn uniformly by area from the pool (fewer if the tries run out)."""
@@ -414,6 +446,9 @@ def place(
     margin: float | None = None,
     executor: Executor | None = None,
     progress: Callable[[int, int], None] | None = None,
+    along: Sequence[Scenario] | None = None,
+    floor: float | None = None,
+    seeds: Sequence[tuple[FloatArray, Sequence[int]]] = (),
 ) -> Placement:
     """The best distinct placements of ``fingers`` (None: all) found with at most ``budget`` solves.
 
@@ -422,17 +457,27 @@ def place(
     extent); fingers stay twice the margin apart.  ``executor`` runs the
     global stage's solves; ``progress(solves, budget)`` reports.  Raises
     ``StudyError`` naming ``fingers``, ``budget``, ``margin`` or ``allow_faces``.
+
+    ``along``: the samples of a motion (scenarios of the same object and
+    fingers as ``scenario``); a placement's stability is then its least z
+    over them (``solver.studies.along``), each placement one of the budget's
+    solves, and ``floor`` stops a placement's samples at the first below it
+    (its value is then that sample's z).  ``seeds``: placements (points (k, 3)
+    [m] of the chosen fingers and their face indices) solved before the search.
     """
     chosen = _check(scenario, fingers, budget)
     m = default_margin(scenario.body) if margin is None else float(margin)
-    s = _Search(scenario, chosen, int(budget), m, allow_faces, seed, executor, progress)
+    sweep = (tuple(along), floor) if along else ((), None)
+    s = _Search(scenario, chosen, int(budget), m, allow_faces, seed, executor, progress, sweep)
+    if seeds:
+        s.evaluate([(np.array(P, dtype=float).reshape(-1, 3), np.array(F, dtype=np.int64)) for P, F in seeds])
     _global(s, max(int(_global_share(s) * budget), 1))
     apart = max(m, 0.05 * scenario.body.extent)
     _local(s)
     if s.left > 0:  # budget left over (the steps got small): more random placements
         s.evaluate(s.random_configs(s.left))
     found = tuple(_distinct(s.ranked(), apart))
-    return Placement(scenario, chosen, int(budget), s.solves, found, m)
+    return Placement(scenario, chosen, int(budget), s.solves, found, m, s.plans)
 
 
 def random_search(

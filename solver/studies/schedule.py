@@ -13,6 +13,10 @@ combinations (O(K C^2) for C combinations a sample, vectorised over C).
 
 Samples without an eligible combination are *gaps*; the schedule is optimal
 on each stretch between gaps, switches counted within stretches.
+
+A manipulation lifts fingers off the object between its motions (regrasps):
+``present[k]`` then says which fingers touch it at sample k, and a finger
+counts as switching only between consecutive samples that it touches both.
 """
 
 from __future__ import annotations
@@ -81,7 +85,20 @@ def _masks(cands: Sequence[Candidate]) -> NDArray[np.bool_]:
     return np.array([m for m, _ in cands], dtype=bool).reshape(len(cands), -1)
 
 
-def _stretch(stages: Sequence[Sequence[Candidate]], first: int, last: int) -> tuple[list[int], int, float]:
+#: Which fingers touch the object at each sample (None: every finger at every sample).
+Presence = Sequence[Sequence[bool]] | None
+
+
+def _touching(present: Presence, k: int, j: int, n: int) -> NDArray[np.bool_]:
+    """(n,) bool: the fingers touching at both samples k and j (every finger without ``present``)."""
+    if present is None:
+        return np.ones(n, dtype=bool)
+    return np.asarray(present[k], dtype=bool) & np.asarray(present[j], dtype=bool)
+
+
+def _stretch(
+    stages: Sequence[Sequence[Candidate]], first: int, last: int, present: Presence = None
+) -> tuple[list[int], int, float]:
     """DP over samples first..last (all non-empty): (chosen indices, switches, total z)."""
     masks = _masks(stages[first])
     cost = np.zeros(len(masks), dtype=np.int64)
@@ -90,7 +107,10 @@ def _stretch(stages: Sequence[Sequence[Candidate]], first: int, last: int) -> tu
     for k in range(first + 1, last + 1):
         new = _masks(stages[k])
         z = np.array([zz for _, zz in stages[k]], dtype=float)
-        ham = (masks[:, None, :] != new[None, :, :]).sum(axis=2)  # (C_prev, C_cur)
+        diff = masks[:, None, :] != new[None, :, :]
+        if present is not None:  # only fingers that touch the object at both samples can switch
+            diff &= _touching(present, k - 1, k, new.shape[1])[None, None, :]
+        ham = diff.sum(axis=2)  # (C_prev, C_cur)
         s = cost[:, None] + ham
         least = s.min(axis=0)
         # among the predecessors with the least switches, the largest sum of z (first index on ties)
@@ -113,11 +133,13 @@ def _stretch(stages: Sequence[Sequence[Candidate]], first: int, last: int) -> tu
     return chosen, out_switches, out_z
 
 
-def schedule(stages: Sequence[Sequence[Candidate]]) -> Schedule:
+def schedule(stages: Sequence[Sequence[Candidate]], present: Presence = None) -> Schedule:
     """The exact least-switch, then largest-sum-of-z, schedule over ``stages`` (one list per sample).
 
     Each stage lists the sample's eligible candidates as (force mask, z); an
     empty stage is a gap.  All masks have the same length (the fingers).
+    ``present[k]``: the fingers touching the object at sample k (a lifted
+    finger's entry in the masks is ignored); None: every finger everywhere.
     """
     chosen: list[int | None] = [None] * len(stages)
     stretches: list[tuple[int, int]] = []
@@ -130,7 +152,7 @@ def schedule(stages: Sequence[Sequence[Candidate]]) -> Schedule:
         first = k
         while k + 1 < len(stages) and stages[k + 1]:
             k += 1
-        picks, s, z = _stretch(stages, first, k)
+        picks, s, z = _stretch(stages, first, k, present)
         chosen[first : k + 1] = picks
         stretches.append((first, k))
         switches += s
@@ -139,10 +161,15 @@ def schedule(stages: Sequence[Sequence[Candidate]]) -> Schedule:
     return Schedule(tuple(chosen), switches, total_z, tuple(stretches))
 
 
-def count_switches(masks: Sequence[Sequence[bool] | None]) -> int:
-    """Switches of a sequence of combinations (None: a gap, not counted across)."""
+def count_switches(masks: Sequence[Sequence[bool] | None], present: Presence = None) -> int:
+    """Switches of a sequence of combinations (None: a gap, not counted across; ``present`` as in
+    ``schedule``)."""
     n = 0
-    for a, b in zip(masks, masks[1:]):
+    for k, (a, b) in enumerate(zip(masks, masks[1:])):
         if a is not None and b is not None:
-            n += switches_between(a, b)
+            if present is None:
+                n += switches_between(a, b)
+            else:
+                both = _touching(present, k, k + 1, len(a))
+                n += sum(bool(x != y) and bool(t) for x, y, t in zip(a, b, both, strict=True))
     return n

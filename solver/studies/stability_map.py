@@ -86,12 +86,18 @@ def moved(scenario: Scenario, placements: Sequence[tuple[int, FloatArray, FloatA
 
 @dataclass(frozen=True)
 class PointResult:
-    """One placement's plan: status, best z, modes and f_com [N] of ``best`` (all None unless stable)."""
+    """One placement's plan: status, best z, modes and f_com [N] of ``best`` (all None unless stable).
+
+    Along a sweep (``solver.studies.along``): the least z over the samples, ``worst`` the sample that has it
+    (or the first that failed) and ``solves`` the samples solved; a single plan leaves them None and 1.
+    """
 
     status: PlanStatus
     stability: float | None
     modes: tuple[str, ...] | None
     f_com: tuple[float | None, ...] | None = None
+    worst: int | None = None
+    solves: int = 1
 
 
 def point_result(
