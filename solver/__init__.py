@@ -61,6 +61,12 @@ _EXPORTS: dict[str, str] = {
     "sweep": "solver.studies.sweep",
     "DEFAULT": "solver.tolerances",
     "Tolerances": "solver.tolerances",
+    "Manipulation": "solver.task.manipulation",
+    "Task": "solver.task.task_file",
+    "TaskError": "solver.task.task_file",
+    "TaskCancelled": "solver.task.evaluator",
+    "read_task": "solver.task.task_file",
+    "plan_task": "solver.task.search",
 }
 
 __all__ = [
@@ -102,6 +108,12 @@ __all__ = [
     "StabilityMap",
     "place",
     "stability_map",
+    "Manipulation",
+    "Task",
+    "TaskCancelled",
+    "TaskError",
+    "plan_task",
+    "read_task",
 ]
 
 if TYPE_CHECKING:  # the names as mypy and editors see them
@@ -126,6 +138,10 @@ if TYPE_CHECKING:  # the names as mypy and editors see them
     from solver.studies.placement import Placement, place
     from solver.studies.stability_map import StabilityMap, stability_map
     from solver.studies.sweep import SweepError, SweepResult, read_sweep, sweep
+    from solver.task.evaluator import TaskCancelled
+    from solver.task.manipulation import Manipulation
+    from solver.task.search import plan_task
+    from solver.task.task_file import Task, TaskError, read_task
     from solver.tolerances import DEFAULT, Tolerances
 
 
