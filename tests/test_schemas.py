@@ -23,7 +23,7 @@ from tests.helpers import ROOT, SCENARIOS, asset, box_scenario, plan_of
 from tests.schemas import SCHEMAS, errors, validate, validator
 from tests.strategies import scenarios
 
-KINDS = ["scenario", "plan", "sweep", "schedule", "map", "placement", "batch-summary"]
+KINDS = ["scenario", "plan", "sweep", "schedule", "map", "placement", "batch-summary", "task", "manipulation"]
 #: The ``format`` string of each file format (the batch summary's lines have none).
 FORMATS = {f"graspless-{k}/1": k for k in KINDS if k != "batch-summary"}
 DOC = ROOT / "docs" / "file-formats.md"
@@ -246,6 +246,21 @@ BAD = [
     ("placement", "budget", 0),
     ("batch-summary", "seconds", -1),
     ("batch-summary", "stability", "high"),
+    ("task", "goal.position", ...),
+    ("task", "goal.position", [1, 2, 3]),
+    ("task", "goal", {"face": 5, "rotation": {"axis": [0, 1, 0], "angle_deg": 90}, "position": [0, 0]}),
+    ("task", "primitives", ["slide", "roll"]),
+    ("task", "primitives", []),
+    ("task", "min_stability", -0.1),
+    ("task", "budget.primitives", 0),
+    ("task", "tolerance.angle_deg", 0),
+    ("task", "start_grasp", "given"),
+    ("manipulation", "status", "maybe"),
+    ("manipulation", "steps[0].kind", "jump"),
+    ("manipulation", "steps[0].samples", []),
+    ("manipulation", "steps[0].samples[0].modes[0]", "hybrid"),
+    ("manipulation", "steps[0].samples[0].scenario.fingers", ...),
+    ("manipulation", "totals.switches", -1),
 ]
 
 

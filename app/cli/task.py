@@ -23,7 +23,7 @@ HELP = "plan a whole manipulation from a start pose to a goal pose (slides, tumb
 
 
 def configure(p: argparse.ArgumentParser) -> None:
-    """The options of ``graspless task``."""
+    """Add the options of ``graspless task`` to its parser."""
     p.add_argument("task", metavar="TASK.json", help="a graspless-task/1 file")
     p.add_argument(
         "-o", "--output", metavar="MANIPULATION.json", required=True, help="the graspless-manipulation/1 file to write"
@@ -39,8 +39,12 @@ def configure(p: argparse.ArgumentParser) -> None:
     )
 
 
+def _say(text: str) -> None:
+    sys.stderr.write(text + "\n")
+
+
 def _fail(message: str) -> int:
-    print(f"graspless task: {message}", file=sys.stderr)
+    _say(f"graspless task: {message}")
     return 2
 
 
@@ -97,7 +101,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         task = read_task(args.task)
     except TaskError as exc:
-        print(f"{args.task}: {exc}", file=sys.stderr)
+        _say(f"{args.task}: {exc}")
         return 2
     bar = None
     if not args.quiet:
@@ -124,5 +128,5 @@ def run(args: argparse.Namespace) -> int:
     if plot is not None:
         _write_plot(result, plot)
     if not args.quiet:
-        print(_summary(result, out, plot), file=sys.stderr)
+        _say(_summary(result, out, plot))
     return 0 if result.planned else 1

@@ -67,7 +67,7 @@ class _AlongChunk:
 
 
 def _read(task: _AlongChunk) -> tuple[tuple[Scenario, GraspModel], ...]:
-    """The chunk's sample scenarios and their models, read and built once per worker process."""
+    """Return the chunk's sample scenarios and their models, read and built once per worker process."""
     with _LOCK:
         if task.key in _READ:
             _READ.move_to_end(task.key)
@@ -129,10 +129,10 @@ def least_along(
 
 
 def solve_along_chunk(task: _AlongChunk) -> list[PointResult]:
-    """An executor task: every placement of the chunk along the samples (``least_along``)."""
+    """Evaluate every placement of the chunk along the samples (``least_along``): an executor task."""
     read = _read(task)
     out = []
-    for pts, nrm in zip(task.points, task.normals):
+    for pts, nrm in zip(task.points, task.normals, strict=True):
         warm = WarmStart() if task.warm else None
         placements = [(i, pts[j], nrm[j]) for j, i in enumerate(task.fingers)]
         out.append(least_along(read, placements, task.order, task.floor, warm))
@@ -140,7 +140,7 @@ def solve_along_chunk(task: _AlongChunk) -> list[PointResult]:
 
 
 def spread_order(count: int, first: int | None = None) -> tuple[int, ...]:
-    """The samples 0 .. count-1 ends first, then halving the gaps (0, K-1, K/2, K/4, 3K/4, ...).
+    """Order the samples 0 .. count-1 ends first, then halving the gaps (0, K-1, K/2, K/4, 3K/4, ...).
 
     A placement that fails somewhere along a smooth motion is found failing after a few samples.
     ``first``: a sample to put before all others (the least of the best placement so far).
@@ -167,19 +167,30 @@ def spread_order(count: int, first: int | None = None) -> tuple[int, ...]:
     return tuple(out)
 
 
+@dataclass(frozen=True)
+class Along:
+    """How placements are solved along the samples.
+
+    ``order``: the samples' order (None: ``spread_order``); ``floor``: stop a placement at its first sample
+    below it (None: solve them all); ``warm``: warm-start each placement's samples from one another.
+    """
+
+    order: tuple[int, ...] | None = None
+    floor: float | None = None
+    warm: bool = False
+
+
 def solve_along(
     samples: Sequence[Scenario],
     fingers: Sequence[int],
     points: FloatArray,
     normals: FloatArray,
+    how: Along = Along(),
     *,
-    order: Sequence[int] | None = None,
-    floor: float | None = None,
     executor: Executor | None = None,
-    warm: bool = False,
     progress: Callable[[int, int], None] | None = None,
 ) -> list[PointResult]:
-    """The least z of many placements along the samples, in order; on the executor if given.
+    """Evaluate many placements along the samples: their least z, in order; on the executor if given.
 
     Parameters
     ----------
@@ -189,14 +200,11 @@ def solve_along(
         The fingers placed.
     points, normals : (P, len(fingers), 3) float
         Each placement's points [m] and inward unit normals, object frame.
-    order : sequence of int, optional
-        The order the samples are solved in (default ``spread_order``).
-    floor : float, optional
-        Stop each placement at its first sample below it (``least_along``).
+    how : Along
+        The order the samples are solved in, the floor that stops a placement at its first sample below it
+        (``least_along``), warm starts.
     executor : Executor, optional
         An entered executor (None: this process).
-    warm : bool
-        Warm-start each placement's samples from one another.
     progress : callable, optional
         ``progress(done, total)`` in placements, as tasks finish.
 
@@ -210,17 +218,19 @@ def solve_along(
     data = tuple(s.to_dict() for s in samples)
     base = str(samples[0].base_dir) if samples[0].base_dir is not None else None
     key = _digest({"along": list(data)}, base)
-    seq = tuple(order) if order is not None else spread_order(len(samples))
+    seq = how.order if how.order is not None else spread_order(len(samples))
     ex = executor if executor is not None else Executor(workers=0)
     size = CHUNK if not ex.distributed else max(1, math.ceil(len(points) / max(ex.threads, 1)))
     which = [np.arange(a, min(a + size, len(points))) for a in range(0, len(points), size)]
-    tasks = [_AlongChunk(data, base, tuple(fingers), points[k], normals[k], seq, floor, warm, key) for k in which]
+    tasks = [
+        _AlongChunk(data, base, tuple(fingers), points[k], normals[k], seq, how.floor, how.warm, key) for k in which
+    ]
     results: list[PointResult | None] = [None] * len(points)
     done = 0
     for o in ex.map(solve_along_chunk, tasks):
         if o.error is not None or o.value is None:
             raise SolverError(f"a chunk of the study failed: {o.error}")
-        for k, r in zip(which[o.index], o.value):
+        for k, r in zip(which[o.index], o.value, strict=True):
             results[k] = r
         done += len(o.value)
         if progress is not None:
@@ -228,4 +238,4 @@ def solve_along(
     return [r for r in results if r is not None]
 
 
-__all__ = ["least_along", "solve_along", "solve_along_chunk", "spread_order"]
+__all__ = ["Along", "least_along", "solve_along", "solve_along_chunk", "spread_order"]

@@ -49,7 +49,7 @@ from numpy.typing import NDArray
 from solver.io.scenario import Scenario
 from solver.mechanics.contacts import tangent_basis
 from solver.mechanics.faces import Face, faces_of
-from solver.studies.along import solve_along, spread_order
+from solver.studies.along import Along, solve_along, spread_order
 from solver.studies.cma_es import CMAES
 from solver.studies.executor import Executor
 from solver.studies.stability_map import PointResult, check_finger, solve_many
@@ -152,15 +152,19 @@ class _Search:
         seed: int,
         executor: Executor | None,
         progress: Callable[[int, int], None] | None,
-        along: tuple[tuple[Scenario, ...], float | None] = ((), None),
+        along: tuple[tuple[Scenario, ...], float | None, bool] = ((), None, False),
+        clearance: float | None = None,
     ) -> None:
         self.scenario, self.fingers, self.budget, self.margin = scenario, fingers, budget, margin
-        self.along, self.floor = along
+        self.along, self.floor, self.warm = along
+        self.clearance = clearance
         self.order = spread_order(len(self.along))
         self.plans = 0
         self.rng = np.random.default_rng(seed)
         self.faces = faces_of(scenario.body)
         self.pool = candidates(scenario.body, POOL, margin, self.rng, allow_faces)
+        if clearance is not None:
+            self.pool = _clear_of_floor(self.pool, self.heights(self.pool.points) >= clearance)
         self.allowed = set(int(f) for f in np.unique(self.pool.face))
         self.executor, self.progress = executor, progress
         self.fixed = np.array([f.point for i, f in enumerate(scenario.fingers) if i not in fingers]).reshape(-1, 3)
@@ -173,10 +177,19 @@ class _Search:
         return self.budget - self.solves
 
     def valid(self, P: FloatArray) -> bool:
-        """No two fingers (moved or fixed) closer than ``sep``."""
+        """No two fingers (moved or fixed) closer than ``sep``; with a clearance, none nearer the floor."""
         allp = np.concatenate([P, self.fixed])
         d = np.linalg.norm(allp[:, None, :] - allp[None, :, :], axis=2)
-        return bool(np.all(d[np.triu_indices(len(allp), 1)] >= self.sep))
+        apart = bool(np.all(d[np.triu_indices(len(allp), 1)] >= self.sep))
+        return apart and (self.clearance is None or bool(np.all(self.heights(P) >= self.clearance)))
+
+    def heights(self, P: FloatArray) -> FloatArray:
+        """(k,) float: the least height [m] above the floor of each point (k, 3) over the scenario(s)."""
+        out = np.full(len(P), np.inf)
+        for sc in self.along or (self.scenario,):
+            up = sc.rotation[2]  # the world's vertical in the object frame
+            out = np.minimum(out, P @ up - float(np.min(sc.body.hull_vertices @ up)))
+        return out
 
     def evaluate(self, configs: list[tuple[FloatArray, NDArray[np.int64]]]) -> list[Placed]:
         """Solve the placements not seen yet (within the budget), on the executor; all of them back."""
@@ -212,16 +225,8 @@ class _Search:
         if not self.along:
             res = solve_many(self.scenario, self.fingers, pts, nrm, executor=self.executor, progress=progress)
         else:
-            res = solve_along(
-                self.along,
-                self.fingers,
-                pts,
-                nrm,
-                order=self.order,
-                floor=self.floor,
-                executor=self.executor,
-                progress=progress,
-            )
+            how = Along(self.order, self.floor, self.warm)
+            res = solve_along(self.along, self.fingers, pts, nrm, how, executor=self.executor, progress=progress)
         self.plans += sum(r.solves for r in res)
         if self.along:  # the least sample of the best placement so far goes first
             best = max(self.seen.values(), key=lambda p: p.z, default=None)
@@ -267,6 +272,13 @@ class _Search:
 
     def ranked(self) -> list[Placed]:
         return sorted(self.seen.values(), key=lambda p: -p.z)
+
+
+def _clear_of_floor(pool: SurfacePoints, keep: NDArray[np.bool_]) -> SurfacePoints:
+    """The pool's points where ``keep``; a ``StudyError`` (key ``clearance``) when none is left."""
+    if not np.any(keep):
+        raise StudyError("clearance", "no point of the allowed faces stays that high above the floor")
+    return SurfacePoints(pool.points[keep], pool.face[keep], pool.normal[keep], pool.margin)
 
 
 def _in_face(face: Face, p: FloatArray, margin: float) -> bool:
@@ -449,6 +461,8 @@ def place(
     along: Sequence[Scenario] | None = None,
     floor: float | None = None,
     seeds: Sequence[tuple[FloatArray, Sequence[int]]] = (),
+    warm: bool = False,
+    clearance: float | None = None,
 ) -> Placement:
     """The best distinct placements of ``fingers`` (None: all) found with at most ``budget`` solves.
 
@@ -462,15 +476,19 @@ def place(
     fingers as ``scenario``); a placement's stability is then its least z
     over them (``solver.studies.along``), each placement one of the budget's
     solves, and ``floor`` stops a placement's samples at the first below it
-    (its value is then that sample's z).  ``seeds``: placements (points (k, 3)
-    [m] of the chosen fingers and their face indices) solved before the search.
+    (its value is then that sample's z), and ``warm`` warm-starts each
+    placement's samples from one another (the same z to rounding).  ``seeds``:
+    placements (points (k, 3) [m] of the chosen fingers and their face
+    indices) solved before the search.  ``clearance`` [m]: every finger stays
+    at least this high above the floor (at every sample along a sweep).
     """
     chosen = _check(scenario, fingers, budget)
     m = default_margin(scenario.body) if margin is None else float(margin)
-    sweep = (tuple(along), floor) if along else ((), None)
-    s = _Search(scenario, chosen, int(budget), m, allow_faces, seed, executor, progress, sweep)
+    sweep = (tuple(along), floor, warm) if along else ((), None, False)
+    s = _Search(scenario, chosen, int(budget), m, allow_faces, seed, executor, progress, sweep, clearance)
     if seeds:
-        s.evaluate([(np.array(P, dtype=float).reshape(-1, 3), np.array(F, dtype=np.int64)) for P, F in seeds])
+        starts = [(np.array(P, dtype=float).reshape(-1, 3), np.array(F, dtype=np.int64)) for P, F in seeds]
+        s.evaluate([(P, F) for P, F in starts if s.valid(P)])
     _global(s, max(int(_global_share(s) * budget), 1))
     apart = max(m, 0.05 * scenario.body.extent)
     _local(s)

@@ -14,6 +14,10 @@ primitive met again in another candidate manipulation costs nothing):
   so that the manipulation file's numbers are those ``graspless solve``
   gives.
 
+With ``warm`` the searches' plans are warm-started along each primitive's
+samples (the same z to rounding, possibly another of several optimal f_com);
+the file's numbers come from the cold exhaustive solves either way.
+
 Every plan counts against ``budget.solves``: past it, ``BudgetSpent``;
 ``cancelled()`` true, ``TaskCancelled``.  ``progress(plans, budget)`` is
 called as plans are solved.
@@ -28,10 +32,11 @@ from typing import Any
 import numpy as np
 
 from solver.io.scenario import Scenario, load_scenario
-from solver.studies.along import solve_along
+from solver.studies.along import Along, solve_along
 from solver.studies.executor import Executor
 from solver.studies.placement import Placement, place
 from solver.studies.stability_map import PointResult
+from solver.studies.surface_points import StudyError
 from solver.studies.sweep import CHUNK, SampleResult, solve_chunk
 from solver.task.samples import Grasp, finger_entries, key_of
 from solver.task.task_file import Task
@@ -48,8 +53,11 @@ class TaskCancelled(Exception):
 
 @dataclass(frozen=True, eq=False)
 class Family:
-    """A primitive's samples as the planner solves them: scenario dicts (``samples.solved_data``) with the
-    task scenario's own fingers standing in for the grasp's, and their keys."""
+    """A primitive's samples as the planner solves them, and their keys.
+
+    The scenario dicts (``samples.solved_data``) carry the task scenario's own fingers, standing in for a
+    grasp's.
+    """
 
     data: tuple[dict[str, Any], ...]
     keys: tuple[str, ...]
@@ -61,7 +69,7 @@ class Family:
 
 
 def family(datas: Sequence[dict[str, Any]]) -> Family:
-    """The family of these solved scenario dicts (identical samples kept once: their plans are the same)."""
+    """Return the family of these solved scenario dicts (identical samples kept once: their plans are the same)."""
     seen: dict[str, dict[str, Any]] = {}
     for d in datas:
         seen.setdefault(key_of(d), d)
@@ -78,8 +86,9 @@ class Evaluator:
         progress: Callable[[int, int], None] | None = None,
         cancelled: Callable[[], bool] | None = None,
         tol: Tolerances = DEFAULT,
+        warm: bool = False,
     ) -> None:
-        self.task, self.tol = task, tol
+        self.task, self.tol, self.warm = task, tol, warm
         self.executor = executor if executor is not None else Executor(workers=0)
         self.progress, self.cancelled = progress, cancelled
         self.plans = 0
@@ -114,26 +123,24 @@ class Evaluator:
     # ------------------------------------------------------------ evaluations
 
     def scenario(self, data: dict[str, Any]) -> Scenario:
-        """The scenario of a solved dict, read once."""
+        """Return the scenario of a solved dict, read once."""
         key = key_of(data)
         if key not in self._scenarios:
             self._scenarios[key] = load_scenario(data, base_dir=self.base_dir, tol=self.tol)
         return self._scenarios[key]
 
     def holds(self, grasp: Grasp, fam: Family) -> PointResult:
-        """The least z of the family's samples with the fingers as in ``grasp``, stopped at the first sample
-        below the task's least stability."""
+        """Return the least z of the family's samples with the fingers as in ``grasp``.
+
+        The samples are solved until one falls below the task's least stability.
+        """
         key = (fam.key, grasp.key())
         if key not in self._holds:
             samples = [self.scenario(d) for d in fam.data]
             fingers = tuple(range(grasp.n))
+            how = Along(floor=self.floor, warm=self.warm)
             (r,) = solve_along(
-                samples,
-                fingers,
-                grasp.points[None, :, :],
-                grasp.normals[None, :, :],
-                floor=self.floor,
-                executor=self.executor,
+                samples, fingers, grasp.points[None, :, :], grasp.normals[None, :, :], how, executor=self.executor
             )
             self._holds[key] = r
             self.tick(r.solves)
@@ -157,15 +164,16 @@ class Evaluator:
         faces: Sequence[int],
         seeds: Sequence[Grasp] = (),
     ) -> Placement:
-        """The placement search for fingers ``move`` along the family's samples, the other fingers where
-        ``grasp`` has them, on ``faces``; ``seeds`` solved first."""
+        """Search placements of fingers ``move`` along the family's samples, on ``faces``.
+
+        The other fingers stay where ``grasp`` has them; ``seeds`` are solved first.
+        """
         held = [i for i in range(grasp.n) if i not in move]
         key = (fam.key, move, tuple(faces), tuple(np.round(grasp.points[held], 12).ravel().tolist()))
         if key in self._searches:
             return self._searches[key]
         fingers = finger_entries(self.task.scenario.data["fingers"], grasp, range(grasp.n))
         samples = [self.scenario({**d, "fingers": fingers}) for d in fam.data]
-        budget = max(1, min(self.task.budget.placements, self.left))
         start = self.plans
 
         def report(done: int, _total: int) -> None:
@@ -174,7 +182,24 @@ class Evaluator:
             if self.cancelled is not None and self.cancelled():
                 raise TaskCancelled(f"cancelled after {start + done} plans")
 
-        result = place(
+        try:
+            result = self._place(samples, move, faces, seeds, report)
+        except StudyError:  # no room on those faces for the margin or the clearance: nothing to find
+            result = Placement(samples[0], move, 0, 0, (), self.task.margin or 0.0)
+        self._searches[key] = result
+        self.tick(result.plans)
+        return result
+
+    def _place(
+        self,
+        samples: list[Scenario],
+        move: tuple[int, ...],
+        faces: Sequence[int],
+        seeds: Sequence[Grasp],
+        report: Callable[[int, int], None],
+    ) -> Placement:
+        budget = max(1, min(self.task.budget.placements, self.left))
+        return place(
             samples[0],
             list(move),
             budget,
@@ -186,16 +211,15 @@ class Evaluator:
             along=samples,
             floor=self.floor,
             seeds=[(s.points[list(move)], [s.faces[i] for i in move]) for s in seeds],
+            warm=self.warm,
+            clearance=self.task.clearance,
         )
-        self._searches[key] = result
-        self.tick(result.plans)
-        return result
 
     def exhaustive(self, datas: Sequence[dict[str, Any]]) -> list[SampleResult]:
         """Every admissible combination of each scenario dict (cold, exhaustive), memoised by the dict."""
         keys = [key_of(d) for d in datas]
         todo: dict[str, dict[str, Any]] = {}
-        for k, d in zip(keys, datas):
+        for k, d in zip(keys, datas, strict=True):
             if k not in self._exhaustive:
                 todo.setdefault(k, d)
         if todo:

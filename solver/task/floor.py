@@ -89,7 +89,7 @@ class RestingFace:
 
 
 def _facets(points: FloatArray, extent: float) -> list[tuple[FloatArray, float, list[int], list[tuple[int, int]]]]:
-    """The hull's planar facets: (outward normal, offset, vertex indices, boundary edges as index pairs)."""
+    """Return the hull's planar facets: (outward normal, offset, vertex indices, boundary edges as index pairs)."""
     from scipy.spatial import ConvexHull
 
     hull = ConvexHull(points)
@@ -116,7 +116,7 @@ def _facets(points: FloatArray, extent: float) -> list[tuple[FloatArray, float, 
 
 
 def _inside(normal: FloatArray, vertices: FloatArray, edges: list[FloatArray], com: FloatArray) -> float:
-    """The least distance [m] of the centre of mass, projected on the facet, inside its edges (negative: out)."""
+    """Return the least distance [m] of the centre of mass, projected on the facet, inside its edges (negative: out)."""
     centre = vertices.mean(axis=0)
     least = math.inf
     for a, b in edges:
@@ -131,7 +131,7 @@ def _inside(normal: FloatArray, vertices: FloatArray, edges: list[FloatArray], c
 def _edge_lines(
     facet: int, boundary: list[tuple[int, int]], vertex_sets: list[set[int]], points: FloatArray
 ) -> dict[int, FloatArray]:
-    """The facet's boundary grouped by the facet across it: ``{other facet: (2, 3) the line's ends}``."""
+    """Return the facet's boundary grouped by the facet across it: ``{other facet: (2, 3) the line's ends}``."""
     lines: dict[int, list[int]] = {}
     for i, j in boundary:
         other = next(g for g, vs in enumerate(vertex_sets) if g != facet and i in vs and j in vs)
@@ -147,7 +147,7 @@ def _edge_lines(
 
 
 def _body_face(body: Body, normal: FloatArray, offset: float) -> int | None:
-    """The body face whose plane is the facet's, None if there is none."""
+    """Return the body face whose plane is the facet's, None if there is none."""
     for f in faces_of(body):
         if np.max(np.abs(f.normal - normal)) < 1e-7 and abs(float(f.triangles[0, 0] @ normal) + offset) < (
             1e-7 * body.extent
@@ -184,7 +184,7 @@ def resting_faces(body: Body) -> tuple[RestingFace, ...]:
 
 
 def _dihedral(n1: FloatArray, n2: FloatArray) -> float:
-    """The interior angle [rad] between two facets of outward normals n1 and n2."""
+    """Return the interior angle [rad] between two facets of outward normals n1 and n2."""
     return math.pi - math.acos(float(np.clip(n1 @ n2, -1.0, 1.0)))
 
 
@@ -203,7 +203,7 @@ def rotation_of(body: Body, pose: Pose) -> FloatArray:
 
 
 def height(body: Body, R: FloatArray) -> float:
-    """The world height [m] of the object frame's origin with rotation R, the lowest vertex on the floor."""
+    """Return the world height [m] of the object frame's origin with rotation R, the lowest vertex on the floor."""
     return -float(np.min(body.hull_vertices @ R[2]))
 
 
@@ -219,7 +219,7 @@ def footprint(body: Body, R: FloatArray, position: tuple[float, float]) -> Float
 
 
 def pose_of(body: Body, R: FloatArray, position: tuple[float, float]) -> tuple[Pose, float]:
-    """The resting pose nearest to rotation R, and the angle [rad] between R and that pose's rotation.
+    """Return the resting pose nearest to rotation R, and the angle [rad] between R and that pose's rotation.
 
     The facet whose normal R turns nearest to straight down, and the yaw that is left.
     """

@@ -24,6 +24,7 @@ the task does not allow.
 from __future__ import annotations
 
 import itertools
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -77,19 +78,19 @@ class Failure:
 
 
 def start_grasp(task: Task) -> Grasp:
-    """The scenario's own finger points as a grasp (the start grasp of ``start_grasp: scenario``)."""
+    """Return the scenario's own finger points as a grasp (the start grasp of ``start_grasp: scenario``)."""
     return grasp_from_points(task.body, np.array([f.point for f in task.scenario.fingers]))
 
 
 def usable_faces(task: Task, prims: Sequence[Primitive]) -> list[int]:
-    """The body faces fingers may touch along ``prims``: allowed, and on the floor at no sample."""
+    """Return the body faces fingers may touch along ``prims``: allowed, and on the floor at no sample."""
     floor = {f for p in prims for f in p.floor_faces}
     allowed = range(len(faces_of(task.body))) if task.allow_faces is None else task.allow_faces
     return [f for f in allowed if f not in floor]
 
 
 def family_of(task: Task, prim: Primitive) -> Family:
-    """The samples of ``prim`` as the planner solves them (the scenario's fingers standing in)."""
+    """Return the samples of ``prim`` as the planner solves them (the scenario's fingers standing in)."""
     read = task.scenario.data
     out = []
     for s in prim.samples:
@@ -99,7 +100,7 @@ def family_of(task: Task, prim: Primitive) -> Family:
 
 
 def rest_data(task: Task, pose: Pose, grasp: Grasp, present: Sequence[int]) -> dict[str, object]:
-    """The solved scenario of the object at rest in ``pose`` held by the fingers ``present``."""
+    """Return the solved scenario of the object at rest in ``pose`` held by the fingers ``present``."""
     R = rotation_of(task.body, pose)
     data = sample_data(task.scenario.data, R, None, finger_entries(task.scenario.data["fingers"], grasp, present))
     return solved_data(data, R)
@@ -110,7 +111,7 @@ def _joined(families: Sequence[Family]) -> Family:
 
 
 def _found(result: Placement, base: Grasp, move: tuple[int, ...], floor: float) -> list[tuple[Grasp, PointResult]]:
-    """The placements of a search at or above the floor, as grasps (``base`` with ``move`` placed)."""
+    """Return the placements of a search at or above the floor, as grasps (``base`` with ``move`` placed)."""
     out = []
     for p in result.placements:
         if p.result.stability is None or p.result.stability < floor:
@@ -129,14 +130,23 @@ class _Planner:
         self.ev, self.task, self.prims = ev, task, list(prims)
         self.fams = [family_of(task, p) for p in prims]
         self.faces = [set(usable_faces(task, [p])) for p in prims]
-        self.best: float | None = None
+        self.best: dict[int, float] = {}  # per primitive, the highest least z a search found for it
         self.searched = 0
 
     def on_faces(self, g: Grasp, i: int) -> bool:
         return all(f in self.faces[i] for f in g.faces)
 
+    def clear(self, g: Grasp, i: int) -> bool:
+        """Every fingertip at least the task's clearance above the floor at every sample of primitive i."""
+        for s in self.prims[i].samples:
+            up = s.rotation[2]
+            low = float(np.min(self.task.body.hull_vertices @ up))
+            if float(np.min(g.points @ up)) - low < self.task.clearance - 1e-12:
+                return False
+        return True
+
     def holds(self, g: Grasp, i: int) -> bool:
-        if not self.on_faces(g, i):
+        if not self.on_faces(g, i) or not self.clear(g, i):
             return False
         r = self.ev.holds(g, self.fams[i])
         return r.stability is not None and r.stability >= self.ev.floor
@@ -148,30 +158,34 @@ class _Planner:
             k += 1
         return k - i
 
-    def search(self, fams: Sequence[Family], base: Grasp, move: tuple[int, ...], faces: set[int]) -> list[Grasp]:
-        """The grasps at or above the floor that a search for fingers ``move`` finds (``base`` holding the
-        others, and seeding the search when its fingers are on ``faces``)."""
+    def search(
+        self, i: int, fams: Sequence[Family], base: Grasp, move: tuple[int, ...], faces: set[int]
+    ) -> list[Grasp]:
+        """Return the grasps at or above the floor that a search for fingers ``move`` finds.
+
+        ``base`` holds the other fingers, and seeds the search when its fingers are on ``faces``.
+        """
         fam = _joined(fams)
         seeds = [base] if all(base.faces[i] in faces for i in move) else []
         result = self.ev.search(fam, base, move, sorted(faces), seeds=seeds)
         self.searched += result.solves
         top = result.placements[0].result.stability if result.placements else None
-        if top is not None and (self.best is None or top > self.best):
-            self.best = top
+        if top is not None and top > self.best.get(i, -math.inf):
+            self.best[i] = top
         found = _found(result, base, move, self.ev.floor)
         for g, r in found:
             self.ev.remember(fam, g, r)
         return [g for g, _r in found]
 
     def choose(self, options: list[Grasp], i: int) -> Grasp | None:
-        """The option that holds the most primitives after i (then the first: the largest least z)."""
+        """Return the option that holds the most primitives after i (then the first: the largest least z)."""
         if not options:
             return None
         ranked = [(self.run(g, i + 1), -k, g) for k, g in enumerate(options[:CHOICES])]
         return max(ranked, key=lambda t: (t[0], t[1]))[2]
 
     def regrasp(self, pose: Pose, old: Grasp, new: Grasp) -> tuple[Regrasp, ...] | None:
-        """The fingers that differ moved one at a time, in the first order whose every lift holds."""
+        """Return the fingers that differ moved one at a time, in the first order whose every lift holds."""
         moving = old.differs(new)
         for order in itertools.permutations(moving):
             cur, steps, ok = old, [], True
@@ -190,15 +204,17 @@ class _Planner:
 
 
 def _first_stretch(pl: _Planner, i: int, held: Grasp, stretch: list[int]) -> Grasp | None:
-    """A grasp of all fingers that holds primitives ``stretch`` and i (no regrasp yet, fingers started off)."""
+    """Return a grasp of all fingers that holds primitives ``stretch`` and i (no regrasp yet, fingers started off)."""
     faces = set.intersection(*(pl.faces[k] for k in [*stretch, i]))
-    options = pl.search([pl.fams[k] for k in [*stretch, i]], held, tuple(range(held.n)), faces)
+    options = pl.search(i, [pl.fams[k] for k in [*stretch, i]], held, tuple(range(held.n)), faces)
     return pl.choose(options, i)
 
 
 def _new_grasp(pl: _Planner, i: int, held: Grasp) -> tuple[Grasp, tuple[Regrasp, ...]] | bool:
-    """Regrasp before primitive i: the fewest fingers moved (each subset's own search), in a feasible order;
-    else whether some grasp of all the fingers holds the primitive (its regrasp failing)."""
+    """Regrasp before primitive i, the fewest fingers moved (each subset's own search), in a feasible order.
+
+    Without one: whether some grasp of all the fingers holds the primitive (its regrasp failing).
+    """
     pose = pl.prims[i - 1].end if i > 0 else pl.task.start
     n = held.n
     options: list[Grasp] = []
@@ -207,7 +223,7 @@ def _new_grasp(pl: _Planner, i: int, held: Grasp) -> tuple[Grasp, tuple[Regrasp,
             faces = pl.faces[i]
             if any(held.faces[j] not in faces for j in range(n) if j not in move):
                 continue
-            options = pl.search([pl.fams[i]], held, move, faces)
+            options = pl.search(i, [pl.fams[i]], held, move, faces)
             for g in sorted(options[:CHOICES], key=lambda g: -pl.run(g, i)):
                 steps = pl.regrasp(pose, held, g)
                 if steps is not None:
@@ -239,13 +255,13 @@ def plan_grasps(ev: Evaluator, task: Task, prims: Sequence[Primitive], regrasp: 
                 held = got
                 continue
             if not stretch:  # nothing holds the first primitive by itself
-                return Failure(i, pl.best, pl.searched)
+                return Failure(i, pl.best.get(i), pl.searched)
         assert held is not None
         if not regrasp:
-            return Failure(i, pl.best, pl.searched, alone=False, needs_regrasp=True)
+            return Failure(i, pl.best.get(i), pl.searched, alone=False, needs_regrasp=True)
         new = _new_grasp(pl, i, held)
         if isinstance(new, bool):
-            return Failure(i, pl.best, pl.searched, alone=not new)
+            return Failure(i, pl.best.get(i), pl.searched, alone=not new)
         held, steps = new
         regrasped = True
         grasps.append(held)
@@ -254,8 +270,10 @@ def plan_grasps(ev: Evaluator, task: Task, prims: Sequence[Primitive], regrasp: 
 
 
 def hand_plan(ev: Evaluator, task: Task, prims: Sequence[Primitive], points: Sequence[np.ndarray]) -> GraspPlan | str:
-    """The given grasps (finger points (n, 3) per primitive) checked: each holds its primitive, each change
-    is a feasible regrasp; the plan, or why not in words."""
+    """Check given grasps (finger points (n, 3) per primitive): the plan, or why not in words.
+
+    Each grasp must hold its primitive, and each change must be a feasible regrasp.
+    """
     if len(points) != len(prims):
         return f"{len(points)} grasps for {len(prims)} primitives"
     pl = _Planner(ev, task, prims)

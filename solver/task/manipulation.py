@@ -61,7 +61,7 @@ class Sample:
     turned: float
 
     def to_dict(self) -> dict[str, Any]:
-        """The sample as in the manipulation file."""
+        """Return the sample as in the manipulation file."""
         return {
             "scenario": self.scenario,
             "position": [float(self.position[0]) + 0.0, float(self.position[1]) + 0.0],
@@ -89,7 +89,7 @@ class Step:
         return min(s.stability for s in self.samples)
 
     def to_dict(self) -> dict[str, Any]:
-        """The step as in the manipulation file."""
+        """Return the step as in the manipulation file."""
         return {
             "kind": self.kind,
             **self.detail,
@@ -109,7 +109,7 @@ class Totals:
     cost: float
 
     def to_dict(self) -> dict[str, Any]:
-        """The ``totals`` of the file."""
+        """Return the ``totals`` of the file."""
         return {
             "primitives": self.primitives,
             "regrasps": self.regrasps,
@@ -144,7 +144,7 @@ class Manipulation:
         return [s for st in self.steps for s in st.samples]
 
     def to_dict(self) -> dict[str, Any]:
-        """The ``graspless-manipulation/1`` file."""
+        """Return the ``graspless-manipulation/1`` file."""
         return {
             "format": MANIPULATION_FORMAT,
             "task": self.task.name,
@@ -160,12 +160,12 @@ class Manipulation:
         }
 
     def to_json(self, indent: int | None = 1) -> str:
-        """The file as strict JSON text."""
+        """Return the file as strict JSON text."""
         return json.dumps(self.to_dict(), indent=indent, allow_nan=False)
 
 
 def pose_dict(task: Task, pose: Pose) -> dict[str, Any]:
-    """A pose as in the file: its rotation (axis, degrees), position, resting face and yaw."""
+    """Return a pose as in the file: its rotation (axis, degrees), position, resting face and yaw."""
     axis, angle = axis_angle(rotation_of(task.body, pose))
     return {
         "rotation": {"axis": axis, "angle_deg": angle},
@@ -194,7 +194,7 @@ def _drafts(task: Task, prims: Sequence[Primitive], plan: GraspPlan) -> list[tup
     fingers = task.scenario.data["fingers"]
     n = task.scenario.n
     out: list[tuple[str, dict[str, Any], list[_Draft]]] = []
-    for prim, grasp, regrasps in zip(prims, plan.grasps, plan.regrasps):
+    for prim, grasp, regrasps in zip(prims, plan.grasps, plan.regrasps, strict=True):
         for rg in regrasps:
             present = tuple(j for j in range(n) if j != rg.finger)
             R = rotation_of(task.body, rg.pose)
@@ -219,13 +219,13 @@ def _drafts(task: Task, prims: Sequence[Primitive], plan: GraspPlan) -> list[tup
 
 
 def _stage(task: Task, r: SampleResult, present: tuple[int, ...], n: int, stable_z: float) -> list[tuple[int, Any]]:
-    """The eligible combinations of a sample: (index into ``admissible``, (force mask over every finger, z))."""
+    """Return the eligible combinations of a sample: (index into ``admissible``, (force mask over every finger, z))."""
     zs = [a.stability for a in r.admissible]
     el = sch.eligible(zs, r.best.stability, task.min_stability, task.min_fraction, stable_z)
     out = []
     for i in el:
         mask = [False] * n
-        for j, m in zip(present, r.admissible[i].modes):
+        for j, m in zip(present, r.admissible[i].modes, strict=True):
             mask[j] = m is Mode.FORCE
         out.append((i, (tuple(mask), float(r.admissible[i].stability or 0.0))))
     return out
@@ -247,13 +247,15 @@ def _sample(d: _Draft, choice: Choice, n: int) -> Sample:
 def assemble(
     ev: Evaluator, task: Task, prims: Sequence[Primitive], plan: GraspPlan
 ) -> tuple[tuple[Step, ...], Totals] | None:
-    """The steps of a planned sequence and their totals, the modes scheduled along all of it; None when
-    some sample has no eligible combination (it cannot be scheduled at the least stability)."""
+    """Return the steps of a planned sequence and their totals, the modes scheduled along all of it.
+
+    None when some sample has no eligible combination (it cannot be scheduled at the least stability).
+    """
     n = task.scenario.n
     groups = _drafts(task, prims, plan)
     drafts = [d for _k, _det, ds in groups for d in ds]
     results = ev.exhaustive([d.solved for d in drafts])
-    stages = [_stage(task, r, d.present, n, ev.tol.stable_z) for r, d in zip(results, drafts)]
+    stages = [_stage(task, r, d.present, n, ev.tol.stable_z) for r, d in zip(results, drafts, strict=True)]
     if any(not s for s in stages):
         return None
     present = [tuple(j in d.present for j in range(n)) for d in drafts]

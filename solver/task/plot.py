@@ -40,9 +40,19 @@ def _mesh(go: Any, m: Manipulation, R: np.ndarray, position: tuple[float, float]
     v = world_points(body, R, position, body.vertices)
     f = body.faces
     return go.Mesh3d(
-        x=v[:, 0], y=v[:, 1], z=v[:, 2], i=f[:, 0], j=f[:, 1], k=f[:, 2],
-        color=colour, opacity=0.3, flatshading=True, name=name, showlegend=False, hoverinfo="name",
-    )  # fmt: skip
+        x=v[:, 0],
+        y=v[:, 1],
+        z=v[:, 2],
+        i=f[:, 0],
+        j=f[:, 1],
+        k=f[:, 2],
+        color=colour,
+        opacity=0.3,
+        flatshading=True,
+        name=name,
+        showlegend=False,
+        hoverinfo="name",
+    )
 
 
 def _edges(m: Manipulation, poses: list[tuple[np.ndarray, tuple[float, float]]]) -> np.ndarray:
@@ -64,14 +74,23 @@ def _gaps(v: np.ndarray) -> list[float | None]:
 
 def _lines(go: Any, xyz: np.ndarray, colour: str, name: str, dash: str = "solid") -> Any:
     return go.Scatter3d(
-        x=_gaps(xyz[:, 0]), y=_gaps(xyz[:, 1]), z=_gaps(xyz[:, 2]), mode="lines", name=name, legendgroup=name,
-        line={"color": colour, "width": 3, "dash": dash}, hoverinfo="name", connectgaps=False,
-    )  # fmt: skip
+        x=_gaps(xyz[:, 0]),
+        y=_gaps(xyz[:, 1]),
+        z=_gaps(xyz[:, 2]),
+        mode="lines",
+        name=name,
+        legendgroup=name,
+        line={"color": colour, "width": 3, "dash": dash},
+        hoverinfo="name",
+        connectgaps=False,
+    )
 
 
 def _drawn(m: Manipulation) -> list[tuple[str, Sample]]:
-    """The samples drawn in 3D with their step's kind: every third sample of a tumble or pivot, and every
-    step's last one."""
+    """Return the samples drawn in 3D, with their step's kind.
+
+    Every third sample of a tumble or pivot, and every step's last one.
+    """
     keep: list[tuple[str, Sample]] = []
     for st in m.steps:
         if st.kind in ("tumble", "pivot"):
@@ -82,12 +101,12 @@ def _drawn(m: Manipulation) -> list[tuple[str, Sample]]:
 
 
 def _fingers(go: Any, m: Manipulation, drawn: list[Sample]) -> list[Any]:
-    """The fingertips at the drawn samples, one trace per mode."""
+    """Return the fingertips at the drawn samples, one trace per mode."""
     pts: dict[Mode, list[np.ndarray]] = {Mode.FORCE: [], Mode.POSITION: []}
     for s in drawn:
         P = np.array([s.points[j] for j in s.fingers], dtype=float).reshape(-1, 3)
         W = world_points(m.task.body, s.rotation, s.position, P)
-        for w, mode in zip(W, s.modes):
+        for w, mode in zip(W, s.modes, strict=True):
             pts[mode].append(w)
     out = []
     for mode, colour in ((Mode.FORCE, FORCE_RGB), (Mode.POSITION, POSITION_RGB)):
@@ -101,13 +120,13 @@ def _fingers(go: Any, m: Manipulation, drawn: list[Sample]) -> list[Any]:
                     mode="markers",
                     name=f"finger, {mode.value} control",
                     marker={"size": 6, "color": _rgb(colour), "line": {"width": 1, "color": "#222"}},
-                )  # fmt: skip
+                )
             )
     return out
 
 
 def _floor(go: Any, m: Manipulation, xyz: np.ndarray) -> Any:
-    """The floor under everything drawn (the working area when there is one)."""
+    """Return the floor under everything drawn (the working area when there is one)."""
     if m.task.area is not None:
         (x0, x1), (y0, y1) = m.task.area
     else:
@@ -115,9 +134,18 @@ def _floor(go: Any, m: Manipulation, xyz: np.ndarray) -> Any:
         x0, y0 = np.nanmin(xyz[:, 0]) - pad, np.nanmin(xyz[:, 1]) - pad
         x1, y1 = np.nanmax(xyz[:, 0]) + pad, np.nanmax(xyz[:, 1]) + pad
     return go.Mesh3d(
-        x=[x0, x1, x1, x0], y=[y0, y0, y1, y1], z=[0, 0, 0, 0], i=[0, 0], j=[1, 2], k=[2, 3],
-        color="#c8b99a", opacity=0.35, name="floor", showlegend=False, hoverinfo="name",
-    )  # fmt: skip
+        x=[x0, x1, x1, x0],
+        y=[y0, y0, y1, y1],
+        z=[0, 0, 0, 0],
+        i=[0, 0],
+        j=[1, 2],
+        k=[2, 3],
+        color="#c8b99a",
+        opacity=0.35,
+        name="floor",
+        showlegend=False,
+        hoverinfo="name",
+    )
 
 
 def _scene(go: Any, m: Manipulation) -> list[Any]:
@@ -146,7 +174,7 @@ def _scene(go: Any, m: Manipulation) -> list[Any]:
 
 
 def _timeline(go: Any, m: Manipulation) -> list[Any]:
-    """The scheduled z along the samples, per step; the least stability; the switches."""
+    """Return the scheduled z along the samples, per step; the least stability; the switches."""
     traces, k = [], 0
     shown: set[str] = set()
     prev: Sample | None = None
@@ -165,7 +193,7 @@ def _timeline(go: Any, m: Manipulation) -> list[Any]:
                 line={"color": KIND_COLOURS.get(st.kind, "#333")},
                 xaxis="x",
                 yaxis="y",
-            )  # fmt: skip
+            )
         )
         shown.add(st.kind)
         for j, s in enumerate(st.samples):
@@ -180,7 +208,7 @@ def _timeline(go: Any, m: Manipulation) -> list[Any]:
             mode="lines",
             name="least stability",
             line={"dash": "dash", "color": "#2ca02c"},
-        )  # fmt: skip
+        )
     )
     if switches:
         a = np.array(switches)
@@ -191,19 +219,22 @@ def _timeline(go: Any, m: Manipulation) -> list[Any]:
 
 
 def _switched(a: Sample, b: Sample) -> bool:
-    ma = dict(zip(a.fingers, a.modes))
-    return any(ma.get(f, mode) is not mode for f, mode in zip(b.fingers, b.modes))
+    ma = dict(zip(a.fingers, a.modes, strict=True))
+    return any(ma.get(f, mode) is not mode for f, mode in zip(b.fingers, b.modes, strict=True))
 
 
 def figure(m: Manipulation) -> Any:
-    """The plotly figure of a manipulation (planned or not: then the start, the goal and the reason)."""
+    """Return the plotly figure of a manipulation (planned or not: then the start, the goal and the reason)."""
     import plotly.graph_objects as go
     from plotly.subplots import make_subplots
 
     fig = make_subplots(
-        rows=2, cols=1, row_heights=[0.68, 0.32], vertical_spacing=0.06,
+        rows=2,
+        cols=1,
+        row_heights=[0.68, 0.32],
+        vertical_spacing=0.06,
         specs=[[{"type": "scene"}], [{"type": "xy"}]],
-    )  # fmt: skip
+    )
     for tr in _scene(go, m):
         fig.add_trace(tr, row=1, col=1)
     for tr in _timeline(go, m):
@@ -216,9 +247,11 @@ def figure(m: Manipulation) -> Any:
     else:
         head = f"{name}: {m.status}: {m.reason}"
     fig.update_layout(
-        title={"text": head[:160]}, template="plotly_white", margin={"l": 50, "r": 20, "t": 50, "b": 40},
+        title={"text": head[:160]},
+        template="plotly_white",
+        margin={"l": 50, "r": 20, "t": 50, "b": 40},
         scene={"aspectmode": "data", "camera": {"eye": {"x": 0.4, "y": -2.0, "z": 0.7}}},
-    )  # fmt: skip
+    )
     fig.update_xaxes(title_text="sample (in order)", row=2, col=1)
     fig.update_yaxes(title_text="stability z", row=2, col=1)
     return fig

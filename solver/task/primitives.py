@@ -86,7 +86,7 @@ class Primitive:
     detail: dict[str, Any] = field(default_factory=dict)
 
     def motion(self) -> dict[str, list[float]]:
-        """The scenario's ``motion`` while the object moves."""
+        """Return the scenario's ``motion`` while the object moves."""
         return {"linear": self.linear.tolist(), "angular": self.angular.tolist(), "about": self.about.tolist()}
 
 
@@ -104,7 +104,7 @@ def _faces_on_floor(body: Body, facets: tuple[int, ...]) -> tuple[int, ...]:
 
 
 def slide(body: Body, pose: Pose, vector: tuple[float, float]) -> Primitive:
-    """The slide from ``pose`` by ``vector`` (x, y) [m] along the floor."""
+    """Build the slide from ``pose`` by ``vector`` (x, y) [m] along the floor."""
     R = rotation_of(body, pose)
     d = np.array([vector[0], vector[1], 0.0])
     length = float(np.linalg.norm(d))
@@ -137,7 +137,7 @@ def tumble_axis(body: Body, pose: Pose, edge: int) -> tuple[FloatArray, FloatArr
 
 
 def tumble(body: Body, pose: Pose, edge: int, step: float) -> Primitive:
-    """The tumble from ``pose`` about floor edge ``edge`` of its face onto the facet across it.
+    """Build the tumble from ``pose`` about floor edge ``edge`` of its face onto the facet across it.
 
     Samples every ``step`` [rad] or less from the lift-off, the last one at rest on the new face.
     Raises ValueError when the object cannot rest on that facet.
@@ -172,8 +172,11 @@ def tumble(body: Body, pose: Pose, edge: int, step: float) -> Primitive:
 
 
 def pivot(body: Body, pose: Pose, vertex: int, angle: float, step: float) -> Primitive:
-    """The pivot from ``pose`` by ``angle`` [rad] (positive: counter-clockwise seen from above) about the
-    vertical through vertex ``vertex`` of its resting face; samples every ``step`` [rad] or less."""
+    """Build the pivot from ``pose`` by ``angle`` [rad] about a vertex of its resting face.
+
+    The object turns about the vertical through vertex ``vertex`` of the face, counter-clockwise seen from
+    above for a positive angle; samples every ``step`` [rad] or less.
+    """
     face = resting_faces(body)[pose.face]
     v = face.vertices[vertex]
     R0 = rotation_of(body, pose)

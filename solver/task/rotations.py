@@ -33,7 +33,7 @@ def yaw_matrix(yaw: float) -> FloatArray:
 
 
 def yaw_of(M: FloatArray) -> float:
-    """The yaw [rad] of a rotation about the vertical (the nearest one for a rotation that is almost one)."""
+    """Return the yaw [rad] of a rotation about the vertical (the nearest one for a rotation that is almost one)."""
     return math.atan2(float(M[1, 0] - M[0, 1]), float(M[0, 0] + M[1, 1]))
 
 
@@ -58,13 +58,13 @@ def between(u: FloatArray, v: FloatArray) -> FloatArray:
 
 
 def angle_between(A: FloatArray, B: FloatArray) -> float:
-    """The angle [rad] of the rotation taking ``A`` to ``B`` (both (3, 3) rotations)."""
+    """Return the angle [rad] of the rotation taking ``A`` to ``B`` (both (3, 3) rotations)."""
     c = (float(np.trace(A.T @ B)) - 1.0) / 2.0
     return math.acos(min(1.0, max(-1.0, c)))
 
 
 def axis_angle(R: FloatArray) -> tuple[list[float], float]:
-    """A rotation (3, 3) as (unit axis, angle in degrees from 0 to 180), as a scenario's ``pose.rotation``.
+    """Return a rotation (3, 3) as (unit axis, angle in degrees from 0 to 180), as a scenario's ``pose.rotation``.
 
     The identity is ``([0, 0, 1], 0)``; a half turn takes its axis from the
     largest diagonal entry of (R + I) / 2.

@@ -48,24 +48,24 @@ class Grasp:
         return len(self.faces)
 
     def key(self) -> tuple[float, ...]:
-        """A hashable key of the finger points (rounded to 1e-12 m)."""
+        """Return a hashable key of the finger points (rounded to 1e-12 m)."""
         return tuple(np.round(self.points, 12).ravel().tolist())
 
     def moved(self, others: Grasp, fingers: Sequence[int]) -> Grasp:
-        """This grasp with ``fingers`` where ``others`` has them."""
+        """Return a copy of the grasp with ``fingers`` where ``others`` has them."""
         P, N, F = self.points.copy(), self.normals.copy(), list(self.faces)
         for i in fingers:
             P[i], N[i], F[i] = others.points[i], others.normals[i], others.faces[i]
         return Grasp(P, N, tuple(F))
 
     def differs(self, other: Grasp) -> tuple[int, ...]:
-        """The fingers whose points differ (by more than 1e-12 m)."""
+        """Return the fingers whose points differ (by more than 1e-12 m)."""
         d = np.max(np.abs(self.points - other.points), axis=1)
         return tuple(int(i) for i in np.flatnonzero(d > 1e-12))
 
 
 def grasp_from_points(body: Body, points: FloatArray) -> Grasp:
-    """The grasp of finger points (n, 3) lying on faces: each finger's nearest face and its inward normal."""
+    """Return the grasp of finger points (n, 3) lying on faces: each finger's nearest face and its inward normal."""
     faces = faces_of(body)
     P = np.asarray(points, dtype=float).reshape(-1, 3)
     F, N = [], []
@@ -92,8 +92,11 @@ def _in_face(face: Any, p: FloatArray) -> bool:
 
 
 def finger_entries(fingers: Sequence[Mapping[str, Any]], grasp: Grasp, present: Sequence[int]) -> list[dict[str, Any]]:
-    """The scenario's ``fingers`` list: each present finger's point and normal from the grasp, mu and f_max
-    from the task's fingers (``fingers``: the entries of the scenario as read)."""
+    """Return a scenario's ``fingers`` list for the fingers ``present``.
+
+    Each finger's point and normal come from the grasp, its mu and f_max from the task's fingers
+    (``fingers``: the entries of the scenario as read).
+    """
     out = []
     for i in present:
         out.append(
@@ -113,7 +116,7 @@ def sample_data(
     motion: Mapping[str, Any] | None,
     fingers: list[dict[str, Any]],
 ) -> dict[str, Any]:
-    """A sample's complete scenario: the task's scenario as read, posed, moving (None: at rest) and grasped."""
+    """Return a sample's complete scenario: the task's scenario as read, posed, moving (None: at rest) and grasped."""
     data = copy.deepcopy(dict(read))
     axis, angle = axis_angle(rotation)
     data["pose"] = {"rotation": {"axis": axis, "angle_deg": angle}}
@@ -129,7 +132,7 @@ def vertical(rotation: FloatArray) -> FloatArray:
 
 
 def solved_data(data: Mapping[str, Any], rotation: FloatArray) -> dict[str, Any]:
-    """The scenario the planner solves for a sample: ``data`` with the least rotation that keeps its vertical."""
+    """Return the scenario the planner solves for a sample: ``data`` with the least rotation that keeps its vertical."""
     out = dict(data)
     axis, angle = axis_angle(between(vertical(rotation), UP))
     out["pose"] = {"rotation": {"axis": axis, "angle_deg": angle}}
@@ -137,7 +140,7 @@ def solved_data(data: Mapping[str, Any], rotation: FloatArray) -> dict[str, Any]
 
 
 def key_of(data: Mapping[str, Any]) -> str:
-    """A short key of a scenario (its canonical JSON's digest)."""
+    """Return a short key of a scenario (its canonical JSON's digest)."""
     return hashlib.sha1(json.dumps(data, sort_keys=True, allow_nan=False).encode()).hexdigest()
 
 

@@ -45,7 +45,7 @@ from solver.tolerances import DEFAULT, Tolerances
 
 
 def describe(prim: Primitive) -> str:
-    """A primitive in words (for reasons)."""
+    """Describe a primitive in words (for reasons)."""
     d = prim.detail
     if prim.kind == "tumble":
         return f"tumble from face {d['from_face']} onto face {d['to_face']}"
@@ -92,12 +92,11 @@ def _plan_candidate(ev: Evaluator, task: Task, cand: Candidate, regrasp: bool, s
 
 
 def _search(ev: Evaluator, task: Task, census: Census, st: _State) -> bool:
-    """Plan the candidates by their least possible cost; True when the search ran to its end (not stopped by
-    the budget).
+    """Plan the candidates by their least possible cost; True when the search ran to its end.
 
     A candidate is planned first without regrasps (its least cost: ``cost.primitive`` per primitive); one
     that needs a regrasp comes back with that least cost raised by ``cost.regrasp``, planned with regrasps
-    only if no cheaper manipulation has been found by then.
+    only if no cheaper manipulation has been found by then.  False: the budget stopped it.
     """
     w = task.cost
     gen = candidates(task, census)
@@ -222,6 +221,7 @@ def plan_task(
     progress: Callable[[int, int], None] | None = None,
     cancelled: Callable[[], bool] | None = None,
     tol: Tolerances = DEFAULT,
+    warm: bool = False,
 ) -> Manipulation:
     """Plan a manipulation task: the cheapest sequence of primitives found within the budget.
 
@@ -236,6 +236,10 @@ def plan_task(
     cancelled : callable, optional
         Checked as plans are solved: true stops the search with ``TaskCancelled``.
     tol : Tolerances
+    warm : bool
+        Warm-start the search's plans along each primitive's samples (the same z to rounding; the file's
+        numbers come from cold solves either way).  Off by default: measured slower on the paper's Example 2
+        (1.16x the CPU time, median of 6 interleaved pairs), as most placements stop after a sample or two.
 
     Returns
     -------
@@ -244,7 +248,7 @@ def plan_task(
     """
     task = source if isinstance(source, Task) else read_task(source, tol=tol)
     t0 = time.perf_counter()
-    ev = Evaluator(task, executor, progress, cancelled, tol)
+    ev = Evaluator(task, executor, progress, cancelled, tol, warm)
     census, st = Census(), _State()
     early = _before_search(task)
     if early is not None:

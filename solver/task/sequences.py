@@ -78,8 +78,10 @@ def _distances(task: Task) -> dict[int, int]:
 
 
 def tumble_paths(task: Task, depth: int) -> list[tuple[int, ...]]:
-    """Every sequence of exactly ``depth`` tumbles (edge indices, face by face) from the start's face to the
-    goal's, over stable faces, in a fixed order."""
+    """Return every sequence of exactly ``depth`` tumbles from the start's face to the goal's.
+
+    Each is a tuple of edge indices, face by face, over stable faces, in a fixed order.
+    """
     if "tumble" not in task.primitives:
         return [()] if depth == 0 and task.start.face == task.goal.face else []
     faces = resting_faces(task.body)
@@ -102,7 +104,7 @@ def tumble_paths(task: Task, depth: int) -> list[tuple[int, ...]]:
 
 
 def _chain(task: Task, specs: list[Spec], cache: dict[tuple[Pose, str, Any], Primitive]) -> list[Primitive]:
-    """The primitives of ``specs`` one after the other from the start."""
+    """Build the primitives of ``specs`` one after the other from the start."""
     pose, out = task.start, []
     for kind, arg in specs:
         key = (pose, kind, arg)
@@ -127,7 +129,7 @@ def _end(task: Task, prims: list[Primitive]) -> Pose:
 
 
 def _yaw_fix(task: Task, path: tuple[int, ...], census: Census) -> float | None:
-    """The pivot angle the path needs (None: none, within the angle tolerance)."""
+    """Return the pivot angle the path needs (None: none, within the angle tolerance)."""
     end = _end(task, _chain(task, [("tumble", k) for k in path], census.cache))
     if angle_between(rotation_of(task.body, end), task.goal_rotation) <= task.angle_tolerance:
         return None
@@ -135,7 +137,7 @@ def _yaw_fix(task: Task, path: tuple[int, ...], census: Census) -> float | None:
 
 
 def _with_slide(task: Task, specs: list[Spec], census: Census) -> Iterator[list[Primitive]]:
-    """The sequence of ``specs``, and with a slide fixing the position at each place, when one is needed."""
+    """Return the sequence of ``specs``, and with a slide fixing the position at each place, when one is needed."""
     bare = _chain(task, specs, census.cache)
     d = np.array(task.goal.position) - np.array(_end(task, bare).position)
     if float(np.linalg.norm(d)) <= task.position_tolerance:
@@ -150,7 +152,7 @@ def _with_slide(task: Task, specs: list[Spec], census: Census) -> Iterator[list[
 
 
 def _pivots(task: Task, path: tuple[int, ...], census: Census) -> Iterator[list[Spec]]:
-    """The path's specs, with a pivot at each place and about each vertex of that face when one is needed."""
+    """Return the path's specs, with a pivot at each place and about each vertex of that face when one is needed."""
     specs: list[Spec] = [("tumble", k) for k in path]
     angle = _yaw_fix(task, path, census)
     if angle is None:

@@ -60,7 +60,7 @@ class Cost:
     switch: float = 1.0
 
     def of(self, primitives: int, regrasps: int, switches: int) -> float:
-        """The cost of a manipulation with these counts."""
+        """Return the cost of a manipulation with these counts."""
         return self.primitive * primitives + self.regrasp * regrasps + self.switch * switches
 
 
@@ -101,6 +101,10 @@ class Task:
         ``free`` (the fingers start off the object) or ``scenario`` (at the scenario's points).
     allow_faces : tuple of int or None
         Faces the fingers may touch (None: all).
+    margin : float or None
+        [m] how close a finger may come to its face's edges (None: 2 % of the largest extent).
+    clearance : float
+        [m] the least height of a fingertip above the floor at every sample.
     """
 
     name: str
@@ -120,6 +124,7 @@ class Task:
     start_grasp: str
     allow_faces: tuple[int, ...] | None
     margin: float | None
+    clearance: float
     seed: int
     data: Mapping[str, Any]
 
@@ -129,7 +134,7 @@ class Task:
         return self.scenario.body
 
     def to_dict(self) -> dict[str, Any]:
-        """The task as read: its scenario embedded as read (defaults filled in)."""
+        """Return the task as read: its scenario embedded as read (defaults filled in)."""
         out = copy.deepcopy(dict(self.data))
         out["scenario"] = self.scenario.to_dict()
         return out
@@ -187,7 +192,7 @@ def _scenario(value: Any, base_dir: Path | None, tol: Tolerances) -> Scenario:
 
 
 def _rotation(spec: Mapping[str, Any], key: str, scenario: Scenario) -> FloatArray:
-    """The rotation of a start or goal: ``rotation`` (axis, angle) or ``face`` and ``yaw_deg``."""
+    """Return the rotation of a start or goal: ``rotation`` (axis, angle) or ``face`` and ``yaw_deg``."""
     if ("rotation" in spec) == ("face" in spec):
         raise TaskError(key, "needs exactly one of rotation or face")
     if "rotation" in spec:
@@ -372,6 +377,8 @@ def _assemble(
     resolution = _section(data, "resolution")
     step = math.radians(_num(resolution.get("angle_deg", 10.0), "resolution.angle_deg", lo=0.0, lo_open=True, hi=90.0))
     margin = data.get("margin")
+    margin = None if margin is None else _num(margin, "margin", lo=0.0)
+    default_clearance = 0.02 * scenario.body.extent if margin is None else margin
     task = Task(
         name=name,
         scenario=scenario,
@@ -389,7 +396,8 @@ def _assemble(
         area=_area(data.get("area")),
         start_grasp=grasp,
         allow_faces=_faces(data.get("allow_faces"), scenario),
-        margin=None if margin is None else _num(margin, "margin", lo=0.0),
+        margin=margin,
+        clearance=_num(data.get("clearance", default_clearance), "clearance", lo=0.0),
         seed=_int(data.get("seed", 0), "seed", 0, 2**32 - 1),
         data=data,
     )

@@ -11,7 +11,7 @@ import pytest
 
 import solver
 from solver.studies import schedule as sch
-from solver.studies.along import least_along, solve_along, spread_order
+from solver.studies.along import Along, least_along, solve_along, spread_order
 from solver.studies.placement import place
 from solver.studies.stability_map import point_result
 from tests.helpers import asset
@@ -29,27 +29,29 @@ POINTS = np.array([[[0, 0.5, 0.5], [0, -0.5, 0.5]], [[0.1, 0.5, 0.9], [0.1, -0.5
 NORMALS = np.array([[[0, -1, 0], [0, 1, 0]]] * 2, dtype=float)
 
 
-def plain_z(scenario: solver.Scenario, points: np.ndarray) -> float | None:
+def plain_z(scenario: solver.Scenario, points: np.ndarray) -> float:
+    """The best z of ``solver.plan`` with the fingers at ``points`` (-1 when nothing is stable)."""
     d = scenario.to_dict()
     for i, p in enumerate(points):
         d["fingers"][i] = {**d["fingers"][i], "point": p.tolist()}
-    return solver.plan(solver.load_scenario(d)).best.stability
+    z = solver.plan(solver.load_scenario(d)).best.stability
+    return -1.0 if z is None else z
 
 
 def test_the_least_z_along_is_the_least_of_the_samples_plans() -> None:
     got = solve_along(SAMPLES, [0, 1], POINTS, NORMALS)
     for r, pts in zip(got, POINTS):
         zs = [plain_z(s, pts) for s in SAMPLES]
-        assert all(z is not None for z in zs)
-        assert r.stability == pytest.approx(min(zs), rel=1e-12)  # type: ignore[type-var]
+        assert all(z > 0 for z in zs)
+        assert r.stability == pytest.approx(min(zs), rel=1e-12)
         assert r.worst == int(np.argmin(zs)) and r.solves == len(SAMPLES)
 
 
 def test_a_floor_stops_at_the_first_sample_below_it() -> None:
     zs = [plain_z(s, POINTS[0]) for s in SAMPLES]
-    floor = sorted(zs)[1]  # type: ignore[type-var]
-    (r,) = solve_along(SAMPLES, [0, 1], POINTS[:1], NORMALS[:1], order=[0, 1, 2, 3], floor=floor)
-    first_below = next(k for k, z in enumerate(zs) if z < floor)  # type: ignore[operator]
+    floor = sorted(zs)[1]
+    (r,) = solve_along(SAMPLES, [0, 1], POINTS[:1], NORMALS[:1], Along(order=(0, 1, 2, 3), floor=floor))
+    first_below = next(k for k, z in enumerate(zs) if z < floor)
     assert r.solves == first_below + 1
     assert r.stability == pytest.approx(zs[first_below], rel=1e-12)
 
@@ -66,7 +68,8 @@ def test_least_along_solves_in_the_order_given() -> None:
     a = least_along(read, placements, [3, 2, 1, 0], None)
     b = least_along(read, placements, [0, 1, 2, 3], None)
     assert a.stability == b.stability and a.worst == b.worst
-    one = point_result(read[a.worst][0], read[a.worst][1], placements)  # type: ignore[index]
+    assert a.worst is not None
+    one = point_result(read[a.worst][0], read[a.worst][1], placements)
     assert one.stability == a.stability
 
 
@@ -92,8 +95,8 @@ def test_place_along_ranks_by_the_least_z_and_solves_seeds_first() -> None:
     res = place(SAMPLES[0], [0, 1], budget=30, allow_faces=[0, 1, 3, 4], along=SAMPLES, seeds=[seed])
     best = res.placements[0]
     zs = [plain_z(s, np.array(best.points)) for s in SAMPLES]
-    assert best.result.stability == pytest.approx(min(zs), rel=1e-12)  # type: ignore[type-var]
-    assert best.result.stability >= min(plain_z(s, POINTS[1]) for s in SAMPLES) - 1e-12  # type: ignore[type-var]
+    assert best.result.stability == pytest.approx(min(zs), rel=1e-12)
+    assert best.z >= min(plain_z(s, POINTS[1]) for s in SAMPLES) - 1e-12
     assert res.solves <= 30 and res.plans >= res.solves
 
 
