@@ -1,24 +1,16 @@
-"""Grasps along a sequence of primitives: where the fingers go for each one, and the regrasps between.
+"""Grasps on the object along primitives: which grasp holds which primitive, the searches, the regrasps.
 
-Along a candidate manipulation (its primitives in order) the fingers keep
-their grasp as long as it holds: every sample of the next primitive at or
-above the least stability (``Evaluator.holds``).  When it does not:
-
-- while the fingers have not been regrasped yet and started off the object,
-  a grasp is searched that holds the whole stretch so far and the new
-  primitive (the placement search along all their samples, seeded with the
-  grasp so far): no regrasp;
-- otherwise the fingers are regrasped: first moving one finger (each in
-  turn, the others held), then two, ... then all of them, each a placement
-  search along the new primitive's samples.  A regrasp moves its fingers one
-  at a time, the object at rest on the floor; each lift is checked as a plan
-  of the object held by the fingers that stay, at or above the least
-  stability, in some order of the fingers.
-
-Among the grasps a search finds, the one that also holds the most of the
-primitives after it is taken (then the largest least z).  Fingers never touch
-a face that lies on the floor at some sample of their primitives, nor a face
-the task does not allow.
+A grasp **holds** a primitive when its fingers are on faces that touch the
+floor at no sample (and that the task allows), every fingertip stays the
+task's clearance above the floor, and every sample of the primitive is at
+or above the least stability with the fingers there (``Evaluator.holds``).
+Grasps come from placement searches along a primitive's samples, or several
+primitives' (``Planner.search``).  A **regrasp** moves fingers one at a time
+with the object at rest on the floor; each lift is checked as a plan of the
+object held by the fingers that stay, at or above the least stability, in
+the first order of the fingers where every lift holds (``Planner.regrasp``).
+How grasps are assigned to the primitives of a sequence is
+``solver.task.assignment``'s.
 """
 
 from __future__ import annotations
@@ -39,7 +31,7 @@ from solver.task.primitives import Primitive
 from solver.task.samples import Grasp, finger_entries, grasp_from_points, sample_data, solved_data
 from solver.task.task_file import Task
 
-#: Grasps of a search compared for how many following primitives they hold.
+#: The grasps of a search kept in the pool (the best ones by their least z).
 CHOICES = 4
 
 
@@ -123,8 +115,8 @@ def _found(result: Placement, base: Grasp, move: tuple[int, ...], floor: float) 
     return out
 
 
-class _Planner:
-    """The greedy grasp planning of one sequence (see the module docstring)."""
+class Planner:
+    """What grasp planning asks of one sequence: which grasp holds which primitive, searches, regrasps."""
 
     def __init__(self, ev: Evaluator, task: Task, prims: Sequence[Primitive]) -> None:
         self.ev, self.task, self.prims = ev, task, list(prims)
@@ -151,23 +143,19 @@ class _Planner:
         r = self.ev.holds(g, self.fams[i])
         return r.stability is not None and r.stability >= self.ev.floor
 
-    def run(self, g: Grasp, i: int) -> int:
-        """How many primitives from i on ``g`` holds in a row."""
-        k = i
-        while k < len(self.prims) and self.holds(g, k):
-            k += 1
-        return k - i
-
     def search(
-        self, i: int, fams: Sequence[Family], base: Grasp, move: tuple[int, ...], faces: set[int]
+        self, run: Sequence[int], base: Grasp, move: tuple[int, ...], seeds: Sequence[Grasp] = ()
     ) -> list[Grasp]:
-        """Return the grasps at or above the floor that a search for fingers ``move`` finds.
+        """Return the grasps at or above the floor that a search for fingers ``move`` finds along primitives ``run``.
 
-        ``base`` holds the other fingers, and seeds the search when its fingers are on ``faces``.
+        ``base`` holds the other fingers; ``seeds`` (and ``base``) whose fingers are on the faces all those
+        primitives allow seed the search.  The highest least z found counts for the run's first primitive.
         """
-        fam = _joined(fams)
-        seeds = [base] if all(base.faces[i] in faces for i in move) else []
-        result = self.ev.search(fam, base, move, sorted(faces), seeds=seeds)
+        i = run[0]
+        fam = _joined([self.fams[k] for k in run])
+        faces = set.intersection(*(self.faces[k] for k in run))
+        starts = [g for g in (base, *seeds) if all(g.faces[j] in faces for j in move)]
+        result = self.ev.search(fam, base, move, sorted(faces), seeds=starts)
         self.searched += result.solves
         top = result.placements[0].result.stability if result.placements else None
         if top is not None and top > self.best.get(i, -math.inf):
@@ -176,13 +164,6 @@ class _Planner:
         for g, r in found:
             self.ev.remember(fam, g, r)
         return [g for g, _r in found]
-
-    def choose(self, options: list[Grasp], i: int) -> Grasp | None:
-        """Return the option that holds the most primitives after i (then the first: the largest least z)."""
-        if not options:
-            return None
-        ranked = [(self.run(g, i + 1), -k, g) for k, g in enumerate(options[:CHOICES])]
-        return max(ranked, key=lambda t: (t[0], t[1]))[2]
 
     def regrasp(self, pose: Pose, old: Grasp, new: Grasp) -> tuple[Regrasp, ...] | None:
         """Return the fingers that differ moved one at a time, in the first order whose every lift holds."""
@@ -203,72 +184,6 @@ class _Planner:
         return None
 
 
-def _first_stretch(pl: _Planner, i: int, held: Grasp, stretch: list[int]) -> Grasp | None:
-    """Return a grasp of all fingers that holds primitives ``stretch`` and i (no regrasp yet, fingers started off)."""
-    faces = set.intersection(*(pl.faces[k] for k in [*stretch, i]))
-    options = pl.search(i, [pl.fams[k] for k in [*stretch, i]], held, tuple(range(held.n)), faces)
-    return pl.choose(options, i)
-
-
-def _new_grasp(pl: _Planner, i: int, held: Grasp) -> tuple[Grasp, tuple[Regrasp, ...]] | bool:
-    """Regrasp before primitive i, the fewest fingers moved (each subset's own search), in a feasible order.
-
-    Without one: whether some grasp of all the fingers holds the primitive (its regrasp failing).
-    """
-    pose = pl.prims[i - 1].end if i > 0 else pl.task.start
-    n = held.n
-    options: list[Grasp] = []
-    for k in range(1, n + 1):
-        for move in itertools.combinations(range(n), k):
-            faces = pl.faces[i]
-            if any(held.faces[j] not in faces for j in range(n) if j not in move):
-                continue
-            options = pl.search(i, [pl.fams[i]], held, move, faces)
-            for g in sorted(options[:CHOICES], key=lambda g: -pl.run(g, i)):
-                steps = pl.regrasp(pose, held, g)
-                if steps is not None:
-                    return g, steps
-    return bool(options)
-
-
-def plan_grasps(ev: Evaluator, task: Task, prims: Sequence[Primitive], regrasp: bool = True) -> GraspPlan | Failure:
-    """Grasps and regrasps for the primitives in order (see the module docstring), or the first failure.
-
-    ``regrasp`` False: without regrasps (a failure that ``needs_regrasp`` where one would be needed).
-    """
-    pl = _Planner(ev, task, prims)
-    held = start_grasp(task) if task.start_grasp == "scenario" else None
-    regrasped = task.start_grasp == "scenario"
-    grasps: list[Grasp] = []
-    regrasps: list[tuple[Regrasp, ...]] = []
-    for i in range(len(prims)):
-        if held is not None and pl.holds(held, i):
-            grasps.append(held)
-            regrasps.append(())
-            continue
-        if not regrasped:
-            stretch = list(range(i))
-            got = _first_stretch(pl, i, held if held is not None else start_grasp(task), stretch)
-            if got is not None:
-                grasps = [got] * i + [got]
-                regrasps.append(())
-                held = got
-                continue
-            if not stretch:  # nothing holds the first primitive by itself
-                return Failure(i, pl.best.get(i), pl.searched)
-        assert held is not None
-        if not regrasp:
-            return Failure(i, pl.best.get(i), pl.searched, alone=False, needs_regrasp=True)
-        new = _new_grasp(pl, i, held)
-        if isinstance(new, bool):
-            return Failure(i, pl.best.get(i), pl.searched, alone=not new)
-        held, steps = new
-        regrasped = True
-        grasps.append(held)
-        regrasps.append(steps)
-    return GraspPlan(tuple(grasps), tuple(regrasps))
-
-
 def hand_plan(ev: Evaluator, task: Task, prims: Sequence[Primitive], points: Sequence[np.ndarray]) -> GraspPlan | str:
     """Check given grasps (finger points (n, 3) per primitive): the plan, or why not in words.
 
@@ -276,7 +191,7 @@ def hand_plan(ev: Evaluator, task: Task, prims: Sequence[Primitive], points: Seq
     """
     if len(points) != len(prims):
         return f"{len(points)} grasps for {len(prims)} primitives"
-    pl = _Planner(ev, task, prims)
+    pl = Planner(ev, task, prims)
     held = start_grasp(task) if task.start_grasp == "scenario" else None
     grasps: list[Grasp] = []
     regrasps: list[tuple[Regrasp, ...]] = []
@@ -301,8 +216,8 @@ __all__ = [
     "GraspPlan",
     "Regrasp",
     "family_of",
+    "Planner",
     "hand_plan",
-    "plan_grasps",
     "rest_data",
     "start_grasp",
     "usable_faces",

@@ -34,9 +34,10 @@ from typing import Any
 import numpy as np
 
 from solver.studies.executor import Executor
+from solver.task.assignment import plan_grasps
 from solver.task.evaluator import BudgetSpent, Evaluator
 from solver.task.floor import resting_faces
-from solver.task.grasps import Failure, GraspPlan, plan_grasps
+from solver.task.grasps import Failure, GraspPlan
 from solver.task.manipulation import Manipulation, Step, Totals, assemble, pose_dict
 from solver.task.primitives import Primitive
 from solver.task.sequences import Candidate, Census, candidates
