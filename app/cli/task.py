@@ -107,7 +107,8 @@ def run(args: argparse.Namespace) -> int:
     if not args.quiet:
         from tqdm import tqdm
 
-        bar = tqdm(total=task.budget.solves, unit="plan", desc="task", file=sys.stderr)
+        # a counter, not a bar: the search usually ends far inside its budget
+        bar = tqdm(unit="plan", desc=f"task (budget {task.budget.solves} plans)", file=sys.stderr)
 
     def progress(done: int, _total: int) -> None:
         if bar is not None:
