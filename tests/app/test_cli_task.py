@@ -116,3 +116,17 @@ def test_the_task_room_is_imported_by_no_other_part_of_the_solver() -> None:
                 names = [node.module]
             offenders += [f"{rel}: {n}" for n in names if n == "solver.task" or n.startswith("solver.task.")]
     assert offenders == []
+
+
+def test_a_sample_written_by_graspless_task_is_re_solved_by_graspless_solve(tmp_path: Path) -> None:
+    out = tmp_path / "m.json"
+    assert main(["task", str(TASKS / "ex1-turn.json"), "-o", str(out), "-q"]) == 0
+    doc = json.loads(out.read_text())
+    sample = doc["steps"][0]["samples"][-1]
+    scenario, plan = tmp_path / "sample.json", tmp_path / "sample.plan.json"
+    scenario.write_text(json.dumps(sample["scenario"]))
+    assert main(["solve", str(scenario), "-o", str(plan), "--exhaustive", "-q"]) == 0
+    combos = json.loads(plan.read_text())["combinations"]
+    (same,) = [c for c in combos if c["modes"] == sample["modes"]]
+    assert same["stability"] == pytest.approx(sample["stability"], rel=1e-9)
+    assert same["stability"] >= doc["task_file"]["min_stability"]
