@@ -171,16 +171,22 @@ def figure(result: SweepResult) -> Any:
 
 def write(result: SweepResult, path: str | os.PathLike[str]) -> Path:
     """Write the plot: ``.html`` (plotly.js embedded) or ``.png`` (kaleido; BROWSER_PATH defaults to Chromium)."""
-    p = Path(path)
     fig = figure(result)
     fig.update_layout(width=900, height=500)
+    return save(fig, path)
+
+
+def save(fig: Any, path: str | os.PathLike[str], scale: float = 1.5) -> Path:
+    """Write a plotly figure: ``.html`` (plotly.js embedded) or ``.png`` (kaleido, at ``scale``; BROWSER_PATH
+    defaults to Chromium); ValueError for another suffix."""
+    p = Path(path)
     suffix = p.suffix.lower()
     if suffix == ".html":
         fig.write_html(str(p), include_plotlyjs=True, full_html=True)
     elif suffix == ".png":
         if "BROWSER_PATH" not in os.environ and Path(CHROMIUM).exists():
             os.environ["BROWSER_PATH"] = CHROMIUM
-        fig.write_image(str(p), format="png", scale=1.5)
+        fig.write_image(str(p), format="png", scale=scale)
     else:
         raise ValueError(f"--plot: the file must end in .html or .png, got {p.name!r}")
     return p

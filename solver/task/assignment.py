@@ -65,7 +65,7 @@ def _cover(pl: Planner, pool: list[Grasp]) -> Failure | None:
 def _assign(
     pl: Planner, pool: list[Grasp], start: Grasp | None, barred: set[tuple[int, int, int]]
 ) -> Assignment | None:
-    """The assignment with the fewest fingers moved (stage 2), None when none exists.
+    """Return the assignment with the fewest fingers moved (stage 2), None when none exists.
 
     ``barred``: transitions (primitive, grasp before, grasp after) that cannot be made.  Ties go to the
     earlier grasps of the pool (the larger least z of their search).
@@ -98,7 +98,7 @@ def _assign(
 
 
 def _moves(pool: list[Grasp], start: Grasp | None, a: Assignment) -> list[tuple[int, Grasp, Grasp]]:
-    """The regrasps of an assignment: (before primitive j, grasp before, grasp after)."""
+    """Return the regrasps of an assignment: (before primitive j, grasp before, grasp after)."""
     out = []
     if start is not None and start.differs(pool[a[0]]):
         out.append((0, start, pool[a[0]]))
@@ -109,7 +109,7 @@ def _moves(pool: list[Grasp], start: Grasp | None, a: Assignment) -> list[tuple[
 
 
 def _runs(a: Assignment, j: int) -> tuple[list[int], list[int]]:
-    """The primitives held by the grasp before a change at j, and by the one after."""
+    """Return the primitives held by the grasp before a change at j, and by the one after."""
     lo = j - 1
     while lo > 0 and a[lo - 1] == a[j - 1]:
         lo -= 1
@@ -136,7 +136,7 @@ def _refine(pl: Planner, pool: list[Grasp], start: Grasp | None, a: Assignment, 
 
 
 def _verified(pl: Planner, pool: list[Grasp], start: Grasp | None, a: Assignment) -> list[tuple[Regrasp, ...]] | int:
-    """The regrasps of an assignment made finger by finger; the index of the first that cannot be made."""
+    """Make the regrasps of an assignment finger by finger; the index of the first that cannot be made."""
     steps: list[tuple[Regrasp, ...]] = [() for _ in a]
     for j, before, after in _moves(pool, start, a):
         pose = pl.prims[j - 1].end if j > 0 else pl.task.start

@@ -126,6 +126,7 @@ class Planner:
         self.searched = 0
 
     def on_faces(self, g: Grasp, i: int) -> bool:
+        """Whether every finger of ``g`` is on a face primitive i lets fingers touch."""
         return all(f in self.faces[i] for f in g.faces)
 
     def clear(self, g: Grasp, i: int) -> bool:
@@ -138,6 +139,7 @@ class Planner:
         return True
 
     def holds(self, g: Grasp, i: int) -> bool:
+        """Whether ``g`` holds primitive i (see the module docstring)."""
         if not self.on_faces(g, i) or not self.clear(g, i):
             return False
         r = self.ev.holds(g, self.fams[i])
@@ -214,9 +216,9 @@ def hand_plan(ev: Evaluator, task: Task, prims: Sequence[Primitive], points: Seq
 __all__ = [
     "Failure",
     "GraspPlan",
+    "Planner",
     "Regrasp",
     "family_of",
-    "Planner",
     "hand_plan",
     "rest_data",
     "start_grasp",

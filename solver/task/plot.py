@@ -23,7 +23,7 @@ import numpy as np
 
 from solver.mechanics.faces import faces_of
 from solver.modes import Mode
-from solver.studies.sweep_plot import CHROMIUM, FORCE_RGB, POSITION_RGB
+from solver.studies.sweep_plot import FORCE_RGB, POSITION_RGB, save
 from solver.task.floor import rotation_of, world_points
 from solver.task.manipulation import Manipulation, Sample
 
@@ -259,19 +259,9 @@ def figure(m: Manipulation) -> Any:
 
 def write(m: Manipulation, path: str | os.PathLike[str]) -> Path:
     """Write the picture: ``.html`` (plotly.js embedded) or ``.png`` (kaleido; BROWSER_PATH defaults to Chromium)."""
-    p = Path(path)
     fig = figure(m)
     fig.update_layout(width=1000, height=900)
-    suffix = p.suffix.lower()
-    if suffix == ".html":
-        fig.write_html(str(p), include_plotlyjs=True, full_html=True)
-    elif suffix == ".png":
-        if "BROWSER_PATH" not in os.environ and Path(CHROMIUM).exists():
-            os.environ["BROWSER_PATH"] = CHROMIUM
-        fig.write_image(str(p), format="png", scale=1.0)
-    else:
-        raise ValueError(f"--plot: the file must end in .html or .png, got {p.name!r}")
-    return p
+    return save(fig, path, scale=1.0)
 
 
 __all__ = ["figure", "write"]
