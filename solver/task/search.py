@@ -266,17 +266,19 @@ def plan_sequence(
     *,
     executor: Executor | None = None,
     tol: Tolerances = DEFAULT,
+    evaluator: Evaluator | None = None,
 ) -> Manipulation:
     """Plan one given sequence of primitives (say, one built by hand), with given grasps or the planner's.
 
     ``grasps``: per primitive the finger points (n, 3) [m]; fingers that differ between consecutive
     grasps are regrasped one at a time in the first order whose lifts hold.  The result is ``planned``
     when every sample holds at the least stability, ``unreachable`` with the reason otherwise.
+    ``evaluator``: an ``Evaluator`` of the same task kept across calls (its plans are remembered).
     """
     from solver.task.grasps import hand_plan
 
     t0 = time.perf_counter()
-    ev = Evaluator(task, executor, tol=tol)
+    ev = evaluator if evaluator is not None else Evaluator(task, executor, tol=tol)
     st = _State()
     cand = Candidate(tuple(primitives), ())
     plan: GraspPlan | Failure | str = (

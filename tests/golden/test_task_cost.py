@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import solver
+from solver.task.evaluator import Evaluator
 from solver.task.primitives import slide, tumble
 from solver.task.search import plan_sequence
 from solver.task.sequences import candidates
@@ -32,8 +33,9 @@ def test_no_other_sequence_of_as_many_primitives_or_one_more_is_cheaper(name: st
     task = best.task
     others = [c for c in candidates(task) if c.count <= best.totals.primitives + 1]  # type: ignore[union-attr]
     assert len(others) >= 1
+    memo = Evaluator(task, None)  # the sequences share their primitives' plans
     for c in others:
-        m = plan_sequence(task, c.primitives)
+        m = plan_sequence(task, c.primitives, evaluator=memo)
         if m.planned:
             assert cost(m) >= cost(best) - 1e-9, [p.kind for p in c.primitives]
 
@@ -58,9 +60,9 @@ def test_a_grasp_known_to_hold_in_either_order_and_a_split_slide_are_no_cheaper(
     t2 = tumble(task.body, half.end, 1, task.step)
     split = [half, t2, slide(task.body, t2.end, (0.25, 0.0))]
     best = cost(planned("ex2-next-face"))
-    tried = 0
+    tried, memo = 0, Evaluator(task, None)
     for prims in (then_slide, slide_first, split):
-        hand = plan_sequence(task, prims, [G] * len(prims))
+        hand = plan_sequence(task, prims, [G] * len(prims), evaluator=memo)
         if hand.planned:
             tried += 1
             assert best <= cost(hand), [p.kind for p in prims]
