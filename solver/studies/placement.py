@@ -29,6 +29,11 @@ figures are the project's own CMA-ES; pycma in its place, run beside it
 (without the long searches, so shares of the best of the runs): 0.943 against
 0.941 at 300 solves, 0.987 against 0.985 at 1000.
 
+Along a sweep (``along``: the samples of a motion, ``solver.studies.along``)
+a placement's value is its least z over the samples instead: the fingers
+placed for a whole tumble or slide.  ``seeds`` are placements solved first
+(a grasp kept from a motion before).
+
 The result (``graspless-placement/1``) lists at most ``TOP`` distinct
 placements, best first.  ``random_search`` is the yardstick: the same budget
 of placements drawn uniformly by area.
@@ -48,6 +53,7 @@ from numpy.typing import NDArray
 from solver.io.scenario import Scenario
 from solver.mechanics.contacts import tangent_basis
 from solver.mechanics.faces import Face, faces_of
+from solver.studies.along import Along, solve_along, spread_order
 from solver.studies.cma_es import spread, strategy
 from solver.studies.executor import Executor
 from solver.studies.stability_map import PointResult, check_finger, solve_many
@@ -106,7 +112,11 @@ class Placed:
 
 @dataclass(frozen=True, eq=False)
 class Placement:
-    """The outcome of ``place``: at most ``TOP`` distinct placements, best first; ``solves`` <= ``budget``."""
+    """The outcome of ``place``: at most ``TOP`` distinct placements, best first; ``solves`` <= ``budget``.
+
+    ``plans``: the plans solved (``solves`` for a placement of one scenario; along a sweep, the samples
+    solved over every placement).
+    """
 
     scenario: Scenario
     fingers: tuple[int, ...]
@@ -114,6 +124,7 @@ class Placement:
     solves: int
     placements: tuple[Placed, ...]
     margin: float
+    plans: int = 0
 
     @property
     def best(self) -> Placed | None:
@@ -145,11 +156,19 @@ class _Search:
         seed: int,
         executor: Executor | None,
         progress: Callable[[int, int], None] | None,
+        along: tuple[tuple[Scenario, ...], float | None, bool] = ((), None, False),
+        clearance: float | None = None,
     ) -> None:
         self.scenario, self.fingers, self.budget, self.margin = scenario, fingers, budget, margin
+        self.along, self.floor, self.warm = along
+        self.clearance = clearance
+        self.order = spread_order(len(self.along))
+        self.plans = 0
         self.rng = np.random.default_rng(seed)
         self.faces = faces_of(scenario.body)
         self.pool = candidates(scenario.body, POOL, margin, self.rng, allow_faces)
+        if clearance is not None:
+            self.pool = _clear_of_floor(self.pool, self.heights(self.pool.points) >= clearance)
         self.allowed = set(int(f) for f in np.unique(self.pool.face))
         self.executor, self.progress = executor, progress
         self.fixed = np.array([f.point for i, f in enumerate(scenario.fingers) if i not in fingers]).reshape(-1, 3)
@@ -162,10 +181,19 @@ class _Search:
         return self.budget - self.solves
 
     def valid(self, P: FloatArray) -> bool:
-        """No two fingers (moved or fixed) closer than ``sep``."""
+        """No two fingers (moved or fixed) closer than ``sep``; with a clearance, none nearer the floor."""
         allp = np.concatenate([P, self.fixed])
         d = np.linalg.norm(allp[:, None, :] - allp[None, :, :], axis=2)
-        return bool(np.all(d[np.triu_indices(len(allp), 1)] >= self.sep))
+        apart = bool(np.all(d[np.triu_indices(len(allp), 1)] >= self.sep))
+        return apart and (self.clearance is None or bool(np.all(self.heights(P) >= self.clearance)))
+
+    def heights(self, P: FloatArray) -> FloatArray:
+        """(k,) float: the least height [m] above the floor of each point (k, 3) over the scenario(s)."""
+        out = np.full(len(P), np.inf)
+        for sc in self.along or (self.scenario,):
+            up = sc.rotation[2]  # the world's vertical in the object frame
+            out = np.minimum(out, P @ up - float(np.min(sc.body.hull_vertices @ up)))
+        return out
 
     def evaluate(self, configs: list[tuple[FloatArray, NDArray[np.int64]]]) -> list[Placed]:
         """Solve the placements not seen yet (within the budget), on the executor; all of them back."""
@@ -178,15 +206,7 @@ class _Search:
             pts = np.array([P for P, _ in new.values()])
             nrm = np.array([[-self.faces[f].normal for f in F] for _, F in new.values()])
             start, report = self.solves, self.progress
-            res = solve_many(
-                self.scenario,
-                self.fingers,
-                pts,
-                nrm,
-                executor=self.executor,
-                warm=False,
-                progress=None if report is None else (lambda d, _t: report(start + d, self.budget)),
-            )
+            res = self._solve(pts, nrm, None if report is None else (lambda d, _t: report(start + d, self.budget)))
             for (key, (P, F)), r, nr in zip(new.items(), res, nrm):
                 self.seen[key] = Placed(
                     tuple(tuple(float(v) for v in p) for p in P),
@@ -201,6 +221,23 @@ class _Search:
             if hit is not None:
                 out.append(hit)
         return out
+
+    def _solve(
+        self, pts: FloatArray, nrm: FloatArray, progress: Callable[[int, int], None] | None
+    ) -> list[PointResult]:
+        """The plans of placements (P, k, 3): of the scenario, or their least z along the sweep."""
+        if not self.along:
+            res = solve_many(self.scenario, self.fingers, pts, nrm, executor=self.executor, progress=progress)
+        else:
+            how = Along(self.order, self.floor, self.warm)
+            res = solve_along(self.along, self.fingers, pts, nrm, how, executor=self.executor, progress=progress)
+        self.plans += sum(r.solves for r in res)
+        if self.along:  # the least sample of the best placement so far goes first
+            best = max(self.seen.values(), key=lambda p: p.z, default=None)
+            top = max(res, key=lambda r: -math.inf if r.stability is None else r.stability)
+            if top.stability is not None and (best is None or top.stability > best.z):
+                self.order = spread_order(len(self.along), top.worst)
+        return res
 
     def random_configs(self, count: int) -> list[tuple[FloatArray, NDArray[np.int64]]]:
         """``count`` valid placements drawn uniformly by area from the pool (fewer if the tries run out)."""
@@ -239,6 +276,13 @@ class _Search:
 
     def ranked(self) -> list[Placed]:
         return sorted(self.seen.values(), key=lambda p: -p.z)
+
+
+def _clear_of_floor(pool: SurfacePoints, keep: NDArray[np.bool_]) -> SurfacePoints:
+    """The pool's points where ``keep``; a ``StudyError`` (key ``clearance``) when none is left."""
+    if not np.any(keep):
+        raise StudyError("clearance", "no point of the allowed faces stays that high above the floor")
+    return SurfacePoints(pool.points[keep], pool.face[keep], pool.normal[keep], pool.margin)
 
 
 def _in_face(face: Face, p: FloatArray, margin: float) -> bool:
@@ -441,6 +485,11 @@ def place(
     margin: float | None = None,
     executor: Executor | None = None,
     progress: Callable[[int, int], None] | None = None,
+    along: Sequence[Scenario] | None = None,
+    floor: float | None = None,
+    seeds: Sequence[tuple[FloatArray, Sequence[int]]] = (),
+    warm: bool = False,
+    clearance: float | None = None,
 ) -> Placement:
     """The best distinct placements of ``fingers`` (None: all) found with at most ``budget`` solves.
 
@@ -449,17 +498,31 @@ def place(
     extent); fingers stay twice the margin apart.  ``executor`` runs the
     global stage's solves; ``progress(solves, budget)`` reports.  Raises
     ``StudyError`` naming ``fingers``, ``budget``, ``margin`` or ``allow_faces``.
+
+    ``along``: the samples of a motion (scenarios of the same object and
+    fingers as ``scenario``); a placement's stability is then its least z
+    over them (``solver.studies.along``), each placement one of the budget's
+    solves, and ``floor`` stops a placement's samples at the first below it
+    (its value is then that sample's z), and ``warm`` warm-starts each
+    placement's samples from one another (the same z to rounding).  ``seeds``:
+    placements (points (k, 3) [m] of the chosen fingers and their face
+    indices) solved before the search.  ``clearance`` [m]: every finger stays
+    at least this high above the floor (at every sample along a sweep).
     """
     chosen = _check(scenario, fingers, budget)
     m = default_margin(scenario.body) if margin is None else float(margin)
-    s = _Search(scenario, chosen, int(budget), m, allow_faces, seed, executor, progress)
+    sweep = (tuple(along), floor, warm) if along else ((), None, False)
+    s = _Search(scenario, chosen, int(budget), m, allow_faces, seed, executor, progress, sweep, clearance)
+    if seeds:
+        starts = [(np.array(P, dtype=float).reshape(-1, 3), np.array(F, dtype=np.int64)) for P, F in seeds]
+        s.evaluate([(P, F) for P, F in starts if s.valid(P)])
     _global(s, max(int(_global_share(s) * budget), 1))
     apart = max(m, 0.05 * scenario.body.extent)
     _local(s)
     if s.left > 0:  # budget left over (the steps got small): more random placements
         s.evaluate(s.random_configs(s.left))
     found = tuple(_distinct(s.ranked(), apart))
-    return Placement(scenario, chosen, int(budget), s.solves, found, m)
+    return Placement(scenario, chosen, int(budget), s.solves, found, m, s.plans)
 
 
 def random_search(
