@@ -16,8 +16,6 @@ on first use (PEP 562 module ``__getattr__``), so ``graspless --version`` and
 from __future__ import annotations
 
 import importlib
-import sys
-import types
 from typing import TYPE_CHECKING, Any
 
 from solver._version import __version__
@@ -46,11 +44,11 @@ _EXPORTS: dict[str, str] = {
     "GraspModel": "solver.mechanics.model",
     "build_model": "solver.mechanics.model",
     "Mode": "solver.modes",
-    "Choice": "solver.plan",
-    "Plan": "solver.plan",
-    "PlanStatus": "solver.plan",
-    "plan": "solver.plan",
-    "plan_model": "solver.plan",
+    "Choice": "solver.planning",
+    "Plan": "solver.planning",
+    "PlanStatus": "solver.planning",
+    "plan": "solver.planning",
+    "plan_model": "solver.planning",
     "Placement": "solver.studies.placement",
     "place": "solver.studies.placement",
     "StabilityMap": "solver.studies.stability_map",
@@ -122,29 +120,11 @@ if TYPE_CHECKING:  # the names as mypy and editors see them
     from solver.mechanics.model import GraspModel, build_model
     from solver.methods import METHODS
     from solver.modes import Mode
-    from solver.plan import Choice, Plan, PlanStatus, plan, plan_model
+    from solver.planning import Choice, Plan, PlanStatus, plan, plan_model
     from solver.studies.placement import Placement, place
     from solver.studies.stability_map import StabilityMap, stability_map
     from solver.studies.sweep import SweepError, SweepResult, read_sweep, sweep
     from solver.tolerances import DEFAULT, Tolerances
-
-
-class _Package(types.ModuleType):
-    """The ``solver`` package, where ``solver.plan`` stays the function when its submodule is imported.
-
-    Importing ``solver.plan`` (the module) sets the package attribute ``plan``
-    to the module; an eager ``__init__`` rebound it to the function right after.
-    Here the import system's binding is declined: the module stays reachable as
-    ``sys.modules["solver.plan"]`` and by ``from solver.plan import ...``.
-    """
-
-    def __setattr__(self, name: str, value: Any) -> None:
-        if name == "plan" and isinstance(value, types.ModuleType):
-            return
-        super().__setattr__(name, value)
-
-
-sys.modules[__name__].__class__ = _Package
 
 
 def __getattr__(name: str) -> Any:

@@ -439,7 +439,7 @@ def test_sweep_files_dispatch(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -
 def test_batch_help_stays_light() -> None:
     code = (
         "import sys; from app.cli.main import build_parser; build_parser(); "
-        "print(sorted(m for m in ('numpy', 'solver.plan', 'distributed', 'dask', 'tqdm') if m in sys.modules))"
+        "print(sorted(m for m in ('numpy', 'solver.planning', 'distributed', 'dask', 'tqdm') if m in sys.modules))"
     )
     r = subprocess.run(
         [sys.executable, "-c", code],

@@ -39,7 +39,7 @@ def cli(*args: str) -> str:
 def test_version_and_help_import_nothing_heavy(args: list[str]) -> None:
     mods = modules_after(cli(*args))
     assert not top_level(mods) & set(HEAVY), sorted(top_level(mods) & set(HEAVY))
-    assert {m for m in mods if m.startswith("solver")} <= {"solver", "solver._version"}
+    assert {m for m in mods if m.startswith("solver")} <= {"solver", "solver._version", "solver.io", "solver.io.atomic"}
 
 
 def test_import_solver_is_cheap_and_complete() -> None:
@@ -50,9 +50,10 @@ def test_import_solver_is_cheap_and_complete() -> None:
         "import solver, types\n"
         "missing = [n for n in solver.__all__ if not hasattr(solver, n)]\n"
         "assert not missing, missing\n"
-        "import solver.plan\n"
+        "assert type(solver) is types.ModuleType, type(solver)  # no class swap for the function plan\n"
+        "import solver.planning\n"
         "assert isinstance(solver.plan, types.FunctionType), solver.plan\n"
-        "from solver.plan import choose_best\n"
+        "from solver.planning import choose_best\n"
         "assert solver.__version__\n"
     )
     modules_after(code)

@@ -276,7 +276,7 @@ def test_cli_help_stays_light() -> None:
 
     code = (
         "import sys; from app.cli.main import build_parser; build_parser(); "
-        "print('numpy' in sys.modules or 'solver.plan' in sys.modules)"
+        "print('numpy' in sys.modules or 'solver.planning' in sys.modules)"
     )
     r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=60)
     assert r.stdout.strip() == "False", r.stderr

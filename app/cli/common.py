@@ -1,33 +1,14 @@
 """What the subcommands share: atomic writes and the plan file's name.
 
-Light on purpose: ``graspless --help`` imports this module, never the solver.
+Light on purpose: ``graspless --help`` imports this module, and of the solver only ``solver.io.atomic``
+(the standard library alone).
 """
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
-
-def atomic_write(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` via a temporary file and a rename: never half-written.
-
-    The file gets the permissions the umask allows (as ``open`` would give), not
-    ``mkstemp``'s 0600.
-    """
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+from solver.io.atomic import atomic_write as atomic_write  # the one atomic write (re-exported for the subcommands)
 
 
 def bad_path_name(path: Path) -> str | None:

@@ -40,7 +40,7 @@ from solver.analysis import (
 )
 from solver.errors import GrasplessError, ScenarioError
 from solver.modes import mask_of
-from solver.plan import Plan
+from solver.planning import Plan
 
 FloatArray = NDArray[np.float64]
 

@@ -1,7 +1,6 @@
-"""Atomic file writes for the studies' results (the solver side of ``app.cli.common.atomic_write``).
+"""Atomic file writes: every result file of the solver and of the CLI (``app.cli.common`` re-exports it).
 
-A copy of the CLI's helper, so that ``solver.studies`` writes results without
-importing ``app`` (and ``app.cli.common`` stays free of solver imports).
+Standard library only, so that ``graspless --help``, which imports ``app.cli.common``, loads no numpy.
 """
 
 from __future__ import annotations

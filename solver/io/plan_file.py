@@ -25,7 +25,7 @@ from solver.io.scenario import load_scenario
 
 if TYPE_CHECKING:
     from solver.formulation.search import Combination, CombinationSummary
-    from solver.plan import Choice, Plan
+    from solver.planning import Choice, Plan
 
 PLAN_FORMAT = "graspless-plan/1"
 #: Keys every plan file has.

@@ -105,7 +105,7 @@ def _finite(x: Any) -> float | None:
 def solve_task(task: BatchTask) -> TaskResult:
     """Solve one input (runs on a worker): a scenario's plan, or a sweep's schedule."""
     if task.kind == SCENARIO:
-        from solver.plan import plan
+        from solver.planning import plan
 
         p = plan(load_scenario(task.data, base_dir=task.base_dir))
         return TaskResult(p.to_json() + "\n", p.status.value, _finite(p.best.stability))

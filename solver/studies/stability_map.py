@@ -41,7 +41,7 @@ from solver.formulation.search import WarmStart
 from solver.io.fields import normalised
 from solver.io.scenario import Finger, Scenario, load_scenario
 from solver.mechanics.model import GraspModel, build_model, model_with_fingers
-from solver.plan import PlanStatus, plan_model
+from solver.planning import PlanStatus, plan_model
 from solver.studies.executor import Executor
 from solver.studies.surface_points import StudyError, SurfacePoints, surface_points
 

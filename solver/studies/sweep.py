@@ -33,7 +33,7 @@ from solver.errors import ScenarioError
 from solver.formulation.search import WarmStart
 from solver.io.scenario import load_scenario, parse_scenario_json, read_scenario_file
 from solver.modes import Mode
-from solver.plan import Choice, PlanStatus, plan
+from solver.planning import Choice, PlanStatus, plan
 from solver.studies import schedule as sch
 from solver.tolerances import DEFAULT, Tolerances
 
