@@ -35,18 +35,20 @@ _EXPORTS: dict[str, str] = {
     "SearchResult": "solver.formulation.search",
     "WarmStart": "solver.exact.warm",
     "METHODS": "solver.methods",
-    "search": "solver.formulation.search",
+    "search": "solver.methods",
     "FORMAT": "solver.io.scenario",
     "Scenario": "solver.io.scenario",
     "load_scenario": "solver.io.scenario",
     "PLAN_FORMAT": "solver.io.plan_file",
     "read_plan": "solver.io.plan_file",
+    "PlanFile": "solver.io.plan_file",
+    "ListedCombination": "solver.io.plan_file",
     "GraspModel": "solver.mechanics.model",
     "build_model": "solver.mechanics.model",
     "Mode": "solver.modes",
-    "Choice": "solver.planning",
+    "Choice": "solver.io.plan_file",
     "Plan": "solver.planning",
-    "PlanStatus": "solver.planning",
+    "PlanStatus": "solver.io.plan_file",
     "plan": "solver.planning",
     "plan_model": "solver.planning",
     "Placement": "solver.studies.placement",
@@ -71,11 +73,13 @@ __all__ = [
     "GraspModel",
     "GrasplessError",
     "LPStatus",
+    "ListedCombination",
     "MethodError",
     "Mode",
     "NominalForces",
     "NominalStatus",
     "Plan",
+    "PlanFile",
     "PlanFormatError",
     "PlanStatus",
     "PostConditionError",
@@ -114,13 +118,13 @@ if TYPE_CHECKING:  # the names as mypy and editors see them
     )
     from solver.exact.warm import WarmStart
     from solver.formulation.lp import LPStatus
-    from solver.formulation.search import Combination, SearchResult, search
-    from solver.io.plan_file import PLAN_FORMAT, read_plan
+    from solver.formulation.search import Combination, SearchResult
+    from solver.io.plan_file import PLAN_FORMAT, Choice, ListedCombination, PlanFile, PlanStatus, read_plan
     from solver.io.scenario import FORMAT, Scenario, load_scenario
     from solver.mechanics.model import GraspModel, build_model
-    from solver.methods import METHODS
+    from solver.methods import METHODS, search
     from solver.modes import Mode
-    from solver.planning import Choice, Plan, PlanStatus, plan, plan_model
+    from solver.planning import Plan, plan, plan_model
     from solver.studies.placement import Placement, place
     from solver.studies.stability_map import StabilityMap, stability_map
     from solver.studies.sweep import SweepError, SweepResult, read_sweep, sweep

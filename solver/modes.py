@@ -51,6 +51,17 @@ def force_bits(mask: tuple[bool, ...]) -> int:
     return out
 
 
+def fingers_of(bits: int) -> list[int]:
+    """The fingers (indices) set in the bit mask ``bits``, in increasing order."""
+    out, i = [], 0
+    while bits:
+        if bits & 1:
+            out.append(i)
+        bits >>= 1
+        i += 1
+    return out
+
+
 def mask_of_bits(bits: int, n: int) -> tuple[bool, ...]:
     """The force mask (n,) of a bit set."""
     return tuple(bool((bits >> i) & 1) for i in range(n))

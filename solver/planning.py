@@ -1,16 +1,15 @@
-"""Plans: the outcome of a mode determination, and the ``graspless-plan/1`` file.
+"""Plans: the outcome of a mode determination (Section III).
 
 ``plan(scenario)`` builds the model, runs the search and picks ``best`` and
 its ``equivalent`` combinations by the spec's rule.  The nominal contact
 forces of ``best`` (a QP, not part of the paper's determination) are
 computed when first asked for: ``Plan.nominal``, the plan file, the
-planner's arrows.  ``Plan.to_dict()`` is the plan file; ``read_plan`` reads
-one back.
+planner's arrows.  ``Plan.to_dict()`` is the ``graspless-plan/1`` file
+(``solver.plan_writer``); ``read_plan`` reads one back (``solver.io.plan_file``).
 """
 
 from __future__ import annotations
 
-import enum
 import math
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -20,13 +19,14 @@ import numpy as np
 
 from solver.backends.nominal import NominalForces, nominal_forces
 from solver.errors import ScenarioError
-from solver.formulation.search import Combination, CombinationSummary, SearchStats, WarmStart, search
-from solver.io import plan_file
-from solver.io.plan_file import PLAN_FORMAT, read_plan
+from solver.exact.warm import WarmStart
+from solver.formulation.search import Combination, CombinationSummary, SearchStats
+from solver.io.plan_file import PLAN_FORMAT, Choice, PlanStatus, read_plan
 from solver.io.scenario import Scenario
 from solver.mechanics.model import GraspModel, build_model
-from solver.methods import DEFAULT_METHOD
+from solver.methods import DEFAULT_METHOD, search
 from solver.modes import Mode, mask_of
+from solver.plan_writer import plan_to_dict, plan_to_json
 from solver.tolerances import DEFAULT, Tolerances
 
 if TYPE_CHECKING:
@@ -45,31 +45,6 @@ class Objective:
 
     def to_dict(self) -> dict[str, Any]:
         return {"kind": self.kind, **({"min_stability": self.min_stability} if self.kind == "min-force" else {})}
-
-
-class PlanStatus(enum.StrEnum):
-    """Status of a plan.  ``time-limit``: an LP hit its time limit, the plan may be incomplete."""
-
-    STABLE = "stable"
-    NO_STABLE_MODE = "no-stable-mode"
-    TIME_LIMIT = "time-limit"
-
-
-@dataclass(frozen=True)
-class Choice:
-    """A combination of modes with its commanded forces [N] and stability value z.
-
-    ``stability`` is None for the ``best`` of a plan with no stable mode;
-    ``math.inf`` when problem (5) is unbounded.
-    """
-
-    modes: tuple[Mode, ...]
-    f_com: tuple[float | None, ...]
-    stability: float | None
-
-    def to_dict(self) -> dict[str, Any]:
-        """This choice as in the plan file's ``best`` and ``equivalent``."""
-        return plan_file.choice_to_dict(self)
 
 
 @dataclass(frozen=True, eq=False)
@@ -110,12 +85,12 @@ class Plan:
         return self.status is PlanStatus.STABLE
 
     def to_dict(self) -> dict[str, Any]:
-        """The plan file, ``graspless-plan/1`` (``solver.io.plan_file``)."""
-        return plan_file.plan_to_dict(self)
+        """The plan file, ``graspless-plan/1`` (``solver.plan_writer``)."""
+        return plan_to_dict(self)
 
     def to_json(self, indent: int | None = 2) -> str:
         """The plan file as JSON text (strict JSON: no NaN or Infinity)."""
-        return plan_file.plan_to_json(self, indent)
+        return plan_to_json(self, indent)
 
 
 def choose_best(combinations: tuple[Combination, ...], tol: Tolerances = DEFAULT) -> tuple[int | None, list[int]]:

@@ -55,7 +55,7 @@ class Tolerances:
     farkas : float
         Problem (8) is infeasible without an LP when a Farkas vector y shows
         a gap y^T e - max(A^T y, 0) above farkas * |y|_1 (a margin far above
-        HiGHS's feasibility tolerance); see ``internal_force.decide_by_certificate``.
+        HiGHS's feasibility tolerance); see ``exact.internal_force_certificates.decide_by_certificate``.
     cut : float
         A Farkas vector rho counts as a cut of the vertex blocks when
         B^T rho <= cut * max|B|, and flags a block b when rho^T b > cut *

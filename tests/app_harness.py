@@ -153,7 +153,7 @@ def equal_plan(a: solver.Plan, b: solver.Plan) -> str:
         for fa, fb in zip(a.best.f_com, b.best.f_com)
     ):
         return "same"
-    from solver.formulation.search import maximise_stability
+    from solver.methods import maximise_stability
     from solver.modes import mask_of
 
     f = np.array([np.nan if v is None else v for v in a.best.f_com], dtype=float)

@@ -264,7 +264,7 @@ def test_plan_keys_and_read_plan() -> None:
     lo, hi = best["stability_bracket"]
     assert lo <= hi and best["stability_bracket_directions"] >= 76
     assert len(best["limiting_disturbance"]) == 6
-    assert solver.read_plan(d)["best"]["stability_bracket"] == [lo, hi]
+    assert solver.read_plan(d).to_dict()["best"]["stability_bracket"] == [lo, hi]
 
 
 def test_analysis_of_an_unstable_plan_is_empty() -> None:

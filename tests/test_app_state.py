@@ -314,8 +314,8 @@ def test_downloads_are_the_plan_and_the_scenario_on_screen():
     name, content = st.plan_file()
     assert name == "ex1-pinch.plan.json"
     plan = solver.read_plan(json.loads(content))
-    validate(plan, "plan")
-    assert plan["best"]["modes"] == ["force", "position"]
+    validate(plan.to_dict(), "plan")
+    assert plan.best.modes == (solver.Mode.FORCE, solver.Mode.POSITION)
     sname, scontent = st.scenario_file()
     validate(json.loads(scontent), "scenario")
     assert sname == "ex1-pinch.json"

@@ -249,8 +249,8 @@ def test_planner_in_a_real_browser(tmp_path: Path) -> None:
                 target = tmp_path / download.suggested_filename
                 download.save_as(str(target))
                 exported = solver.read_plan(json.loads(target.read_text()))
-                assert exported["best"]["modes"] == [m.value for m in direct.best.modes]
-                assert exported["scenario"]["fingers"][1]["point"] == [round(float(v), 6) for v in p1]
+                assert exported.best.modes == direct.best.modes
+                assert exported.to_dict()["scenario"]["fingers"][1]["point"] == [round(float(v), 6) for v in p1]
 
                 # 7. a longer drag at the browser's rate (one update per 50 ms), events fed to the same handler
                 print(f"[{time.perf_counter() - t_start:5.1f} s] step 7")

@@ -12,16 +12,14 @@ from hypothesis import HealthCheck, given, settings
 
 import solver
 from solver.backends import highs
-from solver.exact.vertex_generation import Certifier, VertexGeneration, block_generators, block_rhs
+from solver.exact.blocks import block_generators, block_rhs, relaxation_start, vertex_blocks
+from solver.exact.certifier import Certifier
+from solver.exact.internal_force_certificates import decide_by_certificate
+from solver.exact.vertex_generation import VertexGeneration
 from solver.formulation.checks import check_internal_force
-from solver.formulation.internal_force import build_internal_force_lp, decide_by_certificate, internal_force_bounds
+from solver.formulation.internal_force import build_internal_force_lp, internal_force_bounds
 from solver.formulation.lp import LPStatus
-from solver.formulation.stability import (
-    build_stability_lp,
-    relaxation_start,
-    vertex_blocks,
-    wrench_row_scale,
-)
+from solver.formulation.stability import build_stability_lp, wrench_row_scale
 from tests.helpers import SCENARIOS, STRICT
 from tests.strategies import scenarios
 
@@ -182,7 +180,7 @@ def test_lp8_by_certificates_is_the_reference_answer() -> None:
 def test_no_equilibrium_certificate() -> None:
     """The Farkas fallback used when HiGHS cannot decide problem (5): false where (5) is feasible,
     true where it is not (the pinch with the object's weight a hundred times what the fingers hold)."""
-    from solver.exact.vertex_generation import no_equilibrium
+    from solver.formulation.equilibrium import no_equilibrium
 
     sc = solver.load_scenario(SCENARIOS / "ex1-pinch.json")
     model = solver.build_model(sc)

@@ -92,7 +92,8 @@ def test_api_round_trip(tmp_path: Path) -> None:
     path = tmp_path / "x.plan.json"
     path.write_text(p.to_json())
     back = solver.read_plan(path)
-    validate(back, "plan")
-    again = solver.plan(solver.load_scenario(back["scenario"]))
-    assert again.to_dict()["best"] == back["best"]
-    assert again.to_dict()["combinations"] == back["combinations"]
+    validate(back.to_dict(), "plan")
+    again = solver.plan(back.scenario)
+    assert again.to_dict()["best"] == back.to_dict()["best"]
+    assert again.to_dict()["combinations"] == back.to_dict()["combinations"]
+    assert again.best == back.best

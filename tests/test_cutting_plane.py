@@ -18,16 +18,10 @@ from solver.backends import highs
 from solver.errors import SolverError
 from solver.exact import cutting_plane as cp
 from solver.exact import master
+from solver.exact.blocks import block_generators, block_rhs
 from solver.formulation.checks import check_stability
 from solver.formulation.lp import LPStatus
-from solver.formulation.stability import (
-    block_generators,
-    block_rhs,
-    build_stability_lp,
-    layout_of,
-    stability_block,
-    wrench_row_scale,
-)
+from solver.formulation.stability import build_stability_lp, layout_of, stability_block, wrench_row_scale
 from tests.helpers import SCENARIOS, STRICT
 from tests.strategies import scenarios
 

@@ -14,7 +14,8 @@ from hypothesis import HealthCheck, example, given, settings
 
 import solver
 from solver.errors import MethodError
-from solver.exact.vertex_generation import VertexGeneration, no_equilibrium
+from solver.exact.vertex_generation import VertexGeneration
+from solver.formulation.equilibrium import no_equilibrium
 from solver.formulation.lp import LPStatus
 from solver.methods import METHODS, method_for
 from tests.helpers import SCENARIOS, STRICT

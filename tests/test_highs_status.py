@@ -12,7 +12,7 @@ import solver
 from solver.backends import highs
 from solver.formulation.internal_force import build_internal_force_lp
 from solver.formulation.lp import LinearProgram, LPStatus
-from solver.formulation.search import maximise_stability
+from solver.methods import maximise_stability
 from tests.helpers import SCENARIOS, STRICT, box_scenario, plan_of
 
 

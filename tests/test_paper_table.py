@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import solver
-from solver.formulation.search import maximise_stability
+from solver.methods import maximise_stability
 from tests.helpers import SCENARIOS, STRICT
 
 P, F = "position", "force"

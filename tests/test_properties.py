@@ -15,8 +15,8 @@ from hypothesis import strategies as st
 import solver
 from solver.backends import highs
 from solver.formulation.checks import stability_residuals
-from solver.formulation.search import internal_force_possible, maximise_stability
 from solver.formulation.stability import build_stability_lp, wrench_row_scale
+from solver.methods import internal_force_possible, maximise_stability
 from tests.helpers import SCENARIOS, STRICT
 from tests.strategies import scenarios
 

@@ -89,7 +89,7 @@ def test_plans_of_the_presets_follow_the_plan_schema(name: str) -> None:
     validate(d, "plan")
     validate(d["scenario"], "scenario")  # the copy with every default filled in
     if name != "mesh-wedge":  # read_plan resolves a mesh path against the working directory
-        validate(solver.read_plan(d), "plan")
+        validate(solver.read_plan(d).to_dict(), "plan")
 
 
 def test_exhaustive_unstable_and_fingerless_plans_follow_the_plan_schema() -> None:

@@ -8,7 +8,7 @@ greedily: each contact of the support in turn is forbidden (its columns
 bounded to 0) and kept out when problem (8) stays feasible, so the witness
 is minimal (no contact can be dropped from it), at one problem (8) per
 contact of the first support.  Each is settled by its NNLS certificate where
-one exists (``internal_force.decide_columns``: a feasible point, or a Farkas
+one exists (``internal_force_certificates.decide_columns``: a feasible point, or a Farkas
 vector with margin), else by the LP.
 """
 
@@ -22,12 +22,8 @@ from numpy.typing import NDArray
 
 from solver.analysis.settings import DEFAULT_SETTINGS, AnalysisSettings
 from solver.backends import highs
-from solver.formulation.internal_force import (
-    build_internal_force_lp,
-    decide_columns,
-    internal_force_bounds,
-    scaled_internal_force_rows,
-)
+from solver.exact.internal_force_certificates import decide_columns
+from solver.formulation.internal_force import build_internal_force_lp, internal_force_bounds, scaled_internal_force_rows
 from solver.formulation.lp import LinearProgram
 from solver.mechanics.model import GraspModel
 from solver.tolerances import DEFAULT, Tolerances

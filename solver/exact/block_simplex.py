@@ -21,7 +21,7 @@ from scipy.linalg import lapack
 
 from solver.backends.nnls import nnls
 from solver.errors import SolverError
-from solver.formulation.stability import block_generators
+from solver.exact.blocks import block_generators
 from solver.mechanics.model import GraspModel
 from solver.tolerances import DEFAULT, Tolerances
 

@@ -78,16 +78,11 @@ from solver.exact.block_simplex import (
     check_together,
     initial_basis,
 )
+from solver.exact.blocks import block_generators, block_rhs
 from solver.exact.mirror import Mirrors
 from solver.exact.warm import Dims, FastStore, Mask, mask_key
 from solver.formulation.lp import LPResult, LPStatus
-from solver.formulation.stability import (
-    block_generators,
-    block_rhs,
-    layout_of,
-    stability_block,
-    wrench_row_scale,
-)
+from solver.formulation.stability import layout_of, stability_block, wrench_row_scale
 from solver.mechanics.model import GraspModel
 from solver.tolerances import DEFAULT, Tolerances
 

@@ -1,10 +1,11 @@
 """The fast method: the accelerated chain behind ``formulation.method.Method``.
 
-Problem (8): a certificate (``internal_force.decide_by_certificate``) settles most masks without an LP;
-the rest are solved by one LP loaded into HiGHS once and hot-started (moving between masks changes bounds
-only).  Problem (5): the masks of a level go to cutting planes together (``cutting_plane``: block simplex,
-master problem, symmetries); a mask they cannot settle goes to constraint generation over the sphere
-vertices (``vertex_generation``, one loaded relaxation for every such mask).  Either way the result's ``x``
+Problem (8): over the lattice of combinations, the frontier is found from few problems (8)
+(``lattice``); a certificate (``internal_force_certificates.decide_by_certificate``) settles most of those
+without an LP, the rest are solved by one LP loaded into HiGHS once and hot-started (moving between masks
+changes bounds only).  Problem (5): the masks of a level go to cutting planes together (``cutting_plane``:
+block simplex, master problem, symmetries); a mask they cannot settle goes to constraint generation over
+the sphere vertices (``vertex_generation``, one loaded relaxation for every such mask).  Either way the result's ``x``
 is a solution of the full problem (5), every block included, so it equals the reference method's answer.
 ``warm`` (``warm.FastStore``) carries the block bases, vertex set, relaxation basis and supports across
 searches of similar models.
@@ -19,15 +20,12 @@ from numpy.typing import NDArray
 
 from solver.backends import highs
 from solver.exact.cutting_plane import NO_EQUILIBRIUM, PROVED_INFEASIBLE, CuttingPlane
+from solver.exact.internal_force_certificates import decide_by_certificate
+from solver.exact.lattice import InternalForceLattice
 from solver.exact.vertex_generation import VertexGeneration
 from solver.exact.warm import FastStore, WarmStart
 from solver.formulation.checks import check_internal_force
-from solver.formulation.internal_force import (
-    build_internal_force_lp,
-    decide_by_certificate,
-    internal_force_bounds,
-    scaled_internal_force_rows,
-)
+from solver.formulation.internal_force import build_internal_force_lp, internal_force_bounds, scaled_internal_force_rows
 from solver.formulation.lp import LPResult
 from solver.formulation.method import Stability, checked, stability_of
 from solver.formulation.stability import layout_of
@@ -75,6 +73,10 @@ class FastMethod:
         if self.tol.strict and res.ok:
             check_internal_force(m, force, res.x, self.tol)
         return res
+
+    def admissibility(self) -> InternalForceLattice:
+        """Return the lattice of problem (8): the frontier from few problems (8) (``exact.lattice``)."""
+        return InternalForceLattice(self.model, self.internal_force, self.tol)
 
     def solve_many(
         self, forces: Sequence[BoolArray], f_coms: Sequence[FloatArray | None] | None = None

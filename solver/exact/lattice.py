@@ -8,7 +8,7 @@ in P (more position fingers, more columns), and its answers generalise:
 - a **witness**, a solution k of problem (8) whose position fingers are W (its
   support), shows internal force for every P containing W, with the same k;
 - a **Farkas certificate** y (from non-negative least squares, as
-  ``internal_force.decide_by_certificate``), with its margin, refutes problem
+  ``internal_force_certificates.decide_by_certificate``), with its margin, refutes problem
   (8) for P and for every position set whose fingers' columns all keep the
   margin: a set C(y) >= P, so every subset of C(y) is admissible.
 
@@ -25,50 +25,21 @@ each LP either confirms a frontier set or finds a new witness.
 
 from __future__ import annotations
 
-import enum
 import heapq
 from collections.abc import Callable
-from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
 
 from solver.backends.nnls import nnls
+from solver.formulation.admissibility import DecidedBy, Decision, LatticeStats
 from solver.formulation.internal_force import scaled_internal_force_rows
 from solver.formulation.lp import LPResult, LPStatus
 from solver.mechanics.model import GraspModel
+from solver.modes import fingers_of
 from solver.tolerances import DEFAULT, Tolerances
 
 FloatArray = NDArray[np.float64]
-
-
-class DecidedBy(enum.StrEnum):
-    """How a problem (8) was settled: by this set's own certificate or LP, or generalised from another's."""
-
-    CERTIFICATE = "certificate"
-    LP = "lp"
-    WITNESS = "witness"
-    REFUTATION = "refutation"
-
-
-@dataclass(frozen=True)
-class Decision:
-    """Problem (8) for one position set: ``internal`` force possible?  ``status`` as the LP would say it."""
-
-    internal: bool
-    status: LPStatus
-    by: DecidedBy
-
-
-def bits(mask: int) -> list[int]:
-    """The indices set in ``mask``."""
-    out, i = [], 0
-    while mask:
-        if mask & 1:
-            out.append(i)
-        mask >>= 1
-        i += 1
-    return out
 
 
 #: Up to this many transversals ``add_witness`` works on Python integers, above on numpy arrays.
@@ -88,7 +59,7 @@ def add_witness(transversals: list[int], witness: int) -> list[int]:
         kept_small = [t for t in transversals if t & witness]
         missing_small = [t for t in transversals if not t & witness]
         grown_small: set[int] = set()
-        for v in bits(witness):
+        for v in fingers_of(witness):
             b = 1 << v
             rest = [h & ~b for h in kept_small if h & b]  # a holder h lies in t + {v} iff h - {v} lies in t
             for t in missing_small:
@@ -100,7 +71,7 @@ def add_witness(transversals: list[int], witness: int) -> list[int]:
     kept, missing = arr[hits], arr[~hits]
     out = [int(t) for t in kept]
     grown: set[int] = set()
-    for v in bits(witness):
+    for v in fingers_of(witness):
         bit = np.int64(1 << v)
         cand = missing | bit
         holders = kept[(kept & bit) != 0]
@@ -109,17 +80,6 @@ def add_witness(transversals: list[int], witness: int) -> list[int]:
             cand = cand[~covered]
         grown.update(int(c) for c in cand)
     return out + sorted(grown)
-
-
-@dataclass
-class LatticeStats:
-    """Problems (8) settled by their own certificate or LP, and the witnesses and refutations found."""
-
-    decided: int = 0
-    by_lp: int = 0
-    witnesses: list[int] = field(default_factory=list)
-    refutations: list[int] = field(default_factory=list)
-    timed_out: bool = False
 
 
 class InternalForceLattice:
@@ -146,7 +106,7 @@ class InternalForceLattice:
         self.decided: dict[int, Decision] = {}  # position mask -> its own decision
 
     def _columns(self, position: int) -> NDArray[np.int64]:
-        return np.concatenate([self._env_columns, *(self._finger_columns[i] for i in bits(position))])
+        return np.concatenate([self._env_columns, *(self._finger_columns[i] for i in fingers_of(position))])
 
     def _support(self, k: FloatArray, columns: NDArray[np.int64]) -> int:
         """The position fingers carrying force in a solution k of problem (8) (over ``columns``)."""

@@ -22,8 +22,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from solver.backends import highs
+from solver.exact.blocks import relaxation_start
 from solver.formulation.lp import LPAppend, LPStatus
-from solver.formulation.stability import relaxation_start
 from solver.mechanics.model import GraspModel
 from solver.tolerances import DEFAULT, Tolerances
 

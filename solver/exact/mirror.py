@@ -15,10 +15,11 @@ from numpy.typing import NDArray
 
 from solver.exact import symmetry
 from solver.exact.block_simplex import Columns
+from solver.exact.blocks import block_rhs
 from solver.exact.symmetry import Symmetry
 from solver.exact.warm import Mask, mask_key
 from solver.formulation.lp import LPResult, LPStatus
-from solver.formulation.stability import block_rhs, layout_of
+from solver.formulation.stability import layout_of
 from solver.mechanics.model import GraspModel
 from solver.tolerances import Tolerances
 

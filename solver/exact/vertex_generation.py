@@ -54,22 +54,20 @@ from numpy.typing import NDArray
 
 from solver.backends import highs
 from solver.errors import SolverError
-from solver.exact.certifier import Certifier
-from solver.exact.warm import Dims, FastStore, mask_key
-from solver.formulation.lp import LPResult, LPStatus
-from solver.formulation.stability import (
+from solver.exact.blocks import (
     block_generators,
     block_pattern,
     block_rhs,
     command_bounds,
     finger_row_bounds,
-    layout_of,
-    no_equilibrium,
     relaxation_start,
-    stability_block,
     vertex_blocks,
-    wrench_row_scale,
 )
+from solver.exact.certifier import Certifier
+from solver.exact.warm import Dims, FastStore, mask_key
+from solver.formulation.equilibrium import no_equilibrium
+from solver.formulation.lp import LPResult, LPStatus
+from solver.formulation.stability import layout_of, stability_block, wrench_row_scale
 from solver.mechanics.model import GraspModel
 from solver.tolerances import DEFAULT, Tolerances
 
@@ -244,12 +242,4 @@ class VertexGeneration:
         self.warm.supports.put((self._dims, key), list(self._certifiers[key].supports))
 
 
-__all__ = [
-    "INITIAL",
-    "Certifier",
-    "VertexGeneration",
-    "block_generators",
-    "block_rhs",
-    "no_equilibrium",
-    "with_slacks",
-]
+__all__ = ["INITIAL", "VertexGeneration", "with_slacks"]

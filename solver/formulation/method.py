@@ -1,14 +1,15 @@
-"""One protocol for a method that solves the paper's two LPs over the combinations of a search level.
+"""One protocol for a method that solves the paper's two LPs for the search (Section III-D).
 
-A *method* answers, for one model (``GraspModel``), problem (8) for one mode mask and problem (5) for the
-admissible masks of a level together (``solve_many``).  Two implement it (the table is
+A *method* answers, for one model (``GraspModel``), problem (8) for one mode mask, problem (8) over the
+whole lattice of combinations (``admissibility``: the frontier of minimal admissible sets) and problem (5)
+for the admissible masks of a level together (``solve_many``).  Two implement it (the table is
 ``solver.methods.METHODS``):
 
 - ``reference`` (``formulation.reference``): every LP built densely as the paper writes it and solved
-  directly, nothing kept between combinations: the readable method, and the yardstick of the tests and
-  the benchmark;
-- ``fast`` (``exact.fast``): certificates, cutting planes, a master problem, symmetries, constraint
-  generation and warm starts: the same answers, many times faster.
+  directly, problem (8) decided combination by combination in search order, nothing kept between
+  combinations: the readable method, and the yardstick of the tests and the benchmark;
+- ``fast`` (``solver.exact.fast``): certificates, the lattice of problem (8), cutting planes, a master
+  problem, symmetries, constraint generation and warm starts: the same answers, many times faster.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from solver.errors import SolverError
+from solver.formulation.admissibility import Admissibility
 from solver.formulation.checks import check_stability
 from solver.formulation.lp import LPResult, LPStatus
 from solver.formulation.stability import StabilityLayout
@@ -46,15 +48,21 @@ class Stability(NamedTuple):
 class Method(Protocol):
     """What the search (``formulation.search``) asks of a method for one model.
 
-    ``handed_on``: problems (5) the method's first way could not settle, so that a second one decided
-    them (the fast method's cutting planes -> constraint generation; 0 for the reference).
+    ``model``: the model the method was made for.  ``handed_on``: problems (5) the method's first way
+    could not settle, so that a second one decided them (the fast method's cutting planes -> constraint
+    generation; 0 for the reference).
     """
 
+    model: GraspModel
     handed_on: int
 
     def internal_force(self, force: BoolArray) -> LPResult:
         """Problem (8) for mode mask ``force`` (n,) bool: OPTIMAL (feasible) means excessive internal
         force is possible."""
+        ...
+
+    def admissibility(self) -> Admissibility:
+        """Return how this method decides problem (8) over the lattice of combinations (one per search)."""
         ...
 
     def solve_many(

@@ -1,30 +1,31 @@
 """The reference method: the paper's two LPs built densely, as the paper writes them, and solved directly.
 
 Every LP is built from scratch for every combination with dense numpy (``dense_internal_force_lp``,
-``dense_stability_lp``: LP data, testable without a solver) and solved by ``highs.solve_dense``; nothing is
-kept between combinations and nothing is started warm.  This is the readable paper, and the yardstick that
-the ``fast`` method (``solver.exact.fast``) is tested and benchmarked against: both implement
-``formulation.method.Method``.  ``solver.plan(scenario, method="reference")`` runs the search with it.
+``dense_stability_lp``: LP data, testable without a solver) and solved by ``highs.solve_dense``; problem
+(8) is decided combination by combination in search order (``admissibility.InOrder``); nothing is kept
+between combinations and nothing is started warm.  Where HiGHS ends a problem (5) without deciding it, a
+Farkas certificate of no equilibrium (``equilibrium.no_equilibrium``) answers "infeasible" when it can.
+This is the readable paper, and the yardstick that the ``fast`` method (``solver.exact.fast``) is tested
+and benchmarked against: both implement ``formulation.method.Method``.
+``solver.plan(scenario, method="reference")`` runs the search with it.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
 from solver.backends import highs
+from solver.formulation.admissibility import InOrder
 from solver.formulation.checks import check_internal_force
+from solver.formulation.equilibrium import no_equilibrium
 from solver.formulation.lp import DenseLP, LPResult, LPStatus
 from solver.formulation.method import Stability, checked, stability_of
-from solver.formulation.stability import layout_of, no_equilibrium
+from solver.formulation.stability import layout_of
 from solver.mechanics.model import GraspModel
 from solver.tolerances import DEFAULT, Tolerances
-
-if TYPE_CHECKING:  # the type only: the reference uses nothing of the fast method
-    from solver.exact.warm import WarmStart
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -120,7 +121,7 @@ class ReferenceMethod:
 
     name = "reference"
 
-    def __init__(self, model: GraspModel, tol: Tolerances = DEFAULT, warm: WarmStart | None = None) -> None:
+    def __init__(self, model: GraspModel, tol: Tolerances = DEFAULT, warm: object = None) -> None:
         self.model, self.tol = model, tol
         self.layout = layout_of(model)
         self.handed_on = 0
@@ -132,6 +133,10 @@ class ReferenceMethod:
         if res.ok and self.tol.strict:
             check_internal_force(self.model, force, res.x, self.tol)
         return res
+
+    def admissibility(self) -> InOrder:
+        """Return the paper's walk: problem (8) of each combination in search order, by its own LP."""
+        return InOrder(self.model.n, self.internal_force)
 
     def solve_many(
         self, forces: Sequence[BoolArray], f_coms: Sequence[FloatArray | None] | None = None

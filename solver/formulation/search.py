@@ -1,44 +1,44 @@
 """The search over mode combinations (Section III-D) with the two monotonicity properties.
 
-Order: all fingers position-controlled first, then more and more
-force-controlled fingers (``modes.search_order``).
+Order: all fingers position-controlled first, then more and more force-controlled fingers
+(``modes.search_order``).
 
-Pruning (skipped unless ``exhaustive``): once a set A of force fingers is
-admissible, every superset S of A
+Pruning (skipped unless ``exhaustive``): once a set A of force fingers is admissible, every superset S
+of A
 
-- is admissible too (property 2: internal force possible for S would make it
-  possible for A, which has fewer force fingers), and
+- is admissible too (property 2: internal force possible for S would make it possible for A, which has
+  fewer force fingers), and
 - has z(S) <= z(A) (property 1),
 
-so S can never be the best (ties go to fewer force fingers) and neither LP is
-solved for it; it is listed with ``pruned`` naming A.  So only the minimal
-admissible sets (the frontier) need problem (5).  Problem (8) is decided for
-the whole lattice by ``exact.lattice``, which finds the frontier from few
-problems (8) (one per frontier set and one per witness of internal force);
-problem (5) is then solved level by level for the frontier
-(``Method.solve_many`` of the chosen method, ``solver.methods``; no
-combination prunes another of its own level).  The answers are those of
-deciding every combination in order, which is what the ``reference`` method
-does (``_one_by_one``: the paper's search as written).
+so S can never be the best (ties go to fewer force fingers) and neither LP is solved for it; it is
+listed with ``pruned`` naming A.  So only the minimal admissible sets (the frontier) need problem (5).
+
+``search_combinations(method)`` runs the search with a method (``formulation.method.Method``):
+
+1. problem (8) over the lattice, as the method decides it (``Method.admissibility``): the frontier;
+2. problem (5) for the frontier (``Method.solve_many``; with ``exhaustive``, for every admissible
+   combination, level by level);
+3. the listing: every combination in search order (or, above ``LIST_ALL_UP_TO`` fingers, those decided
+   by their own problem (8) or solved by problem (5), and a ``CombinationSummary`` of the rest).
+
+``solver.search`` (``solver.methods``) is the same search with a method named by the table.
 """
 
 from __future__ import annotations
 
+import functools
 import itertools
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
-from solver.exact.lattice import InternalForceLattice, bits
-from solver.exact.warm import WarmStart
-from solver.formulation.lp import LPResult, LPStatus
+from solver.formulation.admissibility import Admissibility
+from solver.formulation.lp import LPStatus
 from solver.formulation.method import Method, Stability
-from solver.mechanics.model import GraspModel
-from solver.methods import DEFAULT_METHOD, method_for
-from solver.modes import Mode, force_bits, mask_of_bits, modes_of, search_order, search_rank
-from solver.tolerances import DEFAULT, Tolerances
+from solver.modes import Mode, fingers_of, force_bits, mask_of_bits, modes_of, search_order, search_rank
 
 
 @dataclass(frozen=True)
@@ -140,169 +140,101 @@ class SearchResult:
     summary: CombinationSummary | None = None
 
 
-def internal_force_possible(
-    model: GraspModel, force: NDArray[np.bool_], tol: Tolerances = DEFAULT, method: str = DEFAULT_METHOD
-) -> LPResult:
-    """Solve problem (8) for one combination: OPTIMAL (feasible) means internal force is possible."""
-    return method_for(method, model, tol).internal_force(force)
-
-
-def maximise_stability(
-    model: GraspModel,
-    force: NDArray[np.bool_],
-    tol: Tolerances = DEFAULT,
-    f_com: NDArray[np.float64] | None = None,
-    method: str = DEFAULT_METHOD,
-) -> Stability:
-    """Solve problem (5) for one combination; returns (result, z, f_com per finger).
-
-    With ``f_com`` (n,) given, the force fingers' commands are fixed to it and
-    z is the stability at that command.
-    """
-    return method_for(method, model, tol).solve_many([force], [f_com])[0]
-
-
-def search(
-    model: GraspModel,
-    *,
-    exhaustive: bool = False,
-    tol: Tolerances = DEFAULT,
-    warm: WarmStart | None = None,
-    method: str = DEFAULT_METHOD,
-    all_combinations: bool | None = None,
+def search_combinations(
+    method: Method, *, exhaustive: bool = False, all_combinations: bool | None = None
 ) -> SearchResult:
-    """Determine every combination's admissibility and stability (Section III-D).
+    """Determine every combination's admissibility and stability (Section III-D) with ``method``.
 
-    ``method``: a name of ``solver.methods.METHODS`` (``"fast"`` or ``"reference"``; ``MethodError`` for
-    another).  The reference decides problem (8) for every combination in order (and lists them all);
-    the fast method decides it over the lattice from few LPs (``exact.lattice``).  ``warm`` carries what
-    earlier searches of similar models learnt (see ``WarmStart``); without it every search starts cold.
     ``all_combinations``: list every combination (default: up to ``LIST_ALL_UP_TO`` fingers), else only
     those decided by their own problem (8) or solved by problem (5), and a summary of the rest.
     """
-    lps = method_for(method, model, tol, warm)
-    if method == "reference":
-        return _one_by_one(model, lps, exhaustive)
-    return _lattice_search(model, lps, exhaustive, tol, all_combinations)
-
-
-def _one_by_one(model: GraspModel, lps: Method, exhaustive: bool) -> SearchResult:
-    """The paper's search as written: problem (8) for every combination not pruned, in order."""
     t0 = time.perf_counter()
-    n8 = n5 = 0
-    timed_out = False
-    admissible: list[tuple[int, tuple[int, ...]]] = []  # (index, force fingers) of the admissible ones
-    order = list(search_order(model.n))
-    out: list[Combination | None] = [None] * len(order)
-    none: tuple[float | None, ...] = (None,) * model.n
-    # level by level (no combination prunes another of its own level): problem (8) for each, then
-    # problem (5) for the admissible ones together
-    for level in range(model.n + 1):
-        admitted: list[tuple[int, NDArray[np.bool_], LPStatus, tuple[Mode, ...]]] = []
-        for idx, mask_t in enumerate(order):
-            if sum(mask_t) != level:
-                continue
-            force = np.array(mask_t, dtype=bool)
-            modes = modes_of(mask_t)  # the tuple of bools: faster to walk than the array
-            if not exhaustive:
-                parent = next((i for i, a in admissible if all(mask_t[j] for j in a)), None)
-                if parent is not None:
-                    out[idx] = Combination(modes, False, None, none, None, None, pruned=parent)
-                    continue
-            r8 = lps.internal_force(force)
-            n8 += 1
-            if r8.status is LPStatus.TIME_LIMIT:
-                timed_out = True
-                out[idx] = Combination(modes, True, None, none, r8.status, None)
-                continue
-            if r8.ok:
-                out[idx] = Combination(modes, True, None, none, r8.status, None)
-                continue
-            admitted.append((idx, force, r8.status, modes))
-        if not admitted:
-            continue
-        for (idx, force, s8, modes), (r5, z, f_com) in zip(admitted, lps.solve_many([f for _, f, _, _ in admitted])):
-            n5 += 1
-            timed_out |= r5.status is LPStatus.TIME_LIMIT
-            out[idx] = Combination(modes, False, z, f_com, s8, r5.status)
-            admissible.append((idx, tuple(int(j) for j in force.nonzero()[0])))  # its force fingers
-    combos = tuple(c for c in out if c is not None)
-    assert len(combos) == len(order)
-    return SearchResult(combos, SearchStats(n8, n5, time.perf_counter() - t0, timed_out, lps.handed_on))
-
-
-def _lattice_search(
-    model: GraspModel, lps: Method, exhaustive: bool, tol: Tolerances, all_combinations: bool | None
-) -> SearchResult:
-    """Problem (8) over the lattice (``exact.lattice``), problem (5) for the frontier level by level."""
-    t0 = time.perf_counter()
-    n = model.n
-    lattice = InternalForceLattice(model, lps.internal_force, tol)
-    ranks: dict[int, int] = {}
-
-    def rank(b: int) -> int:
-        if b not in ranks:
-            ranks[b] = search_rank(b, n)
-        return ranks[b]
-
-    frontier = lattice.frontier(rank)
-    front = [b for b, _ in frontier]
+    n = method.model.n
+    lattice = method.admissibility()
+    rank = functools.cache(lambda b: search_rank(b, n))
+    front = [b for b, _ in lattice.frontier(rank)]
     if exhaustive:
         solve5 = sorted((b for b in range(1 << n) if any(f & ~b == 0 for f in front)), key=rank)
     else:
         solve5 = front
-    results: dict[int, Stability] = {}
-    # the frontier's masks all together (their checks share loops of pivots); the exhaustive search's
-    # up-closure level by level (all 2^n at once would hold every mask's bases in memory together)
-    groups = [[b for b in solve5 if b.bit_count() == level] for level in range(n + 1)] if exhaustive else [solve5]
-    for group in groups:
-        if group:
-            masks = [np.array(mask_of_bits(b, n), dtype=bool) for b in group]
-            results.update(zip(group, lps.solve_many(masks)))
+    results = _stabilities(method, solve5, n, exhaustive)
+    listing = _Listing(n, rank, lattice, front, results, exhaustive)
     listing_all = all_combinations if all_combinations is not None else n <= LIST_ALL_UP_TO
-    full = (1 << n) - 1
-
-    def combination(b: int) -> Combination:
-        modes = modes_of(mask_of_bits(b, n))
-        if b in results:
-            r5, z, f_com = results[b]
-            own = lattice.decide(full & ~b)
-            return Combination(modes, False, z, f_com, own.status, r5.status, index=rank(b))
-        parent = None if exhaustive else next((f for f in front if f & ~b == 0), None)
-        if parent is not None:
-            return Combination(modes, False, None, (None,) * n, None, None, pruned=rank(parent), index=rank(b))
-        own = lattice.decide(full & ~b)
-        return Combination(modes, True, None, (None,) * n, own.status, None, index=rank(b))
-
+    summary: CombinationSummary | None = None
     if listing_all:
-        combos = tuple(combination(force_bits(m)) for m in search_order(n))
-        summary = None
+        combos = tuple(listing.combination(force_bits(m)) for m in search_order(n))
     else:
-        decided = [full & ~p for p, d in lattice.decided.items() if d.internal]
-        listed = sorted(set(solve5) | set(decided), key=rank)
-        combos = tuple(combination(b) for b in listed)
-        admissible = _up_closure_size(front, n)
-        internal_decided = sum(1 for c in combos if c.internal_force)
-        summary = CombinationSummary(
-            total=1 << n,
-            listed=len(combos),
-            admissible=admissible,
-            pruned=0 if exhaustive else admissible - len(front),
-            internal_force=(1 << n) - admissible,
-            internal_force_decided=internal_decided,
-            witnesses=tuple(tuple(bits(w)) for w in lattice.stats.witnesses),
-            refutations=len(lattice.stats.refutations),
-        )
+        combos, summary = listing.compact(solve5)
     timed_out = lattice.stats.timed_out or any(r.status is LPStatus.TIME_LIMIT for r, _, _ in results.values())
     stats = SearchStats(
         lattice.stats.decided,
         len(results),
         time.perf_counter() - t0,
         timed_out,
-        lps.handed_on,
+        method.handed_on,
         lp8_by_lp=lattice.stats.by_lp,
     )
     return SearchResult(combos, stats, summary)
+
+
+def _stabilities(method: Method, solve5: list[int], n: int, exhaustive: bool) -> dict[int, Stability]:
+    """Problem (5) of the force sets ``solve5`` (bit masks).
+
+    The frontier's masks go all together (their checks share loops of pivots); the exhaustive search's
+    admissible sets level by level (all 2^n at once would hold every mask's bases in memory together).
+    """
+    results: dict[int, Stability] = {}
+    groups = [[b for b in solve5 if b.bit_count() == level] for level in range(n + 1)] if exhaustive else [solve5]
+    for group in groups:
+        if group:
+            masks = [np.array(mask_of_bits(b, n), dtype=bool) for b in group]
+            results.update(zip(group, method.solve_many(masks), strict=True))
+    return results
+
+
+@dataclass(frozen=True)
+class _Listing:
+    """How the search lists a force set ``b`` (bit mask): solved, pruned, or with internal force."""
+
+    n: int
+    rank: Callable[[int], int]
+    lattice: Admissibility
+    front: list[int]
+    results: dict[int, Stability]
+    exhaustive: bool
+
+    def combination(self, b: int) -> Combination:
+        """List force set ``b`` as the search saw it."""
+        n, rank, full = self.n, self.rank, (1 << self.n) - 1
+        modes = modes_of(mask_of_bits(b, n))
+        if b in self.results:
+            r5, z, f_com = self.results[b]
+            own = self.lattice.decide(full & ~b)
+            return Combination(modes, False, z, f_com, own.status, r5.status, index=rank(b))
+        parent = None if self.exhaustive else next((f for f in self.front if f & ~b == 0), None)
+        if parent is not None:
+            return Combination(modes, False, None, (None,) * n, None, None, pruned=rank(parent), index=rank(b))
+        own = self.lattice.decide(full & ~b)
+        return Combination(modes, True, None, (None,) * n, own.status, None, index=rank(b))
+
+    def compact(self, solve5: list[int]) -> tuple[tuple[Combination, ...], CombinationSummary]:
+        """List only the force sets solved by problem (5) or decided by their own problem (8); count the rest."""
+        n, full, lattice = self.n, (1 << self.n) - 1, self.lattice
+        decided = [full & ~p for p, d in lattice.decided.items() if d.internal]
+        listed = sorted(set(solve5) | set(decided), key=self.rank)
+        combos = tuple(self.combination(b) for b in listed)
+        admissible = _up_closure_size(self.front, n)
+        summary = CombinationSummary(
+            total=1 << n,
+            listed=len(combos),
+            admissible=admissible,
+            pruned=0 if self.exhaustive else admissible - len(self.front),
+            internal_force=(1 << n) - admissible,
+            internal_force_decided=sum(1 for c in combos if c.internal_force),
+            witnesses=tuple(tuple(fingers_of(w)) for w in lattice.stats.witnesses),
+            refutations=len(lattice.stats.refutations),
+        )
+        return combos, summary
 
 
 __all__ = [
@@ -311,8 +243,5 @@ __all__ = [
     "CombinationSummary",
     "SearchResult",
     "SearchStats",
-    "WarmStart",
-    "internal_force_possible",
-    "maximise_stability",
-    "search",
+    "search_combinations",
 ]

@@ -37,11 +37,12 @@ from numpy.typing import NDArray
 
 from solver.errors import SolverError
 from solver.exact.cutting_plane import model_without_equilibrium
-from solver.formulation.search import WarmStart
+from solver.exact.warm import WarmStart
 from solver.io.fields import normalised
+from solver.io.plan_file import PlanStatus
 from solver.io.scenario import Finger, Scenario, load_scenario
 from solver.mechanics.model import GraspModel, build_model, model_with_fingers
-from solver.planning import PlanStatus, plan_model
+from solver.planning import plan_model
 from solver.studies.executor import Executor
 from solver.studies.surface_points import StudyError, SurfacePoints, surface_points
 

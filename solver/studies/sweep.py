@@ -30,10 +30,11 @@ from pathlib import Path
 from typing import Any
 
 from solver.errors import ScenarioError
-from solver.formulation.search import WarmStart
+from solver.exact.warm import WarmStart
+from solver.io.plan_file import Choice, PlanStatus
 from solver.io.scenario import load_scenario, parse_scenario_json, read_scenario_file
 from solver.modes import Mode
-from solver.planning import Choice, PlanStatus, plan
+from solver.planning import plan
 from solver.studies import schedule as sch
 from solver.tolerances import DEFAULT, Tolerances
 
