@@ -8,9 +8,27 @@ Data flows scenario -> contacts -> model -> LPs (8) and (5) -> search -> plan::
     p.best.modes, p.best.f_com, p.best.stability
     p.to_dict()          # the graspless-plan/1 file
 
-``import solver`` is cheap: each public name below is imported from its module
-on first use (PEP 562 module ``__getattr__``), so ``graspless --version`` and
-``--help`` load no numpy, and a box is solved without trimesh.
+``import solver`` is cheap: each public name below is imported from its module on first use (PEP 562
+module ``__getattr__``), so ``graspless --version`` and ``--help`` load no numpy, and a box is solved
+without trimesh.
+
+The packages and modules, lowest layer first (each package's docstring lists its modules and what it may
+import; ``tests/unit/test_import_rules.py`` pins the rules):
+
+- ``errors``, ``tolerances``, ``modes``, ``_version``: the exceptions, the one tolerance object, finger
+  modes and the search order, the version string; they import nothing else of the solver;
+- ``io`` (scenario files in, plan files read back, atomic writes) and ``mechanics`` (geometry, contacts,
+  the model of Section II): one layer;
+- ``formulation``: the paper's problems (8) and (5) as LP data, the search, the checks, the reference
+  method; ``backends``: HiGHS, NNLS and OSQP behind one module each;
+- ``exact``: the fast method, behind ``formulation.method.Method``;
+- ``methods``: the table of methods by name, and ``search`` with a method named;
+- ``analysis``: reading a plan (bands, brackets, limiting disturbance, witnesses, least force);
+- ``planning``: ``plan()``, ``Plan`` and the choice of ``best``; ``plan_writer``: a plan as the
+  ``graspless-plan/1`` file;
+- ``studies``: sweeps, schedules, maps, placements and batches on the executor.
+
+Nothing in the solver imports ``app``.
 """
 
 from __future__ import annotations

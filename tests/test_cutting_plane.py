@@ -16,8 +16,8 @@ import solver
 from benchmarks.cases import generated
 from solver.backends import highs
 from solver.errors import SolverError
+from solver.exact import block_simplex, cutting_run, master, shared_block
 from solver.exact import cutting_plane as cp
-from solver.exact import master
 from solver.exact.blocks import block_generators, block_rhs
 from solver.formulation.checks import check_stability
 from solver.formulation.lp import LPStatus
@@ -37,18 +37,18 @@ GENERATED: dict[str, Any] = {
 
 
 def _start(
-    model: solver.GraspModel, force: np.ndarray, f: np.ndarray, columns: cp.Columns | None = None
-) -> cp.BlockBases:
+    model: solver.GraspModel, force: np.ndarray, f: np.ndarray, columns: block_simplex.Columns | None = None
+) -> block_simplex.BlockBases:
     """Every block of mask ``force`` at its start basis (the NNLS support at z = 0, commands ``f``);
     with ``columns``, B is known as taken from them (as ``CuttingPlane`` builds it)."""
     d = wrench_row_scale(model)
     B = block_generators(model, force, d, stability_block(model, d))
-    basis = cp.initial_basis(B, block_rhs(model, force, 0.0, f, d, np.zeros(1, dtype=np.int64))[0], STRICT)
+    basis = block_simplex.initial_basis(B, block_rhs(model, force, 0.0, f, d, np.zeros(1, dtype=np.int64))[0], STRICT)
     assert basis is not None
     within = None if columns is None else columns.of(force)
     if within is not None:
         np.testing.assert_array_equal(columns.P[:, within[1]], B)  # type: ignore[union-attr]
-    return cp.BlockBases(B, basis, len(model.l), STRICT, within=within)
+    return block_simplex.BlockBases(B, basis, len(model.l), STRICT, within=within)
 
 
 def _full(model: solver.GraspModel, force: np.ndarray) -> tuple[LPStatus, float]:
@@ -72,7 +72,7 @@ def _compare(model: solver.GraspModel) -> int:
             # example below: 9.84e-8 against HiGHS's 1.19e-7, a near-degenerate sliding direction)
             assert math.isclose(res.objective, z, rel_tol=1e-7, abs_tol=100 * STRICT.cut)
             check_stability(model, force, res.x, layout_of(model), STRICT)  # every block, wrench balance, cones
-        elif res.detail in (cp.PROVED_INFEASIBLE, cp.NO_EQUILIBRIUM):  # settled infeasible, with margin
+        elif res.detail in (cp.PROVED_INFEASIBLE, shared_block.NO_EQUILIBRIUM):  # settled infeasible, with margin
             settled += 1
             assert status is LPStatus.INFEASIBLE
         else:
@@ -82,16 +82,16 @@ def _compare(model: solver.GraspModel) -> int:
 
 def test_cuts_exclude_reads_the_box_with_margin() -> None:
     no_f = np.zeros((1, 0))
-    assert cp.cuts_exclude(np.array([1.0]), no_f, np.array([-1.0]), np.zeros(0), 1e-6)  # z <= -1
-    assert not cp.cuts_exclude(np.array([1.0]), no_f, np.array([0.0]), np.zeros(0), 1e-6)  # z = 0 holds
-    assert not cp.cuts_exclude(np.array([1.0]), no_f, np.array([-1e-7]), np.zeros(0), 1e-6)  # within margin
+    assert master.cuts_exclude(np.array([1.0]), no_f, np.array([-1.0]), np.zeros(0), 1e-6)  # z <= -1
+    assert not master.cuts_exclude(np.array([1.0]), no_f, np.array([0.0]), np.zeros(0), 1e-6)  # z = 0 holds
+    assert not master.cuts_exclude(np.array([1.0]), no_f, np.array([-1e-7]), np.zeros(0), 1e-6)  # within margin
     hi = np.array([10.0])
     # f >= 6 and f <= 5 (with z >= 0): empty; f >= 4 and f <= 5: room
-    assert cp.cuts_exclude(np.array([1.0, 0.0]), np.array([[-1.0], [1.0]]), np.array([-6.0, 5.0]), hi, 1e-6)
-    assert not cp.cuts_exclude(np.array([1.0, 0.0]), np.array([[-1.0], [1.0]]), np.array([-4.0, 5.0]), hi, 1e-6)
-    assert cp.cuts_exclude(np.array([0.5]), np.array([[-1.0]]), np.array([-11.0]), hi, 1e-6)  # f >= 11 > f_max
-    assert not cp.cuts_exclude(np.array([0.5]), np.array([[-1.0]]), np.array([-10.0 - 1e-7]), hi, 1e-6)
-    assert not cp.cuts_exclude(np.array([1.0]), np.array([[1.0, 1.0]]), np.array([-1.0]), np.ones(2), 1e-6)  # k = 2
+    assert master.cuts_exclude(np.array([1.0, 0.0]), np.array([[-1.0], [1.0]]), np.array([-6.0, 5.0]), hi, 1e-6)
+    assert not master.cuts_exclude(np.array([1.0, 0.0]), np.array([[-1.0], [1.0]]), np.array([-4.0, 5.0]), hi, 1e-6)
+    assert master.cuts_exclude(np.array([0.5]), np.array([[-1.0]]), np.array([-11.0]), hi, 1e-6)  # f >= 11 > f_max
+    assert not master.cuts_exclude(np.array([0.5]), np.array([[-1.0]]), np.array([-10.0 - 1e-7]), hi, 1e-6)
+    assert not master.cuts_exclude(np.array([1.0]), np.array([[1.0, 1.0]]), np.array([-1.0]), np.ones(2), 1e-6)  # k = 2
 
 
 def test_infeasible_by_cuts_is_infeasible_for_the_full_lp_over_a_map() -> None:
@@ -102,7 +102,7 @@ def test_infeasible_by_cuts_is_infeasible_for_the_full_lp_over_a_map() -> None:
 
     sc = solver.load_scenario(SCENARIOS / "ex1-pinch.json")
     sp = surface_points(sc.body, 40, None, 3)
-    proved = {cp.PROVED_INFEASIBLE: 0, cp.NO_EQUILIBRIUM: 0}
+    proved = {cp.PROVED_INFEASIBLE: 0, shared_block.NO_EQUILIBRIUM: 0}
     for point, normal in zip(sp.points, sp.normal):
         model = solver.build_model(moved(sc, [(0, point, -normal)]))
         planes = cp.CuttingPlane(model, STRICT)
@@ -123,7 +123,7 @@ def test_the_equilibrium_check_refutes_only_what_cannot_hold() -> None:
     for path in PAPER:
         model = solver.build_model(solver.load_scenario(path))
         plane = cp.CuttingPlane(model, STRICT)
-        assert not cp.no_equilibrium(plane._columns.P, plane.c_position, STRICT)
+        assert not shared_block.no_equilibrium(plane._columns.P, plane.c_position, STRICT)
     lifted = solver.load_scenario(
         {
             "format": "graspless-scenario/1",
@@ -136,10 +136,10 @@ def test_the_equilibrium_check_refutes_only_what_cannot_hold() -> None:
     )  # lifted off the floor with one finger on a side: nothing carries the weight
     model = solver.build_model(lifted)
     plane = cp.CuttingPlane(model, STRICT)
-    assert cp.no_equilibrium(plane._columns.P, plane.c_position, STRICT)
+    assert shared_block.no_equilibrium(plane._columns.P, plane.c_position, STRICT)
     for mask in ([False], [True]):
         assert _full(model, np.array(mask))[0] is LPStatus.INFEASIBLE
-        assert plane.solve(np.array(mask)).detail == cp.NO_EQUILIBRIUM
+        assert plane.solve(np.array(mask)).detail == shared_block.NO_EQUILIBRIUM
 
 
 @pytest.mark.parametrize("path", PAPER, ids=lambda p: p.stem)
@@ -255,9 +255,9 @@ def test_block_bases_certificates_and_cuts() -> None:
     d = wrench_row_scale(model)
     B = block_generators(model, force, d, stability_block(model, d))
     f = np.where(force, 8.0, 0.0)
-    basis = cp.initial_basis(B, block_rhs(model, force, 0.0, f, d, np.zeros(1, dtype=np.int64))[0], STRICT)
+    basis = block_simplex.initial_basis(B, block_rhs(model, force, 0.0, f, d, np.zeros(1, dtype=np.int64))[0], STRICT)
     assert basis is not None
-    bases = cp.BlockBases(B, basis, len(model.l), STRICT)
+    bases = block_simplex.BlockBases(B, basis, len(model.l), STRICT)
     big = max(float(np.abs(B).max()), 1.0)
     for z in (0.5, 2.0, 2.6, 50.0):
         b = block_rhs(model, force, z, f, d, np.arange(len(model.l)))
@@ -281,7 +281,7 @@ def test_prepared_is_the_all_position_block(path: Any) -> None:
     """``prepared``: the all-position block and its z = 0 right-hand side of ``block_generators``,
     ``stability_block`` and ``block_rhs``, read-only (shared by every cutting plane of the model)."""
     model = solver.build_model(solver.load_scenario(path))
-    prep = cp.prepared(model)
+    prep = shared_block.prepared(model)
     d = wrench_row_scale(model)
     position = np.zeros(model.n, dtype=bool)
     np.testing.assert_array_equal(prep.d, d)
@@ -323,7 +323,7 @@ def test_a_probe_ends_once_enough_blocks_have_answered() -> None:
     runs = {}
     for enough in (None, (0, 0.0), (1, 0.95), (2, 0.95)):
         bases = _start(model, force, f)
-        ok, _K, rays = bases.check(b, scale, cp.probe_pivots(bases.rows), keep=False, enough=enough)
+        ok, _K, rays = bases.check(b, scale, cutting_run.probe_pivots(bases.rows), keep=False, enough=enough)
         runs[enough] = (ok | (np.abs(rays).max(axis=1) > 0), bases.pivots, rays)
     answered, pivots, rays = runs[None]
     assert runs[(0, 0.0)][1] == pivots and np.array_equal(runs[(0, 0.0)][2], rays)
@@ -406,20 +406,20 @@ def test_check_together_equals_each_check(shared: bool, enough: tuple[int, float
     model = solver.build_model(solver.load_scenario(SCENARIOS / "ex2-pinch.json"))
     d = wrench_row_scale(model)
     N = len(model.l)
-    columns = cp.Columns(model, d, stability_block(model, d)) if shared else None
+    columns = block_simplex.Columns(model, d, stability_block(model, d)) if shared else None
     groups, inputs = [], []
     for force in (np.array([True, False]), np.array([False, True]), np.array([False, False])):
         f = np.where(force, 8.0, 0.0)
         groups.append(_start(model, force, f, columns))
         inputs.append([block_rhs(model, force, z, f, d, np.arange(N)) for z in (2.0, 2.6, 50.0)])
     assert not np.array_equal(groups[0].B, groups[1].B) and groups[2].width > groups[0].width
-    twins = [cp.BlockBases(g.B, g.basis[0], N, STRICT) for g in groups]
+    twins = [block_simplex.BlockBases(g.B, g.basis[0], N, STRICT) for g in groups]
     for step in range(3):
         bs = [inp[step] for inp in inputs]
         scales = [np.maximum(1.0, np.abs(b).max(axis=1)) for b in bs]
-        joint = cp.check_together(groups, bs, scales, cp.PIVOTS, keep=step != 2, enough=enough)
+        joint = block_simplex.check_together(groups, bs, scales, block_simplex.PIVOTS, keep=step != 2, enough=enough)
         for g, twin, b, sc, out in zip(groups, twins, bs, scales, joint):
-            ok, K, rays = twin.check(b, sc, cp.PIVOTS, keep=step != 2, enough=enough)
+            ok, K, rays = twin.check(b, sc, block_simplex.PIVOTS, keep=step != 2, enough=enough)
             np.testing.assert_array_equal(out[0], ok)
             np.testing.assert_array_equal(out[3], np.abs(rays).max(axis=1) > 0)
             np.testing.assert_allclose(out[1], K, rtol=0, atol=1e-12)
@@ -442,7 +442,7 @@ def test_stored_bases_start_every_block_or_none() -> None:
     stored = warm.block_bases.get(((model.n, model.m_k, model.s, len(model.l)), (True, False)))
     assert isinstance(stored, np.ndarray)
     B = block_generators(model, force, d, stability_block(model, d))
-    bases = cp.BlockBases.stored(B, stored, STRICT)
+    bases = block_simplex.BlockBases.stored(B, stored, STRICT)
     assert bases is not None and bases.regular
     np.testing.assert_array_equal(bases.basis, stored)
     A = B[:, stored].transpose(1, 0, 2)
@@ -452,12 +452,12 @@ def test_stored_bases_start_every_block_or_none() -> None:
     assert again.iterations < first.iterations  # started at the optimum's bases
     bad = stored.copy()
     bad[0, 1] = bad[0, 0]  # a repeated column: singular
-    assert cp.BlockBases.stored(B, bad, STRICT) is None
-    start = cp.initial_basis(
+    assert block_simplex.BlockBases.stored(B, bad, STRICT) is None
+    start = block_simplex.initial_basis(
         B, block_rhs(model, force, 0.0, np.where(force, 5.0, 0.0), d, np.zeros(1, dtype=np.int64))[0], STRICT
     )
     assert start is not None
-    mixed = cp.BlockBases(B, start, len(model.l), STRICT, bad)
+    mixed = block_simplex.BlockBases(B, start, len(model.l), STRICT, bad)
     np.testing.assert_array_equal(mixed.basis[0], start)
     np.testing.assert_array_equal(mixed.basis[1:], stored[1:])
 
@@ -482,7 +482,7 @@ def test_check_together_refuses_groups_of_other_rows() -> None:
         groups.append(_start(model, force, np.zeros(model.n)))
         bs.append(block_rhs(model, force, 1.0, np.zeros(model.n), d, np.arange(len(model.l))))
     with pytest.raises(SolverError, match="differ in rows"):
-        cp.check_together(groups, bs, [np.ones(len(b)) for b in bs])
+        block_simplex.check_together(groups, bs, [np.ones(len(b)) for b in bs])
 
 
 def test_check_of_no_blocks() -> None:
@@ -496,7 +496,7 @@ def test_check_of_no_blocks() -> None:
     for keep in (True, False):
         ok, K, rays = groups[0].check(np.zeros((0, rows)), np.zeros(0), keep=keep)
         assert ok.shape == (0,) and K.shape == (0, width) and rays.shape == (0, rows)
-        for out in cp.check_together(groups, [np.zeros((0, rows))] * 2, [np.zeros(0)] * 2, keep=keep):
+        for out in block_simplex.check_together(groups, [np.zeros((0, rows))] * 2, [np.zeros(0)] * 2, keep=keep):
             assert [a.shape for a in out] == [(0,), (0, width), (0, rows), (0,)]
 
 
@@ -511,7 +511,7 @@ def test_initial_basis_is_the_pivoted_qr_completion() -> None:
         B = rng.normal(size=(rows, cols))
         picked = rng.choice(cols, size=int(rng.integers(1, 6)), replace=False)
         b = B[:, picked] @ rng.uniform(0.1, 1.0, size=len(picked))  # in the cone of a few columns
-        got = cp.initial_basis(B, b, STRICT)
+        got = block_simplex.initial_basis(B, b, STRICT)
         x, _ = scipy.optimize.nnls(B, b)
         support = np.flatnonzero(x > STRICT.support)
         rest = np.setdiff1d(np.arange(cols), support)

@@ -269,7 +269,7 @@ def test_a_model_from_a_base_equals_the_model_from_scratch(name: str) -> None:
 def test_points_without_equilibrium_skip_the_search_with_the_plans_answer() -> None:
     """A map point the all-position block refutes at z = 0 is the plan's NO_STABLE_MODE, every
     combination of its plan infeasible; the check never fires where the plan is stable."""
-    from solver.exact.cutting_plane import model_without_equilibrium
+    from solver.exact.shared_block import model_without_equilibrium
     from solver.mechanics.model import build_model
 
     sc = solver.load_scenario(SCENARIOS / "ex1-pinch.json")

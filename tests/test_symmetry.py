@@ -14,8 +14,8 @@ from hypothesis import HealthCheck, given, settings
 
 import solver
 from solver.backends import highs
+from solver.exact import block_simplex, symmetry
 from solver.exact import cutting_plane as cp
-from solver.exact import symmetry
 from solver.formulation.checks import check_stability
 from solver.formulation.lp import LPResult
 from solver.formulation.stability import build_stability_lp, layout_of, stability_block, wrench_row_scale
@@ -32,7 +32,7 @@ def _model(data: Any) -> solver.GraspModel:
 
 def _found(model: solver.GraspModel) -> tuple[symmetry.Symmetry, ...]:
     d = wrench_row_scale(model)
-    return symmetry.symmetries(model, cp.Columns(model, d, stability_block(model, d)).P, d)
+    return symmetry.symmetries(model, block_simplex.Columns(model, d, stability_block(model, d)).P, d)
 
 
 @pytest.mark.parametrize("name", MIRRORED + UNMIRRORED)
@@ -49,7 +49,7 @@ def test_the_papers_symmetries(name: str) -> None:
     sym = found[0]
     assert sym.fingers.tolist() == [1, 0]
     d = wrench_row_scale(model)
-    P = cp.Columns(model, d, stability_block(model, d)).P
+    P = block_simplex.Columns(model, d, stability_block(model, d)).P
     assert sorted(sym.columns.tolist()) == list(range(P.shape[1]))
     assert sorted(sym.vertices.tolist()) == list(range(len(model.l)))
     Pm = np.empty_like(P)

@@ -1,12 +1,22 @@
 """Reading a plan: why a combination fails, how much force slack there is, how good z is.
 
-``analyse_plan`` gathers, for a plan's ``best``: the band of each force
-finger's command (``band``), a certified bracket on the true stability
-(``bracket``), the limiting disturbance (``limiting``); and for every
-combination with excessive internal force, a witness (``witness``).
-``least_force`` is the paper's Section IV-D variant (stability as a
-constraint).  Each is built as LP data and solved through
-``solver.backends.highs``; ``analysis_keys`` writes them into a plan file.
+``analyse_plan`` gathers, for a plan's ``best``, and ``analysis_keys`` writes into a plan file:
+
+- ``band``: the band of each force finger's command that keeps z within a share of its optimum;
+- ``bracket``: a certified bracket on the true stability (the sphere beyond eq. (9)'s 76 vertices);
+- ``radial``: the radial function of the resisted-disturbance set at fixed commands, as LP data;
+- ``certify``: bounds that hold whatever the LP solver's rounding (a Lagrangian bound from row duals);
+- ``limiting``: the disturbance that limits z, the vertex of eq. (9) whose constraint binds;
+- ``witness``: for every combination with excessive internal force, which contacts squeeze;
+- ``min_force``: the paper's Section IV-D variant, the least command at z >= Z (``least_force``);
+- ``settings``: the thresholds of the analysis in one object.
+
+Each is built as LP data and solved through ``solver.backends.highs`` (the blocks' checks of
+``solver.exact.fixed_commands`` first, where they settle it).
+
+May import: ``solver.errors``, ``solver.tolerances``, ``solver.modes``, ``solver.mechanics``,
+``solver.formulation``, ``solver.backends`` and ``solver.exact``.  Never ``methods``, ``planning``,
+``studies``, ``io`` or ``app``.
 """
 
 from __future__ import annotations

@@ -1,1 +1,10 @@
-"""X."""
+"""The numerical solvers the method calls, each behind one module that maps its answers to ours.
+
+- ``highs``: the one module that talks to HiGHS (``highspy``): one-off solves of ``LinearProgram`` and
+  ``DenseLP``, loaded sessions with hot starts, every HiGHS status mapped to ``formulation.lp.LPStatus``;
+- ``nnls``: non-negative least squares, scipy's compiled routine without its per-call checks;
+- ``nominal``: the nominal contact forces of a chosen combination, a least-squares QP solved with OSQP.
+
+May import: ``solver.errors``, ``solver.tolerances``, ``solver.mechanics`` (the model a QP is built from)
+and ``solver.formulation.lp`` (the LP data and results), nothing else above.
+"""

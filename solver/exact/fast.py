@@ -19,9 +19,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from solver.backends import highs
-from solver.exact.cutting_plane import NO_EQUILIBRIUM, PROVED_INFEASIBLE, CuttingPlane
+from solver.exact.cutting_plane import PROVED_INFEASIBLE, CuttingPlane
 from solver.exact.internal_force_certificates import decide_by_certificate
 from solver.exact.lattice import InternalForceLattice
+from solver.exact.shared_block import NO_EQUILIBRIUM
 from solver.exact.vertex_generation import VertexGeneration
 from solver.exact.warm import FastStore, WarmStart
 from solver.formulation.checks import check_internal_force

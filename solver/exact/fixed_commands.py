@@ -33,7 +33,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from solver.exact.block_simplex import PIVOTS, check_groups
-from solver.exact.cutting_plane import ROUNDS, CuttingPlane, _Run, _Unsettled
+from solver.exact.cutting_plane import ROUNDS, CuttingPlane
+from solver.exact.cutting_run import MaskRun, Unsettled
 from solver.exact.master import command_interval
 from solver.formulation.lp import LPResult, LPStatus
 from solver.mechanics.model import GraspModel
@@ -63,20 +64,20 @@ class FixedCommands:
         self.force = np.asarray(force, dtype=bool)
         self.f_star = np.where(self.force, np.nan_to_num(np.asarray(f_com, dtype=float)), 0.0)
         self.plane = CuttingPlane(model, tol)
-        self._run: _Run | None = None
+        self._run: MaskRun | None = None
 
-    def _fresh_run(self, z: float, f: FloatArray) -> _Run:
+    def _fresh_run(self, z: float, f: FloatArray) -> MaskRun:
         """The mask's cutting-plane run placed at (z, f): every force finger's command a cut column.  Its
         cuts hold at every (z, f) (facets of the blocks' cone), so each question starts from all found."""
         if self._run is None:
-            self._run = _Run(self.plane, self.force, None)  # raises _Unsettled without a regular basis
+            self._run = MaskRun(self.plane, self.force, None)  # raises Unsettled without a regular basis
         run = self._run
         run.probing, run.stalled, run.settled_master = False, False, True
         self._place(run, z, f)
         return run
 
     @staticmethod
-    def _place(run: _Run, z: float, f: FloatArray) -> None:
+    def _place(run: MaskRun, z: float, f: FloatArray) -> None:
         run.z = z
         run.f = f.copy()
         run.c_f[6:][run.force] = f[run.force]
@@ -88,7 +89,7 @@ class FixedCommands:
         t0 = time.perf_counter()
         try:
             return self._band_end(i, z_floor, upward, t0)
-        except _Unsettled as why:
+        except Unsettled as why:
             return LPResult(why.status, np.zeros(0), float("nan"), 0, time.perf_counter() - t0, why.reason)
 
     def _band_end(self, i: int, z_floor: float, upward: bool, t0: float) -> LPResult:
@@ -115,10 +116,10 @@ class FixedCommands:
                 )
             run.add_cuts(rays)
             self._move(run, i, p, others, z_floor, f_max, upward)
-        raise _Unsettled(LPStatus.ITERATION_LIMIT, f"{ROUNDS} rounds")
+        raise Unsettled(LPStatus.ITERATION_LIMIT, f"{ROUNDS} rounds")
 
     def _move(
-        self, run: _Run, i: int, p: int, others: NDArray[np.int64], z_floor: float, f_max: float, upward: bool
+        self, run: MaskRun, i: int, p: int, others: NDArray[np.int64], z_floor: float, f_max: float, upward: bool
     ) -> None:
         """The master in one variable: f_i to the end of [0, f_max_i] that the cuts allow, each cut read as
         z_floor h + g_i f_i + g_others^T f_others <= r (the other commands at f*)."""
@@ -126,7 +127,7 @@ class FixedCommands:
         cut = self.tol.cut
         interval = command_interval(run.G[:, p], room, 0.0, f_max, cut, cut * np.maximum(1.0, np.abs(run.r_e)))
         if interval is None:
-            raise _Unsettled(LPStatus.INFEASIBLE, "the cuts leave no command at z_floor")
+            raise Unsettled(LPStatus.INFEASIBLE, "the cuts leave no command at z_floor")
         new = interval[1] if upward else interval[0]
         run.stalled = new == run.f[i]
         f = self.f_star.copy()
@@ -149,7 +150,7 @@ class FixedCommands:
             self._place(run, z * (1.0 + self.tol.binding), self.f_star)
             ask = run.request()
             answer = check_groups([ask.bases], [ask.b], [ask.scale], PIVOTS, False)[0]
-        except _Unsettled as why:
+        except Unsettled as why:
             return LimitingVertex(why.status, -1, why.reason)
         cut = np.flatnonzero(answer.cut)
         if not len(cut):

@@ -414,3 +414,20 @@ class SeveralCommands:
         steep = H > self.tol.cut  # no exact vertex: z onto the cuts at HiGHS's commands
         on_cuts = float(((r - G @ out[1])[steep] / H[steep]).min())
         return (max(min(out[0], on_cuts), 0.0), out[1]), False
+
+
+def cuts_exclude(H: FloatArray, G: FloatArray, r: FloatArray, hi: FloatArray, margin: float) -> bool:
+    """Whether cuts z h_e + g_e^T f <= r_e (h_e >= 0) admit no z >= 0 with 0 <= f <= ``hi`` (k <= 1 free
+    commands), even with every r_e loosened by ``margin`` max(1, |r_e|, |g_e| hi).
+
+    z = 0 is the most room the cuts leave (h_e >= 0), so the cuts' system is infeasible exactly when
+    g_e^T f <= r_e has no solution in the box.  The loosening covers what HiGHS's tolerance and a cut
+    valid only to ``tol.cut`` could let through: where it matters the mask is handed on instead.
+    """
+    k = G.shape[1]
+    if k > 1 or not len(r):
+        return False
+    g = G[:, 0] if k else np.zeros(len(r))
+    top = float(hi[0]) if k else 0.0
+    room = r + margin * np.maximum(np.maximum(1.0, np.abs(r)), np.abs(g) * top)
+    return command_interval(g, room, 0.0, top) is None

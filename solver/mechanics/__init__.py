@@ -1,1 +1,15 @@
-"""X."""
+"""The mechanics of Section II: the object's geometry, its contacts and friction cones, the model.
+
+- ``geometry``: the object's polyhedron (``Body``) and its mass properties, closest faces;
+- ``solids``: boxes and pyramids in closed form, without a mesh library;
+- ``faces``: the object's faces as planar polygons (coplanar triangles merged), for placing fingers;
+- ``contacts``: environment and finger contacts, their states under the desired motion, friction cones
+  (eq. 1, 2);
+- ``model``: ``GraspModel``, the matrices of Section II-B (W_env, C_env, W_rob, C_rob, N_rob, Q_known,
+  R) and the sphere vertices l of eq. (9).
+
+May import: ``solver.errors``, ``solver.tolerances``, ``solver.modes``, and of ``solver.io`` (the same
+layer: a model is built from a scenario) only ``io.scenario`` (``Scenario``, ``Finger``) and
+``io.limits`` (the limits a body is checked against).  Never ``formulation``, ``exact``, ``backends``,
+``analysis``, ``studies``, ``planning`` or ``app``.
+"""

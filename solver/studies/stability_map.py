@@ -36,7 +36,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from solver.errors import SolverError
-from solver.exact.cutting_plane import model_without_equilibrium
+from solver.exact.shared_block import model_without_equilibrium
 from solver.exact.warm import WarmStart
 from solver.io.fields import normalised
 from solver.io.plan_file import PlanStatus
