@@ -9,7 +9,7 @@ the ratio to n = 2 and to the two-finger paper pinches (the generated 2-finger
 box has no equilibrium, which one certificate settles), the problems (8) settled for their own combination (of
 which by the LP), the problems (5), the frontier's size, and 2^n for
 comparison (what deciding every combination one by one would take).
-Goals (issue 20): 12 fingers <= 15x, 16 fingers <= 100x, 20 fingers < 10 s.
+Goals: 12 fingers <= 15x, 16 fingers <= 100x, 20 fingers < 10 s.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Benchmark: many browsers dragging fingertips at once on one planner (issue 15).
+"""Benchmark: many browsers dragging fingertips at once on one planner.
 
     python benchmarks/bench_load.py [--browsers 10 30] [--seconds 20] [--rate 20]
 

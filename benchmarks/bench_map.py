@@ -8,7 +8,7 @@ map's own moved scenarios in the same run: "x ref" is the reference's
 mean time per point (over 25 of the map's points, so what the reference
 would take for the map, per point) over the map's wall time per point;
 "x ref md" uses the points' median instead (lower: the reference takes
-longer on the stable points), as this benchmark did before.  The
+longer on the stable points).  The
 configurations and the reference are timed in turn in every repeat.  Dask clusters are
 started and warmed up (a small map) before they are timed: the figures are
 those of a planner or batch that keeps its cluster.  Not a test: the machine

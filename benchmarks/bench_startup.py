@@ -12,7 +12,7 @@ its ratios to the two references.  ``--root`` measures another checkout
 than once, the checkouts are measured round robin in the same run, so their
 figures compare (``--root /tmp/before --root .``).
 
-Goals (issue 21): ``--version`` <= 5x bare; ``solve`` of ex1-pinch <= 4x ``import numpy, highspy``.
+Goals: ``--version`` <= 5x bare; ``solve`` of ex1-pinch <= 4x ``import numpy, highspy``.
 Not a test: the machine is shared and noisy, so only ratios measured in the same run mean something.
 """
 

@@ -91,7 +91,7 @@ def _quiet_highs() -> highspy.Highs:
 
 _pool_lock = threading.Lock()
 _pool: list[highspy.Highs] = []
-#: Idle HiGHS instances kept for reuse (constructing one costs about 50 us, a search needs two).
+#: Idle HiGHS instances kept for reuse (constructing one is slow next to a small LP; a search needs two).
 POOL_SIZE = 16
 
 

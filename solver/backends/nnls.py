@@ -2,15 +2,15 @@
 
 A search calls NNLS a few times per combination on small, finite, C-ordered
 float matrices (problem (8)'s certificates, the start bases of the cutting
-planes); scipy's wrapper spends about a third of such a call converting and
-checking its arguments.  Where scipy has the routine behind ``nnls`` (scipy
+planes); on such matrices scipy's wrapper spends much of a call converting
+and checking its arguments.  Where scipy has the routine behind ``nnls`` (scipy
 1.15 on) it is called directly, with the same iteration limit and the same
 answer; elsewhere, and for anything but a float64 matrix and vector, the
 public function.
 
 The routine's extension module is loaded from its file on its own, without
-``scipy.optimize``'s package (whose import costs some 0.3 s and pulls in most
-of scipy): a plan imports no ``scipy.optimize``.  The public function is
+``scipy.optimize``'s package (whose import is slow and pulls in most of
+scipy): a plan imports no ``scipy.optimize``.  The public function is
 imported only when needed.
 """
 

@@ -55,8 +55,8 @@ def initial_basis(B: FloatArray, b: FloatArray, tol: Tolerances = DEFAULT) -> In
         others[support] = False
         rest = others.nonzero()[0]
         M = B[:, rest]
-        # LAPACK directly (what np.linalg.qr and scipy.linalg.qr call, the same numbers; their wrappers
-        # cost ten times the work on an 8 x 25 matrix)
+        # LAPACK directly (what np.linalg.qr and scipy.linalg.qr call, the same numbers; their wrappers'
+        # checks cost more than the factorisation of such small matrices)
         if len(support):
             qr, tau, _, _ = lapack.dgeqrf(B[:, support])
             Q, _, _ = lapack.dorgqr(qr, tau)
@@ -89,7 +89,8 @@ def _regular(inverse: NDArray[np.floating], A: NDArray[np.floating], tol: Tolera
 def _inverses(B: FloatArray, bases: IntArray, tol: Tolerances) -> tuple[FloatArray, BoolArray]:
     """(inverses (N, rows, rows), regular (N,)) of the bases ``bases`` (N, rows) of B (NaN where singular).
 
-    Blocks share a few bases (about 10 of 76 at an optimum): each distinct one is inverted once.
+    Blocks share a few bases (at an optimum most blocks end in one of a handful): each distinct one is
+    inverted once.
     """
     N, rows = bases.shape
     width = B.shape[1]
@@ -207,7 +208,7 @@ class BlockBases:
         blocks shown infeasible, zero rows elsewhere.  A block neither
         certified nor cut after ``pivots`` pivots has zero rows in both.  With
         ``keep`` False the blocks keep the bases they had (after a probe far
-        out: its bases are a poor start near the optimum, measured).
+        out: its bases are a poor start near the optimum).
         """
         answer = check_groups([self], [b], [scale], pivots, keep, enough)[0]
         return answer.ok, answer.K, answer.rays
@@ -478,8 +479,8 @@ def check_groups(
 ) -> list[BlockAnswer]:
     """``BlockBases.check`` of several groups (mode masks with B of as many rows) in one loop of pivots.
 
-    A round is some twenty numpy calls on small arrays: one on 152 blocks costs about 1.8x one on 76, so
-    masks checked together share part of it.  Groups taken from the same ``Columns`` pivot on its P, each
+    A round is some twenty numpy calls on small arrays, whose cost is mostly per call rather than per
+    block, so masks checked together share part of it.  Groups taken from the same ``Columns`` pivot on its P, each
     barred from the columns its B lacks (others: on their B side by side); the pivots are those each group
     makes alone.  With ``keep`` False the groups keep the bases they had.  ``enough`` (pivots, share): a
     group ends once, after that many pivots, at most that share of its blocks is still open (each group

@@ -65,7 +65,10 @@ def block_rhs(
 
 @functools.lru_cache(maxsize=64)
 def _no_rows(cols: int) -> sp.csc_matrix:
-    """An empty (0, cols) matrix, shared (scipy takes tens of microseconds to build one; nobody edits it)."""
+    """Return an empty (0, cols) matrix, shared: scipy's constructor is slow next to a small LP's set-up.
+
+    Nobody edits it.
+    """
     return sp.csc_matrix((0, cols))
 
 

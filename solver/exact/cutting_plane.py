@@ -35,9 +35,8 @@ method on these cuts:
    ever: hence the exact vertex.  Where none can be solved for, z is put
    onto the cuts at HiGHS's command and no optimum is claimed.)
 
-Facet cuts make this converge fast: on the paper's scenarios the first
-master optimum is z* itself in half of the combinations and within 5 % in
-the others, and one or two more checks end it.  The
+Facet cuts make this converge in few rounds: the first master optimum is
+often z* itself or close to it, and one or two more checks end it.  The
 first round *probes* at a large z (every block infeasible, at most
 ``PROBE_PIVOTS`` pivots each, the blocks' bases left as they were), so that
 the master starts bounded.  A warm start (``warm.FastStore``) carries the blocks' final bases

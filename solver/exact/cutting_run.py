@@ -30,20 +30,17 @@ BoolArray = NDArray[np.bool_]
 PROBE = 100.0
 PROBE_TRIES = 3
 
-#: Pivots per block at a probe: enough for some cuts that bound z; blocks still open there get no NNLS
-#: (5 was the fastest of 2 to 6 over the paper's and the generated scenarios).
+#: Pivots per block at a probe: enough for some cuts that bound z (a probe only has to bound the master,
+#: not to settle blocks), so blocks still open there get no NNLS; more pivots cost more than the cuts they add.
 PROBE_PIVOTS = 5
 
-#: Above this many rows of B (more than four fingers) a probe pivots ``rows`` times: five pivots of an
-#: 18-row block seldom reach a ray, and every block left open went to NNLS (12 fingers: 380 NNLS calls;
-#: 16 fingers 1,195).  rows - 4 and rows - 2 were measured too: the same within noise.
+#: Above this many rows of B (more than four fingers) a probe pivots ``rows`` times: a few pivots of a
+#: larger block seldom reach a ray, and every block a probe leaves open costs an NNLS call instead.
 PROBE_ROWS = 10
 
 #: A probe ends early once, after at least PROBE_ENOUGH[0] pivots, no more than the share PROBE_ENOUGH[1] of
 #: a mask's blocks is still open (neither certified nor cut): the later pivots of a probe cost as much as
 #: the first and cut few blocks more, and the check at the master's optimum finds any cut still needed.
-#: (1, 0.7) took 8-11 % of the instructions off maps of the paper's pinches and 0.4 % off its plans
-#: (docs/performance.md).
 PROBE_ENOUGH: tuple[int, float] = (1, 0.7)
 
 

@@ -120,10 +120,10 @@ class VertexGeneration:
 
     def _start(self, force: NDArray[np.bool_]) -> None:
         self._session = highs.HighsSession(relaxation_start(self.model, force), self.tol)
-        # Measured on these small, growing LPs: Devex pricing beats HiGHS's default choice, and without
-        # the simplex's cost / bound perturbations a hot start after new blocks or bounds takes a few
-        # pivots instead of a perturb-and-clean-up pass.  (HiGHS's retries after numerical trouble
-        # switch the perturbations back on: ``highs._run``.)
+        # These LPs are small and grow by a few blocks at a time: Devex pricing suits them better than
+        # HiGHS's default choice, and without the simplex's cost / bound perturbations a hot start after
+        # new blocks or bounds takes a few pivots instead of a perturb-and-clean-up pass.  (HiGHS's
+        # retries after numerical trouble switch the perturbations back on: ``highs._run``.)
         self._session.set_option("simplex_dual_edge_weight_strategy", 1)
         self._session.set_option("dual_simplex_cost_perturbation_multiplier", 0.0)
         self._session.set_option("primal_simplex_bound_perturbation_multiplier", 0.0)

@@ -64,7 +64,7 @@ def parse_scenario_json(content: bytes | str) -> dict[str, Any]:
     cap = limits().max_file_bytes
     if len(content) > cap or (isinstance(content, str) and len(content.encode("utf-8", "surrogatepass")) > cap):
         raise ScenarioError("file", f"more than {limit_text('MAX_FILE_BYTES', cap)} bytes")
-    check_containers_before_parsing(content)  # before json.loads: no million empty lists (issue 15, item 10)
+    check_containers_before_parsing(content)  # before json.loads: no million empty lists to parse
     try:
         data = json.loads(content, parse_constant=_no_constant, parse_float=_finite_float)
     except ScenarioError:

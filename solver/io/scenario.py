@@ -486,7 +486,7 @@ def _check_lp_size(scenario: Scenario, tol: Tolerances) -> None:
 
 def _build(raw: Mapping[str, Any], base: Path | None, tol: Tolerances) -> Scenario:
     raw = mapping(raw, "file")
-    check_values_outside_mesh(raw)  # before the full walk: few values outside mesh arrays (issue 15, item 10)
+    check_values_outside_mesh(raw)  # before the full walk, which would copy and check every value
     check_json_data(raw)
     fmt = raw.get("format")
     if fmt != FORMAT:

@@ -1,4 +1,4 @@
-"""The cap on values outside the mesh arrays of a scenario (issue 15, item 10).
+"""The cap on values outside the mesh arrays of a scenario, and on the lists and objects of its text.
 
 Unknown keys are allowed by the file format and carried into the plan file,
 so their values are checked, copied and written with every solve.  The mesh
@@ -30,8 +30,9 @@ _END = object()
 def check_containers_before_parsing(content: bytes | bytearray | str) -> None:
     """Refuse JSON text with more ``[`` and ``{`` than ``MAX_CONTAINERS``, before it is parsed.
 
-    A cheap bound (brackets inside strings count too): 11 million ``[]`` in a
-    32 MiB file took 37 s and 1 GB only to parse.
+    A cheap bound (brackets inside strings count too): parsing a file of
+    nothing but empty lists takes time and memory far beyond its size, so such
+    a file is refused before ``json.loads`` sees it.
     """
     if isinstance(content, str):
         n = content.count("[") + content.count("{")

@@ -25,7 +25,7 @@ Failures, and what happens to them:
   has no worker by then), or a local cluster that does not start:
   ``ClusterError`` naming the setting.
 
-Many small tasks (plans take ~10 ms, a Dask task costs about 1 ms of
+Many small tasks (a plan takes not much longer than a Dask task's
 scheduling) go in chunks: ``chunk_size=N`` sends N items per Dask task,
 ``chunk_size=None`` picks a size from the number of items and of worker
 threads (:func:`auto_chunk_size`).  Outcomes are still one per item.
@@ -48,8 +48,7 @@ T = TypeVar("T")
 R = TypeVar("R")
 
 #: Dask settings of the local cluster's workers: no statistical profiler (it samples the running task's
-#: stack every 10 ms for a dashboard the local cluster does not start; off, a map on two workers took
-#: 0.917 of the time, paired median of 7; docs/performance.md).
+#: stack every 10 ms for a dashboard the local cluster does not start, taking CPU from the tasks).
 LOCAL_WORKER_CONFIG: dict[str, object] = {"distributed.worker.profile.enabled": False}
 
 #: Largest chunk ``auto_chunk_size`` picks (keeps the progress bar moving and the tail short).
@@ -108,7 +107,7 @@ def auto_chunk_size(n_items: int, n_threads: int) -> int:
     """Items per task for ``n_items`` small tasks on ``n_threads`` worker threads.
 
     With tasks of about the cost ``t`` of an item's scheduling overhead ``O``
-    (plans: ~10 ms each way on a busy machine), the wall time of ``n`` items
+    (plans and their scheduling are of one order), the wall time of ``n`` items
     in chunks of ``k`` on ``T`` threads is about ``(n t + (n / k) O) / T``
     plus a tail of half a chunk, ``k t / 2``; the best ``k`` is then
     ``sqrt(2 n O / (T t))`` ~ ``sqrt(2 n / T)``. Capped at ``MAX_AUTO_CHUNK``

@@ -17,13 +17,11 @@ is exactly that plan's):
    pulled back onto it along the ray from the run's start (the optima often
    lie at the margin from an edge).
 
-Measured over six cases (the paper's three pinches, a generated three-finger
-case, two boxes) against the best z known (``benchmarks/bench_placement.py``,
-docs/performance.md): at 300 solves, over eight seeds, 0.929 of it on average
-(0.692 at worst) where random search of the same budget reached 0.790 (0.501),
-and a compass search (one finger along two axes at a time, the design before)
-0.906 (0.739) over four; at 1000 solves, four seeds, 0.982 (0.900) against
-random search's 0.860 (0.695) and the compass search's 0.947 (0.771).
+The global stage finds the combination of faces (where a local search would
+stay on the faces it starts on), the local stage the points on them (where
+spread-out samples would waste the budget).  How close this comes to the best
+z known, against random search of the same budget, is measured by
+``benchmarks/bench_placement.py`` (figures: docs/performance.md).
 
 The result (``graspless-placement/1``) lists at most ``TOP`` distinct
 placements, best first.  ``random_search`` is the yardstick: the same budget
@@ -54,17 +52,18 @@ FloatArray = NDArray[np.float64]
 #: Most placements reported.
 TOP = 10
 #: Share of the budget spent on the global stage: for several fingers at least the first and at most the
-#: second, and enough for ``DRAWS`` placements on every combination of faces in its first half (at 300 solves
-#: and two fingers on a box, 0.48: over eight seeds 0.929 of the best z known on average against 0.906 with
-#: 0.3; at 1000 solves it stays 0.3, where 0.45 was measured worse); one finger: a map.
+#: second, and enough for ``DRAWS`` placements on every combination of faces in its first half (a small
+#: budget needs a larger share to see every combination of faces at all; a large one keeps the rest for
+#: the local stage); one finger: a map.
 GLOBAL_SHARE, GLOBAL_SHARE_ONE, DRAWS = (0.3, 0.5), 0.5, 2
 #: Usable surface points drawn once (no solves) for the global stage.
 POOL = 6000
-#: CMA-ES's first step, relative to the object's extent (0.1 was measured worse: 0.908 / 0.654 at 300
-#: solves), and its last, relative to the margin: a run whose spread falls below it has converged.
+#: CMA-ES's first step, relative to the object's extent (wide enough for a run to leave its start's
+#: neighbourhood on a face), and its last, relative to the margin: a run whose spread falls below it has
+#: converged.
 FIRST_STEP, LAST_STEP = 0.3, 0.1
 #: Most CMA-ES runs at once in the local stage (each from the best placement on one combination of faces;
-#: 8 was measured no better).
+#: more runs split the budget thinner without finding better optima).
 ISLANDS = 4
 #: Bisections that pull a candidate back onto its face.
 CLAMP_STEPS = 8

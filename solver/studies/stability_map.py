@@ -10,12 +10,13 @@ cost alike (``task_points``).  A worker reads
 each scenario once and builds its model once: each point's model takes the
 environment's contacts and blocks from it (moving a finger leaves them as
 they are).  A point where nothing can hold the object even at z = 0
-(``cutting_plane.model_without_equilibrium``, most points of a map) is
+(``shared_block.model_without_equilibrium``, most points of a map) is
 answered without the search.  Solves are cold by default, so that every value
 is exactly that of ``solver.plan`` of the moved scenario whatever the chunks;
 ``warm=True`` starts each point of a task from the one before (the blocks'
-bases and the cuts' rays, ``solver.WarmStart``): the same values to 1e-13,
-about 10 % faster on two of the paper's pinches, 9 % slower on the third.
+bases and the cuts' rays, ``solver.WarmStart``): the same values to rounding
+(1e-13); it pays where neighbouring points share their optima, so it is off by
+default.
 """
 
 from __future__ import annotations
@@ -168,9 +169,9 @@ def task_points(points: int, threads: int | None, warm: bool, chunk: int | None 
     ``CHUNK``) points.  On a cluster of ``threads`` worker threads: ``threads`` ceil(points / (threads
     ``TASK_MOST``)) tasks, one per thread for a map of a few hundred points, with runs of consecutive points
     (1 point cold, ``WARM_RUN`` warm: a warm start follows a path) dealt to them in turn.  Every task then
-    has points from all over the surface and they cost alike, though a stable point costs some ten times
-    another and the stable points lie on a few faces; and few tasks cost little (a Dask task costs some
-    5 ms of the client's CPU and as much of the worker's).
+    has points from all over the surface and they cost alike, though a stable point costs far more than
+    another and the stable points lie on a few faces; and few tasks cost little (every Dask task costs
+    CPU time of the client's and of the worker's, whatever it holds).
     """
     size = chunk if chunk is not None else CHUNK
     if size < 1:
