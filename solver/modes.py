@@ -43,7 +43,7 @@ def search_order(n: int) -> Iterator[tuple[bool, ...]]:
 
 
 def force_bits(mask: tuple[bool, ...]) -> int:
-    """The force fingers of a mask as bits (finger i = bit i)."""
+    """Return the force fingers of a mask as bits (finger i = bit i)."""
     out = 0
     for i, f in enumerate(mask):
         if f:
@@ -52,7 +52,7 @@ def force_bits(mask: tuple[bool, ...]) -> int:
 
 
 def fingers_of(bits: int) -> list[int]:
-    """The fingers (indices) set in the bit mask ``bits``, in increasing order."""
+    """Return the fingers (indices) set in the bit mask ``bits``, in increasing order."""
     out, i = [], 0
     while bits:
         if bits & 1:
@@ -63,12 +63,12 @@ def fingers_of(bits: int) -> list[int]:
 
 
 def mask_of_bits(bits: int, n: int) -> tuple[bool, ...]:
-    """The force mask (n,) of a bit set."""
+    """Return the force mask (n,) of a bit set."""
     return tuple(bool((bits >> i) & 1) for i in range(n))
 
 
 def search_rank(bits: int, n: int) -> int:
-    """The position of the combination with force fingers ``bits`` in ``search_order(n)``.
+    """Return the position of the combination with force fingers ``bits`` in ``search_order(n)``.
 
     The levels before its own, then the lexicographic rank of its k-subset
     among the k-subsets of n (combinatorial number system).

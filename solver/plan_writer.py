@@ -82,7 +82,7 @@ def _contacts(plan: Plan) -> dict[str, list[dict[str, Any]]]:
 
 
 def summary_dict(s: CombinationSummary) -> dict[str, Any]:
-    """The ``combinations_summary`` key of a compact plan: what the listing leaves out, counted."""
+    """Return the ``combinations_summary`` key of a compact plan: what the listing leaves out, counted."""
     return {
         "total": s.total,
         "listed": s.listed,
@@ -97,7 +97,7 @@ def summary_dict(s: CombinationSummary) -> dict[str, Any]:
 
 
 def plan_to_dict(plan: Plan) -> dict[str, Any]:
-    """The plan file, ``graspless-plan/1``, as JSON data."""
+    """Return the plan file, ``graspless-plan/1``, as JSON data."""
     out: dict[str, Any] = {
         "format": PLAN_FORMAT,
         "scenario": plan.scenario.to_dict(),
@@ -136,7 +136,7 @@ def plan_to_dict(plan: Plan) -> dict[str, Any]:
 
 
 def plan_to_json(plan: Plan, indent: int | None = 2) -> str:
-    """The plan file as JSON text (strict JSON: no NaN or Infinity)."""
+    """Return the plan file as JSON text (strict JSON: no NaN or Infinity)."""
     return json.dumps(plan_to_dict(plan), indent=indent, allow_nan=False)
 
 

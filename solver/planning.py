@@ -44,6 +44,7 @@ class Objective:
     min_stability: float | None = None
 
     def to_dict(self) -> dict[str, Any]:
+        """Write the objective as in a plan file's ``objective`` key."""
         return {"kind": self.kind, **({"min_stability": self.min_stability} if self.kind == "min-force" else {})}
 
 
@@ -82,14 +83,15 @@ class Plan:
 
     @property
     def stable(self) -> bool:
+        """Whether the plan found a stable combination of modes."""
         return self.status is PlanStatus.STABLE
 
     def to_dict(self) -> dict[str, Any]:
-        """The plan file, ``graspless-plan/1`` (``solver.plan_writer``)."""
+        """Return the plan file, ``graspless-plan/1`` (``solver.plan_writer``)."""
         return plan_to_dict(self)
 
     def to_json(self, indent: int | None = 2) -> str:
-        """The plan file as JSON text (strict JSON: no NaN or Infinity)."""
+        """Return the plan file as JSON text (strict JSON: no NaN or Infinity)."""
         return plan_to_json(self, indent)
 
 
@@ -112,7 +114,7 @@ def choose_best(combinations: tuple[Combination, ...], tol: Tolerances = DEFAULT
     return tied[0], tied[1:]
 
 
-def plan(
+def plan(  # noqa: PLR0913 - the public API: every option a keyword, each documented
     scenario: Scenario,
     *,
     exhaustive: bool = False,
@@ -155,7 +157,7 @@ def plan(
     )
 
 
-def plan_model(
+def plan_model(  # noqa: PLR0913 - ``plan``'s keywords, for a model built already
     scenario: Scenario,
     model: GraspModel,
     *,
@@ -168,8 +170,10 @@ def plan_model(
     goal: Objective | None = None,
     all_combinations: bool | None = None,
 ) -> Plan:
-    """``plan`` of a scenario whose model is built already (``build_model(scenario, tol)``; a study that
-    moves only fingers builds it from the scenario's model, ``base=``).  ``goal``: None maximises z."""
+    """Plan a scenario whose model is built already (``build_model(scenario, tol)``).
+
+    A study that moves only fingers builds it from the scenario's model (``base=``).  ``goal``: None maximises z.
+    """
     goal = goal if goal is not None else Objective()
     result = search(model, exhaustive=exhaustive, tol=tol, warm=warm, method=method, all_combinations=all_combinations)
     combos = result.combinations
@@ -228,8 +232,10 @@ def _objective(kind: str, min_stability: float | None) -> Objective:
 def _least_force(
     model: GraspModel, combos: tuple[Combination, ...], Z: float, tol: Tolerances
 ) -> tuple[tuple[Combination, ...], int | None, list[int]]:
-    """Every admissible combination at its least total command with z >= Z; best: least force, then fewer
-    force fingers, then search order."""
+    """Put every admissible combination at its least total command with z >= Z.
+
+    Best: least force, then fewer force fingers, then search order.
+    """
     from dataclasses import replace
 
     from solver.analysis import least_force

@@ -147,7 +147,7 @@ class Tolerances:
     strict: bool = False
 
     def with_(self, **changes: Any) -> Tolerances:
-        """A copy with some fields changed (``TypeError`` for a name that is no field)."""
+        """Return a copy with some fields changed (``TypeError`` for a name that is no field)."""
         return replace(self, **changes)
 
 

@@ -81,8 +81,10 @@ def analyse_plan(
     settings: AnalysisSettings = DEFAULT_SETTINGS,
     tol: Tolerances = DEFAULT,
 ) -> PlanAnalysis:
-    """Band, bracket and limiting disturbance of ``combinations[best_index]``; witnesses of every
-    combination with internal force (decided by problem (8), not pruned)."""
+    """Band, bracket and limiting disturbance of ``combinations[best_index]``.
+
+    Witnesses of every combination with internal force (decided by problem (8), not pruned).
+    """
     t0 = time.perf_counter()
     witnesses = []
     for i, c in enumerate(combinations):

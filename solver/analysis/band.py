@@ -33,8 +33,10 @@ FloatArray = NDArray[np.float64]
 def band_lp(
     model: GraspModel, force: NDArray[np.bool_], f_com: FloatArray, i: int, z_floor: float, upward: bool
 ) -> LinearProgram:
-    """Problem (5) with f_com_i free in [0, f_max_i], the other commands fixed, z >= ``z_floor``:
-    maximise f_i (``upward``) or -f_i."""
+    """Problem (5) with f_com_i free in [0, f_max_i], the other commands fixed, z >= ``z_floor``.
+
+    Maximise f_i (``upward``) or -f_i.
+    """
     lp, _ = build_stability_lp(model, force, np.nan_to_num(np.asarray(f_com, dtype=float)))
     col_lower, col_upper = lp.col_lower.copy(), lp.col_upper.copy()
     col_lower[1 + i], col_upper[1 + i] = 0.0, float(model.f_max[i])

@@ -49,8 +49,11 @@ FloatArray = NDArray[np.float64]
 
 
 class BracketStatus(enum.StrEnum):
-    """``converged``: upper / lower reached the target; ``budget``: the time budget ended first;
-    ``unbounded``: the stability is unbounded (no bracket needed)."""
+    """How a bracket search ended.
+
+    ``converged``: upper / lower reached the target; ``budget``: the time budget ended first; ``unbounded``: the
+    stability is unbounded (no bracket needed).
+    """
 
     CONVERGED = "converged"
     BUDGET = "budget"
@@ -74,6 +77,7 @@ class StabilityBracket:
 
     @property
     def ratio(self) -> float:
+        """The bracket's upper over lower bound (inf while the lower bound is 0)."""
         return self.upper / self.lower if self.lower > 0.0 else math.inf
 
 

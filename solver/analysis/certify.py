@@ -38,7 +38,9 @@ def _box_max(coef: FloatArray, lo: FloatArray, hi: FloatArray, slack: float) -> 
 
 
 def dual_bound(lp: LinearProgram, y: FloatArray, slack: float) -> float:
-    """An upper bound on ``lp``'s (maximisation) optimum from row multipliers ``y``; inf when y certifies nothing.
+    """Return an upper bound on ``lp``'s (maximisation) optimum from row multipliers ``y``.
+
+    It is inf when ``y`` certifies nothing.
 
     Both signs of ``y`` are tried (solvers differ in their sign convention for
     maximisation); the smaller finite bound is returned.

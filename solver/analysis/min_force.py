@@ -30,8 +30,10 @@ FloatArray = NDArray[np.float64]
 
 @dataclass(frozen=True)
 class LeastForce:
-    """One combination's answer: ``f_com`` (None entries for position fingers) and the z it reaches;
-    ``status`` INFEASIBLE when z >= Z cannot be reached (then f_com and stability are None)."""
+    """One combination's answer: ``f_com`` (None entries for position fingers) and the z it reaches.
+
+    ``status`` INFEASIBLE when z >= Z cannot be reached (then f_com and stability are None).
+    """
 
     status: LPStatus
     f_com: tuple[float | None, ...]
@@ -39,6 +41,7 @@ class LeastForce:
 
     @property
     def total(self) -> float:
+        """The total commanded force [N] of the force fingers."""
         return float(sum(f for f in self.f_com if f is not None))
 
 
@@ -55,7 +58,7 @@ def least_force_lp(model: GraspModel, force: NDArray[np.bool_], min_stability: f
 def least_force(
     model: GraspModel, force: NDArray[np.bool_], min_stability: float, tol: Tolerances = DEFAULT
 ) -> LeastForce:
-    """The least total command of mode mask ``force`` keeping z >= ``min_stability``."""
+    """Return the least total command of mode mask ``force`` keeping z >= ``min_stability``."""
     if not math.isfinite(min_stability) or min_stability < 0.0:
         raise ValueError(f"min_stability: must be a finite number >= 0, got {min_stability}")
     res = highs.solve(least_force_lp(model, force, min_stability), tol)

@@ -42,6 +42,7 @@ class RadialLayout:
     width: int
 
     def block(self, x: FloatArray, j: int) -> FloatArray:
+        """Return vertex j's block of coefficients in a solution ``x``."""
         start = self.N + j * self.width
         return x[start : start + self.width]
 

@@ -39,6 +39,7 @@ class Witness:
     fingers: tuple[int, ...]
 
     def to_dict(self) -> dict[str, list[int]]:
+        """Write the witness as in a plan file's ``witness`` key."""
         return {"environment": list(self.environment), "fingers": list(self.fingers)}
 
 
@@ -60,8 +61,10 @@ def _support(k: FloatArray, columns: list[slice], rel: float) -> list[int]:
 
 
 class _Problem8:
-    """Problem (8)'s feasibility form of one model on chosen columns: by its NNLS certificate, else (the LP
-    built once, on first need) by HiGHS."""
+    """Problem (8)'s feasibility form of one model on chosen columns.
+
+    Decided by its NNLS certificate, else (the LP built once, on first need) by HiGHS.
+    """
 
     def __init__(self, model: GraspModel, tol: Tolerances) -> None:
         self.model, self.tol = model, tol
@@ -72,7 +75,7 @@ class _Problem8:
         return build_internal_force_lp(self.model, np.zeros(self.model.n, dtype=bool))
 
     def feasible(self, upper: FloatArray) -> FloatArray | None:
-        """A solution with column bounds [0, ``upper``], or None when there is none."""
+        """Return a solution with column bounds [0, ``upper``], or None when there is none."""
         res = decide_columns(self.rows, upper > 0.0, self.tol)
         if res is None:
             res = highs.solve(replace(self.lp, col_upper=upper), self.tol)
@@ -85,7 +88,7 @@ def internal_force_witness(
     tol: Tolerances = DEFAULT,
     settings: AnalysisSettings = DEFAULT_SETTINGS,
 ) -> Witness | None:
-    """A minimal witness of excessive internal force for mode mask ``force``; None when there is none."""
+    """Return a minimal witness of excessive internal force for mode mask ``force``; None when there is none."""
     problem = _Problem8(model, tol)
     upper = internal_force_bounds(model, force)[1]
     k = problem.feasible(upper)

@@ -56,7 +56,7 @@ if highspy.kHighsInf != float("inf"):  # bounds are passed as they are: +-inf mu
 
 
 def _f64(a: np.ndarray) -> np.ndarray:
-    """``a`` as contiguous float64 (no copy when it already is)."""
+    """Return ``a`` as contiguous float64 (no copy when it already is)."""
     return np.ascontiguousarray(a, dtype=np.float64)
 
 
@@ -99,7 +99,7 @@ def _release(h: highspy.Highs) -> None:
     """Give an instance back to the pool (its model cleared; options are set again when reused)."""
     try:
         h.clearModel()
-    except Exception:  # noqa: BLE001 - interpreter shutdown
+    except Exception:
         return
     with _pool_lock:
         if len(_pool) < POOL_SIZE:
@@ -107,7 +107,7 @@ def _release(h: highspy.Highs) -> None:
 
 
 def new_highs(tol: Tolerances = DEFAULT) -> highspy.Highs:
-    """A silent HiGHS instance with our options (a pooled one when available)."""
+    """Return a silent HiGHS instance with our options (a pooled one when available)."""
     with _pool_lock:
         h = _pool.pop() if _pool else None
     if h is None:
@@ -154,10 +154,11 @@ class HighsSession:
             _release(self.highs)
 
     def __del__(self) -> None:
+        """Give the HiGHS instance back to the pool when the session is dropped."""
         try:
             if not getattr(self, "_released", True):
                 self.close()
-        except Exception:  # noqa: BLE001 - interpreter shutdown: nothing to give back to
+        except Exception:
             pass
 
     def append(self, blocks: LPAppend) -> None:
@@ -226,7 +227,7 @@ class HighsSession:
         self.change_bounds(cols, rows)
 
     def basis(self) -> Basis:
-        """The current basis (after a solve: the optimal one)."""
+        """Return the current basis (after a solve: the optimal one)."""
         return self.highs.getBasis()
 
     def basis_status(self) -> tuple[np.ndarray, np.ndarray]:
@@ -279,7 +280,7 @@ def _pass_model(h: highspy.Highs, lp: LinearProgram) -> None:
 
 
 def _empty(lp: LinearProgram, rows: tuple[np.ndarray, np.ndarray] | None = None) -> LPResult:
-    """An LP without columns (HiGHS would say "empty"): every row's activity is 0."""
+    """Solve an LP without columns (HiGHS would say "empty"): every row's activity is 0."""
     lo, hi = rows if rows is not None else (lp.row_lower, lp.row_upper)
     feasible = bool(np.all(lo <= 0.0) and np.all(hi >= 0.0))
     status = LPStatus.OPTIMAL if feasible else LPStatus.INFEASIBLE

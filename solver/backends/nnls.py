@@ -29,7 +29,7 @@ FloatArray = NDArray[np.float64]
 
 
 def _load_routine() -> Callable[..., Any] | None:
-    """scipy >= 1.15's compiled ``nnls`` (``scipy/optimize/_slsqplib``), loaded alone; None if absent."""
+    """Load scipy >= 1.15's compiled ``nnls`` (``scipy/optimize/_slsqplib``) alone; None if absent."""
     spec = importlib.util.find_spec("scipy")
     if spec is None or spec.origin is None:  # pragma: no cover - scipy is a dependency
         return None

@@ -39,8 +39,11 @@ class NominalStatus(enum.StrEnum):
 
 @dataclass(frozen=True, eq=False)
 class NominalForces:
-    """env : (m, 3) float, one force per environment contact (zero for dropped ones) [N];
-    fingers : (n, 3) float [N]; residual : wrench balance ||.||_inf [N, N m]."""
+    """Nominal contact forces of a combination, in the object frame.
+
+    env : (m, 3) float, one force per environment contact (zero for dropped ones) [N]; fingers : (n, 3) float [N];
+    residual : wrench balance ||.||_inf [N, N m].
+    """
 
     status: NominalStatus
     env: FloatArray

@@ -34,8 +34,9 @@ PIVOTS = 12
 
 
 def initial_basis(B: FloatArray, b: FloatArray, tol: Tolerances = DEFAULT) -> IntArray | None:
-    """(rows,) columns of B forming a regular basis that contains the NNLS support for ``b`` (None when B
-    has not full row rank).
+    """Return a regular basis of B, its (rows,) columns, that contains the NNLS support for ``b``.
+
+    None when B has not full row rank.
 
     The support is completed by pivoted QR of the other columns, projected off its span.
     """
@@ -74,7 +75,7 @@ def initial_basis(B: FloatArray, b: FloatArray, tol: Tolerances = DEFAULT) -> In
 
 @functools.lru_cache(maxsize=16)
 def _eye(rows: int) -> FloatArray:
-    """The identity (rows, rows), shared (read-only)."""
+    """Return the identity (rows, rows), shared (read-only)."""
     eye = np.eye(rows)
     eye.setflags(write=False)
     return eye
@@ -171,8 +172,11 @@ class BlockBases:
     def stored(
         cls, B: FloatArray, bases: IntArray, tol: Tolerances = DEFAULT, within: tuple[Columns, IntArray] | None = None
     ) -> BlockBases | None:
-        """Every block from its stored basis (a warm start), or None unless all of them are regular here
-        (then the caller starts from ``initial_basis``, warm where it can)."""
+        """Start every block from its stored basis (a warm start).
+
+        None unless all of them are regular here (then the caller starts from ``initial_basis``, warm where it
+        can).
+        """
         if bases.ndim != 2 or bases.shape[1] != B.shape[0] or int(bases.max(initial=0)) >= B.shape[1]:
             return None
         inv, good = _inverses(B, bases, tol)
@@ -185,7 +189,7 @@ class BlockBases:
         return out
 
     def _share(self, B: FloatArray, tol: Tolerances, within: tuple[Columns, IntArray] | None) -> None:
-        """What every block shares: B, its shape and scale, its columns for batched products."""
+        """Keep what every block shares: B, its shape and scale, its columns for batched products."""
         self.B, self.tol, self.within = B, tol, within
         self.rows, self.width = B.shape
         self.big = max(float(np.maximum.reduce(np.abs(B), axis=None, initial=0.0)), 1.0)
@@ -252,7 +256,7 @@ class _Stack(NamedTuple):
 
 
 def _stack(groups: Sequence[BlockBases], bs: Sequence[FloatArray], scales: Sequence[FloatArray], keep: bool) -> _Stack:
-    """The groups' blocks side by side: on their shared ``Columns`` where they have them, else each B."""
+    """Return the groups' blocks side by side: on their shared ``Columns`` where they have them, else each B."""
     first = groups[0]
     if len(groups) == 1:
         basis, inverse = (first.basis, first.inverse) if keep else (first.basis.copy(), first.inverse.copy())
@@ -312,8 +316,11 @@ class _Active:
 
 
 class _Ended:
-    """What the loop of pivots leaves: blocks certified (and their basic solutions), blocks cut (and the
-    rows y of their inverses), every block that left with its inverse and the round it left in."""
+    """What the loop of pivots leaves.
+
+    Blocks certified (and their basic solutions), blocks cut (and the rows y of their inverses), every block that
+    left with its inverse and the round it left in.
+    """
 
     def __init__(self, keep: bool) -> None:
         self.keep_inverses = keep
@@ -327,7 +334,7 @@ class _Ended:
         self.pivots = 0
 
     def finish(self, active: _Active, rnd: int) -> None:
-        """The blocks still in the loop end (open) in round ``rnd``, with their inverses."""
+        """End the blocks still in the loop (open) in round ``rnd``, with their inverses."""
         if len(active.index):
             self.blocks.append(active.index)
             self.inverses.append(active.inverse)
@@ -407,7 +414,7 @@ def _pivot(stack: _Stack, tol: Tolerances, pivots: int, keep: bool, enough: tupl
 
 
 def _tableau_row(stack: _Stack, active: _Active, y: FloatArray) -> FloatArray:
-    """(a, W) row p of each block's tableau, y P, +inf on the columns its group's B lacks."""
+    """Return (a, W) row p of each block's tableau, y P, +inf on the columns its group's B lacks."""
     alpha = y @ stack.P
     if active.owner is not None and stack.barred is not None:
         alpha += stack.barred[active.owner]  # never a column of another group
@@ -422,8 +429,10 @@ def _early_end(
     rnd: int,
     arrays: tuple[IntArray, IntArray, FloatArray, FloatArray],
 ) -> tuple[bool, tuple[IntArray, IntArray, FloatArray, FloatArray]]:
-    """The blocks of every group with at most ``share`` of its blocks open end open in round ``rnd``:
-    (whether every block in the loop ends so, the loop's (p, q, y, pivot) of the blocks that stay)."""
+    """End open in round ``rnd`` the blocks of every group with at most ``share`` of its blocks open.
+
+    Returns whether every block in the loop ends so, and the loop's (p, q, y, pivot) of the blocks that stay.
+    """
     done = _enough(stack, active, share)
     if done is None:
         return False, arrays
@@ -437,8 +446,7 @@ def _early_end(
 
 
 def _enough(stack: _Stack, active: _Active, share: float) -> BoolArray | None:
-    """Which blocks in ``active`` belong to a group with at most ``share`` of its blocks still open (None:
-    none do)."""
+    """Which blocks in ``active`` belong to a group with at most ``share`` of its blocks still open (None: none do)."""
     if active.owner is None:
         return np.ones(len(active.index), dtype=bool) if len(active.index) <= share * len(stack.rhs) else None
     assert stack.owner is not None
@@ -448,8 +456,11 @@ def _enough(stack: _Stack, active: _Active, share: float) -> BoolArray | None:
 
 
 def _answers(stack: _Stack, ended: _Ended, tol: Tolerances) -> tuple[BoolArray, FloatArray, FloatArray, BoolArray]:
-    """(ok, K, rays, cut) of every block of the loop; a certified block must also pass the residual test
-    |B K_j - b_j| <= ``tol.certificate`` scale_j (else it is left to the caller, NNLS)."""
+    """(ok, K, rays, cut) of every block of the loop.
+
+    A certified block must also pass the residual test |B K_j - b_j| <= ``tol.certificate`` scale_j (else it is left
+    to the caller, NNLS).
+    """
     N, W, rows = len(stack.rhs), stack.P.shape[1], stack.P.shape[0]
     ok, cut = np.zeros(N, dtype=bool), np.zeros(N, dtype=bool)
     K, rays = np.zeros((N, W)), np.zeros((N, rows))

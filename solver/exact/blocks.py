@@ -138,8 +138,10 @@ class BlockPattern:
 def block_pattern(
     model: GraspModel, noise: float = DEFAULT.matrix_noise, d: FloatArray | None = None, block: FloatArray | None = None
 ) -> BlockPattern:
-    """The shared data of the vertex blocks; coefficients below ``noise`` times the largest are dropped
-    (as ``LinearProgram.cleaned`` does for the whole problem).
+    """Return the shared data of the vertex blocks.
+
+    Coefficients below ``noise`` times the largest are dropped (as ``LinearProgram.cleaned`` does for the whole
+    problem).
 
     ``d``, ``block``: ``wrench_row_scale(model)`` and ``stability_block(model, d)`` if already computed.
     """

@@ -153,8 +153,10 @@ class SupportLibrary:
         return good, K
 
     def _accepted(self, A: FloatArray, Y: NDArray[np.floating], b: FloatArray, scale: FloatArray) -> NDArray[np.bool_]:
-        """Which columns of ``Y`` (..., r, t) certify blocks ``b`` (t, rows) on supports ``A`` (..., rows, r):
-        Y >= 0 (tiny negatives set to 0 in place) and |A Y - b| <= ``tol.certificate`` max(1, |b|)."""
+        """Which columns of ``Y`` (..., r, t) certify blocks ``b`` (t, rows) on supports ``A`` (..., rows, r).
+
+        Y >= 0 (tiny negatives set to 0 in place) and |A Y - b| <= ``tol.certificate`` max(1, |b|).
+        """
         Y[(Y < 0.0) & (Y >= -self.tol.support * scale)] = 0.0
         residual = np.abs(A @ Y - b.T).max(axis=-2)
         # NaN compares false: a non-finite answer certifies nothing
@@ -162,8 +164,10 @@ class SupportLibrary:
 
 
 class Certifier:
-    """Feasibility of vertex blocks ``B k = b, k >= 0`` for one mode mask, keeping what it learns across
-    calls: the supports that solved a block (``library``) and the Farkas cuts (``cuts`` (c, rows))."""
+    """Feasibility of vertex blocks ``B k = b, k >= 0`` for one mode mask, keeping what it learns across calls.
+
+    The supports that solved a block (``library``) and the Farkas cuts (``cuts`` (c, rows)).
+    """
 
     def __init__(self, B: FloatArray, tol: Tolerances = DEFAULT, supports: list[IntArray] | None = None) -> None:
         self.B, self.tol = B, tol
@@ -209,8 +213,10 @@ class Certifier:
     def certify(
         self, b: FloatArray, stop_at_cut: bool = False, seeds: FloatArray | None = None
     ) -> tuple[BoolArray, FloatArray, BoolArray]:
-        """Certify blocks ``b`` (u, rows); ``seeds`` (S, width): solved blocks whose supports join the
-        library before it is tried (skipped when a cut already settles the call).
+        """Certify blocks ``b`` (u, rows).
+
+        ``seeds`` (S, width): solved blocks whose supports join the library before it is tried (skipped when a
+        cut already settles the call).
 
         Returns ``(ok, K, infeasible)``: ``ok`` (u,) certified, ``K`` (u, width) their coefficients (zero
         rows elsewhere), ``infeasible`` (u,) shown infeasible by NNLS or flagged by a cut.  Every block
@@ -237,8 +243,11 @@ class Certifier:
     def _by_nnls(
         self, b: FloatArray, scale: FloatArray, todo: IntArray, ok: BoolArray, K: FloatArray, bad: BoolArray
     ) -> bool:
-        """NNLS on the first block of ``todo``; ``ok``, ``K`` and ``bad`` updated in place.  True when it is
-        certified (its support then tried on the rest), False when shown infeasible (its cut kept)."""
+        """NNLS on the first block of ``todo``; ``ok``, ``K`` and ``bad`` updated in place.
+
+        True when it is certified (its support then tried on the rest), False when shown infeasible (its cut
+        kept).
+        """
         q = int(todo[0])
         if self.width == 0:
             x, r = np.zeros(0), float(np.linalg.norm(b[q]))

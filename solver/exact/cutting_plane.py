@@ -115,7 +115,7 @@ class CuttingPlane:
         self._no_equilibrium: bool | None = None  # computed on the first solve with free commands
 
     def bases_for(self, force: BoolArray, B: FloatArray, b_eq: FloatArray) -> BlockBases | None:
-        """The blocks' bases of mask ``force``: kept from the last call, else warm, else from a start basis."""
+        """Return the blocks' bases of mask ``force``: kept from the last call, else warm, else from a start basis."""
         key = mask_key(force)
         if key not in self._bases:
             within = self._columns.of(force)
@@ -206,7 +206,7 @@ class CuttingPlane:
         return done
 
     def _run(self, force: BoolArray, f_com: FloatArray | None) -> Generator[CheckRequest, BlockAnswer, LPResult]:
-        """The method for one mask; yields each check it needs (``_drive`` runs them) and returns the result."""
+        """Run the method for one mask: yield each check it needs (``_drive`` runs them), return the result."""
         t0 = time.perf_counter()
         try:
             carried = None
@@ -245,8 +245,11 @@ class CuttingPlane:
 
 
 def _batches(asks: dict[int, CheckRequest]) -> dict[tuple[object, ...], list[int]]:
-    """The requests that can share one loop of pivots: the same pivots and keep, B of as many rows, and the
-    masks of one model on their shared columns; a mask asked twice gets a loop of its own."""
+    """Return the requests that can share one loop of pivots.
+
+    The same pivots and keep, B of as many rows, and the masks of one model on their shared columns; a mask asked
+    twice gets a loop of its own.
+    """
     batches: dict[tuple[object, ...], list[int]] = {}
     for i, ask in asks.items():
         within = ask.bases.within

@@ -50,8 +50,11 @@ def probe_pivots(rows: int) -> int:
 
 
 class CheckRequest(NamedTuple):
-    """One check a mask's run needs: its blocks' bases, right-hand sides (N, rows), scales (N,), the pivots
-    and whether the blocks keep the bases they end in (a named tuple: one is made every round, cheaply)."""
+    """One check a mask's run needs.
+
+    Its blocks' bases, right-hand sides (N, rows), scales (N,), the pivots and whether the blocks keep the bases
+    they end in (a named tuple: one is made every round, cheaply).
+    """
 
     bases: BlockBases
     b: FloatArray
@@ -122,8 +125,11 @@ class MaskRun:
             self.carry(carried)
 
     def carry(self, carried: FloatArray) -> None:
-        """Start from the rays of a similar model's cuts (a warm start): those valid for this B are cuts
-        here too (checked as every new cut is); when they bound z the probe is skipped."""
+        """Start from the rays of a similar model's cuts (a warm start).
+
+        Those valid for this B are cuts here too (checked as every new cut is); when they bound z the probe is
+        skipped.
+        """
         try:
             self.add_cuts([carried])
         except Unsettled:  # none valid here
@@ -132,7 +138,7 @@ class MaskRun:
             self.next_master()
 
     def request(self) -> CheckRequest:
-        """The check of every block at the current (z, f)."""
+        """Return the check of every block at the current (z, f)."""
         b = self.A * self.z
         b += self.c_f
         ab = np.abs(b)
@@ -142,7 +148,7 @@ class MaskRun:
         return CheckRequest(self.bases, b, scale, PIVOTS, True)
 
     def settle(self, ask: CheckRequest, answer: BlockAnswer) -> list[FloatArray]:
-        """The blocks the pivots left open go to NNLS (in place in ``answer``); the new cuts' rays.
+        """Send the blocks the pivots left open to NNLS (in place in ``answer``); return the new cuts' rays.
 
         At a probe NNLS runs only when the pivots found no cut; after a master that did not move, the cut
         blocks go to NNLS too: their cuts were broken by less than the master can see (its rounding), so
@@ -212,7 +218,7 @@ class MaskRun:
         self.bounded = self.bounded or float(np.maximum.reduce(h_new)) > self.tol.cut
 
     def next_master(self) -> None:
-        """max z  s.t.  z h_e + g_e^T f_free <= r_e,  0 <= f_free <= f_max: the next point to check."""
+        """Solve max z  s.t.  z h_e + g_e^T f_free <= r_e,  0 <= f_free <= f_max: the next point to check."""
         self.probing = False
         free, f, tol = self.free, self.f, self.tol
         if len(free) <= 1:

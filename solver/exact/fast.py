@@ -82,8 +82,11 @@ class FastMethod:
     def solve_many(
         self, forces: Sequence[BoolArray], f_coms: Sequence[FloatArray | None] | None = None
     ) -> list[Stability]:
-        """Problem (5) for several masks: their cutting planes check their blocks together (a level of the
-        search shares only the loops of pivots, see ``block_simplex.check_groups``)."""
+        """Problem (5) for several masks.
+
+        Their cutting planes check their blocks together (a level of the search shares only the loops of pivots,
+        see ``block_simplex.check_groups``).
+        """
         given = list(f_coms) if f_coms is not None else [None] * len(forces)
         if self._cutting is None:
             self._cutting = CuttingPlane(self.model, self.tol, self.warm)

@@ -67,8 +67,10 @@ class FixedCommands:
         self._run: MaskRun | None = None
 
     def _fresh_run(self, z: float, f: FloatArray) -> MaskRun:
-        """The mask's cutting-plane run placed at (z, f): every force finger's command a cut column.  Its
-        cuts hold at every (z, f) (facets of the blocks' cone), so each question starts from all found."""
+        """Return the mask's cutting-plane run placed at (z, f): every force finger's command a cut column.
+
+        Its cuts hold at every (z, f) (facets of the blocks' cone), so each question starts from all found.
+        """
         if self._run is None:
             self._run = MaskRun(self.plane, self.force, None)  # raises Unsettled without a regular basis
         run = self._run
@@ -83,9 +85,11 @@ class FixedCommands:
         run.c_f[6:][run.force] = f[run.force]
 
     def band_end(self, i: int, z_floor: float, upward: bool) -> LPResult:
-        """max (``upward``) or min f_i [N] with the other commands at f* and every block feasible at
-        z = ``z_floor``; ``objective`` the end, ``x`` (1 + n,) z_floor and the commands there (the first
-        columns of problem (5))."""
+        """Find a band end: max (``upward``) or min f_i [N], the others at f*, every block feasible at ``z_floor``.
+
+        ``objective`` is the end, ``x`` (1 + n,) z_floor and the commands there (the first columns of problem
+        (5)).
+        """
         t0 = time.perf_counter()
         try:
             return self._band_end(i, z_floor, upward, t0)
@@ -121,8 +125,11 @@ class FixedCommands:
     def _move(
         self, run: MaskRun, i: int, p: int, others: NDArray[np.int64], z_floor: float, f_max: float, upward: bool
     ) -> None:
-        """The master in one variable: f_i to the end of [0, f_max_i] that the cuts allow, each cut read as
-        z_floor h + g_i f_i + g_others^T f_others <= r (the other commands at f*)."""
+        """Return the master in one variable.
+
+        It moves f_i to the end of [0, f_max_i] that the cuts allow, each cut read as z_floor h + g_i f_i +
+        g_others^T f_others <= r (the other commands at f*).
+        """
         room = run.r_e - z_floor * run.H - run.G[:, others] @ run.f[run.free[others]]
         cut = self.tol.cut
         interval = command_interval(run.G[:, p], room, 0.0, f_max, cut, cut * np.maximum(1.0, np.abs(run.r_e)))
@@ -135,7 +142,7 @@ class FixedCommands:
         self._place(run, z_floor, f)
 
     def limiting_vertex(self, z: float) -> LimitingVertex:
-        """The least j whose block is cut at z (1 + ``tol.binding``), every block certified at (z, f*)."""
+        """Return the least j whose block is cut at z (1 + ``tol.binding``), every block certified at (z, f*)."""
         try:
             run = self._fresh_run(z, self.f_star)
             for _ in range(CHECKS_AT_OPTIMUM):  # from the start basis; pivots go on from where they ended

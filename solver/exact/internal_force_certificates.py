@@ -47,8 +47,10 @@ def decide_by_certificate(
 
 
 def decide_columns(A: FloatArray, keep: NDArray[np.bool_], tol: Tolerances = DEFAULT) -> LPResult | None:
-    """``decide_by_certificate`` on the columns ``keep`` (cols,) bool of the feasibility form's rows ``A``
-    (``scaled_internal_force_rows``): OPTIMAL with x (cols,) a feasible point, INFEASIBLE, or None."""
+    """Run ``decide_by_certificate`` on the columns ``keep`` (cols,) bool of the feasibility form's rows ``A``.
+
+    ``A``: ``scaled_internal_force_rows``.  Returns OPTIMAL with x (cols,) a feasible point, INFEASIBLE, or None.
+    """
     cols = keep.nonzero()[0]
     e = np.zeros(A.shape[0])
     e[-1] = 1.0

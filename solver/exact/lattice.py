@@ -47,7 +47,7 @@ SMALL_FAMILY = 32
 
 
 def add_witness(transversals: list[int], witness: int) -> list[int]:
-    """The minimal transversals of a family with ``witness`` added, from those of the family (Berge).
+    """Return the minimal transversals of a family with ``witness`` added, from those of the family (Berge).
 
     Those that meet the witness stay (and stay minimal); each T that misses it
     grows into T + {v} for v in the witness.  Such a set is not minimal only
@@ -109,7 +109,7 @@ class InternalForceLattice:
         return np.concatenate([self._env_columns, *(self._finger_columns[i] for i in fingers_of(position))])
 
     def _support(self, k: FloatArray, columns: NDArray[np.int64]) -> int:
-        """The position fingers carrying force in a solution k of problem (8) (over ``columns``)."""
+        """Return the position fingers carrying force in a solution k of problem (8) (over ``columns``)."""
         m_k, s = self.model.m_k, self.model.s
         top = float(k.max(initial=0.0))
         used = columns[k > self.tol.support * max(top, 1.0)]
@@ -179,13 +179,15 @@ class InternalForceLattice:
         return Decision(False, res.status, DecidedBy.LP)
 
     def order_key(self, mask: int) -> tuple[int, int]:
-        """A key that sorts force sets as ``modes.search_order`` does: by size, then lexicographically by
-        their fingers (for sets of one size, the set whose least differing finger is smaller comes first:
-        its bit-reversed mask is the larger)."""
+        """Return a key that sorts force sets as ``modes.search_order`` does.
+
+        By size, then lexicographically by their fingers (for sets of one size, the set whose least differing
+        finger is smaller comes first: its bit-reversed mask is the larger).
+        """
         return mask.bit_count(), -int(format(mask, f"0{self.n}b")[::-1], 2)
 
     def frontier(self, rank: Callable[[int], int]) -> list[tuple[int, Decision]]:
-        """The minimal admissible force sets (bit masks) in the order of ``rank``, with their decisions.
+        """Return the minimal admissible force sets (bit masks) in the order of ``rank``, with their decisions.
 
         The transversals wait in a heap in the order of ``rank`` (kept by ``order_key``, cheaper); one
         that a new witness replaced is skipped when it comes up (``family`` holds the current ones).

@@ -77,6 +77,7 @@ class DualSimplex:
 
     @property
     def rows(self) -> int:
+        """The number of cuts the simplex holds."""
         return len(self._r)
 
     def add(self, H: FloatArray, G: FloatArray, r: FloatArray) -> None:
@@ -165,7 +166,7 @@ class DualSimplex:
 def master_peak(
     c: FloatArray, s: FloatArray, lo: float, hi: float, start: float | None = None, peak: float = DEFAULT.peak
 ) -> tuple[float, float]:
-    """max over f in [lo, hi] of phi(f) = min_e (c_e + s_e f), and the leftmost f attaining it.
+    """Maximise phi(f) = min_e (c_e + s_e f) over f in [lo, hi]; return the maximum and the leftmost f at it.
 
     A walk along the concave, piecewise linear phi from ``start`` (lo when
     None; the last master's f is a good one): at f the slope to the right is
@@ -268,7 +269,7 @@ def closed_form(
     start: FloatArray | None = None,
     peak: float = DEFAULT.peak,
 ) -> tuple[float, FloatArray] | None:
-    """The master with at most one free command, in closed form (None when infeasible).
+    """Return the master with at most one free command, in closed form (None when infeasible).
 
     A cut with h_e <= ``flat_below`` is used as g_e f <= r_e (it implies that, as z h_e >= 0).
     ``start`` (the free command's last value) is where ``master_peak`` starts its walk.
@@ -298,7 +299,7 @@ def closed_form(
 def highs_master(
     session: highs.HighsSession, H: FloatArray, G: FloatArray, r: FloatArray, free: IntArray, n: int
 ) -> tuple[float, FloatArray] | None:
-    """The master as a HiGHS LP over [z, f_com_1..n] (the new cuts appended as rows)."""
+    """Return the master as a HiGHS LP over [z, f_com_1..n] (the new cuts appended as rows)."""
     coef = np.zeros((len(H), 1 + n))
     coef[:, 0] = H
     coef[:, 1 + free] = G
@@ -335,7 +336,7 @@ def master_vertex(
     free: IntArray,
     tol: Tolerances = DEFAULT,
 ) -> tuple[float, FloatArray] | None:
-    """The vertex of the HiGHS master's optimal basis, solved for in float64: (z, f_free), or None.
+    """Return the vertex of the HiGHS master's optimal basis, solved for in float64: (z, f_free), or None.
 
     The session holds max z s.t. z H_e + G_e f_free <= r_e (every cut, in
     order), z >= 0 and the commands' bounds.  Its nonbasic columns sit on a
@@ -371,9 +372,11 @@ def master_vertex(
 
 
 class SeveralCommands:
-    """The master of one run with two or more free commands: ``DualSimplex``, and from the first round it
-    gives no answer (a pivot limit, a singular basis, a vertex that fails its check) HiGHS
-    (``highs_master`` at feasibility tolerance ``tol.master``, then ``master_vertex``).
+    """The master of one run with two or more free commands.
+
+    It is solved by ``DualSimplex`` and, from the first round that gives no answer (a pivot limit, a singular basis,
+    a vertex that fails its check), by HiGHS (``highs_master`` at feasibility tolerance ``tol.master``, then
+    ``master_vertex``).
     """
 
     def __init__(self, model: GraspModel, force: NDArray[np.bool_], free: IntArray, tol: Tolerances = DEFAULT) -> None:
@@ -384,9 +387,12 @@ class SeveralCommands:
         self._loaded = 0  # cuts loaded into HiGHS
 
     def solve(self, H: FloatArray, G: FloatArray, r: FloatArray) -> tuple[tuple[float, FloatArray] | None, bool]:
-        """((z, f_free) or None where the cuts admit no z >= 0, exact) over every cut so far (H, G, r in
-        order; those not seen yet are appended).  ``exact`` False: HiGHS's vertex could not be solved for,
-        and z is put onto the cuts at HiGHS's commands (no claim of optimality may rest on it)."""
+        """Solve the master over every cut so far (H, G, r in order; those not seen yet are appended).
+
+        Returns ((z, f_free) or None where the cuts admit no z >= 0, exact).  ``exact`` False: HiGHS's vertex
+        could not be solved for, and z is put onto the cuts at HiGHS's commands (no claim of optimality may rest
+        on it).
+        """
         if self.simplex is not None:
             self.simplex.add(H[self._given :], G[self._given :], r[self._given :])
             self._given = len(H)
@@ -417,8 +423,9 @@ class SeveralCommands:
 
 
 def cuts_exclude(H: FloatArray, G: FloatArray, r: FloatArray, hi: FloatArray, margin: float) -> bool:
-    """Whether cuts z h_e + g_e^T f <= r_e (h_e >= 0) admit no z >= 0 with 0 <= f <= ``hi`` (k <= 1 free
-    commands), even with every r_e loosened by ``margin`` max(1, |r_e|, |g_e| hi).
+    """Tell whether cuts z h_e + g_e^T f <= r_e (h_e >= 0) admit no z >= 0 with 0 <= f <= ``hi``.
+
+    For k <= 1 free commands, even with every r_e loosened by ``margin`` max(1, |r_e|, |g_e| hi).
 
     z = 0 is the most room the cuts leave (h_e >= 0), so the cuts' system is infeasible exactly when
     g_e^T f <= r_e has no solution in the box.  The loosening covers what HiGHS's tolerance and a cut

@@ -57,7 +57,7 @@ class Mirrors:
         return out
 
     def _between(self, source: Mask, image: Mask) -> Symmetry | None:
-        """A symmetry of the model that maps mask ``source`` onto mask ``image``, or None."""
+        """Return a symmetry of the model that maps mask ``source`` onto mask ``image``, or None."""
         for c in self._candidates or ():
             if c.image(source) != image:
                 continue
@@ -108,8 +108,10 @@ class Mirrors:
         )
 
     def bases(self, source: BoolArray, source_bases: IntArray, image: BoolArray, sym: Symmetry) -> IntArray | None:
-        """The image's block bases (N, rows) mapped from the source's (each in its own B's columns), or None
-        where a mapped column is not one of the image's B."""
+        """Map the source's block bases (N, rows) onto the image's (each in its own B's columns).
+
+        None where a mapped column is not one of the image's B.
+        """
         mine, theirs = self.columns.of(source)[1], self.columns.of(image)[1]
         local = np.full(self.columns.P.shape[1], -1, dtype=np.int64)
         local[theirs] = np.arange(len(theirs))

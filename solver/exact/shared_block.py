@@ -26,9 +26,11 @@ NO_EQUILIBRIUM = "cutting planes: no equilibrium even at z = 0 (a cut of the all
 
 
 def no_equilibrium(P: FloatArray, c: FloatArray, tol: Tolerances) -> bool:
-    """Whether ``P k = c, k >= 0`` (the all-position block at z = 0: ``Columns.P``, ``c_position``) is
-    refuted by a cut with margin: rho = the NNLS residual, scaled to max |rho_i| = 1, valid
-    (P^T rho <= ``tol.cut`` max|P|) and broken by more than ``tol.infeasible_margin`` max(1, |c|).
+    """Tell whether ``P k = c, k >= 0`` is refuted by a cut with margin.
+
+    ``P k = c`` is the all-position block at z = 0 (``Columns.P``, ``c_position``); the cut rho is the NNLS
+    residual, scaled to max |rho_i| = 1, valid (P^T rho <= ``tol.cut`` max|P|) and broken by more than
+    ``tol.infeasible_margin`` max(1, |c|).
 
     At z = 0 every vertex block is the same system, and a force finger's row (its command free in
     [0, f_max]) allows what a position finger's does (a slack): so no mask then has a feasible z >= 0.
@@ -49,9 +51,11 @@ def no_equilibrium(P: FloatArray, c: FloatArray, tol: Tolerances) -> bool:
 
 
 class Prepared(NamedTuple):
-    """What every mask's cutting planes of one model share: the wrench-row scale ``d`` (6,), the block's
-    columns ``block``, the all-position block's columns ``P`` (``Columns.P``) and its z = 0 right-hand side
-    ``c_position`` (6 + n,)."""
+    """What every mask's cutting planes of one model share.
+
+    The wrench-row scale ``d`` (6,), the block's columns ``block``, the all-position block's columns ``P``
+    (``Columns.P``) and its z = 0 right-hand side ``c_position`` (6 + n,).
+    """
 
     d: FloatArray
     block: FloatArray
@@ -60,7 +64,7 @@ class Prepared(NamedTuple):
 
 
 def prepared(model: GraspModel) -> Prepared:
-    """``Prepared`` of ``model``, built once per model (kept while the model lives)."""
+    """Return ``Prepared`` of ``model``, built once per model (kept while the model lives)."""
     known = _PREPARED.get(model)
     if known is None:
         d = wrench_row_scale(model)
@@ -75,8 +79,9 @@ def prepared(model: GraspModel) -> Prepared:
 
 
 def model_without_equilibrium(model: GraspModel, tol: Tolerances = DEFAULT) -> bool:
-    """Whether ``no_equilibrium`` refutes every mode mask of ``model`` at once: problem (5) is then
-    infeasible for every combination, so no plan of the model has a stable mode.
+    """Tell whether ``no_equilibrium`` refutes every mode mask of ``model`` at once.
+
+    Problem (5) is then infeasible for every combination, so no plan of the model has a stable mode.
 
     The check ``CuttingPlane.solve_many`` makes first, without the rest of its set-up (a stability map's
     finger where nothing holds the object: most points of a map).  Its verdict is kept with the model.

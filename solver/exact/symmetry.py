@@ -1,6 +1,7 @@
-"""Symmetries of problem (5): a reflection or rotation of the grasp that maps one mode mask's problem onto
-another's (a pinch and its mirror image), so that only one of the two is solved
-(``cutting_plane.CuttingPlane.solve_many``).
+"""Symmetries of problem (5).
+
+A reflection or rotation of the grasp that maps one mode mask's problem onto another's (a pinch and its mirror image),
+so that only one of the two is solved (``cutting_plane.CuttingPlane.solve_many``).
 
 A signed permutation S of the object frame's axes (through the centre of mass) acts on wrenches as
 T_0 = diag(S, det(S) S) (a moment is a cross product), a signed permutation of the six wrench rows.
@@ -79,7 +80,7 @@ class Symmetry:
 
 @functools.lru_cache(maxsize=1)
 def _axis_maps() -> tuple[FloatArray, ...]:
-    """The 47 signed permutations S of three axes other than the identity (3, 3)."""
+    """Return the 47 signed permutations S of three axes other than the identity (3, 3)."""
     out = []
     for perm in itertools.permutations(range(3)):
         for signs in itertools.product((1.0, -1.0), repeat=3):
@@ -96,8 +97,11 @@ _DIGITS = 3 ** np.arange(6)
 
 @functools.lru_cache(maxsize=4)
 def _sign_lookup(l_bytes: bytes, shape: tuple[int, int]) -> IntArray:
-    """(3^6,): the vertex of each sign pattern (digit 0 zero, 1 positive, 2 negative), -1 for none; where
-    two vertices share one, every entry -1 (no symmetry is then found)."""
+    """Return the vertex of each sign pattern, (3^6,), -1 for none.
+
+    A pattern's digits: 0 zero, 1 positive, 2 negative.  Where two vertices share one, every entry is -1 (no
+    symmetry is then found).
+    """
     codes = (np.sign(np.frombuffer(l_bytes).reshape(shape)).astype(np.int64) % 3) @ _DIGITS
     out = np.full(3**6, -1, dtype=np.int64)
     if len(np.unique(codes)) == len(codes):
@@ -108,9 +112,11 @@ def _sign_lookup(l_bytes: bytes, shape: tuple[int, int]) -> IntArray:
 
 @functools.lru_cache(maxsize=1)
 def _stacked() -> tuple[FloatArray, FloatArray, IntArray, FloatArray]:
-    """``_axis_maps`` stacked (47, 3, 3); T_0 = diag(S, det(S) S) of each (47, 6, 6); and T_0 as a signed
-    permutation of the wrench rows, (T_0 v)_r = sign[r] v[perm[r]]: perm (47, 6), sign (47, 6)
-    (read-only)."""
+    """Return ``_axis_maps`` stacked (47, 3, 3), their T_0, and T_0 as a signed permutation (read-only).
+
+    T_0 = diag(S, det(S) S) of each (47, 6, 6); as a signed permutation of the wrench rows, (T_0 v)_r = sign[r]
+    v[perm[r]]: perm (47, 6), sign (47, 6).
+    """
     S = np.stack(_axis_maps())
     T0 = np.zeros((len(S), 6, 6))
     T0[:, :3, :3] = S
@@ -124,20 +130,22 @@ def _stacked() -> tuple[FloatArray, FloatArray, IntArray, FloatArray]:
 
 @dataclass(frozen=True)
 class Candidate:
-    """An axis map S (index ``index`` into the 47) that maps the fingers' contact points onto each other,
-    finger i onto ``fingers[i]`` (not every finger onto itself), and keeps the sums of the cone edges'
-    wrenches and Q_known."""
+    """An axis map S (index ``index`` into the 47) that maps the fingers' contact points onto each other.
+
+    It maps finger i onto ``fingers[i]`` (not every finger onto itself), and keeps the sums of the cone edges'
+    wrenches and Q_known.
+    """
 
     index: int
     fingers: tuple[int, ...]
 
     def image(self, mask: tuple[bool, ...]) -> tuple[bool, ...]:
-        """The image of mode mask ``mask``: finger ``fingers[i]`` has finger i's mode."""
+        """Return the image of mode mask ``mask``: finger ``fingers[i]`` has finger i's mode."""
         return tuple(mask[self.fingers.index(f)] for f in range(len(mask)))
 
 
 def candidates(model: GraspModel, tol: Tolerances = DEFAULT) -> tuple[Candidate, ...]:
-    """The axis maps that map the fingers' contact points onto each other and move a finger.
+    """Return the axis maps that map the fingers' contact points onto each other and move a finger.
 
     Cheap where there is none: two fingers must have the same distances from the centre of mass along
     the axes (else every candidate keeps every finger); a map must keep the sums of the environment's and
@@ -186,7 +194,7 @@ def symmetries(model: GraspModel, P: FloatArray, d: FloatArray, tol: Tolerances 
 def verify(
     model: GraspModel, P: FloatArray, d: FloatArray, candidate: Candidate, tol: Tolerances = DEFAULT
 ) -> Symmetry | None:
-    """The symmetry of ``candidate`` (see ``symmetries``), or None where it is none.
+    """Return the symmetry of ``candidate`` (see ``symmetries``), or None where it is none.
 
     The definition, on the rows of problem (5) themselves: P's rows mapped are its columns permuted (the
     fingers' cone edges matched onto each other's, the environment's too), c_0 is kept, the row scale is

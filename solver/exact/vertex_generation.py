@@ -220,8 +220,11 @@ class VertexGeneration:
     def _next_vertices(
         self, cert: Certifier, b: FloatArray, ok: NDArray[np.bool_], bad: NDArray[np.bool_], others: IntArray
     ) -> list[int]:
-        """The vertices to take in: the most violated uncertified vertex of each cut, else those shown
-        infeasible, else every uncertified one."""
+        """Return the vertices to take in.
+
+        The most violated uncertified vertex of each cut, else those shown infeasible, else every uncertified
+        one.
+        """
         scale = np.maximum(1.0, np.abs(b).max(axis=1, initial=0.0))
         chosen: set[int] = set()
         if len(cert.cuts):

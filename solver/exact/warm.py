@@ -40,7 +40,7 @@ class Store(Generic[Key, Value]):
         self._entries: dict[Key, Value] = {}
 
     def get(self, key: Key) -> Value | None:
-        """The value stored under ``key``, or None (counted as a hit when found)."""
+        """Return the value stored under ``key``, or None (counted as a hit when found)."""
         value = self._entries.get(key)
         self.hits += value is not None
         return value
@@ -52,6 +52,7 @@ class Store(Generic[Key, Value]):
         self._entries[key] = value
 
     def __len__(self) -> int:
+        """Count the stored entries."""
         return len(self._entries)
 
 
@@ -75,6 +76,7 @@ class FastStore:
 
     @property
     def hits(self) -> int:
+        """How many times a stored entry was used, over every store."""
         stores = (self.block_bases, self.rays, self.vertices, self.relaxation_bases, self.supports)
         return sum(st.hits for st in stores)
 
@@ -92,16 +94,17 @@ class WarmStart:
 
     @property
     def hits(self) -> int:
+        """How many times a stored entry was used."""
         return self.fast.hits
 
 
 def dims_of(n: int, m_k: int, s: int, N: int) -> Dims:
-    """The ``Dims`` key of a model with these sizes."""
+    """Return the ``Dims`` key of a model with these sizes."""
     return (n, m_k, s, N)
 
 
 def mask_key(force: NDArray[np.bool_]) -> Mask:
-    """The ``Mask`` key of mode mask ``force`` (n,) bool."""
+    """Return the ``Mask`` key of mode mask ``force`` (n,) bool."""
     return tuple(bool(f) for f in force)
 
 

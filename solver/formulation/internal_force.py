@@ -53,8 +53,10 @@ def internal_force_bounds(model: GraspModel, force: NDArray[np.bool_]) -> tuple[
 
 
 def scaled_internal_force_rows(model: GraspModel) -> FloatArray:
-    """(7, m_k + n s) float: the rows of problem (8)'s feasibility form, wrench rows scaled to a largest
-    coefficient of 1, then b^T k (all ones)."""
+    """Return the rows (7, m_k + n s) float of problem (8)'s feasibility form.
+
+    The wrench rows scaled to a largest coefficient of 1, then b^T k (all ones).
+    """
     G = internal_force_columns(model)
     big = np.abs(G).max(axis=1, initial=0.0)
     G = G / np.where(big > 0.0, big, 1.0)[:, None]

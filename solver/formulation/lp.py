@@ -52,7 +52,7 @@ class LinearProgram:
         return (int(self.A.shape[0]), int(self.A.shape[1]))
 
     def cleaned(self, rel: float = DEFAULT.matrix_noise) -> LinearProgram:
-        """The same LP without coefficients below ``rel`` times the largest one.
+        """Return the same LP without coefficients below ``rel`` times the largest one.
 
         Such entries are floating-point noise of the assembly (1e-17 from a
         cross product, a denormal sliding direction); HiGHS would drop them
@@ -89,8 +89,7 @@ class DenseLP:
 
 @dataclass(frozen=True, eq=False)
 class LPAppend:
-    """Rows, then columns, to append to a loaded LP (plain arrays, no scipy.sparse: they go straight
-    to the solver).
+    """Rows, then columns, to append to a loaded LP (plain arrays, no scipy.sparse: they go straight to the solver).
 
     The new rows have entries in the LP's existing columns (``row_*``: CSR
     arrays of a ``(n_rows, existing columns)`` matrix); the new columns have
@@ -113,10 +112,12 @@ class LPAppend:
 
     @property
     def n_rows(self) -> int:
+        """The number of rows appended."""
         return len(self.row_lower)
 
     @property
     def n_cols(self) -> int:
+        """The number of columns appended."""
         return len(self.col_lower)
 
     def rows_matrix(self, n_existing: int) -> sp.csr_matrix:

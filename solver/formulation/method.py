@@ -34,8 +34,10 @@ BoolArray = NDArray[np.bool_]
 
 
 class Stability(NamedTuple):
-    """Problem (5) of one mask: the LP's result, z (None where (5) has no solution, ``math.inf`` when
-    unbounded) and f_com [N] per finger (None for position fingers and where (5) has no solution).
+    """Problem (5) of one mask: the LP's result, z and f_com.
+
+    z is None where (5) has no solution, ``math.inf`` when unbounded; f_com [N] per finger, None for position
+    fingers and where (5) has no solution.
 
     ``result.x`` is a solution of the full problem (5) (layout ``StabilityLayout``) when OPTIMAL.
     """
@@ -57,8 +59,10 @@ class Method(Protocol):
     handed_on: int
 
     def internal_force(self, force: BoolArray) -> LPResult:
-        """Problem (8) for mode mask ``force`` (n,) bool: OPTIMAL (feasible) means excessive internal
-        force is possible."""
+        """Decide problem (8) for mode mask ``force`` (n,) bool.
+
+        OPTIMAL (feasible) means excessive internal force is possible.
+        """
         ...
 
     def admissibility(self) -> Admissibility:
@@ -86,8 +90,10 @@ def checked(res: LPResult, shape: tuple[int, int]) -> LPResult:
 def stability_of(
     model: GraspModel, force: BoolArray, res: LPResult, layout: StabilityLayout, tol: Tolerances
 ) -> Stability:
-    """The ``Stability`` of a problem (5) result whose ``x`` has the ``StabilityLayout``; with
-    ``tol.strict`` the solution's balance and cones are checked (``checks.check_stability``)."""
+    """Return the ``Stability`` of a problem (5) result whose ``x`` has the ``StabilityLayout``.
+
+    With ``tol.strict`` the solution's balance and cones are checked (``checks.check_stability``).
+    """
     none: tuple[float | None, ...] = (None,) * model.n
     if res.status is LPStatus.UNBOUNDED:
         return Stability(res, math.inf, none)

@@ -65,10 +65,12 @@ class Combination:
 
     @property
     def n_force(self) -> int:
+        """The number of force-controlled fingers."""
         return sum(m is Mode.FORCE for m in self.modes)
 
     @property
     def force(self) -> NDArray[np.bool_]:
+        """The mode mask (n,) bool: True where the finger is force-controlled."""
         return np.array([m is Mode.FORCE for m in self.modes], dtype=bool)
 
 

@@ -54,14 +54,17 @@ class StabilityLayout:
 
     @property
     def first(self) -> int:
+        """The index of the first block column (after z and the n commands)."""
         return 1 + self.n
 
     @property
     def width(self) -> int:
+        """The columns of one block: m_k + n s."""
         return self.m_k + self.n * self.s
 
     @property
     def rows_per_block(self) -> int:
+        """The rows of one block: 6 wrench rows and one per finger."""
         return 6 + self.n
 
     def block(self, j: int) -> slice:
@@ -75,12 +78,16 @@ class StabilityLayout:
 
 
 def layout_of(model: GraspModel) -> StabilityLayout:
+    """Return the layout of ``model``'s problem (5)."""
     return StabilityLayout(model.m_k, model.n, model.s, len(model.l))
 
 
 def wrench_row_scale(model: GraspModel) -> FloatArray:
-    """(6,) float: 1 / largest coefficient of each wrench row of R^(1/2) [G_env, G_rob] (or of the sphere's
-    vertices l, when larger)."""
+    """Return the wrench-row scale of problem (5), (6,) float.
+
+    Each entry is 1 / the largest coefficient of its wrench row of R^(1/2) [G_env, G_rob] (or of the sphere's
+    vertices l, when larger).
+    """
     big = np.maximum(np.maximum.reduce(np.abs(model.R_half_G), axis=1, initial=0.0), _vertex_top(model.l))
     return np.asarray(1.0 / np.where(big > 0.0, big, 1.0))
 
@@ -137,7 +144,7 @@ def stability_bounds(
 
 
 def stability_matrix(model: GraspModel) -> sp.csc_matrix:
-    """The constraint matrix of problem (5), assembled column by column in numpy."""
+    """Return the constraint matrix of problem (5), assembled column by column in numpy."""
     lay = layout_of(model)
     n, N, rb, w = model.n, lay.N, lay.rows_per_block, lay.width
     B = stability_block(model)

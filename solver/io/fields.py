@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 import reprlib
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from typing import Any
 
 import numpy as np
@@ -28,7 +28,7 @@ _REPR.maxlevel = 3
 
 
 def brief(value: Any) -> str:
-    """A short repr of a value for an error message (never huge, never recursing deeply)."""
+    """Return a short repr of a value for an error message (never huge, never recursing deeply)."""
     if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 64:
         return f"an integer of {value.bit_length()} bits"  # repr() of a huge int may itself fail
     return _REPR.repr(value)
@@ -49,7 +49,7 @@ def number(
     hi_name: str = "",
     unit: str = "",
 ) -> float:
-    """A finite float from a JSON number; ``hi`` bounds its magnitude (named ``hi_name`` in the error)."""
+    """Return a finite float from a JSON number; ``hi`` bounds its magnitude (named ``hi_name`` in the error)."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ScenarioError(key, f"must be a number, got {type(value).__name__}")
     try:
@@ -69,7 +69,7 @@ def number(
 
 
 def friction(value: Any, key: str) -> float:
-    """A friction coefficient: 0 (frictionless) or from ``MIN_MU`` to ``MAX_MU``."""
+    """Return a friction coefficient: 0 (frictionless) or from ``MIN_MU`` to ``MAX_MU``."""
     lim = limits()
     mu = number(value, key, lo=0.0, hi=lim.max_mu, hi_name="MAX_MU")
     if 0.0 < mu < lim.min_mu:
@@ -93,12 +93,12 @@ def vector(
 
 
 def point(value: Any, key: str) -> FloatArray:
-    """A point or length triple [m], every coordinate within ``MAX_COORDINATE``."""
+    """Return a point or length triple [m], every coordinate within ``MAX_COORDINATE``."""
     return vector(value, key, hi=limits().max_coordinate, hi_name="MAX_COORDINATE", unit="m")
 
 
 def unit(value: Any, key: str, tol: Tolerances) -> FloatArray:
-    """A unit (3,) vector, its length 1 within ``tol.unit_normal``; returned normalised."""
+    """Return a unit (3,) vector, its length 1 within ``tol.unit_normal``; returned normalised."""
     v = vector(value, key)
     norm = robust_norm(v)
     if not norm > 0.0:
@@ -109,8 +109,10 @@ def unit(value: Any, key: str, tol: Tolerances) -> FloatArray:
 
 
 def normalised(v: FloatArray) -> FloatArray:
-    """A non-zero (3,) vector made unit, scaled by its largest component first (no overflow or underflow):
-    how the scenario reader makes every given normal unit."""
+    """Return a non-zero (3,) vector made unit, scaled by its largest component first (no overflow or underflow).
+
+    How the scenario reader makes every given normal unit.
+    """
     u = v / float(np.max(np.abs(v)))
     return np.asarray(u / np.linalg.norm(u))
 
@@ -122,20 +124,39 @@ def mapping(value: Any, key: str) -> Mapping[str, Any]:
     return value
 
 
+def _scalar(v: Any, k: str) -> bool:
+    """Tell whether ``v`` is a JSON scalar (null, a boolean, a string, a finite number); raise for another number."""
+    if v is None or isinstance(v, (bool, str)):
+        return True
+    if isinstance(v, int):
+        if v.bit_length() > 1023:  # beyond a double's range
+            raise ScenarioError(k or "file", f"must be a finite number, got {brief(v)}")
+        return True
+    if isinstance(v, float):
+        if not math.isfinite(v):
+            raise ScenarioError(k or "file", f"must be a finite number, got {v!r}")
+        return True
+    return False
+
+
+def _children(v: Any, k: str) -> Iterator[tuple[str, Any]]:
+    """Yield the keys and items of an object (its keys checked to be strings as they come) or a list."""
+    if isinstance(v, Mapping):
+        for name, item in v.items():
+            if not isinstance(name, str):
+                raise ScenarioError(k or "file", f"keys must be strings, got {brief(name)}")
+            yield (f"{k}.{name}" if k else name), item
+    else:
+        for i, item in enumerate(v):
+            yield f"{k}[{i}]", item
+
+
 def _walk_json(v: Any, k: str, depth: int, active: set[int], count: list[int]) -> None:
     lim = limits()
     count[0] += 1
     if count[0] > lim.max_values:
         raise ScenarioError(k or "file", f"more than {limit_text('MAX_VALUES', lim.max_values)} values in the scenario")
-    if v is None or isinstance(v, (bool, str)):
-        return
-    if isinstance(v, int):
-        if v.bit_length() > 1023:  # beyond a double's range
-            raise ScenarioError(k or "file", f"must be a finite number, got {brief(v)}")
-        return
-    if isinstance(v, float):
-        if not math.isfinite(v):
-            raise ScenarioError(k or "file", f"must be a finite number, got {v!r}")
+    if _scalar(v, k):
         return
     if not (isinstance(v, (dict, list, tuple)) or (depth == 0 and isinstance(v, Mapping))):
         raise ScenarioError(k or "file", f"must be JSON data, got {type(v).__name__}")
@@ -144,14 +165,8 @@ def _walk_json(v: Any, k: str, depth: int, active: set[int], count: list[int]) -
     if id(v) in active:
         raise ScenarioError(k or "file", "contains itself")
     active.add(id(v))
-    if isinstance(v, Mapping):
-        for name, item in v.items():
-            if not isinstance(name, str):
-                raise ScenarioError(k or "file", f"keys must be strings, got {brief(name)}")
-            _walk_json(item, f"{k}.{name}" if k else name, depth + 1, active, count)
-    else:
-        for i, item in enumerate(v):
-            _walk_json(item, f"{k}[{i}]", depth + 1, active, count)
+    for name, item in _children(v, k):
+        _walk_json(item, name, depth + 1, active, count)
     active.discard(id(v))
 
 

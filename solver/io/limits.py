@@ -95,12 +95,12 @@ LIMITS = ScenarioLimits()
 
 
 def limits() -> ScenarioLimits:
-    """The limits in force (read at each call, so a test may replace ``LIMITS``)."""
+    """Return the limits in force (read at each call, so a test may replace ``LIMITS``)."""
     return LIMITS
 
 
 def limit_text(name: str, value: float, unit: str = "") -> str:
-    """``the limit MAX_X = v unit``: how an error names the field ``max_x``."""
+    """Return ``the limit MAX_X = v unit``: how an error names the field ``max_x``."""
     return f"the limit {name.upper()} = {value:g}{(' ' + unit) if unit else ''}"
 
 

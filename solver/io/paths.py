@@ -32,7 +32,7 @@ MESH_KEY = "object.shape.mesh"
 
 
 def assets_dir() -> Path:
-    """The assets folder: ``$GRASPLESS_ASSETS`` when set, else ``assets/`` beside the package.
+    """Return the assets folder: ``$GRASPLESS_ASSETS`` when set, else ``assets/`` beside the package.
 
     A non-editable install (``pip install .``) does not carry ``assets/``:
     there, set ``GRASPLESS_ASSETS`` to a copy of the checkout's ``assets/``.
@@ -56,7 +56,7 @@ class MeshLocation:
 
 
 def _check_name(rel: Any, uploaded: bool) -> str:
-    """The name's own checks (no file system): a relative path; for uploads no ``..``, a mesh suffix."""
+    """Check the name on its own (no file system): a relative path; for uploads no ``..``, a mesh suffix."""
     if not isinstance(rel, str) or not (rel.strip() if uploaded else rel):
         what = "the name of a mesh file you uploaded, or a path in assets/" if uploaded else "a non-empty relative path"
         raise ScenarioError(MESH_KEY, f"must be {what}")
@@ -84,7 +84,7 @@ def _check_name(rel: Any, uploaded: bool) -> str:
 def confine_mesh_path(
     rel: Any, roots: Sequence[Path], *, also_inside: Sequence[Path] = (), uploaded: bool = False
 ) -> MeshLocation:
-    """The mesh file ``rel`` names, looked up in ``roots`` in turn and confined to them.
+    """Return the mesh file ``rel`` names, looked up in ``roots`` in turn and confined to them.
 
     ``rel`` is resolved (symbolic links followed) relative to each root; the
     result must lie inside one of ``roots`` or ``also_inside`` (else
@@ -128,7 +128,7 @@ def confine_mesh_path(
 
 
 def scenario_mesh_path(rel: Any, base_dir: Path | None) -> Path:
-    """The mesh file of a scenario read from ``base_dir`` (else the working directory) or ``ASSETS_DIR``.
+    """Return the mesh file of a scenario read from ``base_dir`` (else the working directory) or ``ASSETS_DIR``.
 
     Relative to the scenario's folder only: ``assets/`` is allowed as a place
     the path may lead to (``../assets/meshes/wedge.stl``), not searched.

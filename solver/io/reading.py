@@ -15,7 +15,7 @@ from solver.io.value_count import check_containers_before_parsing
 
 
 def read_bounded(path: Path, key: str) -> bytes:
-    """The bytes of ``path``, refusing more than ``MAX_FILE_BYTES`` (even if the file grew since stat)."""
+    """Return the bytes of ``path``, refusing more than ``MAX_FILE_BYTES`` (even if the file grew since stat)."""
     cap = limits().max_file_bytes
     try:
         with path.open("rb") as f:

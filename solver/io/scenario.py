@@ -191,11 +191,11 @@ class Scenario:
         return len(self.fingers)
 
     def to_dict(self) -> dict[str, Any]:
-        """The scenario as read, defaults filled in (a fresh deep copy)."""
+        """Return the scenario as read, defaults filled in (a fresh deep copy)."""
         return copy.deepcopy(dict(self.data))
 
     def with_finger(self, i: int, point: FloatArray, normal: FloatArray | None = None) -> Scenario:
-        """A new scenario with finger ``i`` moved to ``point`` (normal from its face unless given)."""
+        """Return a new scenario with finger ``i`` moved to ``point`` (normal from its face unless given)."""
         data = self.to_dict()
         finger = dict(data["fingers"][i])
         finger["point"] = [float(v) for v in point]
@@ -249,7 +249,7 @@ def load_scenario(
 
 
 def _inertia(obj: Mapping[str, Any]) -> FloatArray | None:
-    """The given ``object.inertia`` (3, 3) [kg m^2], checked symmetric; None when not given."""
+    """Return the given ``object.inertia`` (3, 3) [kg m^2], checked symmetric; None when not given."""
     if "inertia" not in obj:
         return None
     rows = obj["inertia"]
@@ -297,7 +297,7 @@ def _pose(data: dict[str, Any]) -> FloatArray:
 def _floor(
     floor_raw: Any, body: Body, rotation: FloatArray, tol: Tolerances
 ) -> tuple[dict[str, Any], list[EnvContactSpec]]:
-    """The floor's contacts: the hull vertices lowest along the world's up, within ``tol.floor_height``."""
+    """Return the floor's contacts: the hull vertices lowest along the world's up, within ``tol.floor_height``."""
     floor = dict(mapping(floor_raw, "environment.floor"))
     if "mu" not in floor:
         raise ScenarioError("environment.floor.mu", "is required")

@@ -115,7 +115,7 @@ def _pyramid(shape: Mapping[str, Any], mass: float, inertia: FloatArray | None, 
 def shape_body(
     shape: Mapping[str, Any], base_dir: Path | None, mass: float, inertia: FloatArray | None, tol: Tolerances
 ) -> Body:
-    """The checked body of ``object.shape`` (uncached)."""
+    """Return the checked body of ``object.shape`` (uncached)."""
     kinds = [k for k in ("box", "pyramid", "vertices", "mesh") if k in shape]
     if len(kinds) != 1:
         raise ScenarioError(KEY, "must have exactly one of box, pyramid, vertices/faces, mesh")
@@ -134,7 +134,7 @@ def shape_body(
 def cached_body(
     shape: Mapping[str, Any], base: Path | None, mass: float, inertia: FloatArray | None, tol: Tolerances
 ) -> Body:
-    """The checked body of a shape, reused while the shape, mass, inertia and mesh file are unchanged.
+    """Return the checked body of a shape, reused while the shape, mass, inertia and mesh file are unchanged.
 
     Only the checked, frozen result is cached; a shape that fails is read again
     (and fails again) each time.  The key holds the shape's JSON, and for a mesh

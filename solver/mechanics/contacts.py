@@ -67,7 +67,7 @@ def cone_edges(n: FloatArray, mu: float, s: int, phase_deg: float = 0.0) -> Floa
 
 @functools.lru_cache(maxsize=64)
 def _cos_sin(s: int, phase_deg: float) -> tuple[FloatArray, FloatArray]:
-    """cos a_j, sin a_j (s,) of the cone edges' angles a_j = phase + 2 pi j / s (read-only, shared)."""
+    """Return cos a_j, sin a_j (s,) of the cone edges' angles a_j = phase + 2 pi j / s (read-only, shared)."""
     a = math.radians(math.fmod(phase_deg, 360.0)) + 2.0 * math.pi * np.arange(s) / s
     cos, sin = np.cos(a), np.sin(a)
     cos.setflags(write=False)
@@ -76,7 +76,7 @@ def _cos_sin(s: int, phase_deg: float) -> tuple[FloatArray, FloatArray]:
 
 
 def sliding_edge(n: FloatArray, mu: float, t: FloatArray) -> FloatArray:
-    """c' : (3, 1) float, the cone edge opposite the unit sliding direction ``t`` (eq. 1)."""
+    """Return the cone edge c' (3, 1) float opposite the unit sliding direction ``t`` (eq. 1)."""
     return _toward(n, mu, -t[:, None])
 
 
@@ -146,7 +146,7 @@ def env_contacts(scenario: Scenario, tol: Tolerances = DEFAULT) -> tuple[EnvCont
 
 
 def finger_contacts(scenario: Scenario) -> tuple[FingerContact, ...]:
-    """The fingertip contacts with their friction cones (eq. 2)."""
+    """Return the fingertip contacts with their friction cones (eq. 2)."""
     s, phase = scenario.model.cone_edges, scenario.model.cone_phase_deg
     return tuple(finger_contact(f, s, phase) for f in scenario.fingers)
 

@@ -80,7 +80,7 @@ def segment_distance(points: FloatArray, segments: FloatArray) -> FloatArray:
 
 @lru_cache(maxsize=32)
 def faces_of(body: Body) -> tuple[Face, ...]:
-    """The planar faces of ``body``: trimesh's facets (coplanar neighbours) and the lone triangles.
+    """Return the planar faces of ``body``: trimesh's facets (coplanar neighbours) and the lone triangles.
 
     Cached per body (bodies are frozen and compared by identity).
     """

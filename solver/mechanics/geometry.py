@@ -85,14 +85,14 @@ class Body:
 
 
 def box_mesh(size: FloatArray) -> trimesh.Trimesh:
-    """A box centred on the origin with edges ``size`` (3,) along the axes (as trimesh's ``box``)."""
+    """Return a box centred on the origin with edges ``size`` (3,) along the axes (as trimesh's ``box``)."""
     import trimesh
 
     return trimesh.creation.box(extents=np.asarray(size, dtype=float))
 
 
 def pyramid_mesh(base: FloatArray, height: float) -> trimesh.Trimesh:
-    """A right pyramid: base (a, b) in z = -h/4, apex at (0, 0, 3h/4).
+    """Return a right pyramid: base (a, b) in z = -h/4, apex at (0, 0, 3h/4).
 
     Its centre of mass is the origin.
     """
@@ -103,6 +103,39 @@ def pyramid_mesh(base: FloatArray, height: float) -> trimesh.Trimesh:
     points = np.array([[-a, -b, zb], [a, -b, zb], [a, b, zb], [-a, b, zb], [0.0, 0.0, 0.75 * height]])
     faces = np.array([[0, 2, 1], [0, 3, 2], [0, 1, 4], [1, 2, 4], [2, 3, 4], [3, 0, 4]])
     return trimesh.Trimesh(points, faces, process=False)
+
+
+def _check_size(mesh: trimesh.Trimesh, key: str) -> None:
+    """Refuse a mesh beyond ``MAX_VERTICES`` or ``MAX_FACES``, or with too few faces to be closed."""
+    lim = limits()
+    if len(mesh.vertices) > lim.max_vertices:
+        raise ScenarioError(
+            key, f"{len(mesh.vertices)} vertices, more than the limit MAX_VERTICES = {lim.max_vertices}"
+        )
+    if len(mesh.faces) > lim.max_faces:
+        raise ScenarioError(key, f"{len(mesh.faces)} faces, more than the limit MAX_FACES = {lim.max_faces}")
+    if len(mesh.faces) < 4:
+        raise ScenarioError(key, f"a closed mesh needs at least 4 faces, got {len(mesh.faces)}")
+
+
+def _closed(mesh: trimesh.Trimesh, vertices: FloatArray, extent: float, key: str, tol: Tolerances) -> trimesh.Trimesh:
+    """Return the mesh without its zero-area faces, refused unless it is closed and consistently oriented."""
+    import trimesh
+
+    # Zero-area triangles carry no normal: drop them, they change nothing else.
+    areas = np.asarray(mesh.area_faces)
+    keep = areas > tol.degenerate * extent**2
+    if not np.all(keep):
+        if mesh.is_watertight and abs(float(mesh.volume)) <= tol.degenerate * extent**3:
+            raise ScenarioError(key, f"zero-volume mesh (volume {float(mesh.volume):.3g} m^3)")
+        mesh = trimesh.Trimesh(vertices, np.asarray(mesh.faces)[keep], process=False)
+        if not mesh.is_watertight:
+            raise ScenarioError(key, "the mesh is not closed (watertight) without its zero-area faces")
+    if not mesh.is_watertight:
+        raise ScenarioError(key, "the mesh is not closed (watertight); every edge must join two faces")
+    if not mesh.is_winding_consistent:
+        raise ScenarioError(key, "the mesh's faces are not consistently oriented")
+    return mesh
 
 
 def body_from_mesh(
@@ -123,30 +156,10 @@ def body_from_mesh(
     """
     import trimesh
 
-    lim = limits()
-    if len(mesh.vertices) > lim.max_vertices:
-        raise ScenarioError(
-            key, f"{len(mesh.vertices)} vertices, more than the limit MAX_VERTICES = {lim.max_vertices}"
-        )
-    if len(mesh.faces) > lim.max_faces:
-        raise ScenarioError(key, f"{len(mesh.faces)} faces, more than the limit MAX_FACES = {lim.max_faces}")
-    if len(mesh.faces) < 4:
-        raise ScenarioError(key, f"a closed mesh needs at least 4 faces, got {len(mesh.faces)}")
+    _check_size(mesh, key)
     vertices = np.asarray(mesh.vertices, dtype=float)
     extent = check_extent(vertices, key)
-    # Zero-area triangles carry no normal: drop them, they change nothing else.
-    areas = np.asarray(mesh.area_faces)
-    keep = areas > tol.degenerate * extent**2
-    if not np.all(keep):
-        if mesh.is_watertight and abs(float(mesh.volume)) <= tol.degenerate * extent**3:
-            raise ScenarioError(key, f"zero-volume mesh (volume {float(mesh.volume):.3g} m^3)")
-        mesh = trimesh.Trimesh(vertices, np.asarray(mesh.faces)[keep], process=False)
-        if not mesh.is_watertight:
-            raise ScenarioError(key, "the mesh is not closed (watertight) without its zero-area faces")
-    if not mesh.is_watertight:
-        raise ScenarioError(key, "the mesh is not closed (watertight); every edge must join two faces")
-    if not mesh.is_winding_consistent:
-        raise ScenarioError(key, "the mesh's faces are not consistently oriented")
+    mesh = _closed(mesh, vertices, extent, key, tol)
     volume = float(mesh.volume)
     if abs(volume) <= tol.degenerate * extent**3:
         raise ScenarioError(key, f"zero-volume mesh (volume {volume:.3g} m^3)")
@@ -175,7 +188,10 @@ def body_from_mesh(
 
 
 def check_extent(vertices: FloatArray, key: str) -> float:
-    """The largest bounding-box edge [m] of finite ``vertices`` (V, 3) within ``MAX_COORDINATE`` and ``MIN_EXTENT``."""
+    """Return the largest bounding-box edge [m] of finite ``vertices`` (V, 3), checked against the limits.
+
+    Every coordinate within ``MAX_COORDINATE``, the extent at least ``MIN_EXTENT``.
+    """
     lim = limits()
     if not np.all(np.isfinite(vertices)):
         raise ScenarioError(key, "vertices must be finite numbers")
@@ -195,7 +211,7 @@ def check_extent(vertices: FloatArray, key: str) -> float:
 
 
 def cross3(a: FloatArray, b: FloatArray) -> FloatArray:
-    """a x b of two (3,) vectors: the products and differences of ``np.cross``, without its overhead."""
+    """Return a x b of two (3,) vectors: the products and differences of ``np.cross``, without its overhead."""
     a0, a1, a2 = float(a[0]), float(a[1]), float(a[2])
     b0, b1, b2 = float(b[0]), float(b[1]), float(b[2])
     return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])

@@ -101,7 +101,7 @@ def _sphere_vertices(kind: str) -> FloatArray:
 
 
 def sphere_vertices(kind: str = "paper-76") -> FloatArray:
-    """l : (N, 6) float, vertices of the polytope circumscribing the unit 6-sphere (eq. 9).
+    """Return the vertices l (N, 6) float of the polytope circumscribing the unit 6-sphere (eq. 9).
 
     ``paper-76``: the 12 points k e_i and the 64 points k/sqrt(6) (+-1, ..., +-1),
     k = 2 sqrt(3 - sqrt(6)).
@@ -148,8 +148,10 @@ class GraspModel:
 
     @functools.cached_property
     def R_half_G(self) -> FloatArray:
-        """(6, m_k + n s) float: R^(1/2) [G_env, G_rob], every cone edge's wrench in the norm of eq. (6)
-        (``weighted``; computed once, read-only; a model built from a base gets it with its arrays)."""
+        """R^(1/2) [G_env, G_rob], (6, m_k + n s) float: each cone edge's wrench in the norm of eq. (6).
+
+        ``weighted``; computed once, read-only; a model built from a base gets it with its arrays.
+        """
         a = weighted_model(self.R_half, self.G_env, self.G_rob, self.s)
         a.flags.writeable = False
         return a
@@ -182,8 +184,10 @@ def build_model(scenario: Scenario, tol: Tolerances = DEFAULT, base: GraspModel 
 
 
 def model_with_fingers(scenario: Scenario, base: GraspModel, fingers: Sequence[Finger]) -> GraspModel:
-    """``build_model(scenario with these fingers, base=base)`` without the scenario: a map's point whose
-    plan may not be needed (nothing holds the object there) builds only its model."""
+    """``build_model(scenario with these fingers, base=base)`` without the scenario.
+
+    A map's point whose plan may not be needed (nothing holds the object there) builds only its model.
+    """
     if len(base.fingers) != len(fingers) or base.s != scenario.model.cone_edges:
         raise ScenarioError(
             "fingers",
@@ -208,9 +212,11 @@ def model_with_fingers(scenario: Scenario, base: GraspModel, fingers: Sequence[F
 
 
 def weighted(R_half: FloatArray, G: FloatArray) -> FloatArray:
-    """(6, k) float: R_half @ G, one product per block of columns the model is built from (the
-    environment's, then each finger's s), so that a model built from a base has the very numbers of the
-    model built from scratch (a product's rounding may depend on its shape)."""
+    """Return R_half @ G, (6, k) float, one product per block of columns the model is built from.
+
+    The blocks: the environment's, then each finger's s columns, so that a model built from a base has the very
+    numbers of the model built from scratch (a product's rounding may depend on its shape).
+    """
     return np.asarray(R_half @ np.ascontiguousarray(G))
 
 
@@ -225,9 +231,11 @@ def weighted_model(R_half: FloatArray, G_env: FloatArray, G_rob: FloatArray, s: 
 
 
 def finger_terms(r_cross: FloatArray, f: FingerContact) -> tuple[FloatArray, FloatArray]:
-    """(G_i (6, s), n_i^T C_rob_i (s,)) of finger contact ``f`` with ``r_cross`` = skew(point - com) (3, 3):
-    the wrenches [c_j; r x c_j] of its cone edges and their normal components, finger by finger (each
-    finger's numbers are the same whichever other fingers it is built with)."""
+    """Return (G_i (6, s), n_i^T C_rob_i (s,)) of finger contact ``f``, ``r_cross`` = skew(point - com).
+
+    ``r_cross`` (3, 3).  The wrenches [c_j; r x c_j] of its cone edges and their normal components, finger by finger
+    (each finger's numbers are the same whichever other fingers it is built with).
+    """
     E = f.edges
     G = np.empty((6, E.shape[1]))
     G[:3] = E
@@ -244,7 +252,7 @@ def _assemble(
     R_half: FloatArray,
     base: GraspModel | None = None,
 ) -> GraspModel:
-    """The model from its contacts: the fingers' blocks built, the environment's (W_env, C_env, G_env) given.
+    """Return the model from its contacts: the fingers' blocks built, the environment's (W_env, C_env, G_env) given.
 
     ``base``: a model of the same environment, R_half and cone edges whose finger contacts that are in
     ``fingers`` (the same objects) are reused with their blocks; only the others are built.

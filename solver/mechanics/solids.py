@@ -65,7 +65,7 @@ def _body(
     key: str,
     tol: Tolerances,
 ) -> Body:
-    """The body, refused as a mesh would be when it is beyond the limits or flat (``tol.degenerate``)."""
+    """Make the body, refused as a mesh would be when it is beyond the limits or flat (``tol.degenerate``)."""
     extent = check_extent(vertices, key)
     tri = vertices[faces]
     areas = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
@@ -98,7 +98,7 @@ def box_body(
     key: str = "object.shape",
     tol: Tolerances = DEFAULT,
 ) -> Body:
-    """A box of edges ``size`` (3,) [m] centred on the origin, mass ``mass`` [kg].
+    """Return a box of edges ``size`` (3,) [m] centred on the origin, mass ``mass`` [kg].
 
     J = M/12 diag(b^2 + c^2, a^2 + c^2, a^2 + b^2) [kg m^2] about the centre (the origin).
     """
@@ -118,7 +118,7 @@ def pyramid_body(
     key: str = "object.shape",
     tol: Tolerances = DEFAULT,
 ) -> Body:
-    """A right pyramid, base ``base`` (a, b) [m] in z = -h/4, apex at (0, 0, 3h/4), mass ``mass`` [kg].
+    """Return a right pyramid, base ``base`` (a, b) [m] in z = -h/4, apex at (0, 0, 3h/4), mass ``mass`` [kg].
 
     Its centre of mass is the origin; V = a b h / 3 and, about the centre,
     J = M diag(b^2/20 + 3h^2/80, a^2/20 + 3h^2/80, (a^2 + b^2)/20) [kg m^2].

@@ -115,7 +115,7 @@ def solve_task(task: BatchTask) -> TaskResult:
 
 
 def run_sweep(data: Mapping[str, Any], base_dir: Path) -> TaskResult:
-    """A sweep file's schedule, through the sweep module's hook.
+    """Solve a sweep file's schedule, through the sweep module's hook.
 
     The hook (for the lead to wire): ``solver.studies.sweep.batch_task(data,
     base_dir) -> (schedule JSON text, status, best stability or None)``, run
@@ -148,7 +148,7 @@ def _inside(path: Path, folder: Path) -> bool:
 
 
 def _walk(folder: Path, outdir: Path | None) -> list[tuple[Path, str]]:
-    """The ``*.json`` files under ``folder`` with their NAMEs, sorted; hidden ones and ``outdir``'s left out."""
+    """Return the ``*.json`` files under ``folder`` with their NAMEs, sorted; hidden ones and ``outdir``'s left out."""
     found = []
     for f in sorted(folder.rglob("*.json")):
         rel = f.relative_to(folder)
@@ -161,7 +161,7 @@ def _walk(folder: Path, outdir: Path | None) -> list[tuple[Path, str]]:
 
 
 def _classify(path: Path, name: str, explicit: bool) -> BatchInput | None:
-    """The input of one file, or None for a result file met under a directory."""
+    """Return the input of one file, or None for a result file met under a directory."""
     try:
         data = read_scenario_file(path)
     except ScenarioError as exc:
@@ -179,7 +179,7 @@ def _classify(path: Path, name: str, explicit: bool) -> BatchInput | None:
 
 
 def collect_inputs(paths: Iterable[str | Path], outdir: Path | None = None) -> list[BatchInput]:
-    """The inputs of a batch, in the order given (directories: sorted paths).
+    """Return the inputs of a batch, in the order given (directories: sorted paths).
 
     A path that does not exist or cannot be read is an input with an error. A
     file met twice (by name and in a directory) counts once; two different
@@ -216,7 +216,7 @@ def collect_inputs(paths: Iterable[str | Path], outdir: Path | None = None) -> l
 
 
 def _dependencies(inp: BatchInput) -> list[Path]:
-    """The files a result depends on: the input, its mesh file, a sweep's scenario file (and its mesh)."""
+    """Return the files a result depends on: the input, its mesh file, a sweep's scenario file (and its mesh)."""
     deps = [inp.path]
     data: Any = inp.data or {}
     base = inp.path.parent
@@ -234,7 +234,7 @@ def _dependencies(inp: BatchInput) -> list[Path]:
 
 
 def _best_of(result: Mapping[str, Any]) -> float | None:
-    """The best stability recorded in a plan file or a schedule file (the largest over its samples)."""
+    """Return the best stability recorded in a plan file or a schedule file (the largest over its samples)."""
     best = result.get("best")
     if isinstance(best, Mapping):
         return _finite(best.get("stability"))
@@ -283,7 +283,7 @@ def summary_line(
 
 
 def _read_summary(path: Path) -> dict[str, dict[str, Any]]:
-    """An earlier run's summary lines by NAME (unreadable lines are left out)."""
+    """Return an earlier run's summary lines by NAME (unreadable lines are left out)."""
     lines: dict[str, dict[str, Any]] = {}
     try:
         text = path.read_text()
@@ -300,7 +300,7 @@ def _read_summary(path: Path) -> dict[str, dict[str, Any]]:
 
 
 def _up_to_date(inp: BatchInput, outdir: Path, previous: Mapping[str, dict[str, Any]]) -> dict[str, Any] | None:
-    """The summary line of an input whose result is newer than all it depends on (None: solve it)."""
+    """Return the summary line of an input whose result is newer than all it depends on (None: solve it)."""
     target = inp.result_path(outdir)
     try:
         made = target.stat().st_mtime_ns

@@ -72,7 +72,7 @@ class Outcome(Generic[R]):
 
 
 def _where() -> str:
-    """The address of the Dask worker running this code, or ``local``."""
+    """Return the address of the Dask worker running this code, or ``local``."""
     try:
         from distributed import get_worker
 
@@ -91,7 +91,7 @@ def _run_one(fn: Callable[[T], R], index: int, item: T, where: str) -> Outcome[R
 
 
 def _run_chunk(fn: Callable[[T], R], chunk: Sequence[tuple[int, T]]) -> list[Outcome[R]]:
-    """The Dask task: ``fn`` over one chunk of ``(index, item)`` pairs, one Outcome each."""
+    """Run the Dask task: ``fn`` over one chunk of ``(index, item)`` pairs, one Outcome each."""
     where = _where()
     return [_run_one(fn, i, item, where) for i, item in chunk]
 
@@ -152,6 +152,7 @@ class Executor:
         self._cluster: Any = None
 
     def __enter__(self) -> Executor:
+        """Connect to the scheduler, or start the local cluster (none for ``workers=0``)."""
         if self.scheduler is not None:
             self._client = self._connect(self.scheduler)
         elif self.workers > 0:
@@ -203,9 +204,11 @@ class Executor:
         return client
 
     def __exit__(self, *exc: object) -> None:
+        """Close the executor (``close``)."""
         self.close()
 
     def close(self) -> None:
+        """Close the client and the local cluster, quietly (an existing cluster keeps running)."""
         log = logging.getLogger("distributed")
         level = log.level
         if self._cluster is not None:
@@ -222,6 +225,7 @@ class Executor:
 
     @property
     def description(self) -> str:
+        """Where the work runs, in words."""
         if self.scheduler is not None:
             return f"Dask cluster at {self.scheduler}"
         return f"local Dask cluster, {self.workers} worker(s)" if self.workers else "this process"

@@ -86,6 +86,7 @@ class Placed:
         return -math.inf if self.result.stability is None else self.result.stability
 
     def to_dict(self) -> dict[str, Any]:
+        """Write the placement as in the ``graspless-placement/1`` file."""
         r = self.result
         z = r.stability
         return {
@@ -112,10 +113,11 @@ class Placement:
 
     @property
     def best(self) -> Placed | None:
+        """The best placement with a stable mode, or None when none has one."""
         return self.placements[0] if self.placements and self.placements[0].result.stability is not None else None
 
     def to_dict(self) -> dict[str, Any]:
-        """The ``graspless-placement/1`` file."""
+        """Return the ``graspless-placement/1`` file."""
         return {
             "format": PLACEMENT_FORMAT,
             "scenario": self.scenario.to_dict(),
@@ -210,9 +212,11 @@ class _Search:
         return out
 
     def stratified_configs(self, count: int) -> list[tuple[FloatArray, NDArray[np.int64]]]:
-        """About ``count`` valid placements, as many on every combination of faces (one face per finger)
-        as the count allows, each drawn uniformly by area on its faces; uniform random when there are
-        more combinations than placements."""
+        """Draw about ``count`` valid placements, as many on every combination of faces as the count allows.
+
+        One face per finger; each placement drawn uniformly by area on its faces; uniform random when there are
+        more combinations than placements.
+        """
         faces = sorted(self.allowed)
         combos = list(itertools.product(faces, repeat=len(self.fingers)))
         if len(combos) > count:
@@ -249,17 +253,21 @@ def _in_face(face: Face, p: FloatArray, margin: float) -> bool:
 
 
 def _axes(normal: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Two orthonormal directions in the plane perpendicular to ``normal``: the cone convention's tangents
-    (``contacts.tangent_basis``), as (t2, -t1)."""
+    """Return two orthonormal directions in the plane perpendicular to ``normal``.
+
+    The cone convention's tangents (``contacts.tangent_basis``), as (t2, -t1).
+    """
     t1, t2 = tangent_basis(normal)
     return t2, -t1
 
 
 class _Evolution:
-    """One start's CMA-ES (``cma_es``) over the chosen fingers' offsets in their faces' planes (two
-    coordinates per finger, along fixed face axes, from the start's points).  A candidate off the usable
-    part of its face is pulled back along the ray from the start's point (bisection) and told as pulled
-    back; fingers too close together, or no stable mode, rank last."""
+    """One start's CMA-ES (``cma_es``) over the chosen fingers' offsets in their faces' planes.
+
+    Two coordinates per finger, along fixed face axes, from the start's points.  A candidate off the usable part of
+    its face is pulled back along the ray from the start's point (bisection) and told as pulled back; fingers too
+    close together, or no stable mode, rank last.
+    """
 
     def __init__(self, s: _Search, start: Placed, sigma0: float) -> None:
         self.best = start
@@ -285,8 +293,11 @@ class _Evolution:
         return P, xr
 
     def step(self, s: _Search, h_min: float) -> bool:
-        """One generation (lambda solves at most); False once the search distribution's spread is below
-        ``h_min`` (converged) or the budget is spent."""
+        """Run one generation (lambda solves at most).
+
+        Returns False once the search distribution's spread is below ``h_min`` (converged) or the budget is
+        spent.
+        """
         self.h = self.es.scale
         if self.h < h_min:
             return False
@@ -316,13 +327,15 @@ BARRED = 1e300
 
 
 def _key(P: FloatArray) -> tuple[float, ...]:
-    """A placement's key in the search's cache of solves."""
+    """Return a placement's key in the search's cache of solves."""
     return tuple(np.round(P, 12).ravel().tolist())
 
 
 def _local(s: _Search) -> None:
-    """The local stage: CMA-ES runs from the best placements of different face combinations (at most
-    ``ISLANDS`` at once), by successive halving: after each round the worse half stops."""
+    """Run the local stage: CMA-ES from the best placements of different face combinations.
+
+    At most ``ISLANDS`` runs at once, by successive halving: after each round the worse half stops.
+    """
     seeds: dict[tuple[int, ...], Placed] = {}
     for p in s.ranked():
         if p.result.stability is not None and p.faces not in seeds:
@@ -333,7 +346,7 @@ def _local(s: _Search) -> None:
     starts = [_Evolution(s, p, FIRST_STEP * extent) for p in reserve[:ISLANDS]]
     reserve = reserve[ISLANDS:]
     while s.left > 0 and starts:
-        rounds = max(int(math.ceil(math.log2(len(starts)))), 0) + 1
+        rounds = max(math.ceil(math.log2(len(starts))), 0) + 1
         generations = max(s.left // (rounds * len(starts) * starts[0].es.lam), 1)
         for c in starts:
             for _ in range(generations):
@@ -348,7 +361,7 @@ def _local(s: _Search) -> None:
 
 
 def _global_share(s: _Search) -> float:
-    """The share of the budget the global stage spends (``GLOBAL_SHARE``)."""
+    """Return the share of the budget the global stage spends (``GLOBAL_SHARE``)."""
     if len(s.fingers) == 1:
         return GLOBAL_SHARE_ONE
     low, high = GLOBAL_SHARE
@@ -357,7 +370,7 @@ def _global_share(s: _Search) -> float:
 
 
 def _global(s: _Search, budget: int) -> None:
-    """A map (one finger) or random placements then one map per finger (several)."""
+    """Run the global stage: a map (one finger), or random placements then one map per finger (several)."""
     if len(s.fingers) == 1:
         pick = farthest_points(s.pool.points, max(budget, 1))
         s.evaluate([(s.pool.points[[i]], s.pool.face[[i]]) for i in pick])
@@ -379,7 +392,7 @@ def _global(s: _Search, budget: int) -> None:
 
 
 def _distinct(ranked: list[Placed], apart: float) -> list[Placed]:
-    """The best placements, each differing from every better one by ``apart`` [m] in some finger."""
+    """Return the best placements, each differing from every better one by ``apart`` [m] in some finger."""
     out: list[Placed] = []
     for p in ranked:
         P = np.array(p.points)
@@ -414,7 +427,7 @@ def place(
     executor: Executor | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> Placement:
-    """The best distinct placements of ``fingers`` (None: all) found with at most ``budget`` solves.
+    """Return the best distinct placements of ``fingers`` (None: all) found with at most ``budget`` solves.
 
     ``allow_faces``: face indices (as in the map file) the fingers may go on
     (None: every face).  ``margin`` [m] from the edges (None: 2 % of the
@@ -443,7 +456,7 @@ def random_search(
     *,
     margin: float | None = None,
 ) -> Placement:
-    """The yardstick: ``budget`` placements drawn uniformly by area on the allowed faces, the best kept."""
+    """Return the yardstick: ``budget`` placements drawn uniformly by area on the allowed faces, the best kept."""
     chosen = _check(scenario, fingers, budget)
     m = default_margin(scenario.body) if margin is None else float(margin)
     s = _Search(scenario, chosen, int(budget), m, allow_faces, seed, None, None)

@@ -17,6 +17,7 @@ on each stretch between gaps, switches counted within stretches.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -45,6 +46,7 @@ class Schedule:
 
     @property
     def complete(self) -> bool:
+        """Whether every sample has a scheduled combination."""
         return all(c is not None for c in self.chosen)
 
 
@@ -62,7 +64,7 @@ def eligible(
     min_fraction: float,
     stable_z: float,
 ) -> list[int]:
-    """Indices of the eligible ones among a sample's admissible stabilities (None: not solved/infeasible).
+    """Return indices of the eligible ones among a sample's admissible stabilities (None: not solved/infeasible).
 
     Eligible: z > ``stable_z`` (a stable combination) and z >= the threshold.
     """
@@ -114,7 +116,7 @@ def _stretch(stages: Sequence[Sequence[Candidate]], first: int, last: int) -> tu
 
 
 def schedule(stages: Sequence[Sequence[Candidate]]) -> Schedule:
-    """The exact least-switch, then largest-sum-of-z, schedule over ``stages`` (one list per sample).
+    """Return the exact least-switch, then largest-sum-of-z, schedule over ``stages`` (one list per sample).
 
     Each stage lists the sample's eligible candidates as (force mask, z); an
     empty stage is a gap.  All masks have the same length (the fingers).
@@ -142,7 +144,7 @@ def schedule(stages: Sequence[Sequence[Candidate]]) -> Schedule:
 def count_switches(masks: Sequence[Sequence[bool] | None]) -> int:
     """Switches of a sequence of combinations (None: a gap, not counted across)."""
     n = 0
-    for a, b in zip(masks, masks[1:]):
+    for a, b in itertools.pairwise(masks):
         if a is not None and b is not None:
             n += switches_between(a, b)
     return n

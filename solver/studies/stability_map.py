@@ -56,8 +56,11 @@ IntArray = NDArray[np.int64]
 
 
 def placed(scenario: Scenario, placements: Sequence[tuple[int, FloatArray, FloatArray]]) -> tuple[Finger, ...]:
-    """The scenario's fingers with some moved: ``(i, point (3,) [m], inward unit normal (3,))`` each (the
-    normal made unit as the scenario reader makes a given one)."""
+    """Return the scenario's fingers with some moved.
+
+    ``placements``: ``(i, point (3,) [m], inward unit normal (3,))`` each (the normal made unit as the scenario
+    reader makes a given one).
+    """
     fingers = list(scenario.fingers)
     for i, point, normal in placements:
         nrm = normalised(np.array(normal, dtype=float))
@@ -66,7 +69,7 @@ def placed(scenario: Scenario, placements: Sequence[tuple[int, FloatArray, Float
 
 
 def with_fingers(scenario: Scenario, fingers: tuple[Finger, ...]) -> Scenario:
-    """The scenario with these fingers (points and normals; ``placed``), its data to match."""
+    """Return the scenario with these fingers (points and normals; ``placed``), its data to match."""
     data = dict(scenario.data)
     data["fingers"] = list(data["fingers"])
     for i, (old, new) in enumerate(zip(scenario.fingers, fingers)):
@@ -78,7 +81,7 @@ def with_fingers(scenario: Scenario, fingers: tuple[Finger, ...]) -> Scenario:
 
 
 def moved(scenario: Scenario, placements: Sequence[tuple[int, FloatArray, FloatArray]]) -> Scenario:
-    """The scenario with fingers moved: ``(i, point (3,) [m], inward unit normal (3,))`` each.
+    """Return the scenario with fingers moved: ``(i, point (3,) [m], inward unit normal (3,))`` each.
 
     The same scenario as ``Scenario.with_finger`` with that normal gives
     (same fingers, same data), without reading the whole scenario again.
@@ -102,8 +105,10 @@ def point_result(
     placements: Sequence[tuple[int, FloatArray, FloatArray]],
     warm: WarmStart | None = None,
 ) -> PointResult:
-    """``solver.plan`` of ``moved(scenario, placements)`` reduced to what a map keeps; ``base`` the model
-    of ``scenario`` (``build_model``: each point's model is built from it)."""
+    """``solver.plan`` of ``moved(scenario, placements)`` reduced to what a map keeps.
+
+    ``base`` the model of ``scenario`` (``build_model``: each point's model is built from it).
+    """
     fingers = placed(scenario, placements)
     model = model_with_fingers(scenario, base, fingers)
     if model_without_equilibrium(model):  # every combination infeasible: the plan's answer, without its search
@@ -137,7 +142,7 @@ def _digest(data: dict[str, Any], base_dir: str | None) -> str:
 
 
 def _read(task: _Chunk) -> tuple[Scenario, GraspModel]:
-    """The chunk's scenario and its model, read and built once per worker process."""
+    """Return the chunk's scenario and its model, read and built once per worker process."""
     with _READ_LOCK:  # (the planner's map runs in a thread of its own)
         if task.key in _READ:
             _READ.move_to_end(task.key)
@@ -152,8 +157,10 @@ def _read(task: _Chunk) -> tuple[Scenario, GraspModel]:
 
 
 def solve_chunk(task: _Chunk) -> list[PointResult]:
-    """An executor task: plan the scenario with the fingers at each row of points (warm-started in turn
-    when ``task.warm``)."""
+    """Plan the scenario with the fingers at each row of points (an executor task).
+
+    Warm-started in turn when ``task.warm``.
+    """
     base, model = _read(task)
     warm = WarmStart() if task.warm else None
     out = []
@@ -163,7 +170,7 @@ def solve_chunk(task: _Chunk) -> list[PointResult]:
 
 
 def task_points(points: int, threads: int | None, warm: bool, chunk: int | None = None) -> list[IntArray]:
-    """The indices of the points of each executor task.
+    """Return the indices of the points of each executor task.
 
     In this process (``threads`` None), or with ``chunk`` given: consecutive chunks of ``chunk`` (default
     ``CHUNK``) points.  On a cluster of ``threads`` worker threads: ``threads`` ceil(points / (threads
@@ -198,7 +205,8 @@ def solve_many(
 ) -> list[PointResult]:
     """Plans for many placements: points/normals (P, len(fingers), 3), in order; on the executor if given.
 
-    ``chunk``: consecutive points per task (None: ``task_points``'s choice)."""
+    ``chunk``: consecutive points per task (None: ``task_points``'s choice).
+    """
     data = scenario.to_dict()
     base = str(scenario.base_dir) if scenario.base_dir is not None else None
     key = _digest(data, base)
@@ -239,7 +247,7 @@ class StabilityMap:
         return None if np.all(np.isnan(z)) else int(np.nanargmax(z))
 
     def to_dict(self) -> dict[str, Any]:
-        """The ``graspless-map/1`` file."""
+        """Return the ``graspless-map/1`` file."""
         pts = []
         for p, f, n, r in zip(self.surface.points, self.surface.face, self.surface.normal, self.results):
             pts.append(
@@ -264,6 +272,7 @@ class StabilityMap:
 
 
 def check_finger(scenario: Scenario, finger: int, key: str = "finger") -> int:
+    """Check that ``finger`` is a finger's index of ``scenario``; ``StudyError`` naming ``key`` otherwise."""
     if isinstance(finger, bool) or not isinstance(finger, (int, np.integer)) or not 0 <= finger < scenario.n:
         raise StudyError(
             key, f"must be a finger index 0 .. {scenario.n - 1} (the scenario has {scenario.n} fingers), got {finger!r}"
@@ -271,7 +280,7 @@ def check_finger(scenario: Scenario, finger: int, key: str = "finger") -> int:
     return int(finger)
 
 
-def stability_map(
+def stability_map(  # noqa: PLR0913 - the public API: every option a keyword, each documented
     scenario: Scenario,
     finger: int,
     samples: int = 500,
@@ -284,7 +293,7 @@ def stability_map(
     chunk: int | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> StabilityMap:
-    """The stability map of ``finger``: ``samples`` points, ``margin`` [m] from edges (None: 2 % of the extent).
+    """Return the stability map of ``finger``: ``samples`` points, ``margin`` [m] from edges (None: 2 % of the extent).
 
     ``executor``: an entered ``Executor`` (None: in this process).  ``warm``
     True warm-starts each point of a chunk from the one before.  ``progress(done, total)`` is called as

@@ -46,6 +46,7 @@ class SurfacePoints:
     margin: float
 
     def __len__(self) -> int:
+        """Count the points."""
         return len(self.points)
 
 
@@ -55,7 +56,7 @@ def default_margin(body: Body) -> float:
 
 
 def _uniform_on(face: Face, k: int, rng: np.random.Generator) -> FloatArray:
-    """k points (k, 3) uniform by area on the face's triangles."""
+    """Return k points (k, 3) uniform by area on the face's triangles."""
     tri = face.triangles
     a = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
     which = rng.choice(len(tri), size=k, p=a / a.sum())
@@ -86,7 +87,7 @@ def candidates(
             if len(keep) or _ == 7:
                 break
         # the usable fraction scales the share, so the density is the same on every face
-        keep = keep[: int(round(want * len(keep) / (4 * want))) or (1 if len(keep) else 0)]
+        keep = keep[: round(want * len(keep) / (4 * want)) or (1 if len(keep) else 0)]
         pts.append(keep)
         ids.append(np.full(len(keep), f, dtype=np.int64))
     allp = np.concatenate(pts)
@@ -139,7 +140,7 @@ def surface_points(
 
 
 def farthest_points(points: FloatArray, n: int) -> NDArray[np.int64]:
-    """Indices of ``n`` of ``points`` (P, 3) chosen greedily, each the farthest from those before.
+    """Return indices of ``n`` of ``points`` (P, 3) chosen greedily, each the farthest from those before.
 
     Squared distances on the three coordinate columns, updated in place: the same choices as
     distances (a monotone map), at an eighth of the time of ``np.linalg.norm`` on (P, 3) rows.

@@ -59,6 +59,7 @@ class SweepError(ScenarioError):
             self.args = (f"{key} at sample {sample}: {reason}",)
 
     def __str__(self) -> str:
+        """Return the message, without the exception's quotes."""
         return str(self.args[0])
 
 
@@ -80,7 +81,7 @@ def parse_key(key: Any, where: str) -> tuple[str | int, ...]:
 
 
 def get_path(data: Any, path: Sequence[str | int]) -> Any:
-    """The value at ``path``; KeyError if it does not exist."""
+    """Return the value at ``path``; KeyError if it does not exist."""
     cur = data
     for p in path:
         if isinstance(p, int):
@@ -131,10 +132,11 @@ class Sweep:
     data: Mapping[str, Any]
 
     def t(self, k: int) -> float:
+        """Return the path parameter t in [0, 1] of sample ``k``."""
         return k / (self.samples - 1)
 
     def values(self, k: int) -> dict[str, Any]:
-        """The varied keys' values at sample k."""
+        """Return the varied keys' values at sample k."""
         return {v.key: copy.deepcopy(v.values[k]) for v in self.vary}
 
     def scenario_data(self, k: int) -> dict[str, Any]:
@@ -149,7 +151,7 @@ class Sweep:
         return _load_sample(self, k, self.scenario_data(k), tol)
 
     def to_dict(self) -> dict[str, Any]:
-        """The sweep as read: its scenario embedded as read (defaults filled in), so a schedule stands alone."""
+        """Return the sweep as read: its scenario embedded as read (defaults filled in), so a schedule stands alone."""
         out = copy.deepcopy(dict(self.data))
         out["scenario"] = copy.deepcopy(dict(self.read))
         out["schedule"] = {"min_stability": self.min_stability, "min_fraction": self.min_fraction}
@@ -247,18 +249,10 @@ def _schedule_options(value: Any) -> tuple[float, float]:
     return zmin, frac
 
 
-def read_sweep(
-    source: str | os.PathLike[str] | Mapping[str, Any],
-    *,
-    base_dir: str | os.PathLike[str] | None = None,
-    tol: Tolerances = DEFAULT,
-) -> Sweep:
-    """Read and check a sweep (a path, or a parsed dict with ``base_dir`` for relative paths).
-
-    Checks the structure, the base scenario and every key and value; each
-    sample's scenario is checked when it is solved (``sweep``), before
-    anything is written.  Raises ``SweepError`` (a ``ScenarioError``).
-    """
+def _sweep_data(
+    source: str | os.PathLike[str] | Mapping[str, Any], base_dir: str | os.PathLike[str] | None
+) -> tuple[dict[str, Any], Path | None]:
+    """Read a sweep's JSON object (a copy of a given dict) and the folder its relative paths start from."""
     if isinstance(source, Mapping):
         data: Any = copy.deepcopy(dict(source))
         bdir = Path(base_dir) if base_dir is not None else None
@@ -273,6 +267,34 @@ def read_sweep(
         bdir = Path(base_dir) if base_dir is not None else p.resolve().parent
     if not isinstance(data, dict):
         raise SweepError("file", "the top level must be a JSON object")
+    return data, bdir
+
+
+def _vary(vary_in: Any, read: dict[str, Any], samples: int) -> tuple[Vary, ...]:
+    """Check the ``vary`` entries against the scenario as read: 1 to ``MAX_VARY`` of them, no key twice."""
+    if not isinstance(vary_in, list) or not vary_in or len(vary_in) > MAX_VARY:
+        raise SweepError("vary", f"must be a list of 1 to {MAX_VARY} entries, got {_brief(vary_in)}")
+    vary = tuple(_vary_values(e, j, read, samples) for j, e in enumerate(vary_in))
+    keys = [v.key for v in vary]
+    for j, v in enumerate(vary):
+        if keys.index(v.key) != j:
+            raise SweepError(f"vary[{j}].key", f"{v.key!r} is varied twice")
+    return vary
+
+
+def read_sweep(
+    source: str | os.PathLike[str] | Mapping[str, Any],
+    *,
+    base_dir: str | os.PathLike[str] | None = None,
+    tol: Tolerances = DEFAULT,
+) -> Sweep:
+    """Read and check a sweep (a path, or a parsed dict with ``base_dir`` for relative paths).
+
+    Checks the structure, the base scenario and every key and value; each
+    sample's scenario is checked when it is solved (``sweep``), before
+    anything is written.  Raises ``SweepError`` (a ``ScenarioError``).
+    """
+    data, bdir = _sweep_data(source, base_dir)
     if data.get("format") != SWEEP_FORMAT:
         raise SweepError("format", f"must be {SWEEP_FORMAT!r}, got {_brief(data.get('format'))}")
     samples = data.get("samples")
@@ -285,14 +307,7 @@ def read_sweep(
         raise
     except ScenarioError as exc:
         raise SweepError(f"scenario.{exc.key}", exc.reason) from None
-    vary_in = data.get("vary")
-    if not isinstance(vary_in, list) or not vary_in or len(vary_in) > MAX_VARY:
-        raise SweepError("vary", f"must be a list of 1 to {MAX_VARY} entries, got {_brief(vary_in)}")
-    vary = tuple(_vary_values(e, j, read, samples) for j, e in enumerate(vary_in))
-    keys = [v.key for v in vary]
-    for j, v in enumerate(vary):
-        if keys.index(v.key) != j:
-            raise SweepError(f"vary[{j}].key", f"{v.key!r} is varied twice")
+    vary = _vary(data.get("vary"), read, samples)
     zmin, frac = _schedule_options(data.get("schedule"))
     name = data.get("name", "")
     if not isinstance(name, str):
@@ -372,14 +387,16 @@ class SweepResult:
 
     @property
     def status(self) -> str:
+        """``complete`` when every sample is scheduled, else ``gaps``."""
         return "complete" if self.plan.complete else "gaps"
 
     @property
     def switches(self) -> int:
+        """The schedule's mode switches."""
         return self.plan.switches
 
     def switch_points(self) -> list[int]:
-        """Samples k whose scheduled combination differs from sample k-1's."""
+        """Return samples k whose scheduled combination differs from sample k-1's."""
         out = []
         for k in range(1, len(self.scheduled)):
             a, b = self.scheduled[k - 1], self.scheduled[k]
@@ -388,6 +405,7 @@ class SweepResult:
         return out
 
     def to_dict(self) -> dict[str, Any]:
+        """Write the ``graspless-schedule/1`` file as JSON data."""
         rows = []
         for k, s in enumerate(self.samples):
             sc = self.scheduled[k]
@@ -414,6 +432,7 @@ class SweepResult:
         }
 
     def to_json(self, indent: int | None = 2) -> str:
+        """Write the ``graspless-schedule/1`` file as JSON text (strict JSON)."""
         return json.dumps(self.to_dict(), indent=indent, allow_nan=False)
 
 
@@ -422,7 +441,7 @@ def _mask(c: Choice) -> tuple[bool, ...]:
 
 
 def make_schedule(sw: Sweep, samples: Sequence[SampleResult], tol: Tolerances = DEFAULT) -> SweepResult:
-    """The schedule of solved samples (in sample order): thresholds, eligible sets, the exact DP."""
+    """Return the schedule of solved samples (in sample order): thresholds, eligible sets, the exact DP."""
     thresholds, eligible, stages = [], [], []
     for s in samples:
         zs = [a.stability for a in s.admissible]
@@ -437,6 +456,33 @@ def make_schedule(sw: Sweep, samples: Sequence[SampleResult], tol: Tolerances = 
     return SweepResult(
         sw, tuple(samples), tuple(thresholds), tuple(eligible), result, scheduled, sch.count_switches(best_masks)
     )
+
+
+def _run_chunks(
+    ex: Any,
+    items: list[Any],
+    samples: int,
+    progress: Callable[[int, int], None] | None,
+    cancelled: Callable[[], bool] | None,
+) -> tuple[list[SampleResult | None], list[_Invalid]]:
+    """Solve the chunks ``items`` on the executor ``ex``: each sample's result by index, and the invalid ones."""
+    results: list[SampleResult | None] = [None] * samples
+    invalid: list[_Invalid] = []
+    done = 0
+    for outcome in ex.map(solve_chunk, items):
+        if outcome.error is not None:
+            raise SweepError("samples", f"a task failed: {outcome.error}")
+        for r in outcome.value or []:
+            if isinstance(r, _Invalid):
+                invalid.append(r)
+            else:
+                results[r.index] = r
+        done += len(items[outcome.index][0])
+        if progress is not None:
+            progress(done, samples)
+        if cancelled is not None and cancelled():
+            raise SweepCancelled(f"cancelled after {done} of {samples} samples")
+    return results, invalid
 
 
 def sweep(
@@ -473,27 +519,12 @@ def sweep(
         ([(k, sw.scenario_data(k)) for k in range(a, min(a + chunk, sw.samples))], base, tol, warm)
         for a in range(0, sw.samples, chunk)
     ]
-    results: list[SampleResult | None] = [None] * sw.samples
-    invalid: list[_Invalid] = []
-    done = 0
     own = executor is None
     ex = Executor(workers=0) if own else executor
     try:
         if own:
             ex.__enter__()
-        for outcome in ex.map(solve_chunk, items):
-            if outcome.error is not None:
-                raise SweepError("samples", f"a task failed: {outcome.error}")
-            for r in outcome.value or []:
-                if isinstance(r, _Invalid):
-                    invalid.append(r)
-                else:
-                    results[r.index] = r
-            done += len(items[outcome.index][0])
-            if progress is not None:
-                progress(done, sw.samples)
-            if cancelled is not None and cancelled():
-                raise SweepCancelled(f"cancelled after {done} of {sw.samples} samples")
+        results, invalid = _run_chunks(ex, items, sw.samples, progress, cancelled)
     finally:
         if own:
             ex.close()
@@ -508,8 +539,10 @@ class SweepCancelled(Exception):
 
 
 def batch_task(data: Mapping[str, Any], base_dir: str | os.PathLike[str]) -> tuple[str, str, float | None]:
-    """One sweep file of a batch (``solver.studies.batch``), solved in this process (a worker's):
-    (the schedule file's JSON text, its status, the best stability over the samples or None)."""
+    """Solve one sweep file of a batch (``solver.studies.batch``) in this process (a worker's).
+
+    Returns (the schedule file's JSON text, its status, the best stability over the samples or None).
+    """
     result = sweep(read_sweep(data, base_dir=base_dir))
     best = [s.best.stability for s in result.samples if s.best.stability is not None]
     return result.to_json() + "\n", result.status, max(best) if best else None

@@ -45,7 +45,7 @@ def mode_color(modes: tuple[Mode, ...]) -> str:
 
 
 def x_axis(result: SweepResult) -> tuple[list[float], str]:
-    """The first varied key when it is a number (the tilt angle, mu, ...), else t."""
+    """Return the first varied key when it is a number (the tilt angle, mu, ...), else t."""
     v = result.sweep.vary[0]
     if all(isinstance(x, float) for x in v.values):
         return [float(x) for x in v.values], v.key
@@ -57,7 +57,7 @@ def _z(z: float | None) -> float | None:
 
 
 def _threshold_traces(go: Any, xs: list[float], thresholds: list[float | None]) -> list[Any]:
-    """The grey band below each sample's threshold (a zero line and a fill up to the threshold)."""
+    """Return the grey band below each sample's threshold (a zero line and a fill up to the threshold)."""
     floor = go.Scatter(
         x=xs,
         y=[0.0 if t is not None else None for t in thresholds],
@@ -96,7 +96,7 @@ def _combination_traces(go: Any, result: SweepResult, xs: list[float]) -> list[A
 
 
 def _schedule_traces(go: Any, result: SweepResult, xs: list[float], sched: list[float | None]) -> list[Any]:
-    """The scheduled z as a thick line, and a cross at every mode switch."""
+    """Return the scheduled z as a thick line, and a cross at every mode switch."""
     traces = [
         go.Scatter(
             x=xs,
@@ -130,7 +130,7 @@ def _schedule_traces(go: Any, result: SweepResult, xs: list[float], sched: list[
 
 
 def _shade_gaps(fig: Any, result: SweepResult, xs: list[float]) -> None:
-    """A red band over every run of samples without a scheduled combination."""
+    """Return a red band over every run of samples without a scheduled combination."""
     half = abs(xs[1] - xs[0]) / 2 if len(xs) > 1 else 0.0
     k = 0
     while k < len(xs):
@@ -146,7 +146,7 @@ def _shade_gaps(fig: Any, result: SweepResult, xs: list[float]) -> None:
 
 
 def figure(result: SweepResult) -> Any:
-    """The plotly figure of a solved sweep."""
+    """Return the plotly figure of a solved sweep."""
     import plotly.graph_objects as go
 
     xs, xlabel = x_axis(result)

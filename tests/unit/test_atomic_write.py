@@ -12,10 +12,12 @@ from solver.io import atomic
 
 
 def test_the_cli_uses_the_solvers_atomic_write() -> None:
+    """The CLI re-exports the solver's function: one definition."""
     assert common.atomic_write is atomic.atomic_write
 
 
 def test_a_failed_write_keeps_the_old_file_and_leaves_no_temporary(tmp_path: Path) -> None:
+    """A write that fails half-way leaves the old file as it was and no temporary file."""
     target = tmp_path / "a.json"
     atomic.atomic_write(target, "old\n")
 

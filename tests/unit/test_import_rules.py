@@ -67,12 +67,13 @@ def is_module(name: str) -> bool:
 
 
 def module_name(path: Path) -> str:
+    """Return the dotted module name of a file of the checkout."""
     parts = list(path.relative_to(ROOT).with_suffix("").parts)
     return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
 
 
 def unit_of(module: str) -> str:
-    """The unit a module belongs to: its package below ``solver`` (``solver.io``), or itself (``solver.methods``)."""
+    """Return the unit of a module: its package below ``solver`` (``solver.io``), or itself (``solver.methods``)."""
     parts = module.split(".")
     return ".".join(parts[:2]) if len(parts) >= 2 else module
 
@@ -98,7 +99,7 @@ def imports_of(source: str, module: str) -> set[str]:
 
 
 def violations(source: str, module: str) -> list[str]:
-    """The imports of ``module`` that its unit's rule forbids."""
+    """Return the imports of ``module`` that its unit's rule forbids."""
     bad = []
     for target in sorted(imports_of(source, module)):
         if target.split(".")[0] == "app":
@@ -119,10 +120,12 @@ SOLVER = sorted((ROOT / "solver").rglob("*.py"))
 
 @pytest.mark.parametrize("path", SOLVER, ids=lambda p: str(p.relative_to(ROOT)))
 def test_every_solver_module_keeps_its_packages_import_rule(path: Path) -> None:
+    """No import of the module breaks its package's rule."""
     assert violations(path.read_text(), module_name(path)) == []
 
 
 def test_every_unit_has_a_rule_and_the_rules_look_at_something() -> None:
+    """A new package gets a rule, and the checker sees the imports it should."""
     units = {unit_of(module_name(p)) for p in SOLVER} - {"solver"}
     assert units <= set(RULES), sorted(units - set(RULES))
     assert len(SOLVER) >= 60
@@ -149,6 +152,7 @@ def test_every_unit_has_a_rule_and_the_rules_look_at_something() -> None:
     ],
 )
 def test_the_rule_catches_an_import_of_the_fast_method_into_formulation(line: str) -> None:
+    """Every form of import of the fast method (or above) into formulation/ is caught."""
     assert violations(line, "solver.formulation.search"), line
 
 
@@ -164,6 +168,7 @@ def test_the_rule_catches_an_import_of_the_fast_method_into_formulation(line: st
     ],
 )
 def test_the_rule_allows_what_it_names(line: str, module: str) -> None:
+    """The named exceptions (the LP interface, formulation.lp, the geometry) pass."""
     assert violations(line, module) == []
 
 
@@ -182,6 +187,7 @@ def test_the_rule_allows_what_it_names(line: str, module: str) -> None:
     ],
 )
 def test_the_rule_forbids_the_other_layers(line: str, module: str) -> None:
+    """Imports up the layers are caught in every package."""
     assert violations(line, module), (line, module)
 
 

@@ -43,11 +43,13 @@ def prose(source: str) -> list[tuple[int, str]]:
 
 
 def diary(source: str) -> list[str]:
+    """Return the diary entries (tracker numbers, measurements) in the comments and docstrings of ``source``."""
     return [f"line {n}: {m.group(0)!r}" for n, text in prose(source) for p in DIARY for m in re.finditer(p, text)]
 
 
 @pytest.mark.parametrize("path", FILES, ids=lambda p: str(p.relative_to(ROOT)))
 def test_no_tracker_numbers_nor_measurements_in_comments(path: Path) -> None:
+    """The file's comments and docstrings carry no diary entry."""
     assert diary(path.read_text()) == []
 
 
@@ -63,9 +65,11 @@ def test_no_tracker_numbers_nor_measurements_in_comments(path: Path) -> None:
     ],
 )
 def test_the_check_sees_a_diary(source: str) -> None:
+    """Each kind of diary entry is seen."""
     assert diary(source)
 
 
 def test_the_check_leaves_reasons_and_code_alone() -> None:
+    """A reason with a figure of the spec, and code that counts issues, are no diary."""
     ok = '#: The default margin (spec: 2 %).\nM = 0.02\ns = f"{k % 3} issues"  # a string, not prose\n'
     assert diary(ok) == []

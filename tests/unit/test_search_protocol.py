@@ -1,6 +1,8 @@
-"""The search asks its method, through the ``Method`` protocol alone, how to decide problem (8) over the
-lattice (``Method.admissibility``): the reference by the paper's walk in search order (``InOrder``), the
-fast method by the lattice of ``exact.lattice``.  Both give the same frontier and the same plans."""
+"""The search asks its method, through the ``Method`` protocol alone, how to decide problem (8) over the lattice.
+
+``Method.admissibility``: the reference by the paper's walk in search order (``InOrder``), the fast method by
+the lattice of ``exact.lattice``.  Both give the same frontier and the same plans.
+"""
 
 from __future__ import annotations
 
@@ -30,16 +32,19 @@ class CountingReference(ReferenceMethod):
         self.walks = 0
 
     def internal_force(self, force: np.ndarray) -> LPResult:
+        """Count, then decide problem (8) as the reference does."""
         self.lp8 += 1
         return super().internal_force(force)
 
     def admissibility(self) -> InOrder:
+        """Count, then return the reference's walk."""
         self.walks += 1
         return super().admissibility()
 
 
 @pytest.mark.parametrize("path", PAPER, ids=lambda p: p.stem)
 def test_a_method_of_any_name_is_searched_through_its_protocol(path) -> None:
+    """A method the table does not know is searched through its own protocol, not by its name."""
     model = solver.build_model(solver.load_scenario(path), STRICT)
     method = CountingReference(model)
     got = search_combinations(method)
@@ -54,6 +59,7 @@ def test_a_method_of_any_name_is_searched_through_its_protocol(path) -> None:
 
 @pytest.mark.parametrize("path", PAPER, ids=lambda p: p.stem)
 def test_the_walk_and_the_lattice_find_the_same_frontier(path) -> None:
+    """The paper's walk and the fast lattice find the same frontier and decide every combination alike."""
     model = solver.build_model(solver.load_scenario(path), STRICT)
     n = model.n
 
