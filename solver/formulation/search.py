@@ -15,7 +15,9 @@ listed with ``pruned`` naming A.  So only the minimal admissible sets (the front
 
 ``search_combinations(method)`` runs the search with a method (``formulation.method.Method``):
 
-1. problem (8) over the lattice, as the method decides it (``Method.admissibility``): the frontier;
+1. problem (8) over the lattice, as the method decides it (``Method.admissibility``): the frontier (the
+   reference walks the combinations in search order, ``admissibility.InOrder``; the fast method finds
+   the same frontier from few problems (8), ``solver.exact.lattice``);
 2. problem (5) for the frontier (``Method.solve_many``; with ``exhaustive``, for every admissible
    combination, level by level);
 3. the listing: every combination in search order (or, above ``LIST_ALL_UP_TO`` fingers, those decided
