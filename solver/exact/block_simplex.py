@@ -1,7 +1,7 @@
 """A batched dual simplex on the vertex blocks of problem (5): certify each block feasible, or cut it.
 
 For one mode mask every vertex block j of problem (5) is the system ``B k = b_j, k >= 0`` with the same
-B (``stability.block_generators``).  ``BlockBases`` keeps one simplex basis per block (N of them, all in
+B (``blocks.block_generators``).  ``BlockBases`` keeps one simplex basis per block (N of them, all in
 numpy at once) and ``check_groups`` runs dual simplex pivots on all of them: a block whose basic solution
 is non-negative is *certified* (its coefficients are returned), a block whose leaving row has no entering
 column is *cut* (y = e_p^T B_b^-1 gives the Farkas ray rho = -y with B^T rho <= 0 and rho^T b_j > 0, a facet

@@ -1,6 +1,6 @@
 """Feasibility of the vertex blocks of problem (5) without an LP: certificates and Farkas cuts.
 
-For one mode mask every vertex block is ``B k = b_j, k >= 0`` (``B``: ``stability.block_generators``).
+For one mode mask every vertex block is ``B k = b_j, k >= 0`` (``B``: ``blocks.block_generators``).
 ``Certifier`` answers many blocks at once (``vertex_generation`` asks it at each relaxed optimum):
 
 - *supports* (``SupportLibrary``): column sets that solved some block before; one least-squares solve on
