@@ -55,9 +55,9 @@ def main() -> None:
     # and the scenario it carries re-plans to the same answer.
     out = output_folder() / "ex1-pinch.plan.json"
     out.write_text(json.dumps(plan.to_dict(), indent=1) + "\n")
-    data = solver.read_plan(out)
-    assert data["best"]["modes"] == ["force", "position"]
-    assert solver.plan(solver.load_scenario(data["scenario"])).best.stability == plan.best.stability
+    back = solver.read_plan(out)
+    assert [m.value for m in back.best.modes] == ["force", "position"]
+    assert solver.plan(back.scenario).best.stability == plan.best.stability
     print(f"wrote {out}")
 
 

@@ -8,22 +8,39 @@ Data flows scenario -> contacts -> model -> LPs (8) and (5) -> search -> plan::
     p.best.modes, p.best.f_com, p.best.stability
     p.to_dict()          # the graspless-plan/1 file
 
-``import solver`` is cheap: each public name below is imported from its module
-on first use (PEP 562 module ``__getattr__``), so ``graspless --version`` and
-``--help`` load no numpy, and a box is solved without trimesh.
+``import solver`` is cheap: each public name below is imported from its module on first use (PEP 562
+module ``__getattr__``), so ``graspless --version`` and ``--help`` load no numpy, and a box is solved
+without trimesh.
+
+The packages and modules, lowest layer first (each package's docstring lists its modules and what it may
+import; ``tests/unit/test_import_rules.py`` pins the rules):
+
+- ``errors``, ``tolerances``, ``modes``, ``_version``: the exceptions, the one tolerance object, finger
+  modes and the search order, the version string; they import nothing else of the solver;
+- ``io`` (scenario files in, plan files read back, atomic writes) and ``mechanics`` (geometry, contacts,
+  the model of Section II): one layer;
+- ``formulation``: the paper's problems (8) and (5) as LP data, the search, the checks, the reference
+  method; ``backends``: HiGHS, NNLS and OSQP behind one module each;
+- ``exact``: the fast method, behind ``formulation.method.Method``;
+- ``methods``: the table of methods by name, and ``search`` with a method named;
+- ``analysis``: reading a plan (bands, brackets, limiting disturbance, witnesses, least force);
+- ``planning``: ``plan()``, ``Plan`` and the choice of ``best``; ``plan_writer``: a plan as the
+  ``graspless-plan/1`` file;
+- ``studies``: sweeps, schedules, maps, placements and batches on the executor.
+
+Nothing in the solver imports ``app``.
 """
 
 from __future__ import annotations
 
 import importlib
-import sys
-import types
 from typing import TYPE_CHECKING, Any
 
 from solver._version import __version__
 
 #: Public name -> the module that defines it.
 _EXPORTS: dict[str, str] = {
+    "__version__": "solver._version",  # (imported above too: `graspless --version` needs nothing else)
     "NominalForces": "solver.backends.nominal",
     "NominalStatus": "solver.backends.nominal",
     "GrasplessError": "solver.errors",
@@ -37,7 +54,7 @@ _EXPORTS: dict[str, str] = {
     "SearchResult": "solver.formulation.search",
     "WarmStart": "solver.exact.warm",
     "METHODS": "solver.methods",
-    "search": "solver.formulation.search",
+    "search": "solver.methods",
     "FORMAT": "solver.io.scenario",
     "Scenario": "solver.io.scenario",
     "load_scenario": "solver.io.scenario",
@@ -45,14 +62,16 @@ _EXPORTS: dict[str, str] = {
     "presets": "solver.io.presets",
     "PLAN_FORMAT": "solver.io.plan_file",
     "read_plan": "solver.io.plan_file",
+    "PlanFile": "solver.io.plan_file",
+    "ListedCombination": "solver.io.plan_file",
     "GraspModel": "solver.mechanics.model",
     "build_model": "solver.mechanics.model",
     "Mode": "solver.modes",
-    "Choice": "solver.plan",
-    "Plan": "solver.plan",
-    "PlanStatus": "solver.plan",
-    "plan": "solver.plan",
-    "plan_model": "solver.plan",
+    "Choice": "solver.io.plan_file",
+    "Plan": "solver.planning",
+    "PlanStatus": "solver.io.plan_file",
+    "plan": "solver.planning",
+    "plan_model": "solver.planning",
     "Placement": "solver.studies.placement",
     "place": "solver.studies.placement",
     "StabilityMap": "solver.studies.stability_map",
@@ -81,11 +100,15 @@ __all__ = [
     "GraspModel",
     "GrasplessError",
     "LPStatus",
+    "ListedCombination",
+    "Manipulation",
     "MethodError",
     "Mode",
     "NominalForces",
     "NominalStatus",
+    "Placement",
     "Plan",
+    "PlanFile",
     "PlanFormatError",
     "PlanStatus",
     "PostConditionError",
@@ -93,31 +116,29 @@ __all__ = [
     "ScenarioError",
     "SearchResult",
     "SolverError",
+    "StabilityMap",
     "SweepError",
     "SweepResult",
+    "Task",
+    "TaskCancelled",
+    "TaskError",
     "Tolerances",
     "WarmStart",
     "__version__",
     "build_model",
     "load_scenario",
+    "place",
     "plan",
     "plan_model",
+    "plan_task",
     "preset",
     "presets",
     "read_plan",
     "read_sweep",
-    "search",
-    "sweep",
-    "Placement",
-    "StabilityMap",
-    "place",
-    "stability_map",
-    "Manipulation",
-    "Task",
-    "TaskCancelled",
-    "TaskError",
-    "plan_task",
     "read_task",
+    "search",
+    "stability_map",
+    "sweep",
 ]
 
 if TYPE_CHECKING:  # the names as mypy and editors see them
@@ -132,14 +153,14 @@ if TYPE_CHECKING:  # the names as mypy and editors see them
     )
     from solver.exact.warm import WarmStart
     from solver.formulation.lp import LPStatus
-    from solver.formulation.search import Combination, SearchResult, search
-    from solver.io.plan_file import PLAN_FORMAT, read_plan
+    from solver.formulation.search import Combination, SearchResult
+    from solver.io.plan_file import PLAN_FORMAT, Choice, ListedCombination, PlanFile, PlanStatus, read_plan
     from solver.io.presets import preset, presets
     from solver.io.scenario import FORMAT, Scenario, load_scenario
     from solver.mechanics.model import GraspModel, build_model
-    from solver.methods import METHODS
+    from solver.methods import METHODS, search
     from solver.modes import Mode
-    from solver.plan import Choice, Plan, PlanStatus, plan, plan_model
+    from solver.planning import Plan, plan, plan_model
     from solver.studies.placement import Placement, place
     from solver.studies.stability_map import StabilityMap, stability_map
     from solver.studies.sweep import SweepError, SweepResult, read_sweep, sweep
@@ -148,24 +169,6 @@ if TYPE_CHECKING:  # the names as mypy and editors see them
     from solver.task.search import plan_task
     from solver.task.task_file import Task, TaskError, read_task
     from solver.tolerances import DEFAULT, Tolerances
-
-
-class _Package(types.ModuleType):
-    """The ``solver`` package, where ``solver.plan`` stays the function when its submodule is imported.
-
-    Importing ``solver.plan`` (the module) sets the package attribute ``plan``
-    to the module; an eager ``__init__`` rebound it to the function right after.
-    Here the import system's binding is declined: the module stays reachable as
-    ``sys.modules["solver.plan"]`` and by ``from solver.plan import ...``.
-    """
-
-    def __setattr__(self, name: str, value: Any) -> None:
-        if name == "plan" and isinstance(value, types.ModuleType):
-            return
-        super().__setattr__(name, value)
-
-
-sys.modules[__name__].__class__ = _Package
 
 
 def __getattr__(name: str) -> Any:

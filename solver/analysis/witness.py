@@ -8,7 +8,7 @@ greedily: each contact of the support in turn is forbidden (its columns
 bounded to 0) and kept out when problem (8) stays feasible, so the witness
 is minimal (no contact can be dropped from it), at one problem (8) per
 contact of the first support.  Each is settled by its NNLS certificate where
-one exists (``internal_force.decide_columns``: a feasible point, or a Farkas
+one exists (``internal_force_certificates.decide_columns``: a feasible point, or a Farkas
 vector with margin), else by the LP.
 """
 
@@ -22,12 +22,8 @@ from numpy.typing import NDArray
 
 from solver.analysis.settings import DEFAULT_SETTINGS, AnalysisSettings
 from solver.backends import highs
-from solver.formulation.internal_force import (
-    build_internal_force_lp,
-    decide_columns,
-    internal_force_bounds,
-    scaled_internal_force_rows,
-)
+from solver.exact.internal_force_certificates import decide_columns
+from solver.formulation.internal_force import build_internal_force_lp, internal_force_bounds, scaled_internal_force_rows
 from solver.formulation.lp import LinearProgram
 from solver.mechanics.model import GraspModel
 from solver.tolerances import DEFAULT, Tolerances
@@ -43,6 +39,7 @@ class Witness:
     fingers: tuple[int, ...]
 
     def to_dict(self) -> dict[str, list[int]]:
+        """Write the witness as in a plan file's ``witness`` key."""
         return {"environment": list(self.environment), "fingers": list(self.fingers)}
 
 
@@ -64,8 +61,10 @@ def _support(k: FloatArray, columns: list[slice], rel: float) -> list[int]:
 
 
 class _Problem8:
-    """Problem (8)'s feasibility form of one model on chosen columns: by its NNLS certificate, else (the LP
-    built once, on first need) by HiGHS."""
+    """Problem (8)'s feasibility form of one model on chosen columns.
+
+    Decided by its NNLS certificate, else (the LP built once, on first need) by HiGHS.
+    """
 
     def __init__(self, model: GraspModel, tol: Tolerances) -> None:
         self.model, self.tol = model, tol
@@ -76,7 +75,7 @@ class _Problem8:
         return build_internal_force_lp(self.model, np.zeros(self.model.n, dtype=bool))
 
     def feasible(self, upper: FloatArray) -> FloatArray | None:
-        """A solution with column bounds [0, ``upper``], or None when there is none."""
+        """Return a solution with column bounds [0, ``upper``], or None when there is none."""
         res = decide_columns(self.rows, upper > 0.0, self.tol)
         if res is None:
             res = highs.solve(replace(self.lp, col_upper=upper), self.tol)
@@ -89,7 +88,7 @@ def internal_force_witness(
     tol: Tolerances = DEFAULT,
     settings: AnalysisSettings = DEFAULT_SETTINGS,
 ) -> Witness | None:
-    """A minimal witness of excessive internal force for mode mask ``force``; None when there is none."""
+    """Return a minimal witness of excessive internal force for mode mask ``force``; None when there is none."""
     problem = _Problem8(model, tol)
     upper = internal_force_bounds(model, force)[1]
     k = problem.feasible(upper)

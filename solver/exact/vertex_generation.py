@@ -54,22 +54,20 @@ from numpy.typing import NDArray
 
 from solver.backends import highs
 from solver.errors import SolverError
-from solver.exact.certifier import Certifier
-from solver.exact.warm import Dims, FastStore, mask_key
-from solver.formulation.lp import LPResult, LPStatus
-from solver.formulation.stability import (
+from solver.exact.blocks import (
     block_generators,
     block_pattern,
     block_rhs,
     command_bounds,
     finger_row_bounds,
-    layout_of,
-    no_equilibrium,
     relaxation_start,
-    stability_block,
     vertex_blocks,
-    wrench_row_scale,
 )
+from solver.exact.certifier import Certifier
+from solver.exact.warm import Dims, FastStore, mask_key
+from solver.formulation.equilibrium import no_equilibrium
+from solver.formulation.lp import LPResult, LPStatus
+from solver.formulation.stability import layout_of, stability_block, wrench_row_scale
 from solver.mechanics.model import GraspModel
 from solver.tolerances import DEFAULT, Tolerances
 
@@ -122,10 +120,10 @@ class VertexGeneration:
 
     def _start(self, force: NDArray[np.bool_]) -> None:
         self._session = highs.HighsSession(relaxation_start(self.model, force), self.tol)
-        # Measured on these small, growing LPs: Devex pricing beats HiGHS's default choice, and without
-        # the simplex's cost / bound perturbations a hot start after new blocks or bounds takes a few
-        # pivots instead of a perturb-and-clean-up pass.  (HiGHS's retries after numerical trouble
-        # switch the perturbations back on: ``highs._run``.)
+        # These LPs are small and grow by a few blocks at a time: Devex pricing suits them better than
+        # HiGHS's default choice, and without the simplex's cost / bound perturbations a hot start after
+        # new blocks or bounds takes a few pivots instead of a perturb-and-clean-up pass.  (HiGHS's
+        # retries after numerical trouble switch the perturbations back on: ``highs._run``.)
         self._session.set_option("simplex_dual_edge_weight_strategy", 1)
         self._session.set_option("dual_simplex_cost_perturbation_multiplier", 0.0)
         self._session.set_option("primal_simplex_bound_perturbation_multiplier", 0.0)
@@ -222,8 +220,11 @@ class VertexGeneration:
     def _next_vertices(
         self, cert: Certifier, b: FloatArray, ok: NDArray[np.bool_], bad: NDArray[np.bool_], others: IntArray
     ) -> list[int]:
-        """The vertices to take in: the most violated uncertified vertex of each cut, else those shown
-        infeasible, else every uncertified one."""
+        """Return the vertices to take in.
+
+        The most violated uncertified vertex of each cut, else those shown infeasible, else every uncertified
+        one.
+        """
         scale = np.maximum(1.0, np.abs(b).max(axis=1, initial=0.0))
         chosen: set[int] = set()
         if len(cert.cuts):
@@ -244,12 +245,4 @@ class VertexGeneration:
         self.warm.supports.put((self._dims, key), list(self._certifiers[key].supports))
 
 
-__all__ = [
-    "INITIAL",
-    "Certifier",
-    "VertexGeneration",
-    "block_generators",
-    "block_rhs",
-    "no_equilibrium",
-    "with_slacks",
-]
+__all__ = ["INITIAL", "VertexGeneration", "with_slacks"]

@@ -36,10 +36,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from solver.errors import SolverError
-from solver.formulation.search import WarmStart
+from solver.exact.warm import WarmStart
+from solver.io.plan_file import PlanStatus
 from solver.io.scenario import Scenario, load_scenario
 from solver.mechanics.model import GraspModel, build_model
-from solver.plan import PlanStatus
 from solver.studies.executor import Executor
 from solver.studies.stability_map import CHUNK, PointResult, _digest, point_result
 

@@ -25,7 +25,7 @@ Failures, and what happens to them:
   has no worker by then), or a local cluster that does not start:
   ``ClusterError`` naming the setting.
 
-Many small tasks (plans take ~10 ms, a Dask task costs about 1 ms of
+Many small tasks (a plan takes not much longer than a Dask task's
 scheduling) go in chunks: ``chunk_size=N`` sends N items per Dask task,
 ``chunk_size=None`` picks a size from the number of items and of worker
 threads (:func:`auto_chunk_size`).  Outcomes are still one per item.
@@ -48,8 +48,7 @@ T = TypeVar("T")
 R = TypeVar("R")
 
 #: Dask settings of the local cluster's workers: no statistical profiler (it samples the running task's
-#: stack every 10 ms for a dashboard the local cluster does not start; off, a map on two workers took
-#: 0.917 of the time, paired median of 7; docs/dev/performance.md).
+#: stack every 10 ms for a dashboard the local cluster does not start, taking CPU from the tasks).
 LOCAL_WORKER_CONFIG: dict[str, object] = {"distributed.worker.profile.enabled": False}
 
 #: Largest chunk ``auto_chunk_size`` picks (keeps the progress bar moving and the tail short).
@@ -73,7 +72,7 @@ class Outcome(Generic[R]):
 
 
 def _where() -> str:
-    """The address of the Dask worker running this code, or ``local``."""
+    """Return the address of the Dask worker running this code, or ``local``."""
     try:
         from distributed import get_worker
 
@@ -92,7 +91,7 @@ def _run_one(fn: Callable[[T], R], index: int, item: T, where: str) -> Outcome[R
 
 
 def _run_chunk(fn: Callable[[T], R], chunk: Sequence[tuple[int, T]]) -> list[Outcome[R]]:
-    """The Dask task: ``fn`` over one chunk of ``(index, item)`` pairs, one Outcome each."""
+    """Run the Dask task: ``fn`` over one chunk of ``(index, item)`` pairs, one Outcome each."""
     where = _where()
     return [_run_one(fn, i, item, where) for i, item in chunk]
 
@@ -108,7 +107,7 @@ def auto_chunk_size(n_items: int, n_threads: int) -> int:
     """Items per task for ``n_items`` small tasks on ``n_threads`` worker threads.
 
     With tasks of about the cost ``t`` of an item's scheduling overhead ``O``
-    (plans: ~10 ms each way on a busy machine), the wall time of ``n`` items
+    (plans and their scheduling are of one order), the wall time of ``n`` items
     in chunks of ``k`` on ``T`` threads is about ``(n t + (n / k) O) / T``
     plus a tail of half a chunk, ``k t / 2``; the best ``k`` is then
     ``sqrt(2 n O / (T t))`` ~ ``sqrt(2 n / T)``. Capped at ``MAX_AUTO_CHUNK``
@@ -153,6 +152,7 @@ class Executor:
         self._cluster: Any = None
 
     def __enter__(self) -> Executor:
+        """Connect to the scheduler, or start the local cluster (none for ``workers=0``)."""
         if self.scheduler is not None:
             self._client = self._connect(self.scheduler)
         elif self.workers > 0:
@@ -204,9 +204,11 @@ class Executor:
         return client
 
     def __exit__(self, *exc: object) -> None:
+        """Close the executor (``close``)."""
         self.close()
 
     def close(self) -> None:
+        """Close the client and the local cluster, quietly (an existing cluster keeps running)."""
         log = logging.getLogger("distributed")
         level = log.level
         if self._cluster is not None:
@@ -223,6 +225,7 @@ class Executor:
 
     @property
     def description(self) -> str:
+        """Where the work runs, in words."""
         if self.scheduler is not None:
             return f"Dask cluster at {self.scheduler}"
         return f"local Dask cluster, {self.workers} worker(s)" if self.workers else "this process"

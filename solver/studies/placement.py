@@ -18,16 +18,11 @@ is exactly that plan's):
    pulled back onto it along the ray from the run's start (the optima often
    lie at the margin from an edge).
 
-Measured over six cases (the paper's three pinches, a generated three-finger
-case, two boxes) against the best z known (``benchmarks/bench_placement.py``,
-docs/dev/performance.md): at 300 solves, over eight seeds, 0.929 of it on average
-(0.692 at worst) where random search of the same budget reached 0.790 (0.501),
-and a compass search (one finger along two axes at a time, the design before)
-0.906 (0.739) over four; at 1000 solves, four seeds, 0.982 (0.900) against
-random search's 0.860 (0.695) and the compass search's 0.947 (0.771).  Those
-figures are the project's own CMA-ES; pycma in its place, run beside it
-(without the long searches, so shares of the best of the runs): 0.943 against
-0.941 at 300 solves, 0.987 against 0.985 at 1000.
+The global stage finds the combination of faces (where a local search would
+stay on the faces it starts on), the local stage the points on them (where
+spread-out samples would waste the budget).  How close this comes to the best
+z known, against random search of the same budget, is measured by
+``benchmarks/bench_placement.py`` (figures: docs/dev/performance.md).
 
 Along a sweep (``along``: the samples of a motion, ``solver.studies.along``)
 a placement's value is its least z over the samples instead: the fingers
@@ -64,17 +59,18 @@ FloatArray = NDArray[np.float64]
 #: Most placements reported.
 TOP = 10
 #: Share of the budget spent on the global stage: for several fingers at least the first and at most the
-#: second, and enough for ``DRAWS`` placements on every combination of faces in its first half (at 300 solves
-#: and two fingers on a box, 0.48: over eight seeds 0.929 of the best z known on average against 0.906 with
-#: 0.3; at 1000 solves it stays 0.3, where 0.45 was measured worse); one finger: a map.
+#: second, and enough for ``DRAWS`` placements on every combination of faces in its first half (a small
+#: budget needs a larger share to see every combination of faces at all; a large one keeps the rest for
+#: the local stage); one finger: a map.
 GLOBAL_SHARE, GLOBAL_SHARE_ONE, DRAWS = (0.3, 0.5), 0.5, 2
 #: Usable surface points drawn once (no solves) for the global stage.
 POOL = 6000
-#: CMA-ES's first step, relative to the object's extent (0.1 was measured worse: 0.908 / 0.654 at 300
-#: solves), and its last, relative to the margin: a run whose spread falls below it has converged.
+#: CMA-ES's first step, relative to the object's extent (wide enough for a run to leave its start's
+#: neighbourhood on a face), and its last, relative to the margin: a run whose spread falls below it has
+#: converged.
 FIRST_STEP, LAST_STEP = 0.3, 0.1
 #: Most CMA-ES runs at once in the local stage (each from the best placement on one combination of faces;
-#: 8 was measured no better).
+#: more runs split the budget thinner without finding better optima).
 ISLANDS = 4
 #: Bisections that pull a candidate back onto its face.
 CLAMP_STEPS = 8
@@ -97,6 +93,7 @@ class Placed:
         return -math.inf if self.result.stability is None else self.result.stability
 
     def to_dict(self) -> dict[str, Any]:
+        """Write the placement as in the ``graspless-placement/1`` file."""
         r = self.result
         z = r.stability
         return {
@@ -128,10 +125,11 @@ class Placement:
 
     @property
     def best(self) -> Placed | None:
+        """The best placement with a stable mode, or None when none has one."""
         return self.placements[0] if self.placements and self.placements[0].result.stability is not None else None
 
     def to_dict(self) -> dict[str, Any]:
-        """The ``graspless-placement/1`` file."""
+        """Return the ``graspless-placement/1`` file."""
         return {
             "format": PLACEMENT_FORMAT,
             "scenario": self.scenario.to_dict(),
@@ -146,7 +144,7 @@ class Placement:
 class _Search:
     """The budget, the solves done (cached by placement) and the surface of one placement search."""
 
-    def __init__(
+    def __init__(  # noqa: PLR0913  (place's options, handed over as they are)
         self,
         scenario: Scenario,
         fingers: tuple[int, ...],
@@ -156,6 +154,7 @@ class _Search:
         seed: int,
         executor: Executor | None,
         progress: Callable[[int, int], None] | None,
+        *,
         along: tuple[tuple[Scenario, ...], float | None, bool] = ((), None, False),
         clearance: float | None = None,
     ) -> None:
@@ -225,7 +224,7 @@ class _Search:
     def _solve(
         self, pts: FloatArray, nrm: FloatArray, progress: Callable[[int, int], None] | None
     ) -> list[PointResult]:
-        """The plans of placements (P, k, 3): of the scenario, or their least z along the sweep."""
+        """Solve placements (P, k, 3): the scenario's plans, or their least z along the sweep."""
         if not self.along:
             res = solve_many(self.scenario, self.fingers, pts, nrm, executor=self.executor, progress=progress)
         else:
@@ -252,9 +251,11 @@ class _Search:
         return out
 
     def stratified_configs(self, count: int) -> list[tuple[FloatArray, NDArray[np.int64]]]:
-        """About ``count`` valid placements, as many on every combination of faces (one face per finger)
-        as the count allows, each drawn uniformly by area on its faces; uniform random when there are
-        more combinations than placements."""
+        """Draw about ``count`` valid placements, as many on every combination of faces as the count allows.
+
+        One face per finger; each placement drawn uniformly by area on its faces; uniform random when there are
+        more combinations than placements.
+        """
         faces = sorted(self.allowed)
         combos = list(itertools.product(faces, repeat=len(self.fingers)))
         if len(combos) > count:
@@ -279,7 +280,7 @@ class _Search:
 
 
 def _clear_of_floor(pool: SurfacePoints, keep: NDArray[np.bool_]) -> SurfacePoints:
-    """The pool's points where ``keep``; a ``StudyError`` (key ``clearance``) when none is left."""
+    """Keep the pool's points where ``keep``; a ``StudyError`` (key ``clearance``) when none is left."""
     if not np.any(keep):
         raise StudyError("clearance", "no point of the allowed faces stays that high above the floor")
     return SurfacePoints(pool.points[keep], pool.face[keep], pool.normal[keep], pool.margin)
@@ -298,18 +299,21 @@ def _in_face(face: Face, p: FloatArray, margin: float) -> bool:
 
 
 def _axes(normal: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Two orthonormal directions in the plane perpendicular to ``normal``: the cone convention's tangents
-    (``contacts.tangent_basis``), as (t2, -t1)."""
+    """Return two orthonormal directions in the plane perpendicular to ``normal``.
+
+    The cone convention's tangents (``contacts.tangent_basis``), as (t2, -t1).
+    """
     t1, t2 = tangent_basis(normal)
     return t2, -t1
 
 
 class _Evolution:
-    """One start's CMA-ES (pycma, ``cma_es``) over the chosen fingers' offsets in their faces' planes (two
-    coordinates per finger, along fixed face axes, from the start's points), inside the box that holds
-    each face.  A candidate off the usable part of its face is pulled back along the ray
-    from the start's point (bisection) and told as pulled back; fingers too close together, or no stable
-    mode, rank last."""
+    """One start's CMA-ES (pycma, ``cma_es``) over the chosen fingers' offsets in their faces' planes.
+
+    Two coordinates per finger, along fixed face axes, from the start's points, inside the box that holds
+    each face.  A candidate off the usable part of its face is pulled back along the ray from the start's
+    point (bisection) and told as pulled back; fingers too close together, or no stable mode, rank last.
+    """
 
     def __init__(self, s: _Search, start: Placed, sigma0: float) -> None:
         self.best = start
@@ -337,8 +341,11 @@ class _Evolution:
         return P, xr
 
     def step(self, s: _Search, h_min: float) -> bool:
-        """One generation (lambda solves at most); False once the search distribution's spread is below
-        ``h_min`` (converged) or the budget is spent."""
+        """Run one generation (lambda solves at most).
+
+        Returns False once the search distribution's spread is below ``h_min`` (converged) or the budget is
+        spent.
+        """
         self.h = spread(self.es)
         if self.h < h_min:
             return False
@@ -366,12 +373,14 @@ class _Evolution:
 def _box(
     s: _Search, P0: FloatArray, F: NDArray[np.int64], axes: list[tuple[FloatArray, FloatArray]]
 ) -> tuple[FloatArray, FloatArray]:
-    """The box (lower, upper) (2k,) of offsets from ``P0`` (k, 3) along each face's axes that holds the
-    face: its vertices' extent along each axis (widened a little, so that the start lies strictly
-    inside).  The box holds the whole face, not only its part at least the margin from the edges: the
-    candidates between go on to be pulled back onto that part (``_Evolution._at``), and so land on its
-    boundary, where the optima often lie (the box less the margin, pycma's bound handling alone, was
-    measured worse: 0.932 of the best z known on average at 300 solves against 0.943)."""
+    """Return the box (lower, upper) (2k,) of offsets from ``P0`` (k, 3) that holds each finger's face.
+
+    The box runs along each face's axes: its vertices' extent along each axis (widened a little, so that
+    the start lies strictly inside).  The box holds the whole face, not only its part at least the margin
+    from the edges: the candidates between go on to be pulled back onto that part (``_Evolution._at``),
+    and so land on its boundary, where the optima often lie (the box less the margin, with pycma's bound
+    handling alone, came closer to the best z less often: docs/dev/performance.md).
+    """
     lower, upper = np.empty(2 * len(F)), np.empty(2 * len(F))
     slack = 1e-9 * s.scenario.body.extent
     for j, (f, (u, v)) in enumerate(zip(F, axes)):
@@ -388,13 +397,15 @@ BARRED = 1e300
 
 
 def _key(P: FloatArray) -> tuple[float, ...]:
-    """A placement's key in the search's cache of solves."""
+    """Return a placement's key in the search's cache of solves."""
     return tuple(np.round(P, 12).ravel().tolist())
 
 
 def _local(s: _Search) -> None:
-    """The local stage: CMA-ES runs from the best placements of different face combinations (at most
-    ``ISLANDS`` at once), by successive halving: after each round the worse half stops."""
+    """Run the local stage: CMA-ES from the best placements of different face combinations.
+
+    At most ``ISLANDS`` runs at once, by successive halving: after each round the worse half stops.
+    """
     seeds: dict[tuple[int, ...], Placed] = {}
     for p in s.ranked():
         if p.result.stability is not None and p.faces not in seeds:
@@ -405,7 +416,7 @@ def _local(s: _Search) -> None:
     starts = [_Evolution(s, p, FIRST_STEP * extent) for p in reserve[:ISLANDS]]
     reserve = reserve[ISLANDS:]
     while s.left > 0 and starts:
-        rounds = max(int(math.ceil(math.log2(len(starts)))), 0) + 1
+        rounds = max(math.ceil(math.log2(len(starts))), 0) + 1
         generations = max(s.left // (rounds * len(starts) * starts[0].lam), 1)
         for c in starts:
             for _ in range(generations):
@@ -420,7 +431,7 @@ def _local(s: _Search) -> None:
 
 
 def _global_share(s: _Search) -> float:
-    """The share of the budget the global stage spends (``GLOBAL_SHARE``)."""
+    """Return the share of the budget the global stage spends (``GLOBAL_SHARE``)."""
     if len(s.fingers) == 1:
         return GLOBAL_SHARE_ONE
     low, high = GLOBAL_SHARE
@@ -429,7 +440,7 @@ def _global_share(s: _Search) -> float:
 
 
 def _global(s: _Search, budget: int) -> None:
-    """A map (one finger) or random placements then one map per finger (several)."""
+    """Run the global stage: a map (one finger), or random placements then one map per finger (several)."""
     if len(s.fingers) == 1:
         pick = farthest_points(s.pool.points, max(budget, 1))
         s.evaluate([(s.pool.points[[i]], s.pool.face[[i]]) for i in pick])
@@ -451,7 +462,7 @@ def _global(s: _Search, budget: int) -> None:
 
 
 def _distinct(ranked: list[Placed], apart: float) -> list[Placed]:
-    """The best placements, each differing from every better one by ``apart`` [m] in some finger."""
+    """Return the best placements, each differing from every better one by ``apart`` [m] in some finger."""
     out: list[Placed] = []
     for p in ranked:
         P = np.array(p.points)
@@ -475,7 +486,7 @@ def _check(scenario: Scenario, fingers: Sequence[int] | None, budget: int) -> tu
     return tuple(int(f) for f in chosen)
 
 
-def place(
+def place(  # noqa: PLR0913  (the public API's options, all but the first five keyword-only)
     scenario: Scenario,
     fingers: Sequence[int] | None = None,
     budget: int = 2000,
@@ -491,7 +502,7 @@ def place(
     warm: bool = False,
     clearance: float | None = None,
 ) -> Placement:
-    """The best distinct placements of ``fingers`` (None: all) found with at most ``budget`` solves.
+    """Return the best distinct placements of ``fingers`` (None: all) found with at most ``budget`` solves.
 
     ``allow_faces``: face indices (as in the map file) the fingers may go on
     (None: every face).  ``margin`` [m] from the edges (None: 2 % of the
@@ -512,7 +523,9 @@ def place(
     chosen = _check(scenario, fingers, budget)
     m = default_margin(scenario.body) if margin is None else float(margin)
     sweep = (tuple(along), floor, warm) if along else ((), None, False)
-    s = _Search(scenario, chosen, int(budget), m, allow_faces, seed, executor, progress, sweep, clearance)
+    s = _Search(
+        scenario, chosen, int(budget), m, allow_faces, seed, executor, progress, along=sweep, clearance=clearance
+    )
     if seeds:
         starts = [(np.array(P, dtype=float).reshape(-1, 3), np.array(F, dtype=np.int64)) for P, F in seeds]
         s.evaluate([(P, F) for P, F in starts if s.valid(P)])
@@ -534,7 +547,7 @@ def random_search(
     *,
     margin: float | None = None,
 ) -> Placement:
-    """The yardstick: ``budget`` placements drawn uniformly by area on the allowed faces, the best kept."""
+    """Return the yardstick: ``budget`` placements drawn uniformly by area on the allowed faces, the best kept."""
     chosen = _check(scenario, fingers, budget)
     m = default_margin(scenario.body) if margin is None else float(margin)
     s = _Search(scenario, chosen, int(budget), m, allow_faces, seed, None, None)

@@ -21,6 +21,7 @@ counts as switching only between consecutive samples that it touches both.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -49,6 +50,7 @@ class Schedule:
 
     @property
     def complete(self) -> bool:
+        """Whether every sample has a scheduled combination."""
         return all(c is not None for c in self.chosen)
 
 
@@ -66,7 +68,7 @@ def eligible(
     min_fraction: float,
     stable_z: float,
 ) -> list[int]:
-    """Indices of the eligible ones among a sample's admissible stabilities (None: not solved/infeasible).
+    """Return indices of the eligible ones among a sample's admissible stabilities (None: not solved/infeasible).
 
     Eligible: z > ``stable_z`` (a stable combination) and z >= the threshold.
     """
@@ -134,7 +136,7 @@ def _stretch(
 
 
 def schedule(stages: Sequence[Sequence[Candidate]], present: Presence = None) -> Schedule:
-    """The exact least-switch, then largest-sum-of-z, schedule over ``stages`` (one list per sample).
+    """Return the exact least-switch, then largest-sum-of-z, schedule over ``stages`` (one list per sample).
 
     Each stage lists the sample's eligible candidates as (force mask, z); an
     empty stage is a gap.  All masks have the same length (the fingers).
@@ -162,10 +164,12 @@ def schedule(stages: Sequence[Sequence[Candidate]], present: Presence = None) ->
 
 
 def count_switches(masks: Sequence[Sequence[bool] | None], present: Presence = None) -> int:
-    """Switches of a sequence of combinations (None: a gap, not counted across; ``present`` as in
-    ``schedule``)."""
+    """Count the switches of a sequence of combinations.
+
+    None is a gap, not counted across; ``present`` as in ``schedule``.
+    """
     n = 0
-    for k, (a, b) in enumerate(zip(masks, masks[1:])):
+    for k, (a, b) in enumerate(itertools.pairwise(masks)):
         if a is not None and b is not None:
             if present is None:
                 n += switches_between(a, b)

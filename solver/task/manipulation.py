@@ -22,8 +22,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from solver.io.plan_file import Choice
 from solver.modes import Mode
-from solver.plan import Choice
 from solver.studies import schedule as sch
 from solver.studies.sweep import SampleResult
 from solver.task.evaluator import Evaluator

@@ -25,39 +25,20 @@ api_reference: Any = importlib.util.module_from_spec(_spec)
 sys.modules["api_reference"] = api_reference  # (dataclasses look their module up)
 _spec.loader.exec_module(api_reference)
 
-#: Public names without a docstring on this branch (docstrings are being written in solver/ meanwhile).
-KNOWN_UNDOCUMENTED = {
-    "solver.DEFAULT",
-    "solver.FORMAT",
-    "solver.METHODS",
-    "solver.PLAN_FORMAT",
-    "solver.__version__",
-    "solver.analysis.bracket.StabilityBracket.ratio",
-    "solver.analysis.witness.Witness.to_dict",
-    "solver.exact.warm.WarmStart.hits",
-    "solver.formulation.search.Combination.force",
-    "solver.formulation.search.Combination.n_force",
-    "solver.plan.Objective.to_dict",
-    "solver.plan.Plan.stable",
-    "solver.studies.placement.Placed.to_dict",
-    "solver.studies.placement.Placement.best",
-    "solver.studies.schedule.Schedule.complete",
-    "solver.studies.sweep.Sweep.t",
-    "solver.studies.sweep.SweepResult.status",
-    "solver.studies.sweep.SweepResult.switches",
-    "solver.studies.sweep.SweepResult.to_dict",
-    "solver.studies.sweep.SweepResult.to_json",
-}
-#: pdoc's warnings on this branch: annotations naming types imported only for type checkers.
+#: pdoc's warnings: it evaluates the postponed annotations of a NamedTuple's generated constructor in the
+#: namespace of ``collections``, where the module's own aliases are unknown (the classes are named tuples
+#: because they are built every round of the fast method; their fields are documented in the docstring).
 KNOWN_WARNINGS = {
     "UserWarning: Error parsing type annotation ForwardRef('BlockBases') for "
-    "solver.exact.cutting_plane.CheckRequest.__init__. Import of BlockBases failed: name 'BlockBases' is not defined",
+    "solver.exact.cutting_run.CheckRequest.__init__. Import of BlockBases failed: name 'BlockBases' is not defined",
     "UserWarning: Error parsing type annotation ForwardRef('BoolArray') for "
     "solver.exact.block_simplex.BlockAnswer.__init__. Import of BoolArray failed: name 'BoolArray' is not defined",
     "UserWarning: Error parsing type annotation ForwardRef('FloatArray') for "
     "solver.exact.block_simplex.BlockAnswer.__init__. Import of FloatArray failed: name 'FloatArray' is not defined",
     "UserWarning: Error parsing type annotation ForwardRef('FloatArray') for "
-    "solver.exact.cutting_plane.CheckRequest.__init__. Import of FloatArray failed: name 'FloatArray' is not defined",
+    "solver.exact.cutting_run.CheckRequest.__init__. Import of FloatArray failed: name 'FloatArray' is not defined",
+    "UserWarning: Error parsing type annotation ForwardRef('FloatArray') for "
+    "solver.exact.shared_block.Prepared.__init__. Import of FloatArray failed: name 'FloatArray' is not defined",
     "UserWarning: Error parsing type annotation ForwardRef('IntArray | None') for "
     "solver.exact.block_simplex.BlockAnswer.__init__. Import of IntArray failed: name 'IntArray' is not defined",
     "UserWarning: Error parsing type annotation ForwardRef('LPResult') for "
@@ -79,7 +60,7 @@ def test_the_reference_covers_every_public_name_and_module(built: tuple[Path, An
     for name in solver.__all__:
         assert f'id="{name}"' in page, f"solver.html has no entry for {name}"
     modules = {p.relative_to(out).with_suffix("").as_posix().replace("/", ".") for p in out.rglob("*.html")}
-    assert {"solver.plan", "solver.formulation.internal_force", "solver.studies.placement"} <= modules
+    assert {"solver.planning", "solver.formulation.internal_force", "solver.studies.placement"} <= modules
     # the paper's equations, as the docstrings give them, are on the pages
     assert "(8)" in (out / "solver" / "formulation" / "internal_force.html").read_text()
     assert report.pages == len(list(out.rglob("*.html")))
@@ -93,13 +74,7 @@ def test_no_broken_reference(built: tuple[Path, Any]) -> None:
 
 def test_every_public_name_has_a_docstring_but_the_known_gaps(built: tuple[Path, Any]) -> None:
     _, report = built
-    missing = set(report.undocumented)
-    assert not missing - KNOWN_UNDOCUMENTED, (
-        f"new public names without a docstring: {sorted(missing - KNOWN_UNDOCUMENTED)}"
-    )
-    assert not KNOWN_UNDOCUMENTED - missing, (
-        f"documented now, strike from the list: {sorted(KNOWN_UNDOCUMENTED - missing)}"
-    )
+    assert report.undocumented == [], f"public names without a docstring: {report.undocumented}"
 
 
 def test_the_checker_finds_a_planted_gap_and_a_broken_reference(
