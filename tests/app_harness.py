@@ -24,7 +24,7 @@ import pytest
 import viser
 
 import solver
-from app.state.planner_state import Solved
+from app.state.solving import Solved
 from app.web.server import ClientSession, Planner
 from tests.viser_client import ViserWsClient
 
@@ -65,14 +65,14 @@ def fire(session: ClientSession, handle: Any, value: Any = None) -> None:
     The callbacks run here, synchronously: an exception escaping one of them is raised to the test.
     """
     type_value(session, handle, value)
-    session.panel.forget_typing()  # the Enter: the field is the program's again ...
+    session.in_flight.forget_typing()  # the Enter: the field is the program's again ...
     session.inputs.flush()  # ... and its value is applied now
 
 
 def choose_preset(session: ClientSession, stem: str) -> None:
     """The preset menu set to ``stem``, and "Load" pressed if the planner asks first (edits on screen)."""
     fire(session, session.panel.preset, stem)
-    ok = session.panel.pending_confirm
+    ok = session.dialogs.pending_confirm
     if ok is not None:
         ok()
 
@@ -111,7 +111,7 @@ def drag_on_loop(
     planner: Planner, session: ClientSession, i: int, phase: str, pointer: Any, timeout: float = 10.0
 ) -> None:
     """One drag event into finger ``i``'s handler on the server's event loop (waits until handled)."""
-    handler = session._drag_callback(i)
+    handler = session.drag.callback(i)
     loop = planner.server._event_loop
     asyncio.run_coroutine_threadsafe(handler(drag_event(session, phase, pointer)), loop).result(timeout)
 

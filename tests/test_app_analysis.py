@@ -21,7 +21,8 @@ from hypothesis import strategies as st
 import solver
 from app.state import analysis_state as AS
 from app.state.analysis_state import AnalysisState, Goal, make_goal
-from app.state.planner_state import PlannerState, Solved, solve_data
+from app.state.planner_state import PlannerState
+from app.state.solving import Solved, solve_data
 from app.web.analysis_view import (
     analysis_html,
     band_text,
@@ -95,7 +96,7 @@ def test_the_pinch_shows_what_the_solver_finds(pinch: Solved, pinch_done: Analys
 
 
 def test_bands_join_the_results_table(pinch: Solved, pinch_done: AnalysisState) -> None:
-    from app.web.panel import results_html
+    from app.web.plan_html import results_html
 
     table = results_html(pinch)
     once = with_bands(table, pinch_done.view(), pinch.plan)
@@ -240,7 +241,7 @@ def test_the_session_draws_and_highlights() -> None:
             fire(s, a.panel.highlight, "#7 nonsense")  # a bad value: a notification, no crash
             assert s.notifications and "no combination #7" in s.notifications[-1][1]
             # a drag: re-plans show no bracket (pending); its end brings the bracket of the final plan
-            from app.web.server import Request
+            from app.web.request import Request
 
             assert a.wait_idle(20)
             runs = a.state.bracket_runs
@@ -278,7 +279,8 @@ def test_the_limiting_disturbance_draws_its_force_and_moment(wrench: tuple[float
     import viser
 
     from app.web.analysis_view import _draw_limiting
-    from app.web.scene import Retained, Sizes
+    from app.web.retained import Retained
+    from app.web.view import Sizes
 
     server = viser.ViserServer(port=0, verbose=False)
     try:

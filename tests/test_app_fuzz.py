@@ -33,8 +33,9 @@ from hypothesis import strategies as st
 from viser._gui_handles import UploadedFile
 
 import solver
-from app.state.planner_state import MAX_FINGERS, MAX_UPLOAD_BYTES, MIN_FINGERS
-from app.web.panel import fmt_z
+from app.state.scenario_edits import MAX_FINGERS, MIN_FINGERS
+from app.state.uploads import MAX_UPLOAD_BYTES
+from app.web.plan_html import fmt_z
 from app.web.server import ClientSession, Planner
 from tests.app_harness import (
     PINCH,
@@ -291,7 +292,7 @@ def _do(rig: Any, act: tuple[Any, ...]) -> None:
         events = [("start", pointers[0] if pointers else ("surface", 0.0, 0.0))] + [("update", q) for q in pointers]
         if end:
             events.append(("end", pointers[-1] if pointers else ("raw", (math.nan,) * 3)))
-        handler = s._drag_callback(i)
+        handler = s.drag.callback(i)
         for phase, q in events:
             pt: Any = good.pose.to_world(np.array([q[1], q[2], 0.5])) if q[0] == "surface" else q[1]
             ev = drag_event(s, phase, (0.0, 0.0, 0.0))
@@ -364,9 +365,9 @@ def test_hostile_input_ends_in_a_notification_and_the_last_good_state(rig, actio
     rig.errors.records.clear()
     choose_preset(s, "ex1-pinch")  # each example starts from the pinch example
     assert s.wait_idle(30)
-    s.selected = 0
+    s.ui.selected = 0
     for act in actions:
-        s._last_note = ("", "", 0.0)  # count every notification (the session drops repeats within 4 s)
+        s.notifier.forget_last()  # count every notification (the session drops repeats within 4 s)
         good_before, notes_before = s.state.good, len(s.notifications)
         before = {
             "n": len(s.state.data["fingers"]),

@@ -235,7 +235,7 @@ def test_a_drag_flood_is_rate_limited_and_another_browser_is_served():
             stop.set()
             t.join(30)
         asyncio.run_coroutine_threadsafe(handler(drag_event(fs, "end", point)), planner.server._event_loop).result(10)
-        assert fs.wait_idle(30) and fs.dragging is None  # an end is never dropped
+        assert fs.wait_idle(30) and fs.ui.dragging is None  # an end is never dropped
         print(
             f"\nburst: {n} updates in {ticked * 1e3:.0f} ms of the fake clock, {accepted} processed; over the wire "
             f"{m.drag_events - n} more, {m.dropped_drags} dropped in all, {fs.worker.ran} solves"

@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import solver
-from app.web.raycast import RayHit, ray_triangles, raycast, to_object_frame
+from app.state.raycast import RayHit, ray_triangles, raycast, to_object_frame
 from solver.io.scenario import rotation_matrix
 from solver.mechanics.geometry import closest_faces
 

@@ -16,8 +16,9 @@ import numpy as np
 import pytest
 
 import solver
-from app.web.panel import fmt_point, fmt_z
-from app.web.server import SLOW_SOLVE_SECONDS, ClientSession
+from app.web.plan_html import fmt_point, fmt_z
+from app.web.replan import SLOW_SOLVE_SECONDS
+from app.web.server import ClientSession
 from tests.app_harness import (
     PINCH,
     connect,
@@ -107,7 +108,7 @@ def test_a_slow_browser_does_not_hold_up_the_others(slow_plan):
         t_end = time.perf_counter()
         assert c1.wait_for(lambda: shows_point(c1, s1, 0, p1), 4 * SLOW + 5), "the slow browser's last drag is lost"
         slow_done = time.perf_counter() - t_end
-        assert s1.last_solve_seconds >= SLOW_SOLVE_SECONDS
+        assert s1.replanner.last_solve_seconds >= SLOW_SOLVE_SECONDS
         equal_plan(on_screen(s1).plan, direct({0: p1}))
         print(
             f"\nphase 1: fast browser drag, end to end, during a {SLOW:g} s solve elsewhere: "
@@ -122,7 +123,7 @@ def test_a_slow_browser_does_not_hold_up_the_others(slow_plan):
         drag_over_wire(c2, s2, 0, "start", top(0.3))
         drag_over_wire(c2, s2, 0, "end", top(0.3))
         assert c2.wait_for(lambda: shows_point(c2, s2, 0, top(0.3)), 2 * SLOW + 5)
-        assert s2.last_solve_seconds >= SLOW_SOLVE_SECONDS
+        assert s2.replanner.last_solve_seconds >= SLOW_SOLVE_SECONDS
         drag_over_wire(c1, s1, 1, "start", top(0.2, -0.6))
         drag_over_wire(c2, s2, 1, "start", top(-0.2, -0.6))
         for k in range(3):
@@ -240,7 +241,7 @@ def test_an_edit_is_not_lost_to_a_redraw_before_its_callback_runs():
     in between used to write the old value back into the input, and the callback applied the old value."""
     import viser
 
-    from app.web.server import Request
+    from app.web.request import Request
 
     with running_planner() as planner:
         (c,), (s,) = connect(planner)
@@ -252,9 +253,9 @@ def test_an_edit_is_not_lost_to_a_redraw_before_its_callback_runs():
         assert coro is not None
         with pytest.raises(StopIteration):
             coro.send(None)
-        s._draw(on_screen(s), Request("drag"), current=True)  # a re-solve of something else lands now
+        s.screen.draw(on_screen(s), Request("drag"), current=True)  # a re-solve of something else lands now
         assert mass.value == 2.0, "the redraw overwrote the browser's new value"
         assert s.wait_idle(10)  # the input delay passes and the value is applied
         assert on_screen(s).scenario.body.mass == 2.0 and mass.value == 2.0
-        assert not s.panel.held
+        assert not s.in_flight.held
         c.close()

@@ -11,9 +11,11 @@ import numpy as np
 import pytest
 import viser
 
-from app.state.planner_state import PlannerState, Solved
+from app.state.planner_state import PlannerState
+from app.state.solving import Solved
 from app.web import view as V
-from app.web.scene import SceneView, Sizes
+from app.web.scene import SceneView
+from app.web.view import Sizes
 from solver import Mode
 from solver.mechanics.contacts import ContactState
 
@@ -36,7 +38,7 @@ def drawn(server: viser.ViserServer, name: str, edit: Any = None) -> tuple[Scene
     async def ignore(event: Any) -> None:
         del event
 
-    v = SceneView(SimpleNamespace(scene=server.scene), lambda i: ignore)  # type: ignore[arg-type]
+    v = SceneView(SimpleNamespace(scene=server.scene), lambda i: ignore)
     v.draw(solved)
     return v, solved, st
 
@@ -96,7 +98,7 @@ def test_static_contacts_get_cones_and_rotations_an_axis(server):
 def test_dropped_contacts_are_faint(server):
     # tumble the flat box about one bottom edge: the contacts of the opposite edge lift off
     def tumble(st: PlannerState) -> None:
-        from app.state.planner_state import floor_edges
+        from app.state.motion import floor_edges
 
         good = st.solve_now()
         st.set_tumble(floor_edges(good.scenario, good.pose)[0], 1, auto=True)

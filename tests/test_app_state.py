@@ -15,15 +15,11 @@ import pytest
 import trimesh
 
 import solver
-from app.state.planner_state import (
-    MAX_FINGERS,
-    PlannerState,
-    classify_motion,
-    file_stem,
-    floor_edges,
-    preset_paths,
-)
-from app.web.panel import combinations_html, legend_html, results_html
+from app.state.motion import classify_motion, floor_edges
+from app.state.planner_state import PlannerState
+from app.state.scenario_edits import MAX_FINGERS
+from app.state.uploads import file_stem, preset_paths
+from app.web.plan_html import combinations_html, legend_html, results_html
 from app.web.worker import LatestOnly
 from solver import Mode, ScenarioError
 from tests.schemas import validate
@@ -385,7 +381,7 @@ def test_latest_only_survives_a_failing_job():
 
 
 def test_percentile_helper():
-    from app.web.server import percentile
+    from app.web.metrics import percentile
 
     assert math.isnan(percentile([], 95))
     assert percentile([1.0, 2.0, 3.0], 50) == 2.0

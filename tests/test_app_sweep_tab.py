@@ -55,7 +55,8 @@ def test_tilt_sweep_matches_the_api_and_scrubs() -> None:
 def test_finger_path_colours_follow_the_schedule_not_the_best() -> None:
     with running_planner(SCEN / "ex1-pinch.json") as planner:
         clients, (s,) = connect(planner, 1)
-        tab, panel = s.sweep_tab, s.panel
+        tab: Any = s.sweep_tab  # its result, once run
+        panel = s.panel
         fire(s, tab.kind, KINDS["path"])
         assert tab.mark_start.visible and not tab.range.visible
         for point, mark in (((-0.9, 1.0, -0.4), tab.mark_start), ((0.9, 1.0, 0.4), tab.mark_end)):

@@ -16,10 +16,11 @@ import numpy as np
 import pytest
 
 import solver
+from app.state.history import History, entry_of
+from app.state.raycast import raycast, raycast_near
 from app.web.debounce import Debouncer
-from app.web.history import History, entry_of
-from app.web.panel import MOTION_LABELS, ROWS_PER_PAGE, combinations_html, combo_rows, title_markdown
-from app.web.raycast import raycast, raycast_near
+from app.web.panel import MOTION_LABELS
+from app.web.plan_html import ROWS_PER_PAGE, combinations_html, combo_rows, title_markdown
 from tests.app_harness import PINCH, SCEN, connect, drag_on_loop, fire, on_screen, running_planner, type_value
 
 
@@ -49,7 +50,7 @@ def test_custom_twist_stays_chosen_and_shows_its_inputs():
         # another kind from the menu leaves custom
         fire(s, p.motion, MOTION_LABELS["still"])
         assert s.wait_idle(10)
-        assert p.motion.value == MOTION_LABELS["still"] and not p.custom_motion
+        assert p.motion.value == MOTION_LABELS["still"] and not s.ui.custom_motion
         c.close()
 
 
@@ -80,12 +81,12 @@ def test_an_intermediate_zero_of_a_friction_coefficient_is_never_solved():
         (c,), (s,) = connect(planner)
         for v in (0.0, 0.3, 0.35):  # "0", "0.3", "0.35"
             type_value(s, s.panel.finger_mu, v)
-        assert s.panel.held, "the field being typed in is held: a redraw does not overwrite it"
+        assert s.in_flight.held, "the field being typed in is held: a redraw does not overwrite it"
         version = s.state.version
         assert s.wait_idle(10)
         assert on_screen(s).data["finger_defaults"]["mu"] == 0.35 and s.state.version == version + 1
         assert not [t for t, _ in s.notifications if t == "No stable mode"], s.notifications
-        assert not s.panel.held
+        assert not s.in_flight.held
         c.close()
 
 
@@ -100,7 +101,7 @@ def test_a_refused_keystroke_never_overwrites_the_field_being_typed_in():
         assert s.wait_idle(10)
         assert on_screen(s).scenario.model.cone_edges == 6  # the last valid scenario stays
         assert s.panel.cone_edges.value == 1, "the program wrote into the field being typed in"
-        from app.web.panel import TYPING_GRACE
+        from app.web.in_flight import TYPING_GRACE
 
         # left alone, the field shows the valid value again once the grace is over
         assert c.wait_for(lambda: s.panel.cone_edges.value == 6, TYPING_GRACE + 5)
@@ -180,7 +181,7 @@ def test_dragging_the_back_finger_of_the_pinch_keeps_it_on_the_back_face():
 
 
 def _ray_in_object(good, cam, w):
-    from app.web.raycast import to_object_frame
+    from app.state.raycast import to_object_frame
 
     return to_object_frame(cam, w, good.pose.rotation, good.pose.position)
 
@@ -194,8 +195,8 @@ def test_errors_stay_until_dismissed_and_every_message_is_logged():
         fire(s, s.panel.cone_edges, 1)  # refused by the solver
         assert s.wait_idle(10)
         assert (
-            "Scenario rejected" in s.panel.messages.on_screen()
-            or "Cannot apply this change" in s.panel.messages.on_screen()
+            "Scenario rejected" in s.notifier.messages.on_screen()
+            or "Cannot apply this change" in s.notifier.messages.on_screen()
         )
         assert c.wait_for(lambda: any("3 to 128" in b or "cone_edges" in b for _, b in c.notifications), 5)
         log = s.panel.message_log.content
@@ -205,11 +206,11 @@ def test_errors_stay_until_dismissed_and_every_message_is_logged():
         fire(s, s.panel.finger_mu, 0.0)
         assert s.wait_idle(10)
         assert not on_screen(s).plan.stable
-        assert "No stable mode" in s.panel.messages.on_screen()
+        assert "No stable mode" in s.notifier.messages.on_screen()
         fire(s, s.panel.finger_mu, 0.5)
         assert s.wait_idle(10)
         assert on_screen(s).plan.stable
-        assert "No stable mode" not in s.panel.messages.on_screen()
+        assert "No stable mode" not in s.notifier.messages.on_screen()
         assert "No stable mode" in s.panel.message_log.content  # still in the log
         c.close()
 
@@ -301,18 +302,18 @@ def test_undo_and_redo_step_through_edits_and_drags():
         fire(s, s.panel.mass, 2.0)
         assert s.wait_idle(10)
         assert s.history.dirty and s.history.can_undo
-        s.panel.on_undo()
+        fire(s, s.panel.tools, "Undo")
         assert s.wait_idle(10)
         assert on_screen(s).scenario.body.mass == 1.0 and s.panel.mass.value == 1.0
-        s.panel.on_undo()
+        fire(s, s.panel.tools, "Undo")
         assert s.wait_idle(10)
         assert on_screen(s).data["environment"]["floor"]["mu"] == pytest.approx(0.2)
         assert not s.history.dirty and not s.history.can_undo
-        s.panel.on_redo()
-        s.panel.on_redo()
+        fire(s, s.panel.tools, "Redo")
+        fire(s, s.panel.tools, "Redo")
         assert s.wait_idle(10)
         assert on_screen(s).scenario.body.mass == 2.0 and s.history.index == 2
-        s.panel.on_redo()  # nothing more: a note, no change
+        fire(s, s.panel.tools, "Redo")  # nothing more: a note, no change
         assert s.wait_idle(10)
         assert s.notifications[-1][0] == "Nothing to redo"
         c.close()
@@ -324,7 +325,7 @@ def test_a_preset_switch_that_would_discard_edits_asks_first():
         fire(s, s.panel.mass, 2.0)
         assert s.wait_idle(10)
         asked: list[object] = []
-        s.panel.confirm = lambda title, text, ok, on_ok: asked.append(on_ok)  # type: ignore[method-assign]
+        s.dialogs.confirm = lambda title, text, ok, on_ok: asked.append(on_ok)  # type: ignore[method-assign]
         fire(s, s.panel.preset, "ex1-push")
         assert s.wait_idle(10)
         assert len(asked) == 1 and s.state.name == "ex1-pinch" and s.panel.preset.value == "ex1-pinch"
@@ -336,8 +337,8 @@ def test_a_preset_switch_that_would_discard_edits_asks_first():
         fire(s, s.panel.preset, "ex1-pinch")  # nothing edited: no question
         assert s.wait_idle(10)
         assert len(asked) == 1 and s.state.name == "ex1-pinch"
-        s.panel.on_undo()  # the discarded edits come back
-        s.panel.on_undo()
+        fire(s, s.panel.tools, "Undo")  # the discarded edits come back
+        fire(s, s.panel.tools, "Undo")
         assert s.wait_idle(10)
         assert s.state.name == "ex1-pinch" and on_screen(s).scenario.body.mass == 2.0
         c.close()
@@ -393,7 +394,7 @@ def test_help_is_one_click_away():
     with running_planner() as planner:
         (c,), (s,) = connect(planner)
         fire(s, s.panel.tools, "Help")
-        assert s.panel.help_modals == 1
+        assert s.dialogs.help_modals == 1
         from app.web.help import HELP_MARKDOWN, page_extras_html
 
         assert "Stability z" in HELP_MARKDOWN and "Ctrl+Z" in HELP_MARKDOWN
@@ -418,7 +419,7 @@ def _pixels(cam, points):
 
 @pytest.mark.parametrize("size", [(800, 600), (1400, 900)])
 def test_the_view_frames_the_object_in_the_part_the_panel_leaves(size):
-    from app.web.scene import PANEL_PX
+    from app.web.camera import PANEL_PX
     from tests.viser_client import DEFAULT_CAMERA, ViserWsClient
 
     with running_planner() as planner:

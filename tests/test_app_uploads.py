@@ -24,9 +24,11 @@ from viser import _messages as M
 from viser._gui_handles import UploadedFile
 
 import solver
-from app.state import planner_state as app_state
-from app.state.planner_state import MAX_FINGERS, MAX_UPLOAD_BYTES, MAX_UPLOAD_FILES, PlannerState
-from app.web.server import MAX_ACTIVE_UPLOADS
+from app.state import files as app_files
+from app.state.planner_state import PlannerState
+from app.state.scenario_edits import MAX_FINGERS
+from app.state.uploads import MAX_UPLOAD_BYTES, MAX_UPLOAD_FILES
+from app.web.uploads import MAX_ACTIVE_UPLOADS
 from solver import ScenarioError
 from solver.io.scenario import ASSETS_DIR, MAX_FILE_BYTES
 from tests.app_harness import PINCH, ROOT, SCEN, connect, equal_plan, fire, running_planner
@@ -97,7 +99,7 @@ def test_an_oversized_scenario_is_refused_before_parsing(tmp_path, monkeypatch):
     def no_parse(*a: Any, **k: Any) -> Any:
         raise AssertionError("parsed an oversized upload")
 
-    monkeypatch.setattr(app_state, "parse_scenario_json", no_parse)
+    monkeypatch.setattr(app_files, "parse_scenario_json", no_parse)
     big = b'{"format": "graspless-scenario/1", "pad": "' + b"x" * MAX_UPLOAD_BYTES + b'"}'
     t = time.perf_counter()
     with pytest.raises(ScenarioError) as exc:
@@ -110,11 +112,11 @@ def test_an_oversized_scenario_is_refused_before_parsing(tmp_path, monkeypatch):
 
 def test_an_oversized_mesh_is_refused_before_parsing(tmp_path, monkeypatch):
     st = solved_state(tmp_path)
-    monkeypatch.setattr(app_state, "load_mesh_bytes", lambda *a, **k: (_ for _ in ()).throw(AssertionError()))
+    monkeypatch.setattr(app_files, "load_mesh_bytes", lambda *a, **k: (_ for _ in ()).throw(AssertionError()))
     with pytest.raises(ScenarioError) as exc:
         st.upload_mesh("big.stl", b"\0" * (MAX_UPLOAD_BYTES + 1))
     assert exc.value.key == "object.shape.mesh" and "MAX_UPLOAD_BYTES" in exc.value.reason
-    assert list(st.upload_dir.iterdir()) == []  # nothing stored
+    assert list(st.uploads.path.iterdir()) == []  # nothing stored
 
 
 def test_the_session_notifies_the_limit(tmp_path):
@@ -168,7 +170,7 @@ def test_too_many_fingers_in_an_upload_are_refused(tmp_path):
 
 def test_one_upload_at_a_time_per_browser(tmp_path):
     st = solved_state(tmp_path)
-    with st.upload_lock:
+    with st.uploads.lock:
         with pytest.raises(ScenarioError, match="still being read"):
             st.upload_scenario("a.json", PINCH.read_bytes())
     st.upload_scenario("a.json", PINCH.read_bytes())
@@ -192,7 +194,7 @@ def two_browsers(tmp_path: Path) -> Any:
     b.upload_mesh("other.stl", WEDGE.read_bytes())
     b.solve_now()
     (other,) = list(b_dir.iterdir())
-    up = a.upload_dir
+    up = a.uploads.path
     (up / "link.stl").symlink_to(secret)
     (up / "linkdir").symlink_to(secret_dir, target_is_directory=True)
     (up / "loop.stl").symlink_to(up / "loop.stl")
@@ -271,7 +273,7 @@ def test_uploaded_scenarios_may_name_assets_and_the_browsers_own_uploads(tmp_pat
     st.upload_mesh("mine.stl", WEDGE.read_bytes())
     st.solve_now()
     name = st.data["object"]["shape"]["mesh"]
-    assert (st.upload_dir / name).is_file()
+    assert (st.uploads.path / name).is_file()
     st.upload_scenario("again.json", json.dumps(wedge_data(name)).encode())
     equal_plan(st.solve_now().plan, direct)
     # a saved scenario stands alone (mesh inlined) and can be uploaded again
@@ -301,7 +303,7 @@ def test_old_uploads_are_pruned(tmp_path):
         m.export(buf, file_type="stl")
         st.upload_mesh(f"box{k}.stl", buf.getvalue())
         st.solve_now()
-    files = sorted(p.name for p in st.upload_dir.iterdir())
+    files = sorted(p.name for p in st.uploads.path.iterdir())
     assert len(files) <= MAX_UPLOAD_FILES
     assert st.data["object"]["shape"]["mesh"] in files
 
@@ -314,7 +316,7 @@ def test_a_failed_mesh_upload_leaves_no_file(tmp_path):
     open_box.export(buf, file_type="stl")
     with pytest.raises(ScenarioError):
         st.upload_mesh("open.stl", buf.getvalue())
-    assert list(st.upload_dir.iterdir()) == []
+    assert list(st.uploads.path.iterdir()) == []
 
 
 # ---------------------------------------------------------------- upload folders' lifetime
@@ -383,7 +385,7 @@ def test_a_stopped_planner_refuses_late_sessions():
 
 def test_plain_state_cleans_its_own_folder():
     st = PlannerState.from_file(PINCH)
-    d = st.upload_dir
+    d = st.uploads.path
     assert d.is_dir()
     st.close()
     assert not d.exists()

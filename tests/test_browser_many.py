@@ -25,7 +25,7 @@ import numpy as np
 import pytest
 
 import solver
-from app.web.panel import fmt_point, fmt_z
+from app.web.plan_html import fmt_point, fmt_z
 from app.web.server import ClientSession, Planner
 from tests.app_harness import PINCH, equal_plan, loop_roundtrip, on_screen, point_on_page, stability_on_page
 from tests.test_browser_planner import ARGS, CHROMIUM, _require_browser, expect_plan, project
@@ -146,7 +146,7 @@ def test_ten_browsers_drag_at_once() -> None:
                     assert good is not None
                     name, owner = "/object/fingers/0/sphere", str(s.client.client_id)
                     # pressed away from the sphere: the finger follows the face under the pointer (a drag that
-                    # starts on the fingertip would keep it on its own face, app.state.edits.drag_ray)
+                    # starts on the fingertip would keep it on its own face, PlannerState.drag_ray)
                     c.drag(name, "start", good.pose.to_world(np.array([0.0, 0.0, -50.0])), owner)
                     t0 = time.perf_counter()
                     j = 0
@@ -196,7 +196,7 @@ def test_ten_browsers_drag_at_once() -> None:
                 t_sent = time.perf_counter()
                 for s in ws_sessions + page_sessions:
                     deadline = time.monotonic() + 20
-                    while time.monotonic() < deadline and (s.dragging is not None or s.worker.busy()):
+                    while time.monotonic() < deadline and (s.ui.dragging is not None or s.worker.busy()):
                         time.sleep(0.02)
                     assert s.wait_idle(90)
                 t_done = time.perf_counter()

@@ -41,7 +41,7 @@ def test_colours_and_picking() -> None:
 def test_map_layer_in_process() -> None:
     with running_planner(PINCH) as planner:
         _, (s,) = connect(planner, 1)
-        layer = s.map_layer
+        layer: Any = s.map_layer  # its map, once drawn
         fire(s, layer.samples, 50)
         fire(s, layer.show, True)
         _wait(lambda: layer.maps_drawn >= 1)
@@ -51,7 +51,7 @@ def test_map_layer_in_process() -> None:
         # another finger moves: the map is computed again, in the background
         first = m
         s.state.move_finger(1, np.array([0.3, -1.0, 0.1]))
-        from app.web.server import Request
+        from app.web.request import Request
 
         s.request(Request("edit"))
         _wait(lambda: layer.map is not first and layer.maps_drawn >= 2)
@@ -69,14 +69,15 @@ def test_map_layer_in_process() -> None:
         assert on_screen(s).plan.best.stability == pytest.approx(want.best.stability, rel=1e-9)
         assert want.best.stability == pytest.approx(layer.map.results[k].stability, rel=1e-4)
         # Place: progress, then the top placements, applied
-        fire(s, layer.budget, 30)
-        fire(s, layer.place)
-        _wait(lambda: layer.placement is not None)
-        assert layer.choices.options[0].startswith("1: z = ")
-        fire(s, layer.preview)
-        assert len(layer.ghosts) == 2
-        fire(s, layer.apply)
-        best = layer.placement.placements[0]
+        places: Any = s.placements  # its placement, once found
+        fire(s, places.budget, 30)
+        fire(s, places.place)
+        _wait(lambda: places.placement is not None)
+        assert places.choices.options[0].startswith("1: z = ")
+        fire(s, places.preview)
+        assert len(places.ghosts) == 2
+        fire(s, places.apply)
+        best = places.placement.placements[0]
         _wait(lambda: np.allclose(on_screen(s).scenario.fingers[1].point, best.points[1], atol=1e-6))
         assert s.wait_idle(120)
         assert on_screen(s).plan.best.stability == pytest.approx(best.result.stability, rel=1e-4)
@@ -99,7 +100,7 @@ def test_map_layer_in_a_real_browser() -> None:
                 page.wait_for_selector('[data-testid="stability"]', timeout=180_000)
                 (s,) = planner.wait_for_session(1)
                 assert s.wait_idle(90)
-                layer = s.map_layer
+                layer: Any = s.map_layer  # its map, once drawn
                 layer.samples.value = 150  # fewer points: a quicker map
                 # the folder's title and the checkbox, clicked as a user would (without waiting for the
                 # software-rendered page to settle: dispatch the click / force the check)
@@ -152,13 +153,13 @@ def test_map_layer_in_a_real_browser() -> None:
 def test_selecting_another_finger_maps_it() -> None:
     with running_planner(PINCH) as planner:
         _, (s,) = connect(planner, 1)
-        layer = s.map_layer
+        layer: Any = s.map_layer  # its map, once drawn
         fire(s, layer.samples, 50)
         fire(s, layer.show, True)
         _wait(lambda: layer.maps_drawn >= 1)
         assert layer.map.finger == 0
         fire(s, s.panel.finger, "1")
         _wait(lambda: layer.map.finger == 1)
-        assert s.selected == 1
+        assert s.ui.selected == 1
         fire(s, layer.show, False)
         assert layer.discs is None and layer.scale.content == "Map off."

@@ -99,7 +99,7 @@ def synthetic_drag(loop: Any, session: Any, i: int, points_obj: list[np.ndarray]
     from types import SimpleNamespace
 
     good = session.state.good
-    handler = session._drag_callback(i)
+    handler = session.drag.callback(i)
     times = []
 
     def event(phase: str, p: np.ndarray) -> Any:
@@ -183,7 +183,7 @@ def test_planner_in_a_real_browser(tmp_path: Path) -> None:
                 page.wait_for_timeout(150)
                 page.mouse.up()
                 deadline = time.monotonic() + 10
-                while time.monotonic() < deadline and (session.dragging is not None or session.worker.busy()):
+                while time.monotonic() < deadline and (session.ui.dragging is not None or session.worker.busy()):
                     time.sleep(0.05)
                 assert session.wait_idle(60)
                 moved = session.state.good
@@ -210,7 +210,7 @@ def test_planner_in_a_real_browser(tmp_path: Path) -> None:
                     f"p95 {np.percentile(lat, 95):.1f} ms, max {lat.max():.1f} ms"
                 )
                 print(f"fingertip move latency (event -> sphere sent): p95 {np.percentile(mov, 95):.2f} ms")
-                parts = np.array(session.breakdown) * 1e3
+                parts = np.array(session.metrics.breakdown) * 1e3
                 print(
                     "  median parts: wait {:.1f} ms, load + plan {:.1f} ms, draw + send {:.1f} ms".format(
                         *np.median(parts, axis=0)

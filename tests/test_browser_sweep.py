@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -35,7 +36,7 @@ def test_sweep_tab_in_a_real_browser() -> None:
                 page.wait_for_selector('[data-testid="stability"]', timeout=180_000)
                 (session,) = planner.wait_for_session(1)
                 assert session.wait_idle(60)
-                tab = session.sweep_tab
+                tab: Any = session.sweep_tab  # its handles' values are set as the browser would
                 page.get_by_role("tab", name="Sweep").click()
                 page.wait_for_selector('[data-testid="sweep-status"][data-state="idle"]', timeout=180_000)
                 # the range and samples as the server sets them (the browser shows them); Run in the browser

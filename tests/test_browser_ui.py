@@ -174,7 +174,7 @@ def test_the_planner_as_people_use_it() -> None:
                     f"browser-side latency (pointermove -> panel text changed) at {VIEWPORT['width']}x"
                     f"{VIEWPORT['height']}: {len(lat)} changes for {n_moves} pointermoves, p50 "
                     f"{np.percentile(lat, 50):.0f} ms, p95 {np.percentile(lat, 95):.0f} ms, max {max(lat):.0f} ms; "
-                    f"server-side p95 {session.drag_latency_p95() * 1e3:.0f} ms"
+                    f"server-side p95 {session.metrics.drag_latency_p95() * 1e3:.0f} ms"
                 )
                 assert on_screen(session).scenario.fingers[0].normal == pytest.approx([0.0, -1.0, 0.0])
 

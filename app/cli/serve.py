@@ -1,15 +1,19 @@
-"""``graspless serve``: the web planner."""
+"""``graspless serve``: the web planner, until Ctrl-C (it prints its address)."""
 
 from __future__ import annotations
 
 import argparse
+import logging
+import signal
 import sys
+import threading
 from pathlib import Path
 
 HELP = "start the web planner"
 
 
 def configure(v: argparse.ArgumentParser) -> None:
+    """Add the command's arguments."""
     v.add_argument(
         "scenario", nargs="?", metavar="SCENARIO.json", help="scenario to open (default: the paper's Example 1 pinch)"
     )
@@ -23,8 +27,8 @@ def configure(v: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Check the scenario, then serve it."""
     import solver
-    from app.web.server import serve
     from solver import ScenarioError
     from solver.io.scenario import ASSETS_DIR
 
@@ -35,3 +39,41 @@ def run(args: argparse.Namespace) -> int:
         print(f"{scenario}: {exc}", file=sys.stderr)
         return 2
     return serve(scenario, host=args.host, port=args.port, auth=False if args.no_auth else None)
+
+
+def serve(scenario_path: Path, host: str = "127.0.0.1", port: int = 8080, *, auth: bool | None = None) -> int:
+    """Start the planner, print its address (with the token, if one is needed) and block until Ctrl-C."""
+    from app.web.server import Planner
+    from solver import ScenarioError
+
+    logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
+    try:
+        planner = Planner(scenario_path, host=host, port=port, auth=auth)
+    except ScenarioError as exc:
+        print(f"{scenario_path}: {exc}")
+        return 2
+    except OSError as exc:
+        print(f"graspless serve: cannot listen on {host}:{port}: {exc}")
+        return 1
+    print(f"graspless planner: {planner.url}  (scenario {scenario_path}; Ctrl-C to stop)", flush=True)
+    stop = threading.Event()
+
+    def on_signal(signum: int, frame: object) -> None:
+        del signum, frame
+        stop.set()
+
+    previous = {}
+    if threading.current_thread() is threading.main_thread():
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            previous[sig] = signal.signal(sig, on_signal)
+    try:
+        while not stop.wait(0.5):
+            pass
+        print("\nstopping", flush=True)
+    except KeyboardInterrupt:
+        print("\nstopping", flush=True)
+    finally:
+        planner.stop()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+    return 0

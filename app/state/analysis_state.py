@@ -7,12 +7,12 @@ keyed by the plan they belong to.
 
 Two kinds of work:
 
-- the *cheap* parts (band, limiting disturbance, witnesses; ~5-30 ms) are
-  computed with each solve while they stay fast (their last cost at most
+- the *cheap* parts (band, limiting disturbance, witnesses) are computed
+  with each solve while they stay fast (their last cost at most
   ``LIVE_ANALYSIS_SECONDS``); otherwise they follow the end of the drag;
-- the *bracket* on the true stability (0.2-0.8 s, budget 1 s) is never part
-  of a solve: it runs in the background after a drag ends (or an edit),
-  then the text is updated.
+- the *bracket* on the true stability (within ``AnalysisSettings.bracket_seconds``)
+  takes many times a solve, so it is never part of one: it runs in the
+  background after a drag ends (or an edit), then the text is updated.
 
 ``Goal`` is the browser's objective: the paper's max-stability, or Section
 IV-D's least force at z >= Z (``plan_options`` are ``solver.plan``'s keywords).
@@ -67,7 +67,7 @@ class Goal:
 
 
 def make_goal(kind: str, min_stability: float) -> Goal:
-    """A checked ``Goal``; ``ScenarioError`` naming the field otherwise."""
+    """Return a checked ``Goal``; ``ScenarioError`` naming the field otherwise."""
     if kind not in ("max-stability", "min-force"):
         raise ScenarioError("objective", f"must be 'max-stability' or 'min-force', got {str(kind)[:40]!r}")
     z = float(min_stability)
@@ -78,8 +78,21 @@ def make_goal(kind: str, min_stability: float) -> Goal:
 
 @dataclass(frozen=True)
 class CheapAnalysis:
-    """The band (per finger, None for a position finger), the limiting disturbance (6,) [N, N m] in the
-    object frame about the centre of mass, and the witnesses of excessive internal force by combination."""
+    """The cheap parts of a plan's analysis.
+
+    Attributes
+    ----------
+    band_fraction : float
+        The band keeps z >= (1 - band_fraction) z*.
+    band : tuple of (float, float) or None, or None
+        Per finger, the band of its command [N] (None for a position finger).
+    limiting : (6,) float or None
+        The limiting disturbance [N, N m], object frame, about the centre of mass.
+    witnesses : dict of int to Witness
+        The witnesses of excessive internal force, by combination.
+    seconds : float
+        What computing them cost [s].
+    """
 
     band_fraction: float
     band: tuple[tuple[float, float] | None, ...] | None
@@ -119,7 +132,7 @@ def cheap_analysis(plan: Plan, settings: AnalysisSettings) -> CheapAnalysis:
 
 
 def bracket_analysis(plan: Plan, settings: AnalysisSettings) -> StabilityBracket | None:
-    """The certified bracket on the true stability of ``plan``'s best (None without a stable best)."""
+    """Return the certified bracket on the true stability of ``plan``'s best (None without a stable best)."""
     best = _best(plan)
     if best is None:
         return None
@@ -129,8 +142,11 @@ def bracket_analysis(plan: Plan, settings: AnalysisSettings) -> StabilityBracket
 
 @dataclass(frozen=True)
 class AnalysisView:
-    """What the planner shows of one plan: ``cheap`` / ``bracket`` None while not (yet) computed;
-    ``pending``: the bracket is being computed (or will be, after the drag); ``error``: why it failed."""
+    """What the planner shows of one plan's analysis.
+
+    ``cheap`` / ``bracket`` are None while not (yet) computed; ``pending``: the
+    bracket is being computed (or will be, after the drag); ``error``: why it failed.
+    """
 
     plan: Plan | None
     cheap: CheapAnalysis | None
@@ -166,12 +182,14 @@ class AnalysisState:
     # ---- the goal and the highlight
 
     def set_goal(self, kind: str, min_stability: float) -> Goal:
+        """Set the browser's objective (checked: ``make_goal``)."""
         goal = make_goal(kind, min_stability)
         with self.lock:
             self.goal = goal
         return goal
 
     def plan_options(self) -> dict[str, Any]:
+        """Return the keywords of ``solver.plan`` for the browser's objective."""
         with self.lock:
             return self.goal.plan_options()
 
@@ -193,7 +211,7 @@ class AnalysisState:
         return not dragging or self.last_cheap_seconds <= LIVE_ANALYSIS_SECONDS
 
     def on_solved(self, plan: Plan, *, dragging: bool) -> AnalysisView:
-        """A new plan on screen: compute the cheap parts now if ``live``; the bracket is left pending."""
+        """Take a new plan on screen: the cheap parts now if ``live``; the bracket is left pending."""
         cheap = None
         if self.live(dragging):
             cheap = self._cheap_of(plan)
@@ -251,10 +269,12 @@ class AnalysisState:
         return self.view()
 
     def cheap_missing(self, plan: Plan) -> bool:
+        """Whether ``plan`` is on screen without its cheap parts (a drag skipped them)."""
         with self.lock:
             return self._plan is plan and self._cheap is None
 
     def view(self) -> AnalysisView:
+        """Return what is known of the plan on screen."""
         with self.lock:
             return AnalysisView(
                 self._plan, self._cheap, self._bracket, self._pending, self.highlight, self.goal, self._error

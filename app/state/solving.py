@@ -14,18 +14,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-from numpy.typing import NDArray
-
 import solver
-from app.web.view import Pose, object_pose
+from app.state.motion import FloorEdge
+from app.state.pose import Pose, object_pose
 from solver import Plan, Scenario, ScenarioError
-from solver.mechanics.geometry import closest_faces
-
-FloatArray = NDArray[np.float64]
-
-#: Digits kept of a dragged fingertip's coordinates (the saved scenario stays readable).
-POINT_DIGITS = 6
 
 _NORMAL_KEY = re.compile(r"fingers\[(\d+)\]\.normal")
 
@@ -73,6 +65,27 @@ def load_with_hints(
     raise ScenarioError("fingers", "could not resolve the fingertip normals")
 
 
+def tumble_allowed(
+    data: dict[str, Any], base_dir: Path | None, hints: dict[int, list[float]], edge: FloorEdge, sense: int
+) -> bool:
+    """Whether the solver accepts a rotation about a floor edge, ``sense`` +1 or -1 along it.
+
+    (The solver rejects motions that push into the environment.)
+    """
+    d = copy_data(data)
+    d["motion"] = {
+        "linear": [0.0, 0.0, 0.0],
+        "angular": [float(v) * sense for v in edge.axis],
+        "about": [float(v) for v in edge.midpoint],
+    }
+    try:
+        scenario, _ = load_with_hints(d, base_dir, hints)
+        solver.build_model(scenario)
+    except ScenarioError as exc:
+        return exc.key != "motion"
+    return True
+
+
 def solve_data(
     data: dict[str, Any],
     base_dir: Path | None,
@@ -92,28 +105,18 @@ def solve_data(
     return Solved(used, scenario, plan, object_pose(scenario), time.perf_counter() - t0, base_dir)
 
 
-def surface_normal_hint(scenario: Scenario, point: FloatArray) -> list[float]:
-    """Inward normal of the face closest to ``point`` (used only when the point is on an edge)."""
-    _, d = closest_faces(scenario.body, np.asarray(point, dtype=float))
-    return [float(v) for v in -scenario.body.face_normals[int(np.argmin(d))]]
-
-
 #: The keys whose contents the planner's edits change in place (on a copy): the rest is shared.
 EDITED_KEYS = ("fingers", "environment")
 
 
 def copy_data(d: dict[str, Any]) -> dict[str, Any]:
-    """A copy of a scenario dict to edit: ``EDITED_KEYS`` deep-copied, everything else shared.
+    """Copy a scenario dict to edit: ``EDITED_KEYS`` deep-copied, everything else shared.
 
     An edit replaces any other value (``pose``, ``motion``, ``object`` ...) by a
     new one and never changes it in place, so unknown keys (carried into the
     plan file) and ``object.shape`` (maybe a big mesh) are never copied.
     """
     return {k: (copy.deepcopy(v) if k in EDITED_KEYS else v) for k, v in d.items()}
-
-
-def round_point(p: FloatArray) -> list[float]:
-    return [round(float(v), POINT_DIGITS) + 0.0 for v in p]
 
 
 def no_stable_reason(plan: Plan) -> str:

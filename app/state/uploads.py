@@ -3,9 +3,9 @@
 A scenario (JSON, or a plan file carrying one) or a mesh (STL, OBJ, PLY) of
 more than ``MAX_UPLOAD_BYTES`` is refused before it is parsed, and the server
 stops buffering a transfer that announces or exceeds it (``app.web.uploads``).
-The limit is below the solver's own ``MAX_FILE_BYTES``: a mesh at that size
-(about 330 000 triangles) takes some 15 s to read, solve and draw, and every
-drag re-reads it; at 8 MiB a binary STL has about 170 000 triangles.
+The limit is below the solver's own ``MAX_FILE_BYTES``: a mesh of that size
+takes many seconds to read, solve and draw, and every drag re-reads it
+(8 MiB hold about 170 000 triangles of a binary STL, 50 bytes each).
 
 An uploaded scenario's ``object.shape.mesh`` must be a relative path without
 ``..`` to an STL, OBJ or PLY file in the browser's own upload folder (the
@@ -42,7 +42,7 @@ def preset_paths() -> dict[str, Path]:
 
 
 def file_stem(name: str) -> str:
-    """A safe download stem from a file name (``ex1-pinch.json`` -> ``ex1-pinch``)."""
+    """Return a safe download stem of a file name (``ex1-pinch.json`` -> ``ex1-pinch``)."""
     base = Path(name).name
     for suffix in (".plan.json", ".json"):
         if base.lower().endswith(suffix):
@@ -59,7 +59,7 @@ def _mib(n: int) -> str:
 
 
 def upload_limit_error(key: str, what: str, size: int) -> ScenarioError:
-    """The error for an upload over ``MAX_UPLOAD_BYTES`` (it names the limit)."""
+    """Return the error for an upload over ``MAX_UPLOAD_BYTES`` (it names the limit)."""
     return ScenarioError(
         key,
         f"the {what} is {size} bytes ({_mib(size)}), more than the planner's upload limit "
@@ -79,7 +79,7 @@ def mesh_roots(upload_dir: Path) -> tuple[Path, Path]:
 
 
 def confine_mesh_path(data: Any, upload_dir: Path) -> Path:
-    """The folder an uploaded scenario's ``object.shape.mesh`` is read from (its ``base_dir``).
+    """Return the folder an uploaded scenario's ``object.shape.mesh`` is read from (its ``base_dir``).
 
     The path must be relative, without ``..``, name an STL, OBJ or PLY file,
     and resolve (symbolic links followed) inside the browser's upload folder

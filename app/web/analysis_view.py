@@ -3,12 +3,12 @@
 ``AnalysisPanel`` creates every GUI handle of the analysis (one place): the
 "Reading the plan" folder with the band / bracket / limiting-disturbance text,
 the "Highlight combination" menu, the objective toggle and the Z slider.
-``AnalysisSession`` joins them to a ``ClientSession`` (``app.web.server``):
+``AnalysisSession`` joins them to a browser's session (``AnalysisHost``):
 
 - ``plan_options()``: the keywords of ``solver.plan`` for the browser's objective;
 - ``after_solve(solved, dragging=)``: in the solve thread, the cheap parts (when live);
 - ``draw(solved)``: inside ``client.atomic()``, the text and the scene layer, and the bands
-  beside the commands of the panel's results table (``with_bands``: after ``Panel.show``);
+  beside the commands of the panel's results table (``with_bands``: after ``PanelWriter.show``);
 - ``after_draw(solved, dragging=)``: after a drag ends or an edit, the bracket (and
   the cheap parts if the drag skipped them) on the planner's analysis thread,
   then the text and layer again;
@@ -28,18 +28,25 @@ import logging
 import math
 import re
 from concurrent.futures import Executor
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 import viser
 from numpy.typing import NDArray
 
 from app.state.analysis_state import MAX_MIN_STABILITY, AnalysisState, AnalysisView
-from app.state.planner_state import Solved
+from app.state.planner_state import PlannerState
+from app.state.solving import Solved
 from app.web import view as V
-from app.web.scene import Retained, Sizes
+from app.web.plan_html import DASH
+from app.web.request import Request
+from app.web.retained import Retained
+from app.web.scene import SceneView
+from app.web.view import Sizes
+from app.web.wiring import Wiring
 from app.web.worker import LatestOnly
-from solver import Mode
+from solver import Mode, Plan
+from solver.analysis import Witness
 from solver.errors import ScenarioError
 
 log = logging.getLogger(__name__)
@@ -75,7 +82,7 @@ def band_text(f: float, band: tuple[float, float]) -> str:
 def bracket_text(z: float | None, view: AnalysisView) -> str:
     """``z = 2.372 (true 2.5-2.6)``, or what is happening instead of the bracket."""
     if z is None:
-        return "z = –"
+        return f"z = {DASH}"
     head = "z = unbounded" if z == math.inf else f"z = {z:.4g}"
     b = view.bracket
     if b is not None:
@@ -89,8 +96,10 @@ _BAND_SPAN = re.compile(r'<span data-testid="fcom-band-\d+">[^<]*</span>')
 
 
 def with_bands(results: str, view: AnalysisView, plan: Any) -> str:
-    """The panel's results table with each force finger's band after its command (``fcom-I`` cells):
-    ``6.480 / 10 (6.03-6.83)``.  Bands shown before are replaced; a table without such cells is left as is."""
+    """Write each force finger's band after its command in the panel's results table (``fcom-I`` cells).
+
+    ``6.480 / 10 (6.03-6.83)``.  Bands shown before are replaced; a table without such cells is left as is.
+    """
     out = _BAND_SPAN.sub("", results)
     cheap = view.cheap if view.plan is plan else None
     if cheap is None or cheap.band is None:
@@ -105,7 +114,7 @@ def with_bands(results: str, view: AnalysisView, plan: Any) -> str:
 
 
 def highlight_options(solved: Solved) -> list[str]:
-    """The highlight menu: none, then each combination with excessive internal force."""
+    """Return the highlight menu: none, then each combination with excessive internal force."""
     out = [NO_HIGHLIGHT]
     for k, c in enumerate(solved.plan.combinations):
         if c.internal_force:
@@ -114,7 +123,7 @@ def highlight_options(solved: Solved) -> list[str]:
 
 
 def option_index(option: str) -> int | None:
-    """Combination index of a highlight menu entry (None for none); ``ScenarioError`` if it is not one."""
+    """Return the combination index of a highlight menu entry (None for none); ``ScenarioError`` if none."""
     if option == NO_HIGHLIGHT:
         return None
     head = str(option).split(" ")[0]
@@ -124,7 +133,7 @@ def option_index(option: str) -> int | None:
 
 
 def analysis_html(solved: Solved, view: AnalysisView) -> str:
-    """The text block: bracket (with tooltip), bands, limiting disturbance, highlighted witness, objective."""
+    """Write the text block: bracket (with tooltip), bands, limiting disturbance, highlighted witness, objective."""
     plan = solved.plan
     mine = view.plan is plan
     cheap = view.cheap if mine else None
@@ -208,6 +217,7 @@ class AnalysisPanel:
             )
 
     def show(self, solved: Solved, view: AnalysisView) -> None:
+        """Write the analysis of ``solved`` into the folder (text, highlight menu)."""
         self.text.content = analysis_html(solved, view)
         opts = highlight_options(solved)
         if tuple(self.highlight.options) != tuple(opts):
@@ -219,7 +229,7 @@ class AnalysisPanel:
 
 
 def tube(a: FloatArray, b: FloatArray, radius: float, sides: int = 14) -> tuple[FloatArray, NDArray[np.int64]]:
-    """A closed cylinder mesh from ``a`` to ``b`` (vertices (2 sides + 2, 3), faces (4 sides, 3))."""
+    """Return a closed cylinder mesh from ``a`` to ``b`` (vertices (2 sides + 2, 3), faces (4 sides, 3))."""
     axis = np.asarray(b, float) - np.asarray(a, float)
     u, v = V.perpendicular(axis / max(float(np.linalg.norm(axis)), 1e-300))
     t = np.linspace(0.0, 2 * math.pi, sides, endpoint=False)
@@ -237,56 +247,48 @@ def tube(a: FloatArray, b: FloatArray, radius: float, sides: int = 14) -> tuple[
     return verts, np.vstack([side, caps]).astype(np.int64)
 
 
+def _draw_bands(R: Retained, plan: Plan, band: tuple[tuple[float, float] | None, ...], S: Sizes) -> None:
+    """Draw each force finger's band as a translucent segment on its command arrow."""
+    for i, b in enumerate(band):
+        fc = plan.model.fingers[i]
+        if b is None or not fc.f_max > 0:
+            continue
+        inner = fc.point - fc.normal * (2 * S.finger_radius)
+        lo, hi = (inner - fc.normal * (S.command * min(max(x / fc.f_max, 0.0), 1.0)) for x in b)
+        if float(np.linalg.norm(hi - lo)) < 1e-3 * S.L:
+            hi = lo - fc.normal * 1e-3 * S.L
+        verts, faces = tube(lo, hi, 3.2 * S.shaft)
+        R.mesh(f"/object/analysis/band/{i}", verts, faces, BAND_COLOR, opacity=0.45, side="double", flat_shading=False)
+
+
+def _draw_witness(R: Retained, solved: Solved, k: int, w: Witness, S: Sizes) -> None:
+    """Draw the contacts and fingers that squeeze the object in combination ``k`` (its witness ``w``)."""
+    model = solved.plan.model
+    for c in w.environment:
+        point = model.env[c].point
+        R.sphere(f"/object/analysis/witness/contacts/{c}", 2.2 * S.contact_radius, SQUEEZE_COLOR, point, opacity=0.75)
+    for i in w.fingers:
+        centre = model.fingers[i].point - S.finger_radius * model.fingers[i].normal
+        R.sphere(f"/object/analysis/witness/fingers/{i}", 1.6 * S.finger_radius, SQUEEZE_COLOR, centre, opacity=0.5)
+    pts = [model.env[c].point for c in w.environment] + [model.fingers[i].point for i in w.fingers]
+    if pts:
+        up = solved.pose.up_in_object()
+        R.label("/object/analysis/witness/label", f"#{k} squeezes", np.mean(pts, axis=0) + 0.3 * S.L * up)
+
+
 def draw_layer(R: Retained, solved: Solved, view: AnalysisView) -> None:
-    """The analysis layer of the scene under ``/object/analysis`` (call between ``begin`` and ``sweep``)."""
-    plan = solved.plan
-    if view.plan is not plan or view.cheap is None:
+    """Draw the analysis layer of the scene under ``/object/analysis`` (between ``begin`` and ``sweep``)."""
+    if view.plan is not solved.plan or view.cheap is None:
         return
     cheap = view.cheap
     S = Sizes(solved.scenario.body.extent)
     if cheap.band is not None:
-        for i, b in enumerate(cheap.band):
-            fc = plan.model.fingers[i]
-            if b is None or not fc.f_max > 0:
-                continue
-            inner = fc.point - fc.normal * (2 * S.finger_radius)
-            lo, hi = (inner - fc.normal * (S.command * min(max(x / fc.f_max, 0.0), 1.0)) for x in b)
-            if float(np.linalg.norm(hi - lo)) < 1e-3 * S.L:
-                hi = lo - fc.normal * 1e-3 * S.L
-            verts, faces = tube(lo, hi, 3.2 * S.shaft)
-            R.mesh(
-                f"/object/analysis/band/{i}", verts, faces, BAND_COLOR, opacity=0.45, side="double", flat_shading=False
-            )
-    com = solved.scenario.body.com
+        _draw_bands(R, solved.plan, cheap.band, S)
     if cheap.limiting is not None:
-        _draw_limiting(R, com, cheap.limiting, S)
-    if view.highlight is not None:
-        w = cheap.witnesses.get(view.highlight)
-        if w is not None:
-            for k in w.environment:
-                R.sphere(
-                    f"/object/analysis/witness/contacts/{k}",
-                    2.2 * S.contact_radius,
-                    SQUEEZE_COLOR,
-                    plan.model.env[k].point,
-                    opacity=0.75,
-                )
-            for i in w.fingers:
-                R.sphere(
-                    f"/object/analysis/witness/fingers/{i}",
-                    1.6 * S.finger_radius,
-                    SQUEEZE_COLOR,
-                    plan.model.fingers[i].point - S.finger_radius * plan.model.fingers[i].normal,
-                    opacity=0.5,
-                )
-            pts = [plan.model.env[k].point for k in w.environment] + [plan.model.fingers[i].point for i in w.fingers]
-            if pts:
-                up = solved.pose.up_in_object()
-                R.label(
-                    "/object/analysis/witness/label",
-                    f"#{view.highlight} squeezes",
-                    np.mean(pts, axis=0) + 0.3 * S.L * up,
-                )
+        _draw_limiting(R, solved.scenario.body.com, cheap.limiting, S)
+    w = cheap.witnesses.get(view.highlight) if view.highlight is not None else None
+    if w is not None and view.highlight is not None:
+        _draw_witness(R, solved, view.highlight, w, S)
 
 
 def _draw_limiting(R: Retained, com: FloatArray, wrench: FloatArray, S: Sizes) -> None:
@@ -321,27 +323,53 @@ def _draw_limiting(R: Retained, com: FloatArray, wrench: FloatArray, S: Sizes) -
     R.label(f"{base}/label", f"limiting disturbance {nF:.3g} N, {nM:.3g} N m", tip, anchor="top-center")
 
 
+class AnalysisHost(Protocol):
+    """What the analysis uses of its browser's session."""
+
+    @property
+    def client(self) -> viser.ClientHandle:
+        """The browser (its panel and scene)."""
+        ...
+
+    @property
+    def state(self) -> PlannerState:
+        """The browser's scenario being edited (its plan on screen)."""
+        ...
+
+    @property
+    def view(self) -> SceneView:
+        """The browser's scene (its lock orders the analysis' redraws with the others)."""
+        ...
+
+    @property
+    def closed(self) -> bool:
+        """Whether the browser has left."""
+        ...
+
+
 class AnalysisSession:
-    """The analysis of one browser's ``ClientSession`` (see the module docstring for the hooks)."""
+    """The analysis of one browser (see the module docstring for the hooks).
 
-    def __init__(self, session: Any, executor: Executor) -> None:
-        self.session = session
+    ``results`` is the panel's plan table (the bands go beside its commands);
+    the analysis folder is placed at ``order`` in the panel.
+    """
+
+    def __init__(
+        self, host: AnalysisHost, executor: Executor, wiring: Wiring, results: viser.GuiHtmlHandle, order: float
+    ) -> None:
+        self.host = host
+        self.results = results
         self.state = AnalysisState()
-        order = getattr(session.panel.combinations, "order", None)
-        self.panel = AnalysisPanel(session.client.gui, None if order is None else float(order) + 0.5)
-        self.layer = Retained(session.client.scene)
+        self.panel = AnalysisPanel(host.client.gui, order)
+        self.layer = Retained(host.client.scene)
         self.worker: LatestOnly[Solved] = LatestOnly(executor, self._complete)
-        self._wire()
+        wiring.pick(self.panel.highlight, self._choose_highlight)
+        wiring.pick(self.panel.min_stability, self._set_goal)
+        wiring.click(self.panel.goal, self._set_goal)
 
-    def _wire(self) -> None:
-        actions, p = self.session.actions, self.panel
-        actions._on(p.highlight, self._choose_highlight)
-        actions._on(p.min_stability, self._set_goal)
-        p.goal.on_click(actions._guard(self._set_goal))
+    # ---- actions (run by ``Wiring.safe``: errors become notifications)
 
-    # ---- actions (run by the session's ``_safe``: errors become notifications)
-
-    def _set_goal(self) -> Any:
+    def _set_goal(self) -> Request | None:
         kind = GOALS.get(str(self.panel.goal.value))
         if kind is None:
             raise ScenarioError("objective", f"no objective {str(self.panel.goal.value)[:40]!r}")
@@ -352,19 +380,18 @@ class AnalysisSession:
         goal = self.state.set_goal(kind, float(z))
         if goal == old or (goal.kind == old.kind == "max-stability"):
             return None
-        from app.web.server import Request
-
         return Request("edit")
 
     def _choose_highlight(self) -> None:
         self.state.set_highlight(option_index(str(self.panel.highlight.value)))
-        good = self.session.state.good
+        good = self.host.state.good
         if good is not None:
             self._redraw(good)
 
     # ---- the hooks
 
     def plan_options(self) -> dict[str, Any]:
+        """Return the keywords of ``solver.plan`` for the browser's objective."""
         return self.state.plan_options()
 
     def after_solve(self, solved: Solved, *, dragging: bool) -> None:
@@ -372,11 +399,11 @@ class AnalysisSession:
         self.state.on_solved(solved.plan, dragging=dragging)
 
     def draw(self, solved: Solved) -> None:
-        """Text and scene layer of ``solved`` (inside ``client.atomic()`` and the view's lock)."""
+        """Draw the text and scene layer of ``solved`` (inside ``client.atomic()`` and the view's lock)."""
         view = self.state.view()
         self.panel.show(solved, view)
-        results = getattr(self.session.panel, "results", None)  # the Plan table: bands beside the commands
-        if results is not None and isinstance(results.content, str):
+        results = self.results  # the Plan table: bands beside the commands
+        if isinstance(results.content, str):
             banded = with_bands(results.content, view, solved.plan)
             if banded != results.content:
                 results.content = banded
@@ -390,27 +417,29 @@ class AnalysisSession:
             self.worker.submit(solved)
 
     def close(self) -> None:
+        """Stop: pending analysis work is dropped."""
         self.worker.close()
 
     def wait_idle(self, timeout: float = 10.0) -> bool:
+        """Block until no analysis work is pending (tests)."""
         return self.worker.wait_idle(timeout)
 
     def _complete(self, solved: Solved) -> None:
-        if self.session.closed or self.session.state.good is not solved:
+        if self.host.closed or self.host.state.good is not solved:
             return
         try:
             done = self.state.complete(solved.plan)
         except Exception:  # a bug in the numerics must not stop the planner
             log.exception("analysis failed")
             return
-        if done is not None and self.session.state.good is solved and not self.session.closed:
+        if done is not None and self.host.state.good is solved and not self.host.closed:
             self._redraw(solved)
 
     def _redraw(self, solved: Solved) -> None:
         try:
-            with self.session.view.lock, self.session.client.atomic():
+            with self.host.view.lock, self.host.client.atomic():
                 self.draw(solved)
-            self.session.client.flush()
+            self.host.client.flush()
         except Exception:
             log.exception("analysis drawing failed")
 

@@ -2,8 +2,8 @@
 
 A drag event is handled on the server's event loop (which serves every
 browser), so ``DragPipeline.on_event`` only records the pointer and returns:
-the ray cast (O(faces): ~90 ms for 170 000 triangles) runs on the planner's
-pointer threads (``process``), and the re-solve on the solver threads.
+the ray cast (O(faces): long for a big mesh) runs on the planner's pointer
+threads (``process``), and the re-solve on the solver threads.
 
 Floods: a browser sends a drag update about every 50 ms; updates beyond
 ``MAX_DRAG_RATE`` per second (a token bucket of ``DRAG_BURST``) are dropped at
@@ -18,22 +18,23 @@ from __future__ import annotations
 import logging
 import threading
 import time
-from collections.abc import Callable, Coroutine
+from collections.abc import Callable
 from concurrent.futures import Executor
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 import numpy as np
 import viser
 
+from app.state.planner_state import PlannerState
 from app.web.inputs import finite_point
-from app.web.metrics import keep
+from app.web.metrics import Metrics, keep
+from app.web.notifier import NoteColor
 from app.web.request import Request
+from app.web.scene import DragCallback, SceneView
+from app.web.ui_state import UiState
 from app.web.worker import LatestOnly
 from solver import ScenarioError
-
-if TYPE_CHECKING:
-    from app.web.session import ClientSession
 
 log = logging.getLogger(__name__)
 
@@ -41,6 +42,48 @@ log = logging.getLogger(__name__)
 MAX_DRAG_RATE = 60.0
 #: Updates a browser may send at once before the rate applies.
 DRAG_BURST = 30.0
+
+
+class DragHost(Protocol):
+    """What the drag pipeline uses of its browser's session."""
+
+    @property
+    def client(self) -> viser.ClientHandle:
+        """The browser (its camera is the pointer ray's origin)."""
+        ...
+
+    @property
+    def state(self) -> PlannerState:
+        """The browser's scenario being edited (fingers are moved there)."""
+        ...
+
+    @property
+    def view(self) -> SceneView:
+        """The browser's scene (the sphere is moved at once)."""
+        ...
+
+    @property
+    def ui(self) -> UiState:
+        """The browser's selected and dragged finger."""
+        ...
+
+    @property
+    def metrics(self) -> Metrics:
+        """The browser's measurements (drag counts and latencies)."""
+        ...
+
+    @property
+    def closed(self) -> bool:
+        """Whether the browser has left."""
+        ...
+
+    def request(self, req: Request) -> None:
+        """Solve the state again, for ``req``."""
+        ...
+
+    def notify(self, title: str, body: str, color: NoteColor = "red") -> None:
+        """Show a notification."""
+        ...
 
 
 @dataclass(frozen=True)
@@ -64,6 +107,7 @@ class RateLimit:
         self._t = clock()
 
     def allow(self) -> bool:
+        """Whether one more event may pass now (takes a token)."""
         now = self.clock()
         self._tokens = min(self.burst, self._tokens + (now - self._t) * self.rate)
         self._t = now
@@ -76,7 +120,7 @@ class RateLimit:
 class DragPipeline:
     """The drag events of one browser's fingertips (see the module's docstring)."""
 
-    def __init__(self, session: ClientSession, executor: Executor) -> None:
+    def __init__(self, session: DragHost, executor: Executor) -> None:
         self.session = session
         self._pointers: dict[int, Pointer] = {}
         self._lock = threading.Lock()
@@ -85,8 +129,8 @@ class DragPipeline:
         self.grabbed: dict[int, bool] = {}
         self.worker: LatestOnly[bool] = LatestOnly(executor, self.process)
 
-    def callback(self, i: int) -> Callable[[viser.SceneNodeDragEvent[Any]], Coroutine[Any, Any, None]]:
-        """The ``on_drag`` handler of finger ``i``'s sphere."""
+    def callback(self, i: int) -> DragCallback:
+        """Return the ``on_drag`` handler of finger ``i``'s sphere."""
 
         async def on_drag(event: viser.SceneNodeDragEvent[Any]) -> None:
             t0 = time.perf_counter()
@@ -110,8 +154,8 @@ class DragPipeline:
         if s.closed:
             return
         if event.phase == "start":
-            s.dragging = i
-            s.selected = i
+            s.ui.dragging = i
+            s.ui.selected = i
             # pressed on the sphere (every drag in a browser): the finger stays on its own face
             origin, through = finite_point(event.client.camera.position), finite_point(event.end_position)
             self.grabbed[i] = origin is not None and through is not None and s.state.grabs(i, origin, through)
@@ -134,7 +178,7 @@ class DragPipeline:
         self.worker.submit(True)
 
     def process(self, _: bool) -> None:
-        """The newest pointer of each dragged finger: cast it, move the sphere at once, request a re-solve."""
+        """Take the newest pointer of each dragged finger: cast it, move the sphere at once, request a re-solve."""
         with self._lock:
             items = sorted(self._pointers.items())
             self._pointers.clear()
@@ -161,8 +205,8 @@ class DragPipeline:
                 if moved:
                     s.client.flush()
                 keep(s.metrics.move_latencies, time.perf_counter() - ptr.t0)
-        if ptr.final and s.dragging == i:
-            s.dragging = None
+        if ptr.final and s.ui.dragging == i:
+            s.ui.dragging = None
         if hit_point is not None or ptr.final:
             s.request(
                 Request(

@@ -1,4 +1,4 @@
-"""The planner's "Map" layer: the selected finger's stability map painted on the faces, and placements.
+"""The planner's "Map" layer: the selected finger's stability map painted on the faces.
 
 Each map point is a small disc on its face, coloured by the best stability z
 there (a colour bar with the scale in the panel), grey where no combination
@@ -6,14 +6,12 @@ is stable, pale where the best modes differ from the current ones.  The map
 is computed on a thread of its own (``solver.stability_map``, newest request
 only, a stale computation gives up at its next chunk), so dragging never
 waits for it; it is recomputed when anything but the selected finger changes.
-A click on a disc moves the selected finger there.  "Place" runs
-``solver.place`` with a progress bar and lists the top placements to preview
-(ghost fingertips) and apply.
+A click on a disc moves the selected finger there.  The Map folder's
+placements are ``app.web.placements``.
 
-Scene paths: ``/object/map/discs``, ``/object/map/preview/I``.  The layer
-attaches to a ``ClientSession`` with ``attach_map_layer(session)``; it only
-reads frozen results (``Solved``, ``StabilityMap``, ``Placement``) and draws
-inside ``client.atomic()``.
+Scene path: ``/object/map/discs``.  The layer only reads frozen results
+(``Solved``, ``StabilityMap``) and draws inside ``client.atomic()``; the
+session calls ``on_plan`` after each plan it draws.
 """
 
 from __future__ import annotations
@@ -21,16 +19,25 @@ from __future__ import annotations
 import json
 import logging
 import math
-import threading
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
+import viser
 from numpy.typing import NDArray
 
-from app.state.planner_state import Solved
+import solver
+from app.state.planner_state import PlannerState
+from app.state.rotations import wxyz_turning_z_to
+from app.state.solving import Solved
+from app.web.in_flight import put
+from app.web.notifier import NoteColor
+from app.web.request import Request
+from app.web.ui_state import UiState
 from app.web.worker import LatestOnly
+from solver.mechanics.faces import faces_of
 
 log = logging.getLogger(__name__)
 FloatArray = NDArray[np.float64]
@@ -68,13 +75,13 @@ def disc_colors(
 
 
 def colorbar_image(width: int = 256, height: int = 14) -> NDArray[np.uint8]:
-    """The colour bar (height, width, 3)."""
+    """Return the colour bar image (height, width, 3)."""
     row = colormap(np.linspace(0.0, 1.0, width))
     return np.repeat(row[None, :, :], height, axis=0)
 
 
 def pick(points: FloatArray, origin: FloatArray, direction: FloatArray, radius: float) -> int | None:
-    """The map point (index into ``points`` (N, 3)) a ray hits first, within ``radius`` of the ray; None if none."""
+    """Return the map point (index into ``points`` (N, 3)) a ray hits first, within ``radius``; None if none."""
     d = direction / max(float(np.linalg.norm(direction)), 1e-300)
     rel = points - origin[None, :]
     t = rel @ d
@@ -85,19 +92,8 @@ def pick(points: FloatArray, origin: FloatArray, direction: FloatArray, radius: 
     return int(near[np.argmin(t[near])])
 
 
-def quaternion_to(normal: FloatArray) -> FloatArray:
-    """wxyz of the rotation taking +z to unit ``normal``."""
-    z = np.array([0.0, 0.0, 1.0])
-    c = float(z @ normal)
-    if c < -1 + 1e-12:
-        return np.array([0.0, 1.0, 0.0, 0.0])
-    axis = np.cross(z, normal)
-    q = np.array([1.0 + c, *axis])
-    return q / np.linalg.norm(q)
-
-
 def disc_mesh(sides: int = 8) -> tuple[FloatArray, NDArray[np.int64]]:
-    """A unit disc in the xy plane facing +z: (sides + 1, 3) vertices and (sides, 3) faces."""
+    """Return a unit disc in the xy plane facing +z: (sides + 1, 3) vertices and (sides, 3) faces."""
     t = np.linspace(0.0, 2 * math.pi, sides, endpoint=False)
     v = np.concatenate([[[0.0, 0.0, 0.0]], np.stack([np.cos(t), np.sin(t), np.zeros(sides)], axis=1)])
     f = np.array([[0, 1 + k, 1 + (k + 1) % sides] for k in range(sides)], dtype=np.int64)
@@ -105,11 +101,58 @@ def disc_mesh(sides: int = 8) -> tuple[FloatArray, NDArray[np.int64]]:
 
 
 def map_key(solved: Solved, finger: int, samples: int) -> str:
-    """What a map depends on: the scenario without the mapped finger's point, the finger, the samples."""
+    """Return what a map depends on: the scenario without the mapped finger's point, the finger, the samples."""
     data = json.loads(json.dumps(solved.data))
     if 0 <= finger < len(data.get("fingers", [])):
         data["fingers"][finger] = {k: v for k, v in data["fingers"][finger].items() if k not in ("point", "normal")}
     return json.dumps([data, finger, samples, str(solved.base_dir)], sort_keys=True)
+
+
+class MapHost(Protocol):
+    """What the Map folder (map and placements) uses of its browser's session."""
+
+    @property
+    def client(self) -> viser.ClientHandle:
+        """The browser (its panel and scene)."""
+        ...
+
+    @property
+    def state(self) -> PlannerState:
+        """The browser's scenario being edited (fingers are moved there)."""
+        ...
+
+    @property
+    def ui(self) -> UiState:
+        """The browser's selected finger (the one mapped)."""
+        ...
+
+    @property
+    def closed(self) -> bool:
+        """Whether the browser has left."""
+        ...
+
+    def request(self, req: Request) -> None:
+        """Solve the state again, for ``req``."""
+        ...
+
+    def notify(self, title: str, body: str, color: NoteColor = "red") -> None:
+        """Show a notification."""
+        ...
+
+
+def guarded(host: MapHost, title: str, action: Callable[[], None]) -> Callable[[Any], None]:
+    """Return a callback running ``action`` on the browser's own events; a failure is notified as ``title``."""
+
+    def cb(event: Any) -> None:
+        if getattr(event, "client", None) is None or host.closed:
+            return
+        try:
+            action()
+        except Exception as exc:  # a bad click must never stop the planner
+            log.exception("%s action failed", title)
+            host.notify(title, f"{type(exc).__name__}: {exc}", "red")
+
+    return cb
 
 
 class _Stale(Exception):
@@ -125,64 +168,41 @@ class _Job:
 
 
 class MapLayer:
-    """The Map folder of one browser's panel and the map's scene nodes."""
+    """The map part of one browser's Map folder: its handles (created inside the folder) and the discs."""
 
-    def __init__(self, session: Any) -> None:
-        self.session = session
-        self.client = session.client
+    def __init__(self, host: MapHost, finger_menu: viser.GuiDropdownHandle[str]) -> None:
+        self.host = host
+        self.client = host.client
         gui = self.client.gui
         self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="graspless-map")
-        self._place_pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="graspless-place")
         self.worker: LatestOnly[_Job] = LatestOnly(self._pool, self._compute)
-        self.lock = threading.Lock()
         self.key: str | None = None  # of the newest map asked for
-        self.map: Any = None  # the StabilityMap on screen
+        self.map: solver.StabilityMap | None = None  # the map on screen
         self.map_solved: Solved | None = None
-        self.placement: Any = None
         self.discs: Any = None
-        self.ghosts: list[Any] = []
         self.maps_drawn = 0
         self.radius = 0.0
-        with gui.add_folder("Map", expand_by_default=False):
-            self.show = gui.add_checkbox(
-                "Show map", initial_value=False, hint="paint the selected finger's best stability over the faces"
-            )
-            self.samples = gui.add_slider("Map points", min=50, max=1000, step=50, initial_value=DEFAULT_SAMPLES)
-            self.bar = gui.add_image(colorbar_image(), label="z")
-            self.scale = gui.add_markdown("Map off.")
-            self.progress = gui.add_progress_bar(0.0, visible=False, animated=True)
-            self.budget = gui.add_number("Place: budget", initial_value=DEFAULT_BUDGET, min=10, max=20000, step=10)
-            self.place = gui.add_button("Place")
-            self.choices = gui.add_dropdown("Top placements", options=["(none yet)"])
-            self.preview = gui.add_button("Preview")
-            self.apply = gui.add_button("Apply")
-        self.show.on_update(lambda e: self._safe(self._toggle, e))
-        self.samples.on_update(lambda e: self._safe(self._refresh, e))
-        finger_menu = getattr(session.panel, "finger", None)
-        if finger_menu is not None:  # another finger selected in the panel: its map
-            finger_menu.on_update(lambda e: self._safe(lambda: self._refresh(str(finger_menu.value)), e))
-        self.place.on_click(lambda e: self._safe(self._start_place, e))
-        self.preview.on_click(lambda e: self._safe(self._preview, e))
-        self.apply.on_click(lambda e: self._safe(self._apply, e))
-
-    # ---- plumbing
-
-    def _safe(self, action: Any, event: Any) -> None:
-        if getattr(event, "client", None) is None or self.session.closed:
-            return
-        try:
-            action()
-        except Exception as exc:  # a bad click must never stop the planner
-            log.exception("map action failed")
-            self.session.notify("Map", f"{type(exc).__name__}: {exc}", "red")
+        self.show = gui.add_checkbox(
+            "Show map", initial_value=False, hint="paint the selected finger's best stability over the faces"
+        )
+        self.samples = gui.add_slider("Map points", min=50, max=1000, step=50, initial_value=DEFAULT_SAMPLES)
+        self.bar = gui.add_image(colorbar_image(), label="z")
+        self.scale = gui.add_markdown("Map off.")
+        #: the folder's progress bar (the placements' too)
+        self.progress = gui.add_progress_bar(0.0, visible=False, animated=True)
+        self.show.on_update(guarded(host, "Map", self._toggle))
+        self.samples.on_update(guarded(host, "Map", self._refresh))
+        # another finger selected in the panel: its map
+        finger_menu.on_update(guarded(host, "Map", lambda: self._refresh(str(finger_menu.value))))
 
     def close(self) -> None:
+        """Stop computing (a running chunk gives up)."""
         self.key = None
         self.worker.close()
         self._pool.shutdown(wait=False, cancel_futures=True)
-        self._place_pool.shutdown(wait=False, cancel_futures=True)
 
     def wait_idle(self, timeout: float = 60.0) -> bool:
+        """Block until no map is being computed (tests)."""
         return self.worker.wait_idle(timeout)
 
     # ---- the map
@@ -191,7 +211,7 @@ class MapLayer:
         """After each drawn plan: a new map when anything else than the mapped finger changed; else re-dim."""
         if not self.show.value:
             return
-        finger = min(int(self.session.selected) if finger is None else finger, solved.scenario.n - 1)
+        finger = min(int(self.host.ui.selected) if finger is None else finger, solved.scenario.n - 1)
         if finger < 0:
             return
         key = map_key(solved, finger, int(self.samples.value))
@@ -213,25 +233,23 @@ class MapLayer:
         self._refresh()
 
     def _refresh(self, menu: str | None = None) -> None:
-        good = self.session.state.good
+        good = self.host.state.good
         if good is not None and self.show.value:
             finger = int(menu) if menu is not None and menu.isdecimal() and len(menu) <= 3 else None
             self.key = None
             self.on_plan(good, finger)
 
     def _compute(self, job: _Job) -> None:
-        import solver
-
-        if job.key != self.key or self.session.closed:
+        if job.key != self.key or self.host.closed:
             return
 
         def progress(done: int, total: int) -> None:
-            if job.key != self.key or self.session.closed:
+            if job.key != self.key or self.host.closed:
                 raise _Stale
-            self.progress.value = 100.0 * done / max(total, 1)
+            put(self.progress, 100.0 * done / max(total, 1))
 
         self.progress.visible = True
-        self.progress.value = 0.0
+        put(self.progress, 0.0)
         self.scale.content = f"Computing the map of finger {job.finger} ({job.samples} points)..."
         try:
             m = solver.stability_map(job.solved.scenario, job.finger, job.samples, chunk=CHUNK, progress=progress)
@@ -242,11 +260,22 @@ class MapLayer:
             return
         finally:
             self.progress.visible = False
-        if job.key != self.key or self.session.closed:
+        if job.key != self.key or self.host.closed:
             return
         self.map, self.map_solved = m, job.solved
-        good = self.session.state.good
+        good = self.host.state.good
         self._draw(good if good is not None else job.solved)
+
+    def _scale_text(self, m: solver.StabilityMap, lo: float, hi: float) -> str:
+        z = m.stability
+        stable = int((~np.isnan(z)).sum())
+        if not stable:
+            return f"Finger {m.finger}: no stable mode at any of the {len(z)} points (all grey)."
+        return (
+            f"Finger {m.finger}: z from **{lo:.3g}** (dark) to **{hi:.3g}** (yellow); {stable} of {len(z)} "
+            f"points stable, grey: no stable mode, pale: other modes than now. Click a disc to move "
+            f"finger {m.finger} there."
+        )
 
     def _draw(self, current: Solved) -> None:
         m = self.map
@@ -258,14 +287,14 @@ class MapLayer:
         cur = tuple(x.value for x in current.plan.best.modes) if current.plan.stable else None
         colors = disc_colors(z, [r.modes for r in m.results], cur, (lo, hi))
         body = m.scenario.body
-        self.radius = 0.45 * math.sqrt(sum(f.area for f in _faces(body)) / max(len(z), 1))
+        self.radius = 0.45 * math.sqrt(sum(f.area for f in faces_of(body)) / max(len(z), 1))
         pos = m.surface.points + 0.004 * body.extent * m.surface.normal
-        wxyz = np.array([quaternion_to(n) for n in m.surface.normal])
-        v, f = disc_mesh()
+        wxyz = wxyz_turning_z_to(m.surface.normal)
         with self.client.atomic():
             if self.discs is None or len(self.discs.batched_positions) != len(pos):
                 if self.discs is not None:
                     self.discs.remove()
+                v, f = disc_mesh()
                 self.discs = self.client.scene.add_batched_meshes_simple(
                     "/object/map/discs",
                     v * self.radius,
@@ -278,30 +307,23 @@ class MapLayer:
                     receive_shadow=False,
                     side="double",
                 )
-                self.discs.on_click(lambda e: self._safe_click(e))
+                self.discs.on_click(self._on_click)
             else:
                 self.discs.batched_wxyzs, self.discs.batched_positions = wxyz, pos
                 self.discs.batched_colors = colors
-            stable = int(ok.sum())
-            self.scale.content = (
-                f"Finger {m.finger}: z from **{lo:.3g}** (dark) to **{hi:.3g}** (yellow); {stable} of {len(z)} "
-                f"points stable, grey: no stable mode, pale: other modes than now. Click a disc to move "
-                f"finger {m.finger} there."
-                if stable
-                else f"Finger {m.finger}: no stable mode at any of the {len(z)} points (all grey)."
-            )
+            self.scale.content = self._scale_text(m, lo, hi)
         self.client.flush()
         self.maps_drawn += 1
 
-    def _safe_click(self, event: Any) -> None:
+    def _on_click(self, event: Any) -> None:
         try:
             self.click(np.asarray(event.ray_origin, float), np.asarray(event.ray_direction, float))
         except Exception as exc:
             log.exception("map click failed")
-            self.session.notify("Map", f"{type(exc).__name__}: {exc}", "red")
+            self.host.notify("Map", f"{type(exc).__name__}: {exc}", "red")
 
     def click(self, origin_world: FloatArray, direction_world: FloatArray) -> int | None:
-        """A click ray (world frame): move the mapped finger to the disc it hits; the disc's index."""
+        """Move the mapped finger to the disc a click ray (world frame) hits; the disc's index (None: none)."""
         m, solved = self.map, self.map_solved
         if m is None or solved is None:
             return None
@@ -310,122 +332,9 @@ class MapLayer:
         k = pick(m.surface.points, origin, direction, 1.5 * self.radius)
         if k is None:
             return None
-        from app.web.server import Request
-
-        self.session.state.move_finger(m.finger, m.surface.points[k], -m.surface.normal[k])
-        self.session.request(Request("edit"))
+        self.host.state.move_finger(m.finger, m.surface.points[k], -m.surface.normal[k])
+        self.host.request(Request("edit"))
         return k
 
-    # ---- placement
 
-    def _start_place(self) -> None:
-        good = self.session.state.good
-        if good is None:
-            return
-        self.place.disabled = True
-        self._place_pool.submit(self._run_place, good, int(self.budget.value))
-
-    def _run_place(self, solved: Solved, budget: int) -> None:
-        import solver
-
-        def progress(done: int, total: int) -> None:
-            self.progress.value = 100.0 * done / max(total, 1)
-
-        try:
-            self.progress.visible, self.progress.value = True, 0.0
-            res = solver.place(solved.scenario, budget=budget, progress=progress)
-        except Exception as exc:
-            log.exception("placement failed")
-            self.session.notify("Placement", f"{type(exc).__name__}: {exc}", "red")
-            return
-        finally:
-            self.progress.visible = False
-            self.place.disabled = False
-        self.placement = res
-        labels = [
-            f"{k + 1}: z = {p.result.stability:.4g}, faces {list(p.faces)}"
-            for k, p in enumerate(res.placements)
-            if p.result.stability is not None
-        ]
-        with self.client.atomic():
-            self.choices.options = labels or ["(nothing stable found)"]
-            if labels:
-                self.choices.value = labels[0]
-        self.session.notify(
-            "Placement",
-            f"{len(labels)} placements from {res.solves} solves; preview or apply them from the Map folder.",
-            "green",
-        )
-
-    def chosen(self) -> Any:
-        res = self.placement
-        if res is None:
-            return None
-        labels = list(self.choices.options)
-        k = labels.index(self.choices.value) if self.choices.value in labels else 0
-        return res.placements[k] if k < len(res.placements) else None
-
-    def _preview(self) -> None:
-        p = self.chosen()
-        if p is None:
-            return
-        r = 0.05 * self.session.state.good.scenario.body.extent if self.session.state.good else 0.05
-        with self.client.atomic():
-            self._clear_ghosts()
-            for j, (pt, n) in enumerate(zip(p.points, p.normals)):
-                self.ghosts.append(
-                    self.client.scene.add_icosphere(
-                        f"/object/map/preview/{j}",
-                        radius=r,
-                        color=(255, 140, 0),
-                        opacity=0.6,
-                        position=np.array(pt) - r * np.array(n),
-                    )
-                )
-        self.session.notify(
-            "Preview",
-            f"z = {p.result.stability:.4g} with modes "
-            f"{', '.join(p.result.modes or ())} (orange: where the fingers would go)",
-            "blue",
-        )
-
-    def _clear_ghosts(self) -> None:
-        for g in self.ghosts:
-            g.remove()
-        self.ghosts = []
-
-    def _apply(self) -> None:
-        from app.web.server import Request
-
-        p = self.chosen()
-        if p is None:
-            return
-        for i, pt, n in zip(self.placement.fingers, p.points, p.normals):
-            self.session.state.move_finger(i, np.array(pt), np.array(n))
-        with self.client.atomic():
-            self._clear_ghosts()
-        self.session.request(Request("edit"))
-
-
-def _faces(body: Any) -> Any:
-    from solver.mechanics.faces import faces_of
-
-    return faces_of(body)
-
-
-def attach_map_layer(session: Any) -> MapLayer:
-    """Give a ``ClientSession`` its Map layer: called after each drawn plan, closed with the session."""
-    layer = MapLayer(session)
-    draw, begin_close = session._draw, session.begin_close
-
-    def _draw(solved: Solved, req: Any, **kw: Any) -> None:
-        draw(solved, req, **kw)
-        if kw.get("current", True):
-            layer.on_plan(solved)
-
-    def _begin_close() -> None:
-        layer.close()
-        begin_close()
-
-    session._draw, session.begin_close = _draw, _begin_close
-    return layer
+__all__ = ["MapHost", "MapLayer", "colorbar_image", "disc_colors", "disc_mesh", "guarded", "map_key", "pick"]

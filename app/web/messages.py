@@ -48,14 +48,18 @@ class MessageLog:
         self._lock = threading.Lock()
 
     def add(self, title: str, body: str, color: str) -> Message:
+        """Log a message (it stays in the log, newest first)."""
         m = Message(time.strftime("%H:%M:%S"), title, body, color)
         with self._lock:
             self.entries.appendleft(m)
         return m
 
     def show(self, client: Any, title: str, body: str, color: str) -> Any:
-        """Show a notification.  The same message still on screen, or a standing note of the same title,
-        is replaced; beyond ``MAX_ON_SCREEN`` the oldest goes (every message stays in the log)."""
+        """Show a notification.
+
+        The same message still on screen, or a standing note of the same title,
+        is replaced; beyond ``MAX_ON_SCREEN`` the oldest goes (every message stays in the log).
+        """
         with self._lock:
             old = [e for e in self._shown if e[0] == title and (title in STANDING or e[1] == body)]
             self._shown = [e for e in self._shown if e not in old]
@@ -95,20 +99,26 @@ class MessageLog:
             return [t for t, _, _ in self._shown]
 
     def html(self) -> str:
+        """Return the log as the panel's Messages folder shows it (``log_html``)."""
         with self._lock:
             entries = list(self.entries)
-        if not entries:
-            return '<div style="font-size:0.8em;color:#667" data-testid="messages">no messages</div>'
-        rows = "".join(
-            f'<div style="margin:2px 0;border-left:3px solid {_COLORS.get(m.color, "#667")};padding-left:4px">'
-            f'<span style="color:#889">{m.clock}</span> <b>{html.escape(m.title)}</b><br>'
-            f"{html.escape(m.body)}</div>"
-            for m in entries
-        )
-        return (
-            f'<div style="font-size:0.78em;line-height:1.3;max-height:220px;overflow-y:auto" '
-            f'data-testid="messages">{rows}</div>'
-        )
+        return log_html(entries)
 
 
-__all__ = ["MAX_LOG", "MAX_ON_SCREEN", "NOTE_SECONDS", "STANDING", "Message", "MessageLog"]
+def log_html(entries: list[Message]) -> str:
+    """Return the HTML of logged messages, newest first ("no messages" for none)."""
+    if not entries:
+        return '<div style="font-size:0.8em;color:#667" data-testid="messages">no messages</div>'
+    rows = "".join(
+        f'<div style="margin:2px 0;border-left:3px solid {_COLORS.get(m.color, "#667")};padding-left:4px">'
+        f'<span style="color:#889">{m.clock}</span> <b>{html.escape(m.title)}</b><br>'
+        f"{html.escape(m.body)}</div>"
+        for m in entries
+    )
+    return (
+        f'<div style="font-size:0.78em;line-height:1.3;max-height:220px;overflow-y:auto" '
+        f'data-testid="messages">{rows}</div>'
+    )
+
+
+__all__ = ["MAX_LOG", "MAX_ON_SCREEN", "NOTE_SECONDS", "STANDING", "Message", "MessageLog", "log_html"]

@@ -16,9 +16,9 @@ The planner also lowers viser's websocket message limit (50 MiB) to
 ``MAX_WS_MESSAGE_BYTES``: the largest message a browser sends the planner is
 one part of an upload (512 KiB).
 
-viser 1.1 passes neither option through, so ``serve_options`` swaps, while a
-``viser.ViserServer`` is being built, the ``websockets`` module viser's
-``infra._infra`` calls ``serve`` from for a stand-in that adds them.
+viser 1.1 passes neither option through: ``serve_options`` adds them to its
+websocket server while a ``viser.ViserServer`` is being built
+(``app.web.viser_adapter.serve_keywords``).
 """
 
 from __future__ import annotations
@@ -29,13 +29,12 @@ import http
 import http.cookies
 import ipaddress
 import secrets
-import threading
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 from urllib.parse import parse_qs, urlsplit
 
-import websockets.asyncio.server
+from app.web.viser_adapter import serve_keywords
 
 #: Largest websocket message a browser may send [bytes]: one upload part (512 KiB) and its envelope.
 MAX_WS_MESSAGE_BYTES = 1024 * 1024
@@ -64,6 +63,7 @@ def host_of(netloc: str) -> str:
 
 
 def new_token() -> str:
+    """Return a fresh random token (URL-safe)."""
     return secrets.token_urlsafe(24)
 
 
@@ -92,7 +92,7 @@ class Access:
         return self.token is not None and given is not None and hmac.compare_digest(given, self.token)
 
     def refusal(self, request: Any) -> str | None:
-        """Why a websocket handshake is refused (None: accepted)."""
+        """Say why a websocket handshake is refused (None: accepted)."""
         host = request.headers.get("Host", "")
         origin = request.headers.get("Origin")
         if origin is not None:
@@ -107,8 +107,13 @@ class Access:
             return "a token is needed: open the URL with ?token=... that `graspless serve` printed"
         return None
 
+    def edit_serve_keywords(self, kwargs: dict[str, Any]) -> None:
+        """Add the message size limit and the handshake checks to the keywords of the websocket server."""
+        kwargs["max_size"] = self.max_message_bytes
+        kwargs["process_request"] = self.process_request(kwargs.get("process_request"))
+
     def process_request(self, inner: ProcessRequest | None) -> ProcessRequest:
-        """viser's ``process_request`` with the checks in front (websocket) and the token cookie (page)."""
+        """Wrap viser's ``process_request``: the checks in front (websocket), the token cookie (page)."""
 
         def process(connection: Any, request: Any) -> Any:
             if request.headers.get("Upgrade", "").lower() == "websocket":
@@ -124,50 +129,6 @@ class Access:
         return process
 
 
-_lock = threading.Lock()
-_pending: Access | None = None
-
-
-class _ServerModule:
-    """``websockets.asyncio.server`` as viser's infra sees it: ``serve`` with the pending ``Access``."""
-
-    def __getattr__(self, name: str) -> Any:
-        return getattr(websockets.asyncio.server, name)
-
-    @staticmethod
-    def serve(handler: Any, *args: Any, **kwargs: Any) -> Any:
-        access = _pending
-        if access is not None:
-            kwargs["max_size"] = access.max_message_bytes
-            kwargs["process_request"] = access.process_request(kwargs.get("process_request"))
-        return websockets.asyncio.server.serve(handler, *args, **kwargs)
-
-
-class _AsyncioModule:
-    server = _ServerModule()
-
-    def __getattr__(self, name: str) -> Any:
-        return getattr(websockets.asyncio, name)
-
-
-class _WebsocketsModule:
-    asyncio = _AsyncioModule()
-
-    def __getattr__(self, name: str) -> Any:
-        return getattr(websockets, name)
-
-
-@contextlib.contextmanager
-def serve_options(access: Access) -> Iterator[None]:
+def serve_options(access: Access) -> contextlib.AbstractContextManager[None]:
     """Build a ``viser.ViserServer`` inside this block to give it ``access`` (one at a time)."""
-    global _pending
-    from viser.infra import _infra
-
-    with _lock:
-        if not isinstance(_infra.websockets, _WebsocketsModule):
-            _infra.websockets = _WebsocketsModule()  # type: ignore[assignment]
-        _pending = access
-        try:
-            yield
-        finally:
-            _pending = None
+    return serve_keywords(access.edit_serve_keywords)

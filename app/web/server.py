@@ -5,15 +5,13 @@ browser that connects gets a ``ClientSession`` (``app.web.session``) with its
 own ``PlannerState``, scene (``client.scene``) and panel (``client.gui``), so
 two browsers never see or move each other's fingers.  Who may connect is
 decided in ``app.web.security`` (Origin, Host, a token beyond loopback).
-
-    python -m app serve assets/scenarios/ex1-pinch.json --port 8080
+``graspless serve`` (``app.cli.serve``) runs one until Ctrl-C.
 """
 
 from __future__ import annotations
 
 import logging
 import shutil
-import signal
 import tempfile
 import threading
 import time
@@ -24,13 +22,9 @@ import viser
 
 from app.state.planner_state import PlannerState
 from app.web.debounce import INPUT_DELAY
-from app.web.inputs import MAX_INPUT, MAX_POINTER, number, numbers, whole
-from app.web.metrics import MAX_SAMPLES, percentile
-from app.web.request import Request, merge_requests
 from app.web.security import Access, is_loopback, new_token, serve_options
-from app.web.session import MAX_NOTE_CHARS, SLOW_SOLVE_SECONDS, ClientSession
-from app.web.uploads import MAX_ACTIVE_UPLOADS, UploadBudget
-from solver import ScenarioError
+from app.web.session import ClientSession
+from app.web.uploads import UploadBudget
 from solver.io.scenario import ASSETS_DIR
 
 log = logging.getLogger(__name__)
@@ -41,9 +35,9 @@ DEFAULT_SCENARIO = ASSETS_DIR / "scenarios" / "ex1-pinch.json"
 class Planner:
     """The viser server of the planner.  ``Planner(path, port=0)`` for tests; ``stop()`` frees the port.
 
-    ``workers`` threads solve for every browser; a browser whose solves have
-    become slow (``SLOW_SOLVE_SECONDS``) moves to ``slow_workers`` threads of
-    its own, so it cannot hold up the others.  Every browser's uploads go to
+    ``workers = (n, m)``: n threads solve for every browser; a browser whose
+    solves have become slow (``app.web.replan.SLOW_SOLVE_SECONDS``) moves to m
+    threads of their own, so it cannot hold up the others.  Every browser's uploads go to
     its own folder inside ``upload_root`` (a temporary folder), deleted when
     the browser leaves; ``stop()`` deletes ``upload_root``.
     """
@@ -54,8 +48,7 @@ class Planner:
         host: str = "127.0.0.1",
         port: int = 8080,
         *,
-        workers: int = 2,
-        slow_workers: int = 1,
+        workers: tuple[int, int] = (2, 1),
         verbose: bool = False,
         auth: bool | None = None,
         token: str | None = None,
@@ -71,8 +64,8 @@ class Planner:
         #: bytes of unfinished uploads of all browsers together (``app.web.uploads``)
         self.upload_budget = UploadBudget()
         PlannerState.from_file(self.scenario_path).close()  # raises ScenarioError before anything starts
-        self.executor = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="graspless-solve")
-        self.slow_executor = ThreadPoolExecutor(max_workers=slow_workers, thread_name_prefix="graspless-slow")
+        self.executor = ThreadPoolExecutor(max_workers=workers[0], thread_name_prefix="graspless-solve")
+        self.slow_executor = ThreadPoolExecutor(max_workers=workers[1], thread_name_prefix="graspless-slow")
         #: ray casts of drag events (short jobs, kept apart from the solves)
         self.pointer_executor = ThreadPoolExecutor(max_workers=2, thread_name_prefix="graspless-pointer")
         #: the plan analysis after a drag ends (app.web.analysis_view): the bracket never holds up a solve
@@ -93,10 +86,12 @@ class Planner:
 
     @property
     def port(self) -> int:
+        """The port the planner listens on."""
         return int(self.server.get_port())
 
     @property
     def url(self) -> str:
+        """The planner's address for a browser (with the token, if one is needed)."""
         host = self.server.get_host()
         shown = "127.0.0.1" if host in ("0.0.0.0", "") else ("localhost" if host == "::" else host)
         if ":" in shown:
@@ -105,7 +100,7 @@ class Planner:
         return f"http://{shown}:{self.port}/{query}"
 
     def new_upload_dir(self, client_id: int) -> Path:
-        """A fresh upload folder for one browser, inside ``upload_root``."""
+        """Make a fresh upload folder for one browser, inside ``upload_root``."""
         return Path(tempfile.mkdtemp(prefix=f"client-{client_id}-", dir=self.upload_root))
 
     def _connect(self, client: viser.ClientHandle) -> None:
@@ -167,61 +162,12 @@ class Planner:
         shutil.rmtree(self.upload_root, ignore_errors=True)
 
     def __enter__(self) -> Planner:
+        """Use the planner in a ``with`` block (stopped at its end)."""
         return self
 
     def __exit__(self, *exc: object) -> None:
+        """Stop the planner."""
         self.stop()
 
 
-def serve(scenario_path: Path, host: str = "127.0.0.1", port: int = 8080, *, auth: bool | None = None) -> int:
-    """Start the planner, print its address (with the token, if one is needed) and block until Ctrl-C."""
-    logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
-    try:
-        planner = Planner(scenario_path, host=host, port=port, auth=auth)
-    except ScenarioError as exc:
-        print(f"{scenario_path}: {exc}")
-        return 2
-    except OSError as exc:
-        print(f"graspless serve: cannot listen on {host}:{port}: {exc}")
-        return 1
-    print(f"graspless planner: {planner.url}  (scenario {scenario_path}; Ctrl-C to stop)", flush=True)
-    stop = threading.Event()
-
-    def on_signal(signum: int, frame: object) -> None:
-        del signum, frame
-        stop.set()
-
-    previous = {}
-    if threading.current_thread() is threading.main_thread():
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            previous[sig] = signal.signal(sig, on_signal)
-    try:
-        while not stop.wait(0.5):
-            pass
-        print("\nstopping", flush=True)
-    except KeyboardInterrupt:
-        print("\nstopping", flush=True)
-    finally:
-        planner.stop()
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
-    return 0
-
-
-__all__ = [
-    "MAX_ACTIVE_UPLOADS",
-    "MAX_INPUT",
-    "MAX_NOTE_CHARS",
-    "MAX_POINTER",
-    "MAX_SAMPLES",
-    "SLOW_SOLVE_SECONDS",
-    "ClientSession",
-    "Planner",
-    "Request",
-    "merge_requests",
-    "number",
-    "numbers",
-    "percentile",
-    "serve",
-    "whole",
-]
+__all__ = ["DEFAULT_SCENARIO", "Planner"]

@@ -20,14 +20,26 @@ from __future__ import annotations
 import dataclasses
 import html
 import logging
-import math
 import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
-from typing import Any
+from dataclasses import dataclass
+from typing import Any, Protocol
 
 import numpy as np
+import plotly.graph_objects as go
 import viser
+
+from app.state.planner_state import PlannerState
+from app.state.rotations import turned_about
+from app.state.solving import Solved, solve_data
+from app.web.in_flight import put
+from app.web.notifier import NoteColor
+from app.web.scene import SceneView
+from solver import Choice, GrasplessError, PlanStatus, SweepResult
+from solver.io.scenario import rotation_matrix
+from solver.studies import sweep_plot
+from solver.studies.sweep import Sweep, SweepCancelled, read_sweep, sweep
 
 log = logging.getLogger(__name__)
 
@@ -45,102 +57,131 @@ MAX_TAB_SAMPLES = 400
 PROGRESS_PERIOD = 0.1
 
 
-def rotation_about(axis_world: np.ndarray, deg: float, R0: np.ndarray) -> tuple[list[float], float]:
-    """Axis and angle [deg] of Rot(axis_world, deg) @ R0 (Rodrigues; for the tilt's pose values)."""
-    a = np.asarray(axis_world, float)
-    a = a / np.linalg.norm(a)
-    t = math.radians(deg)
-    K = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
-    R = (np.eye(3) + math.sin(t) * K + (1 - math.cos(t)) * K @ K) @ R0
-    angle = math.acos(max(-1.0, min(1.0, (np.trace(R) - 1) / 2)))
-    if angle < 1e-12:
-        return [0.0, 0.0, 1.0], 0.0
-    if abs(angle - math.pi) < 1e-6:
-        w, v = np.linalg.eigh((R + R.T) / 2)
-        axis = v[:, int(np.argmax(w))]
-    else:
-        axis = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]]) / (2 * math.sin(angle))
-    return [float(x) + 0.0 for x in axis], math.degrees(angle)
+@dataclass(frozen=True)
+class SweepChoice:
+    """What the tab's inputs ask for: what varies, over which range, how many samples, the schedule's floors.
+
+    ``lo``, ``hi``: degrees from the current pose (tilt) or the values (mu, f_max,
+    g); ``finger``, ``start``, ``end``: the finger path's finger and marked points.
+    """
+
+    kind: str
+    lo: float
+    hi: float
+    samples: int
+    finger: int = 0
+    start: list[float] | None = None
+    end: list[float] | None = None
+    min_stability: float = 0.0
+    min_fraction: float = 0.8
 
 
-def build_vary(
-    kind: str,
-    data: dict[str, Any],
-    rotation: np.ndarray,
-    lo: float,
-    hi: float,
-    samples: int,
-    finger: int,
-    start: list[float] | None,
-    end: list[float] | None,
-) -> list[dict[str, Any]]:
-    """The ``vary`` entries of a sweep of ``kind`` from the current scenario ``data`` (as read)."""
+def _tilt_vary(choice: SweepChoice, data: dict[str, Any], rotation: np.ndarray) -> list[dict[str, Any]]:
+    """Return the poses of a tilt sweep: turned about the world direction of the tumble's axis."""
+    w = np.asarray(data.get("motion", {}).get("angular", [0.0, 0.0, 0.0]), float)
+    if np.linalg.norm(w) < 1e-12:
+        raise ValueError("the tilt sweep tumbles about the floor edge: choose a tumble in the Motion tab")
+    axis_world = rotation @ (w / np.linalg.norm(w))
+    lo, hi, n = choice.lo, choice.hi, choice.samples
+    turned = [turned_about(axis_world, lo + (hi - lo) * k / (n - 1), rotation) for k in range(n)]
+    # the angle first: the plot's x axis is the first varied number
+    return [
+        {"key": "pose.rotation.angle_deg", "values": [ang for _, ang in turned]},
+        {"key": "pose.rotation.axis", "values": [ax for ax, _ in turned]},
+    ]
+
+
+def build_vary(choice: SweepChoice, data: dict[str, Any], rotation: np.ndarray) -> list[dict[str, Any]]:
+    """Return the ``vary`` entries of a sweep from the current scenario ``data`` (as read), posed by ``rotation``."""
+    kind = choice.kind
     if kind == "tilt":
-        w = np.asarray(data.get("motion", {}).get("angular", [0.0, 0.0, 0.0]), float)
-        if np.linalg.norm(w) < 1e-12:
-            raise ValueError("the tilt sweep tumbles about the floor edge: choose a tumble in the Motion tab")
-        axis_world = rotation @ (w / np.linalg.norm(w))
-        axes, angles = [], []
-        for k in range(samples):
-            ax, ang = rotation_about(axis_world, lo + (hi - lo) * k / (samples - 1), rotation)
-            axes.append(ax)
-            angles.append(ang)
-        # the angle first: the plot's x axis is the first varied number
-        return [{"key": "pose.rotation.angle_deg", "values": angles}, {"key": "pose.rotation.axis", "values": axes}]
+        return _tilt_vary(choice, data, rotation)
     if kind == "path":
-        if start is None or end is None:
+        if choice.start is None or choice.end is None:
             raise ValueError("mark the finger path's start and end first (drag the finger there, press Mark)")
-        return [{"key": f"fingers[{finger}].point", "from": start, "to": end}]
+        return [{"key": f"fingers[{choice.finger}].point", "from": choice.start, "to": choice.end}]
     if kind in ("mu", "f_max"):
         n = len(data.get("fingers", []))
-        return [{"key": f"fingers[{i}].{kind}", "from": lo, "to": hi} for i in range(n)]
+        return [{"key": f"fingers[{i}].{kind}", "from": choice.lo, "to": choice.hi} for i in range(n)]
     if kind == "gravity":
-        return [{"key": "gravity", "from": lo, "to": hi}]
+        return [{"key": "gravity", "from": choice.lo, "to": choice.hi}]
     raise ValueError(f"unknown kind of sweep {kind!r}")
 
 
-class SweepTab:
-    """The widgets and the runs of one browser's Sweep tab."""
+def sweep_file(choice: SweepChoice, read: dict[str, Any], name: str) -> dict[str, Any]:
+    """Return the ``graspless-sweep/1`` dict of ``choice`` from the scenario as read.  Raises ``ValueError``."""
+    if not 2 <= choice.samples <= MAX_TAB_SAMPLES:
+        raise ValueError(f"Samples: from 2 to {MAX_TAB_SAMPLES} in the planner, got {choice.samples}")
+    rot = read["pose"]["rotation"]
+    R0 = rotation_matrix(np.asarray(rot["axis"], float), float(rot["angle_deg"]))
+    return {
+        "format": "graspless-sweep/1",
+        "name": f"{name or 'scenario'}: {KINDS[choice.kind]}",
+        "scenario": read,
+        "samples": choice.samples,
+        "vary": build_vary(choice, read, R0),
+        "schedule": {"min_stability": choice.min_stability, "min_fraction": choice.min_fraction},
+    }
 
-    def __init__(self, session: Any, container: Any) -> None:
-        self.session = session
-        self.client = session.client
-        gui = self.client.gui
+
+def with_schedule(solved: Solved, c: Choice | None) -> Solved:
+    """Return ``solved`` with its plan's best replaced by the scheduled combination ``c`` (None: a gap)."""
+    plan = solved.plan
+    if c is None:
+        plan = dataclasses.replace(plan, status=PlanStatus.NO_STABLE_MODE, best_index=None, equivalent=())
+    else:
+        idx = next(i for i, x in enumerate(plan.combinations) if x.modes == c.modes)
+        best = Choice(c.modes, c.f_com, c.stability)
+        plan = dataclasses.replace(plan, status=PlanStatus.STABLE, best=best, best_index=idx, equivalent=())
+    _ = plan.nominal  # computed here, not while drawing
+    return dataclasses.replace(solved, plan=plan)
+
+
+class SweepHost(Protocol):
+    """What the Sweep tab uses of its browser's session."""
+
+    @property
+    def client(self) -> viser.ClientHandle:
+        """The browser (its panel; the schedule's download)."""
+        ...
+
+    @property
+    def state(self) -> PlannerState:
+        """The browser's scenario being edited (the sweep starts from the one on screen)."""
+        ...
+
+    @property
+    def view(self) -> SceneView:
+        """The browser's scene (scrubbing draws the samples there)."""
+        ...
+
+    @property
+    def closed(self) -> bool:
+        """Whether the browser has left (a running sweep is cancelled then)."""
+        ...
+
+    def notify(self, title: str, body: str, color: NoteColor = "red") -> None:
+        """Show a notification."""
+        ...
+
+
+class SweepTab:
+    """The widgets and the runs of one browser's Sweep tab (its handles are created in ``container``)."""
+
+    def __init__(self, host: SweepHost, container: Any) -> None:
+        self.host = host
+        self.client = host.client
         self._pool: ThreadPoolExecutor | None = None
         self._cancel = threading.Event()
         self._running = False
         self._lock = threading.Lock()
-        self.result: Any = None
-        self._base: Any = None
-        self._drawn: dict[int, Any] = {}
+        self.result: SweepResult | None = None
+        self._drawn: dict[int, Solved] = {}
         self._last_progress = 0.0
         self.start: list[float] | None = None
         self.end: list[float] | None = None
         with container:
-            self.kind = gui.add_dropdown("Varies", list(KINDS.values()), initial_value=KINDS["tilt"])
-            self.range = gui.add_vector2(
-                "From, to", (0.0, 30.0), step=0.5, hint="tilt: degrees from the current pose; μ, f_max, g: the values"
-            )
-            self.finger = gui.add_number("Finger", 0, min=0, max=11, step=1, visible=False)
-            self.mark_start = gui.add_button("Mark start (finger's point)", visible=False)
-            self.mark_end = gui.add_button("Mark end (finger's point)", visible=False)
-            self.samples = gui.add_number("Samples", 21, min=2, max=MAX_TAB_SAMPLES, step=1)
-            self.thresholds = gui.add_vector2(
-                "min z, min fraction",
-                (0.0, 0.8),
-                step=0.05,
-                hint="a scheduled combination reaches max(min z, fraction × best z)",
-            )
-            self.run = gui.add_button("Run sweep", icon=viser.Icon.PLAYER_PLAY)
-            self.cancel = gui.add_button("Cancel", icon=viser.Icon.PLAYER_STOP, color="red", disabled=True)
-            self.progress = gui.add_progress_bar(0.0, visible=False, animated=True)
-            self.status = gui.add_html(
-                '<div data-testid="sweep-status" data-state="idle">choose what varies and press Run</div>'
-            )
-            self.plot = gui.add_plotly(_empty_figure(), aspect=1.1, visible=False)
-            self.slider = gui.add_slider("Sample", min=0, max=1, step=1, initial_value=0, visible=False)
-            self.sample_info = gui.add_html("", visible=False)
-            self.export = gui.add_button("Export schedule", icon=viser.Icon.DOWNLOAD, disabled=True)
+            self._add_handles(self.client.gui)
         self.kind.on_update(self._guard(self._kind_changed))
         self.mark_start.on_click(self._guard(lambda: self._mark("start")))
         self.mark_end.on_click(self._guard(lambda: self._mark("end")))
@@ -149,40 +190,61 @@ class SweepTab:
         self.slider.on_update(self._guard(self._scrub))
         self.export.on_click(self._guard(self._export))
 
-    # ---- wiring helpers
+    def _add_handles(self, gui: viser.GuiApi) -> None:
+        self.kind = gui.add_dropdown("Varies", list(KINDS.values()), initial_value=KINDS["tilt"])
+        self.range = gui.add_vector2(
+            "From, to",
+            (0.0, 30.0),
+            step=0.5,
+            hint="tilt: degrees from the current pose; \N{GREEK SMALL LETTER MU}, f_max, g: the values",
+        )
+        self.finger = gui.add_number("Finger", 0, min=0, max=11, step=1, visible=False)
+        self.mark_start = gui.add_button("Mark start (finger's point)", visible=False)
+        self.mark_end = gui.add_button("Mark end (finger's point)", visible=False)
+        self.samples = gui.add_number("Samples", 21, min=2, max=MAX_TAB_SAMPLES, step=1)
+        self.thresholds = gui.add_vector2(
+            "min z, min fraction",
+            (0.0, 0.8),
+            step=0.05,
+            hint="a scheduled combination reaches max(min z, fraction \N{MULTIPLICATION SIGN} best z)",
+        )
+        self.run = gui.add_button("Run sweep", icon=viser.Icon.PLAYER_PLAY)
+        self.cancel = gui.add_button("Cancel", icon=viser.Icon.PLAYER_STOP, color="red", disabled=True)
+        self.progress = gui.add_progress_bar(0.0, visible=False, animated=True)
+        self.status = gui.add_html(
+            '<div data-testid="sweep-status" data-state="idle">choose what varies and press Run</div>'
+        )
+        self.plot = gui.add_plotly(go.Figure(), aspect=1.1, visible=False)
+        self.slider = gui.add_slider("Sample", min=0, max=1, step=1, initial_value=0, visible=False)
+        self.sample_info = gui.add_html("", visible=False)
+        self.export = gui.add_button("Export schedule", icon=viser.Icon.DOWNLOAD, disabled=True)
 
     def _guard(self, action: Any) -> Any:
         def cb(event: Any) -> None:
-            if getattr(event, "client", None) is None or self.session.closed:
+            if getattr(event, "client", None) is None or self.host.closed:
                 return
             try:
                 action()
             except Exception as exc:  # a bad request never ends the planner
-                if not isinstance(exc, (ValueError, self._errors())):
+                if not isinstance(exc, (ValueError, GrasplessError)):
                     log.exception("sweep tab action failed")
-                self.session.notify("Sweep", str(exc), "red")
+                self.host.notify("Sweep", str(exc), "red")
 
         return cb
-
-    @staticmethod
-    def _errors() -> type[Exception]:
-        from solver import GrasplessError
-
-        return GrasplessError
 
     def _kind_changed(self) -> None:
         kind = LABEL_TO_KIND.get(self.kind.value, "tilt")
         for h in (self.finger, self.mark_start, self.mark_end):
             h.visible = kind == "path"
         self.range.visible = kind != "path"
-        good = self.session.state.good
+        good = self.host.state.good
         if good is not None and kind in ("mu", "f_max", "gravity"):
             f = good.scenario.fingers
             now = {"mu": f[0].mu if f else 0.5, "f_max": f[0].f_max if f else 10.0, "gravity": good.scenario.gravity}
-            self.range.value = (float(now[kind]), float(now[kind]) * 2.0 if now[kind] else 1.0)
+            put(self.range, (float(now[kind]), float(now[kind]) * 2.0 if now[kind] else 1.0))
 
     def _mark(self, which: str) -> None:
-        good = self.session.state.good
+        good = self.host.state.good
         i = int(self.finger.value)
         if good is None or not 0 <= i < good.scenario.n:
             raise ValueError(f"Finger: no finger {i} in the scenario")
@@ -202,37 +264,26 @@ class SweepTab:
     # ---- running
 
     def _sweep_dict(self) -> tuple[dict[str, Any], Any]:
-        from solver.io.scenario import rotation_matrix
-
-        _, data, base, _, _, _ = self.session.state.snapshot()
-        good = self.session.state.good
+        _, _, base, _, _, _ = self.host.state.snapshot()
+        good = self.host.state.good
         if good is None:
             raise ValueError("no valid scenario to sweep yet")
-        read = good.scenario.to_dict()
-        rot = read["pose"]["rotation"]
-        R0 = rotation_matrix(np.asarray(rot["axis"], float), float(rot["angle_deg"]))
-        samples = int(self.samples.value)
-        if not 2 <= samples <= MAX_TAB_SAMPLES:
-            raise ValueError(f"Samples: from 2 to {MAX_TAB_SAMPLES} in the planner, got {samples}")
         lo, hi = (float(v) for v in self.range.value)
         zmin, frac = (float(v) for v in self.thresholds.value)
-        kind = LABEL_TO_KIND.get(self.kind.value, "tilt")
-        vary = build_vary(kind, read, R0, lo, hi, samples, int(self.finger.value), self.start, self.end)
-        return (
-            {
-                "format": "graspless-sweep/1",
-                "name": f"{good.scenario.name or 'scenario'}: {KINDS[kind]}",
-                "scenario": read,
-                "samples": samples,
-                "vary": vary,
-                "schedule": {"min_stability": zmin, "min_fraction": frac},
-            },
-            base,
+        choice = SweepChoice(
+            LABEL_TO_KIND.get(self.kind.value, "tilt"),
+            lo,
+            hi,
+            int(self.samples.value),
+            int(self.finger.value),
+            self.start,
+            self.end,
+            zmin,
+            frac,
         )
+        return sweep_file(choice, good.scenario.to_dict(), good.scenario.name), base
 
     def _start(self) -> None:
-        from solver.studies.sweep import read_sweep
-
         with self._lock:
             if self._running:
                 raise ValueError("a sweep is running: wait for it or press Cancel")
@@ -242,40 +293,38 @@ class SweepTab:
         self._cancel.clear()
         self.run.disabled = True
         self.cancel.disabled = False
-        self.progress.value = 0.0
+        put(self.progress, 0.0)
         self.progress.visible = True
         self._say("running", f"solving {sw.samples} samples…")
         if self._pool is None:
             self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="graspless-sweep")
-        self._pool.submit(self._solve, sw, base)
+        self._pool.submit(self._solve, sw)
 
     def _progress(self, done: int, total: int) -> None:
         now = time.monotonic()
         if now - self._last_progress >= PROGRESS_PERIOD or done == total:
             self._last_progress = now
-            self.progress.value = 100.0 * done / total
+            put(self.progress, 100.0 * done / total)
             self._say("running", f"solved {done} of {total} samples")
 
-    def _solve(self, sw: Any, base: Any) -> None:
-        from solver.studies.sweep import SweepCancelled, sweep
-
+    def _solve(self, sw: Sweep) -> None:
         try:
             result = sweep(
-                sw, progress=self._progress, chunk=4, cancelled=lambda: self._cancel.is_set() or self.session.closed
+                sw, progress=self._progress, chunk=4, cancelled=lambda: self._cancel.is_set() or self.host.closed
             )
         except SweepCancelled as exc:
             self._finish(None, f"cancelled: {exc}", "cancelled")
             return
         except Exception as exc:
-            if not isinstance(exc, (ValueError, self._errors())):
+            if not isinstance(exc, (ValueError, GrasplessError)):
                 log.exception("sweep failed")
             self._finish(None, f"failed: {exc}", "failed")
             return
         self._finish(result, "", "done")
 
-    def _finish(self, result: Any, text: str, state: str) -> None:
+    def _finish(self, result: SweepResult | None, text: str, state: str) -> None:
         try:
-            if self.session.closed:
+            if self.host.closed:
                 return
             with self.client.atomic():
                 self.progress.visible = False
@@ -293,9 +342,7 @@ class SweepTab:
             with self._lock:
                 self._running = False
 
-    def _show(self, result: Any) -> None:
-        from solver.studies import sweep_plot
-
+    def _show(self, result: SweepResult) -> None:
         self.result = result
         self._drawn = {}
         fig = sweep_plot.figure(result)
@@ -306,9 +353,8 @@ class SweepTab:
         )  # the panel is narrow
         self.plot.figure = fig
         self.plot.visible = True
-        k_max = len(result.samples) - 1
-        self.slider.max = k_max
-        self.slider.value = 0
+        self.slider.max = len(result.samples) - 1
+        put(self.slider, 0)
         self.slider.visible = True
         self.sample_info.visible = True
         self.export.disabled = False
@@ -320,48 +366,27 @@ class SweepTab:
 
     # ---- scrubbing and export
 
-    def _sample_solved(self, k: int) -> Any:
-        """Sample k's scenario solved, with its plan's best replaced by the scheduled combination."""
-        from app.state.planner_state import solve_data
-        from solver import Choice, PlanStatus
-
-        if k in self._drawn:
-            return self._drawn[k]
-        r = self.result
-        sw = r.sweep
-        solved = solve_data(sw.scenario_data(k), sw.base_dir)
-        plan = solved.plan
-        c = r.scheduled[k]
-        if c is None:
-            plan = dataclasses.replace(plan, status=PlanStatus.NO_STABLE_MODE, best_index=None, equivalent=())
-        else:
-            idx = next(i for i, x in enumerate(plan.combinations) if x.modes == c.modes)
-            plan = dataclasses.replace(
-                plan,
-                status=PlanStatus.STABLE,
-                best=Choice(c.modes, c.f_com, c.stability),
-                best_index=idx,
-                equivalent=(),
-            )
-        _ = plan.nominal  # computed here, not while drawing
-        out = dataclasses.replace(solved, plan=plan)
-        if len(self._drawn) > 64:
-            self._drawn.clear()
-        self._drawn[k] = out
-        return out
+    def _sample_solved(self, r: SweepResult, k: int) -> Solved:
+        """Return sample k's scenario solved, with its plan's best replaced by the scheduled combination."""
+        if k not in self._drawn:
+            sw = r.sweep
+            if len(self._drawn) > 64:
+                self._drawn.clear()
+            self._drawn[k] = with_schedule(solve_data(sw.scenario_data(k), sw.base_dir), r.scheduled[k])
+        return self._drawn[k]
 
     def _scrub(self) -> None:
         r = self.result
         if r is None:
             return
         k = max(0, min(int(self.slider.value), len(r.samples) - 1))
-        solved = self._sample_solved(k)
+        solved = self._sample_solved(r, k)
         c = r.scheduled[k]
-        from solver.studies.sweep_plot import mode_label
-
         values = ", ".join(f"{key} = {_fmt(v)}" for key, v in r.sweep.values(k).items())
-        sched = "gap (no eligible combination)" if c is None else f"{mode_label(c.modes)}, z = {c.stability:.4g}"
-        view = self.session.view
+        sched = (
+            "gap (no eligible combination)" if c is None else f"{sweep_plot.mode_label(c.modes)}, z = {c.stability:.4g}"
+        )
+        view = self.host.view
         with view.lock, self.client.atomic():
             view.draw(solved)
             self.sample_info.content = (
@@ -384,15 +409,19 @@ def _fmt(v: Any) -> str:
     return f"{float(v):.4g}"
 
 
-def _empty_figure() -> Any:
-    import plotly.graph_objects as go
+def attach(host: SweepHost, tabs: viser.GuiTabGroupHandle) -> SweepTab:
+    """Add the Sweep tab to a browser's panel, as a tab of its tab group."""
+    return SweepTab(host, tabs.add_tab("Sweep"))
 
-    return go.Figure()
 
-
-def attach(session: Any) -> SweepTab:
-    """Add the Sweep tab to a session's panel (a tab of its tab group when it has one, else a folder)."""
-    gui = session.client.gui
-    tabs = getattr(session.panel, "tabs", None)
-    container = tabs.add_tab("Sweep") if tabs is not None else gui.add_folder("Sweep", expand_by_default=False)
-    return SweepTab(session, container)
+__all__ = [
+    "KINDS",
+    "MAX_TAB_SAMPLES",
+    "SweepChoice",
+    "SweepHost",
+    "SweepTab",
+    "attach",
+    "build_vary",
+    "sweep_file",
+    "with_schedule",
+]

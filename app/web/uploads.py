@@ -4,9 +4,9 @@ viser (1.1) collects every part of an upload in memory before ``on_upload``
 fires, with no limit of its own; it casts a GUI update's value with the
 type of the handle (its error message, logged, holds the whole value), and
 sets any property a message names.  ``MessageGuard.install`` puts a check in
-front of viser's own handlers on the browser's connection (viser's private
-``_incoming_handlers``; if they change, the planner logs a warning and falls
-back to checking uploads once complete):
+front of viser's own handlers on the browser's connection (through
+``app.web.viser_adapter``; if viser's internals change, the planner logs a
+warning and falls back to checking uploads once complete):
 
 - a GUI update may only set ``value``, with the handle's type, at most
   ``MAX_GUI_ITEMS`` numbers or a string of at most ``MAX_GUI_CHARS``; anything
@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from app.state.uploads import MAX_UPLOAD_BYTES, MESH_TYPES, upload_limit_error
+from app.web import viser_adapter
 
 log = logging.getLogger(__name__)
 
@@ -57,10 +58,12 @@ class UploadBudget:
 
     @property
     def used(self) -> int:
+        """Bytes reserved now."""
         with self._lock:
             return sum(self._reserved.values())
 
     def reserve(self, owner: int, transfer: str, size: int) -> bool:
+        """Reserve ``size`` bytes for a transfer; False if the budget would be exceeded."""
         with self._lock:
             if sum(self._reserved.values()) + size > self.limit:
                 return False
@@ -68,17 +71,54 @@ class UploadBudget:
             return True
 
     def release(self, owner: int, transfer: str) -> None:
+        """Give back a transfer's bytes (it finished or was dropped)."""
         with self._lock:
             self._reserved.pop((owner, transfer), None)
 
     def release_all(self, owner: int) -> None:
+        """Give back every reservation of one browser."""
         with self._lock:
             for key in [k for k in self._reserved if k[0] == owner]:
                 del self._reserved[key]
 
 
+def _is_number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _bool_problem(value: Any, current: bool) -> str | None:
+    return None if isinstance(value, bool) else f"a {type(value).__name__} for a checkbox or button"
+
+
+def _number_problem(value: Any, current: float) -> str | None:
+    if not _is_number(value):
+        return f"a {type(value).__name__} for a number"
+    return None if math.isfinite(value) else "a number that is not finite"
+
+
+def _text_problem(value: Any, current: str) -> str | None:
+    if not isinstance(value, str):
+        return f"a {type(value).__name__} for a text or menu"
+    return None if len(value) <= MAX_GUI_CHARS else f"a text of {len(value)} characters (at most {MAX_GUI_CHARS})"
+
+
+def _vector_problem(value: Any, current: tuple[Any, ...]) -> str | None:
+    if not isinstance(value, (list, tuple)) or len(value) != len(current) or len(value) > MAX_GUI_ITEMS:
+        return f"not {len(current)} numbers"
+    return None if all(_is_number(v) and math.isfinite(v) for v in value) else "not all finite numbers"
+
+
+#: The check of a GUI value by the type of the handle's current value (bool before int: a bool is an int).
+_VALUE_CHECKS: tuple[tuple[type | tuple[type, ...], Callable[[Any, Any], str | None]], ...] = (
+    (bool, _bool_problem),
+    ((int, float), _number_problem),
+    (str, _text_problem),
+    (tuple, _vector_problem),
+)
+
+
 def gui_update_problem(current: Any, updates: Any) -> str | None:
-    """Why a browser's GUI update must not reach viser (None when it may): property names, type, size."""
+    """Say why a browser's GUI update must not reach viser (None when it may): property names, type, size."""
     if not isinstance(updates, dict):
         return f"updates must be a mapping, got {type(updates).__name__}"
     for name in updates:
@@ -86,41 +126,24 @@ def gui_update_problem(current: Any, updates: Any) -> str | None:
             return f"property {str(name)[:40]!r} may not be set from the browser"
     if "value" not in updates:
         return None
-    value = updates["value"]
-    if isinstance(current, bool):
-        return None if isinstance(value, bool) else f"a {type(value).__name__} for a checkbox or button"
-    if isinstance(current, (int, float)):
-        ok = isinstance(value, (int, float)) and not isinstance(value, bool)
-        if ok and not math.isfinite(value):
-            return "a number that is not finite"
-        return None if ok else f"a {type(value).__name__} for a number"
-    if isinstance(current, str):
-        if not isinstance(value, str):
-            return f"a {type(value).__name__} for a text or menu"
-        return None if len(value) <= MAX_GUI_CHARS else f"a text of {len(value)} characters (at most {MAX_GUI_CHARS})"
-    if isinstance(current, tuple):
-        if not isinstance(value, (list, tuple)) or len(value) != len(current) or len(value) > MAX_GUI_ITEMS:
-            return f"not {len(current)} numbers"
-        ok = all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value)
-        return None if ok else "not all finite numbers"
-    return f"the browser may not set a value of type {type(current).__name__}"
+    check = next((c for kind, c in _VALUE_CHECKS if isinstance(current, kind)), None)
+    if check is None:
+        return f"the browser may not set a value of type {type(current).__name__}"
+    return check(updates["value"], current)
 
 
 def upload_start_problem(size: Any, parts: Any) -> str | None:
-    """Why an announced upload (``size_bytes``, ``part_count``) is refused before any part is buffered."""
+    """Say why an announced upload (``size_bytes``, ``part_count``) is refused before any part is buffered."""
     if not (isinstance(size, int) and isinstance(parts, int)) or isinstance(size, bool) or isinstance(parts, bool):
         return "the upload announces no valid size"
-    if size < 0 or parts < 0:
-        return f"the upload announces a negative size ({size} bytes in {parts} parts)"
-    if size == 0:
-        return "the file is empty"
-    if parts == 0:
-        return f"the upload announces {size} bytes in 0 parts"
-    if size > MAX_UPLOAD_BYTES:
-        return upload_limit_error("file", "file", size).reason
-    if parts > size:
-        return f"the upload announces {parts} parts for {size} bytes"
-    return None
+    checks = (
+        (size < 0 or parts < 0, f"the upload announces a negative size ({size} bytes in {parts} parts)"),
+        (size == 0, "the file is empty"),
+        (parts == 0, f"the upload announces {size} bytes in 0 parts"),
+        (size > MAX_UPLOAD_BYTES, upload_limit_error("file", "file", size).reason),
+        (parts > size, f"the upload announces {parts} parts for {size} bytes"),
+    )
+    return next((reason for refused, reason in checks if refused), None)
 
 
 class MessageGuard:
@@ -136,47 +159,34 @@ class MessageGuard:
 
     def install(self) -> bool:
         """Wrap viser's handlers on this browser's connection; False if viser's internals changed."""
-        from viser import _messages as M
-
-        conn = getattr(self.client, "_websock_connection", None)
-        gui = self.client.gui
-        states = getattr(gui, "_current_file_upload_states", None)
-        handlers = getattr(conn, "_incoming_handlers", None)
-        wrappers = {
-            M.GuiUpdateMessage: ("_handle_gui_updates", self._gui_wrapper),
-            M.FileTransferStartUpload: ("_handle_file_transfer_start", self._start_wrapper),
-            M.FileTransferPart: ("_handle_file_transfer_part", self._part_wrapper),
-        }
-        if not isinstance(states, dict) or not isinstance(handlers, dict):
+        states = viser_adapter.upload_states(self.client.gui)
+        missing = viser_adapter.wrap_incoming(
+            self.client,
+            {
+                "_handle_gui_updates": self._gui_wrapper,
+                "_handle_file_transfer_start": self._start_wrapper,
+                "_handle_file_transfer_part": self._part_wrapper,
+            },
+        )
+        if states is None or missing is None:
             log.warning("viser internals changed: uploads are only size-checked once complete")
             return False
         self._states = states
-        for cls, (name, wrap) in wrappers.items():
-            cbs = handlers.get(cls, [])
-            k = next(
-                (
-                    j
-                    for j, cb in enumerate(cbs)
-                    if getattr(cb, "__self__", None) is gui and getattr(cb, "__name__", "") == name
-                ),
-                None,
-            )
-            if k is None:
-                log.warning("viser internals changed: no %s handler to guard", name)
-                continue
-            cbs[k] = wrap(cbs[k])
+        for name in missing:
+            log.warning("viser internals changed: no %s handler to guard", name)
         return True
 
     def close(self) -> None:
+        """Give back the budget of this browser's unfinished uploads."""
         self.budget.release_all(id(self))
 
     # ---- GUI updates
 
     def _gui_wrapper(self, original: Callable[..., Any]) -> Callable[..., Any]:
         async def guarded(client_id: int, message: Any) -> None:
-            handle = getattr(self.client.gui, "_gui_input_handle_from_uuid", {}).get(message.uuid)
+            handle = viser_adapter.input_handle(self.client.gui, message.uuid)
             if handle is not None:
-                problem = gui_update_problem(handle._impl.value, message.updates)
+                problem = gui_update_problem(handle.value, message.updates)
                 if problem is not None:
                     self.refused_gui_updates += 1
                     log.warning("ignored a GUI update of browser %s: %s", client_id, problem[:200])

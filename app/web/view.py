@@ -1,9 +1,9 @@
-"""Display geometry of the planner: the object's pose in the world and meshes to draw.
+"""Display geometry of the planner: colours, sizes and the meshes to draw.
 
 Nothing here is mechanics: it turns the solver's frozen results (points,
 normals, cone edge vectors, forces) into vertices and segments for the viewer.
 All drawing happens in the object frame under the ``/object`` scene node, whose
-pose is ``Pose`` (x_world = rotation @ x_object + position).
+pose is ``app.state.pose.Pose`` (x_world = rotation @ x_object + position).
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ import numpy as np
 import trimesh
 from numpy.typing import NDArray
 
-from solver import Scenario
+from app.state.fingertips import GRAB_RADIUS
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -38,72 +38,69 @@ FMAX_COLOR: Color = (150, 150, 150)
 
 
 def hex_color(c: Color) -> str:
+    """Return ``#rrggbb`` of an RGB colour."""
     return "#{:02x}{:02x}{:02x}".format(*c)
 
 
-# --------------------------------------------------------------------- pose
+# --------------------------------------------------------------------- sizes
 
 
-@dataclass(frozen=True, eq=False)
-class Pose:
-    """Placement of the object frame in the world: x_world = rotation @ x_object + position.
+@dataclass(frozen=True)
+class Sizes:
+    """Display sizes [m], all relative to the object's extent ``L``."""
 
-    The object rests with its lowest hull vertex on the floor z = 0 and its
-    centre of mass above the world origin.
-    """
-
-    rotation: FloatArray
-    position: FloatArray
+    L: float
 
     @property
-    def wxyz(self) -> FloatArray:
-        return rotation_to_wxyz(self.rotation)
+    def finger_radius(self) -> float:
+        """Radius of a fingertip sphere (``app.state.fingertips.GRAB_RADIUS`` x L)."""
+        return GRAB_RADIUS * self.L
 
-    def to_world(self, p: FloatArray) -> FloatArray:
-        return np.asarray(p, dtype=float) @ self.rotation.T + self.position
+    @property
+    def contact_radius(self) -> float:
+        """Radius of an environment contact's dot."""
+        return 0.028 * self.L
 
-    def to_object(self, p: FloatArray) -> FloatArray:
-        return (np.asarray(p, dtype=float) - self.position) @ self.rotation
+    @property
+    def cone(self) -> float:
+        """Length of a friction cone."""
+        return 0.32 * self.L
 
-    def up_in_object(self) -> FloatArray:
-        """World +z in object coordinates."""
-        return self.rotation.T @ np.array([0.0, 0.0, 1.0])
+    @property
+    def command(self) -> float:
+        """Length of a commanded force of f_max (the grey bar)."""
+        return 0.6 * self.L
+
+    @property
+    def shaft(self) -> float:
+        """Shaft radius of an arrow."""
+        return 0.012 * self.L
+
+    @property
+    def head_radius(self) -> float:
+        """Head radius of an arrow."""
+        return 0.032 * self.L
+
+    @property
+    def head_length(self) -> float:
+        """Head length of an arrow."""
+        return 0.07 * self.L
 
 
-def object_pose(scenario: Scenario) -> Pose:
-    R = np.asarray(scenario.rotation, dtype=float)
-    hull_w = scenario.body.hull_vertices @ R.T
-    com_w = R @ scenario.body.com
-    position = np.array([-com_w[0], -com_w[1], -float(hull_w[:, 2].min())])
-    return Pose(R, position)
-
-
-def rotation_to_wxyz(R: FloatArray) -> FloatArray:
-    """Unit quaternion (w, x, y, z) of a rotation matrix (Shepperd's method)."""
-    m = np.asarray(R, dtype=float)
-    tr = float(np.trace(m))
-    if tr > 0.0:
-        s = math.sqrt(tr + 1.0) * 2.0
-        q = [0.25 * s, (m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s]
-    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
-        s = math.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2]) * 2.0
-        q = [(m[2, 1] - m[1, 2]) / s, 0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s]
-    elif m[1, 1] > m[2, 2]:
-        s = math.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2]) * 2.0
-        q = [(m[0, 2] - m[2, 0]) / s, (m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s]
-    else:
-        s = math.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1]) * 2.0
-        q = [(m[1, 0] - m[0, 1]) / s, (m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s]
-    out = np.array(q, dtype=float)
-    out /= np.linalg.norm(out)
-    return out if out[0] >= 0.0 else -out
+def nice_step(x: float) -> float:
+    """Return the 1-2-5 number at or below ``x`` (a grid's cell size)."""
+    e = 10.0 ** math.floor(math.log10(x))
+    for m in (5.0, 2.0, 1.0):
+        if m * e <= x:
+            return m * e
+    return e
 
 
 # --------------------------------------------------------------------- meshes
 
 
 def cone_mesh(apex: FloatArray, edges: FloatArray, length: float) -> tuple[FloatArray, IntArray]:
-    """A polyhedral cone: apex plus ``length`` along each edge vector ``edges : (3, k)``, k >= 3.
+    """Build a polyhedral cone: apex plus ``length`` along each edge vector ``edges : (3, k)``, k >= 3.
 
     Returns (vertices (k+1, 3), faces): the k side triangles and a cap.
     """
@@ -126,8 +123,9 @@ def feature_edges(vertices: FloatArray, faces: IntArray, angle_deg: float = 1.0)
 
 
 def facet_groups(vertices: FloatArray, faces: IntArray, max_groups: int = 48) -> list[IntArray]:
-    """Triangles grouped into planar facets (for a polyhedron) or, for a finely tessellated mesh,
-    into at most ``max_groups`` patches by normal direction.
+    """Group triangles into planar facets (a polyhedron) or at most ``max_groups`` patches by normal.
+
+    A finely tessellated mesh gets the patches.
 
     The viewer draws each group as its own translucent node: three.js sorts
     translucent nodes by their centre, so a face in front is blended over
@@ -152,7 +150,7 @@ def facet_groups(vertices: FloatArray, faces: IntArray, max_groups: int = 48) ->
 
 
 def submesh(vertices: FloatArray, faces: IntArray, which: IntArray) -> tuple[FloatArray, IntArray]:
-    """The triangles ``which`` of a mesh, with only the vertices they use."""
+    """Return the triangles ``which`` of a mesh, with only the vertices they use."""
     f = np.asarray(faces)[which]
     used, inverse = np.unique(f.reshape(-1), return_inverse=True)
     return np.asarray(vertices)[used], inverse.reshape(-1, 3).astype(np.int64)
@@ -183,11 +181,3 @@ def rotation_arc(
     a, b = perpendicular(axis)
     t = np.linspace(0.0, math.radians(sweep_deg), n)
     return centre[None, :] + radius * (np.cos(t)[:, None] * a[None, :] + np.sin(t)[:, None] * b[None, :])
-
-
-def fibonacci_directions(n: int) -> FloatArray:
-    """n roughly evenly spread unit vectors (n, 3)."""
-    i = np.arange(n) + 0.5
-    phi = np.arccos(1.0 - 2.0 * i / n)
-    theta = math.pi * (1.0 + 5.0**0.5) * i
-    return np.stack([np.cos(theta) * np.sin(phi), np.sin(theta) * np.sin(phi), np.cos(phi)], axis=1)

@@ -19,7 +19,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from app.state.planner_state import PlannerState, copy_data
+from app.state.planner_state import PlannerState
+from app.state.solving import copy_data
 
 #: Entries kept (the oldest are dropped beyond this).
 MAX_HISTORY = 100
@@ -27,6 +28,8 @@ MAX_HISTORY = 100
 
 @dataclass(frozen=True, eq=False)
 class Entry:
+    """A scenario the browser had on screen, as ``PlannerState.put_back`` takes it back."""
+
     data: dict[str, Any]
     base_dir: Path | None
     name: str
@@ -36,7 +39,7 @@ class Entry:
 
 
 def entry_of(state: PlannerState, *, load: bool = False) -> Entry:
-    """The scenario ``state`` has on screen (its last good solve) as an entry."""
+    """Return the scenario ``state`` has on screen (its last good solve) as an entry."""
     with state.lock:
         good = state.good
         data = copy_data(good.data if good is not None else state.data)
@@ -45,13 +48,7 @@ def entry_of(state: PlannerState, *, load: bool = False) -> Entry:
 
 def restore(state: PlannerState, entry: Entry) -> int:
     """Make ``entry`` the scenario being edited (solve it next); the new version."""
-    with state.lock:
-        state.data = copy_data(entry.data)
-        state.base_dir, state.name = entry.base_dir, entry.name
-        state.hints = dict(entry.hints)
-        state.uploaded_mesh = entry.uploaded_mesh
-        state.version += 1
-        return state.version
+    return state.put_back(entry.data, entry.base_dir, entry.name, entry.hints, entry.uploaded_mesh)
 
 
 class History:
@@ -79,6 +76,7 @@ class History:
         return a.name == b.name and a.base_dir == b.base_dir and a.data == b.data
 
     def undo(self) -> Entry | None:
+        """Step back: the entry before the current one (None at the first)."""
         with self._lock:
             if self.index <= 0:
                 return None
@@ -86,6 +84,7 @@ class History:
             return self.entries[self.index]
 
     def redo(self) -> Entry | None:
+        """Step forward again: the entry after the current one (None at the last)."""
         with self._lock:
             if self.index + 1 >= len(self.entries):
                 return None
@@ -94,10 +93,12 @@ class History:
 
     @property
     def can_undo(self) -> bool:
+        """Whether there is an entry before the current one."""
         return self.index > 0
 
     @property
     def can_redo(self) -> bool:
+        """Whether there is an entry after the current one."""
         return self.index + 1 < len(self.entries)
 
     @property

@@ -1,10 +1,10 @@
 """Ray casting against a triangle mesh: a vectorised Moller-Trumbore test in numpy.
 
-Used by the web planner to keep a dragged fingertip on the object's surface:
+Used by the planner to keep a dragged fingertip on the object's surface:
 the pointer ray (camera position through the pointer) is brought into the
 object frame and intersected with every triangle at once.  Pure numpy, no
-spatial index: fine for the few thousand triangles of a typical object (the
-test is O(F) per ray, about 1 ms per 10 000 triangles).
+spatial index: the test is O(F) per ray, which the few thousand triangles of
+a typical object afford on every drag update.
 
 Everything is in the frame the triangles are given in (the object frame for a
 ``Body``); ``to_object_frame`` converts a world ray with the object's pose
@@ -101,7 +101,7 @@ def raycast(
     faces: NDArray[np.integer],
     face_normals: FloatArray | None = None,
 ) -> RayHit:
-    """The nearest hit of the ray ``origin + t direction`` (t >= 0) with a triangle mesh.
+    """Return the nearest hit of the ray ``origin + t direction`` (t >= 0) with a triangle mesh.
 
     Parameters
     ----------
@@ -145,7 +145,7 @@ def raycast_near(
     near: FloatArray,
     jump: float = np.inf,
 ) -> RayHit:
-    """The hit of the ray with a triangle mesh that lies nearest to the point ``near`` (not the first one).
+    """Return the hit of the ray with a triangle mesh that lies nearest to the point ``near`` (not the first).
 
     For a dragged fingertip ``near`` is where the finger is: where the object
     is translucent, the pointer ray meets the face in front first, but the
@@ -189,7 +189,7 @@ def raycast_near(
 def to_object_frame(
     origin_world: FloatArray, through_world: FloatArray, rotation: FloatArray, position: FloatArray
 ) -> tuple[FloatArray, FloatArray]:
-    """A world ray from ``origin_world`` through ``through_world`` in the object frame.
+    """Bring a world ray from ``origin_world`` through ``through_world`` into the object frame.
 
     The object's pose is x_world = rotation @ x_object + position.  Returns
     ``(origin, direction)`` in the object frame.

@@ -1,0 +1,159 @@
+"""The planner's only door into viser's private parts (viser 1.1): each use says what it reaches and why.
+
+Everything else in the app uses viser's public API.  What viser does not
+offer publicly, and the planner needs:
+
+- checks in front of the handlers of a browser's messages (GUI updates, file
+  transfers): viser has no hook before its own handlers run
+  (``wrap_incoming``, ``message_kinds``);
+- the state of a file transfer in progress (bytes so far): viser keeps it
+  private until ``on_upload`` fires (``upload_states``);
+- the GUI handle a message names (by uuid): viser has no public lookup
+  (``input_handle``);
+- options of the websocket server (origin check, message size limit): viser
+  passes none through (``serve_keywords``).
+
+If viser changes any of these, the functions return None / False and the
+planner logs a warning (``app.web.uploads``) or keeps viser's defaults.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import threading
+from collections.abc import Callable, Iterator
+from typing import Any
+
+import websockets.asyncio.server
+
+#: A message handler of viser's websocket connection (sync or async).
+Handler = Callable[..., Any]
+#: Wraps a handler: takes viser's own, returns the one to run instead.
+Wrapper = Callable[[Handler], Handler]
+
+
+def message_kinds() -> dict[str, type]:
+    """Return viser's message classes the planner guards, by the name of the GUI API method that handles each.
+
+    (``viser._messages`` is private: the classes name what a browser sent.)
+    """
+    from viser import _messages as M
+
+    return {
+        "_handle_gui_updates": M.GuiUpdateMessage,
+        "_handle_file_transfer_start": M.FileTransferStartUpload,
+        "_handle_file_transfer_part": M.FileTransferPart,
+    }
+
+
+def upload_states(gui: Any) -> dict[str, Any] | None:
+    """Return the transfers in progress of a browser's GUI (transfer uuid -> its state), None if viser changed.
+
+    (``GuiApi._current_file_upload_states``: viser collects a file's parts there
+    before ``on_upload`` fires; the planner needs the bytes received so far.)
+    """
+    states = getattr(gui, "_current_file_upload_states", None)
+    return states if isinstance(states, dict) else None
+
+
+def input_handle(gui: Any, uuid: str) -> Any:
+    """Return the GUI input handle a browser's message names by ``uuid`` (None if there is none).
+
+    (``GuiApi._gui_input_handle_from_uuid``: viser's own map from a message's
+    uuid to the handle; there is no public lookup.)
+    """
+    handles = getattr(gui, "_gui_input_handle_from_uuid", None)
+    return handles.get(uuid) if isinstance(handles, dict) else None
+
+
+def wrap_incoming(client: Any, wrappers: dict[str, Wrapper]) -> list[str] | None:
+    """Wrap viser's handlers of a browser's messages; the names of those not found (None if viser changed).
+
+    ``wrappers`` maps the name of a GUI API handler (``message_kinds``) to its
+    wrapper.  (``ClientHandle._websock_connection._incoming_handlers``: the
+    connection's handler lists by message class, where viser registers its GUI
+    API's bound methods; wrapping them is the only way to check a message
+    before viser acts on it.)
+    """
+    conn = getattr(client, "_websock_connection", None)
+    handlers = getattr(conn, "_incoming_handlers", None)
+    if not isinstance(handlers, dict):
+        return None
+    gui = client.gui
+    missing = []
+    for name, cls in message_kinds().items():
+        if name not in wrappers:
+            continue
+        cbs = handlers.get(cls, [])
+        k = next(
+            (
+                j
+                for j, cb in enumerate(cbs)
+                if getattr(cb, "__self__", None) is gui and getattr(cb, "__name__", "") == name
+            ),
+            None,
+        )
+        if k is None:
+            missing.append(name)
+            continue
+        cbs[k] = wrappers[name](cbs[k])
+    return missing
+
+
+# ---- options of viser's websocket server
+
+_lock = threading.Lock()
+_pending: Callable[[dict[str, Any]], None] | None = None
+
+
+class _ServerModule:
+    """``websockets.asyncio.server`` as viser's infra sees it: ``serve`` with the pending keywords added."""
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(websockets.asyncio.server, name)
+
+    @staticmethod
+    def serve(handler: Any, *args: Any, **kwargs: Any) -> Any:
+        """Call ``websockets.asyncio.server.serve`` after the pending hook has edited its keywords."""
+        if _pending is not None:
+            _pending(kwargs)
+        return websockets.asyncio.server.serve(handler, *args, **kwargs)
+
+
+class _AsyncioModule:
+    server = _ServerModule()
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(websockets.asyncio, name)
+
+
+class _WebsocketsModule:
+    asyncio = _AsyncioModule()
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(websockets, name)
+
+
+@contextlib.contextmanager
+def serve_keywords(edit: Callable[[dict[str, Any]], None]) -> Iterator[None]:
+    """Build a ``viser.ViserServer`` inside this block: ``edit`` changes the keywords of its websocket server.
+
+    (``viser.infra._infra.websockets``: the module viser's infra calls
+    ``websockets.asyncio.server.serve`` from; it is swapped, once, for a
+    stand-in that passes the keywords through ``edit`` -- one server is built
+    at a time.)
+    """
+    global _pending
+    from viser.infra import _infra
+
+    with _lock:
+        if not isinstance(_infra.websockets, _WebsocketsModule):
+            _infra.websockets = _WebsocketsModule()  # type: ignore[assignment]
+        _pending = edit
+        try:
+            yield
+        finally:
+            _pending = None
+
+
+__all__ = ["Handler", "Wrapper", "input_handle", "message_kinds", "serve_keywords", "upload_states", "wrap_incoming"]
