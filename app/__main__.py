@@ -1,3 +1,5 @@
+"""``python -m app``: the ``graspless`` command."""
+
 import sys
 
 from app.cli.main import main

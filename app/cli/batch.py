@@ -11,6 +11,7 @@ HELP = "solve many scenario / sweep files (or folders of them) on a local or exi
 
 
 def configure(s: argparse.ArgumentParser) -> None:
+    """Add the command's arguments."""
     s.add_argument(
         "inputs",
         nargs="+",
@@ -53,7 +54,7 @@ def configure(s: argparse.ArgumentParser) -> None:
 
 
 def _check(args: argparse.Namespace) -> str | None:
-    """A message for a bad command line (nothing is solved or written then), or None."""
+    """Say what is wrong with the command line (nothing is solved or written then); None if nothing."""
     out = Path(args.output)
     if out.exists() and not out.is_dir():
         return f"-o {out}: not a directory"
@@ -68,7 +69,20 @@ def _check(args: argparse.Namespace) -> str | None:
     return None
 
 
+def _report(report: Any, description: str) -> None:
+    """Print the failed inputs and the counts on stderr."""
+    for line in report.lines:
+        if line["error"] is not None:
+            print(f"{line['input']}: {line['error']}", file=sys.stderr)
+    print(
+        f"{report.solved} solved, {report.skipped} up to date, {report.failed} failed "
+        f"({description}); summary in {report.summary_path}",
+        file=sys.stderr,
+    )
+
+
 def run(args: argparse.Namespace) -> int:
+    """Solve the inputs on Dask; the exit status (2 if any failed)."""
     from tqdm import tqdm
 
     from solver.errors import ClusterError
@@ -109,12 +123,5 @@ def run(args: argparse.Namespace) -> int:
         if bar is not None:
             bar.close()
     if not args.quiet:
-        for line in report.lines:
-            if line["error"] is not None:
-                print(f"{line['input']}: {line['error']}", file=sys.stderr)
-        print(
-            f"{report.solved} solved, {report.skipped} up to date, {report.failed} failed "
-            f"({ex.description}); summary in {report.summary_path}",
-            file=sys.stderr,
-        )
+        _report(report, ex.description)
     return 2 if report.failed else 0

@@ -39,7 +39,7 @@ def bad_path_name(path: Path) -> str | None:
     try:
         str(path).encode("utf-8")
     except UnicodeEncodeError:
-        return f"{ascii(str(path))}: the file name is not valid UTF-8 (it holds a lone surrogate); rename the file"
+        return f"{str(path)!a}: the file name is not valid UTF-8 (it holds a lone surrogate); rename the file"
     return None
 
 

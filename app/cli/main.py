@@ -23,13 +23,14 @@ COMMANDS: dict[str, str] = {
 
 
 def package_version() -> str:
-    """The one version string, ``solver/_version.py`` (pyproject.toml reads it too); imports no numpy."""
+    """Return the one version string, ``solver/_version.py`` (pyproject.toml reads it too); imports no numpy."""
     from solver._version import __version__
 
     return __version__
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """Build the parser: one subparser per entry of ``COMMANDS``."""
     ap = argparse.ArgumentParser(
         prog="graspless",
         description="Finger control modes for graspless manipulation (Maeda & Arai).",
@@ -45,6 +46,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run ``graspless ARGV``; the exit status."""
     args = build_parser().parse_args(argv)
     return int(args.func(args))
 

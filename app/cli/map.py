@@ -20,6 +20,7 @@ HELP = "the best stability with one finger at many points of the surface (a stab
 
 
 def configure(p: argparse.ArgumentParser) -> None:
+    """Add the command's arguments."""
     p.add_argument("scenario", metavar="SCENARIO.json")
     p.add_argument("--finger", type=int, required=True, metavar="I", help="the finger to move (0-based)")
     p.add_argument("--samples", type=int, default=500, metavar="N", help="number of points (default 500)")
@@ -28,6 +29,7 @@ def configure(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Compute and write the map (and its plot); the exit status."""
     import solver
     from solver.studies.executor import Executor
     from solver.studies.stability_map import check_finger, stability_map

@@ -11,7 +11,7 @@ GREY = "#9a9a9a"
 
 
 def map_figure(data: dict[str, Any]) -> Any:
-    """A plotly 3D figure of a ``graspless-map/1`` dict: a faint object, points by z (a colour bar), grey ones."""
+    """Draw a ``graspless-map/1`` dict as a plotly 3D figure: a faint object, points by z, grey ones."""
     import numpy as np
     import plotly.graph_objects as go
 

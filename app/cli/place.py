@@ -21,6 +21,7 @@ HELP = "search finger placements for the largest stability within a budget of so
 
 
 def configure(p: argparse.ArgumentParser) -> None:
+    """Add the command's arguments."""
     p.add_argument("scenario", metavar="SCENARIO.json")
     p.add_argument("--fingers", metavar="0,1", help="the fingers to place (default: all)")
     p.add_argument("--budget", type=int, default=2000, metavar="N", help="most solves (default 2000)")
@@ -29,6 +30,7 @@ def configure(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Search and write the placements; the exit status."""
     import solver
     from solver.studies.executor import Executor
     from solver.studies.placement import _check, place

@@ -5,13 +5,18 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from app.cli.common import atomic_write, bad_path_name, plan_name
+
+if TYPE_CHECKING:
+    from solver import Plan, Scenario
 
 HELP = "determine the control modes of scenario files"
 
 
 def configure(s: argparse.ArgumentParser) -> None:
+    """Add the command's arguments."""
     s.add_argument("scenarios", nargs="+", metavar="SCENARIO.json")
     s.add_argument("-o", "--output", metavar="OUT", help="plan file (one scenario) or folder for NAME.plan.json files")
     s.add_argument(
@@ -59,43 +64,69 @@ def configure(s: argparse.ArgumentParser) -> None:
     o.add_argument("--min-stability", type=float, metavar="Z", help="the stability floor of --objective min-force")
 
 
-def run(args: argparse.Namespace) -> int:
-    import solver
-    from app.cli.summary import summary
-    from solver import GrasplessError, ScenarioError
-    from solver.analysis.settings import AnalysisSettings
+class _Stop(Exception):
+    """Stop before anything (more) is written: print ``lines`` on stderr, exit with ``status``."""
 
+    def __init__(self, status: int, *lines: str) -> None:
+        super().__init__(*lines)
+        self.status, self.lines = status, lines
+
+
+def run(args: argparse.Namespace) -> int:
+    """Solve the scenario files and write their plans (and summaries); the exit status."""
+    try:
+        paths, out = _paths(args)
+        plans = _plans(args, _scenarios(paths))
+        _write(args, paths, out, plans)
+    except _Stop as stop:
+        for line in stop.lines:
+            print(line, file=sys.stderr)
+        return stop.status
+    return 0
+
+
+def _paths(args: argparse.Namespace) -> tuple[list[Path], Path | None]:
+    """Return the scenario paths and the output path, checked with the options."""
     problem = _check_options(args)
     if problem:
-        print(f"graspless solve: {problem}", file=sys.stderr)
-        return 2
-    settings = AnalysisSettings(band_fraction=args.band_fraction, bracket_seconds=args.bracket_seconds)
+        raise _Stop(2, f"graspless solve: {problem}")
     paths = [Path(p) for p in args.scenarios]
     out = Path(args.output) if args.output else None
     if len(paths) > 1 and out is None:
-        print("graspless solve: with several scenarios, -o DIR names the folder for the plans", file=sys.stderr)
-        return 2
+        raise _Stop(2, "graspless solve: with several scenarios, -o DIR names the folder for the plans")
     if len(paths) > 1 and out is not None and out.exists() and not out.is_dir():
-        print(f"graspless solve: -o {out}: not a directory", file=sys.stderr)
-        return 2
+        raise _Stop(2, f"graspless solve: -o {out}: not a directory")
     bad = [msg for msg in (bad_path_name(p) for p in [*paths, *([out] if out else [])]) if msg]
-    for msg in bad:
-        print(f"graspless solve: {msg}", file=sys.stderr)
     if bad:
-        return 2
-    # Read and check every scenario before anything is solved or written.
-    scenarios = []
-    failed = False
+        raise _Stop(2, *(f"graspless solve: {msg}" for msg in bad))
+    return paths, out
+
+
+def _scenarios(paths: list[Path]) -> list[tuple[Path, Scenario]]:
+    """Read and check every scenario before anything is solved or written (each bad one is reported)."""
+    import solver
+    from solver import ScenarioError
+
+    scenarios, errors = [], []
     for p in paths:
         try:
-            scenarios.append(solver.load_scenario(p))
+            scenarios.append((p, solver.load_scenario(p)))
         except ScenarioError as exc:
-            print(f"{p}: {exc}", file=sys.stderr)
-            failed = True
-    if failed:
-        return 2
+            errors.append(f"{p}: {exc}")
+    if errors:
+        raise _Stop(2, *errors)
+    return scenarios
+
+
+def _plans(args: argparse.Namespace, scenarios: list[tuple[Path, Scenario]]) -> list[Plan]:
+    """Plan each scenario with the options; the first failure stops."""
+    import solver
+    from solver import GrasplessError, ScenarioError
+    from solver.analysis.settings import AnalysisSettings
+
+    settings = AnalysisSettings(band_fraction=args.band_fraction, bracket_seconds=args.bracket_seconds)
     plans = []
-    for p, sc in zip(paths, scenarios):
+    for p, sc in scenarios:
         try:
             plans.append(
                 solver.plan(
@@ -109,8 +140,14 @@ def run(args: argparse.Namespace) -> int:
                 )
             )
         except GrasplessError as exc:
-            print(f"{p}: {exc}", file=sys.stderr)
-            return 2 if isinstance(exc, ScenarioError) else 1
+            raise _Stop(2 if isinstance(exc, ScenarioError) else 1, f"{p}: {exc}") from None
+    return plans
+
+
+def _write(args: argparse.Namespace, paths: list[Path], out: Path | None, plans: list[Plan]) -> None:
+    """Write the plans (stdout, a file or a folder), then the summaries."""
+    from app.cli.summary import summary
+
     texts = [pl.to_json() + "\n" for pl in plans]
     report = sys.stderr if out is None else sys.stdout
     if len(paths) == 1:
@@ -124,20 +161,18 @@ def run(args: argparse.Namespace) -> int:
         assert out is not None
         names = [plan_name(p) for p in paths]
         if len(set(names)) != len(names):
-            print("graspless solve: two scenarios share a file name; their plans would overwrite", file=sys.stderr)
-            return 2
-        for name, text in zip(names, texts):
+            raise _Stop(2, "graspless solve: two scenarios share a file name; their plans would overwrite")
+        for name, text in zip(names, texts, strict=True):
             atomic_write(out / name, text)
         print(f"wrote {len(names)} plans to {out}/", file=report)
     if not args.quiet:
-        for p, pl in zip(paths, plans):
+        for p, pl in zip(paths, plans, strict=True):
             print(summary(pl, str(p)), file=report)
             print(file=report)
-    return 0
 
 
 def _check_options(args: argparse.Namespace) -> str | None:
-    """The reason the analysis or objective options are off (naming the option), or None."""
+    """Say why the analysis or objective options are off (naming the option); None if they are not."""
     import math
 
     if not (math.isfinite(args.band_fraction) and 0.0 <= args.band_fraction < 1.0):

@@ -28,6 +28,7 @@ class OptionError(ValueError):
 
 
 def add_common(p: argparse.ArgumentParser) -> None:
+    """Add the options ``map`` and ``place`` share."""
     p.add_argument(
         "--margin",
         type=float,
@@ -54,17 +55,18 @@ def int_list(text: str | None, option: str) -> list[int] | None:
 
 
 def fail(command: str, message: str) -> int:
+    """Print ``graspless COMMAND: MESSAGE`` on stderr; the exit status 2."""
     print(f"graspless {command}: {message}", file=sys.stderr)
     return 2
 
 
 def study_error_message(exc: Any) -> str:
-    """A ``StudyError`` in the command line's terms (``--finger: ...``)."""
+    """Put a ``StudyError`` in the command line's terms (``--finger: ...``)."""
     return f"{OPTION.get(exc.key, exc.key)}: {exc.reason}"
 
 
 def progress_bar(quiet: bool, total: int, unit: str) -> tuple[Callable[[int, int], None], Callable[[], None]]:
-    """A tqdm bar on stderr (silent when ``quiet``): ``(update(done, total), close())``."""
+    """Open a tqdm bar on stderr (silent when ``quiet``): ``(update(done, total), close())``."""
     from tqdm import tqdm
 
     bar = tqdm(total=total, unit=unit, disable=quiet, file=sys.stderr)
@@ -76,5 +78,6 @@ def progress_bar(quiet: bool, total: int, unit: str) -> tuple[Callable[[int, int
 
 
 def check_workers(args: argparse.Namespace) -> None:
+    """Refuse a negative ``--workers`` (``OptionError``)."""
     if args.workers is not None and args.workers < 0:
         raise OptionError(f"--workers: must be 0 or more, got {args.workers}")

@@ -21,7 +21,7 @@ def _point(p: object) -> str:
 
 
 def _analysis_lines(plan: Plan) -> list[str]:
-    """The plan analysis (``--analyse``) and the objective, as text; nothing when absent."""
+    """Write the plan analysis (``--analyse``) and the objective as text; nothing when absent."""
     out = []
     if plan.objective.kind == "min-force":
         total = sum(f for f in plan.best.f_com if f is not None)

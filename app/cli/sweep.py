@@ -14,6 +14,7 @@ import os
 import sys
 import tempfile
 from pathlib import Path
+from typing import Any
 
 from app.cli.common import atomic_write
 
@@ -21,6 +22,7 @@ HELP = "solve a sweep along a manipulation and schedule the modes with the fewes
 
 
 def configure(s: argparse.ArgumentParser) -> None:
+    """Add the command's arguments."""
     s.add_argument("sweep", metavar="SWEEP.json", help="a graspless-sweep/1 file")
     s.add_argument(
         "-o", "--output", metavar="SCHEDULE.json", required=True, help="the graspless-schedule/1 file to write"
@@ -51,26 +53,23 @@ def _write_plot(result: object, target: Path) -> None:
         raise
 
 
-def run(args: argparse.Namespace) -> int:
-    from solver.studies.executor import Executor
-    from solver.studies.sweep import SweepError, read_sweep, sweep
-
-    plot = Path(args.plot) if args.plot else None
+def _option_problem(args: argparse.Namespace, plot: Path | None) -> str | None:
+    """Say what is wrong with the options (nothing is read or written then); None if nothing."""
     if plot is not None and plot.suffix.lower() not in (".html", ".png"):
-        print(f"graspless sweep: --plot {plot}: the file must end in .html or .png", file=sys.stderr)
-        return 2
+        return f"--plot {plot}: the file must end in .html or .png"
     if args.workers is not None and args.workers < 0:
-        print(f"graspless sweep: --workers: must be 0 or more, got {args.workers}", file=sys.stderr)
-        return 2
+        return f"--workers: must be 0 or more, got {args.workers}"
     for target in (Path(args.output), plot):
         if target is not None and target.is_dir():
-            print(f"graspless sweep: {target}: is a directory, not a file", file=sys.stderr)
-            return 2
-    try:
-        sw = read_sweep(args.sweep)
-    except SweepError as exc:
-        print(f"{args.sweep}: {exc}", file=sys.stderr)
-        return 2
+            return f"{target}: is a directory, not a file"
+    return None
+
+
+def _solve(args: argparse.Namespace, sw: Any) -> Any:
+    """Solve the sweep's samples (a tqdm bar on stderr unless quiet) in this process or on Dask."""
+    from solver.studies.executor import Executor
+    from solver.studies.sweep import sweep
+
     bar = None
     if not args.quiet:
         from tqdm import tqdm
@@ -84,16 +83,34 @@ def run(args: argparse.Namespace) -> int:
     workers = 0 if args.scheduler is None and args.workers is None else args.workers
     try:
         with Executor(scheduler=args.scheduler, workers=workers) as ex:
-            result = sweep(sw, executor=ex, progress=progress)
+            return sweep(sw, executor=ex, progress=progress)
+    finally:
+        if bar is not None:
+            bar.close()
+
+
+def run(args: argparse.Namespace) -> int:
+    """Solve the sweep and write its schedule (and plot); the exit status."""
+    from solver.studies.sweep import SweepError, read_sweep
+
+    plot = Path(args.plot) if args.plot else None
+    problem = _option_problem(args, plot)
+    if problem is not None:
+        print(f"graspless sweep: {problem}", file=sys.stderr)
+        return 2
+    try:
+        sw = read_sweep(args.sweep)
+    except SweepError as exc:
+        print(f"{args.sweep}: {exc}", file=sys.stderr)
+        return 2
+    try:
+        result = _solve(args, sw)
     except SweepError as exc:
         print(f"{args.sweep}: {exc}", file=sys.stderr)
         return 2
     except (OSError, TimeoutError) as exc:  # the cluster cannot be reached or started
         print(f"graspless sweep: {type(exc).__name__}: {exc}", file=sys.stderr)
         return 1
-    finally:
-        if bar is not None:
-            bar.close()
     out = Path(args.output)
     atomic_write(out, result.to_json() + "\n")
     if plot is not None:

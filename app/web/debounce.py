@@ -93,6 +93,7 @@ class Debouncer:
             self._run(a)
 
     def pending(self) -> int:
+        """Return how many values wait or are being applied."""
         with self._cond:
             return len(self._pending) + self._running
 

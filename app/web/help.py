@@ -81,7 +81,7 @@ canvas[style*="cursor: pointer"]:active { cursor: grabbing !important; }
 
 
 def page_extras_html() -> str:
-    """A ``<style>`` and a one-off script (run by an image's ``onerror``: innerHTML runs no ``<script>``)."""
+    """Return a ``<style>`` and a one-off script (run by an image's ``onerror``: innerHTML runs no ``<script>``)."""
     return (
         f"<style>{_STYLE}</style>"
         f'<img alt="" src="data:,x" style="display:none" data-testid="page-extras" '

@@ -46,11 +46,12 @@ def numbers(value: Any, key: str, n: int) -> tuple[float, ...]:
 
 
 def number(value: Any, key: str) -> float:
+    """Return one finite number of magnitude at most ``MAX_INPUT`` from a panel input."""
     return numbers(value, key, 1)[0]
 
 
 def whole(value: Any, key: str) -> int:
-    """An integer panel input (huge ones are left to the solver's limits, as long as they are integers)."""
+    """Return an integer panel input (huge ones are left to the solver's limits, as long as they are integers)."""
     if isinstance(value, int) and not isinstance(value, bool):
         return value
     if isinstance(value, float) and math.isfinite(value) and value == int(value):

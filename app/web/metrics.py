@@ -15,6 +15,7 @@ T = TypeVar("T")
 
 
 def percentile(values: list[float], q: float) -> float:
+    """Return the ``q``-th percentile of ``values`` (NaN for none)."""
     if not values:
         return math.nan
     return float(np.percentile(np.asarray(values), q))

@@ -21,7 +21,7 @@ class Request:
 
 
 def merge_requests(old: Request, new: Request) -> Request:
-    """A pending request overwritten by a newer one keeps the older one's duties."""
+    """Merge a pending request into a newer one: the newer keeps the older one's duties."""
     return Request(
         kind=new.kind if new.t_event is not None or old.t_event is None else old.kind,
         t_event=new.t_event if new.t_event is not None else old.t_event,

@@ -7,7 +7,7 @@ last request (e.g. the end of a drag) is always run.
 
 ``route`` (optional) picks the executor for each job when it is started, so a
 browser whose solves have become slow can be moved to a pool of its own and
-never hold up the others (see ``app.server``).
+never hold up the others (``app.web.replan``).
 """
 
 from __future__ import annotations
@@ -53,6 +53,7 @@ class LatestOnly(Generic[R]):
         self.ran = 0
 
     def submit(self, request: R) -> None:
+        """Ask for ``fn(request)``: run at once, or merged into the one pending slot."""
         with self._lock:
             if self._closed:
                 return
@@ -112,6 +113,7 @@ class LatestOnly(Generic[R]):
                 return
 
     def busy(self) -> bool:
+        """Whether a job runs or waits."""
         with self._lock:
             return self._running or self._has_pending
 
@@ -121,6 +123,7 @@ class LatestOnly(Generic[R]):
             return self._idle.wait_for(lambda: not (self._running or self._has_pending), timeout)
 
     def close(self) -> None:
+        """Drop the pending job and take no more (a running one finishes)."""
         with self._lock:
             self._closed = True
             self._pending, self._has_pending = None, False
