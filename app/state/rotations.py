@@ -3,10 +3,16 @@
 Everything goes through scipy's ``Rotation`` (no hand-written quaternion or
 Rodrigues code in the app).  Quaternions are (w, x, y, z), the order viser's
 scene nodes take, with w >= 0.
+
+Building a ``Rotation`` costs far more than the arithmetic it does, and every
+drawn plan converts the object's pose; the pose changes only when the tilt
+does (never during a drag), so the conversion of a matrix is kept
+(``wxyz_of_matrix``, a small cache by the matrix's bytes).
 """
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -25,6 +31,16 @@ def _positive_w(q: FloatArray) -> FloatArray:
     return np.where(q[..., :1] < 0.0, -q, q)
 
 
+#: Rotation matrices whose quaternion is kept (the poses a few browsers show).
+KEPT_POSES = 64
+
+
+@functools.lru_cache(maxsize=KEPT_POSES)
+def _wxyz_of_bytes(matrix: bytes) -> tuple[float, ...]:
+    R = np.frombuffer(matrix, dtype=np.float64).reshape(3, 3)
+    return tuple(float(v) for v in _positive_w(Rotation.from_matrix(R).as_quat(scalar_first=True)))
+
+
 def wxyz_of_matrix(R: FloatArray) -> FloatArray:
     """Return the unit quaternion (w, x, y, z), w >= 0, of a rotation matrix.
 
@@ -36,8 +52,9 @@ def wxyz_of_matrix(R: FloatArray) -> FloatArray:
     Returns
     -------
     (4,) float
+        A new array (the conversion of the same matrix is kept: see the module docstring).
     """
-    return _positive_w(Rotation.from_matrix(np.asarray(R, dtype=float)).as_quat(scalar_first=True))
+    return np.array(_wxyz_of_bytes(np.ascontiguousarray(R, dtype=np.float64).tobytes()))
 
 
 def wxyz_turning_z_to(normals: FloatArray) -> FloatArray:
@@ -89,4 +106,4 @@ def turned_about(axis_world: FloatArray, angle_deg: float, R0: FloatArray) -> tu
     return [float(v) + 0.0 for v in rotvec / angle], math.degrees(angle)
 
 
-__all__ = ["NO_ANGLE", "turned_about", "wxyz_of_matrix", "wxyz_turning_z_to"]
+__all__ = ["KEPT_POSES", "NO_ANGLE", "turned_about", "wxyz_of_matrix", "wxyz_turning_z_to"]

@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import logging
 import time
-from typing import Any, Literal
+from typing import Literal
+
+import viser
 
 from app.web.messages import MessageLog
 from app.web.metrics import keep
@@ -26,7 +28,7 @@ REPEAT_SECONDS = 4.0
 class Notifier:
     """The notifications of one browser: ``notify`` shows one; ``sent`` lists every one shown."""
 
-    def __init__(self, client: Any, log_handle: Any) -> None:
+    def __init__(self, client: viser.ClientHandle, log_handle: viser.GuiHtmlHandle) -> None:
         self.client = client
         self.log_handle = log_handle
         self.messages = MessageLog()

@@ -22,8 +22,10 @@ import html
 import logging
 import threading
 import time
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Protocol
 
 import numpy as np
@@ -168,7 +170,7 @@ class SweepHost(Protocol):
 class SweepTab:
     """The widgets and the runs of one browser's Sweep tab (its handles are created in ``container``)."""
 
-    def __init__(self, host: SweepHost, container: Any) -> None:
+    def __init__(self, host: SweepHost, container: viser.GuiTabHandle) -> None:
         self.host = host
         self.client = host.client
         self._pool: ThreadPoolExecutor | None = None
@@ -219,7 +221,7 @@ class SweepTab:
         self.sample_info = gui.add_html("", visible=False)
         self.export = gui.add_button("Export schedule", icon=viser.Icon.DOWNLOAD, disabled=True)
 
-    def _guard(self, action: Any) -> Any:
+    def _guard(self, action: Callable[[], Any]) -> Callable[[Any], None]:
         def cb(event: Any) -> None:
             if getattr(event, "client", None) is None or self.host.closed:
                 return
@@ -263,7 +265,7 @@ class SweepTab:
 
     # ---- running
 
-    def _sweep_dict(self) -> tuple[dict[str, Any], Any]:
+    def _sweep_dict(self) -> tuple[dict[str, Any], Path | None]:
         _, _, base, _, _, _ = self.host.state.snapshot()
         good = self.host.state.good
         if good is None:

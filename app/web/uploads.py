@@ -26,6 +26,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import viser
+
 from app.state.uploads import MAX_UPLOAD_BYTES, MESH_TYPES, upload_limit_error
 from app.web import viser_adapter
 
@@ -149,7 +151,7 @@ def upload_start_problem(size: Any, parts: Any) -> str | None:
 class MessageGuard:
     """One browser's checks in front of viser's GUI and upload handlers (see the module's docstring)."""
 
-    def __init__(self, client: Any, budget: UploadBudget, notify: Notify) -> None:
+    def __init__(self, client: viser.ClientHandle, budget: UploadBudget, notify: Notify) -> None:
         self.client = client
         self.budget = budget
         self.notify = notify
