@@ -56,6 +56,16 @@ def _miss() -> RayHit:
     return RayHit(False, nan, -1, nan.copy(), float("inf"))
 
 
+def _inward(V: FloatArray, F: NDArray[np.int64], face_normals: FloatArray | None, k: int) -> FloatArray:
+    """Return the inward unit normal of triangle ``k`` (from ``face_normals``, else from its winding)."""
+    if face_normals is not None:
+        outward = np.asarray(face_normals, dtype=float)[k]
+    else:
+        a, b, c = V[F[k]]
+        outward = np.cross(b - a, c - a)
+    return -(outward / np.linalg.norm(outward))
+
+
 def ray_triangles(origin: FloatArray, direction: FloatArray, triangles: FloatArray) -> FloatArray:
     """Ray parameters t of the hits with every triangle (Moller-Trumbore), vectorised.
 
@@ -127,13 +137,7 @@ def raycast(
     k = int(np.argmin(t))
     if not np.isfinite(t[k]):
         return _miss()
-    if face_normals is not None:
-        outward = np.asarray(face_normals, dtype=float)[k]
-    else:
-        a, b, c = V[F[k]]
-        outward = np.cross(b - a, c - a)
-    outward = outward / np.linalg.norm(outward)
-    return RayHit(True, o + t[k] * d, k, -outward, float(t[k]))
+    return RayHit(True, o + t[k] * d, k, _inward(V, F, face_normals, k), float(t[k]))
 
 
 def raycast_near(
@@ -177,13 +181,7 @@ def raycast_near(
     if dist[j] > jump:
         j = int(np.argmin(t[hit]))
     k = int(hit[j])
-    if face_normals is not None:
-        outward = np.asarray(face_normals, dtype=float)[k]
-    else:
-        a, b, c = V[F[k]]
-        outward = np.cross(b - a, c - a)
-    outward = outward / np.linalg.norm(outward)
-    return RayHit(True, points[j], k, -outward, float(t[k]))
+    return RayHit(True, points[j], k, _inward(V, F, face_normals, k), float(t[k]))
 
 
 def to_object_frame(

@@ -12,46 +12,25 @@ import functools
 from typing import Any, Protocol
 
 import numpy as np
-import viser
 
 from app.state.fingertips import surface_normal_hint
 from app.state.planner_state import PlannerState
 from app.web.camera import reset_view
 from app.web.dialogs import Dialogs
+from app.web.hosts import BrowserHost, HasUi
 from app.web.in_flight import put
 from app.web.inputs import number, numbers, whole
-from app.web.notifier import NoteColor
 from app.web.panel import LABEL_TO_MOTION, SENSES, SHAPES, TOOLS, Panel
 from app.web.panel_writer import PanelWriter
 from app.web.presets import Presets
 from app.web.request import Request
-from app.web.ui_state import UiState
 from app.web.wiring import Wiring
 from solver import ScenarioError
 from solver.mechanics.geometry import MAX_COORDINATE
 
 
-class ActionsHost(Protocol):
+class ActionsHost(BrowserHost, HasUi, Protocol):
     """What the panel's actions use of their browser's session."""
-
-    @property
-    def client(self) -> viser.ClientHandle:
-        """The browser (downloads, its camera)."""
-        ...
-
-    @property
-    def state(self) -> PlannerState:
-        """The browser's scenario being edited."""
-        ...
-
-    @property
-    def ui(self) -> UiState:
-        """The browser's selected finger, motion menu and floor edges."""
-        ...
-
-    def notify(self, title: str, body: str, color: NoteColor = "red") -> None:
-        """Show a notification."""
-        ...
 
 
 class Actions:

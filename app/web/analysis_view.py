@@ -35,13 +35,12 @@ import viser
 from numpy.typing import NDArray
 
 from app.state.analysis_state import MAX_MIN_STABILITY, AnalysisState, AnalysisView
-from app.state.planner_state import PlannerState
 from app.state.solving import Solved
 from app.web import view as V
+from app.web.hosts import BrowserHost, HasView
 from app.web.plan_html import DASH
 from app.web.request import Request
 from app.web.retained import Retained
-from app.web.scene import SceneView
 from app.web.view import Sizes
 from app.web.wiring import Wiring
 from app.web.worker import LatestOnly
@@ -323,28 +322,8 @@ def _draw_limiting(R: Retained, com: FloatArray, wrench: FloatArray, S: Sizes) -
     R.label(f"{base}/label", f"limiting disturbance {nF:.3g} N, {nM:.3g} N m", tip, anchor="top-center")
 
 
-class AnalysisHost(Protocol):
+class AnalysisHost(BrowserHost, HasView, Protocol):
     """What the analysis uses of its browser's session."""
-
-    @property
-    def client(self) -> viser.ClientHandle:
-        """The browser (its panel and scene)."""
-        ...
-
-    @property
-    def state(self) -> PlannerState:
-        """The browser's scenario being edited (its plan on screen)."""
-        ...
-
-    @property
-    def view(self) -> SceneView:
-        """The browser's scene (its lock orders the analysis' redraws with the others)."""
-        ...
-
-    @property
-    def closed(self) -> bool:
-        """Whether the browser has left."""
-        ...
 
 
 class AnalysisSession:

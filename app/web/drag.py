@@ -26,13 +26,11 @@ from typing import Any, Protocol
 import numpy as np
 import viser
 
-from app.state.planner_state import PlannerState
+from app.web.hosts import BrowserHost, CanRequest, HasUi, HasView
 from app.web.inputs import finite_point
 from app.web.metrics import Metrics, keep
-from app.web.notifier import NoteColor
 from app.web.request import Request
-from app.web.scene import DragCallback, SceneView
-from app.web.ui_state import UiState
+from app.web.scene import DragCallback
 from app.web.worker import LatestOnly
 from solver import ScenarioError
 
@@ -44,45 +42,12 @@ MAX_DRAG_RATE = 60.0
 DRAG_BURST = 30.0
 
 
-class DragHost(Protocol):
-    """What the drag pipeline uses of its browser's session."""
-
-    @property
-    def client(self) -> viser.ClientHandle:
-        """The browser (its camera is the pointer ray's origin)."""
-        ...
-
-    @property
-    def state(self) -> PlannerState:
-        """The browser's scenario being edited (fingers are moved there)."""
-        ...
-
-    @property
-    def view(self) -> SceneView:
-        """The browser's scene (the sphere is moved at once)."""
-        ...
-
-    @property
-    def ui(self) -> UiState:
-        """The browser's selected and dragged finger."""
-        ...
+class DragHost(BrowserHost, HasView, HasUi, CanRequest, Protocol):
+    """What the drag pipeline uses of its browser's session: also its measurements."""
 
     @property
     def metrics(self) -> Metrics:
         """The browser's measurements (drag counts and latencies)."""
-        ...
-
-    @property
-    def closed(self) -> bool:
-        """Whether the browser has left."""
-        ...
-
-    def request(self, req: Request) -> None:
-        """Solve the state again, for ``req``."""
-        ...
-
-    def notify(self, title: str, body: str, color: NoteColor = "red") -> None:
-        """Show a notification."""
         ...
 
 

@@ -29,13 +29,11 @@ import viser
 from numpy.typing import NDArray
 
 import solver
-from app.state.planner_state import PlannerState
 from app.state.rotations import wxyz_turning_z_to
 from app.state.solving import Solved
+from app.web.hosts import BrowserHost, CanRequest, HasUi
 from app.web.in_flight import put
-from app.web.notifier import NoteColor
 from app.web.request import Request
-from app.web.ui_state import UiState
 from app.web.worker import LatestOnly
 from solver.mechanics.faces import faces_of
 
@@ -108,36 +106,8 @@ def map_key(solved: Solved, finger: int, samples: int) -> str:
     return json.dumps([data, finger, samples, str(solved.base_dir)], sort_keys=True)
 
 
-class MapHost(Protocol):
+class MapHost(BrowserHost, HasUi, CanRequest, Protocol):
     """What the Map folder (map and placements) uses of its browser's session."""
-
-    @property
-    def client(self) -> viser.ClientHandle:
-        """The browser (its panel and scene)."""
-        ...
-
-    @property
-    def state(self) -> PlannerState:
-        """The browser's scenario being edited (fingers are moved there)."""
-        ...
-
-    @property
-    def ui(self) -> UiState:
-        """The browser's selected finger (the one mapped)."""
-        ...
-
-    @property
-    def closed(self) -> bool:
-        """Whether the browser has left."""
-        ...
-
-    def request(self, req: Request) -> None:
-        """Solve the state again, for ``req``."""
-        ...
-
-    def notify(self, title: str, body: str, color: NoteColor = "red") -> None:
-        """Show a notification."""
-        ...
 
 
 def guarded(host: MapHost, title: str, action: Callable[[], None]) -> Callable[[Any], None]:

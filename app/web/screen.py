@@ -15,45 +15,22 @@ from collections.abc import Callable
 from concurrent.futures import Executor
 from typing import Protocol
 
-import viser
-
 from app.state.motion import classify_motion, floor_edges
-from app.state.planner_state import PlannerState
 from app.state.solving import Solved
 from app.web.analysis_view import AnalysisSession
 from app.web.camera import reset_view
+from app.web.hosts import BrowserHost, HasUi
 from app.web.in_flight import TYPING_GRACE
 from app.web.metrics import Metrics, keep
 from app.web.panel_writer import PanelWriter
 from app.web.request import Request
 from app.web.scene import SceneView
-from app.web.ui_state import UiState
 
 log = logging.getLogger(__name__)
 
 
-class ScreenHost(Protocol):
+class ScreenHost(BrowserHost, HasUi, Protocol):
     """What drawing uses of its browser's session."""
-
-    @property
-    def client(self) -> viser.ClientHandle:
-        """The browser drawn into."""
-        ...
-
-    @property
-    def state(self) -> PlannerState:
-        """The browser's scenario being edited (its plan on screen)."""
-        ...
-
-    @property
-    def ui(self) -> UiState:
-        """The browser's selected and dragged finger, motion menu, floor edges."""
-        ...
-
-    @property
-    def closed(self) -> bool:
-        """Whether the browser has left."""
-        ...
 
 
 class PanelResync:

@@ -32,12 +32,10 @@ import numpy as np
 import plotly.graph_objects as go
 import viser
 
-from app.state.planner_state import PlannerState
 from app.state.rotations import turned_about
 from app.state.solving import Solved, solve_data
+from app.web.hosts import BrowserHost, HasView
 from app.web.in_flight import put
-from app.web.notifier import NoteColor
-from app.web.scene import SceneView
 from solver import Choice, GrasplessError, PlanStatus, SweepResult
 from solver.io.scenario import rotation_matrix
 from solver.studies import sweep_plot
@@ -139,32 +137,8 @@ def with_schedule(solved: Solved, c: Choice | None) -> Solved:
     return dataclasses.replace(solved, plan=plan)
 
 
-class SweepHost(Protocol):
+class SweepHost(BrowserHost, HasView, Protocol):
     """What the Sweep tab uses of its browser's session."""
-
-    @property
-    def client(self) -> viser.ClientHandle:
-        """The browser (its panel; the schedule's download)."""
-        ...
-
-    @property
-    def state(self) -> PlannerState:
-        """The browser's scenario being edited (the sweep starts from the one on screen)."""
-        ...
-
-    @property
-    def view(self) -> SceneView:
-        """The browser's scene (scrubbing draws the samples there)."""
-        ...
-
-    @property
-    def closed(self) -> bool:
-        """Whether the browser has left (a running sweep is cancelled then)."""
-        ...
-
-    def notify(self, title: str, body: str, color: NoteColor = "red") -> None:
-        """Show a notification."""
-        ...
 
 
 class SweepTab:

@@ -113,13 +113,17 @@ def test_web_parts_take_protocols_not_any() -> None:
 
 
 def test_no_class_of_ours_inherits_from_another() -> None:
-    """Composition over mixins: a class of the app derives from library classes only (Exception, Protocol...)."""
+    """Composition over mixins: a class of the app derives from library classes only (Exception, Protocol...).
+
+    A protocol may combine protocols (an interface of interfaces borrows no code).
+    """
     classes = {p: [n for n in ast.walk(_tree(p)) if isinstance(n, ast.ClassDef)] for p in APP.rglob("*.py")}
     ours = {c.name for cs in classes.values() for c in cs}
     inherit = [
         f"{p.relative_to(ROOT)}: {c.name}({ast.unparse(b)})"
         for p, cs in classes.items()
         for c in cs
+        if "Protocol" not in {ast.unparse(b) for b in c.bases}
         for b in c.bases
         if ast.unparse(b).split("[")[0].split(".")[-1] in ours
     ]
