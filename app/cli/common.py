@@ -20,7 +20,7 @@ def bad_path_name(path: Path) -> str | None:
     try:
         str(path).encode("utf-8")
     except UnicodeEncodeError:
-        return f"{ascii(str(path))}: the file name is not valid UTF-8 (it holds a lone surrogate); rename the file"
+        return f"{str(path)!a}: the file name is not valid UTF-8 (it holds a lone surrogate); rename the file"
     return None
 
 
@@ -37,7 +37,7 @@ def plan_name(scenario_path: Path) -> str:
 
 
 def input_path(text: str, kind: str = "scenario") -> Path:
-    """The file a command-line argument names: the path itself, or a preset's file for a preset's name.
+    """Return the file a command-line argument names: the path itself, or a preset's file for a preset's name.
 
     A bare name that is no file here but the name of a ``kind`` preset
     (``ex1-pinch``, ``ex2-tumble.json``) is the preset's file in the assets
