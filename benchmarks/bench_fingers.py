@@ -3,7 +3,7 @@
     python benchmarks/bench_fingers.py [--repeats 3] [--max 20]
 
 Generated cases: a 2 x 2 x 1 box sliding along the floor with n fingertips
-on its sides and top (seeded, the same as tests/test_lattice.py).  For each
+on its sides and top (seeded: ``tests.helpers.box_with``, as in tests/unit/test_lattice.py).  For each
 n: the median time of ``solver.plan`` (compact listing above 10 fingers),
 the ratio to n = 2 and to the two-finger paper pinches (the generated 2-finger
 box has no equilibrium, which one certificate settles), the problems (8) settled for their own combination (of
@@ -24,7 +24,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 import solver
 from benchmarks.cases import PAPER
-from tests.test_lattice import box_with
+from tests.helpers import box_with
 
 
 def main() -> None:

@@ -17,7 +17,7 @@ from app.web.scene import SceneView, Sizes
 from solver import Mode
 from solver.mechanics.contacts import ContactState
 
-SCEN = Path(__file__).resolve().parent.parent / "assets" / "scenarios"
+SCEN = Path(__file__).resolve().parents[2] / "assets" / "scenarios"
 
 
 @pytest.fixture(scope="module")

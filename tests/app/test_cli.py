@@ -11,10 +11,10 @@ from pathlib import Path
 import pytest
 
 import solver
+from tests.golden.test_paper_table import TABLE
 from tests.golden_plans import differences, golden_path
 from tests.helpers import ROOT, SCENARIOS, asset
 from tests.schemas import validate
-from tests.test_paper_table import TABLE
 
 
 def run(*args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess[str]:

@@ -19,7 +19,7 @@ import solver
 from solver.exact.lattice import add_witness
 from solver.methods import method_for
 from solver.modes import force_bits, mask_of_bits, search_order, search_rank
-from tests.helpers import SCENARIOS
+from tests.helpers import SCENARIOS, box_with
 from tests.strategies import scenarios
 
 PAPER = sorted(SCENARIOS.glob("ex*.json"))
@@ -74,28 +74,6 @@ def test_paper_scenarios_as_one_by_one(path) -> None:
 @given(scenarios(n_min=2, n_max=6))
 def test_generated_scenarios_as_one_by_one(data: dict) -> None:
     assert_same_as_one_by_one(solver.plan(solver.load_scenario(data)))
-
-
-def box_with(n: int, seed: int) -> dict:
-    """A sliding 2 x 2 x 1 box with n fingertips on its sides and top (the benchmark's cases)."""
-    rng = np.random.default_rng(seed)
-    faces = [(0, 1.0), (0, -1.0), (1, 1.0), (1, -1.0), (2, 0.5)]
-    fingers = []
-    for i in range(n):
-        axis, value = faces[i % len(faces)]
-        p = rng.uniform(-0.8, 0.8, size=3)
-        p[2] = rng.uniform(-0.4, 0.4)
-        p[axis] = value
-        fingers.append({"point": [float(x) for x in p]})
-    return {
-        "format": "graspless-scenario/1",
-        "name": f"{n} fingers",
-        "object": {"shape": {"box": [2, 2, 1]}, "mass": 1.0},
-        "environment": {"floor": {"mu": 0.2}},
-        "motion": {"linear": [-1, 0, 0]},
-        "finger_defaults": {"mu": 0.5, "f_max": 10.0},
-        "fingers": fingers,
-    }
 
 
 @pytest.mark.parametrize(("n", "seed"), [(8, 0), (10, 1)])

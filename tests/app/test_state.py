@@ -28,7 +28,7 @@ from app.web.worker import LatestOnly
 from solver import Mode, ScenarioError
 from tests.schemas import validate
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 SCEN = ROOT / "assets" / "scenarios"
 
 

@@ -12,9 +12,9 @@ from pathlib import Path
 import pytest
 
 from app.web import view as V
-from tests.test_browser_planner import ARGS, CHROMIUM, VIEWPORT, _require_browser
+from tests.browser.test_planner import ARGS, CHROMIUM, VIEWPORT, _require_browser
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 SCEN = ROOT / "assets" / "scenarios" / "ex2-pinch.json"
 
 pytestmark = pytest.mark.browser

@@ -18,7 +18,7 @@ import pytest
 
 import solver
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 SCEN = ROOT / "assets" / "scenarios" / "ex1-pinch.json"
 CHROMIUM = Path("/usr/bin/chromium")
 ARGS = [

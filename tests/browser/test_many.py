@@ -28,7 +28,7 @@ import solver
 from app.web.panel import fmt_point, fmt_z
 from app.web.server import ClientSession, Planner
 from tests.app_harness import PINCH, equal_plan, loop_roundtrip, on_screen, point_on_page, stability_on_page
-from tests.test_browser_planner import ARGS, CHROMIUM, _require_browser, expect_plan, project
+from tests.browser.test_planner import ARGS, CHROMIUM, _require_browser, expect_plan, project
 from tests.viser_client import ViserWsClient
 
 pytestmark = pytest.mark.browser

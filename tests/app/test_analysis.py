@@ -33,7 +33,7 @@ from app.web.analysis_view import (
 )
 from solver import ScenarioError
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 SCEN = ROOT / "assets" / "scenarios"
 
 

@@ -15,7 +15,7 @@ import solver
 from app.web.map_layer import disc_colors, pick
 from tests.app_harness import PINCH, connect, fire, on_screen, running_planner
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def _wait(cond: Any, timeout: float = 120.0) -> None:
@@ -84,7 +84,7 @@ def test_map_layer_in_process() -> None:
 
 @pytest.mark.browser
 def test_map_layer_in_a_real_browser() -> None:
-    from tests.test_browser_planner import ARGS, CHROMIUM, VIEWPORT, _require_browser, project
+    from tests.browser.test_planner import ARGS, CHROMIUM, VIEWPORT, _require_browser, project
 
     sync_playwright = _require_browser()
     from app.web.server import Planner

@@ -16,7 +16,7 @@ from typing import Any
 import pytest
 
 import solver
-from tests.test_browser_planner import ARGS, CHROMIUM, ROOT, SCEN, VIEWPORT, _require_browser
+from tests.browser.test_planner import ARGS, CHROMIUM, ROOT, SCEN, VIEWPORT, _require_browser
 
 pytestmark = pytest.mark.browser
 

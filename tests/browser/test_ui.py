@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from tests.app_harness import on_screen
-from tests.test_browser_planner import ARGS, CHROMIUM, ROOT, SCEN, _require_browser, project
+from tests.browser.test_planner import ARGS, CHROMIUM, ROOT, SCEN, _require_browser, project
 
 pytestmark = pytest.mark.browser
 
