@@ -46,9 +46,7 @@ def connect(planner: Planner, n: int = 1, timeout: float = 30.0) -> tuple[list[V
     """``n`` more fake browsers; their sessions in the same order, each idle after its first solve."""
     before = set(planner.sessions)
     clients = [ViserWsClient(planner.port) for _ in range(n)]
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline and len(set(planner.sessions) - before) < n:
-        time.sleep(0.02)
+    planner.wait_for_session(len(before) + n, timeout)  # woken by each session that starts
     new = sorted(set(planner.sessions) - before)
     assert len(new) == n, f"{len(new)} of {n} sessions started"
     sessions = [planner.sessions[k] for k in new]

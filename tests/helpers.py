@@ -3,9 +3,11 @@ condition."""
 
 from __future__ import annotations
 
+import asyncio
 import copy
 import json
 import os
+import threading
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -38,6 +40,15 @@ def wait_until(condition: Callable[[], object], timeout: float = 60.0, what: str
         # Polling, not ordering: nothing waits on this pause, it only sets how soon a change is seen.
         time.sleep(pause)
         pause = min(2.0 * pause, 0.05)
+
+
+def loop_time_passes(loop: asyncio.AbstractEventLoop, seconds: float, timeout: float = 60.0) -> None:
+    """Return once ``seconds`` have passed on ``loop``'s own clock: every timer armed on it before this
+    call and due by then has run (an event set by a timer of the loop's, not a sleep of this thread)."""
+    done = threading.Event()
+    loop.call_soon_threadsafe(loop.call_later, seconds, done.set)
+    if not done.wait(timeout):
+        raise AssertionError(f"the event loop did not run a {seconds:g} s timer within {timeout:g} s")
 
 
 def asset(name: str) -> dict[str, Any]:

@@ -73,6 +73,8 @@ class ViserWsClient:
         self.bytes = 0
         self.last_message_time = 0.0
         self.error: BaseException | None = None
+        #: notified after every window received (``wait_for`` wakes on it)
+        self._arrived = threading.Condition()
         self._on_message = on_message
         self._ws: ClientConnection = connect(
             self.url,
@@ -166,9 +168,13 @@ class ViserWsClient:
                 if self._on_message is not None:
                     for m in msgs:
                         self._on_message(m)
+                with self._arrived:
+                    self._arrived.notify_all()
         except Exception as exc:  # connection closed by either side
             if not self._closed:
                 self.error = exc
+        with self._arrived:
+            self._arrived.notify_all()
 
     def _record(self, m: dict[str, Any]) -> None:
         t = m.get("type")
@@ -184,12 +190,21 @@ class ViserWsClient:
             return self.contents.get(uuid, "")
 
     def wait_for(self, predicate: Callable[[], bool], timeout: float = 10.0) -> bool:
+        """True once ``predicate()`` holds, False after ``timeout`` seconds.
+
+        Woken by every window this browser receives; a predicate on the server's side (a worker busy, a
+        session's state) changes without a message, so it is also looked at again every 20 ms.  The
+        timeout only bounds a failing test.
+        """
         deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            if predicate():
-                return True
-            time.sleep(0.005)
-        return predicate()
+        while not predicate():
+            left = deadline - time.monotonic()
+            if left <= 0:
+                return bool(predicate())
+            with self._arrived:
+                seen = self.windows
+                self._arrived.wait_for(lambda seen=seen: self.windows != seen, min(left, 0.02))
+        return True
 
     def close(self) -> None:
         self._closed = True

@@ -10,15 +10,18 @@ pending value at once (what an Enter would do; the test harness uses it).
 
 The timers run on the server's event loop (cheap ``call_later`` handles, no
 thread per keystroke); the actions run on one thread of this browser's own,
-in the order their inputs settled.
+in the order their inputs settled.  ``held()`` keeps every timer from firing
+while it lasts, so a test can make keystrokes count as one burst whatever
+the machine's speed.
 """
 
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import threading
 import time
-from collections.abc import Callable, Hashable
+from collections.abc import Callable, Hashable, Iterator
 from concurrent.futures import ThreadPoolExecutor
 
 #: Seconds without a further change before a typed value is applied.
@@ -35,6 +38,7 @@ class Debouncer:
         self._generation: dict[Hashable, int] = {}
         self._timers: dict[Hashable, asyncio.TimerHandle] = {}
         self._running = 0
+        self._holds = 0
         self._cond = threading.Condition()
         self._executor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="graspless-input")
         self._closed = False
@@ -67,8 +71,8 @@ class Debouncer:
     def _fire(self, key: Hashable, gen: int) -> None:
         self._timers.pop(key, None)
         with self._cond:
-            if self._generation.get(key) != gen or key not in self._pending or self._closed:
-                return
+            if self._generation.get(key) != gen or key not in self._pending or self._closed or self._holds:
+                return  # superseded, closed, or held (``held`` arms the timer again)
             action = self._pending.pop(key)
             self._running += 1
         self._executor.submit(self._run, action)
@@ -80,6 +84,22 @@ class Debouncer:
             with self._cond:
                 self._running -= 1
                 self._cond.notify_all()
+
+    @contextlib.contextmanager
+    def held(self) -> Iterator[None]:
+        """Apply nothing while inside: values go on arriving and superseding each other, and each one
+        pending at the end waits its full ``delay`` from then (a seam for tests: keystrokes that must
+        count as one burst, however slowly the machine delivers them)."""
+        with self._cond:
+            self._holds += 1
+        try:
+            yield
+        finally:
+            with self._cond:
+                self._holds -= 1
+                again = [] if self._holds else [(k, self._generation[k]) for k in self._pending]
+            for key, gen in again:
+                self.loop.call_soon_threadsafe(self._arm, key, gen)
 
     def flush(self) -> None:
         """Apply every pending value now, in the calling thread (as an Enter in each field would)."""

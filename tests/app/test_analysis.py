@@ -1,6 +1,6 @@
 """The planner's plan analysis without a browser: when it is computed, what the panel says, what the scene draws.
 
-The numbers themselves are checked against independent LPs in tests/test_analysis.py; here the
+The numbers themselves are checked against independent LPs in tests/unit/test_analysis.py; here the
 planner must show exactly what ``solver.plan(..., analyse=True)`` finds, follow the drag policy
 (cheap parts live while fast, the bracket only after a drag), and drop answers for plans no
 longer on screen.
@@ -11,7 +11,6 @@ from __future__ import annotations
 import math
 import re
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -32,8 +31,8 @@ from app.web.analysis_view import (
     with_bands,
 )
 from solver import ScenarioError
+from tests.helpers import ROOT, wait_until
 
-ROOT = Path(__file__).resolve().parents[2]
 SCEN = ROOT / "assets" / "scenarios"
 
 
@@ -214,9 +213,7 @@ def test_the_session_draws_and_highlights() -> None:
         try:
             a = s.analysis
             assert a.wait_idle(20)
-            deadline = time.monotonic() + 20
-            while time.monotonic() < deadline and a.state.view().pending:
-                time.sleep(0.05)
+            wait_until(lambda: not a.state.view().pending, 60, "the bracket")
             assert "true 3.03-3.03" in a.panel.text.content
             nodes = set(a.layer.nodes)
             cheap = a.state.view().cheap

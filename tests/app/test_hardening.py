@@ -29,6 +29,7 @@ from app.web.drag import DRAG_BURST, MAX_DRAG_RATE, RateLimit
 from app.web.security import MAX_WS_MESSAGE_BYTES, TOKEN_COOKIE, Access, host_of, is_loopback
 from app.web.uploads import gui_update_problem, upload_start_problem
 from tests.app_harness import connect, drag_event, on_screen, running_planner
+from tests.helpers import wait_until
 
 PROTOCOL = f"viser-v{viser.__version__}"
 
@@ -210,30 +211,33 @@ def test_a_drag_flood_is_rate_limited_and_another_browser_is_served():
 
         # a flood over the wire while the other browser edits: every edit of the other browser is solved
         stop = threading.Event()
+        sent = [0]
 
-        def flood() -> None:
-            k = 0
-            while not stop.is_set() and k < 20_000:
+        def flood() -> None:  # as fast as the socket takes them, until the other browser's edits are done
+            while not stop.is_set():
                 fc.drag(
                     "/object/fingers/0/sphere",
                     "update",
-                    [*point, 0.0, 0.0, 0.0001 * (k % 7)],
+                    point + np.array([0.0, 0.0, 0.0001 * (sent[0] % 7)]),
                     owner=str(fs.client.client_id),
                 )
-                k += 1
+                sent[0] += 1
 
         t = threading.Thread(target=flood)
         t.start()
         try:
+            wait_until(lambda: m.drag_events > n, 60, "the flood to reach the server")
             for k in range(4):
                 value = 0.3 + 0.05 * k
                 vc.gui_update(vs.panel.env_mu._impl.uuid, value=value)
-                assert vc.wait_for(functools.partial(_floor_mu_is, vs, value), 30), (
+                assert vc.wait_for(functools.partial(_floor_mu_is, vs, value), 60), (
                     "the flood held up the other browser"
                 )
+            assert t.is_alive(), "the flood stopped before the other browser's edits were answered"
         finally:
             stop.set()
             t.join(30)
+        assert fc.error is None
         asyncio.run_coroutine_threadsafe(handler(drag_event(fs, "end", point)), planner.server._event_loop).result(10)
         assert fs.wait_idle(30) and fs.dragging is None  # an end is never dropped
         print(

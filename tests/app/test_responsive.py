@@ -2,14 +2,20 @@
 is a notification.
 
 Fake websocket browsers (``tests/viser_client.py``) send real drag and GUI messages over the wire;
-``solver.plan`` is wrapped to sleep 2 s for the "slow" browsers only.  Latencies are end to end: from
-sending the message to the browser receiving the re-solved plan panel showing it.
+``solver.plan`` is wrapped for the "slow" browsers only: their solves take as long as the planner needs
+to count them slow, and then wait until the test opens a gate.  So the order of events is the test's,
+not the machine's: the fast browser must be answered while the slow solves are certainly still running.
+Latencies (printed, never asserted) are end to end: from sending the message to the browser receiving
+the re-solved plan panel showing it.
 """
 
 from __future__ import annotations
 
 import functools
+import threading
 import time
+from collections.abc import Iterator
+from dataclasses import dataclass, field
 from typing import Any, Literal
 
 import numpy as np
@@ -28,10 +34,12 @@ from tests.app_harness import (
     point_on_page,
     running_planner,
 )
+from tests.helpers import wait_until
 from tests.viser_client import ViserWsClient
 
-SLOW = 2.0  # seconds a slow browser's solve takes
 REAL_PLAN = solver.plan
+#: Longest wait for anything in this file [s]: it only bounds a failing test.
+WAIT = 60.0
 
 
 def top(x: float, y: float = 0.6) -> np.ndarray:
@@ -58,86 +66,95 @@ def direct(moves: dict[int, np.ndarray], **changes: Any) -> solver.Plan:
     return REAL_PLAN(sc)
 
 
+@dataclass
+class SlowPlans:
+    """The browsers (by their warm start) whose solves are slow, and the gate their solves wait for."""
+
+    warm: set[int] = field(default_factory=set)
+    gate: threading.Event = field(default_factory=threading.Event)
+
+
 @pytest.fixture
-def slow_plan(monkeypatch):
-    """``solver.plan`` that takes SLOW seconds more for the browsers in the returned set."""
-    slow_warm: set[int] = set()
-    calls: list[tuple[float, float]] = []
+def slow_plan(monkeypatch: pytest.MonkeyPatch) -> Iterator[SlowPlans]:
+    """``solver.plan`` that, for the browsers in ``warm``, takes ``SLOW_SOLVE_SECONDS`` and then waits for
+    ``gate`` to open (the gate is opened at the end, so no solve outlives the test)."""
+    slow = SlowPlans()
 
     def plan(scenario: Any, *args: Any, warm: Any = None, **kw: Any) -> solver.Plan:
-        t = time.perf_counter()
-        if id(warm) in slow_warm:
-            time.sleep(SLOW)
-        out = REAL_PLAN(scenario, *args, warm=warm, **kw)
-        calls.append((t, time.perf_counter()))
-        return out
+        if id(warm) in slow.warm:
+            # The duration is the scenario, not an ordering: the planner times its solves by the wall
+            # clock, and one this long moves the browser to the slow pool.  The order is the gate's.
+            time.sleep(SLOW_SOLVE_SECONDS)
+            assert slow.gate.wait(WAIT), "the test never opened the gate"
+        return REAL_PLAN(scenario, *args, warm=warm, **kw)
 
     monkeypatch.setattr(solver, "plan", plan)
-    return slow_warm
+    yield slow
+    slow.gate.set()
 
 
-def test_a_slow_browser_does_not_hold_up_the_others(slow_plan):
+def test_a_slow_browser_does_not_hold_up_the_others(slow_plan: SlowPlans) -> None:
     t_test = time.perf_counter()
     with running_planner() as planner:
         clients, sessions = connect(planner, 3)
         (c1, c2, cf), (s1, s2, sf) = clients, sessions
-        slow_plan.update({id(s1.state.warm), id(s2.state.warm)})
+        slow_plan.warm.update({id(s1.state.warm), id(s2.state.warm)})
 
-        # 1. browser 1 starts a slow solve; the fast browser's drags are answered meanwhile, on the other thread
+        # 1. browser 1 starts a slow solve (held at the gate); the fast browser's drags are answered
+        # meanwhile, on the other solver thread
         drag_over_wire(c1, s1, 0, "start", top(0.5))
         drag_over_wire(c1, s1, 0, "update", top(0.5))
-        assert c1.wait_for(lambda: s1.worker.busy(), 2)
+        assert c1.wait_for(lambda: s1.worker.busy(), WAIT)
         fast = []
         loop = []
-        shown_during_slow = []  # whether browser 1's slow solve was still running when the fast drag showed
         drag_over_wire(cf, sf, 0, "start", top(0.4, 0.5))
         for k in range(8):
             p = top(0.4 - 0.1 * k, 0.5)
             t = time.perf_counter()
             drag_over_wire(cf, sf, 0, "update", p)
-            assert cf.wait_for(functools.partial(shows_point, cf, sf, 0, p), 5), "the fast browser is held up"
+            assert cf.wait_for(functools.partial(shows_point, cf, sf, 0, p), WAIT), "the fast browser is held up"
             fast.append(time.perf_counter() - t)
-            shown_during_slow.append(s1.worker.busy())
             loop.append(loop_roundtrip(planner))
+        assert s1.worker.busy() and not slow_plan.gate.is_set()  # all of it while browser 1 was solving
         # browser 1 keeps dragging during its slow solve: coalesced, and its last position still completes
         for k in range(1, 6):
             drag_over_wire(c1, s1, 0, "update", top(0.5 - 0.2 * k))
         p1 = top(-0.5)
         drag_over_wire(c1, s1, 0, "end", p1)
         t_end = time.perf_counter()
-        assert c1.wait_for(lambda: shows_point(c1, s1, 0, p1), 4 * SLOW + 5), "the slow browser's last drag is lost"
+        slow_plan.gate.set()
+        assert c1.wait_for(lambda: shows_point(c1, s1, 0, p1), WAIT), "the slow browser's last drag is lost"
         slow_done = time.perf_counter() - t_end
+        assert s1.wait_idle(WAIT)
         assert s1.last_solve_seconds >= SLOW_SOLVE_SECONDS
         equal_plan(on_screen(s1).plan, direct({0: p1}))
         print(
-            f"\nphase 1: fast browser drag, end to end, during a {SLOW:g} s solve elsewhere: "
+            f"\nphase 1: fast browser drag, end to end, while a slow solve ran elsewhere: "
             f"median {np.median(fast) * 1e3:.0f} ms, max {max(fast) * 1e3:.0f} ms; event loop round trip max "
             f"{max(loop) * 1e3:.1f} ms; slow browser's last drag shown {slow_done:.2f} s after it ended "
             f"({s1.worker.submitted} requests, {s1.worker.ran} solves)"
         )
-        # not a wall-clock bound: the order of events shows the fast browser was not held up
-        assert shown_during_slow[0], "the fast browser's first drag waited for the slow solve elsewhere"
 
         # 2. both slow browsers solve slowly at once (now on the slow pool); the fast one is still prompt
         drag_over_wire(c2, s2, 0, "start", top(0.3))
         drag_over_wire(c2, s2, 0, "end", top(0.3))
-        assert c2.wait_for(lambda: shows_point(c2, s2, 0, top(0.3)), 2 * SLOW + 5)
+        assert c2.wait_for(lambda: shows_point(c2, s2, 0, top(0.3)), WAIT)
+        assert s2.wait_idle(WAIT)
         assert s2.last_solve_seconds >= SLOW_SOLVE_SECONDS
+        slow_plan.gate.clear()
         drag_over_wire(c1, s1, 1, "start", top(0.2, -0.6))
         drag_over_wire(c2, s2, 1, "start", top(-0.2, -0.6))
         for k in range(3):
             drag_over_wire(c1, s1, 1, "update", top(0.2 - 0.1 * k, -0.6))
             drag_over_wire(c2, s2, 1, "update", top(-0.2 + 0.1 * k, -0.6))
-        assert c1.wait_for(lambda: s1.worker.busy() and s2.worker.busy(), 2)
+        assert c1.wait_for(lambda: s1.worker.busy() and s2.worker.busy(), WAIT)
         fast2 = []
-        shown_during_slow2 = []
         for k in range(8):
             p = top(-0.4 + 0.1 * k, 0.5)
             t = time.perf_counter()
             drag_over_wire(cf, sf, 0, "update", p)
-            assert cf.wait_for(functools.partial(shows_point, cf, sf, 0, p), 5), "the fast browser is held up"
+            assert cf.wait_for(functools.partial(shows_point, cf, sf, 0, p), WAIT), "the fast browser is held up"
             fast2.append(time.perf_counter() - t)
-            shown_during_slow2.append(s1.worker.busy() or s2.worker.busy())
         q1, q2 = top(0.0, -0.6), top(0.1, -0.6)
         drag_over_wire(c1, s1, 1, "end", q1)
         drag_over_wire(c2, s2, 1, "end", q2)
@@ -145,9 +162,14 @@ def test_a_slow_browser_does_not_hold_up_the_others(slow_plan):
         # a GUI edit of the fast browser is answered promptly too
         t = time.perf_counter()
         cf.gui_update(sf.panel.env_mu._impl.uuid, value=0.3)
-        assert cf.wait_for(lambda: on_screen(sf).data["environment"]["floor"]["mu"] == 0.3 and not sf.worker.busy(), 5)
+        assert cf.wait_for(
+            lambda: on_screen(sf).data["environment"]["floor"]["mu"] == 0.3 and not sf.worker.busy(), WAIT
+        )
         gui_latency = time.perf_counter() - t
-        assert c1.wait_for(lambda: shows_point(c1, s1, 1, q1) and shows_point(c2, s2, 1, q2), 6 * SLOW + 5)
+        assert s1.worker.busy() and s2.worker.busy() and not slow_plan.gate.is_set()  # still solving slowly
+        slow_plan.gate.set()
+        assert c1.wait_for(lambda: shows_point(c1, s1, 1, q1) and shows_point(c2, s2, 1, q2), WAIT)
+        assert s1.wait_idle(WAIT) and s2.wait_idle(WAIT)
         equal_plan(on_screen(s1).plan, direct({0: p1, 1: q1}))
         equal_plan(on_screen(s2).plan, direct({0: top(0.3), 1: q2}))
         print(
@@ -155,7 +177,6 @@ def test_a_slow_browser_does_not_hold_up_the_others(slow_plan):
             f"{np.median(fast2) * 1e3:.0f} ms, max {max(fast2) * 1e3:.0f} ms; "
             f"its GUI edit {gui_latency * 1e3:.0f} ms"
         )
-        assert shown_during_slow2[0], "the fast browser's drag waited for the two slow solves"
         for c in clients:
             c.close()
     print(f"wall time {time.perf_counter() - t_test:.1f} s")
@@ -189,35 +210,37 @@ def test_a_plan_that_hits_the_lp_time_limit_is_a_notification(monkeypatch):
         c.close()
 
 
-def test_a_browser_that_leaves_during_a_slow_solve_is_cleaned_up(slow_plan):
+def test_a_browser_that_leaves_during_a_slow_solve_is_cleaned_up(slow_plan: SlowPlans) -> None:
     with running_planner() as planner:
         (c,), (s,) = connect(planner)
-        slow_plan.add(id(s.state.warm))
+        slow_plan.warm.add(id(s.state.warm))
         fire(s, s.panel.env_mu, 0.3)
-        assert c.wait_for(lambda: s.worker.busy(), 2)
+        assert c.wait_for(lambda: s.worker.busy(), WAIT)
         c.close()
-        assert c.wait_for(lambda: not s.upload_dir.exists(), SLOW + 6)
-        assert s.closed and not planner.sessions
+        wait_until(lambda: s.closed, WAIT, "the session to close")  # ... while its solve is held at the gate
         draws = s.draws
-        time.sleep(SLOW)
+        slow_plan.gate.set()  # the solve ends after the browser left
+        wait_until(lambda: not s.upload_dir.exists(), WAIT, "the upload folder to go")
+        assert s.worker.wait_idle(WAIT)
+        assert not planner.sessions
         assert s.draws == draws  # nothing drawn for a browser that left
 
 
 def test_latest_only_moves_to_the_pool_the_route_names():
-    import threading
     from concurrent.futures import ThreadPoolExecutor
 
     from app.web.worker import LatestOnly
 
     ran: list[tuple[int, str]] = []
     slow = {"on": False}
-    gate = threading.Event()
+    started, gate = threading.Event(), threading.Event()
 
     def job(x: int) -> None:
         ran.append((x, threading.current_thread().name.split("_")[0]))
         if x == 0:
             slow["on"] = True  # this browser has become slow
-            gate.wait(5)
+            started.set()
+            gate.wait(60)
 
     with (
         ThreadPoolExecutor(1, thread_name_prefix="fast") as fast,
@@ -225,13 +248,13 @@ def test_latest_only_moves_to_the_pool_the_route_names():
     ):
         w: LatestOnly[int] = LatestOnly(fast, job, route=lambda: slow_pool if slow["on"] else fast)
         w.submit(0)
-        time.sleep(0.05)
+        assert started.wait(60), "job 0 never started"  # running: 1 and 2 wait, and 2 supersedes 1
         w.submit(1)
         w.submit(2)
         gate.set()
-        assert w.wait_idle(5)
+        assert w.wait_idle(60)
         w.submit(3)
-        assert w.wait_idle(5)
+        assert w.wait_idle(60)
     assert ran == [(0, "fast"), (2, "slow"), (3, "slow")]
 
 
@@ -247,14 +270,15 @@ def test_an_edit_is_not_lost_to_a_redraw_before_its_callback_runs():
         mass = s.panel.mass
         (typed,) = mass._impl.update_cb  # holds the input and applies its value once the typing stops
         event = viser.GuiEvent(s.client, s.client.client_id, mass)
-        mass._impl.value = 2.0  # what viser does with the browser's message ...
-        coro = typed(event)  # ... then awaits the async callbacks on the event loop
-        assert coro is not None
-        with pytest.raises(StopIteration):
-            coro.send(None)
-        s._draw(on_screen(s), Request("drag"), current=True)  # a re-solve of something else lands now
-        assert mass.value == 2.0, "the redraw overwrote the browser's new value"
-        assert s.wait_idle(10)  # the input delay passes and the value is applied
+        with s.inputs.held():  # the redraw lands before the input delay runs out, however slow the machine
+            mass._impl.value = 2.0  # what viser does with the browser's message ...
+            coro = typed(event)  # ... then awaits the async callbacks on the event loop
+            assert coro is not None
+            with pytest.raises(StopIteration):
+                coro.send(None)
+            s._draw(on_screen(s), Request("drag"), current=True)  # a re-solve of something else lands now
+            assert mass.value == 2.0, "the redraw overwrote the browser's new value"
+        assert s.wait_idle(WAIT)  # the input delay passes and the value is applied
         assert on_screen(s).scenario.body.mass == 2.0 and mass.value == 2.0
         assert not s.panel.held
         c.close()

@@ -6,9 +6,7 @@ import io
 import json
 import math
 import threading
-import time
 from concurrent.futures import ThreadPoolExecutor
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -26,9 +24,9 @@ from app.state.planner_state import (
 from app.web.panel import combinations_html, legend_html, results_html
 from app.web.worker import LatestOnly
 from solver import Mode, ScenarioError
+from tests.helpers import ROOT
 from tests.schemas import validate
 
-ROOT = Path(__file__).resolve().parents[2]
 SCEN = ROOT / "assets" / "scenarios"
 
 
@@ -348,21 +346,22 @@ def test_panel_html_shows_the_plan_and_no_stable_reason():
 
 def test_latest_only_coalesces_and_always_runs_the_last():
     ran: list[int] = []
-    gate = threading.Event()
+    started, gate = threading.Event(), threading.Event()
 
     def job(x: int) -> None:
         if x == 0:
-            gate.wait(5)
+            started.set()
+            gate.wait(60)
         ran.append(x)
 
     with ThreadPoolExecutor(2) as ex:
         w: LatestOnly[int] = LatestOnly(ex, job)
         w.submit(0)
-        time.sleep(0.05)
+        assert started.wait(60), "job 0 never started"  # running: the next ones must wait and coalesce
         for i in range(1, 50):
             w.submit(i)
         gate.set()
-        assert w.wait_idle(5)
+        assert w.wait_idle(60)
     assert ran == [0, 49]
     assert w.coalesced == 48
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import time
 from typing import Any
 
 import pytest
@@ -12,13 +11,11 @@ import solver
 from app.web import view as V
 from app.web.sweep_tab import KINDS
 from tests.app_harness import SCEN, connect, fire, running_planner
+from tests.helpers import wait_until
 
 
 def wait_done(tab: Any, timeout: float = 120.0) -> None:
-    deadline = time.monotonic() + timeout
-    while tab._running and time.monotonic() < deadline:
-        time.sleep(0.05)
-    assert not tab._running, "the sweep did not finish"
+    wait_until(lambda: not tab._running, timeout, "the sweep to finish")
 
 
 def sphere_color(session: Any, i: int) -> tuple[int, ...]:

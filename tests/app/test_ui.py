@@ -1,14 +1,13 @@
 """The planner as people use it (issue 15, items 1-8), without Chromium: fake browsers over the wire
 (``tests/viser_client.py``) and the callbacks fired as viser fires them (``tests/app_harness.py``).
 
-The browser test ``tests/test_browser_ui.py`` drives the same features with a real mouse and keyboard.
+The browser test ``tests/browser/test_ui.py`` drives the same features with a real mouse and keyboard.
 """
 
 from __future__ import annotations
 
 import functools
 import math
-import time
 from types import SimpleNamespace
 from typing import Any
 
@@ -21,6 +20,7 @@ from app.web.history import History, entry_of
 from app.web.panel import MOTION_LABELS, ROWS_PER_PAGE, combinations_html, combo_rows, title_markdown
 from app.web.raycast import raycast, raycast_near
 from tests.app_harness import PINCH, SCEN, connect, drag_on_loop, fire, on_screen, running_planner, type_value
+from tests.helpers import loop_time_passes, wait_until
 
 
 def _box() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -57,56 +57,77 @@ def test_custom_twist_stays_chosen_and_shows_its_inputs():
 
 
 def test_a_typed_number_is_applied_once_the_typing_stops_over_the_wire():
-    """``12`` typed into Cone edges arrives as 1, then 12: only 12 is applied, no error for the 1."""
+    """``12`` typed into Cone edges arrives as 1, then 12: only 12 is applied, no error for the 1.
+
+    The input delay is held while the two keystrokes travel (``Debouncer.held``), so they count as one
+    burst however slowly this machine delivers them; then the delay runs out as it does for a user.
+    """
     with running_planner(input_delay=0.3) as planner:
         (c,), (s,) = connect(planner)
         uuid = s.panel.cone_edges._impl.uuid
         solves, version, notes = s.worker.ran, s.state.version, len(s.notifications)
-        c.gui_update(uuid, value=1)
-        time.sleep(0.05)
-        c.gui_update(uuid, value=12)
-        assert c.wait_for(lambda: s.inputs.pending() > 0 or s.state.version > 1, 5)
-        assert s.wait_idle(10)
+        with s.inputs.held():
+            c.gui_update(uuid, value=1)
+            c.gui_update(uuid, value=12)
+            wait_until(lambda: s.inputs.superseded >= 1, 30, "the 12 to supersede the 1")
+            loop_time_passes(planner.server._event_loop, 3 * planner.input_delay)
+            assert s.state.version == version, "a keystroke was applied while the input delay was held"
+        assert s.wait_idle(30)
         assert on_screen(s).scenario.model.cone_edges == 12
         assert s.panel.cone_edges.value == 12
         assert s.notifications[notes:] == [], "the intermediate 1 was applied (and refused)"
         assert s.state.version == version + 1 and s.worker.ran == solves + 1, "one edit, one solve"
-        assert s.inputs.superseded >= 1
         c.close()
 
 
 def test_an_intermediate_zero_of_a_friction_coefficient_is_never_solved():
     with running_planner(input_delay=0.3) as planner:
         (c,), (s,) = connect(planner)
-        for v in (0.0, 0.3, 0.35):  # "0", "0.3", "0.35"
-            type_value(s, s.panel.finger_mu, v)
-        assert s.panel.held, "the field being typed in is held: a redraw does not overwrite it"
         version = s.state.version
-        assert s.wait_idle(10)
+        with s.inputs.held():  # the three keystrokes are one burst, however slow the machine
+            for v in (0.0, 0.3, 0.35):  # "0", "0.3", "0.35"
+                type_value(s, s.panel.finger_mu, v)
+            assert s.panel.held, "the field being typed in is held: a redraw does not overwrite it"
+        assert s.wait_idle(30)
         assert on_screen(s).data["finger_defaults"]["mu"] == 0.35 and s.state.version == version + 1
         assert not [t for t, _ in s.notifications if t == "No stable mode"], s.notifications
         assert not s.panel.held
         c.close()
 
 
-def test_a_refused_keystroke_never_overwrites_the_field_being_typed_in():
+def test_a_refused_keystroke_never_overwrites_the_field_being_typed_in(monkeypatch):
     """Keystrokes that reach the server further apart than the input delay: the 1 of 12 is applied and
-    refused, but the field keeps what the user typed (no "6" put back under the cursor, no "62")."""
+    refused, but the field keeps what the user typed (no "6" put back under the cursor, no "62").
+
+    The typing grace is made endless here, so "within the grace" holds whatever the machine's speed;
+    the next test lets it run out."""
+    import app.web.panel
+
+    monkeypatch.setattr(app.web.panel, "TYPING_GRACE", math.inf)
     with running_planner(input_delay=0.05) as planner:
         (c,), (s,) = connect(planner)
         uuid = s.panel.cone_edges._impl.uuid
         c.gui_update(uuid, value=1)
-        assert c.wait_for(lambda: any(t == "Scenario rejected" for t, _ in s.notifications), 10)
-        assert s.wait_idle(10)
+        assert c.wait_for(lambda: any(t == "Scenario rejected" for t, _ in s.notifications), 30)
+        assert s.wait_idle(30)
         assert on_screen(s).scenario.model.cone_edges == 6  # the last valid scenario stays
         assert s.panel.cone_edges.value == 1, "the program wrote into the field being typed in"
+        c.gui_update(uuid, value=12)
+        assert c.wait_for(lambda: on_screen(s).scenario.model.cone_edges == 12, 30)
+        assert s.wait_idle(30) and s.panel.cone_edges.value == 12
+        c.close()
+
+
+def test_a_refused_keystroke_left_alone_shows_the_valid_value_once_the_grace_is_over():
+    with running_planner(input_delay=0.05) as planner:
+        (c,), (s,) = connect(planner)
+        c.gui_update(s.panel.cone_edges._impl.uuid, value=1)
+        assert c.wait_for(lambda: any(t == "Scenario rejected" for t, _ in s.notifications), 30)
         from app.web.panel import TYPING_GRACE
 
-        # left alone, the field shows the valid value again once the grace is over
-        assert c.wait_for(lambda: s.panel.cone_edges.value == 6, TYPING_GRACE + 5)
-        c.gui_update(uuid, value=12)
-        assert c.wait_for(lambda: on_screen(s).scenario.model.cone_edges == 12, 10)
-        assert s.wait_idle(10) and s.panel.cone_edges.value == 12
+        # the resync waits for the grace to be over, then puts the valid value back
+        assert c.wait_for(lambda: s.panel.cone_edges.value == 6, TYPING_GRACE + 30)
+        assert on_screen(s).scenario.model.cone_edges == 6
         c.close()
 
 
@@ -120,10 +141,13 @@ def test_debouncer_runs_the_last_action_of_each_key_once():
     try:
         d = Debouncer(loop, delay=0.1)
         ran: list[str] = []
-        for v in "abc":
-            d.touch("x", functools.partial(ran.append, "x" + v))
-        d.touch("y", lambda: ran.append("y"))
-        assert d.wait_idle(5)
+        with d.held():  # the touches are one burst, however slowly this thread runs
+            for v in "abc":
+                d.touch("x", functools.partial(ran.append, "x" + v))
+            d.touch("y", lambda: ran.append("y"))
+            loop_time_passes(loop, 3 * d.delay)  # the timers came due on the loop: held, they applied nothing
+            assert d.pending() == 2 and ran == []
+        assert d.wait_idle(30)
         assert sorted(ran) == ["xc", "y"] and d.superseded == 2
         d.touch("x", lambda: ran.append("late"))
         d.flush()  # an Enter: at once

@@ -30,6 +30,7 @@ from app.web.server import MAX_ACTIVE_UPLOADS
 from solver import ScenarioError
 from solver.io.scenario import ASSETS_DIR, MAX_FILE_BYTES
 from tests.app_harness import PINCH, ROOT, SCEN, connect, equal_plan, fire, running_planner
+from tests.helpers import wait_until
 
 WEDGE = ROOT / "assets" / "meshes" / "wedge.stl"
 
@@ -327,18 +328,13 @@ def test_upload_folders_go_when_the_browser_leaves_and_when_the_server_stops():
         mesh = WEDGE.read_bytes()
         for c, s in zip(clients, sessions):  # the real path: an upload over the websocket
             c.upload(s.panel.upload_mesh._impl.uuid, "part.stl", mesh)
-        deadline = time.monotonic() + 10
-        while time.monotonic() < deadline and not all(any(s.upload_dir.iterdir()) for s in sessions):
-            time.sleep(0.02)
+        wait_until(lambda: all(any(s.upload_dir.iterdir()) for s in sessions), 60, "the three uploads")
         dirs = [s.upload_dir for s in sessions]
         assert all(d.parent == root and any(d.iterdir()) for d in dirs)
         for s in sessions:
             assert clients[0].wait_for(functools.partial(_shows_mesh, s), 10)
         clients[0].close()
-        deadline = time.monotonic() + 10
-        while time.monotonic() < deadline and dirs[0].exists():
-            time.sleep(0.02)
-        assert not dirs[0].exists(), "the folder of a browser that left is deleted"
+        wait_until(lambda: not dirs[0].exists(), 60, "the folder of a browser that left to be deleted")
         assert dirs[1].exists() and dirs[2].exists()
         assert sessions[0] not in planner.sessions.values()
     assert not root.exists(), "stop() deletes every upload folder"
@@ -351,10 +347,7 @@ def test_a_session_whose_browser_left_while_it_started_is_closed():
         (client,), (s,) = connect(planner)
         handle = s.client
         client.close()
-        deadline = time.monotonic() + 10
-        while time.monotonic() < deadline and (planner.sessions or s.upload_dir.exists()):
-            time.sleep(0.02)
-        assert not planner.sessions and not s.upload_dir.exists()
+        wait_until(lambda: not planner.sessions and not s.upload_dir.exists(), 60, "the session to close")
         planner._connect(handle)  # the connect callback of a browser that is gone already
         assert not planner.sessions
         assert list(planner.upload_root.iterdir()) == []

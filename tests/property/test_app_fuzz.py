@@ -48,11 +48,13 @@ from tests.app_harness import (
     on_screen,
     stability_on_page,
 )
+from tests.helpers import LONG_TESTS, wait_until
 from tests.viser_client import ViserWsClient
 
-#: 200 examples of 1-3 actions (about 450 callbacks, ~20 s); FUZZ_EXAMPLES=N FUZZ_RANDOM=1 for a longer, random run.
+#: 60 examples of 1-3 actions (about 130 callbacks, every kind of action among them); 200 with
+#: GRASPLESS_LONG_TESTS=1; FUZZ_EXAMPLES=N FUZZ_RANDOM=1 for a longer, random run.
 FUZZ = settings(
-    max_examples=int(os.environ.get("FUZZ_EXAMPLES", "200")),
+    max_examples=int(os.environ.get("FUZZ_EXAMPLES", "200" if LONG_TESTS else "60")),
     deadline=None,
     derandomize=not os.environ.get("FUZZ_RANDOM"),
     database=None,
@@ -386,21 +388,18 @@ def test_the_server_still_answers_after_the_fuzzing(rig):
         f"{time.perf_counter() - rig.t0:.1f} s"
     )
     assert rig.client.error is None
+    if rig.counts:  # the fuzzing ran (not deselected): every kind of action was among it
+        kinds = {"number", "vector", "cone_edges", "dropdown", "button", "upload_scenario", "upload_mesh", "drag"}
+        assert set(rig.counts) == kinds, rig.counts
     choose_preset(s, "ex1-push")
     assert s.wait_idle(10)
     equal_plan(on_screen(s).plan, solver.plan(solver.load_scenario(SCEN / "ex1-push.json")))
     t = time.perf_counter()
     fresh = ViserWsClient(rig.planner.port)
     try:
-        uuid = None
-        deadline = time.monotonic() + 20
-        while time.monotonic() < deadline:
-            news = [x for x in rig.planner.sessions.values() if x is not s]
-            if news and news[0].state.good is not None:
-                uuid = news[0].panel.results._impl.uuid
-                break
-            time.sleep(0.01)
-        assert uuid is not None
+        (new,) = (x for x in rig.planner.wait_for_session(2, 60) if x is not s)
+        wait_until(lambda: new.state.good is not None, 60, "the new browser's first plan")
+        uuid = new.panel.results._impl.uuid
         want = fmt_z(solver.plan(solver.load_scenario(PINCH)).best.stability)
         assert fresh.wait_for(lambda: stability_on_page(fresh.content(uuid)) == want, 20)
         print(
