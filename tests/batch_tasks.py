@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 
 
@@ -13,11 +12,19 @@ def square(x: int) -> int:
     return x * x
 
 
-def marked_square(item: tuple[int, str]) -> int:
-    """x^2 after half a second; first marks ``DIR/x.WORKERNAME.start`` so a test sees where it began."""
-    from distributed import get_worker
+def marked_square(item: tuple[int, str, str]) -> int:
+    """x^2 once the test lets it finish.
 
-    x, folder = item
-    (Path(folder) / f"{x}.{get_worker().name}.start").touch()
-    time.sleep(0.5)
+    First marks ``DIR/x.WORKERNAME.start`` (where it began) and sets the Dask event
+    ``TOKEN-started-WORKERNAME``; then waits for the event ``TOKEN-release``, so the test decides
+    whether its worker is killed in the middle of it, however fast or slow the machine.
+    """
+    from distributed import Event, get_worker
+
+    x, folder, token = item
+    name = get_worker().name
+    (Path(folder) / f"{x}.{name}.start").touch()
+    Event(f"{token}-started-{name}").set()
+    if not Event(f"{token}-release").wait(300):
+        raise TimeoutError("the test never released the task")
     return x * x

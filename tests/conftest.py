@@ -9,7 +9,9 @@ and the tests that shrink by default (the fuzzing, the many-browsers test) grow 
 from __future__ import annotations
 
 import json
-from collections.abc import Callable
+import logging
+import warnings
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -52,3 +54,21 @@ def scenario_file(tmp_path: Path) -> Callable[..., Path]:
         return path
 
     return write
+
+
+@pytest.fixture(scope="session")
+def dask_scheduler() -> Iterator[str]:
+    """The address of the run's one local Dask cluster (2 worker processes of one thread, the project's
+    local worker settings), started by the first test that asks for it."""
+    import dask.config
+    from distributed import LocalCluster
+
+    from solver.studies.executor import LOCAL_WORKER_CONFIG
+
+    with warnings.catch_warnings(), dask.config.set(LOCAL_WORKER_CONFIG):
+        warnings.filterwarnings("ignore", message="Port .* is already in use")  # another cluster's, not ours
+        cluster = LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=logging.ERROR
+        )
+    with cluster:
+        yield str(cluster.scheduler_address)

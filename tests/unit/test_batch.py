@@ -10,6 +10,7 @@ import sys
 import threading
 import time
 import types
+import uuid
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -25,7 +26,7 @@ from solver.errors import ClusterError
 from solver.studies.batch import SUMMARY_NAME, collect_inputs, run_batch
 from solver.studies.executor import MAX_AUTO_CHUNK, Executor, auto_chunk_size, chunked
 from tests.batch_tasks import marked_square, square
-from tests.helpers import ROOT, SCENARIOS, box_scenario
+from tests.helpers import ROOT, SCENARIOS, box_scenario, wait_until
 
 STARTUP = 60.0  # seconds a cluster process may take to come up on a loaded machine
 
@@ -81,12 +82,16 @@ class CommandCluster:
             "scheduler",
             ["scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard", "--scheduler-file", str(sched_file)],
         )
-        deadline = time.monotonic() + STARTUP
-        while not sched_file.exists() or not sched_file.read_text().strip():
-            if self.procs["scheduler"].poll() is not None or time.monotonic() > deadline:
+
+        def written() -> bool:  # the file is complete once it parses (the scheduler writes it in one go)
+            if self.procs["scheduler"].poll() is not None:
                 raise RuntimeError("dask scheduler did not start:\n" + self.log("scheduler"))
-            time.sleep(0.1)
-        time.sleep(0.1)  # the file is written in one go, but let the writer finish
+            try:
+                return bool(json.loads(sched_file.read_text())["address"])
+            except (OSError, ValueError, KeyError):
+                return False
+
+        wait_until(written, STARTUP, "the dask scheduler's file")
         self.address = json.loads(sched_file.read_text())["address"]
         for name in workers:
             self._spawn(
@@ -243,26 +248,33 @@ def test_cluster_map_in_chunks_errors_per_item(cluster: CommandCluster) -> None:
 
 
 def test_worker_killed_mid_map_task_retried_elsewhere(cluster: CommandCluster, tmp_path: Path) -> None:
+    """The victim is killed while it is inside a task (every task waits for the test's release)."""
+    from distributed import Client, Event
+
     victim = "spare-a"
-    killed, stop = threading.Event(), threading.Event()
-
-    def kill_when_busy() -> None:  # kill the victim while it is inside a task
-        while not stop.is_set():
-            if any(tmp_path.glob(f"*.{victim}.start")):
-                cluster.kill(victim)
-                killed.set()
-                return
-            time.sleep(0.02)
-
+    token = uuid.uuid4().hex
+    killed = threading.Event()
     address = cluster.addresses()[victim]
-    killer = threading.Thread(target=kill_when_busy)
-    killer.start()
-    try:
-        with Executor(scheduler=cluster.address) as ex:
-            out = sorted(ex.map(marked_square, [(x, str(tmp_path)) for x in range(8)]), key=lambda o: o.index)
-    finally:
-        stop.set()
-        killer.join()
+    with Client(cluster.address, timeout=f"{STARTUP}s") as client:
+        started, release = Event(f"{token}-started-{victim}", client=client), Event(f"{token}-release", client=client)
+
+        def kill_when_busy() -> None:
+            try:
+                if started.wait(STARTUP):
+                    cluster.kill(victim)
+                    killed.set()
+            finally:
+                release.set()  # the others go on, and the victim's task is given to another worker
+
+        killer = threading.Thread(target=kill_when_busy)
+        killer.start()
+        try:
+            with Executor(scheduler=cluster.address) as ex:
+                items = [(x, str(tmp_path), token) for x in range(8)]
+                out = sorted(ex.map(marked_square, items), key=lambda o: o.index)
+        finally:
+            release.set()
+            killer.join()
     assert killed.is_set(), "the victim never got a task"
     assert [(o.value, o.error) for o in out] == [(x * x, None) for x in range(8)]  # nothing lost
     begun_on_victim = {int(p.name.split(".")[0]) for p in tmp_path.glob(f"*.{victim}.start")}
@@ -275,10 +287,10 @@ def test_worker_killed_mid_map_task_retried_elsewhere(cluster: CommandCluster, t
 # ---------------------------------------------------------------- batches
 
 
-def test_local_cluster_same_answers_as_plan(tmp_path: Path) -> None:
+def test_local_cluster_same_answers_as_plan(tmp_path: Path, dask_scheduler: str) -> None:
     _bad_inputs(tmp_path / "bad")
     inputs = collect_inputs([SCENARIOS, tmp_path / "bad"], outdir=tmp_path / "out")
-    with Executor(workers=2) as ex:
+    with Executor(scheduler=dask_scheduler) as ex:
         report = run_batch(inputs, tmp_path / "out", ex, chunk_size=1)
     by_name = {line["name"]: line for line in report.lines}
     assert sorted(by_name) == sorted(

@@ -5,7 +5,6 @@ from __future__ import annotations
 import copy
 import json
 import math
-import os
 import random
 from pathlib import Path
 from typing import Any
@@ -300,22 +299,15 @@ def test_files_match_the_json_schemas(slide_result: SweepResult) -> None:
         validate({**slide(9), "samples": 1}, "sweep")
 
 
-@pytest.mark.slow
-@pytest.mark.skipif(
-    not os.environ.get("GRASPLESS_DASK_TESTS"), reason="starts a local Dask cluster: set GRASPLESS_DASK_TESTS=1"
-)
-def test_a_local_dask_cluster_gives_the_same_schedule(slide_result: SweepResult) -> None:
-    with Executor(workers=2) as ex:
+def test_a_local_dask_cluster_gives_the_same_schedule(slide_result: SweepResult, dask_scheduler: str) -> None:
+    with Executor(scheduler=dask_scheduler) as ex:
         r = sweep(slide_result.sweep, executor=ex, chunk=2)
     assert r.samples == slide_result.samples
     assert r.to_dict() == slide_result.to_dict()
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(
-    not os.environ.get("GRASPLESS_DASK_TESTS"),
-    reason="waits for Dask's 20 s connect timeout: set GRASPLESS_DASK_TESTS=1",
-)
+@pytest.mark.long  # waits for Dask's 20 s connect timeout (tests/unit/test_batch.py checks a short one)
 def test_cli_unreachable_scheduler_fails_cleanly(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     src = tmp_path / "s.json"
     src.write_text(json.dumps(slide(3)))
