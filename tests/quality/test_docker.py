@@ -22,7 +22,6 @@ import signal
 import socket
 import subprocess
 import sys
-import time
 import urllib.error
 import urllib.request
 from dataclasses import dataclass, field
@@ -30,7 +29,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.helpers import ROOT
+from tests.helpers import ROOT, wait_until
 from tests.schemas import validate
 
 DOCKERFILE = ROOT / "Dockerfile"
@@ -190,7 +189,8 @@ def installed(tmp_path_factory: pytest.TempPathFactory) -> Installed:
     venv = base / "venv"
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True, timeout=300)
     py = venv / "bin" / "python"
-    # The image passes --no-cache-dir (a smaller layer); here pip may use its cache, which only saves time.
+    # The image passes --no-cache-dir (a smaller layer); here pip may use its cache, which only saves time,
+    # and writes no bytecode (a third of the install's time; the image's python compiles what it imports).
     # Paths of the image (the build tree) are mapped into the temporary root.
     args = [
         str(_in_root(root, a, img.pip_workdir)) if a.startswith(("/", ".")) else a
@@ -198,6 +198,7 @@ def installed(tmp_path_factory: pytest.TempPathFactory) -> Installed:
         if a != "--no-cache-dir"
     ]
     assert args, "the Dockerfile has no RUN pip install"
+    args = ["--no-compile", *args]
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV", "PYTHONHOME")}
     r = subprocess.run(
         [str(py), "-m", "pip", "install", "--quiet", *args],
@@ -271,17 +272,24 @@ def test_installed_serve_answers(installed: Installed, tmp_path: Path) -> None:
             start_new_session=True,
         )
         try:
-            status = None
-            deadline = time.monotonic() + 90.0
-            while time.monotonic() < deadline and proc.poll() is None:
+            status: list[int] = []
+
+            def answered() -> bool:  # another process: nothing to wait on but its port
+                if proc.poll() is not None:
+                    return True  # it exited: the assertion below says how
                 try:
                     with urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=5) as resp:
-                        status = resp.status
-                        break
+                        status.append(resp.status)
+                        return True
                 except (urllib.error.URLError, ConnectionError, TimeoutError):
-                    time.sleep(0.5)
+                    return False
+
+            try:
+                wait_until(answered, 90.0, f"graspless serve to answer on port {port}")
+            except AssertionError:
+                pass  # the assertions below say what the log says
             assert proc.poll() is None, f"graspless serve exited with {proc.returncode}:\n{log.read_text()[-4000:]}"
-            assert status == 200, f"no answer on port {port} in 90 s:\n{log.read_text()[-4000:]}"
+            assert status == [200], f"no answer on port {port} in 90 s:\n{log.read_text()[-4000:]}"
         finally:
             if proc.poll() is None:
                 proc.send_signal(signal.SIGINT)
