@@ -2,7 +2,7 @@
 
 Each golden file is the plan file (``Plan.to_dict()``) the solver wrote for
 assets/scenarios/NAME.json with the strict tolerances, default search, minus
-the run's wall time.  ``tests/test_golden.py`` compares a fresh plan with it:
+the run's wall time.  ``tests/golden/test_golden.py`` compares a fresh plan with it:
 status, modes, internal force, pruning and LP statuses exactly; stability and
 f_com within ``GOLDEN_TOL`` (absolute, plus as much relative).
 

@@ -19,7 +19,7 @@ from tests.strategies import scenarios
 
 P, F = "position", "force"
 
-# the paper's Section IV (as tests/test_paper_table.py): modes of best and z
+# the paper's Section IV (as tests/golden/test_paper_table.py): modes of best and z
 PAPER = {
     "ex1-push": ((P, P), 0.6),
     "ex1-pinch": ((F, P), 2.4),

@@ -40,12 +40,12 @@ from solver.io import limits
 from solver.io import scenario as scn
 from solver.io.scenario import parse_scenario_json
 from solver.mechanics import geometry as geo
-from tests.helpers import SCENARIOS, asset, box_scenario
+from tests.helpers import LONG_TESTS, SCENARIOS, asset, box_scenario
 
 #: A fast profile: cheap inputs, a few hundred examples per test (about 2000 in all), the same ones on
-#: every run (derandomized: a red CI comes from a change, not from the draw).  For a long random hunt:
-#: GRASPLESS_HOSTILE_EXAMPLES=5000 python -m pytest tests/test_hostile.py
-_HUNT = os.environ.get("GRASPLESS_HOSTILE_EXAMPLES")
+#: every run (derandomized: a red CI comes from a change, not from the draw).  A long random hunt:
+#: GRASPLESS_LONG_TESTS=1 (3000 per test), or GRASPLESS_HOSTILE_EXAMPLES=5000 pytest tests/property/test_hostile.py
+_HUNT = os.environ.get("GRASPLESS_HOSTILE_EXAMPLES") or ("3000" if LONG_TESTS else None)
 FAST = settings(
     max_examples=int(_HUNT or "300"),
     deadline=None,
