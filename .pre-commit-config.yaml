@@ -1,5 +1,5 @@
 # pre-commit (https://pre-commit.com): `pip install pre-commit && pre-commit install` once,
-# then ruff and mypy run on every commit, with the same settings as tests/test_quality.py.
+# then ruff and mypy run on every commit, with the same settings as tests/quality/test_lint.py.
 # The hooks are local: they use the tools of the project's environment (.venv/bin first, from
 # `bash scripts/setup.sh`), so their versions are the ones pyproject.toml installs.
 repos:

@@ -1,5 +1,5 @@
 # The graspless web planner: `docker build -t graspless . && docker run -p 8080:8080 graspless`,
-# then open http://127.0.0.1:8080.  tests/test_docker.py lints this file and replays its
+# then open http://127.0.0.1:8080.  tests/quality/test_docker.py lints this file and replays its
 # install steps in a virtual environment (there is no Docker engine on the development machines).
 FROM python:3.11-slim
 

@@ -1,4 +1,4 @@
-"""Shared fixtures of the whole suite, and the groups the folders stand for.
+"""Share the suite's fixtures, and mark every test with the group its folder stands for.
 
 Every test is marked with its folder's group (``unit``, ``property``, ``golden``, ``app``, ``browser``,
 ``quality``), so ``pytest -m "unit or golden"`` picks groups across folders.  Long hunts run only with
@@ -40,13 +40,13 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
 
 @pytest.fixture
 def strict() -> solver.Tolerances:
-    """The tolerances with every post-condition check on (wrench balance, cone membership)."""
+    """Return the tolerances with every post-condition check on (wrench balance, cone membership)."""
     return STRICT
 
 
 @pytest.fixture
 def scenario_file(tmp_path: Path) -> Callable[..., Path]:
-    """``scenario_file(data, name="scenario.json")``: ``data`` written as JSON into the test's folder."""
+    """Make ``scenario_file(data, name="scenario.json")``: ``data`` written as JSON into the test's folder."""
 
     def write(data: dict[str, Any], name: str = "scenario.json") -> Path:
         path = tmp_path / name
@@ -58,8 +58,10 @@ def scenario_file(tmp_path: Path) -> Callable[..., Path]:
 
 @pytest.fixture(scope="session")
 def dask_scheduler() -> Iterator[str]:
-    """The address of the run's one local Dask cluster (2 worker processes of one thread, the project's
-    local worker settings), started by the first test that asks for it."""
+    """Start the run's one local Dask cluster for the first test that asks; yield its address.
+
+    Two worker processes of one thread each, with the project's local worker settings (no profiler).
+    """
     import dask.config
     from distributed import LocalCluster
 

@@ -13,6 +13,7 @@ how many messages arrived.
 
 from __future__ import annotations
 
+import functools
 import threading
 import time
 import uuid as uuid_mod
@@ -203,8 +204,11 @@ class ViserWsClient:
                 return bool(predicate())
             with self._arrived:
                 seen = self.windows
-                self._arrived.wait_for(lambda seen=seen: self.windows != seen, min(left, 0.02))
+                self._arrived.wait_for(functools.partial(self._another_window, seen), min(left, 0.02))
         return True
+
+    def _another_window(self, seen: int) -> bool:
+        return self.windows != seen
 
     def close(self) -> None:
         self._closed = True

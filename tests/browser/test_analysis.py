@@ -10,116 +10,65 @@ highlighted pinch is saved in tests/artifacts/analysis.png (docs/analysis.png is
 
 from __future__ import annotations
 
-import time
 from typing import Any
 
-import pytest
-
 import solver
-from tests.browser.test_planner import ARGS, CHROMIUM, ROOT, SCEN, VIEWPORT, _require_browser
+from tests.browser.conftest import ARTIFACTS
+from tests.browser.pages import frames, hide_software_toast, wait_text
+from tests.helpers import ROOT, wait_until
 
-pytestmark = pytest.mark.browser
-
-
+SCEN = ROOT / "assets" / "scenarios" / "ex1-pinch.json"
 #: Generous: on a loaded machine the software-rendered page may answer only every few seconds.
 TIMEOUT = 180.0
 
 
-def text_of(page: Any, testid: str) -> str:
-    """The text of ``[data-testid=testid]`` ("" when absent), in one round trip."""
-    got = page.evaluate(
-        "(id) => { const e = document.querySelector(`[data-testid=\"${id}\"]`); return e ? e.textContent : ''; }",
-        testid,
-    )
-    return str(got).strip()
-
-
-def wait_text(page: Any, testid: str, want: str, timeout: float = TIMEOUT) -> str:
-    """The text of ``[data-testid=testid]`` once it contains ``want`` (AssertionError with what it shows)."""
-    deadline = time.monotonic() + timeout
-    got = ""
-    while time.monotonic() < deadline:
-        got = text_of(page, testid)
-        if want in got:
-            return got
-        time.sleep(0.2)
-    raise AssertionError(f"{testid} shows {got!r}, expected it to contain {want!r}")
-
-
-def close_toasts(page: Any) -> None:
-    """Hide the software-rendering notice (it would cover the picture)."""
-    page.evaluate(
-        "() => document.querySelectorAll('.mantine-Notification-root').forEach("
-        "(e) => { if (e.textContent.includes('Software WebGL')) e.style.display = 'none'; })"
-    )
-
-
-def test_reading_a_plan_in_a_real_browser() -> None:
-    sync_playwright = _require_browser()
-    from app.web.server import Planner
-
+def test_reading_a_plan_in_a_real_browser(serve: Any, open_planner: Any) -> None:
     direct = solver.plan(solver.load_scenario(SCEN), analyse=True)
     assert direct.analysis is not None and direct.analysis.f_com_band is not None
     lo, hi = direct.analysis.f_com_band[0]  # type: ignore[misc]
     band = f"{direct.best.f_com[0]:.3g} N ({lo:.3g}-{hi:.3g})"
     assert band == "6.48 N (6.03-6.83)"
-    planner = Planner(SCEN, port=0)
-    try:
-        with sync_playwright() as pw:
-            browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=ARGS)
-            try:
-                page = browser.new_page(viewport=VIEWPORT)
-                page.set_default_timeout(TIMEOUT * 1e3)
-                page.goto(planner.url)
-                page.wait_for_selector('[data-testid="bracket"]', state="attached")
-                (session,) = planner.wait_for_session(1)
-                assert session.wait_idle(TIMEOUT) and session.analysis.wait_idle(TIMEOUT)
+    planner = serve(SCEN)
+    page, session = open_planner(planner)
+    page.wait_for_selector('[data-testid="bracket"]', state="attached")
+    assert session.wait_idle(TIMEOUT) and session.analysis.wait_idle(TIMEOUT)
 
-                # 1. the band and the bracket, read off the page
-                assert wait_text(page, "band-0", band) == band
-                assert wait_text(page, "fcom-band-0", "(") == f"({lo:.3g}-{hi:.3g})"  # in the Plan table too
-                shown = wait_text(page, "bracket", "(true ")
-                br = direct.analysis.bracket
-                assert br is not None
-                assert shown == f"z = 2.372 (true {br.lower:.3g}-{br.upper:.3g})" == "z = 2.372 (true 3.03-3.03)"
-                tip = page.locator('[data-testid="bracket"]').get_attribute("title") or ""
-                assert tip.startswith("z is the stability of eq. (9)") and "disturbance" in tip
-                print(f"\npage: band {band!r}, bracket {shown!r}")
+    # 1. the band and the bracket, read off the page
+    assert wait_text(page, "band-0", band) == band
+    assert wait_text(page, "fcom-band-0", "(") == f"({lo:.3g}-{hi:.3g})"  # in the Plan table too
+    shown = wait_text(page, "bracket", "(true ")
+    br = direct.analysis.bracket
+    assert br is not None
+    assert shown == f"z = 2.372 (true {br.lower:.3g}-{br.upper:.3g})" == "z = 2.372 (true 3.03-3.03)"
+    tip = page.locator('[data-testid="bracket"]').get_attribute("title") or ""
+    assert tip.startswith("z is the stability of eq. (9)") and "disturbance" in tip
+    print(f"\npage: band {band!r}, bracket {shown!r}")
 
-                # 2. highlight the combination with internal force (#0: both fingers position-controlled)
-                menu = session.analysis.panel.highlight
-                page.locator(f'[id="{menu._impl.uuid}"]').click()
-                page.get_by_role("option", name="#0 PP").click()
-                squeeze = wait_text(page, "witness", "#0 squeezes")
-                assert squeeze == "#0 squeezes: environment contacts none; fingers 0, 1 (yellow)"
-                deadline = time.monotonic() + TIMEOUT
-                want = {"/object/analysis/witness/fingers/0", "/object/analysis/witness/fingers/1"}
-                while time.monotonic() < deadline and not want <= set(session.analysis.layer.nodes):
-                    time.sleep(0.05)
-                assert want <= set(session.analysis.layer.nodes)
-                assert session.analysis.state.highlight == 0
+    # 2. highlight the combination with internal force (#0: both fingers position-controlled)
+    menu = session.analysis.panel.highlight
+    page.locator(f'[id="{menu._impl.uuid}"]').click()
+    page.get_by_role("option", name="#0 PP").click()
+    squeeze = wait_text(page, "witness", "#0 squeezes")
+    assert squeeze == "#0 squeezes: environment contacts none; fingers 0, 1 (yellow)"
+    want = {"/object/analysis/witness/fingers/0", "/object/analysis/witness/fingers/1"}
+    wait_until(lambda: want <= set(session.analysis.layer.nodes), TIMEOUT, "the squeezing fingers drawn")
+    assert session.analysis.state.highlight == 0
 
-                # 3. the picture for the README: the pinch with its band, limiting disturbance and squeeze
-                page.mouse.move(700, 880)  # no tooltip in the picture
-                page.wait_for_timeout(2000)
-                close_toasts(page)
-                page.wait_for_timeout(500)
-                shot = ROOT / "tests" / "artifacts" / "analysis.png"
-                shot.parent.mkdir(parents=True, exist_ok=True)
-                page.screenshot(path=str(shot))  # docs/analysis.png is a chosen copy of it
+    # 3. the picture for the README: the pinch with its band, limiting disturbance and squeeze
+    page.mouse.move(700, 880)  # no tooltip in the picture
+    hide_software_toast(page)
+    frames(page, 3)  # the highlight is drawn
+    ARTIFACTS.mkdir(parents=True, exist_ok=True)
+    page.screenshot(path=str(ARTIFACTS / "analysis.png"))  # docs/analysis.png is a chosen copy of it
 
-                # 4. min force at z >= Z (Z = 1 from the slider's initial value)
-                page.get_by_role("button", name="min force at z ≥ Z").click()
-                objective = wait_text(page, "objective", "least total force")
-                least = solver.plan(solver.load_scenario(SCEN), objective="min-force", min_stability=1.0)
-                total = sum(f for f in least.best.f_com if f is not None)
-                assert objective == f"objective: least total force at z ≥ 1, total {total:.3g} N"
-                assert session.wait_idle(TIMEOUT)
-                good = session.state.good
-                assert good is not None and good.plan.objective.kind == "min-force"
-                assert wait_text(page, "bracket", "z = 1 ").startswith("z = 1 ")
-                print(f"page: {objective!r}")
-            finally:
-                browser.close()
-    finally:
-        planner.stop()
+    # 4. min force at z >= Z (Z = 1 from the slider's initial value)
+    page.get_by_role("button", name="min force at z ≥ Z").click()
+    objective = wait_text(page, "objective", "least total force")
+    least = solver.plan(solver.load_scenario(SCEN), objective="min-force", min_stability=1.0)
+    total = sum(f for f in least.best.f_com if f is not None)
+    assert objective == f"objective: least total force at z ≥ 1, total {total:.3g} N"
+    assert session.wait_idle(TIMEOUT)
+    good = session.state.good
+    assert good is not None and good.plan.objective.kind == "min-force"
+    assert wait_text(page, "bracket", "z = 1 ").startswith("z = 1 ")
+    print(f"page: {objective!r}")

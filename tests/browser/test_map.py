@@ -1,5 +1,8 @@
-"""The planner's Map layer in a real headless Chromium: shown from the panel, drawn on the page, and a click
-on a disc moves the finger there (the layer's logic in process: tests/app/test_map_layer.py)."""
+"""Show the planner's Map layer in a real headless Chromium and click a disc.
+
+The map is switched on from the panel and drawn on the page, and a click on a disc moves the finger
+there (the layer's logic, in process: tests/app/test_map_layer.py).
+"""
 
 from __future__ import annotations
 
@@ -17,6 +20,7 @@ from tests.helpers import wait_until
 
 
 def test_map_layer_in_a_real_browser(serve: Any, open_planner: Any) -> None:
+    """Switch the map on as a user does, see its scale on the page, click the best disc on the top face."""
     planner = serve(PINCH)
     page, s = open_planner(planner)
     layer = s.map_layer

@@ -1,32 +1,44 @@
-"""The planner as people use it (issue 15, items 1-8) in a real headless Chromium, with a real mouse and keyboard.
+"""The planner as people use it in a real headless Chromium, with a real mouse and keyboard.
 
 One page goes through: the custom twist's inputs, a number typed key by key, a drag of the fingertip seen
-through the object, a refused upload, the help, Ctrl+Z / Ctrl+Shift+Z, the collapsible panel, and the
-browser-side drag latency (pointermove -> the panel's text changed), which is printed, not asserted.
-Screenshots go to tests/artifacts/ (and docs/planner.png).
+through the object, a refused upload, the help, Ctrl+Z / Ctrl+Shift+Z, and the browser-side drag latency
+(pointermove -> the panel's text changed), which is printed, not asserted.  Screenshots go to
+tests/artifacts/ (docs/ takes its pictures from there, chosen by hand).
 
-Needs Debian's chromium and playwright (skipped outside CI when missing, like tests/test_browser_planner.py).
+Needs Debian's chromium and playwright (tests/browser/conftest.py: skipped outside CI when missing).
+Every wait is on a condition of the page or the planner; with GRASPLESS_LONG_TESTS=1 the test also
+prints how often an idle page still renders.
 """
 
 from __future__ import annotations
 
-import shutil
 import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
+from playwright.sync_api import expect
 
-from tests.app_harness import on_screen
-from tests.browser.test_planner import ARGS, CHROMIUM, ROOT, SCEN, _require_browser, project
-
-pytestmark = pytest.mark.browser
+from tests.app_harness import PINCH, on_screen
+from tests.browser.conftest import ARTIFACTS
+from tests.browser.pages import (
+    TIMEOUT_MS,
+    drag,
+    expect_plan,
+    frames,
+    full_rate,
+    grab_cursor_over,
+    hide_software_toast,
+    project,
+)
+from tests.helpers import LONG_TESTS, wait_until
 
 VIEWPORT = {"width": 1200, "height": 800}
 #: generous: the page renders in software on a machine shared with other jobs
-WAIT_MS = 120_000
-ARTIFACTS = ROOT / "tests" / "artifacts"
+WAIT_MS = TIMEOUT_MS
+#: Seconds of an idle page whose frames are counted (GRASPLESS_LONG_TESTS=1 only): a rate's window.
+IDLE_WINDOW = 5.0
 
 # Every change of the plan panel's text, timestamped in the page; every pointermove too.
 LATENCY_PROBE = """
@@ -55,15 +67,6 @@ FRAME_COUNTER = """
 """
 
 
-def _wait(cond: Any, timeout: float = 60.0, period: float = 0.1) -> bool:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if cond():
-            return True
-        time.sleep(period)
-    return bool(cond())
-
-
 def _shot(page: Any, name: str) -> Path:
     ARTIFACTS.mkdir(parents=True, exist_ok=True)
     path = ARTIFACTS / name
@@ -88,15 +91,6 @@ def _pick(page: Any, label: str, option: str) -> None:
     page.get_by_role("option", name=option).first.click(timeout=WAIT_MS)
 
 
-def _close_toasts(page: Any) -> None:
-    toast = page.locator(".mantine-Notification-root", has_text="Software WebGL")
-    if toast.count():
-        try:
-            toast.first.locator("button").first.click(timeout=5000)
-        except Exception:
-            pass
-
-
 def _latency(page: Any) -> tuple[int, list[float]]:
     """For each change of the panel's text, the time since the pointermove before it [ms]."""
     moves, changes = page.evaluate("() => [window.__moves, window.__changes]")
@@ -116,153 +110,127 @@ def _drag_back_finger(page: Any, session: Any, n_steps: int = 15) -> np.ndarray:
     sphere = session.view.finger_sphere_center(f0.point, f0.normal)
     sx, sy = project(cam, good.pose.to_world(sphere))
     tx, ty = project(cam, good.pose.to_world(np.array([0.45, 1.0, 0.2])))
-    page.mouse.move(sx, sy)
-    # hovering a fingertip: viser outlines it and sets a pointer cursor, which the planner's style makes a hand
-    cursor = ""
-    for _ in range(20):
-        page.wait_for_timeout(100)
-        cursor = page.evaluate(
-            "() => Array.from(document.querySelectorAll('canvas')).map(c => getComputedStyle(c).cursor).join(' ')"
-        )
-        if "grab" in cursor:
-            break
-    assert "grab" in cursor, f"no grab cursor over the fingertip: {cursor!r}"
-    page.mouse.down()
-    for k in range(1, n_steps + 1):
-        a = k / n_steps
-        page.mouse.move(sx + a * (tx - sx), sy + a * (ty - sy))
-        page.wait_for_timeout(50)
-    page.wait_for_timeout(200)
-    page.mouse.up()
+    with full_rate(page):
+        # hovering a fingertip: viser outlines it and sets a pointer cursor, which the planner's style makes a hand
+        cursor = grab_cursor_over(page, sx, sy)
+        assert "grab" in cursor, f"no grab cursor over the fingertip: {cursor!r}"
+        drag(page, (sx, sy), (tx, ty), n_steps)
+    wait_until(lambda: session.dragging is None, 120, "the end of the drag")
     assert session.wait_idle(120)
     return np.asarray(on_screen(session).scenario.fingers[0].point, dtype=float)
 
 
-def test_the_planner_as_people_use_it() -> None:
-    sync_playwright = _require_browser()
-    from app.web.server import Planner
+def _idle_frames(page: Any, session: Any) -> None:
+    """How often an idle page still renders (printed, not asserted): its notes dismissed, nothing to solve."""
+    for button in page.locator(".mantine-Notification-root button").all():
+        button.click()
+    expect(page.locator(".mantine-Notification-root")).to_have_count(0)
+    assert session.wait_idle(120)
+    with full_rate(page):  # what the page itself does, without the tests' throttle
+        f0 = page.evaluate("() => window.__frames")
+        t0 = time.perf_counter()
+        page.evaluate(f"() => new Promise((done) => setTimeout(done, {IDLE_WINDOW * 1e3}))")  # a rate's window
+        drawn = page.evaluate("() => window.__frames") - f0
+    print(f"idle page: {drawn} WebGL frames in {time.perf_counter() - t0:.1f} s")
 
+
+def test_the_planner_as_people_use_it(serve: Any, open_planner: Any) -> None:
     t_start = time.perf_counter()
 
     def step(msg: str) -> None:
         print(f"[{time.perf_counter() - t_start:6.1f} s] {msg}", flush=True)
 
-    planner = Planner(SCEN, port=0, input_delay=2.0)  # keystrokes on a loaded machine come slowly
-    try:
-        with sync_playwright() as pw:
-            browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=ARGS)
-            try:
-                page = browser.new_page(viewport=VIEWPORT)
-                page.add_init_script(FRAME_COUNTER)
-                page.set_default_timeout(WAIT_MS)
-                page.goto(planner.url)
-                page.wait_for_selector('[data-testid="stability"]', timeout=WAIT_MS)
-                (session,) = planner.wait_for_session(1, timeout=60)
-                assert session.wait_idle(120)
-                _close_toasts(page)
-                page.evaluate(LATENCY_PROBE)
-                step("loaded")
+    planner = serve(PINCH)
+    page, session = open_planner(planner, VIEWPORT, init_script=FRAME_COUNTER)
+    hide_software_toast(page)
+    page.evaluate(LATENCY_PROBE)
+    step("loaded")
 
-                # 3 + 8. F0, on the back face seen through the object, stays on its face; latency measured
-                p0 = _drag_back_finger(page, session)
-                step(f"F0 dragged to {np.round(p0, 3).tolist()}")
-                assert p0[1] == pytest.approx(1.0, abs=1e-9), "the back finger left its face"
-                assert abs(p0[0]) > 0.1, "the finger did not move"
-                n_moves, lat = _latency(page)
-                assert n_moves > 0 and lat, "no pointermove or no panel change seen in the page"
-                print(
-                    f"browser-side latency (pointermove -> panel text changed) at {VIEWPORT['width']}x"
-                    f"{VIEWPORT['height']}: {len(lat)} changes for {n_moves} pointermoves, p50 "
-                    f"{np.percentile(lat, 50):.0f} ms, p95 {np.percentile(lat, 95):.0f} ms, max {max(lat):.0f} ms; "
-                    f"server-side p95 {session.drag_latency_p95() * 1e3:.0f} ms"
-                )
-                assert on_screen(session).scenario.fingers[0].normal == pytest.approx([0.0, -1.0, 0.0])
+    # F0, on the back face seen through the object, stays on its face; the latency is measured
+    p0 = _drag_back_finger(page, session)
+    step(f"F0 dragged to {np.round(p0, 3).tolist()}")
+    assert p0[1] == pytest.approx(1.0, abs=1e-9), "the back finger left its face"
+    assert abs(p0[0]) > 0.1, "the finger did not move"
+    n_moves, lat = _latency(page)
+    assert n_moves > 0 and lat, "no pointermove or no panel change seen in the page"
+    print(
+        f"browser-side latency (pointermove -> panel text changed) at {VIEWPORT['width']}x"
+        f"{VIEWPORT['height']}: {len(lat)} changes for {n_moves} pointermoves, p50 "
+        f"{np.percentile(lat, 50):.0f} ms, p95 {np.percentile(lat, 95):.0f} ms, max {max(lat):.0f} ms; "
+        f"server-side p95 {session.drag_latency_p95() * 1e3:.0f} ms"
+    )
+    assert on_screen(session).scenario.fingers[0].normal == pytest.approx([0.0, -1.0, 0.0])
 
-                # 6. Ctrl+Z takes the drag back, Ctrl+Shift+Z redoes it (the page's keys click Undo / Redo)
-                page.mouse.click(5, VIEWPORT["height"] - 5)  # focus on the page, not on a field
-                page.keyboard.press("Control+z")
-                assert _wait(lambda: on_screen(session).scenario.fingers[0].point == pytest.approx([0, 1, 0]), 60), (
-                    "Ctrl+Z did not undo the drag"
-                )
-                page.keyboard.press("Control+Shift+z")
-                assert _wait(lambda: on_screen(session).scenario.fingers[0].point == pytest.approx(p0), 60), (
-                    "Ctrl+Shift+Z did not redo the drag"
-                )
-                step("undo / redo by keys")
+    # Ctrl+Z takes the drag back, Ctrl+Shift+Z redoes it (the page's keys click Undo / Redo)
+    page.mouse.click(5, VIEWPORT["height"] - 5)  # focus on the page, not on a field
+    page.keyboard.press("Control+z")
+    wait_until(lambda: on_screen(session).scenario.fingers[0].point == pytest.approx([0, 1, 0]), 120, "Ctrl+Z to undo")
+    page.keyboard.press("Control+Shift+z")
+    wait_until(lambda: on_screen(session).scenario.fingers[0].point == pytest.approx(p0), 120, "Ctrl+Shift+Z to redo")
+    step("undo / redo by keys")
 
-                # 1. custom twist is reachable and its inputs appear
-                _tab(page, "Motion")
-                _pick(page, "Motion", "custom twist")
-                assert _wait(lambda: session.wait_idle(1) and session.panel.motion.value == "custom twist", 60)
-                page.get_by_text("Angular [rad/s]").first.wait_for(state="visible", timeout=WAIT_MS)
-                page.wait_for_timeout(1000)
-                assert session.panel.motion.value == "custom twist", "custom twist snapped back"
-                step("custom twist inputs shown")
+    # custom twist is reachable, its inputs appear, and it stays chosen once everything is solved
+    _tab(page, "Motion")
+    _pick(page, "Motion", "custom twist")
+    wait_until(lambda: session.panel.motion.value == "custom twist", 120, "the custom twist on the server")
+    page.get_by_text("Angular [rad/s]").first.wait_for(state="visible", timeout=WAIT_MS)
+    assert session.wait_idle(120)
+    assert session.panel.motion.value == "custom twist", "custom twist snapped back"
+    step("custom twist inputs shown")
 
-                # 2. 12 typed key by key into Cone edges: 12 is applied, the 1 never is, the field is not overwritten
-                _tab(page, "Friction")
-                field = _number_field(page, session.panel.cone_edges)
-                notes = len(session.notifications)
-                field.click(timeout=WAIT_MS)
-                field.fill("")  # an empty box sends nothing (viser ignores partial input)
-                field.press_sequentially("12", delay=60)  # key by key: the page sends 1, then 12
-                ok = _wait(lambda: session.wait_idle(1) and on_screen(session).scenario.model.cone_edges == 12, 60)
-                assert ok, (
-                    field.input_value(),
-                    session.panel.cone_edges.value,
-                    on_screen(session).scenario.model.cone_edges,
-                    session.notifications[notes:],
-                )
-                page.wait_for_timeout(1000)
-                assert field.input_value() == "12", f"the field shows {field.input_value()!r}"
-                assert session.notifications[notes:] == [], session.notifications[notes:]
-                assert on_screen(session).scenario.model.cone_edges == 12
-                step("typed 12")
+    # 12 typed key by key into Cone edges: 12 is applied, the 1 never is, the field is not overwritten.
+    # The input delay is held while the keys travel, so they are one burst however slowly they arrive.
+    _tab(page, "Friction")
+    field = _number_field(page, session.panel.cone_edges)
+    notes = len(session.notifications)
+    field.click(timeout=WAIT_MS)
+    field.fill("")  # an empty box sends nothing (viser ignores partial input)
+    with session.inputs.held():
+        field.press_sequentially("12")  # key by key: the page sends 1, then 12
+        wait_until(lambda: session.panel.cone_edges.value == 12, 120, "the 12 on the server")
+        assert session.state.good is not None and session.state.good.scenario.model.cone_edges == 6
+    ok = session.wait_idle(120) and on_screen(session).scenario.model.cone_edges == 12
+    assert ok, (
+        field.input_value(),
+        session.panel.cone_edges.value,
+        on_screen(session).scenario.model.cone_edges,
+        session.notifications[notes:],
+    )
+    expect(field).to_have_value("12")
+    assert session.notifications[notes:] == [], session.notifications[notes:]
+    step("typed 12")
 
-                # 4. a refused upload: a red note that stays, in the log, and no green "uploaded successfully"
-                _tab(page, "Files")
-                page.locator('input[type="file"][accept=".json,application/json"]').set_input_files(
-                    files=[{"name": "broken.json", "mimeType": "application/json", "buffer": b"{nope"}]
-                )
-                page.wait_for_selector("text=not valid JSON", timeout=WAIT_MS)
-                page.wait_for_timeout(9000)  # longer than the 8 s the notes used to stay
-                assert page.locator(".mantine-Notification-root", has_text="not valid JSON").first.is_visible()
-                success = page.locator(".mantine-Notification-root", has_text="uploaded successfully")
-                assert not any(success.nth(k).is_visible() for k in range(success.count()))
-                _shot(page, "ui-refused-upload.png")
-                step("refused upload")
+    # a refused upload: a red note (errors stay until dismissed: tests/app/test_ui.py), in the log, and no
+    # green "uploaded successfully"
+    _tab(page, "Files")
+    page.locator('input[type="file"][accept=".json,application/json"]').set_input_files(
+        files=[{"name": "broken.json", "mimeType": "application/json", "buffer": b"{nope"}]
+    )
+    page.wait_for_selector("text=not valid JSON", timeout=WAIT_MS)
+    assert page.locator(".mantine-Notification-root", has_text="not valid JSON").first.is_visible()
+    success = page.locator(".mantine-Notification-root", has_text="uploaded successfully")
+    assert not any(success.nth(k).is_visible() for k in range(success.count()))
+    assert any(t == "Scenario rejected" or "not valid JSON" in b for t, b in session.notifications[notes:])
+    _shot(page, "ui-refused-upload.png")
+    step("refused upload")
 
-                # 8. an idle page: how often does it still render? (printed, not asserted)
-                page.wait_for_timeout(12_000)  # the notes' fade-outs and the last re-solve are over
-                f0 = page.evaluate("() => window.__frames")
-                t0 = time.perf_counter()
-                page.wait_for_timeout(5000)
-                frames = page.evaluate("() => window.__frames") - f0
-                print(f"idle page: {frames} WebGL frames in {time.perf_counter() - t0:.1f} s")
+    if LONG_TESTS:
+        _idle_frames(page, session)
 
-                # 7. help, one click away
-                page.get_by_role("button", name="Help").first.click(timeout=WAIT_MS)
-                page.get_by_text("Stability z.").first.wait_for(state="visible", timeout=WAIT_MS)
-                _shot(page, "ui-help.png")
-                page.get_by_role("button", name="Close").first.click(timeout=WAIT_MS)
-                step("help")
+    # help, one click away
+    page.get_by_role("button", name="Help").first.click(timeout=WAIT_MS)
+    page.get_by_text("Stability z.").first.wait_for(state="visible", timeout=WAIT_MS)
+    _shot(page, "ui-help.png")
+    page.get_by_role("button", name="Close").first.click(timeout=WAIT_MS)
+    step("help")
 
-                # the picture for the README: the pinch example as it loads (a fresh page)
-                page2 = browser.new_page(viewport=VIEWPORT)
-                page2.goto(planner.url)
-                page2.wait_for_selector('[data-testid="stability"]', timeout=WAIT_MS)
-                assert _wait(lambda: len(planner.sessions) == 2, 60)
-                page2.wait_for_timeout(3000)
-                # the software-rendering warning is this machine's, not the planner's: not in the picture
-                page2.add_style_tag(content=".mantine-Notification-root { display: none !important; }")
-                page2.wait_for_timeout(1500)
-                shot = _shot(page2, "planner.png")
-                (ROOT / "docs").mkdir(exist_ok=True)
-                shutil.copyfile(shot, ROOT / "docs" / "planner.png")
-                page2.close()
-                step("screenshot")
-            finally:
-                browser.close()
-    finally:
-        planner.stop()
+    # the picture for the README: the pinch example as it loads (a fresh page)
+    page2, session2 = open_planner(planner, VIEWPORT)
+    expect_plan(page2, on_screen(session2).plan)
+    # the software-rendering warning is this machine's, not the planner's: not in the picture
+    page2.add_style_tag(content=".mantine-Notification-root { display: none !important; }")
+    frames(page2, 3)
+    _shot(page2, "planner.png")
+    page2.close()
+    step("screenshot")
     print(f"browser test wall time {time.perf_counter() - t_start:.1f} s")
