@@ -198,7 +198,8 @@ def _dependencies_venv(wheel: Path) -> Path:
                 if old.is_dir():
                     shutil.rmtree(old)
             _run([sys.executable, "-m", "venv", str(venv)], cwd=VENVS)
-            _run([str(venv / "bin" / "python"), "-m", "pip", "install", "--quiet", *requirements(wheel)], cwd=VENVS)
+            pip = [str(venv / "bin" / "python"), "-m", "pip", "install", "--quiet", "--no-compile"]
+            _run([*pip, *requirements(wheel)], cwd=VENVS)
             done.touch()
         _run([str(venv / "bin" / "python"), "-m", "pip", "uninstall", "--quiet", "--yes", "graspless"], cwd=VENVS)
     return venv

@@ -18,14 +18,13 @@ import signal
 import socket
 import subprocess
 import sys
-import time
 import urllib.error
 import urllib.request
 from pathlib import Path
 
 import pytest
 
-from tests.helpers import ROOT
+from tests.helpers import ROOT, wait_until
 from tests.installed import DOCKERFILE, Installed, installed, read_stages
 from tests.schemas import validate
 
@@ -141,17 +140,24 @@ def test_installed_serve_answers(image: Installed, tmp_path: Path) -> None:
             start_new_session=True,
         )
         try:
-            status = None
-            deadline = time.monotonic() + 90.0
-            while time.monotonic() < deadline and proc.poll() is None:
+            status: list[int] = []
+
+            def answered() -> bool:  # another process: nothing to wait on but its port
+                if proc.poll() is not None:
+                    return True  # it exited: the assertion below says how
                 try:
                     with urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=5) as resp:
-                        status = resp.status
-                        break
+                        status.append(resp.status)
+                        return True
                 except (urllib.error.URLError, ConnectionError, TimeoutError):
-                    time.sleep(0.5)
+                    return False
+
+            try:
+                wait_until(answered, 90.0, f"graspless serve to answer on port {port}")
+            except AssertionError:
+                pass  # the assertions below say what the log says
             assert proc.poll() is None, f"graspless serve exited with {proc.returncode}:\n{log.read_text()[-4000:]}"
-            assert status == 200, f"no answer on port {port} in 90 s:\n{log.read_text()[-4000:]}"
+            assert status == [200], f"no answer on port {port} in 90 s:\n{log.read_text()[-4000:]}"
         finally:
             if proc.poll() is None:
                 proc.send_signal(signal.SIGINT)

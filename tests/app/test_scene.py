@@ -19,7 +19,7 @@ from app.web.view import Sizes
 from solver import Mode
 from solver.mechanics.contacts import ContactState
 
-SCEN = Path(__file__).resolve().parent.parent / "assets" / "scenarios"
+SCEN = Path(__file__).resolve().parents[2] / "assets" / "scenarios"
 
 
 @pytest.fixture(scope="module")
