@@ -55,6 +55,12 @@ _EXPORTS: dict[str, str] = {
     "place": "solver.studies.placement",
     "StabilityMap": "solver.studies.stability_map",
     "stability_map": "solver.studies.stability_map",
+    "SimOptions": "solver.sim.simulate",
+    "SimSettings": "solver.sim.settings",
+    "SimStatus": "solver.sim.result",
+    "Simulation": "solver.sim.result",
+    "SimulationError": "solver.sim.errors",
+    "simulate": "solver.sim.simulate",
     "SweepError": "solver.studies.sweep",
     "SweepResult": "solver.studies.sweep",
     "read_sweep": "solver.studies.sweep",
@@ -84,6 +90,11 @@ __all__ = [
     "Scenario",
     "ScenarioError",
     "SearchResult",
+    "SimOptions",
+    "SimSettings",
+    "SimStatus",
+    "Simulation",
+    "SimulationError",
     "SolverError",
     "SweepError",
     "SweepResult",
@@ -97,6 +108,7 @@ __all__ = [
     "read_plan",
     "read_sweep",
     "search",
+    "simulate",
     "sweep",
     "Placement",
     "StabilityMap",
@@ -123,6 +135,10 @@ if TYPE_CHECKING:  # the names as mypy and editors see them
     from solver.methods import METHODS
     from solver.modes import Mode
     from solver.plan import Choice, Plan, PlanStatus, plan, plan_model
+    from solver.sim.errors import SimulationError
+    from solver.sim.result import SimStatus, Simulation
+    from solver.sim.settings import SimSettings
+    from solver.sim.simulate import SimOptions, simulate
     from solver.studies.placement import Placement, place
     from solver.studies.stability_map import StabilityMap, stability_map
     from solver.studies.sweep import SweepError, SweepResult, read_sweep, sweep
