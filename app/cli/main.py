@@ -19,6 +19,7 @@ COMMANDS: dict[str, str] = {
     "map": "app.cli.map",
     "place": "app.cli.place",
     "batch": "app.cli.batch",
+    "simulate": "app.cli.simulate",
 }
 
 

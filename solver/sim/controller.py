@@ -22,8 +22,8 @@ MuJoCo steps the whole interval alone:
 ``offset`` moves the position fingers' targets inside the surface (the
 calibration offset of the other combinations' runs); a force finger's
 target has none.  The targets start ``standoff`` off the surface and reach
-their depth over the force ramp (the fingers approach while the object
-settles).
+their depth over ``approach`` (the fingers approach while the object
+settles, the position fingers before the force fingers touch).
 """
 
 from __future__ import annotations
@@ -90,15 +90,16 @@ def _finger_tables(
     rot_b = screw.rotations(s)
     R = np.einsum("ij,kjl->kil", scene.rotation, rot_b)  # R0 Rot(w, s)
     level = line.force_level(t)
+    closed = line.approach_level(t)
     inside = command.offset if mode is Mode.POSITION else 0.0
     q = tip.point + (inside - ph.tip_radius) * tip.normal
     q_s = screw.points(q, s, rot_b)
-    depth = (ph.standoff + inside) * (1.0 - level)  # of the standoff, what is still to go
+    depth = (ph.standoff + inside) * (1.0 - closed)  # of the standoff, what is still to go
     pos = q_s @ scene.rotation.T + scene.position - depth[:, None] * (R @ tip.normal)
     frames = R @ tip_frame(tip.normal)
     v_body = np.einsum("kij,ki->kj", rot_b, u[:, None] * screw.velocities(q_s))  # Rot^T v
     v_axes = v_body @ tip_frame(tip.normal)  # F^T Rot^T v: the target's velocity along its own axes
-    v_axes[:, 2] += (ph.standoff + inside) * np.gradient(level, t)
+    v_axes[:, 2] += (ph.standoff + inside) * np.gradient(closed, t)
     dt = np.diff(t)
     moved = np.einsum("kji,kj->ki", frames[:-1], np.diff(pos, axis=0))  # each interval's motion, its start's axes
     act = (ph.kv / ph.kp) * v_axes

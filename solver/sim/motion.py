@@ -12,8 +12,9 @@ second (quasi-static).  A point's position at screw parameter s [s] is
 
 and in the world x(s) = R0 p(s) + x0.
 
-Timeline of a run (``Timeline``): from t = 0 the force fingers' commands rise
-to f_com over ``force_ramp``; a disturbance rises from ``force_ramp`` to
+Timeline of a run (``Timeline``): from t = 0 the position fingers close their
+standoff over ``approach`` and the force fingers' commands rise to f_com over
+``force_ramp``; a disturbance rises from ``force_ramp`` to
 ``load_time`` and then stays; the motion starts at ``load_time``, its speed
 rising from 0 over ``motion_ramp`` (a cosine ramp) and then constant, for
 ``seconds`` of motion.
@@ -44,6 +45,7 @@ class Timeline:
     """The phases of a run [s] and its time step."""
 
     force_ramp: float
+    approach: float
     load_time: float
     motion_ramp: float
     seconds: float
@@ -61,6 +63,10 @@ class Timeline:
     def force_level(self, t: FloatArray) -> FloatArray:
         """(K,) float in [0, 1]: the share of f_com the force fingers command at times ``t``."""
         return smooth_ramp(t / self.force_ramp)
+
+    def approach_level(self, t: FloatArray) -> FloatArray:
+        """(K,) float in [0, 1]: the share of the standoff the position fingers have closed at times ``t``."""
+        return smooth_ramp(t / self.approach)
 
     def disturbance_level(self, t: FloatArray) -> FloatArray:
         """(K,) float in [0, 1]: the share of the disturbance applied at times ``t``."""
@@ -81,7 +87,7 @@ class Timeline:
 def timeline(seconds: float, timestep: float, settings: SimSettings = DEFAULT_SIM) -> Timeline:
     """Lay out the timeline of a run with ``seconds`` of motion at ``timestep``."""
     ramp = min(settings.motion_ramp, seconds / 4.0)
-    return Timeline(settings.force_ramp, settings.load_time, ramp, float(seconds), timestep)
+    return Timeline(settings.force_ramp, settings.approach, settings.load_time, ramp, float(seconds), timestep)
 
 
 @dataclass(frozen=True)

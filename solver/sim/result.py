@@ -200,7 +200,10 @@ class SimRun:
 
 @dataclass(frozen=True, eq=False)
 class Simulation:
-    """The outcome of ``simulate``: the engine, the runs (``runs[0]`` the one asked for), the plan's status."""
+    """The outcome of ``simulate``: the engine, the runs (``runs[0]`` the one asked for), the plan's status.
+
+    ``tolerance``: the rule's numbers, (displacement [m], gap [m], lost time [s]).
+    """
 
     status: SimStatus
     scenario: str
@@ -209,6 +212,7 @@ class Simulation:
     engine: Engine
     runs: tuple[SimRun, ...]
     rule: str
+    tolerance: tuple[float, float, float]
     R_half: FloatArray
     speed: float
     seconds: float
@@ -228,6 +232,7 @@ class Simulation:
             "plan_status": self.plan_status,
             "engine": self.engine.to_dict(),
             "motion": {"speed": _num(self.speed, 9), "seconds": self.seconds},
+            "tolerance": dict(zip(("displacement", "gap", "lost_time"), self.tolerance, strict=True)),
             "runs": [r.to_dict(self.rule, self.R_half, rollout=(i == 0)) for i, r in enumerate(self.runs)],
             "scenario_data": self.scenario_data,
             "wall_seconds": _num(self.wall_seconds, 3),

@@ -62,9 +62,13 @@ class SimSettings:
     tip_damping : float
         Damping ratio of the fingertips' PD on the fingertip's mass.
     standoff : float
-        A fingertip starts this fraction of L off the surface and reaches it
-        over ``force_ramp`` (the object settles on the floor first; fingers
-        touching at the first step would share its weight by friction).
+        A fingertip starts this fraction of L off the surface (the object
+        settles on the floor first; fingers touching at the first step would
+        share its weight by friction); position fingers reach the surface over
+        ``approach`` seconds, before the force fingers (whose commands rise
+        from 0) touch.
+    approach : float
+        Seconds over which the position fingers' targets close the standoff.
     tip_travel : float
         Each fingertip joint's range, +- this fraction of L from its start.
     tolerance : float
@@ -121,6 +125,7 @@ class SimSettings:
     tip_frequency: float = 0.5
     tip_damping: float = 1.0
     standoff: float = 5e-4
+    approach: float = 0.025
     tip_travel: float = 2.0
     tolerance: float = 0.005
     gap: float = 1e-3

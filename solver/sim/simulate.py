@@ -208,8 +208,8 @@ def _zero_study(E: FloatArray, guesses: FloatArray, ex: Executed, scene: Scene, 
 
 
 @dataclass(frozen=True, eq=False)
-class _Request:
-    """Everything a check runs, resolved before any run."""
+class Request:
+    """Everything a check runs, resolved and checked before any run (``prepare``)."""
 
     scenario: Scenario
     scene: Scene
@@ -242,7 +242,7 @@ def _sim_run(ex: Executed, measures: RunMeasures, stable: bool, offset: float, s
     )
 
 
-def _execute(req: _Request, jobs: _Jobs) -> list[SimRun]:
+def _execute(req: Request, jobs: _Jobs) -> list[SimRun]:
     """Make the runs of ``req``.
 
     The executed one first, then the study and the others (so that a failing first run skips the study).
@@ -296,14 +296,20 @@ class SimOptions:
     name: str | None = None
 
 
-def _request(
+def prepare(
     scenario: Scenario,
-    plan_file: Mapping[str, Any] | None,
-    combination: Sequence[Mode | str] | str | None,
-    options: SimOptions,
-    settings: SimSettings,
-    tol: Tolerances,
-) -> _Request:
+    *,
+    plan_file: Mapping[str, Any] | None = None,
+    combination: Sequence[Mode | str] | str | None = None,
+    options: SimOptions = SimOptions(),
+    settings: SimSettings = DEFAULT_SIM,
+    tol: Tolerances = DEFAULT,
+) -> Request:
+    """Check and resolve a check before anything runs (the scene, the plan, the combinations, the directions).
+
+    ``ScenarioError`` for a scenario MuJoCo cannot represent, ``SimulationError`` for a bad option or a plan
+    of another scenario.
+    """
     _check_options(options.disturbances, options.seconds, options.seed)
     if plan_file is not None and combination is not None:
         raise SimulationError("combination", "give a plan or a combination, not both")
@@ -321,7 +327,7 @@ def _request(
     cap = settings.cap * scene.scales.force
     guesses = _model_thresholds(planned.model, ex, E, cap, tol) if N else np.zeros(0)
     label = options.name if options.name is not None else (scenario.name or "scenario")
-    return _Request(
+    return Request(
         scenario,
         scene,
         planned,
@@ -337,28 +343,14 @@ def _request(
     )
 
 
-def simulate(
-    scenario: Scenario,
-    *,
-    plan_file: Mapping[str, Any] | None = None,
-    combination: Sequence[Mode | str] | str | None = None,
-    options: SimOptions = SimOptions(),
-    settings: SimSettings = DEFAULT_SIM,
+def execute(
+    req: Request,
     executor: Any = None,
     progress: Callable[[int, int], None] | None = None,
     cancel: Callable[[], bool] | None = None,
 ) -> Simulation:
-    """Execute ``scenario``'s plan in MuJoCo (see the module docstring).
-
-    ``plan_file``: a ``graspless-plan/1`` dict whose ``best`` is executed; ``combination``: modes to execute
-    instead (``["force", "position"]`` or ``"F,P"``); neither: the plan's best.  ``options``: the study,
-    the duration, the comparison runs, the seed (``SimOptions``).  ``executor``: a
-    ``solver.studies.executor.Executor`` already entered (None: this process).  ``ScenarioError`` for a
-    scenario MuJoCo cannot represent, ``SimulationError`` for a bad option or a plan of another scenario;
-    nothing runs before every check has passed.
-    """
+    """Run a prepared check (``executor``: an entered ``Executor``, None for this process)."""
     t0 = time.perf_counter()
-    req = _request(scenario, plan_file, combination, options, settings, DEFAULT)
     total = 1 + len(req.others) + len(req.directions)
     if executor is None:
         from solver.studies.executor import Executor
@@ -370,16 +362,46 @@ def simulate(
         jobs = _Jobs(executor, progress, cancel, total)
         runs = _execute(req, jobs)
     complete = not jobs.cancelled and len(runs) == 1 + len(req.others)
+    settings = req.settings
     return Simulation(
         status=SimStatus.COMPLETE if complete else SimStatus.CANCELLED,
         scenario=req.name,
-        scenario_data=scenario.to_dict(),
+        scenario_data=req.scenario.to_dict(),
         plan_status=req.planned.status.value,
-        engine=_engine(req.scene, scenario, settings),
+        engine=_engine(req.scene, req.scenario, settings),
         runs=tuple(runs),
         rule=rule_text(req.scene, settings),
+        tolerance=(
+            settings.tolerance * req.scene.scales.length,
+            settings.gap * req.scene.scales.length,
+            settings.lost_time,
+        ),
         R_half=req.scene.R_half,
         speed=screw_of(req.scene, settings).speed,
         seconds=req.seconds,
         wall_seconds=time.perf_counter() - t0,
     )
+
+
+def simulate(
+    scenario: Scenario,
+    *,
+    plan_file: Mapping[str, Any] | None = None,
+    combination: Sequence[Mode | str] | str | None = None,
+    options: SimOptions = SimOptions(),
+    settings: SimSettings = DEFAULT_SIM,
+    executor: Any = None,
+    progress: Callable[[int, int], None] | None = None,
+    cancel: Callable[[], bool] | None = None,
+) -> Simulation:
+    """Execute ``scenario``'s plan in MuJoCo (see the module docstring): ``prepare`` then ``execute``.
+
+    ``plan_file``: a ``graspless-plan/1`` dict whose ``best`` is executed; ``combination``: modes to execute
+    instead (``["force", "position"]`` or ``"F,P"``); neither: the plan's best.  ``options``: the study,
+    the duration, the comparison runs, the seed (``SimOptions``).  ``executor``: a
+    ``solver.studies.executor.Executor`` already entered (None: this process).  ``ScenarioError`` for a
+    scenario MuJoCo cannot represent, ``SimulationError`` for a bad option or a plan of another scenario;
+    nothing runs before every check has passed.
+    """
+    req = prepare(scenario, plan_file=plan_file, combination=combination, options=options, settings=settings)
+    return execute(req, executor, progress, cancel)
