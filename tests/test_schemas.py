@@ -23,7 +23,7 @@ from tests.helpers import ROOT, SCENARIOS, asset, box_scenario, plan_of
 from tests.schemas import SCHEMAS, errors, validate, validator
 from tests.strategies import scenarios
 
-KINDS = ["scenario", "plan", "sweep", "schedule", "map", "placement", "batch-summary"]
+KINDS = ["scenario", "plan", "sweep", "schedule", "map", "placement", "batch-summary", "simulation"]
 #: The ``format`` string of each file format (the batch summary's lines have none).
 FORMATS = {f"graspless-{k}/1": k for k in KINDS if k != "batch-summary"}
 DOC = ROOT / "docs" / "file-formats.md"
@@ -246,6 +246,13 @@ BAD = [
     ("placement", "budget", 0),
     ("batch-summary", "seconds", -1),
     ("batch-summary", "stability", "high"),
+    ("simulation", "engine.cone", "conical"),
+    ("simulation", "runs", []),
+    ("simulation", "runs[0].success", "yes"),
+    ("simulation", "runs[0].modes[0]", "hybrid"),
+    ("simulation", "runs[0].disturbance.thresholds[0]", -1.0),
+    ("simulation", "runs[0].disturbance.min_direction", [0, 1, 0]),
+    ("simulation", "runs[1].peak_internal_force", -2.0),
 ]
 
 

@@ -107,14 +107,15 @@ class FrameBuffer:
     def rollout(self, failed_at: float | None) -> Rollout:
         """Freeze the frames collected into a ``Rollout``."""
         a = np.array(self.rows, dtype=float).reshape(-1, 16)
+        frames = len(a)
         return Rollout(
             times=a[:, 0],
             object_pos=a[:, 1:4],
             object_quat=a[:, 4:8],
             desired_pos=a[:, 8:11],
             desired_quat=a[:, 11:15],
-            tips=np.array(self.tips).reshape(-1, self.n, 3),
-            normal_force=np.array(self.forces).reshape(-1, self.n),
+            tips=np.array(self.tips, dtype=float).reshape(frames, self.n, 3),
+            normal_force=np.array(self.forces, dtype=float).reshape(frames, self.n),
             displacement=a[:, 15],
             arrows=tuple(self.arrows),
             tip_radius=self.tip_radius,
