@@ -75,6 +75,16 @@ def _prepare(args: argparse.Namespace) -> Any:
     return prepare(scenario, plan_file=plan_file, combination=args.combination, options=options, settings=settings)
 
 
+def _option(key: str) -> str:
+    """A ``SimulationError``'s key in the command line's terms (``--plan plan.best.modes``, ``--seconds``)."""
+    if key.startswith("plan."):
+        return f"--plan {key}"
+    for option in ("combination", "disturbances", "seconds", "seed", "cone"):
+        if key == option or key.startswith(f"{option}["):
+            return f"--{key}"
+    return key
+
+
 def _summary(data: dict[str, Any], path: str) -> str:
     run = data["runs"][0]
     modes = "/".join(run["modes"]) or "no fingers"
@@ -110,9 +120,7 @@ def run(args: argparse.Namespace) -> int:
     except solver.ScenarioError as exc:
         return fail("simulate", f"{args.scenario}: {exc}")
     except solver.SimulationError as exc:
-        where = "--plan " if exc.key.startswith("plan.") else ""
-        option = {"combination": "--combination", "disturbances": "--disturbances", "seconds": "--seconds"}
-        return fail("simulate", f"{where}{option.get(exc.key, exc.key)}: {exc.reason}")
+        return fail("simulate", f"{_option(exc.key)}: {exc.reason}")
     workers = args.workers if args.workers is not None else (None if args.disturbances > 0 else 0)
     total = 1 + len(req.others) + len(req.directions)
     update, close = progress_bar(args.quiet, total, "run")
