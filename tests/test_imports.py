@@ -35,7 +35,9 @@ def cli(*args: str) -> str:
     return f"from app.cli import main\ntry:\n    main({list(args)!r})\nexcept SystemExit:\n    pass"
 
 
-@pytest.mark.parametrize("args", [["--version"], ["--help"], ["solve", "--help"], ["serve", "--help"]])
+@pytest.mark.parametrize(
+    "args", [["--version"], ["--help"], ["solve", "--help"], ["serve", "--help"], ["simulate", "--help"]]
+)
 def test_version_and_help_import_nothing_heavy(args: list[str]) -> None:
     mods = modules_after(cli(*args))
     assert not top_level(mods) & set(HEAVY), sorted(top_level(mods) & set(HEAVY))

@@ -43,6 +43,15 @@ def _scene_traces(data: dict[str, Any], run: dict[str, Any]) -> list[Any]:
                 color=colour, opacity=opacity, name=f"object ({name})", hoverinfo="skip", showlegend=True,
             )
         )  # fmt: skip
+    if "floor" in data["scenario_data"]["environment"]:
+        c, h = np.array(ro["object_pos"][0]), 0.8 * body.extent
+        traces.append(
+            go.Mesh3d(
+                x=[c[0] - h, c[0] + h, c[0] + h, c[0] - h], y=[c[1] - h, c[1] - h, c[1] + h, c[1] + h],
+                z=[0.0] * 4, i=[0, 0], j=[1, 2], k=[2, 3], color="#b0b0b0", opacity=0.35, name="floor",
+                hoverinfo="skip",
+            )
+        )  # fmt: skip
     tips = np.array(ro["tips"], dtype=float).reshape(len(ro["times"]), -1, 3)
     for i, mode in enumerate(run["modes"]):
         path = tips[:, i]

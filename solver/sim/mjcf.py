@@ -80,13 +80,11 @@ class Physics:
     standoff: float
 
 
-def physics_of(
-    scene: Scene, settings: SimSettings = DEFAULT_SIM, step_factor: float = 1.0, stiffness_factor: float = 1.0
-) -> Physics:
+def physics_of(scene: Scene, settings: SimSettings = DEFAULT_SIM) -> Physics:
     """Choose the physics of ``scene``.
 
-    ``step_factor`` scales the time step, ``stiffness_factor`` divides the contacts' time constant (the
-    sensitivity table's variants); the fingertips' PD stays that of the base time step.
+    ``settings.step_factor`` scales the time step, ``settings.stiffness_factor`` divides the contacts' time
+    constant (the sensitivity table's variants); the fingertips' PD stays that of the base time step.
     """
     sc = scene.scales
     dt = sc.timestep
@@ -94,8 +92,8 @@ def physics_of(
     kp = m_tip * (settings.tip_frequency / dt) ** 2
     kv = 2.0 * settings.tip_damping * math.sqrt(kp * m_tip)
     return Physics(
-        timestep=dt * step_factor,
-        timeconst=settings.softness * dt / stiffness_factor,
+        timestep=dt * settings.step_factor,
+        timeconst=settings.softness * dt / settings.stiffness_factor,
         tip_mass=m_tip,
         tip_radius=settings.tip_radius * sc.length,
         kp=kp,

@@ -14,7 +14,6 @@ and the applied wrenches.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -36,19 +35,6 @@ class Cancelled(Exception):
     """The caller's cancel check said stop (caught by ``simulate``, which returns what it has)."""
 
 
-@dataclass(frozen=True)
-class Variant:
-    """The sensitivity table's changes to a model.
-
-    The time step times ``step``, the contacts' time constant over ``stiff``, MuJoCo's friction ``cone``
-    (None: the settings').
-    """
-
-    step: float = 1.0
-    stiff: float = 1.0
-    cone: str | None = None
-
-
 class Runner:
     """Runs of one scene under one command (the model compiled once)."""
 
@@ -58,14 +44,13 @@ class Runner:
         command: Command,
         seconds: float,
         settings: SimSettings = DEFAULT_SIM,
-        variant: Variant = Variant(),
     ) -> None:
         import mujoco
 
         self._mj = mujoco
         self.scene, self.command, self.settings = scene, command, settings
-        self.physics: Physics = physics_of(scene, settings, variant.step, variant.stiff)
-        xml = model_xml(scene, command.modes, self.physics, settings, variant.cone or settings.cone)
+        self.physics: Physics = physics_of(scene, settings)
+        xml = model_xml(scene, command.modes, self.physics, settings, settings.cone)
         self.model = compile_model(xml)
         self.data = mujoco.MjData(self.model)
         dt = self.physics.timestep

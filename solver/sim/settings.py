@@ -41,6 +41,10 @@ class SimSettings:
         Bounds of the time step [s].
     softness : float
         Contact time constant (MuJoCo's solref[0]) in time steps: 5 steps.
+    step_factor, stiffness_factor : float
+        The sensitivity table's variants: the time step times ``step_factor``,
+        the contacts' time constant over ``stiffness_factor`` (both 1 by default;
+        the fingertips' PD keeps the base time step's stiffness).
     damping_ratio : float
         MuJoCo's solref[1] of every contact.
     solimp : tuple of float
@@ -116,6 +120,8 @@ class SimSettings:
     min_step: float = 1e-4
     max_step: float = 2e-3
     softness: float = 5.0
+    step_factor: float = 1.0
+    stiffness_factor: float = 1.0
     damping_ratio: float = 1.0
     solimp: tuple[float, float, float, float, float] = (0.9, 0.95, 0.001, 0.5, 2.0)
     cone: str = "pyramidal"

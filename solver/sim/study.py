@@ -20,14 +20,14 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
 from solver.sim.controller import Command
 from solver.sim.measures import RunMeasures
-from solver.sim.run import Runner, Variant
+from solver.sim.run import Runner
 from solver.sim.scene import Scene
 from solver.sim.settings import DEFAULT_SIM, SimSettings
 
@@ -47,7 +47,6 @@ class RunJob:
     settings: SimSettings = DEFAULT_SIM
     disturbance: FloatArray | None = None
     rollout: bool = False
-    variant: Variant = field(default_factory=Variant)
 
 
 @dataclass(frozen=True, eq=False)
@@ -64,7 +63,6 @@ class ThresholdJob:
     wrench: FloatArray
     guess: float
     settings: SimSettings = DEFAULT_SIM
-    variant: Variant = field(default_factory=Variant)
 
 
 @dataclass(frozen=True)
@@ -131,7 +129,7 @@ def bisect(
 
 def threshold(job: ThresholdJob, cancel: Callable[[], bool] | None = None) -> Threshold:
     """Find the simulated threshold of one direction (runs measured lean: only what the rule needs)."""
-    runner = Runner(job.scene, job.command, job.seconds, job.settings, job.variant)
+    runner = Runner(job.scene, job.command, job.seconds, job.settings)
     F = job.scene.scales.force
 
     def follows(m: float) -> bool:
@@ -142,7 +140,7 @@ def threshold(job: ThresholdJob, cancel: Callable[[], bool] | None = None) -> Th
 
 def run_one(job: RunJob, cancel: Callable[[], bool] | None = None) -> RunMeasures:
     """Make one run, everything measured."""
-    runner = Runner(job.scene, job.command, job.seconds, job.settings, job.variant)
+    runner = Runner(job.scene, job.command, job.seconds, job.settings)
     return runner.run(job.disturbance, rollout=job.rollout, stop_at_failure=not job.rollout, cancel=cancel)
 
 
