@@ -28,6 +28,12 @@ control interval of many steps needs no step-by-step commands):
 - every normal actuator's force is limited at f_max (eq. (2)): a position
   finger pushing harder yields.
 
+A weld (``hold``) holds the object in its starting pose while the fingers
+approach and the force fingers' commands rise; the run releases it then (a
+fixture for the start: an object on an edge would fall before the fingers
+touch it, and fingers touching at the first step would share its weight by
+friction).
+
 Two more act on the object at its centre of mass, in its own frame (``site``
 transmission on the site ``com``): ``load``, the scenario's known external
 wrench (its gear), and ``disturbance``, an integrator whose gear is the
@@ -250,6 +256,7 @@ def model_xml(
         f"<asset>{asset}</asset>"
         f"<worldbody>{_planes_xml(scene)}{body}{tips}</worldbody>"
         f"<actuator>{acts}</actuator>"
+        '<equality><weld name="hold" body1="object"/></equality>'
         f"<contact>{_pairs_xml(scene, ph, settings)}</contact>"
         "</mujoco>"
     )

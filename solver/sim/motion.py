@@ -14,7 +14,7 @@ and in the world x(s) = R0 p(s) + x0.
 
 Timeline of a run (``Timeline``): from t = 0 the position fingers close their
 standoff over ``approach`` and the force fingers' commands rise to f_com over
-``force_ramp``; a disturbance rises from ``force_ramp`` to
+``force_ramp``, the object held in its starting pose until then; a disturbance rises from ``force_ramp`` to
 ``load_time`` and then stays; the motion starts at ``load_time``, its speed
 rising from 0 over ``motion_ramp`` (a cosine ramp) and then constant, for
 ``seconds`` of motion.

@@ -4,7 +4,8 @@
 bisection of a threshold runs one model at many magnitudes): each run starts
 from the model's initial state, sets the targets and controls of the
 ``Schedule`` at the start of every control interval (MuJoCo steps the
-interval alone), sets the disturbance's direction as its actuator's gear
+interval alone), releases the weld that holds the object at the end of the
+force ramp, sets the disturbance's direction as its actuator's gear
 (object frame, at the centre of mass), and hands the state to the
 ``Recorder`` ``record_rate`` times per simulated second.  MuJoCo does the
 physics; nothing here adds a force of its own but the controller's commands
@@ -61,6 +62,7 @@ class Runner:
         self.record_every = max(1, round(settings.control_rate / settings.record_rate))
         self.disturbance = self.model.actuator("disturbance").id
         self.disturbance_act = int(self.model.actuator_actadr[self.disturbance])
+        self.hold = self.model.equality("hold").id
 
     def run(
         self,
@@ -84,7 +86,10 @@ class Runner:
         act, ctrl, mocap_pos, mocap_quat = d.act, d.ctrl, d.mocap_pos, d.mocap_quat  # views, made once
         span = sc.chunk * self.physics.timestep
         failed = False
+        release = max(1, round(self.line.force_ramp / span))  # the interval at whose start the weld lets go
         for j in range(sc.intervals):
+            if j == release:
+                d.eq_active[self.hold] = 0
             mocap_pos[:] = sc.target_pos[j]
             mocap_quat[:] = sc.target_quat[j]
             act[:n3] = sc.act[j]

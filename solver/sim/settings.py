@@ -30,7 +30,7 @@ class SimSettings:
         ramp) at the start of the motion.
     force_ramp : float
         Seconds over which the force fingers' commands rise from 0 to f_com
-        at the start of a run.
+        at the start of a run, the object held by a weld (then released).
     load_time : float
         Seconds of the load phase before the motion starts; a disturbance
         rises smoothly from ``force_ramp`` to ``load_time`` and then stays.
