@@ -122,8 +122,7 @@ def run(args: argparse.Namespace) -> int:
     except solver.SimulationError as exc:
         return fail("simulate", f"{_option(exc.key)}: {exc.reason}")
     workers = args.workers if args.workers is not None else (None if args.disturbances > 0 else 0)
-    total = 1 + len(req.others) + len(req.directions)
-    update, close = progress_bar(args.quiet, total, "run")
+    update, close = progress_bar(args.quiet, req.jobs, "run")
     try:
         with Executor(scheduler=args.scheduler, workers=workers) as ex:
             if ex.distributed:

@@ -88,6 +88,8 @@ class Disturbances:
         The quasi-static model's threshold in each direction at the run's commands (NaN: unknown).
     limiting : (6,) float or None
         The plan's limiting disturbance as a unit-norm disturbance (the one eq. (9)'s z binds at).
+    limiting_threshold, limiting_model : float or None
+        The simulated threshold in that direction (studied beside the N others) and the model's there.
     """
 
     directions: FloatArray
@@ -98,6 +100,8 @@ class Disturbances:
     seed: int
     trials: int
     limiting: FloatArray | None
+    limiting_threshold: float | None = None
+    limiting_model: float | None = None
 
     @property
     def min_index(self) -> int:
@@ -133,6 +137,8 @@ class Disturbances:
             "min_direction": _vec(self.directions[self.min_index]),
             "limiting_direction": _vec(self.limiting),
             "angle_to_limiting_deg": _num(self.angle_to_limiting_deg(R_half), 3),
+            "limiting_threshold": _num(self.limiting_threshold, 6),
+            "limiting_model_threshold": _num(self.limiting_model, 6),
             "capped": list(self.capped),
             "cap": _num(self.cap, 6),
             "model_thresholds": [_num(float(x), 6) for x in self.model],

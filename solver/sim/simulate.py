@@ -183,28 +183,25 @@ def _disturbances(
     scene: Scene,
     cap: float,
     seed: int,
+    n: int,
 ) -> Disturbances | None:
+    """The study of the ``n`` evenly spread directions, and of the plan's limiting one (row ``n``, if any)."""
     if any(t is None for t in thresholds):
         return None
     done = [t for t in thresholds if t is not None]
+    limiting = done[n] if len(done) > n else None
     return Disturbances(
-        directions=wrenches(E, scene.R_half),
-        thresholds=np.array([t.value for t in done]),
-        capped=tuple(t.capped for t in done),
-        model=guesses,
+        directions=wrenches(E[:n], scene.R_half),
+        thresholds=np.array([t.value for t in done[:n]]),
+        capped=tuple(t.capped for t in done[:n]),
+        model=guesses[:n],
         cap=cap,
         seed=seed,
         trials=sum(len(t.trials) for t in done),
         limiting=ex.limiting_applied(scene.R_half),
+        limiting_threshold=None if limiting is None else limiting.value,
+        limiting_model=float(guesses[n]) if len(guesses) > n else None,
     )
-
-
-def _zero_study(E: FloatArray, guesses: FloatArray, ex: Executed, scene: Scene, cap: float, seed: int) -> Disturbances:
-    """Fill the study of a plan whose undisturbed run already fails: every threshold 0, no run made."""
-    zeros = [Threshold(0.0, False, (), 0.0) for _ in range(len(E))]
-    found = _disturbances(list(zeros), E, guesses, ex, scene, cap, seed)
-    assert found is not None
-    return found
 
 
 @dataclass(frozen=True, eq=False)
@@ -218,11 +215,19 @@ class Request:
     others: tuple[Executed, ...]
     directions: FloatArray
     guesses: FloatArray
+    limiting: FloatArray | None
+    limiting_guess: float
     cap: float
     seconds: float
     seed: int
     name: str
     settings: SimSettings
+
+    @property
+    def jobs(self) -> int:
+        """How many jobs the check runs: the executed run, the others, the directions (and the limiting one)."""
+        study = len(self.directions) + (self.limiting is not None and len(self.directions) > 0)
+        return 1 + len(self.others) + study
 
 
 def _sim_run(ex: Executed, measures: RunMeasures, stable: bool, offset: float, study: Disturbances | None) -> SimRun:
@@ -253,19 +258,18 @@ def _execute(req: Request, jobs: _Jobs) -> list[SimRun]:
     if first is None:
         return []
     E, guesses, cap = req.directions, req.guesses, req.cap
+    if req.limiting is not None:  # the plan's own weakest direction, beside the evenly spread ones
+        E, guesses = np.vstack([E, req.limiting]), np.append(guesses, req.limiting_guess)
     study_jobs = _study_jobs(sc, ex.command(0.0), req.seconds, E, guesses, st) if first.followed else []
     other_jobs = [RunJob(sc, o.command(st.offset), req.seconds, st) for o in req.others]
     if not first.followed and len(E):
         jobs.total -= len(E)
+    n = len(req.directions)
     outcomes = jobs.run([*study_jobs, *other_jobs])
     study: Disturbances | None = None
-    if len(E):
-        found = outcomes[: len(study_jobs)]
-        study = (
-            _disturbances(found, E, guesses, ex, sc, cap, req.seed)
-            if first.followed
-            else _zero_study(E, guesses, ex, sc, cap, req.seed)
-        )
+    if n:
+        found = outcomes[: len(study_jobs)] if first.followed else [Threshold(0.0, False, (), 0.0)] * len(E)
+        study = _disturbances(found, E, guesses, ex, sc, cap, req.seed, n)
     runs = [_sim_run(ex, first, stable, 0.0, study)]
     for o, m in zip(req.others, outcomes[len(study_jobs) :], strict=True):
         if m is not None:
@@ -325,7 +329,11 @@ def prepare(
     N = options.disturbances
     E = spread_directions(N, options.seed) if N else np.zeros((0, 6))
     cap = settings.cap * scene.scales.force
-    guesses = _model_thresholds(planned.model, ex, E, cap, tol) if N else np.zeros(0)
+    weakest = ex.limiting_applied(scene.R_half)
+    e_lim = scene.R_half @ weakest if N and weakest is not None else None
+    both = E if e_lim is None else np.vstack([E, e_lim])
+    found = _model_thresholds(planned.model, ex, both, cap, tol) if N else np.zeros(0)
+    guesses, lim_guess = found[:N], (float(found[N]) if e_lim is not None else float("nan"))
     label = options.name if options.name is not None else (scenario.name or "scenario")
     return Request(
         scenario,
@@ -335,6 +343,8 @@ def prepare(
         tuple(others),
         E,
         guesses,
+        e_lim,
+        lim_guess,
         cap,
         float(options.seconds),
         options.seed,
@@ -351,7 +361,7 @@ def execute(
 ) -> Simulation:
     """Run a prepared check (``executor``: an entered ``Executor``, None for this process)."""
     t0 = time.perf_counter()
-    total = 1 + len(req.others) + len(req.directions)
+    total = req.jobs
     if executor is None:
         from solver.studies.executor import Executor
 
