@@ -40,7 +40,7 @@ def _f(x: Any, digits: int = 3) -> str:
 def scenario_table(rows: list[dict[str, Any]]) -> str:
     head = (
         "| scenario | kind | n | modes | z | bracket | simulated min | median | model min (26) | min / z "
-        "| angle to limiting | success |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n"
+        "| limiting direction: simulated / model | success |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n"
     )
     lines = []
     for r in rows:
@@ -52,7 +52,7 @@ def scenario_table(rows: list[dict[str, Any]]) -> str:
         lines.append(
             f"| {r['name']} | {r['kind']} | {r['fingers']} | {modes} | {_f(r['z'])} | {bracket} | "
             f"{_f(r['sim_min'])}{capped} | {_f(r['sim_median'])} | {_f(r['model_min'])} | {_f(ratio, 2)} | "
-            f"{_f(r['angle_to_limiting_deg'], 3)}° | {'yes' if r['success'] else 'no'} |"
+            f"{_f(r.get('limiting_threshold'))} / {_f(r.get('limiting_model'))} | {'yes' if r['success'] else 'no'} |"
         )
     return head + "\n".join(lines)
 
@@ -73,6 +73,11 @@ def correlations(rows: list[dict[str, Any]]) -> dict[str, tuple[float, float]]:
         if m is not None and s is not None and not c
     ]
     out["per direction: model vs simulated"] = spearman([p[0] for p in pairs], [p[1] for p in pairs])
+    lim = [r for r in ok if r.get("limiting_threshold") is not None]
+    if len(lim) > 3:
+        out["z vs the simulated threshold in the limiting direction"] = spearman(
+            [r["z"] for r in lim], [r["limiting_threshold"] for r in lim]
+        )
     return out
 
 

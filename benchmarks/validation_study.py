@@ -176,6 +176,8 @@ def _row(name: str, kind: str, sim: Any, seconds: float) -> dict[str, Any]:
         "model_thresholds": study.get("model_thresholds"),
         "capped": study.get("capped"),
         "angle_to_limiting_deg": study.get("angle_to_limiting_deg"),
+        "limiting_threshold": study.get("limiting_threshold"),
+        "limiting_model": study.get("limiting_model_threshold"),
         "trials": study.get("runs"),
         "best_internal": run["peak_internal_force"],
         "others": [
