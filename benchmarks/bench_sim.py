@@ -3,7 +3,7 @@
     .venv/bin/python benchmarks/bench_sim.py            # 5 repeats of each
     .venv/bin/python benchmarks/bench_sim.py --quick    # 1 repeat, 4 directions (a smoke run)
 
-Targets (issue 30): one run of 1 s of simulated motion in at most 1 s of wall time; a 26-direction study of
+Targets: one run of 1 s of simulated motion in at most 1 s of wall time; a 26-direction study of
 one plan in at most 30 s on this machine's 2 cores.  The run is timed in this process (model built once,
 ``Runner.run``, full measures and rollout, as ``runs[0]`` is measured); the study is the command as typed,
 ``graspless simulate SCENARIO --disturbances 26 --no-compare -o OUT`` in a fresh interpreter, start-up and

@@ -22,7 +22,12 @@ def load(variant: str) -> list[dict[str, Any]]:
     path = RESULTS / f"validation-{variant}.jsonl"
     if not path.exists():
         return []
-    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+    rows: dict[str, dict[str, Any]] = {}
+    for line in path.read_text().splitlines():
+        if line.strip():
+            row = json.loads(line)
+            rows.setdefault(row["name"], row)  # the first run of a scenario (two runs may have raced)
+    return list(rows.values())
 
 
 def spearman(a: list[float], b: list[float]) -> tuple[float, float]:
@@ -141,8 +146,8 @@ def figure(rows: list[dict[str, Any]]) -> Any:
         rows=1,
         cols=2,
         subplot_titles=(
-            "z and its bracket against the simulated minimum threshold",
-            "per direction: the model's threshold at the plan's commands vs MuJoCo's",
+            "z and its bracket vs the simulated minimum",
+            "per direction: model vs simulated threshold",
         ),
     )
     kinds = sorted({r["kind"] for r in rows})

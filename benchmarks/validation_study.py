@@ -9,7 +9,8 @@
 Scenarios: the paper's seven (assets/scenarios/ex*.json) and generated ones (``generated``: boxes, pyramids
 and meshes, slides, tumbles and holds, 2 to 6 fingers on random points of the faces, random masses, friction
 and force limits, seeded), of which those with a stable plan are kept, up to ``--count``.  Each is
-simulated with a 26-direction study and the other combinations (``graspless simulate --disturbances 26``);
+simulated with a 26-direction study and the other combinations (``graspless simulate --disturbances 26``;
+the other combinations of scenarios up to ``--max-compared`` fingers, 4 by default: 16 runs, not 64);
 one line per scenario and variant goes to ``benchmarks/results/validation-VARIANT.jsonl`` as soon as it is
 done (a rerun skips what is there).  Nothing is tuned towards z: the simulation's settings are the
 defaults, the variants change one setting each.
@@ -205,7 +206,7 @@ def run_study(args: argparse.Namespace) -> int:
     RESULTS.mkdir(parents=True, exist_ok=True)
     path = RESULTS / f"validation-{args.variant}.jsonl"
     done = {json.loads(line)["name"] for line in path.read_text().splitlines()} if path.exists() else set()
-    settings = solver.SimSettings().with_(**VARIANTS[args.variant])
+    settings = solver.SimSettings().with_(**VARIANTS[args.variant], max_compared_fingers=args.max_compared)
     todo = [c for c in cases(args.count, args.paper) if c[0] not in done]
     print(f"{len(done)} done, {len(todo)} to go ({args.variant})", flush=True)
     with Executor(workers=args.workers) as ex:
@@ -235,6 +236,12 @@ def main(argv: list[str] | None = None) -> int:
     r.add_argument("--directions", type=int, default=26)
     r.add_argument("--seconds", type=float, default=1.0)
     r.add_argument("--workers", type=int, default=None)
+    r.add_argument(
+        "--max-compared",
+        type=int,
+        default=4,
+        help="run the other combinations of scenarios up to this many fingers (default 4: 16 runs)",
+    )
     r.set_defaults(func=run_study)
     p = sub.add_parser("report", help="tables, rank correlations and the plot of the results")
     p.add_argument("--plot", default=str(ROOT / "docs" / "validation.png"))
