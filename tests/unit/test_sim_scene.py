@@ -12,13 +12,13 @@ import pytest
 import solver
 from solver.modes import Mode
 from solver.sim.mjcf import compile_model, model_xml, physics_of
-from solver.sim.scene import scene_of
+from solver.sim.scene import Scene, scene_of
 from tests.helpers import SCENARIOS, asset, box_scenario
 
 P, F = Mode.POSITION, Mode.FORCE
 
 
-def model_of(data: dict, modes: tuple[Mode, ...]) -> tuple[solver.Scenario, object, mujoco.MjModel, mujoco.MjData]:
+def model_of(data: dict, modes: tuple[Mode, ...]) -> tuple[solver.Scenario, Scene, mujoco.MjModel, mujoco.MjData]:
     scenario = solver.load_scenario(data)
     scene = scene_of(scenario)
     model = compile_model(model_xml(scene, modes, physics_of(scene)))
@@ -29,9 +29,9 @@ def model_of(data: dict, modes: tuple[Mode, ...]) -> tuple[solver.Scenario, obje
 
 def world_inertia(model: mujoco.MjModel, d: mujoco.MjData, body: int) -> np.ndarray:
     """The body's inertia about its centre of mass, in its own (object) frame, from MuJoCo's principal axes."""
-    R = np.zeros(9)
-    mujoco.mju_quat2Mat(R, model.body_iquat[body])
-    R = R.reshape(3, 3)
+    flat = np.zeros(9)
+    mujoco.mju_quat2Mat(flat, model.body_iquat[body])
+    R = flat.reshape(3, 3)
     return R @ np.diag(model.body_inertia[body]) @ R.T
 
 
