@@ -1,6 +1,6 @@
 """Writing a plan as the ``graspless-plan/1`` file (``Plan.to_dict()``, ``Plan.to_json()``).
 
-The file (``docs/file-formats.md``; its vocabulary and reading: ``solver.io.plan_file``): the scenario as
+The file (``docs/guide/file-formats.md``; its vocabulary and reading: ``solver.io.plan_file``): the scenario as
 read (defaults filled in), the status, ``best`` and its ``equivalent`` choices, every combination of the
 search in search order (a compact listing says where each stands in the order, and counts the rest), the
 contacts with the best's modes and nominal forces, the solver's counts, and the objective and analysis

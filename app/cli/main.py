@@ -20,6 +20,7 @@ COMMANDS: dict[str, str] = {
     "place": "app.cli.place",
     "batch": "app.cli.batch",
     "task": "app.cli.task",
+    "simulate": "app.cli.simulate",
 }
 
 

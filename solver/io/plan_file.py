@@ -2,7 +2,7 @@
 
 A plan file holds the scenario as read (defaults filled in), the status, ``best`` and its ``equivalent``
 choices, every combination of the search in search order (or a compact listing), the contacts and the
-solver's counts (``docs/file-formats.md``; writing: ``solver.plan_writer``).  Numbers are strict JSON: a
+solver's counts (``docs/guide/file-formats.md``; writing: ``solver.plan_writer``).  Numbers are strict JSON: a
 value that is not finite (an unbounded z) is written as null, with ``stability_unbounded: true`` beside it.
 
 ``read_plan`` checks a file's format, its required keys, the types of what it reads and its scenario, and

@@ -15,6 +15,7 @@ Every import counts: at the top of a module, inside a function, under ``if TYPE_
 - ``planning`` and ``plan_writer``: everything above but ``studies``;
 - ``studies``: everything in the solver but ``task``;
 - ``task`` (whole manipulations): everything in the solver;
+- ``sim`` (the physics check in MuJoCo): everything in the solver but ``task``;
 - nothing in the solver imports ``app``.
 """
 
@@ -59,6 +60,7 @@ RULES: dict[str, Rule] = {
     "solver.plan_writer": _rule(*ABOVE_FORMULATION, *PLANNING),
     "solver.studies": _rule(*ABOVE_FORMULATION, *PLANNING, "studies"),
     "solver.task": _rule(*ABOVE_FORMULATION, *PLANNING, "studies", "task"),
+    "solver.sim": _rule(*ABOVE_FORMULATION, *PLANNING, "studies", "sim"),
 }
 
 

@@ -1,6 +1,6 @@
 """Comments and docstrings say why the code is as it is: no tracker numbers, no benchmark diary.
 
-The measurements live in docs/performance.md (and docs/dev/); the code's comments give the reason.  Checked
+The measurements live in docs/dev/performance.md; the code's comments give the reason.  Checked
 in solver/ and in the docstrings and comments of benchmarks/ (their printed tables are not looked at).
 """
 

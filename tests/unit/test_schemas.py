@@ -23,7 +23,18 @@ from tests.helpers import ROOT, SCENARIOS, asset, box_scenario, plan_of
 from tests.schemas import SCHEMAS, errors, validate, validator
 from tests.strategies import scenarios
 
-KINDS = ["scenario", "plan", "sweep", "schedule", "map", "placement", "batch-summary", "task", "manipulation"]
+KINDS = [
+    "scenario",
+    "plan",
+    "sweep",
+    "schedule",
+    "map",
+    "placement",
+    "batch-summary",
+    "task",
+    "manipulation",
+    "simulation",
+]
 #: The ``format`` string of each file format (the batch summary's lines have none).
 FORMATS = {f"graspless-{k}/1": k for k in KINDS if k != "batch-summary"}
 DOC = ROOT / "docs" / "guide" / "file-formats.md"
@@ -261,6 +272,13 @@ BAD = [
     ("manipulation", "steps[0].samples[0].modes[0]", "hybrid"),
     ("manipulation", "steps[0].samples[0].scenario.fingers", ...),
     ("manipulation", "totals.switches", -1),
+    ("simulation", "engine.cone", "conical"),
+    ("simulation", "runs", []),
+    ("simulation", "runs[0].success", "yes"),
+    ("simulation", "runs[0].modes[0]", "hybrid"),
+    ("simulation", "runs[0].disturbance.thresholds[0]", -1.0),
+    ("simulation", "runs[0].disturbance.min_direction", [0, 1, 0]),
+    ("simulation", "runs[1].peak_internal_force", -2.0),
 ]
 
 
