@@ -7,6 +7,8 @@ import asyncio
 import copy
 import json
 import os
+import subprocess
+import sys
 import threading
 import time
 from collections.abc import Callable
@@ -102,3 +104,12 @@ def box_with(n: int, seed: int) -> dict[str, Any]:
         "finger_defaults": {"mu": 0.5, "f_max": 10.0},
         "fingers": fingers,
     }
+
+
+def modules_after(code: str) -> set[str]:
+    """The names in ``sys.modules`` after running ``code`` in a fresh interpreter at the checkout's root."""
+    script = code + "\nimport json as _j, sys as _s\nprint('\\nMODULES ' + _j.dumps(sorted(_s.modules)))\n"
+    r = subprocess.run([sys.executable, "-c", script], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    line = [x for x in r.stdout.splitlines() if x.startswith("MODULES ")][-1]
+    return set(json.loads(line[len("MODULES ") :]))

@@ -7,23 +7,12 @@ everything the other tests loaded) and prints the modules it ended with.
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 
 import pytest
 
-from tests.helpers import ROOT, SCENARIOS
+from tests.helpers import SCENARIOS, modules_after
 
 HEAVY = ("numpy", "scipy", "trimesh", "highspy", "osqp", "viser", "dask", "distributed", "plotly", "tqdm")
-
-
-def modules_after(code: str) -> set[str]:
-    """The names in ``sys.modules`` after running ``code`` in a fresh interpreter at the checkout's root."""
-    script = code + "\nimport json as _j, sys as _s\nprint('\\nMODULES ' + _j.dumps(sorted(_s.modules)))\n"
-    r = subprocess.run([sys.executable, "-c", script], cwd=ROOT, capture_output=True, text=True, timeout=300)
-    assert r.returncode == 0, r.stderr[-2000:]
-    line = [x for x in r.stdout.splitlines() if x.startswith("MODULES ")][-1]
-    return set(json.loads(line[len("MODULES ") :]))
 
 
 def top_level(modules: set[str]) -> set[str]:

@@ -5,8 +5,7 @@ from __future__ import annotations
 
 import ast
 
-from tests.helpers import ROOT, SCENARIOS
-from tests.test_imports import modules_after
+from tests.helpers import ROOT, SCENARIOS, modules_after
 
 SIM = ROOT / "solver" / "sim"
 
