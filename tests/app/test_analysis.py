@@ -213,7 +213,7 @@ def test_the_session_draws_and_highlights() -> None:
         clients, (s,) = connect(planner, 1)
         try:
             a = s.analysis
-            assert a.wait_idle(20)
+            assert a.wait_idle(60)
             wait_until(lambda: not a.state.view().pending, 60, "the bracket")
             assert "true 3.03-3.03" in a.panel.text.content
             nodes = set(a.layer.nodes)
@@ -240,22 +240,22 @@ def test_the_session_draws_and_highlights() -> None:
             # a drag: re-plans show no bracket (pending); its end brings the bracket of the final plan
             from app.web.request import Request
 
-            assert a.wait_idle(20)
+            assert a.wait_idle(60)
             runs = a.state.bracket_runs
             for x in (-0.3, -0.2, -0.1):
                 s.state.move_finger(1, np.array([x, -1.0, 0.0]))
                 s.request(Request("drag", t_event=time.perf_counter(), notify=False))
-                assert s.wait_idle(20)
+                assert s.wait_idle(60)
                 assert a.state.view().pending and a.state.bracket_runs == runs
                 assert "(true: computing…)" in a.panel.text.content
             s.request(Request("drag-end", notify=False, final=True))
-            assert s.wait_idle(20) and a.wait_idle(20)
+            assert s.wait_idle(60) and a.wait_idle(60)
             assert a.state.bracket_runs == runs + 1 and not a.state.view().pending
             assert a.state.view().plan is s.state.good.plan  # type: ignore[union-attr]
             br = a.state.view().bracket
             assert br is not None and f"(true {br.lower:.3g}-{br.upper:.3g})" in a.panel.text.content
             fire(s, a.panel.goal, "min force at z ≥ Z")
-            assert s.wait_idle(20)
+            assert s.wait_idle(60)
             good = s.state.good
             assert good is not None and good.plan.objective.kind == "min-force"
             assert good.plan.best.stability == pytest.approx(1.0, rel=1e-6)

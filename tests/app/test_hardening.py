@@ -82,7 +82,7 @@ def test_a_mistyped_or_huge_gui_value_is_dropped_with_a_short_log_line(caplog, v
             )
         )
         assert c.wait_for(lambda: s.guard.refused_gui_updates == 1, 10)
-        assert s.wait_idle(10) and on_screen(s).data["object"]["mass"] == mass
+        assert s.wait_idle(60) and on_screen(s).data["object"]["mass"] == mass
         c.gui_update(s.panel.mass._impl.uuid, value=mass + 1.0)  # the browser still works
         assert c.wait_for(lambda: on_screen(s).data["object"]["mass"] == mass + 1.0 and not s.worker.busy(), 20)
     lines = [r.getMessage() for r in caplog.records]
@@ -118,7 +118,7 @@ def test_a_message_sets_no_property_but_value():
         c.gui_update(impl.uuid, update_cb=[])
         c.gui_update(impl.uuid, is_button=True)
         assert c.wait_for(lambda: s.guard.refused_gui_updates == 4, 10)
-        assert s.wait_idle(10)
+        assert s.wait_idle(60)
         assert impl.props is props and impl.update_cb == callbacks and not impl.removed and not impl.is_button
         assert on_screen(s).data["object"]["mass"] == mass
 

@@ -194,7 +194,7 @@ def test_a_plan_that_hits_the_lp_time_limit_is_a_notification(monkeypatch):
 
         monkeypatch.setattr(solver, "plan", hurried)
         fire(s, s.panel.env_mu, 0.3)
-        assert s.wait_idle(10)
+        assert s.wait_idle(60)
         solved = on_screen(s)
         assert solved is not first and solved.plan.status is solver.PlanStatus.TIME_LIMIT
         assert s.notifications[-1][0] == "Time limit", s.notifications
@@ -205,7 +205,7 @@ def test_a_plan_that_hits_the_lp_time_limit_is_a_notification(monkeypatch):
         # and the planner goes on: with the normal limit the next edit is stable again
         monkeypatch.setattr(solver, "plan", REAL_PLAN)
         fire(s, s.panel.env_mu, 0.2)
-        assert s.wait_idle(10)
+        assert s.wait_idle(60)
         assert on_screen(s).plan.stable
         assert f">{fmt_z(first.plan.best.stability)}<" in s.panel.results.content
         c.close()

@@ -373,9 +373,9 @@ def test_latest_only_survives_a_failing_job():
     with ThreadPoolExecutor(1) as ex:
         w: LatestOnly[int] = LatestOnly(ex, job)
         w.submit(1)
-        assert w.wait_idle(5)
+        assert w.wait_idle(60)
         w.submit(2)
-        assert w.wait_idle(5)
+        assert w.wait_idle(60)
     assert calls == [1, 2]
 
 

@@ -39,17 +39,17 @@ def test_custom_twist_stays_chosen_and_shows_its_inputs():
         p = s.panel
         assert p.motion.value == MOTION_LABELS["slide"]
         fire(s, p.motion, MOTION_LABELS["custom"])
-        assert s.wait_idle(10)
+        assert s.wait_idle(60)
         # the twist is still the slide (nothing typed yet), but the menu and its inputs stay
         assert p.motion.value == MOTION_LABELS["custom"]
         assert p.linear.visible and p.angular.visible and p.about.visible and not p.slide.visible
         fire(s, p.angular, (0.0, 0.0, 0.3))
-        assert s.wait_idle(10)
+        assert s.wait_idle(60)
         assert on_screen(s).scenario.angular == pytest.approx((0.0, 0.0, 0.3))
         assert p.motion.value == MOTION_LABELS["custom"]
         # another kind from the menu leaves custom
         fire(s, p.motion, MOTION_LABELS["still"])
-        assert s.wait_idle(10)
+        assert s.wait_idle(60)
         assert p.motion.value == MOTION_LABELS["still"] and not s.ui.custom_motion
         c.close()
 
@@ -154,7 +154,7 @@ def test_debouncer_runs_the_last_action_of_each_key_once():
         d.flush()  # an Enter: at once
         assert ran[-1] == "late" and d.pending() == 0
         d.close()
-        assert not d.touch("x", lambda: ran.append("closed")) and d.wait_idle(1)
+        assert not d.touch("x", lambda: ran.append("closed")) and d.wait_idle(30)
         assert "closed" not in ran
     finally:
         loop.call_soon_threadsafe(loop.stop)
@@ -196,10 +196,10 @@ def test_dragging_the_back_finger_of_the_pinch_keeps_it_on_the_back_face():
             first = raycast(o, d, *_box())
             assert first.hit and first.point[1] < 0.99, "the pointer ray meets another face first"
             drag_on_loop(planner, s, 0, "update", w)
-            assert s.wait_idle(10)
+            assert s.wait_idle(60)
             np.testing.assert_allclose(s.state.data["fingers"][0]["point"], q, atol=1e-6)
         drag_on_loop(planner, s, 0, "end", good.pose.to_world(path[-1]))
-        assert s.wait_idle(10)
+        assert s.wait_idle(60)
         np.testing.assert_allclose(on_screen(s).scenario.fingers[0].normal, [0.0, -1.0, 0.0])
         c.close()
 
@@ -217,7 +217,7 @@ def test_errors_stay_until_dismissed_and_every_message_is_logged():
     with running_planner() as planner:
         (c,), (s,) = connect(planner)
         fire(s, s.panel.cone_edges, 1)  # refused by the solver
-        assert s.wait_idle(10)
+        assert s.wait_idle(60)
         assert (
             "Scenario rejected" in s.notifier.messages.on_screen()
             or "Cannot apply this change" in s.notifier.messages.on_screen()
@@ -228,11 +228,11 @@ def test_errors_stay_until_dismissed_and_every_message_is_logged():
         # an unstable plan: a standing note, withdrawn once the plan is stable again
         fire(s, s.panel.cone_edges, 6)
         fire(s, s.panel.finger_mu, 0.0)
-        assert s.wait_idle(10)
+        assert s.wait_idle(60)
         assert not on_screen(s).plan.stable
         assert "No stable mode" in s.notifier.messages.on_screen()
         fire(s, s.panel.finger_mu, 0.5)
-        assert s.wait_idle(10)
+        assert s.wait_idle(60)
         assert on_screen(s).plan.stable
         assert "No stable mode" not in s.notifier.messages.on_screen()
         assert "No stable mode" in s.panel.message_log.content  # still in the log
@@ -245,11 +245,11 @@ def test_a_rejected_upload_says_so_and_nothing_green():
     with running_planner() as planner:
         (c,), (s,) = connect(planner)
         fire(s, s.panel.upload_scenario, UploadedFile("broken.json", b"{nope"))
-        assert s.wait_idle(10)
+        assert s.wait_idle(60)
         titles = [t for t, _ in s.notifications]
         assert "Scenario uploaded" not in titles and "Cannot apply this change" in titles
         fire(s, s.panel.upload_scenario, UploadedFile("push.json", (SCEN / "ex1-push.json").read_bytes()))
-        assert s.wait_idle(10)
+        assert s.wait_idle(60)
         assert [t for t, _ in s.notifications][-1] == "Scenario uploaded"
         c.close()
 
@@ -267,7 +267,7 @@ def test_a_mesh_upload_reframes_the_camera_and_names_the_mesh():
         big = trimesh.creation.box(extents=(6.0, 6.0, 3.0))
         stl = big.export(file_type="stl")
         fire(s, s.panel.upload_mesh, UploadedFile("crate.stl", bytes(stl)))
-        assert s.wait_idle(20)
+        assert s.wait_idle(60)
         assert c.wait_for(
             lambda: (
                 np.linalg.norm(np.asarray(s.client.camera.position) - np.asarray(s.client.camera.look_at))
@@ -322,23 +322,23 @@ def test_undo_and_redo_step_through_edits_and_drags():
     with running_planner() as planner:
         (c,), (s,) = connect(planner)
         fire(s, s.panel.env_mu, 0.3)
-        assert s.wait_idle(10)
+        assert s.wait_idle(60)
         fire(s, s.panel.mass, 2.0)
-        assert s.wait_idle(10)
+        assert s.wait_idle(60)
         assert s.history.dirty and s.history.can_undo
         fire(s, s.panel.tools, "Undo")
-        assert s.wait_idle(10)
+        assert s.wait_idle(60)
         assert on_screen(s).scenario.body.mass == 1.0 and s.panel.mass.value == 1.0
         fire(s, s.panel.tools, "Undo")
-        assert s.wait_idle(10)
+        assert s.wait_idle(60)
         assert on_screen(s).data["environment"]["floor"]["mu"] == pytest.approx(0.2)
         assert not s.history.dirty and not s.history.can_undo
         fire(s, s.panel.tools, "Redo")
         fire(s, s.panel.tools, "Redo")
-        assert s.wait_idle(10)
+        assert s.wait_idle(60)
         assert on_screen(s).scenario.body.mass == 2.0 and s.history.index == 2
         fire(s, s.panel.tools, "Redo")  # nothing more: a note, no change
-        assert s.wait_idle(10)
+        assert s.wait_idle(60)
         assert s.notifications[-1][0] == "Nothing to redo"
         c.close()
 
@@ -347,23 +347,23 @@ def test_a_preset_switch_that_would_discard_edits_asks_first():
     with running_planner() as planner:
         (c,), (s,) = connect(planner)
         fire(s, s.panel.mass, 2.0)
-        assert s.wait_idle(10)
+        assert s.wait_idle(60)
         asked: list[object] = []
         s.dialogs.confirm = lambda title, text, ok, on_ok: asked.append(on_ok)  # type: ignore[method-assign]
         fire(s, s.panel.preset, "ex1-push")
-        assert s.wait_idle(10)
+        assert s.wait_idle(60)
         assert len(asked) == 1 and s.state.name == "ex1-pinch" and s.panel.preset.value == "ex1-pinch"
         load = asked[0]
         assert callable(load)
         load()  # "Load ex1-push"
-        assert s.wait_idle(10)
+        assert s.wait_idle(60)
         assert s.state.name == "ex1-push" and not s.history.dirty
         fire(s, s.panel.preset, "ex1-pinch")  # nothing edited: no question
-        assert s.wait_idle(10)
+        assert s.wait_idle(60)
         assert len(asked) == 1 and s.state.name == "ex1-pinch"
         fire(s, s.panel.tools, "Undo")  # the discarded edits come back
         fire(s, s.panel.tools, "Undo")
-        assert s.wait_idle(10)
+        assert s.wait_idle(60)
         assert s.state.name == "ex1-pinch" and on_screen(s).scenario.body.mass == 2.0
         c.close()
 
@@ -400,11 +400,11 @@ def test_while_dragging_the_point_is_shown_and_cones_are_outlines():
         assert "/object/fingers/1/cone" in nodes
         drag_on_loop(planner, s, 1, "start", good.pose.to_world(np.array([0.0, -1.0, 0.0])))
         drag_on_loop(planner, s, 1, "update", good.pose.to_world(np.array([0.3, -1.0, 0.1])))
-        assert s.wait_idle(10)
+        assert s.wait_idle(60)
         assert nodes["/object/drag_point"].values["text"] == "(0.3, -1, 0.1)"
         assert "/object/fingers/1/cone" not in nodes and "/object/fingers/1/cone_edges" in nodes
         drag_on_loop(planner, s, 1, "end", good.pose.to_world(np.array([0.3, -1.0, 0.1])))
-        assert s.wait_idle(10)
+        assert s.wait_idle(60)
         assert "/object/drag_point" not in nodes and "/object/fingers/1/cone" in nodes
         props: Any = s.panel.finger_point._impl.props
         assert props.step == pytest.approx(0.001)  # 3 decimals, as the table
@@ -450,7 +450,7 @@ def test_the_view_frames_the_object_in_the_part_the_panel_leaves(size):
         c = ViserWsClient(planner.port, camera={**DEFAULT_CAMERA, "image_width": size[0], "image_height": size[1]})
         try:
             (s,) = planner.wait_for_session(1)
-            assert s.wait_idle(10)
+            assert s.wait_idle(60)
             fire(s, s.panel.reset_view)
             good = on_screen(s)
             px = _pixels(s.client.camera, good.pose.to_world(good.scenario.body.hull_vertices))

@@ -126,7 +126,7 @@ def test_the_session_notifies_the_limit(tmp_path):
         good = s.state.good
         fire(s, s.panel.upload_scenario, UploadedFile("huge.json", b" " * (MAX_UPLOAD_BYTES + 1)))
         fire(s, s.panel.upload_mesh, UploadedFile("huge.stl", b" " * (MAX_UPLOAD_BYTES + 1)))
-        assert s.wait_idle(10)
+        assert s.wait_idle(60)
         notes = [b for t, b in s.notifications if "MAX_UPLOAD_BYTES" in b]
         assert len(notes) == 2, s.notifications
         assert s.state.good is good

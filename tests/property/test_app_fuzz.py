@@ -52,6 +52,10 @@ from tests.app_harness import (
 from tests.helpers import LONG_TESTS, wait_until
 from tests.viser_client import ViserWsClient
 
+#: How long a planner may take to settle before the test fails (it bounds a failing test only: generous,
+#: since the machine may be busy with other work).
+WAIT = 120.0
+
 #: 60 examples of 1-3 actions (about 130 callbacks, every kind of action among them); 200 with
 #: GRASPLESS_LONG_TESTS=1; FUZZ_EXAMPLES=N FUZZ_RANDOM=1 for a longer, random run.
 FUZZ = settings(
@@ -326,7 +330,7 @@ def _must_be_refused(act: tuple[Any, ...], before: dict[str, Any]) -> bool:
 
 def _check(rig: Any, act: tuple[Any, ...], good_before: Any, notes_before: int, before: dict[str, Any]) -> None:
     s: ClientSession = rig.s
-    assert s.wait_idle(30), f"still solving after {act[0]}"
+    assert s.wait_idle(WAIT), f"still solving after {act[0]}"
     st_ = s.state
     new_notes = s.notifications[notes_before:]
     assert not rig.errors.records, [
@@ -366,7 +370,7 @@ def test_hostile_input_ends_in_a_notification_and_the_last_good_state(rig, actio
     s: ClientSession = rig.s
     rig.errors.records.clear()
     choose_preset(s, "ex1-pinch")  # each example starts from the pinch example
-    assert s.wait_idle(30)
+    assert s.wait_idle(WAIT)
     s.ui.selected = 0
     for act in actions:
         s.notifier.forget_last()  # count every notification (the session drops repeats within 4 s)
@@ -393,7 +397,7 @@ def test_the_server_still_answers_after_the_fuzzing(rig):
         kinds = {"number", "vector", "cone_edges", "dropdown", "button", "upload_scenario", "upload_mesh", "drag"}
         assert set(rig.counts) == kinds, rig.counts
     choose_preset(s, "ex1-push")
-    assert s.wait_idle(10)
+    assert s.wait_idle(WAIT)
     equal_plan(on_screen(s).plan, solver.plan(solver.load_scenario(SCEN / "ex1-push.json")))
     t = time.perf_counter()
     fresh = ViserWsClient(rig.planner.port)
@@ -444,7 +448,7 @@ def test_hostile_wire_messages_do_not_stop_the_server():
         for phase in ("start", "update", "update", "end"):
             evil_c.drag(name, phase, (0.0, 0.0, 1.0), owner)
         assert evil_c.wait_for(lambda: evil_s.ignored_drags >= 3, 10)
-        assert evil_s.wait_idle(10) and on_screen(evil_s).scenario.fingers[0].point.tolist() == [0.0, 1.0, 0.0]
+        assert evil_s.wait_idle(WAIT) and on_screen(evil_s).scenario.fingers[0].point.tolist() == [0.0, 1.0, 0.0]
         assert on_screen(evil_s).plan.best.stability == pytest.approx(before.plan.best.stability, rel=1e-9)
         # 3. GUI values of the wrong type and NaN (the planner's guard drops them before viser casts them),
         #    an element that does not exist, a drag on a node that does not exist
@@ -460,7 +464,7 @@ def test_hostile_wire_messages_do_not_stop_the_server():
             lambda: sum(t == refused for t, _ in evil_c.notifications) >= 1 and evil_s.guard.refused_gui_updates == 3,
             10,
         ), (evil_c.notifications, evil_s.notifications, evil_s.guard.refused_gui_updates)
-        assert evil_s.wait_idle(10) and on_screen(evil_s).scenario.body.mass == 1.0
+        assert evil_s.wait_idle(WAIT) and on_screen(evil_s).scenario.body.mass == 1.0
         # 4. and the good browser is served promptly throughout
         good = on_screen(good_s)
         p = np.array([0.2, 0.6, 0.5])

@@ -110,18 +110,22 @@ def test_time_limit_status() -> None:
 
 def test_time_limit_is_per_lp_on_reused_instances() -> None:
     """HiGHS compares time_limit with an instance's cumulative run time, and instances are pooled:
-    each LP must still get the whole limit.  With a 20 ms limit, 60 plans in a row (far more than
-    20 ms of HiGHS time on the same pooled instances) all stay stable."""
+    each LP must still get the whole limit.  One instance solves until its cumulative run time is past
+    the limit (a count of solves, not a clock, ends the loop); the next solve's time_limit is then set
+    past that run time by the whole limit, and the solve is not cut short by the time already spent."""
     sc = solver.load_scenario(SCENARIOS / "ex1-pinch.json")
-    tol = STRICT.with_(lp_time_limit=0.02)
-    spent = 0.0
-    for _ in range(60):
-        p = solver.plan(sc, tol=tol)
-        assert p.status is solver.PlanStatus.STABLE
-        spent += p.stats.seconds
-    assert spent > 0.02
-    r = highs.solve(build_internal_force_lp(solver.build_model(sc), np.array([False, True])), tol)
-    assert r.status is not LPStatus.TIME_LIMIT
+    lp = build_internal_force_lp(solver.build_model(sc), np.array([False, True]))
+    limit = 1e-3
+    tol = STRICT.with_(lp_time_limit=60.0)
+    h = highs.new_highs(tol)
+    for _ in range(100_000):
+        if h.getRunTime() > 2 * limit:
+            break
+        assert highs.solve(lp, tol, highs=h).status is LPStatus.INFEASIBLE  # (the pinch has no squeeze here)
+    spent = h.getRunTime()
+    assert spent > 2 * limit, "the loop ends once the instance has run longer than the limit"
+    highs.solve(lp, STRICT.with_(lp_time_limit=limit), highs=h)
+    assert h.getOptionValue("time_limit")[1] == pytest.approx(spent + limit)
 
 
 def test_nearly_degenerate_infeasible_lp_is_settled() -> None:
