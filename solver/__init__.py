@@ -26,7 +26,9 @@ import; ``tests/unit/test_import_rules.py`` pins the rules):
 - ``analysis``: reading a plan (bands, brackets, limiting disturbance, witnesses, least force);
 - ``planning``: ``plan()``, ``Plan`` and the choice of ``best``; ``plan_writer``: a plan as the
   ``graspless-plan/1`` file;
-- ``studies``: sweeps, schedules, maps, placements and batches on the executor.
+- ``studies``: sweeps, schedules, maps, placements and batches on the executor;
+- ``sim`` (the physics check in MuJoCo) and ``task`` (whole manipulations on the floor): rooms of their
+  own on top of the rest, which imports neither.
 
 Nothing in the solver imports ``app``.
 """

@@ -6,9 +6,9 @@ subcommand's ``run``, so ``graspless --help`` stays light.  The subcommands
 print their results and progress: that is their job.
 
 Modules: ``main`` (the table of subcommands), ``solve``, ``serve``, ``sweep``,
-``map`` (with ``map_plot``), ``place``, ``batch``; ``summary`` (a plan as
-text), ``study_options`` (what map and place share), ``common`` (atomic
-writes, result file names).
+``map`` (with ``map_plot``), ``place``, ``batch``, ``simulate`` (with
+``simulate_plot``), ``task``; ``summary`` (a plan as text), ``study_options``
+(what map and place share), ``common`` (atomic writes, result file names).
 """
 
 from app.cli.main import main

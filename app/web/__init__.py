@@ -10,7 +10,8 @@ Modules, by what they do:
 
 - the server and a browser's session: ``server`` (``Planner``), ``session`` (``ClientSession``,
   the wiring), ``security`` (who may connect), ``uploads`` (checks in front of viser's handlers),
-  ``viser_adapter`` (the private viser uses)
+  ``viser_adapter`` (the private viser uses), ``hosts`` (the small protocols through which the
+  parts see the session)
 - solving: ``replan`` (newest request only, accept or revert), ``worker`` (``LatestOnly``),
   ``request`` (what a solve is for), ``drag`` (drag events -> ray casts -> re-solves)
 - the panel: ``panel`` (every handle), ``panel_writer`` (what it shows), ``plan_html`` (the plan as

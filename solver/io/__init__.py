@@ -5,6 +5,7 @@
 - ``fields``: the fields of a scenario: numbers, vectors, unit normals, objects, JSON data;
 - ``shapes``: ``object.shape`` (a box, a pyramid, vertices and faces, a mesh file) made a checked body;
 - ``paths``: where a mesh file may be read from (the one confinement check);
+- ``presets``: the presets shipped in the assets folder (scenarios, sweeps, meshes), by name;
 - ``limits``: the sizes and magnitudes a scenario may have, in one object;
 - ``value_count``: the cap on the values outside a scenario's mesh arrays, checked before the full walk;
 - ``plan_file``: the ``graspless-plan/1`` file's vocabulary (``PlanStatus``, ``Choice``) and

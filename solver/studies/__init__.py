@@ -10,6 +10,7 @@ Each runs many plans; the executor spreads them over a Dask cluster.
 - ``surface_points``: points spread evenly by area over the object's faces, away from the edges;
 - ``placement``: where to put some fingers for the largest best stability, within a budget of solves;
 - ``cma_es``: a small CMA-ES (ask and tell) for the placement search;
+- ``along``: placements along a sweep: a placement's least stability over a motion's samples;
 - ``batch``: many scenario and sweep files solved on the executor, one result file each.
 
 May import: everything in the solver below it (``io``, ``mechanics``, ``formulation``, ``backends``,
