@@ -15,7 +15,7 @@ from its manipulation file) are printed too.
 with and without warm starts along the primitives (CPU seconds of the
 search), and the median of the pairs' ratios.
 
-Goal (issue 31): the paper's Example 2 cuboid onto its next face and 0.5 m
+Goal: the paper's Example 2 cuboid onto its next face and 0.5 m
 along the floor (``assets/tasks/ex2-next-face.json``) in at most 10 s on
 this machine, the command as typed.  Not a test: the machine is shared and
 noisy, so figures are medians and only ratios measured in the same run

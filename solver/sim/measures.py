@@ -315,7 +315,7 @@ class Recorder:
         self.frames.add(t, (o, quat_of(R), od, quat_of(Rd)), tips, normal, disp, arrows)
 
     def measures(self) -> RunMeasures:
-        """Return what was measured, until the failure if the run failed."""
+        """Return what the run measured, until the failure if it failed."""
         steady = self.counts.sum(axis=1)
         shares = self.counts / np.where(steady > 0, steady, 1.0)[:, None]
         supports = tuple(
