@@ -44,6 +44,7 @@ from app.web.replan import Replanner
 from app.web.request import Request
 from app.web.scene import SceneView
 from app.web.screen import PanelResync, Screen
+from app.web.simulate_tab import SimulateTab
 from app.web.ui_state import UiState
 from app.web.uploads import MessageGuard
 from app.web.wiring import Wiring
@@ -78,6 +79,7 @@ class ClientSession:
         self.guard = MessageGuard(client, planner.upload_budget, lambda t, b: self.notify(t, b, "red"))
         self.guard.install()
         self.sweep_tab = sweep_tab.attach(self, self.panel.tabs)
+        self.simulate_tab = SimulateTab.attach(self, self.panel.tabs, self.screen.listeners)
         with client.gui.add_folder("Map", expand_by_default=False):
             self.map_layer = MapLayer(self, self.panel.finger)
             self.placements = Placements(self, self.map_layer.progress)
