@@ -40,7 +40,7 @@ from app.web.worker import LatestOnly
 
 log = logging.getLogger(__name__)
 
-#: The study's directions by default (a few: a study of N directions costs about 8 N runs).
+#: The study's directions by default (a few: each direction of a study costs several runs of its bisection).
 DEFAULT_DIRECTIONS = 4
 #: Most directions the tab runs (the CLI takes more).
 MAX_TAB_DIRECTIONS = 26
