@@ -112,8 +112,8 @@ def frame_html(frame: Frame) -> str:
     )
 
 
-def outcome_html(sim: Simulation, frame: Frame | None = None) -> str:
-    """Return the outcome of ``sim``'s executed run (and of the frame played, if any)."""
+def outcome_html(sim: Simulation) -> str:
+    """Return the outcome of ``sim``'s executed run."""
     run = sim.executed
     if run is None:
         return "<i>no run</i>"
@@ -123,8 +123,7 @@ def outcome_html(sim: Simulation, frame: Frame | None = None) -> str:
         f"{sim.seconds:g} s of motion at {1e3 * sim.speed:.3g} mm/s</div>"
         f'<div style="color:#556">{html.escape(_measures(run))}</div>'
     )
-    tail = frame_html(frame) if frame is not None else ""
-    return head + _study(run) + _others(sim) + tail + "</div>"
+    return head + _study(run) + _others(sim) + "</div>"
 
 
 __all__ = ["frame_html", "modes_label", "outcome_html"]

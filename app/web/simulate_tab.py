@@ -34,7 +34,7 @@ from app.web import scene_parts as P
 from app.web import view as V
 from app.web.hosts import BrowserHost, HasView
 from app.web.in_flight import put
-from app.web.sim_outcome import outcome_html
+from app.web.sim_outcome import frame_html, outcome_html
 from app.web.sim_playback import RolloutFrames, SimulationView
 from app.web.worker import LatestOnly
 
@@ -121,6 +121,7 @@ class SimulateTab:
         self.progress = gui.add_progress_bar(0.0, visible=False, animated=True)
         self.status = gui.add_html(_status_html("idle", "press Simulate to execute the plan on screen in MuJoCo"))
         self.outcome = gui.add_html("", visible=False)
+        self.frame_info = gui.add_html("", visible=False)
         self.slider = gui.add_slider("Time [s]", min=0.0, max=1.0, step=0.02, initial_value=0.0, visible=False)
         self.play = gui.add_button("Play", icon=viser.Icon.PLAYER_PLAY, visible=False)
         self.pause = gui.add_button("Pause", icon=viser.Icon.PLAYER_PAUSE, visible=False)
@@ -245,7 +246,7 @@ class SimulateTab:
         self.slider.min, self.slider.max = float(frames.times[0]), float(frames.times[-1])
         self.slider.step = float(frames.times[1] - frames.times[0]) if frames.frames > 1 else 0.02
         put(self.slider, float(frames.times[0]))
-        for h in (self.slider, self.play, self.back):
+        for h in (self.frame_info, self.slider, self.play, self.back):
             h.visible = True
         self.pause.visible = False
         self._draw_frame(0)
@@ -285,7 +286,7 @@ class SimulateTab:
         self.shown = None
         with self.client.atomic():
             self.sim_view.clear()
-            for h in (self.slider, self.play, self.pause, self.back):
+            for h in (self.frame_info, self.slider, self.play, self.pause, self.back):
                 h.visible = False
 
     # ---- playback
@@ -299,7 +300,7 @@ class SimulateTab:
         with self.client.atomic():
             f = self.sim_view.draw(shown.frames, shown.solved, run.modes, k)
             self.frame = max(0, min(k, shown.frames.frames - 1))
-            self.outcome.content = outcome_html(shown.result, f)
+            self.frame_info.content = frame_html(f)
         self.client.flush()
 
     def _scrub(self) -> None:

@@ -77,7 +77,7 @@ def test_the_button_runs_the_plan_and_the_slider_moves_the_object_to_the_rollout
         # the run's moved by the plan's pose at the start: here a shift in the floor plane)
         k = ro.frames - 1
         fire(s, tab.slider, float(ro.times[k]))
-        assert tab.frame == k and f'data-t="{ro.times[k]:.4g}"' in tab.outcome.content
+        assert tab.frame == k and f'data-t="{ro.times[k]:.4g}"' in tab.frame_info.content
         node = tab.sim_view.retained.nodes["/simulation/object"].values
         shift = good.pose.position - ro.desired_pos[0]
         np.testing.assert_allclose(node["position"], ro.object_pos[k] + shift, atol=1e-9)
