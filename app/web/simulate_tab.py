@@ -29,6 +29,7 @@ from typing import Any, Protocol
 import viser
 
 import solver
+from app.state.files import plan_file
 from app.state.solving import Solved
 from app.web import scene_parts as P
 from app.web import view as V
@@ -161,7 +162,7 @@ class SimulateTab:
         if not good.plan.stable:
             raise ValueError("the plan on screen has no stable combination: there is nothing to execute")
         options = self._options()
-        _, content = self.host.state.plan_file()
+        _, content = plan_file(good)  # the plan on screen as "Export plan" writes it
         with self._lock:
             self._number += 1
             job = _Job(self._number, good, json.loads(content), self.host.state.version, options)
@@ -192,8 +193,10 @@ class SimulateTab:
                     self._say("running", f"ran {done} of {total} runs in MuJoCo…")
 
         try:
+            # the scenario as the plan file carries it (a mesh inlined): the plan belongs to it key by key
+            scenario = solver.load_scenario(job.plan_file["scenario"])
             sim = solver.simulate(
-                job.solved.scenario,
+                scenario,
                 plan_file=job.plan_file,
                 options=job.options,
                 progress=progress,

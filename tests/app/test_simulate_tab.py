@@ -201,3 +201,18 @@ def test_bad_requests_are_refused_by_name() -> None:
         assert _state(tab) == "idle" and tab.result is None
         for c in clients:
             c.close()
+
+
+def test_a_mesh_scenario_runs_the_plan_as_exported() -> None:
+    """The plan file inlines the mesh: the run takes the scenario it carries, so the plan belongs to it."""
+    with running_planner(SCEN / "mesh-wedge.json") as planner:
+        clients, (s,) = connect(planner, 1)
+        tab = s.simulate_tab
+        fire(s, tab.directions, 0)
+        fire(s, tab.seconds, 0.2)
+        fire(s, tab.run)
+        assert tab.wait_idle(300)
+        assert _state(tab) == "done", tab.status.content
+        assert tab.result is not None and tab.result.executed.modes == on_screen(s).plan.best.modes
+        for c in clients:
+            c.close()
