@@ -20,6 +20,7 @@ from __future__ import annotations
 import html
 import json
 import logging
+import math
 import threading
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
@@ -148,9 +149,9 @@ class SimulateTab:
 
     def _options(self) -> solver.SimOptions:
         n, t = float(self.directions.value), float(self.seconds.value)
-        if not (n == int(n) and 0 <= n <= MAX_TAB_DIRECTIONS):
+        if not (math.isfinite(n) and n == int(n) and 0 <= n <= MAX_TAB_DIRECTIONS):
             raise ValueError(f"Disturbance directions: a whole number from 0 to {MAX_TAB_DIRECTIONS}, got {n:g}")
-        if not 0.1 <= t <= MAX_TAB_SECONDS:
+        if not (math.isfinite(t) and 0.1 <= t <= MAX_TAB_SECONDS):
             raise ValueError(f"Motion [s]: from 0.1 to {MAX_TAB_SECONDS:g} s in the planner, got {t:g}")
         return solver.SimOptions(disturbances=int(n), seconds=t, compare=bool(self.compare.value))
 
@@ -170,6 +171,7 @@ class SimulateTab:
                 self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="graspless-simulate")
                 self._worker = LatestOnly(self._pool, self._simulate)
             self._clear_shown()
+            self.result = None
             with self.client.atomic():
                 self.cancel.disabled = False
                 put(self.progress, 0.0)

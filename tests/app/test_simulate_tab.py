@@ -189,9 +189,15 @@ def test_bad_requests_are_refused_by_name() -> None:
     with running_planner(SCEN / "ex1-pinch.json") as planner:
         clients, (s,) = connect(planner, 1)
         tab = s.simulate_tab
-        fire(s, tab.directions, 2.5)
+        for bad in (2.5, float("nan"), 27):
+            fire(s, tab.directions, bad)
+            fire(s, tab.run)
+            assert "Disturbance directions" in s.notifications[-1][1], s.notifications[-1]
+        fire(s, tab.directions, 0)
+        fire(s, tab.seconds, float("inf"))
         fire(s, tab.run)
-        assert "Disturbance directions" in s.notifications[-1][1]
+        assert "Motion [s]" in s.notifications[-1][1]
+        fire(s, tab.seconds, 0.2)
         assert tab.wait_idle(5) and _state(tab) == "idle"
         fire(s, tab.directions, 0)
         fire(s, s.panel.finger_mu, 0.0)  # frictionless fingers: no stable combination
