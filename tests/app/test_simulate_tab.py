@@ -219,6 +219,7 @@ def test_a_mesh_scenario_runs_the_plan_as_exported() -> None:
         fire(s, tab.run)
         assert tab.wait_idle(300)
         assert _state(tab) == "done", tab.status.content
-        assert tab.result is not None and tab.result.executed.modes == on_screen(s).plan.best.modes
+        run = tab.result.executed if tab.result is not None else None
+        assert run is not None and run.modes == on_screen(s).plan.best.modes
         for c in clients:
             c.close()
