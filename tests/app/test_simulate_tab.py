@@ -30,7 +30,9 @@ def _state(tab: Any) -> str:
 
 def test_the_button_runs_the_plan_and_the_slider_moves_the_object_to_the_rollout_frame(monkeypatch) -> None:
     seen: list[tuple[int, int]] = []
+    shown: list[tuple[float, bool]] = []  # the progress bar and the status line after each progress call
     real = solver.simulate
+    tab: Any = None
 
     def recording(*args: Any, **kw: Any) -> Any:
         progress = kw["progress"]
@@ -38,6 +40,7 @@ def test_the_button_runs_the_plan_and_the_slider_moves_the_object_to_the_rollout
         def spy(done: int, total: int) -> None:
             progress(done, total)
             seen.append((done, total))
+            shown.append((float(tab.progress.value), f"ran {done} of {total} runs" in tab.status.content))
 
         kw["progress"] = spy
         return real(*args, **kw)
@@ -55,6 +58,7 @@ def test_the_button_runs_the_plan_and_the_slider_moves_the_object_to_the_rollout
         # progress: one call per job (the executed run, the bisections of the two directions and of the plan's
         # limiting direction)
         assert [d for d, _ in seen] == [1, 2, 3, 4] and {t for _, t in seen} == {4}, seen
+        assert shown == [(25.0, True), (50.0, True), (75.0, True), (100.0, True)], shown
         assert _state(tab) == "done" and not tab.progress.visible
         sim = tab.result
         assert sim is not None and sim.status is solver.SimStatus.COMPLETE
