@@ -8,7 +8,7 @@
 - ``Replanner``: solving off the event loop, newest request only;
 - ``DragPipeline``: drag events -> ray casts -> re-solves;
 - ``MessageGuard``: the checks in front of viser's GUI and upload handlers;
-- the analysis, the Sweep tab, the Map folder (map and placements);
+- the analysis, the Sweep tab, the Task tab, the Map folder (map and placements);
 - ``Notifier``, ``Metrics``, ``UiState``, ``History``, ``InputsInFlight``.
 
 The session is what those parts know of each other: each takes a narrow
@@ -26,7 +26,7 @@ import viser
 from app.state.history import History
 from app.state.planner_state import PlannerState
 from app.state.uploads import preset_paths
-from app.web import sweep_tab
+from app.web import sweep_tab, task_tab
 from app.web.actions import Actions
 from app.web.analysis_view import AnalysisSession
 from app.web.debounce import Debouncer
@@ -78,6 +78,7 @@ class ClientSession:
         self.guard = MessageGuard(client, planner.upload_budget, lambda t, b: self.notify(t, b, "red"))
         self.guard.install()
         self.sweep_tab = sweep_tab.attach(self, self.panel.tabs)
+        self.task_tab = task_tab.attach(self, self.panel.tabs)
         with client.gui.add_folder("Map", expand_by_default=False):
             self.map_layer = MapLayer(self, self.panel.finger)
             self.placements = Placements(self, self.map_layer.progress)

@@ -197,7 +197,7 @@ def _timeline(go: Any, m: Manipulation) -> list[Any]:
         )
         shown.add(st.kind)
         for j, s in enumerate(st.samples):
-            if prev is not None and _switched(prev, s):
+            if prev is not None and switched(prev, s):
                 switches.append((k + j, s.stability))
             prev = s
         k += len(st.samples)
@@ -218,9 +218,43 @@ def _timeline(go: Any, m: Manipulation) -> list[Any]:
     return traces
 
 
-def _switched(a: Sample, b: Sample) -> bool:
+def switched(a: Sample, b: Sample) -> bool:
+    """Whether a finger touching the object at both samples changes its mode from ``a`` to ``b``."""
     ma = dict(zip(a.fingers, a.modes, strict=True))
     return any(ma.get(f, mode) is not mode for f, mode in zip(b.fingers, b.modes, strict=True))
+
+
+def timeline(m: Manipulation) -> Any:
+    """Return the timeline alone (2-D): z along the samples, each step shaded and named, the switches crossed.
+
+    The planner's Task tab shows it next to its sample slider (the x axis is the slider's sample index).
+    """
+    import plotly.graph_objects as go
+
+    fig = go.Figure(_timeline(go, m))
+    k = 0
+    for n, st in enumerate(m.steps):
+        end = k + len(st.samples) - 1
+        colour = KIND_COLOURS.get(st.kind, "#333")
+        fig.add_vrect(
+            x0=k - 0.45,
+            x1=end + 0.45,
+            fillcolor=colour,
+            opacity=0.12,
+            line_width=0,
+            annotation_text=f"{n + 1} {st.kind}",
+            annotation_position="top left",
+            annotation_font={"size": 9, "color": colour},
+        )
+        k = end + 1
+    fig.update_layout(
+        template="plotly_white",
+        margin={"l": 40, "r": 10, "t": 30, "b": 40},
+        legend={"orientation": "h", "y": -0.3},
+        xaxis={"title": {"text": "sample"}},
+        yaxis={"title": {"text": "z"}},
+    )
+    return fig
 
 
 def figure(m: Manipulation) -> Any:
@@ -264,4 +298,4 @@ def write(m: Manipulation, path: str | os.PathLike[str]) -> Path:
     return save(fig, path, scale=1.0)
 
 
-__all__ = ["figure", "write"]
+__all__ = ["figure", "switched", "timeline", "write"]
