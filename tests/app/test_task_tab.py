@@ -17,7 +17,6 @@ import solver
 from app.web import task_tab as task_tab_module
 from app.web import view as V
 from app.web.task_scene import mode_color
-from solver import Mode
 from tests.app_harness import SCEN, connect, drag_on_loop, fire, on_screen, running_planner
 from tests.helpers import wait_until
 from tests.schemas import validate
@@ -100,7 +99,7 @@ def test_a_planned_slide_plays_step_by_step_and_exports(monkeypatch: pytest.Monk
         sent: list[tuple[str, bytes]] = []
         monkeypatch.setattr(s.client, "send_file_download", lambda name, data, **kw: sent.append((name, data)))
         fire(s, tab.export)
-        (name, data), = sent
+        ((name, data),) = sent
         assert name.endswith(".manipulation.json")
         doc = json.loads(data)
         validate(doc, "manipulation")
