@@ -6,8 +6,9 @@ in order, buttons "Previous step", "Play", "Pause", "Next step", and the
 sample's details (step, primitive, each finger's scheduled mode and command,
 a mode switch, a regrasp's lifted finger).  While the manipulation is shown
 the planner's own object (``/object``) is hidden; "Show the manipulation"
-off brings it back.  Play runs on a thread of its own, one sample every
-``PLAY_PERIOD`` seconds, until the end or "Pause".
+off, or an edit of the scenario on screen (``on_plan``), brings it back.
+Play runs on a thread of its own, one sample every ``PLAY_PERIOD`` seconds,
+until the end or "Pause".
 """
 
 from __future__ import annotations
@@ -81,6 +82,8 @@ class Player:
         self.scene = scene
         self.manipulation: solver.Manipulation | None = None
         self.frames: list[Frame] = []
+        #: the scenario on screen when the manipulation was shown: an edit of it brings the planner back
+        self._over: dict[str, Any] | None = None
         self.index = 0
         self._pause = threading.Event()
         self._pause.set()
@@ -117,6 +120,8 @@ class Player:
         """Show a planned manipulation: its timeline, the slider, its first sample in the scene."""
         self.stop()
         fig = plot.timeline(m)
+        good = self.host.state.good
+        self._over = None if good is None else good.data
         with self.client.atomic():
             self.manipulation, self.frames, self.index = m, frames_of(m), 0
             self.timeline.figure = fig
@@ -156,6 +161,16 @@ class Player:
             self.go_to(self.index)
             return
         self.stop()
+        with self.client.atomic():
+            self.scene.stop_playing()
+            self._hide_planner(False)
+
+    def on_plan(self, solved: Any) -> None:
+        """After each plan the planner draws: an edited scenario ends the playback (the planner's object is back)."""
+        if self.manipulation is None or not self.show.value or solved.data == self._over:
+            return
+        self.stop()
+        put(self.show, False)
         with self.client.atomic():
             self.scene.stop_playing()
             self._hide_planner(False)

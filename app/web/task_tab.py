@@ -96,6 +96,18 @@ def task_dict(solved: Solved, goal: Goal, options: TaskOptions) -> dict[str, Any
     }
 
 
+def read_checked(data: dict[str, Any], base_dir: Path | None) -> solver.Task:
+    """Read the tab's task (``solver.read_task``); a start off the faces says how to put it on one."""
+    try:
+        return solver.read_task(data, base_dir=base_dir)
+    except solver.TaskError as exc:
+        if exc.key.startswith("start"):
+            raise solver.TaskError(
+                exc.key, f"{exc.reason} (the start is the scenario on screen: set it on a face, Object → Tilt angle)"
+            ) from None
+        raise
+
+
 def face_labels(body: Any) -> dict[str, int]:
     """Return the faces the object rests on stably, label -> body face (as task files name them)."""
     faces = sorted(int(f.face) for f in resting_faces(body) if f.stable and f.face is not None)
@@ -125,8 +137,19 @@ def outcome_text(m: solver.Manipulation) -> str:
     return out
 
 
+class DrawsPlans(Protocol):
+    """The planner's drawing of its plans: who is told of each plan drawn."""
+
+    listeners: list[Callable[[Solved], None]]
+
+
 class TaskHost(BrowserHost, HasView, Protocol):
     """What the Task tab uses of its browser's session."""
+
+    @property
+    def screen(self) -> DrawsPlans:
+        """The planner's drawing of its plans (``app.web.screen.Screen``)."""
+        ...
 
 
 class TaskTab:
@@ -284,7 +307,7 @@ class TaskTab:
             if self._running:
                 raise ValueError("a search is running: wait for it or press Cancel")
             good = self._good()
-            task = solver.read_task(task_dict(good, self.goal(), self.options()), base_dir=good.base_dir)
+            task = read_checked(task_dict(good, self.goal(), self.options()), good.base_dir)
             self._running = True
         self._cancel.clear()
         self.player.stop()
@@ -360,8 +383,10 @@ class TaskTab:
 
 
 def attach(host: TaskHost, tabs: viser.GuiTabGroupHandle) -> TaskTab:
-    """Add the Task tab to a browser's panel, as a tab of its tab group."""
-    return TaskTab(host, tabs.add_tab("Task"))
+    """Add the Task tab to a browser's panel, as a tab of its tab group (told of each plan the planner draws)."""
+    tab = TaskTab(host, tabs.add_tab("Task"))
+    host.screen.listeners.append(tab.player.on_plan)
+    return tab
 
 
 __all__ = ["PRIMITIVES", "Goal", "TaskHost", "TaskOptions", "TaskTab", "attach", "outcome_text", "task_dict"]

@@ -104,9 +104,16 @@ def test_a_planned_slide_plays_step_by_step_and_exports(monkeypatch: pytest.Monk
         doc = json.loads(data)
         validate(doc, "manipulation")
         assert data.decode() == m.to_json() + "\n"
-        # hiding the manipulation gives the planner its object back
+        # hiding the manipulation gives the planner its object back, and showing it hides it again
         fire(s, player.show, False)
         assert s.view.retained.handle("/object").visible is True and not tab.scene.played.nodes
+        fire(s, player.show, True)
+        assert s.view.retained.handle("/object").visible is False and "/task/object" in tab.scene.played.nodes
+        # an edit of the scenario on screen ends the playback: the planner shows what is edited
+        fire(s, s.panel.mass, 2.0)
+        assert s.wait_idle(60)
+        assert not player.show.value and s.view.retained.handle("/object").visible is True
+        assert not tab.scene.played.nodes
         for c in clients:
             c.close()
 
@@ -138,6 +145,7 @@ def test_a_start_off_its_faces_is_refused_naming_the_key() -> None:
         assert not tab.running and tab.result is None
         title, body = s.notifications[-1]
         assert title == "Task" and body.startswith("start.rotation: does not rest the object on a face")
+        assert "Object → Tilt angle" in body
         for c in clients:
             c.close()
 
