@@ -138,7 +138,7 @@ class Player:
         if m is None or not self.frames:
             return
         k = max(0, min(int(k), len(self.frames) - 1))
-        with self._draw_lock, self.client.atomic():
+        with self._draw_lock, self.host.view.lock, self.client.atomic():
             self.index = k
             self.info.content = frame_html(self.frames, k, len(m.steps))
             if self.slider.value != k:
@@ -149,19 +149,17 @@ class Player:
         self.client.flush()
 
     def _hide_planner(self, hidden: bool) -> None:
-        """Hide (or show again) the planner's own object while the manipulation is shown."""
-        view = self.host.view
-        with view.lock:
-            node = view.retained.handle("/object")
-            if node is not None:
-                node.visible = not hidden
+        """Hide (or show again) the planner's own object (the caller holds the view's lock, then the atomic)."""
+        node = self.host.view.retained.handle("/object")
+        if node is not None:
+            node.visible = not hidden
 
     def _toggle(self) -> None:
         if self.show.value:
             self.go_to(self.index)
             return
         self.stop()
-        with self.client.atomic():
+        with self.host.view.lock, self.client.atomic():
             self.scene.stop_playing()
             self._hide_planner(False)
 
@@ -171,7 +169,7 @@ class Player:
             return
         self.stop()
         put(self.show, False)
-        with self.client.atomic():
+        with self.host.view.lock, self.client.atomic():
             self.scene.stop_playing()
             self._hide_planner(False)
 
