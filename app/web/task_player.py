@@ -23,10 +23,10 @@ import plotly.graph_objects as go
 import viser
 
 import solver
+from app.web.guards import tab_action
 from app.web.hosts import BrowserHost, HasView
 from app.web.in_flight import put
 from app.web.task_scene import Frame, TaskScene, finger_text
-from solver import GrasplessError
 from solver.task import plot
 
 log = logging.getLogger(__name__)
@@ -99,17 +99,7 @@ class Player:
         self.show.on_update(self._guard(self._toggle))
 
     def _guard(self, action: Callable[[], Any]) -> Callable[[Any], None]:
-        def cb(event: Any) -> None:
-            if getattr(event, "client", None) is None or self.host.closed:
-                return
-            try:
-                action()
-            except Exception as exc:  # a bad request never ends the planner
-                if not isinstance(exc, (ValueError, GrasplessError)):
-                    log.exception("task playback failed")
-                self.host.notify("Task", str(exc), "red")
-
-        return cb
+        return tab_action(self.host, "Task", action)
 
     @property
     def playing(self) -> bool:

@@ -31,6 +31,7 @@ import viser
 
 import solver
 from app.state.solving import Solved
+from app.web.guards import tab_action
 from app.web.hosts import BrowserHost, HasView
 from app.web.in_flight import put
 from app.web.task_player import Player
@@ -198,17 +199,7 @@ class TaskTab:
         self.status = gui.add_html(self._status_html("idle", "set the goal and press Plan"))
 
     def _guard(self, action: Callable[[], Any]) -> Callable[[Any], None]:
-        def cb(event: Any) -> None:
-            if getattr(event, "client", None) is None or self.host.closed:
-                return
-            try:
-                action()
-            except Exception as exc:  # a bad request never ends the planner
-                if not isinstance(exc, (ValueError, GrasplessError)):
-                    log.exception("task tab action failed")
-                self.host.notify("Task", str(exc), "red")
-
-        return cb
+        return tab_action(self.host, "Task", action)
 
     @staticmethod
     def _status_html(state: str, text: str) -> str:
