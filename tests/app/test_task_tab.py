@@ -11,6 +11,7 @@ import threading
 from types import SimpleNamespace
 from typing import Any
 
+import numpy as np
 import pytest
 
 import solver
@@ -46,9 +47,10 @@ def test_the_ghost_follows_the_inputs_and_its_drag() -> None:
         assert tab.face.value == "face 2"  # where the scenario rests
         assert "/task/goal/object" in tab.scene.ghost_nodes.nodes
         # the ghost dragged on the floor: its x, y become the goal's
-        tab.scene.goal.position = (-0.75, 0.25, 0.0)
-        event = SimpleNamespace(client=s.client, target=tab.scene.goal, phase="update")
-        for cb in list(tab.scene.goal._impl_aux.update_cb):
+        ghost: Any = tab.scene.goal
+        ghost.position = (-0.75, 0.25, 0.0)
+        event = SimpleNamespace(client=s.client, target=ghost, phase="update")
+        for cb in list(ghost._impl_aux.update_cb):
             cb(event)
         assert tuple(tab.position.value) == (-0.75, 0.25)
         # another face and a yaw: the ghost turns (its mesh's vertices change), the goal says so
@@ -166,14 +168,15 @@ def test_drags_and_cancel_while_planning(monkeypatch: pytest.MonkeyPatch) -> Non
         tab = small_slide(s)
         fire(s, tab.plan)
         assert started.wait(60) and tab.running and tab.cancel.disabled is False
-        planned_point = list(tab._thread._args[0].scenario.fingers[0].point)  # type: ignore[union-attr]
+        thread: Any = tab._thread
+        planned_point = list(thread._args[0].scenario.fingers[0].point)
         fire(s, tab.plan)  # a second Plan while one runs is refused, the run goes on
         assert s.notifications[-1][1].startswith("a search is running")
         # a drag of finger 0 across its face while the search runs: solved and drawn as usual
         draws = s.draws
         pose = on_screen(s).pose
         for phase, p in (("start", (-1.0, 1.0, 0.0)), ("update", (-1.0, 1.0, 0.3)), ("end", (-1.0, 1.0, 0.3))):
-            drag_on_loop(planner, s, 0, phase, pose.to_world(p))
+            drag_on_loop(planner, s, 0, phase, pose.to_world(np.array(p)))
         assert s.wait_idle(60) and s.draws > draws
         assert list(on_screen(s).scenario.fingers[0].point) != planned_point
         fire(s, tab.cancel)
