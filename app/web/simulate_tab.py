@@ -367,12 +367,10 @@ class SimulateTab:
         """Stop: a running simulation gives up at its next check, the playback stops, the thread ends."""
         with self._lock:
             self._number += 1  # every job asked for so far is stale now
-            worker, pool = self._worker, self._pool
         self._play_stop.set()
-        if worker is not None:
-            worker.close()
-        if pool is not None:
-            pool.shutdown(wait=False, cancel_futures=True)
+        if self._worker is not None and self._pool is not None:
+            self._worker.close()
+            self._pool.shutdown(wait=False, cancel_futures=True)
 
     def wait_idle(self, timeout: float = 120.0) -> bool:
         """Block until no simulation runs or waits (tests)."""
