@@ -14,6 +14,7 @@ from app.cli.study_options import (
     fail,
     progress_bar,
     study_error_message,
+    where,
 )
 
 HELP = "the best stability with one finger at many points of the surface (a stability map)"
@@ -31,9 +32,9 @@ def configure(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Compute and write the map (and its plot); the exit status."""
     import solver
-    from solver.studies.executor import Executor
     from solver.studies.stability_map import check_finger, stability_map
     from solver.studies.surface_points import StudyError, surface_points
+    from solver.studies.where import MAP_POINT_SECONDS
 
     try:
         check_workers(args)
@@ -48,9 +49,10 @@ def run(args: argparse.Namespace) -> int:
         return fail("map", study_error_message(exc))
     except solver.ScenarioError as exc:
         return fail("map", f"{args.scenario}: {exc}")
-    update, close = progress_bar(args.quiet, args.samples, "point")
+    choice = where(args, args.samples, MAP_POINT_SECONDS)
+    update, close = progress_bar(args.quiet, args.samples, "point", f"map on {choice.line}")
     try:
-        with Executor(scheduler=args.scheduler, workers=args.workers) as ex:
+        with choice.executor() as ex:
             result = stability_map(
                 scenario, args.finger, args.samples, args.margin, args.seed, executor=ex, progress=update
             )

@@ -26,7 +26,7 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--fingers", metavar="0,1", help="the fingers to place (default: all)")
     p.add_argument("--budget", type=int, default=2000, metavar="N", help="most solves (default 2000)")
     p.add_argument("--allow-faces", metavar="0,3,...", help="faces the fingers may go on (default: all)")
-    add_common(p)
+    add_common(p, workers="a local Dask cluster, one per core")
 
 
 def run(args: argparse.Namespace) -> int:

@@ -27,8 +27,8 @@ class OptionError(ValueError):
     """A bad command-line option: the message names it."""
 
 
-def add_common(p: argparse.ArgumentParser) -> None:
-    """Add the options ``map`` and ``place`` share."""
+def add_common(p: argparse.ArgumentParser, workers: str = "chosen from the size of the work") -> None:
+    """Add the options ``map`` and ``place`` share; ``workers``: what ``--workers`` defaults to, in words."""
     p.add_argument(
         "--margin",
         type=float,
@@ -38,7 +38,7 @@ def add_common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=0, metavar="S", help="seed of the point sampling (default 0)")
     p.add_argument("--scheduler", metavar="ADDR", help="run on an existing Dask cluster (tcp://HOST:PORT)")
     p.add_argument(
-        "--workers", type=int, metavar="N", help="local worker processes (default: one per core; 0: in this process)"
+        "--workers", type=int, metavar="N", help=f"local worker processes (0: in this process; default: {workers})"
     )
     p.add_argument("-o", "--output", required=True, metavar="FILE.json", help="the result file")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no summary")
@@ -65,11 +65,16 @@ def study_error_message(exc: Any) -> str:
     return f"{OPTION.get(exc.key, exc.key)}: {exc.reason}"
 
 
-def progress_bar(quiet: bool, total: int, unit: str) -> tuple[Callable[[int, int], None], Callable[[], None]]:
-    """Open a tqdm bar on stderr (silent when ``quiet``): ``(update(done, total), close())``."""
+def progress_bar(
+    quiet: bool, total: int, unit: str, desc: str | None = None
+) -> tuple[Callable[[int, int], None], Callable[[], None]]:
+    """Open a tqdm bar on stderr (silent when ``quiet``): ``(update(done, total), close())``.
+
+    ``desc``: the words before the bar (where the work runs and why).
+    """
     from tqdm import tqdm
 
-    bar = tqdm(total=total, unit=unit, disable=quiet, file=sys.stderr)
+    bar = tqdm(total=total, unit=unit, disable=quiet, file=sys.stderr, desc=desc)
 
     def update(done: int, _total: int) -> None:
         bar.update(max(done - bar.n, 0))
@@ -81,3 +86,13 @@ def check_workers(args: argparse.Namespace) -> None:
     """Refuse a negative ``--workers`` (``OptionError``)."""
     if args.workers is not None and args.workers < 0:
         raise OptionError(f"--workers: must be 0 or more, got {args.workers}")
+
+
+def where(args: argparse.Namespace, items: int, seconds_per_item: float) -> Any:
+    """Choose where the study runs from ``--scheduler``, ``--workers`` and the size of the work.
+
+    Returns a ``solver.studies.where.Choice`` (its ``line`` goes before the progress bar).
+    """
+    from solver.studies.where import choose
+
+    return choose(items, seconds_per_item, scheduler=args.scheduler, workers=args.workers)

@@ -34,7 +34,7 @@ def configure(s: argparse.ArgumentParser) -> None:
         "--workers",
         type=int,
         metavar="N",
-        help="spread the samples over a local Dask cluster of N processes (default: this process)",
+        help="local worker processes (0: in this process; default: chosen from the size of the work)",
     )
 
 
@@ -67,22 +67,22 @@ def _option_problem(args: argparse.Namespace, plot: Path | None) -> str | None:
 
 def _solve(args: argparse.Namespace, sw: Any) -> Any:
     """Solve the sweep's samples (a tqdm bar on stderr unless quiet) in this process or on Dask."""
-    from solver.studies.executor import Executor
     from solver.studies.sweep import sweep
+    from solver.studies.where import SWEEP_SAMPLE_SECONDS, choose
 
+    choice = choose(sw.samples, SWEEP_SAMPLE_SECONDS, scheduler=args.scheduler, workers=args.workers)
     bar = None
     if not args.quiet:
         from tqdm import tqdm
 
-        bar = tqdm(total=sw.samples, unit="sample", desc="sweep", file=sys.stderr)
+        bar = tqdm(total=sw.samples, unit="sample", desc=f"sweep on {choice.line}", file=sys.stderr)
 
     def progress(done: int, total: int) -> None:
         if bar is not None:
             bar.update(done - bar.n)
 
-    workers = 0 if args.scheduler is None and args.workers is None else args.workers
     try:
-        with Executor(scheduler=args.scheduler, workers=workers) as ex:
+        with choice.executor() as ex:
             return sweep(sw, executor=ex, progress=progress)
     finally:
         if bar is not None:

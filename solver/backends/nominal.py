@@ -18,7 +18,6 @@ import enum
 from dataclasses import dataclass
 
 import numpy as np
-import osqp
 import scipy.sparse as sp
 from numpy.typing import NDArray
 
@@ -83,6 +82,8 @@ def nominal_forces(
 ) -> NominalForces:
     """Solve the nominal-force QP for one combination with OSQP."""
     P, q, A, lo, hi = build_nominal_qp(model, force, np.nan_to_num(f_com), tol.qp_regularisation)
+    import osqp  # here: its import (and jinja2's) is as long as many plans, and most studies never get here
+
     solver = osqp.OSQP()
     solver.setup(
         P,

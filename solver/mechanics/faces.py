@@ -12,12 +12,15 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-import trimesh
 from numpy.typing import NDArray
 
 from solver.mechanics.geometry import Body
 
 FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
+#: Neighbouring triangles whose normals differ by less than this (1 - cos) are coplanar, by more than
+#: ``SURELY_BENT`` they are not: between the two, trimesh's facet rule decides.
+SURELY_FLAT, SURELY_BENT = 1e-10, 1.0 - np.cos(np.radians(5.0))
 
 
 @dataclass(frozen=True, eq=False)
@@ -84,8 +87,12 @@ def faces_of(body: Body) -> tuple[Face, ...]:
 
     Cached per body (bodies are frozen and compared by identity).
     """
-    mesh = trimesh.Trimesh(body.vertices, body.faces, process=False)
-    groups = [np.asarray(f, dtype=np.int64) for f in mesh.facets]
+    groups = _plain_facets(body)
+    if groups is None:
+        import trimesh  # only for meshes with nearly flat folds (trimesh's import takes as long as a map)
+
+        mesh = trimesh.Trimesh(body.vertices, body.faces, process=False)
+        groups = [np.asarray(f, dtype=np.int64) for f in mesh.facets]
     used = np.zeros(len(body.faces), dtype=bool)
     for g in groups:
         used[g] = True
@@ -105,3 +112,43 @@ def faces_of(body: Body) -> tuple[Face, ...]:
         )
         out.append(Face(k, corners, normal, area, body.vertices[boundary]))
     return tuple(out)
+
+
+def _plain_facets(body: Body) -> list[IntArray] | None:
+    """Trimesh's facets (groups of two or more coplanar neighbours) where every fold is plainly flat or bent.
+
+    Neighbours are triangles sharing an edge that exactly two triangles use (as trimesh's
+    ``face_adjacency``); each group lists its triangles in ascending order.  None when a fold lies
+    between ``SURELY_FLAT`` and ``SURELY_BENT`` or a triangle has no area: trimesh's rule decides then.
+    """
+    tri = np.asarray(body.faces, dtype=np.int64)
+    normals = np.asarray(body.face_normals, dtype=float)
+    if len(tri) == 0 or not np.all(np.isfinite(normals)) or np.any(np.abs(np.linalg.norm(normals, axis=1) - 1) > 1e-6):
+        return None
+    edges = np.sort(np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]]), axis=1)
+    owner = np.tile(np.arange(len(tri), dtype=np.int64), 3)
+    order = np.lexsort((edges[:, 1], edges[:, 0]))
+    e, o = edges[order], owner[order]
+    starts = np.flatnonzero(np.r_[True, np.any(e[1:] != e[:-1], axis=1)])
+    counts = np.diff(np.r_[starts, len(e)])
+    pairs = starts[counts == 2]
+    a, b = o[pairs], o[pairs + 1]
+    bend = 1.0 - np.einsum("ij,ij->i", normals[a], normals[b])
+    if np.any((bend >= SURELY_FLAT) & (bend <= SURELY_BENT)):
+        return None
+    flat = bend < SURELY_FLAT
+    parent = np.arange(len(tri))
+
+    def root(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = int(parent[i])
+        return i
+
+    for i, j in zip(a[flat].tolist(), b[flat].tolist()):
+        ri, rj = root(i), root(j)
+        if ri != rj:
+            parent[max(ri, rj)] = min(ri, rj)
+    labels = np.array([root(i) for i in range(len(tri))])
+    groups = [np.flatnonzero(labels == r) for r in np.unique(labels)]
+    return [g.astype(np.int64) for g in groups if len(g) >= 2]

@@ -2,7 +2,9 @@
 
 Each runs many plans; the executor spreads them over a Dask cluster.
 
-- ``executor``: the one executor of studies (Dask: a local cluster, or an existing one by address);
+- ``executor``: the one executor of studies (Dask: a local cluster, or an existing one by address; or
+  processes forked from this one);
+- ``where``: where a study runs by default, chosen from the size of the work;
 - ``sweep``: sweeps (``graspless-sweep/1``), every sample planned with the exhaustive search;
 - ``schedule``: the mode schedule with the fewest switches along a sweep (dynamic programming);
 - ``sweep_plot``: the plot of a sweep (z along the path, the best, the schedule);
@@ -10,7 +12,8 @@ Each runs many plans; the executor spreads them over a Dask cluster.
 - ``surface_points``: points spread evenly by area over the object's faces, away from the edges;
 - ``placement``: where to put some fingers for the largest best stability, within a budget of solves;
 - ``cma_es``: a small CMA-ES (ask and tell) for the placement search;
-- ``batch``: many scenario and sweep files solved on the executor, one result file each.
+- ``batch``: many scenario and sweep files solved on the executor, one result file each;
+- ``along``: placements along a sweep (a placement's least z over a motion's samples).
 
 May import: everything in the solver below it (``io``, ``mechanics``, ``formulation``, ``backends``,
 ``exact``, ``methods``, ``analysis``, ``planning``, ``plan_writer``, and ``solver.errors``,

@@ -25,6 +25,13 @@ Failures, and what happens to them:
   has no worker by then), or a local cluster that does not start:
   ``ClusterError`` naming the setting.
 
+``pool=True`` runs the tasks on ``workers`` local processes forked from this
+one (the standard library's ``ProcessPoolExecutor`` with the ``fork`` start
+method) instead of a Dask cluster: they start in milliseconds, with the
+solver imported and whatever this process has built, where a local Dask
+cluster takes seconds (``solver.studies.where`` chooses between them).  A pool
+process dying ends its tasks with an ``error``; nothing is retried.
+
 Many small tasks (a plan takes not much longer than a Dask task's
 scheduling) go in chunks: ``chunk_size=N`` sends N items per Dask task,
 ``chunk_size=None`` picks a size from the number of items and of worker
@@ -36,6 +43,7 @@ from __future__ import annotations
 import logging
 import math
 import os
+import sys
 import time
 import warnings
 from collections.abc import Callable, Iterable, Iterator, Sequence
@@ -60,8 +68,8 @@ class Outcome(Generic[R]):
     """One item's result: ``value`` when ``fn`` returned, ``error`` (the message) when it raised.
 
     ``seconds``: the time ``fn`` took on the worker; ``worker``: the worker's
-    address (``tcp://HOST:PORT``), ``local`` in this process, ``""`` when the
-    task never ran to the end (its worker lost too often).
+    address (``tcp://HOST:PORT``), ``pid:N`` in a forked local process, ``local``
+    in this process, ``""`` when the task never ran to the end (its worker lost).
     """
 
     index: int
@@ -72,13 +80,15 @@ class Outcome(Generic[R]):
 
 
 def _where() -> str:
-    """Return the address of the Dask worker running this code, or ``local``."""
-    try:
+    """Return the address of the Dask worker running this code, or ``pid:N`` in a forked local process."""
+    if "distributed" in sys.modules:  # a Dask worker has it; a forked process need not import it
         from distributed import get_worker
 
-        return str(get_worker().address)
-    except (ImportError, ValueError):
-        return "local"
+        try:
+            return str(get_worker().address)
+        except ValueError:
+            pass
+    return f"pid:{os.getpid()}"
 
 
 def _run_one(fn: Callable[[T], R], index: int, item: T, where: str) -> Outcome[R]:
@@ -126,6 +136,7 @@ class Executor:
     ``workers`` is the local cluster's number of worker processes (default: one
     per core); it is ignored with ``scheduler``. ``workers=0`` runs the tasks in
     this process, one after another, with no cluster (the same task code path).
+    ``pool=True`` (with ``workers`` > 0): forked local processes instead of a local cluster.
     ``retries``: Dask's ``retries=`` for each submitted task;
     ``connect_timeout``: seconds to wait for the scheduler.
     """
@@ -135,6 +146,7 @@ class Executor:
         scheduler: str | None = None,
         workers: int | None = None,
         *,
+        pool: bool = False,
         retries: int = 2,
         connect_timeout: float = 10.0,
     ) -> None:
@@ -148,13 +160,20 @@ class Executor:
         self.workers = (os.cpu_count() or 1) if workers is None else workers
         self.retries = retries
         self.connect_timeout = connect_timeout
+        self.pool = pool and self.scheduler is None and self.workers > 0
         self._client: Any = None
         self._cluster: Any = None
+        self._pool: Any = None
 
     def __enter__(self) -> Executor:
         """Connect to the scheduler, or start the local cluster (none for ``workers=0``)."""
         if self.scheduler is not None:
             self._client = self._connect(self.scheduler)
+        elif self.pool:
+            import multiprocessing
+            from concurrent.futures import ProcessPoolExecutor
+
+            self._pool = ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("fork"))
         elif self.workers > 0:
             import dask.config
             from distributed import Client, LocalCluster
@@ -213,6 +232,9 @@ class Executor:
         level = log.level
         if self._cluster is not None:
             log.setLevel(logging.ERROR)  # the local cluster's own silencing ends before its closing messages
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
         try:
             if self._client is not None:
                 self._client.close()
@@ -228,16 +250,25 @@ class Executor:
         """Where the work runs, in words."""
         if self.scheduler is not None:
             return f"Dask cluster at {self.scheduler}"
+        if self.pool:
+            return f"{self.workers} local process(es)"
         return f"local Dask cluster, {self.workers} worker(s)" if self.workers else "this process"
 
     @property
     def distributed(self) -> bool:
-        """Whether the tasks go to a Dask cluster (False: they run in this process)."""
-        return self._client is not None
+        """Whether the tasks go to other processes (a Dask cluster, or forked ones; False: this process)."""
+        return self._client is not None or self._pool is not None
+
+    @property
+    def forked(self) -> bool:
+        """Whether the tasks go to processes forked from this one (they inherit what it has built)."""
+        return self._pool is not None
 
     @property
     def threads(self) -> int:
         """Worker threads the tasks can use now (1 in this process)."""
+        if self._pool is not None:
+            return self.workers
         if self._client is None:
             return 1
         return max(1, sum(self._client.nthreads().values()))
@@ -247,7 +278,7 @@ class Executor:
         import importlib
 
         for name in modules:
-            if self._client is None:
+            if self._client is None:  # in this process, and before the pool forks its processes
                 importlib.import_module(name)
             else:
                 self._client.run(importlib.import_module, name)
@@ -267,6 +298,10 @@ class Executor:
         """
         todo = list(enumerate(items))
         total = len(todo)
+        if self._pool is not None:
+            size = auto_chunk_size(total, self.threads) if chunk_size is None else chunk_size
+            yield from self._map_pool(fn, chunked(todo, size), total, progress)
+            return
         if self._client is None:
             for done, (i, item) in enumerate(todo, start=1):
                 yield _run_one(fn, i, item, "local")
@@ -275,6 +310,34 @@ class Executor:
             return
         size = auto_chunk_size(total, self.threads) if chunk_size is None else chunk_size
         yield from self._map_cluster(fn, chunked(todo, size), total, progress)
+
+    def _map_pool(
+        self,
+        fn: Callable[[T], R],
+        chunks: list[list[tuple[int, T]]],
+        total: int,
+        progress: Callable[[int, int], None] | None,
+    ) -> Iterator[Outcome[R]]:
+        from concurrent.futures import as_completed
+
+        futures = {self._pool.submit(_run_chunk, fn, chunk): k for k, chunk in enumerate(chunks)}
+        done = 0
+        try:
+            for fut in as_completed(futures):
+                chunk = chunks[futures[fut]]
+                try:
+                    outcomes: list[Outcome[R]] = fut.result()
+                except Exception as exc:  # BrokenProcessPool: a process died (killed, out of memory)
+                    message = f"{type(exc).__name__}: {exc}"
+                    outcomes = [Outcome(i, None, message, 0.0, "") for i, _ in chunk]
+                for o in outcomes:
+                    done += 1
+                    yield o
+                    if progress is not None:
+                        progress(done, total)
+        finally:
+            for fut in futures:
+                fut.cancel()
 
     def _map_cluster(
         self,

@@ -175,7 +175,9 @@ def solve_chunk(task: _Chunk) -> list[PointResult]:
     return out
 
 
-def task_points(points: int, threads: int | None, warm: bool, chunk: int | None = None) -> list[IntArray]:
+def task_points(
+    points: int, threads: int | None, warm: bool, chunk: int | None = None, most: int | None = None
+) -> list[IntArray]:
     """Return the indices of the points of each executor task.
 
     In this process (``threads`` None), or with ``chunk`` given: consecutive chunks of ``chunk`` (default
@@ -184,7 +186,9 @@ def task_points(points: int, threads: int | None, warm: bool, chunk: int | None 
     (1 point cold, ``WARM_RUN`` warm: a warm start follows a path) dealt to them in turn.  Every task then
     has points from all over the surface and they cost alike, though a stable point costs far more than
     another and the stable points lie on a few faces; and few tasks cost little (every Dask task costs
-    CPU time of the client's and of the worker's, whatever it holds).
+    CPU time of the client's and of the worker's, whatever it holds).  ``most``: the most points of a
+    task on a cluster (None: ``TASK_MOST``; forked local processes, whose tasks cost next to nothing,
+    take ``CHUNK``: the progress moves more often).
     """
     size = chunk if chunk is not None else CHUNK
     if size < 1:
@@ -192,7 +196,8 @@ def task_points(points: int, threads: int | None, warm: bool, chunk: int | None 
     if threads is None or chunk is not None:
         return [np.arange(a, min(a + size, points)) for a in range(0, points, size)]
     threads = max(1, threads)
-    tasks = min(threads * math.ceil(points / (threads * TASK_MOST)), points)
+    most = TASK_MOST if most is None else most
+    tasks = min(threads * math.ceil(points / (threads * most)), points)
     run = WARM_RUN if warm else 1
     runs = np.arange(points) // run  # each point's run; run r goes to task r mod tasks
     return [np.flatnonzero(runs % tasks == t) for t in range(tasks)]
@@ -217,8 +222,11 @@ def solve_many(
     base = str(scenario.base_dir) if scenario.base_dir is not None else None
     key = _digest(data, base)
     ex = executor if executor is not None else Executor(workers=0)
-    which = task_points(len(points), ex.threads if ex.distributed else None, warm, chunk)
+    threads = ex.threads if ex.distributed else None
+    which = task_points(len(points), threads, warm, chunk, CHUNK if ex.forked else None)
     tasks = [_Chunk(data, base, tuple(fingers), points[k], normals[k], warm, key) for k in which]
+    if ex.forked and tasks:
+        _read(tasks[0])  # read and built here once: the forked processes inherit it
     results: list[PointResult | None] = [None] * len(points)
     done = 0
     for o in ex.map(solve_chunk, tasks):

@@ -82,6 +82,19 @@ def test_cli_solve_of_a_box_imports_no_trimesh(tmp_path) -> None:
     assert "trimesh" not in mods and "scipy.optimize" not in mods
 
 
+def test_map_and_sweep_of_a_box_import_no_trimesh_nor_osqp(tmp_path) -> None:
+    """A map's faces of a box come without trimesh, and neither study computes nominal forces (OSQP)."""
+    out = tmp_path / "m.json"
+    args = ("map", str(SCENARIOS / "ex1-pinch.json"), "--finger", "0", "--samples", "20", "-o", str(out), "-q")
+    mods = modules_after(cli(*args))
+    assert len(json.loads(out.read_text())["points"]) == 20
+    assert not top_level(mods) & {"trimesh", "osqp", "jinja2", "distributed"}
+    sweep = ROOT / "assets" / "sweeps" / "ex2-tumble.json"
+    mods = modules_after(cli("sweep", str(sweep), "-o", str(tmp_path / "s.json"), "-q", "--workers", "0"))
+    assert json.loads((tmp_path / "s.json").read_text())["format"] == "graspless-schedule/1"
+    assert not top_level(mods) & {"trimesh", "osqp", "jinja2", "distributed"}
+
+
 def test_a_mesh_scenario_still_loads_trimesh() -> None:
     """The lazy import is where it is needed: a mesh file is read by trimesh (so this test can fail)."""
     mods = modules_after(f"import solver\nsolver.load_scenario({str(SCENARIOS / 'mesh-wedge.json')!r})\n")
