@@ -19,7 +19,9 @@ def _trimesh_facets(body: solver.mechanics.geometry.Body) -> list[list[int]]:
 
 def _meshes() -> list[trimesh.Trimesh]:
     rng = np.random.default_rng(0)
-    out = [trimesh.load(ROOT / "assets" / "meshes" / "wedge.stl")]
+    wedge = trimesh.load(ROOT / "assets" / "meshes" / "wedge.stl")
+    assert isinstance(wedge, trimesh.Trimesh)
+    out = [wedge]
     out += [trimesh.convex.convex_hull(rng.normal(size=(8 + k, 3))) for k in range(12)]
     out += [trimesh.creation.box((1, 2, 3)), trimesh.creation.icosphere(1)]
     out += [trimesh.creation.cylinder(0.1, 0.3, sections=12)]
