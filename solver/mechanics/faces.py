@@ -118,7 +118,7 @@ def _plain_facets(body: Body) -> list[IntArray] | None:
     """Trimesh's facets (groups of two or more coplanar neighbours) where every fold is plainly flat or bent.
 
     Neighbours are triangles sharing an edge that exactly two triangles use (as trimesh's
-    ``face_adjacency``); each group lists its triangles in ascending order.  None when a fold lies
+    ``face_adjacency``); each group lists its triangles in trimesh's order.  None when a fold lies
     between ``SURELY_FLAT`` and ``SURELY_BENT`` or a triangle has no area: trimesh's rule decides then.
     """
     tri = np.asarray(body.faces, dtype=np.int64)
@@ -149,6 +149,12 @@ def _plain_facets(body: Body) -> list[IntArray] | None:
         ri, rj = root(i), root(j)
         if ri != rj:
             parent[max(ri, rj)] = min(ri, rj)
-    labels = np.array([root(i) for i in range(len(tri))])
-    groups = [np.flatnonzero(labels == r) for r in np.unique(labels)]
-    return [g.astype(np.int64) for g in groups if len(g) >= 2]
+    # trimesh's own steps from here: scipy's component labels (numbered from the lowest triangle up,
+    # int32) grouped by their argsort, whose order within a group is the triangles' order in the face
+    _, labels = np.unique(np.array([root(i) for i in range(len(tri))]), return_inverse=True)
+    labels = labels.astype(np.int32)
+    order = labels.argsort()
+    values = labels[order]
+    starts = np.append(0, np.nonzero(values[1:] != values[:-1])[0] + 1)
+    lengths = np.diff(np.concatenate((starts, [len(values)])))
+    return [order[i : i + n].astype(np.int64) for i, n in zip(starts, lengths) if n >= 2]
