@@ -2,7 +2,9 @@
 
 Each runs many plans; the executor spreads them over a Dask cluster.
 
-- ``executor``: the one executor of studies (Dask: a local cluster, or an existing one by address);
+- ``executor``: the one executor of studies (Dask: a local cluster, or an existing one by address; or
+  processes forked from this one);
+- ``where``: where a study runs by default, chosen from the size of the work;
 - ``sweep``: sweeps (``graspless-sweep/1``), every sample planned with the exhaustive search;
 - ``schedule``: the mode schedule with the fewest switches along a sweep (dynamic programming);
 - ``sweep_plot``: the plot of a sweep (z along the path, the best, the schedule);
