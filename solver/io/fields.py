@@ -124,9 +124,26 @@ def mapping(value: Any, key: str) -> Mapping[str, Any]:
     return value
 
 
+def _text(v: str, k: str, what: str) -> None:
+    """Refuse a string that is not Unicode text: a lone surrogate (U+D800 to U+DFFF) has no UTF-8 form."""
+    if v.isascii():
+        return
+    try:
+        v.encode("utf-8")
+    except UnicodeEncodeError as exc:
+        raise ScenarioError(
+            k or "file",
+            f"{what} holds a lone surrogate ({v[exc.start]!r} at character {exc.start}), which is not a Unicode "
+            "character and cannot be written as UTF-8",
+        ) from None
+
+
 def _scalar(v: Any, k: str) -> bool:
     """Tell whether ``v`` is a JSON scalar (null, a boolean, a string, a finite number); raise for another number."""
-    if v is None or isinstance(v, (bool, str)):
+    if isinstance(v, str):
+        _text(v, k, "the string")
+        return True
+    if v is None or isinstance(v, bool):
         return True
     if isinstance(v, int):
         if v.bit_length() > 1023:  # beyond a double's range
@@ -145,6 +162,7 @@ def _children(v: Any, k: str) -> Iterator[tuple[str, Any]]:
         for name, item in v.items():
             if not isinstance(name, str):
                 raise ScenarioError(k or "file", f"keys must be strings, got {brief(name)}")
+            _text(name, k, "a key")
             yield (f"{k}.{name}" if k else name), item
     else:
         for i, item in enumerate(v):
@@ -174,7 +192,8 @@ def check_json_data(value: Any, key: str = "") -> None:
     """Raise ``ScenarioError`` unless ``value`` is JSON data a plan file can carry back.
 
     Objects (string keys), lists (or tuples), strings, finite numbers,
-    booleans and null; nested at most ``MAX_DEPTH`` deep, no object inside
+    booleans and null; keys and strings Unicode text (no lone surrogate, which
+    UTF-8 cannot write); nested at most ``MAX_DEPTH`` deep, no object inside
     itself, at most ``MAX_VALUES`` values in all.  Unknown keys are allowed by
     the format, so this is the only check many values get.
     """

@@ -74,7 +74,7 @@ from solver.io.limits import (
 )
 from solver.io.paths import ASSETS_DIR, ASSETS_ENV, assets_dir
 from solver.io.reading import parse_scenario_json, read_scenario_file
-from solver.io.shapes import BODY_CACHE_SIZE, cached_body, load_mesh_bytes
+from solver.io.shapes import BODY_CACHE_SIZE, cached_body, load_mesh_bytes, shape_kind
 from solver.io.value_count import check_values_outside_mesh
 from solver.mechanics.geometry import Body, closest_faces, robust_norm
 from solver.tolerances import DEFAULT, Tolerances
@@ -487,6 +487,9 @@ def _check_lp_size(scenario: Scenario, tol: Tolerances) -> None:
 
 def _build(raw: Mapping[str, Any], base: Path | None, tol: Tolerances) -> Scenario:
     raw = mapping(raw, "file")
+    obj = raw.get("object")
+    if isinstance(obj, Mapping) and isinstance(obj.get("shape"), Mapping):
+        shape_kind(obj["shape"])  # a key the shape does not use is refused before it is counted or copied
     check_values_outside_mesh(raw)  # before the full walk, which would copy and check every value
     check_json_data(raw)
     fmt = raw.get("format")

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import io
 import json
+import re
 import threading
 from collections import OrderedDict
 from collections.abc import Mapping
@@ -38,6 +39,16 @@ KEY = "object.shape"
 BODY_CACHE_SIZE = 16
 _BODY_CACHE: OrderedDict[str, Body] = OrderedDict()
 _BODY_CACHE_LOCK = threading.Lock()
+#: The keys each kind of shape uses (the first names the kind); any other key is refused.
+SHAPE_KEYS: dict[str, tuple[str, ...]] = {
+    "box": ("box",),
+    "pyramid": ("pyramid",),
+    "vertices": ("vertices", "faces"),
+    "mesh": ("mesh",),
+}
+#: The keys of ``object.shape.pyramid``.
+PYRAMID_KEYS = ("base", "height")
+_PLAIN_KEY = re.compile(r"[A-Za-z_][A-Za-z0-9_]{0,63}")
 
 
 def load_mesh_bytes(content: bytes, file_type: str, key: str = "object.shape.mesh") -> trimesh.Trimesh:
@@ -112,13 +123,40 @@ def _pyramid(shape: Mapping[str, Any], mass: float, inertia: FloatArray | None, 
     return pyramid_body(base, h, mass, inertia, KEY, tol)
 
 
+def shape_kind(shape: Mapping[str, Any]) -> str:
+    """Return the kind of ``object.shape`` (``box``, ``pyramid``, ``vertices``, ``mesh``), refusing unused keys.
+
+    A key the shape's kind does not use (``faces`` beside ``box``, ``apex`` in
+    a pyramid) is refused, naming the key: it would otherwise be carried,
+    uncounted and unchecked, into every plan.
+    """
+    kinds = [k for k in SHAPE_KEYS if k in shape]
+    if len(kinds) != 1:
+        raise ScenarioError(KEY, "must have exactly one of box, pyramid, vertices/faces, mesh")
+    kind = kinds[0]
+    used = SHAPE_KEYS[kind]
+    _refuse_unused(shape, used, KEY, f"a {kind} shape")
+    inner = shape[kind]
+    if kind == "pyramid" and isinstance(inner, Mapping):
+        _refuse_unused(inner, PYRAMID_KEYS, f"{KEY}.pyramid", "a pyramid")
+    return kind
+
+
+def _refuse_unused(entries: Mapping[str, Any], used: tuple[str, ...], key: str, what: str) -> None:
+    """Raise ``ScenarioError`` naming the first key of ``entries`` not in ``used``."""
+    for k in entries:
+        if k not in used:
+            takes = f"it takes only {' and '.join(used)}"
+            if isinstance(k, str) and _PLAIN_KEY.fullmatch(k):
+                raise ScenarioError(f"{key}.{k}", f"{what} does not use this key ({takes})")
+            raise ScenarioError(key, f"{what} does not use the key {brief(k)} ({takes})")
+
+
 def shape_body(
     shape: Mapping[str, Any], base_dir: Path | None, mass: float, inertia: FloatArray | None, tol: Tolerances
 ) -> Body:
     """Return the checked body of ``object.shape`` (uncached)."""
-    kinds = [k for k in ("box", "pyramid", "vertices", "mesh") if k in shape]
-    if len(kinds) != 1:
-        raise ScenarioError(KEY, "must have exactly one of box, pyramid, vertices/faces, mesh")
+    kinds = [shape_kind(shape)]
     if kinds[0] == "box":
         return _box(shape, mass, inertia, tol)
     if kinds[0] == "pyramid":

@@ -2,8 +2,10 @@
 
 Unknown keys are allowed by the file format and carried into the plan file,
 so their values are checked, copied and written with every solve.  The mesh
-arrays (``object.shape.vertices`` and ``object.shape.faces``) have their own
-limits (``geometry.MAX_VERTICES``, ``MAX_FACES``); everything else together
+arrays of a vertex shape (``object.shape.vertices`` and ``object.shape.faces``)
+are counted against limits of their own (``geometry.MAX_VERTICES``,
+``MAX_FACES`` rows of three numbers); a ``faces`` beside a ``box`` is no mesh
+array (the reader refuses it: ``shapes.shape_kind``).  Everything else together
 may hold at most ``MAX_VALUES_OUTSIDE_MESH`` values (each number, string,
 boolean, null, list and object counts one).  The paper's scenarios hold 60
 to 120; ``MAX_CONTACTS`` explicit contacts take about 10 000.  Before
@@ -73,29 +75,62 @@ def _count(value: Any, budget: int) -> int:
     return n
 
 
-def _parts(data: Mapping[str, Any]) -> list[tuple[str, Any]]:
-    """(key, value) of everything outside the mesh arrays, one level deep into ``object.shape``."""
+def _mesh_arrays(shape: Mapping[str, Any]) -> tuple[str, ...]:
+    """Return the mesh arrays of a vertex shape (``vertices`` and ``faces``); none for any other shape."""
+    if "vertices" in shape and all(k in MESH_ARRAYS for k in shape):
+        return MESH_ARRAYS
+    return ()
+
+
+def _parts(data: Mapping[str, Any]) -> tuple[list[tuple[str, Any]], list[tuple[str, Any]]]:
+    """(key, value) of everything outside the mesh arrays, one level deep into ``object.shape``; the mesh arrays.
+
+    Only a vertex shape has mesh arrays: a ``faces`` beside a ``box`` counts as any other value.
+    """
     out: list[tuple[str, Any]] = []
+    mesh: list[tuple[str, Any]] = []
     for key, value in data.items():
         if key == "object" and isinstance(value, Mapping):
             for k, v in value.items():
                 if k == "shape" and isinstance(v, Mapping):
-                    out.extend((f"object.shape.{sk}", sv) for sk, sv in v.items() if sk not in MESH_ARRAYS)
+                    arrays = _mesh_arrays(v)
+                    for sk, sv in v.items():
+                        (mesh if sk in arrays else out).append((f"object.shape.{sk}", sv))
                 else:
                     out.append((f"object.{k}", v))
         else:
             out.append((str(key), value))
-    return out
+    return out, mesh
+
+
+#: Values a mesh array may hold: its own list, and a list of three numbers per row.
+MESH_ARRAY_VALUES = {"object.shape.vertices": 1 + 4 * MAX_VERTICES, "object.shape.faces": 1 + 4 * MAX_FACES}
 
 
 def check_values_outside_mesh(data: Mapping[str, Any], limit: int = MAX_VALUES_OUTSIDE_MESH) -> None:
-    """Raise ``ScenarioError`` (naming the key where the count passed ``limit``) for too many values."""
+    """Raise ``ScenarioError`` (naming the key where the count passed ``limit``) for too many values.
+
+    Every array is counted: the mesh arrays of a vertex shape against their
+    own bounds (a list of ``[x, y, z]`` or ``[i, j, k]`` rows, at most
+    ``MAX_VERTICES`` and ``MAX_FACES`` of them), everything else together
+    against ``limit``.
+    """
+    outside, mesh = _parts(data)
     used = 1
-    for key, value in _parts(data):
+    for key, value in outside:
         used += _count(value, limit - used)
         if used > limit:
             raise ScenarioError(
                 key,
                 f"more than MAX_VALUES_OUTSIDE_MESH = {limit} values outside the mesh "
                 "arrays in the scenario (a scenario needs a few hundred)",
+            )
+    for key, value in mesh:
+        cap = MESH_ARRAY_VALUES[key]
+        rows = MAX_VERTICES if key.endswith("vertices") else MAX_FACES
+        if isinstance(value, list) and len(value) > rows:
+            continue  # too many rows: the shape's reader refuses it by its length, naming its limit
+        if _count(value, cap) > cap:
+            raise ScenarioError(
+                key, f"more than {cap} values: at most {rows} rows of three numbers each (a list, then the rows)"
             )
