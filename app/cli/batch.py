@@ -7,6 +7,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from app.cli.bounds import MAX_WORKERS, WORKERS
+
 HELP = "solve many scenario / sweep files (or folders of them) on a local or existing Dask cluster"
 
 
@@ -32,9 +34,10 @@ def configure(s: argparse.ArgumentParser) -> None:
     )
     s.add_argument(
         "--workers",
-        type=int,
+        type=WORKERS,
         metavar="N",
-        help="worker processes of the local cluster (default: one per core; 0: in this process)",
+        help=f"worker processes of the local cluster (default: one per core; 0: in this process)"
+        f"; at most {MAX_WORKERS}",
     )
     s.add_argument(
         "--chunk-size",

@@ -49,7 +49,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Run ``graspless ARGV``; the exit status."""
-    args = build_parser().parse_args(argv)
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as exc:  # --help, --version, or an argument refused while parsing (status 2)
+        return exc.code if isinstance(exc.code, int) else 2
     return int(args.func(args))
 
 

@@ -6,6 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
+from app.cli.bounds import MAX_SAMPLES, SAMPLES
 from app.cli.common import atomic_write, input_path
 from app.cli.study_options import (
     OptionError,
@@ -23,7 +24,13 @@ def configure(p: argparse.ArgumentParser) -> None:
     """Add the command's arguments."""
     p.add_argument("scenario", metavar="SCENARIO.json", help="a scenario file, or a preset by name (ex1-pinch)")
     p.add_argument("--finger", type=int, required=True, metavar="I", help="the finger to move (0-based)")
-    p.add_argument("--samples", type=int, default=500, metavar="N", help="number of points (default 500)")
+    p.add_argument(
+        "--samples",
+        type=SAMPLES,
+        default=500,
+        metavar="N",
+        help=f"number of points (default 500; at most {MAX_SAMPLES})",
+    )
     p.add_argument("--plot", metavar="F.html|F.png", help="also write a 3D plot of the map (plotly)")
     add_common(p)
 

@@ -6,6 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
+from app.cli.bounds import BUDGET, MAX_BUDGET
 from app.cli.common import atomic_write, input_path
 from app.cli.study_options import (
     OptionError,
@@ -24,7 +25,9 @@ def configure(p: argparse.ArgumentParser) -> None:
     """Add the command's arguments."""
     p.add_argument("scenario", metavar="SCENARIO.json", help="a scenario file, or a preset by name (ex1-pinch)")
     p.add_argument("--fingers", metavar="0,1", help="the fingers to place (default: all)")
-    p.add_argument("--budget", type=int, default=2000, metavar="N", help="most solves (default 2000)")
+    p.add_argument(
+        "--budget", type=BUDGET, default=2000, metavar="N", help=f"most solves (default 2000; at most {MAX_BUDGET})"
+    )
     p.add_argument("--allow-faces", metavar="0,3,...", help="faces the fingers may go on (default: all)")
     add_common(p)
 

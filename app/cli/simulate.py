@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from app.cli.bounds import MAX_SEED, MAX_WORKERS, SEED, WORKERS
 from app.cli.common import atomic_write
 from app.cli.study_options import OptionError, check_workers, fail, progress_bar
 
@@ -28,7 +29,9 @@ def configure(p: argparse.ArgumentParser) -> None:
         help="directions of the disturbance study, each threshold found by bisection (default 0: none)",
     )
     p.add_argument("--seconds", type=float, default=1.0, metavar="T", help="seconds of motion (default 1)")
-    p.add_argument("--seed", type=int, default=0, metavar="S", help="seed of the study's directions (default 0)")
+    p.add_argument(
+        "--seed", type=SEED, default=0, metavar="S", help=f"seed of the study's directions (default 0; 0 to {MAX_SEED})"
+    )
     p.add_argument(
         "--no-compare", action="store_true", help="do not run the other combinations (with 1 mm calibration offset)"
     )
@@ -42,9 +45,10 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scheduler", metavar="ADDR", help="run on an existing Dask cluster (tcp://HOST:PORT)")
     p.add_argument(
         "--workers",
-        type=int,
+        type=WORKERS,
         metavar="N",
-        help="local worker processes (default: one per core with a study, else 0: in this process)",
+        help=f"local worker processes (default: one per core with a study, else 0: in this process)"
+        f"; at most {MAX_WORKERS}",
     )
     p.add_argument("-o", "--output", required=True, metavar="SIM.json", help="the result file")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no summary")

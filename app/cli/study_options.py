@@ -10,6 +10,8 @@ import sys
 from collections.abc import Callable
 from typing import Any
 
+from app.cli.bounds import MAX_SEED, SEED, WORKERS, workers_help
+
 #: A study's option key (``StudyError.key``) -> the command-line option that sets it.
 OPTION = {
     "finger": "--finger",
@@ -35,11 +37,11 @@ def add_common(p: argparse.ArgumentParser) -> None:
         metavar="M",
         help="least distance of a point from its face's edges, metres (default: 2%% of the largest extent)",
     )
-    p.add_argument("--seed", type=int, default=0, metavar="S", help="seed of the point sampling (default 0)")
-    p.add_argument("--scheduler", metavar="ADDR", help="run on an existing Dask cluster (tcp://HOST:PORT)")
     p.add_argument(
-        "--workers", type=int, metavar="N", help="local worker processes (default: one per core; 0: in this process)"
+        "--seed", type=SEED, default=0, metavar="S", help=f"seed of the point sampling (default 0; 0 to {MAX_SEED})"
     )
+    p.add_argument("--scheduler", metavar="ADDR", help="run on an existing Dask cluster (tcp://HOST:PORT)")
+    p.add_argument("--workers", type=WORKERS, metavar="N", help=workers_help())
     p.add_argument("-o", "--output", required=True, metavar="FILE.json", help="the result file")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no summary")
 

@@ -16,6 +16,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+from app.cli.bounds import MAX_WORKERS, WORKERS
 from app.cli.common import atomic_write, input_path
 
 HELP = "solve a sweep along a manipulation and schedule the modes with the fewest switches"
@@ -32,9 +33,10 @@ def configure(s: argparse.ArgumentParser) -> None:
     s.add_argument("--scheduler", metavar="ADDRESS", help="run the samples on this Dask cluster (tcp://HOST:PORT)")
     s.add_argument(
         "--workers",
-        type=int,
+        type=WORKERS,
         metavar="N",
-        help="spread the samples over a local Dask cluster of N processes (default: this process)",
+        help=f"spread the samples over a local Dask cluster of N processes (default: this process)"
+        f"; at most {MAX_WORKERS}",
     )
 
 

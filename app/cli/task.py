@@ -17,6 +17,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+from app.cli.bounds import MAX_WORKERS, WORKERS
 from app.cli.common import atomic_write
 
 HELP = "plan a whole manipulation from a start pose to a goal pose (slides, tumbles, pivots, regrasps)"
@@ -33,9 +34,10 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scheduler", metavar="ADDRESS", help="run the plans on this Dask cluster (tcp://HOST:PORT)")
     p.add_argument(
         "--workers",
-        type=int,
+        type=WORKERS,
         metavar="N",
-        help="spread the plans over a local Dask cluster of N processes (default: this process)",
+        help=f"spread the plans over a local Dask cluster of N processes (default: this process)"
+        f"; at most {MAX_WORKERS}",
     )
 
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import logging
 import shutil
+import socket
 import tempfile
 import threading
 import time
@@ -21,10 +22,12 @@ from pathlib import Path
 import viser
 
 from app.state.planner_state import PlannerState
+from app.web.admission import CLOSE_FULL, FULL_TITLE, Admission, full_message, release_memory
 from app.web.debounce import INPUT_DELAY
 from app.web.security import Access, is_loopback, new_token, serve_options
 from app.web.session import ClientSession
 from app.web.uploads import UploadBudget
+from app.web.viser_adapter import close_connection
 from solver.io.scenario import ASSETS_DIR
 
 log = logging.getLogger(__name__)
@@ -39,7 +42,9 @@ class Planner:
     solves have become slow (``app.web.replan.SLOW_SOLVE_SECONDS``) moves to m
     threads of their own, so it cannot hold up the others.  Every browser's uploads go to
     its own folder inside ``upload_root`` (a temporary folder), deleted when
-    the browser leaves; ``stop()`` deletes ``upload_root``.
+    the browser leaves; ``stop()`` deletes ``upload_root``.  ``admission``: the names
+    a browser may use without a token beyond loopback, a fixed token, and the
+    cap on browsers served at once (``app.web.admission``).
     """
 
     def __init__(
@@ -51,16 +56,19 @@ class Planner:
         workers: tuple[int, int] = (2, 1),
         verbose: bool = False,
         auth: bool | None = None,
-        token: str | None = None,
         input_delay: float = INPUT_DELAY,
+        admission: Admission | None = None,
     ) -> None:
         self.scenario_path = Path(scenario_path)
         #: seconds a typed number waits for the next keystroke before it is applied (app.web.debounce)
         self.input_delay = input_delay
         loopback = is_loopback(host)
         #: the token a browser needs (None: none needed): beyond loopback unless ``auth`` is False
-        self.token = (token or new_token()) if (auth if auth is not None else not loopback) else None
-        self.access = Access(self.token, loopback)
+        self.admission = admission = admission or Admission()
+        needs_token = auth if auth is not None else not loopback
+        self.token = (admission.token or new_token()) if needs_token else None
+        names = {h.lower().rstrip(".") for h in (*admission.allowed_hosts, socket.gethostname()) if h}
+        self.access = Access(self.token, loopback, allowed_hosts=frozenset(names))
         #: bytes of unfinished uploads of all browsers together (``app.web.uploads``)
         self.upload_budget = UploadBudget()
         PlannerState.from_file(self.scenario_path).close()  # raises ScenarioError before anything starts
@@ -71,6 +79,8 @@ class Planner:
         #: the plan analysis after a drag ends (app.web.analysis_view): the bracket never holds up a solve
         self.analysis_executor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="graspless-analysis")
         self.sessions: dict[int, ClientSession] = {}
+        #: browsers admitted whose session is being built (they count against the cap)
+        self._starting: set[int] = set()
         self._lock = threading.Condition()
         self._stopped = False
         self.upload_root = Path(tempfile.mkdtemp(prefix="graspless-planner-"))
@@ -106,9 +116,13 @@ class Planner:
     def _connect(self, client: viser.ClientHandle) -> None:
         if self._stopped or client.client_id not in self.server.get_clients():
             return  # stopping, or the browser left before its session could start
+        if not self._admit(client):
+            return
         try:
             session = ClientSession(self, client)
         except Exception as exc:
+            with self._lock:
+                self._starting.discard(client.client_id)
             if self._stopped:
                 return  # stopping: the upload folders are gone
             log.exception("could not start a session")
@@ -121,6 +135,7 @@ class Planner:
             # The browser may have left (or the planner stopped) while its session was being built:
             # viser forgets a client before it runs the disconnect callbacks, so this check and
             # _disconnect never both miss it.
+            self._starting.discard(client.client_id)
             gone = self._stopped or client.client_id not in self.server.get_clients()
             if not gone:
                 self.sessions[client.client_id] = session
@@ -128,11 +143,31 @@ class Planner:
         if gone:
             session.close()
 
+    def _admit(self, client: viser.ClientHandle) -> bool:
+        """Reserve a place for a browser, or tell it the planner is full and close its connection."""
+        cap = self.admission.max_sessions
+        with self._lock:
+            if len(self.sessions) + len(self._starting) < cap:
+                self._starting.add(client.client_id)
+                return True
+        log.warning("refused a browser: %d browsers are served, the limit", cap)
+        text = full_message(cap)
+        try:
+            client.add_notification(FULL_TITLE, text, color="red", auto_close_seconds=None)
+            client.flush()
+        except Exception:
+            pass  # gone already
+        close_connection(self.server, client.client_id, CLOSE_FULL, f"{FULL_TITLE}: at most {cap} browsers")
+        return False
+
     def _disconnect(self, client: viser.ClientHandle) -> None:
         with self._lock:
             session = self.sessions.pop(client.client_id, None)
+            self._starting.discard(client.client_id)
         if session is not None:
             session.close()
+            if not self._stopped:
+                self.analysis_executor.submit(release_memory)
 
     def wait_for_session(self, count: int = 1, timeout: float = 30.0) -> list[ClientSession]:
         """Block until ``count`` browsers are connected (tests)."""

@@ -19,6 +19,7 @@ planner logs a warning (``app.web.uploads``) or keeps viser's defaults.
 
 from __future__ import annotations
 
+import asyncio
 import contextlib
 import threading
 from collections.abc import Callable, Iterator
@@ -100,6 +101,20 @@ def wrap_incoming(client: Any, wrappers: dict[str, Wrapper]) -> list[str] | None
     return missing
 
 
+def close_connection(server: Any, client_id: int, code: int, reason: str) -> bool:
+    """Close one browser's websocket with ``code`` and ``reason`` (False: it is gone already).
+
+    viser 1.1 offers only ``disconnect_all_clients``; this closes one, from any thread.
+    """
+    infra = server._websock_server
+    loop = infra._background_event_loop
+    connection = infra._live_connections.get(client_id)
+    if loop is None or connection is None:
+        return False
+    asyncio.run_coroutine_threadsafe(connection.close(code, reason[:120]), loop)
+    return True
+
+
 # ---- options of viser's websocket server
 
 _lock = threading.Lock()
@@ -156,4 +171,13 @@ def serve_keywords(edit: Callable[[dict[str, Any]], None]) -> Iterator[None]:
             _pending = None
 
 
-__all__ = ["Handler", "Wrapper", "input_handle", "message_kinds", "serve_keywords", "upload_states", "wrap_incoming"]
+__all__ = [
+    "Handler",
+    "Wrapper",
+    "close_connection",
+    "input_handle",
+    "message_kinds",
+    "serve_keywords",
+    "upload_states",
+    "wrap_incoming",
+]
