@@ -166,6 +166,17 @@ class Access:
         return process
 
 
-def serve_options(access: Access) -> contextlib.AbstractContextManager[None]:
-    """Build a ``viser.ViserServer`` inside this block to give it ``access`` (one at a time)."""
-    return serve_keywords(access.edit_serve_keywords)
+def serve_options(access: Access, host: str = "127.0.0.1") -> contextlib.AbstractContextManager[None]:
+    """Build a ``viser.ViserServer`` inside this block to give it ``access`` (one at a time).
+
+    ``host`` ``::`` listens on every interface, IPv6 and IPv4 alike (asyncio
+    alone would make it IPv6 only, and the printed ``localhost`` URL could
+    then fail where localhost is 127.0.0.1).
+    """
+
+    def edit(kwargs: dict[str, Any]) -> None:
+        access.edit_serve_keywords(kwargs)
+        if host == "::":
+            kwargs["dual_stack"] = True  # one socket for IPv6 and IPv4 (app.web.viser_adapter)
+
+    return serve_keywords(edit)

@@ -85,7 +85,7 @@ class Planner:
         self._stopped = False
         self.upload_root = Path(tempfile.mkdtemp(prefix="graspless-planner-"))
         try:
-            with serve_options(self.access):
+            with serve_options(self.access, host):
                 self.server = viser.ViserServer(host=host, port=port, label="graspless planner", verbose=verbose)
         except BaseException:
             shutil.rmtree(self.upload_root, ignore_errors=True)

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import socket
 import threading
 from collections.abc import Callable, Iterator
 from typing import Any
@@ -101,17 +102,34 @@ def wrap_incoming(client: Any, wrappers: dict[str, Wrapper]) -> list[str] | None
     return missing
 
 
-def close_connection(server: Any, client_id: int, code: int, reason: str) -> bool:
-    """Close one browser's websocket with ``code`` and ``reason`` (False: it is gone already).
+def close_connection(server: Any, client_id: int, code: int, reason: str, timeout: float = 5.0) -> bool:
+    """Close one browser's websocket with ``code`` and ``reason`` once what was queued for it is sent.
 
-    viser 1.1 offers only ``disconnect_all_clients``; this closes one, from any thread.
+    viser 1.1 offers only ``disconnect_all_clients``.  The messages queued for
+    the browser (a notification saying why) go out first: the close waits,
+    on viser's event loop, until the browser's message buffer has handed them
+    to the connection (at most ``timeout`` seconds).  From any thread; False
+    when the browser is gone already.
     """
     infra = server._websock_server
     loop = infra._background_event_loop
-    connection = infra._live_connections.get(client_id)
-    if loop is None or connection is None:
+    state = infra._client_state_from_id.get(client_id)
+    if loop is None or state is None:
         return False
-    asyncio.run_coroutine_threadsafe(connection.close(code, reason[:120]), loop)
+    buffer = state.message_buffer
+    target = buffer.message_counter - 1
+
+    async def close() -> None:
+        deadline = loop.time() + timeout
+        while buffer.generator_cursors.get(client_id, -1) < target and loop.time() < deadline:
+            await asyncio.sleep(0.01)
+        for _ in range(3):  # the producer sends the window it was just handed
+            await asyncio.sleep(0)
+        connection = infra._live_connections.get(client_id)
+        if connection is not None:
+            await connection.close(code, reason[:120])
+
+    asyncio.run_coroutine_threadsafe(close(), loop)
     return True
 
 
@@ -119,6 +137,20 @@ def close_connection(server: Any, client_id: int, code: int, reason: str) -> boo
 
 _lock = threading.Lock()
 _pending: Callable[[dict[str, Any]], None] | None = None
+
+
+def _dual_stack_socket(port: int) -> socket.socket:
+    """Return a listening socket on ``[::]:port`` that takes IPv4 too (``IPV6_V6ONLY`` off); OSError if taken."""
+    sock = socket.socket(socket.AF_INET6, socket.SOCK_STREAM)
+    try:
+        sock.setsockopt(socket.IPPROTO_IPV6, socket.IPV6_V6ONLY, 0)
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        sock.bind(("::", port))
+        sock.listen(128)
+    except OSError:
+        sock.close()
+        raise
+    return sock
 
 
 class _ServerModule:
@@ -132,6 +164,8 @@ class _ServerModule:
         """Call ``websockets.asyncio.server.serve`` after the pending hook has edited its keywords."""
         if _pending is not None:
             _pending(kwargs)
+        if kwargs.pop("dual_stack", False) and len(args) >= 2:  # the hook asked for IPv6 and IPv4 on one port
+            return websockets.asyncio.server.serve(handler, sock=_dual_stack_socket(int(args[1])), **kwargs)
         return websockets.asyncio.server.serve(handler, *args, **kwargs)
 
 

@@ -139,20 +139,33 @@ def _stem(name: str) -> str:
     return name[: -len(".json")] if name.endswith(".json") else name
 
 
+def _resolved(path: Path) -> Path:
+    """``path`` resolved; a loop of symbolic links (which ``resolve`` refuses) as it is, made absolute."""
+    try:
+        return path.resolve()
+    except (OSError, RuntimeError):
+        return path.absolute()
+
+
 def _inside(path: Path, folder: Path) -> bool:
     try:
-        path.resolve().relative_to(folder.resolve())
+        _resolved(path).relative_to(_resolved(folder))
         return True
     except ValueError:
         return False
 
 
 def _walk(folder: Path, outdir: Path | None) -> list[tuple[Path, str]]:
-    """Return the ``*.json`` files under ``folder`` with their NAMEs, sorted; hidden ones and ``outdir``'s left out."""
+    """Return the ``*.json`` entries under ``folder`` with their NAMEs, sorted; hidden ones and ``outdir``'s left out.
+
+    Every entry that is not a directory is an input, whatever it is: a FIFO, a
+    device, a dangling link or a loop of links gets its line in the summary
+    (the reader refuses it by what it is), never a silent skip.
+    """
     found = []
     for f in sorted(folder.rglob("*.json")):
         rel = f.relative_to(folder)
-        if any(part.startswith(".") for part in rel.parts) or not f.is_file():
+        if any(part.startswith(".") for part in rel.parts) or f.is_dir():
             continue
         if outdir is not None and _inside(f, outdir):
             continue
@@ -195,7 +208,7 @@ def collect_inputs(paths: Iterable[str | Path], outdir: Path | None = None) -> l
     names: dict[str, Path] = {}
     out: list[BatchInput] = []
     for f, name, explicit in found:
-        key = f.resolve()
+        key = _resolved(f)
         if key in seen_files:
             continue
         seen_files.add(key)

@@ -2,19 +2,26 @@
 
 from __future__ import annotations
 
+import gc
 import logging
 import socket
+import threading
 import urllib.request
+import weakref
 from types import SimpleNamespace
 from typing import Any
 
+import pytest
 import viser
-from websockets.exceptions import InvalidStatus
+from websockets.exceptions import ConnectionClosed, InvalidStatus
 from websockets.sync.client import connect as ws_connect
 from websockets.typing import Subprotocol
 
+from app.web.admission import CLOSE_FULL, FULL_TITLE, Admission, full_message
 from app.web.security import TOKEN_COOKIE, Access, is_ip_literal
-from tests.app_harness import running_planner
+from tests.app_harness import connect, running_planner
+from tests.helpers import wait_until
+from tests.viser_client import ViserWsClient
 
 PROTOCOL = f"viser-v{viser.__version__}"
 
@@ -100,7 +107,7 @@ def test_no_auth_beyond_loopback_answers_only_to_addresses_and_given_names():
 def test_no_auth_on_every_interface_refuses_a_rebound_name():
     from app.web.server import Planner
 
-    planner = Planner(host="0.0.0.0", port=0, auth=False, allowed_hosts=("Lab-PC",))
+    planner = Planner(host="0.0.0.0", port=0, auth=False, admission=Admission(allowed_hosts=("Lab-PC",)))
     try:
         port = planner.port
         assert planner.token is None
@@ -115,3 +122,53 @@ def test_no_auth_on_every_interface_refuses_a_rebound_name():
 def test_two_host_headers_get_400_not_500():
     with running_planner() as planner:
         assert raw_handshake(planner.port, extra=(f"Host: 127.0.0.1:{planner.port}",)) == 400
+
+
+# ---- a cap on browsers, memory returned
+
+
+def test_a_browser_beyond_the_cap_is_told_why_and_closed():
+    with running_planner(admission=Admission(max_sessions=2)) as planner:
+        clients, _ = connect(planner, 2)
+        extra = ViserWsClient(planner.port)
+        try:
+            assert extra.wait_for(lambda: extra.error is not None, 30), "the third browser was not closed"
+            assert isinstance(extra.error, ConnectionClosed) and extra.error.rcvd is not None
+            assert extra.error.rcvd.code == CLOSE_FULL and FULL_TITLE in extra.error.rcvd.reason
+            assert [b for t, b in extra.notifications if t == FULL_TITLE] == [full_message(2)]
+            assert len(planner.sessions) == 2 and all(c.error is None for c in clients)
+        finally:
+            extra.close()
+        clients[0].close()
+        wait_until(lambda: len(planner.sessions) == 1, 30, "the browser that left to be gone")
+        more, _ = connect(planner, 1)  # a place is free again
+        for c in clients[1:] + more:
+            c.close()
+
+
+def test_a_session_that_left_is_freed_and_memory_handed_back(monkeypatch):
+    import app.web.server as server_module
+
+    released = threading.Event()
+
+    def release() -> None:
+        server_module.release_memory.__wrapped__()  # type: ignore[attr-defined]
+        released.set()
+
+    real = server_module.release_memory
+    release.__wrapped__ = real  # type: ignore[attr-defined]
+    monkeypatch.setattr(server_module, "release_memory", release)
+    with running_planner() as planner:
+        clients, sessions = connect(planner, 1)
+        gone = weakref.ref(sessions[0])
+        del sessions
+        clients[0].close()
+        assert released.wait(30), "no memory was handed back after the browser left"
+        gc.collect()
+        assert gone() is None, "the session of a browser that left is still referenced"
+
+
+def test_the_cap_is_bounded():
+    for bad in (0, -1, 10**6, True, 2.5):
+        with pytest.raises(ValueError, match="max_sessions"):
+            Admission(max_sessions=bad)  # type: ignore[arg-type]
