@@ -40,6 +40,7 @@ from dataclasses import dataclass
 from typing import Any
 from urllib.parse import parse_qs, urlsplit
 
+from app.web.flood import ThrottledConnection
 from app.web.viser_adapter import serve_keywords
 
 #: Largest websocket message a browser may send [bytes]: one upload part (512 KiB) and its envelope.
@@ -140,6 +141,7 @@ class Access:
     def edit_serve_keywords(self, kwargs: dict[str, Any]) -> None:
         """Add the message size limit and the handshake checks to the keywords of the websocket server."""
         kwargs["max_size"] = self.max_message_bytes
+        kwargs["create_connection"] = ThrottledConnection  # floods dropped, then closed (app.web.flood)
         kwargs["process_request"] = self.process_request(kwargs.get("process_request"))
 
     def process_request(self, inner: ProcessRequest | None) -> ProcessRequest:

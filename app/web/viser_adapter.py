@@ -109,7 +109,12 @@ def close_connection(server: Any, client_id: int, code: int, reason: str, timeou
     the browser (a notification saying why) go out first: the close waits,
     on viser's event loop, until the browser's message buffer has handed them
     to the connection (at most ``timeout`` seconds).  From any thread; False
-    when the browser is gone already.
+    when the browser is gone already.  (It reaches the websocket server's
+    ``_websock_server``, its ``_background_event_loop``, ``_client_state_from_id``
+    (the browser's outgoing ``message_buffer``, whose ``message_counter`` and
+    ``generator_cursors`` tell what has been handed on) and
+    ``_live_connections`` (the browser's websocket): viser has no public way
+    to close one browser.)
     """
     infra = server._websock_server
     loop = infra._background_event_loop
