@@ -46,7 +46,7 @@ def one_round(planner: Planner, n: int) -> tuple[float, int]:
     planner.wait_for_session(admitted, 300)
     for s in list(planner.sessions.values()):
         s.wait_idle(300)
-    refused = sum(1 for c in clients if c.wait_for(lambda c=c: c.error is not None, 0.0))
+    refused = sum(1 for c in clients if c.error is not None)
     with_them = rss_mb()
     for c in clients:
         c.close()
@@ -71,7 +71,7 @@ def main() -> int:
             release()
         released.release()
 
-    server_module.release_memory = counted  # type: ignore[assignment]
+    server_module.release_memory = counted
     cap = args.cap or args.browsers
     planner = Planner(PINCH, port=0, admission=Admission(max_sessions=cap))
     try:

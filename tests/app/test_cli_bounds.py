@@ -59,7 +59,8 @@ def test_serve_bounds_its_port_and_its_sessions(capsys):
     ],
 )
 def test_every_limit_is_in_the_help(command, option, limit):
-    sub = build_parser()._subparsers._group_actions[0].choices[command]  # type: ignore[union-attr]
+    actions = build_parser()._subparsers._group_actions  # type: ignore[union-attr]
+    sub = actions[0].choices[command]  # type: ignore[index]
     (action,) = [a for a in sub._actions if option in a.option_strings]
     assert str(limit) in (action.help or ""), action.help
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 from websockets.exceptions import ConnectionClosed
 
@@ -53,8 +54,9 @@ def test_a_flooding_browser_is_disconnected_and_the_others_go_on(monkeypatch: py
     with running_planner() as planner:
         (fc, other), (fs, os_) = connect(planner, 2)
         name = "/object/fingers/0/sphere"
-        pose = fs.state.good.pose
-        point = pose.to_world([0.0, 0.6, 0.5])
+        good = fs.state.good
+        assert good is not None
+        point = good.pose.to_world(np.array([0.0, 0.6, 0.5]))
         owner = str(fs.client.client_id)
         n = int(MESSAGE_BURST + MAX_DROPPED) + 50
         for _ in range(n):

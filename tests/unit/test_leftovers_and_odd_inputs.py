@@ -78,8 +78,9 @@ def test_every_json_entry_of_a_batch_folder_gets_a_line(tmp_path):
     (folder / "f.json").mkdir()
     inputs = {i.name: i for i in collect_inputs([folder])}
     assert sorted(inputs) == ["a", "b", "c", "d", "e"]
-    assert "FIFO" in inputs["a"].error and "dangling" in inputs["b"].error
-    assert "loop of symbolic links" in inputs["c"].error and "character device" in inputs["d"].error
+    errors = {k: v.error or "" for k, v in inputs.items()}
+    assert "FIFO" in errors["a"] and "dangling" in errors["b"]
+    assert "loop of symbolic links" in errors["c"] and "character device" in errors["d"]
     assert inputs["e"].error is None
     explicit = collect_inputs([folder / "a.json", folder / "d.json"])
     assert all("not a regular file" in (i.error or "") for i in explicit)
