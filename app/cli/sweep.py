@@ -16,6 +16,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+from app.cli.bounds import WORKERS, workers_help
 from app.cli.common import atomic_write, input_path
 
 HELP = "solve a sweep along a manipulation and schedule the modes with the fewest switches"
@@ -32,9 +33,9 @@ def configure(s: argparse.ArgumentParser) -> None:
     s.add_argument("--scheduler", metavar="ADDRESS", help="run the samples on this Dask cluster (tcp://HOST:PORT)")
     s.add_argument(
         "--workers",
-        type=int,
+        type=WORKERS,
         metavar="N",
-        help="local worker processes (0: in this process; default: chosen from the size of the work)",
+        help=workers_help("chosen from the size of the work"),
     )
 
 
