@@ -15,11 +15,12 @@ import numpy as np
 
 from app.state.fingertips import surface_normal_hint
 from app.state.planner_state import PlannerState
+from app.web import fields
 from app.web.camera import reset_view
 from app.web.dialogs import Dialogs
 from app.web.hosts import BrowserHost, HasUi
 from app.web.in_flight import put
-from app.web.inputs import number, numbers, whole
+from app.web.inputs import number, numbers
 from app.web.panel import LABEL_TO_MOTION, SENSES, SHAPES, TOOLS, Panel
 from app.web.panel_writer import PanelWriter
 from app.web.presets import Presets
@@ -58,21 +59,21 @@ class Actions:
         w.click(p.tools, self._tool)
         w.pick(p.preset, self.presets.choose)
         w.pick(p.shape, self._choose_shape)
-        w.on(p.box, lambda: st.set_shape({"box": list(numbers(p.box.value, "object.shape.box", 3))}))
+        w.on(p.box, lambda: st.set_shape({"box": list(fields.BOX.check_all(p.box.value, 3))}))
         w.on(p.pyramid_base, self._set_pyramid)
         w.on(p.pyramid_height, self._set_pyramid)
-        w.on(p.mass, lambda: st.set_mass(number(p.mass.value, "object.mass")))
+        w.on(p.mass, lambda: st.set_mass(fields.MASS.check(p.mass.value)))
         w.on(p.tilt_axis, self._set_tilt)
         w.on(p.tilt_angle, self._set_tilt)
         for menu in (p.motion, p.edge, p.sense):
             w.pick(menu, functools.partial(self._set_motion, menu))
         for vec in (p.slide, p.linear, p.angular, p.about):
             w.on(vec, functools.partial(self._set_motion, vec))
-        w.on(p.env_mu, lambda: st.set_env_mu(number(p.env_mu.value, "environment.floor.mu")))
-        w.on(p.finger_mu, lambda: st.set_finger_defaults(mu=number(p.finger_mu.value, "finger_defaults.mu")))
-        w.on(p.f_max, lambda: st.set_finger_defaults(f_max=number(p.f_max.value, "finger_defaults.f_max")))
-        w.on(p.cone_edges, lambda: st.set_model(cone_edges=whole(p.cone_edges.value, "model.cone_edges")))
-        w.on(p.gravity, lambda: st.set_gravity(number(p.gravity.value, "gravity")))
+        w.on(p.env_mu, lambda: st.set_env_mu(fields.ENV_MU.check(p.env_mu.value)))
+        w.on(p.finger_mu, lambda: st.set_finger_defaults(mu=fields.FINGER_MU.check(p.finger_mu.value)))
+        w.on(p.f_max, lambda: st.set_finger_defaults(f_max=fields.F_MAX.check(p.f_max.value)))
+        w.on(p.cone_edges, lambda: st.set_model(cone_edges=int(fields.CONE_EDGES.check(p.cone_edges.value))))
+        w.on(p.gravity, lambda: st.set_gravity(fields.GRAVITY.check(p.gravity.value)))
         w.pick(p.finger, self._select_finger)
         w.on(p.finger_point, self._type_finger_point)
         w.click(p.add_finger, self._add_finger)
@@ -114,8 +115,8 @@ class Actions:
 
     def _set_pyramid(self) -> int:
         p = self.panel
-        base = list(numbers(p.pyramid_base.value, "object.shape.pyramid.base", 2))
-        height = number(p.pyramid_height.value, "object.shape.pyramid.height")
+        base = list(fields.BASE.check_all(p.pyramid_base.value, 2))
+        height = fields.HEIGHT.check(p.pyramid_height.value)
         return self.state.set_shape({"pyramid": {"base": base, "height": height}})
 
     def _set_tilt(self) -> int:

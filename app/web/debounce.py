@@ -115,6 +115,16 @@ class Debouncer:
         for a in actions:
             self._run(a)
 
+    def drop(self) -> list[Hashable]:
+        """Forget every value still waiting (never applied) and return their keys (an undo of the typing)."""
+        with self._cond:
+            keys = list(self._pending)
+            self._pending.clear()
+            for k in keys:
+                self._generation[k] += 1
+            self._cond.notify_all()
+        return keys
+
     def pending(self) -> int:
         """Return how many values wait or are being applied."""
         with self._cond:

@@ -58,20 +58,105 @@ in the Messages folder. The panel collapses by clicking its title bar.
 _KEYS_JS = """
 if (!window.__grasplessKeys) {
   window.__grasplessKeys = true;
+  var isNumberBox = function (t) {
+    return !!(t && t.tagName === 'INPUT' && t.closest && t.closest('.mantine-NumberInput-root'));
+  };
+  var labelOf = function (t) {
+    for (var e = t; e && e !== document.body; e = e.parentElement) {
+      var l = e.querySelector && e.querySelector('label');
+      if (l) return l.textContent.trim();
+    }
+    return 'This field';
+  };
+  var say = function (text) {
+    var n = document.getElementById('graspless-typed-note');
+    if (!n) {
+      n = document.createElement('div');
+      n.id = 'graspless-typed-note';
+      n.setAttribute('data-testid', 'typed-note');
+      n.setAttribute('role', 'alert');
+      n.style.cssText = 'position:fixed;left:50%;bottom:1em;transform:translateX(-50%);z-index:1000;'
+        + 'background:#c92a2a;color:#fff;padding:0.4em 0.8em;border-radius:4px;font:13px sans-serif;';
+      document.body.appendChild(n);
+    }
+    n.textContent = text;
+    n.style.display = 'block';
+    clearTimeout(window.__grasplessNoteTimer);
+    window.__grasplessNoteTimer = setTimeout(function () { n.style.display = 'none'; }, 8000);
+  };
+  var plain = function (x) {
+    return x.toLocaleString('en-US', {useGrouping: false, maximumFractionDigits: 20});
+  };
   document.addEventListener('keydown', function (e) {
-    if (!(e.ctrlKey || e.metaKey)) return;
+    var t = document.activeElement;
+    if (!(e.ctrlKey || e.metaKey)) {
+      if (isNumberBox(t) && (t.dataset.typed || /^[eE]$/.test(e.key))) {
+        /* an exponent (1e9): the box takes digits only, so the number is written out as it is typed */
+        var typed = t.dataset.typed || t.value;
+        if (/^[-+0-9eE]$/.test(e.key)) typed += e.key;
+        else if (e.key === 'Backspace') typed = typed.slice(0, -1);
+        else if (e.key.length === 1 || e.key === 'Delete') typed = '';
+        else return;
+        if (!/[eE]/.test(typed)) { t.dataset.typed = ''; return; }
+        e.preventDefault();
+        t.dataset.typed = typed;
+        var x = Number(typed);
+        if (/[eE][-+]?[0-9]+$/.test(typed) && isFinite(x)) {
+          t.select();
+          document.execCommand('insertText', false, plain(x));
+          say(labelOf(t) + ': ' + typed + ' = ' + plain(x));
+        } else say(labelOf(t) + ': ' + typed + '\u2026');
+        return;
+      }
+      if (isNumberBox(t) && /^[-0-9.]$/.test(e.key) && !e.altKey) {
+        /* "-", "-0", "-0." are the number -0, which the box shows as "0": the minus would be lost as it
+           is typed.  It is kept aside (and said so) until the number is not zero, then written in front. */
+        var next = t.value.slice(0, t.selectionStart) + e.key + t.value.slice(t.selectionEnd);
+        if (t.dataset.minus === '1' && e.key !== '-') next = '-' + next;
+        var zero = /^-0*[.]?0*$/.test(next);
+        if (next.charAt(0) === '-' && (zero || t.dataset.minus === '1')) {
+          e.preventDefault();
+          t.dataset.minus = zero ? '1' : '';
+          t.select();
+          document.execCommand('insertText', false, zero ? next.slice(1) || '' : next);
+          if (zero) say(labelOf(t) + ': minus kept; it shows once a digit other than 0 is typed');
+          return;
+        }
+      } else if (isNumberBox(t) && e.key === 'Backspace' && t.value === '') {
+        t.dataset.minus = '';
+      }
+      if (isNumberBox(t) && e.key.length === 1 && !/[0-9.\\-]/.test(e.key)) {
+        e.preventDefault();
+        say(labelOf(t) + ': ' + JSON.stringify(e.key) + ' is not part of a number');
+      }
+      return;
+    }
     var k = e.key.toLowerCase();
     if (k !== 'z' && k !== 'y') return;
-    var t = document.activeElement;
-    if (t && (t.tagName === 'INPUT' || t.tagName === 'TEXTAREA' || t.isContentEditable)) return;
+    if (t && !isNumberBox(t) && (t.tagName === 'INPUT' || t.tagName === 'TEXTAREA' || t.isContentEditable)) return;
     var want = (k === 'y' || e.shiftKey) ? 'Redo' : 'Undo';
     var b = Array.from(document.querySelectorAll('button')).find(function (x) {
       return x.textContent.trim() === want;
     });
-    if (b) { e.preventDefault(); b.click(); }
+    e.preventDefault();
+    if (b) b.click();
+  }, true);
+  document.addEventListener('focusout', function (e) {
+    if (e.target && e.target.dataset) { e.target.dataset.typed = ''; e.target.dataset.minus = ''; }
+  }, true);
+  document.addEventListener('paste', function (e) {
+    var t = e.target;
+    if (!isNumberBox(t)) return;
+    var text = (e.clipboardData ? e.clipboardData.getData('text') : '').trim();
+    if (/^[-+]?([0-9]+[.]?[0-9]*|[.][0-9]+)$/.test(text)) return;
+    e.preventDefault();
+    var x = Number(text);
+    if (text !== '' && isFinite(x)) { document.execCommand('insertText', false, plain(x)); return; }
+    say(labelOf(t) + ': ' + JSON.stringify(text.slice(0, 40)) + ' is not a number');
   }, true);
 }
 """
+
 
 _STYLE = """
 canvas[style*="cursor: pointer"] { cursor: grab !important; }

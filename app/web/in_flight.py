@@ -50,6 +50,11 @@ class InputsInFlight:
             else:
                 self.held.pop(id(handle), None)
 
+    def release_id(self, key: int) -> None:
+        """Let go of the input ``key`` (its ``id``) altogether: its pending value was dropped."""
+        with self._lock:
+            self.held.pop(key, None)
+
     def is_held(self, handle: Any) -> bool:
         """Whether a new value of ``handle`` still waits for its callback."""
         with self._lock:

@@ -13,6 +13,7 @@ import viser
 
 from app.state.motion import MOTION_KINDS
 from app.state.scenario_edits import MAX_FINGERS, MIN_FINGERS
+from app.web.fields import keep_typed
 from app.web.help import page_extras_html
 from app.web.messages import log_html
 from app.web.plan_html import COMBO_FILTERS, legend_html, title_markdown
@@ -59,17 +60,35 @@ class Panel:
         with self.tabs.add_tab("Files"):
             self._files_tab(gui)
         self._lower_folders(gui)
+        # the boxes keep what is typed; the limits are checked, in words, when a value is applied
+        keep_typed(
+            self.box,
+            self.pyramid_base,
+            self.pyramid_height,
+            self.mass,
+            self.tilt_axis,
+            self.slide,
+            self.linear,
+            self.angular,
+            self.about,
+            self.env_mu,
+            self.finger_mu,
+            self.f_max,
+            self.cone_edges,
+            self.gravity,
+            self.finger_point,
+        )
 
     def _object_tab(self, gui: viser.GuiApi) -> None:
         self.shape = gui.add_dropdown("Shape", SHAPES, initial_value="box")
-        self.box = gui.add_vector3("Box a, b, c [m]", (2.0, 2.0, 1.0), min=(1e-3, 1e-3, 1e-3), step=0.05)
-        self.pyramid_base = gui.add_vector2("Base a, b [m]", (2.0, 2.0), min=(1e-3, 1e-3), step=0.05, visible=False)
-        self.pyramid_height = gui.add_number("Height h [m]", 2.0, min=1e-3, step=0.05, visible=False)
+        self.box = gui.add_vector3("Box a, b, c [m]", (2.0, 2.0, 1.0), step=0.05)
+        self.pyramid_base = gui.add_vector2("Base a, b [m]", (2.0, 2.0), step=0.05, visible=False)
+        self.pyramid_height = gui.add_number("Height h [m]", 2.0, step=0.05, visible=False)
         self.mesh_info = gui.add_markdown("", visible=False)
         self.upload_mesh = gui.add_upload_button(
             "Upload mesh (STL, OBJ, PLY)", icon=viser.Icon.UPLOAD, mime_type=".stl,.obj,.ply"
         )
-        self.mass = gui.add_number("Mass [kg]", 1.0, min=1e-6, step=0.1)
+        self.mass = gui.add_number("Mass [kg]", 1.0, step=0.1)
         self.tilt_axis = gui.add_vector3(
             "Tilt axis", (0.0, 1.0, 0.0), step=0.1, hint="rotation of the object relative to the world"
         )
@@ -97,18 +116,18 @@ class Panel:
         self.about = gui.add_vector3("About point [m]", (0.0, 0.0, 0.0), step=0.05, visible=False, hint="object frame")
 
     def _friction_tab(self, gui: viser.GuiApi) -> None:
-        self.env_mu = gui.add_number("Environment \N{GREEK SMALL LETTER MU}", 0.2, min=0.0, step=0.05)
+        self.env_mu = gui.add_number("Environment \N{GREEK SMALL LETTER MU}", 0.2, step=0.05)
         self.finger_mu = gui.add_number(
-            "Finger \N{GREEK SMALL LETTER MU}", 0.5, min=0.0, step=0.05, hint="applies to every finger"
+            "Finger \N{GREEK SMALL LETTER MU}", 0.5, step=0.05, hint="applies to every finger"
         )
         self.f_max = gui.add_number(
-            "Finger f_max [N]", 10.0, min=1e-3, step=0.5, hint="upper limit of each finger's normal force"
+            "Finger f_max [N]", 10.0, step=0.5, hint="upper limit of each finger's normal force"
         )
         # a number box, not a slider: viser's slider box clamps and mangles a number typed into it
         self.cone_edges = gui.add_number(
-            "Cone edges s", 6, min=3, max=128, step=1, hint="edges of each polyhedral friction cone (3 to 128)"
+            "Cone edges s", 6, step=1, hint="edges of each polyhedral friction cone (3 to 128)"
         )
-        self.gravity = gui.add_number("Gravity g [m/s²]", 9.8, min=0.0, step=0.1)
+        self.gravity = gui.add_number("Gravity g [m/s²]", 9.8, step=0.1)
 
     def _fingers_tab(self, gui: viser.GuiApi) -> None:
         self.add_finger = gui.add_button(

@@ -89,7 +89,14 @@ class Presets:
         return Request("load", camera=True, preset_label=stem)
 
     def undo(self, *, redo: bool = False) -> Request | None:
-        """Go back (or, ``redo``, forward again) one entry of the history."""
+        """Go back (or, ``redo``, forward again) one entry of the history.
+
+        Values typed but not applied yet are taken back first, and that is all
+        an undo does then (Ctrl+Z in a field undoes the typing, never applies
+        part of it).
+        """
+        if not redo and self.wiring.drop_typing():
+            return None
         history = self.host.history
         entry = history.redo() if redo else history.undo()
         if entry is None:

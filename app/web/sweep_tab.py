@@ -34,6 +34,7 @@ import viser
 
 from app.state.rotations import turned_about
 from app.state.solving import Solved, solve_data
+from app.web.fields import SWEEP_FINGER, Field, keep_typed
 from app.web.hosts import BrowserHost, HasView
 from app.web.in_flight import put
 from solver import Choice, GrasplessError, PlanStatus, SweepResult
@@ -55,6 +56,16 @@ LABEL_TO_KIND = {v: k for k, v in KINDS.items()}
 MAX_TAB_SAMPLES = 400
 #: Least time between two progress bar updates [s].
 PROGRESS_PERIOD = 0.1
+#: The tab's typed numbers, checked in words (``app.web.fields``); the range by what varies.
+SAMPLES = Field("Samples", lo=2, hi=MAX_TAB_SAMPLES, whole=True)
+THRESHOLDS = Field("min z, min fraction", lo=0.0)
+RANGES = {
+    "tilt": Field("From, to [deg]", lo=-360.0, hi=360.0),
+    "path": Field("From, to"),
+    "mu": Field("From, to (finger \N{GREEK SMALL LETTER MU})", lo=0.0, hi=lambda lim: lim.max_mu),
+    "f_max": Field("From, to (finger f_max [N])", lo=0.0, above=True, hi=lambda lim: lim.max_force),
+    "gravity": Field("From, to (g [m/s²])", lo=0.0, hi=lambda lim: lim.max_gravity),
+}
 
 
 @dataclass(frozen=True)
@@ -174,10 +185,10 @@ class SweepTab:
             step=0.5,
             hint="tilt: degrees from the current pose; \N{GREEK SMALL LETTER MU}, f_max, g: the values",
         )
-        self.finger = gui.add_number("Finger", 0, min=0, max=11, step=1, visible=False)
+        self.finger = gui.add_number("Finger", 0, step=1, visible=False)
         self.mark_start = gui.add_button("Mark start (finger's point)", visible=False)
         self.mark_end = gui.add_button("Mark end (finger's point)", visible=False)
-        self.samples = gui.add_number("Samples", 21, min=2, max=MAX_TAB_SAMPLES, step=1)
+        self.samples = gui.add_number("Samples", 21, step=1)
         self.thresholds = gui.add_vector2(
             "min z, min fraction",
             (0.0, 0.8),
@@ -194,6 +205,7 @@ class SweepTab:
         self.slider = gui.add_slider("Sample", min=0, max=1, step=1, initial_value=0, visible=False)
         self.sample_info = gui.add_html("", visible=False)
         self.export = gui.add_button("Export schedule", icon=viser.Icon.DOWNLOAD, disabled=True)
+        keep_typed(self.range, self.finger, self.samples, self.thresholds)
 
     def _guard(self, action: Callable[[], Any]) -> Callable[[Any], None]:
         def cb(event: Any) -> None:
@@ -221,7 +233,7 @@ class SweepTab:
 
     def _mark(self, which: str) -> None:
         good = self.host.state.good
-        i = int(self.finger.value)
+        i = int(SWEEP_FINGER.check(self.finger.value))
         if good is None or not 0 <= i < good.scenario.n:
             raise ValueError(f"Finger: no finger {i} in the scenario")
         p = [float(v) + 0.0 for v in good.scenario.fingers[i].point]
@@ -244,14 +256,15 @@ class SweepTab:
         good = self.host.state.good
         if good is None:
             raise ValueError("no valid scenario to sweep yet")
-        lo, hi = (float(v) for v in self.range.value)
-        zmin, frac = (float(v) for v in self.thresholds.value)
+        kind = LABEL_TO_KIND.get(self.kind.value, "tilt")
+        lo, hi = RANGES[kind].check_all(self.range.value, 2)
+        zmin, frac = THRESHOLDS.check_all(self.thresholds.value, 2)
         choice = SweepChoice(
-            LABEL_TO_KIND.get(self.kind.value, "tilt"),
+            kind,
             lo,
             hi,
-            int(self.samples.value),
-            int(self.finger.value),
+            int(SAMPLES.check(self.samples.value)),
+            int(SWEEP_FINGER.check(self.finger.value)),
             self.start,
             self.end,
             zmin,

@@ -114,6 +114,22 @@ class Wiring:
 
         handle.on_update(typed)
 
+    def drop_typing(self) -> bool:
+        """Forget the typed values not applied yet and put their fields back; True if there were any.
+
+        What Ctrl+Z in a field does before anything is undone: the typing is
+        taken back, and no part of it is ever applied.
+        """
+        keys = self.inputs.drop()
+        for key in keys:
+            if isinstance(key, int):
+                self.in_flight.release_id(key)
+        if not keys:
+            return False
+        self.in_flight.forget_typing()
+        self.resync.resync()
+        return True
+
     def safe(self, action: Action, handle: Any = None) -> None:
         """Run an action; an edit (returns a version) or a ``Request`` is solved; errors become notifications."""
         held = handle is not None and self.in_flight.is_held(handle)

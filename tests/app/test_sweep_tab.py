@@ -92,11 +92,10 @@ def test_bad_requests_notify_and_a_long_sweep_blocks_no_one_and_cancels() -> Non
         fire(s, tab.range, (math.nan, 1.0))  # refused at once, naming the key
         fire(s, tab.samples, 5)
         fire(s, tab.run)
-        assert not tab._running and "vary[0].from" in s.notifications[-1][1], s.notifications[-1]
-        fire(s, tab.range, (1e308, -1e308))  # finite, but no sample is a valid scenario: the run fails, named
+        assert not tab._running and "From, to (g [m/s²])" in s.notifications[-1][1], s.notifications[-1]
+        fire(s, tab.range, (1e308, -1e308))  # finite, but beyond the limits of g: refused at once, in words
         fire(s, tab.run)
-        wait_done(tab)
-        assert 'data-state="failed"' in tab.status.content and "vary[0] at sample 0: gravity" in tab.status.content
+        assert not tab._running and "From, to (g [m/s²]): at most 1e+06" in s.notifications[-1][1]
         fire(s, tab.samples, math.nan)
         fire(s, tab.run)
         assert not tab._running

@@ -23,6 +23,9 @@ from app.web.plan_html import ROWS_PER_PAGE, combinations_html, combo_rows, titl
 from tests.app_harness import PINCH, SCEN, connect, drag_on_loop, fire, on_screen, running_planner, type_value
 from tests.helpers import loop_time_passes, wait_until
 
+#: The titles of a refused edit: checked in the panel (in words) or by the solver.
+REFUSED = ("Cannot apply this change", "Scenario rejected")
+
 
 def _box() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     sc = solver.load_scenario(PINCH)  # the 2 x 2 x 1 box
@@ -109,7 +112,7 @@ def test_a_refused_keystroke_never_overwrites_the_field_being_typed_in(monkeypat
         (c,), (s,) = connect(planner)
         uuid = s.panel.cone_edges._impl.uuid
         c.gui_update(uuid, value=1)
-        assert c.wait_for(lambda: any(t == "Scenario rejected" for t, _ in s.notifications), 30)
+        assert c.wait_for(lambda: any(t in REFUSED for t, _ in s.notifications), 30)
         assert s.wait_idle(30)
         assert on_screen(s).scenario.model.cone_edges == 6  # the last valid scenario stays
         assert s.panel.cone_edges.value == 1, "the program wrote into the field being typed in"
@@ -123,7 +126,7 @@ def test_a_refused_keystroke_left_alone_shows_the_valid_value_once_the_grace_is_
     with running_planner(input_delay=0.05) as planner:
         (c,), (s,) = connect(planner)
         c.gui_update(s.panel.cone_edges._impl.uuid, value=1)
-        assert c.wait_for(lambda: any(t == "Scenario rejected" for t, _ in s.notifications), 30)
+        assert c.wait_for(lambda: any(t in REFUSED for t, _ in s.notifications), 30)
         from app.web.in_flight import TYPING_GRACE
 
         # the resync waits for the grace to be over, then puts the valid value back
@@ -216,15 +219,15 @@ def _ray_in_object(good, cam, w):
 def test_errors_stay_until_dismissed_and_every_message_is_logged():
     with running_planner() as planner:
         (c,), (s,) = connect(planner)
-        fire(s, s.panel.cone_edges, 1)  # refused by the solver
+        fire(s, s.panel.cone_edges, 1)  # refused, in words
         assert s.wait_idle(10)
         assert (
             "Scenario rejected" in s.notifier.messages.on_screen()
             or "Cannot apply this change" in s.notifier.messages.on_screen()
         )
-        assert c.wait_for(lambda: any("3 to 128" in b or "cone_edges" in b for _, b in c.notifications), 5)
+        assert c.wait_for(lambda: any("Cone edges s: at least 3" in b for _, b in c.notifications), 5)
         log = s.panel.message_log.content
-        assert "model.cone_edges" in log
+        assert "Cone edges s: at least 3" in log
         # an unstable plan: a standing note, withdrawn once the plan is stable again
         fire(s, s.panel.cone_edges, 6)
         fire(s, s.panel.finger_mu, 0.0)
@@ -490,3 +493,22 @@ def test_message_log_keeps_distinct_errors_and_replaces_standing_notes():
     for k in range(10):
         log.show(client, "Drag failed", str(k), "red")
     assert len(shown) == MAX_ON_SCREEN and shown[-1].args[1] == "9"
+
+
+def test_undo_while_a_value_is_being_typed_takes_the_typing_back_and_applies_none_of_it():
+    """Ctrl+Z in a field (the page clicks Undo): the typed value not applied yet is dropped, the field put
+    back, and nothing else is undone."""
+    with running_planner() as planner:
+        (c,), (s,) = connect(planner)
+        fire(s, s.panel.gravity, 9.5)
+        assert s.wait_idle(10) and on_screen(s).scenario.gravity == 9.5
+        with s.inputs.held():
+            type_value(s, s.panel.finger_mu, 0.8)  # still waiting for the input delay
+            fire(s, s.panel.tools, "Undo")
+        assert s.wait_idle(10)
+        assert on_screen(s).scenario.fingers[0].mu == 0.5, "a typed value was applied after the undo"
+        assert on_screen(s).scenario.gravity == 9.5, "the undo took back more than the typing"
+        assert s.panel.finger_mu.value == 0.5, "the field still shows the dropped value"
+        fire(s, s.panel.tools, "Undo")  # nothing typed now: the last edit is undone
+        assert s.wait_idle(10) and on_screen(s).scenario.gravity == 9.8
+        c.close()
