@@ -16,7 +16,8 @@ Modules, by what they do:
 - the panel: ``panel`` (every handle), ``panel_writer`` (what it shows), ``plan_html`` (the plan as
   HTML), ``wiring`` (handle events -> actions), ``actions`` (the action table), ``presets``
   (presets, undo and redo), ``in_flight`` (inputs the user is changing), ``debounce`` (typed
-  numbers), ``inputs`` (checked values), ``fields`` (typed numbers and their limits in words), ``dialogs`` (help, questions), ``help``
+  numbers), ``inputs`` (checked values), ``fields`` (typed numbers and their limits in words),
+  ``dialogs`` (help, questions), ``help``
 - the scene: ``scene`` (``SceneView``), ``scene_parts`` (contacts, fingers, motion, world axes),
   ``retained`` (nodes updated in place), ``view`` (colours, sizes, meshes), ``camera`` (the reset
   view), ``screen`` (scene and panel drawn together)
