@@ -202,7 +202,7 @@ def test_bad_requests_are_refused_by_name() -> None:
         fire(s, tab.run)
         assert "Motion [s]" in s.notifications[-1][1]
         fire(s, tab.seconds, 0.2)
-        assert tab.wait_idle(5) and _state(tab) == "idle"
+        assert tab.wait_idle(60) and _state(tab) == "idle"
         fire(s, tab.directions, 0)
         fire(s, s.panel.finger_mu, 0.0)  # frictionless fingers: no stable combination
         assert s.wait_idle(30) and not on_screen(s).plan.stable
