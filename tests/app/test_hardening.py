@@ -178,7 +178,17 @@ def test_a_completed_upload_releases_its_reservation():
 # ---- 11: drag floods
 
 
-def test_a_drag_flood_is_rate_limited_and_another_browser_is_served():
+def test_a_drag_flood_is_rate_limited_and_another_browser_is_served(monkeypatch: pytest.MonkeyPatch) -> None:
+    import app.web.flood
+
+    wire = [0.0]
+
+    def wire_clock() -> float:  # the message guard's clock: 10 ms a message, under its rate however fast the flood
+        wire[0] += 0.01
+        return wire[0]
+
+    # the drag limiter is what is tested here; the guard that disconnects a flooder is tests/app/test_flood.py's
+    monkeypatch.setattr(app.web.flood, "CLOCK", wire_clock)
     with running_planner() as planner:
         (fc, vc), (fs, vs) = connect(planner, 2)
         pose = on_screen(fs).pose
