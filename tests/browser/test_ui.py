@@ -115,7 +115,7 @@ def _drag_back_finger(page: Any, session: Any, n_steps: int = 15) -> np.ndarray:
         cursor = grab_cursor_over(page, sx, sy)
         assert "grab" in cursor, f"no grab cursor over the fingertip: {cursor!r}"
         drag(page, (sx, sy), (tx, ty), n_steps)
-    wait_until(lambda: session.dragging is None, 120, "the end of the drag")
+    wait_until(lambda: session.ui.dragging is None, 120, "the end of the drag")
     assert session.wait_idle(120)
     return np.asarray(on_screen(session).scenario.fingers[0].point, dtype=float)
 
