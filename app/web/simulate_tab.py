@@ -34,6 +34,7 @@ from app.state.files import plan_file
 from app.state.solving import Solved
 from app.web import scene_parts as P
 from app.web import view as V
+from app.web.guards import tab_action
 from app.web.hosts import BrowserHost, HasView
 from app.web.in_flight import put
 from app.web.sim_outcome import frame_html, outcome_html
@@ -130,17 +131,7 @@ class SimulateTab:
         self.back = gui.add_button("Back to the plan", icon=viser.Icon.ARROW_BACK, visible=False)
 
     def _guard(self, action: Callable[[], Any]) -> Callable[[Any], None]:
-        def cb(event: Any) -> None:
-            if getattr(event, "client", None) is None or self.host.closed:
-                return
-            try:
-                action()
-            except Exception as exc:  # a bad request never ends the planner
-                if not isinstance(exc, (ValueError, solver.GrasplessError)):
-                    log.exception("simulate tab action failed")
-                self.host.notify("Simulate", str(exc), "red")
-
-        return cb
+        return tab_action(self.host, "Simulate", action)
 
     def _say(self, state: str, text: str) -> None:
         self.status.content = _status_html(state, text)

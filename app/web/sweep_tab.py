@@ -35,6 +35,7 @@ import viser
 from app.state.rotations import turned_about
 from app.state.solving import Solved, solve_data
 from app.web.fields import SWEEP_FINGER, Field, keep_typed
+from app.web.guards import tab_action
 from app.web.hosts import BrowserHost, HasView
 from app.web.in_flight import put
 from solver import Choice, GrasplessError, PlanStatus, SweepResult
@@ -208,17 +209,7 @@ class SweepTab:
         keep_typed(self.range, self.finger, self.samples, self.thresholds)
 
     def _guard(self, action: Callable[[], Any]) -> Callable[[Any], None]:
-        def cb(event: Any) -> None:
-            if getattr(event, "client", None) is None or self.host.closed:
-                return
-            try:
-                action()
-            except Exception as exc:  # a bad request never ends the planner
-                if not isinstance(exc, (ValueError, GrasplessError)):
-                    log.exception("sweep tab action failed")
-                self.host.notify("Sweep", str(exc), "red")
-
-        return cb
+        return tab_action(self.host, "Sweep", action)
 
     def _kind_changed(self) -> None:
         kind = LABEL_TO_KIND.get(self.kind.value, "tilt")
