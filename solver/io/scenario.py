@@ -77,6 +77,7 @@ from solver.io.reading import parse_scenario_json, read_scenario_file
 from solver.io.shapes import BODY_CACHE_SIZE, cached_body, load_mesh_bytes, shape_kind
 from solver.io.value_count import check_values_outside_mesh
 from solver.mechanics.geometry import Body, closest_faces, robust_norm
+from solver.mechanics.rotation import about_axis
 from solver.tolerances import DEFAULT, Tolerances
 
 FloatArray = NDArray[np.float64]
@@ -212,9 +213,7 @@ def rotation_matrix(axis: FloatArray, angle_deg: float) -> FloatArray:
     """(3, 3) float: rotation by ``angle_deg`` about unit ``axis`` (Rodrigues)."""
     a = np.asarray(axis, dtype=float) / float(np.max(np.abs(axis)))
     a = a / np.linalg.norm(a)
-    t = math.radians(math.fmod(angle_deg, 360.0))
-    K = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
-    return np.eye(3) + math.sin(t) * K + (1.0 - math.cos(t)) * (K @ K)
+    return about_axis(a, math.radians(math.fmod(angle_deg, 360.0)))
 
 
 def load_scenario(

@@ -2,6 +2,7 @@
 
 - ``geometry``: the object's polyhedron (``Body``) and its mass properties, closest faces;
 - ``solids``: boxes and pyramids in closed form, without a mesh library;
+- ``rotation``: rotations by an axis and an angle (Rodrigues), the one copy solver/ uses;
 - ``faces``: the object's faces as planar polygons (coplanar triangles merged), for placing fingers;
 - ``contacts``: environment and finger contacts, their states under the desired motion, friction cones
   (eq. 1, 2);

@@ -13,17 +13,12 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
+from solver.mechanics.rotation import about_axis
+
 FloatArray = NDArray[np.float64]
 
 UP = np.array([0.0, 0.0, 1.0])
 UP.setflags(write=False)
-
-
-def about_axis(axis: FloatArray, angle: float) -> FloatArray:
-    """(3, 3) float: the rotation by ``angle`` [rad] about the unit ``axis`` (3,) (Rodrigues)."""
-    a = np.asarray(axis, dtype=float)
-    K = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
-    return np.eye(3) + math.sin(angle) * K + (1.0 - math.cos(angle)) * (K @ K)
 
 
 def yaw_matrix(yaw: float) -> FloatArray:
