@@ -27,13 +27,12 @@ import solver
 from benchmarks.cases import PAPER
 from tests.helpers import box_with
 
-
 #: Seeds of the two-finger boxes that the yardstick is drawn from (its stable ones only).
 YARDSTICK_SEEDS = range(10)
 
 
 def stable_pairs() -> list[solver.Scenario]:
-    """The two-finger boxes of the family with a stable mode: what one more finger is measured against."""
+    """Return the family's two-finger boxes with a stable mode: what one more finger is measured against."""
     scenarios = [solver.load_scenario(box_with(2, s)) for s in YARDSTICK_SEEDS]
     return [sc for sc in scenarios if solver.plan(sc).status == solver.PlanStatus.STABLE]
 
