@@ -18,6 +18,7 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import NDArray
 
+from solver.backends.blas import one_thread
 from solver.errors import MethodError
 from solver.exact.fast import FastMethod
 from solver.exact.warm import WarmStart
@@ -71,9 +72,10 @@ def search(
     learnt (see ``WarmStart``); without it every search starts cold.  ``exhaustive``, ``all_combinations``:
     as ``formulation.search.search_combinations``.
     """
-    return search_combinations(
-        method_for(method, model, tol, warm), exhaustive=exhaustive, all_combinations=all_combinations
-    )
+    with one_thread():
+        return search_combinations(
+            method_for(method, model, tol, warm), exhaustive=exhaustive, all_combinations=all_combinations
+        )
 
 
 def internal_force_possible(
