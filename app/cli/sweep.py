@@ -37,6 +37,12 @@ def configure(s: argparse.ArgumentParser) -> None:
         metavar="N",
         help=workers_help("chosen from the size of the work"),
     )
+    s.add_argument(
+        "--warm",
+        action="store_true",
+        help="start each sample's LPs from its neighbour's along the path (faster; the same statuses, modes "
+        "and stabilities to rounding, but where several commands are optimal another may be written)",
+    )
 
 
 def _write_plot(result: object, target: Path) -> None:
@@ -84,7 +90,7 @@ def _solve(args: argparse.Namespace, sw: Any) -> Any:
 
     try:
         with choice.executor() as ex:
-            return sweep(sw, executor=ex, progress=progress)
+            return sweep(sw, executor=ex, progress=progress, warm=args.warm)
     finally:
         if bar is not None:
             bar.close()

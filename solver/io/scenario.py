@@ -111,6 +111,7 @@ __all__ = [
     "check_json_data",
     "load_mesh_bytes",
     "load_scenario",
+    "load_varied",
     "parse_scenario_json",
     "read_scenario_file",
     "rotation_matrix",
@@ -242,6 +243,19 @@ def load_scenario(
     else:
         raise ScenarioError("file", f"must be a path or a dict, got {type(source).__name__}")
     return _build(raw, base, tol)
+
+
+def load_varied(
+    raw: Mapping[str, Any], *, base_dir: str | os.PathLike[str] | None, tol: Tolerances = DEFAULT
+) -> Scenario:
+    """``load_scenario`` of a dict shaped exactly as one it read already, finite numbers changed (a sweep's sample).
+
+    The caller vouches that ``raw`` has the same keys, lists and objects (of the same lengths) as a dict that
+    ``load_scenario`` accepted, with finite numbers where that one had numbers: the walks over every value
+    (JSON data, depth, the value counts), whose outcome depends only on that shape, are skipped; every
+    section is read and checked as ``load_scenario`` does, so the ``Scenario`` is the one it returns.
+    """
+    return _build(raw, Path(base_dir) if base_dir is not None else None, tol, walked=True)
 
 
 # --------------------------------------------------------------------- sections
@@ -485,13 +499,15 @@ def _check_lp_size(scenario: Scenario, tol: Tolerances) -> None:
         )
 
 
-def _build(raw: Mapping[str, Any], base: Path | None, tol: Tolerances) -> Scenario:
+def _build(raw: Mapping[str, Any], base: Path | None, tol: Tolerances, walked: bool = False) -> Scenario:
+    """Read and check ``raw``; ``walked``: its shape passed the value walks already (``load_varied``)."""
     raw = mapping(raw, "file")
     obj = raw.get("object")
     if isinstance(obj, Mapping) and isinstance(obj.get("shape"), Mapping):
         shape_kind(obj["shape"])  # a key the shape does not use is refused before it is counted or copied
-    check_values_outside_mesh(raw)  # before the full walk, which would copy and check every value
-    check_json_data(raw)
+    if not walked:
+        check_values_outside_mesh(raw)  # before the full walk, which would copy and check every value
+        check_json_data(raw)
     fmt = raw.get("format")
     if fmt != FORMAT:
         raise ScenarioError("format", f"must be {FORMAT!r}, got {brief(fmt)}")

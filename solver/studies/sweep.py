@@ -32,7 +32,7 @@ from typing import Any
 from solver.errors import ScenarioError
 from solver.exact.warm import WarmStart
 from solver.io.plan_file import Choice, PlanStatus
-from solver.io.scenario import load_scenario, parse_scenario_json, read_scenario_file
+from solver.io.scenario import load_scenario, load_varied, parse_scenario_json, read_scenario_file
 from solver.modes import Mode
 from solver.planning import plan
 from solver.studies import schedule as sch
@@ -351,17 +351,25 @@ def solve_sample(
 def solve_chunk(item: tuple[list[tuple[int, dict[str, Any]]], str | None, Tolerances, bool]) -> list[Any]:
     """Executor task: solve a chunk of (index, scenario dict); a bad sample comes back as ``_Invalid``.
 
+    The dicts are one sweep's samples (``Sweep.scenario_data``): the same keys and lists, numbers at the
+    varied keys, so after the first read the others are read by ``load_varied``.
+
     With ``warm`` (the item's last entry) one ``WarmStart`` runs along the chunk.
     """
     chunk, base_dir, tol, use_warm = item
     warm = WarmStart() if use_warm else None
     out: list[Any] = []
+    read_one = False  # the chunk's samples share one shape: once one is read, the value walks hold for all
     for k, data in chunk:
         try:
-            scenario = load_scenario(data, base_dir=base_dir, tol=tol)
+            if read_one:
+                scenario = load_varied(data, base_dir=base_dir, tol=tol)
+            else:
+                scenario = load_scenario(data, base_dir=base_dir, tol=tol)
         except ScenarioError as exc:
             out.append(_Invalid(k, exc.key, exc.reason))
             continue
+        read_one = True
         out.append(solve_sample(scenario, k, tol, warm))
     return out
 
