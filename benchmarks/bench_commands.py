@@ -68,6 +68,12 @@ def commands(folder: Path, samples: int) -> list[tuple[str, list[str], int, str]
             samples,
             "sweep",
         ),
+        (
+            f"sweep {samples} samples, --workers 0 --warm",
+            ["sweep", sweep, "-o", out, "-q", "--workers", "0", "--warm"],
+            samples,
+            "sweep",
+        ),
     ]
 
 
@@ -116,26 +122,33 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--samples", type=int, default=200, help="samples of the tumble (default 200)")
     ap.add_argument("--root", type=Path, help="another checkout to run the same commands from")
+    ap.add_argument("--only", choices=("map", "sweep"), help="only the rows of maps, or of the sweep")
     args = ap.parse_args()
     print(machine())
     roots = [("", ROOT)] + ([("before: ", args.root.resolve())] if args.root else [])
     with tempfile.TemporaryDirectory() as tmp:
-        rows = commands(Path(tmp), args.samples)
+        rows = [row for row in commands(Path(tmp), args.samples) if args.only in (None, row[3])]
         times: dict[str, list[tuple[float, float]]] = {}
         refs: dict[str, list[float]] = {"map": [], "sweep": []}
         for r in range(args.repeats):
             for label, argv, _, _ in rows:
                 for prefix, root in roots if r % 2 == 0 else roots[::-1]:
+                    if prefix and "--warm" in argv:
+                        continue  # an option the other checkout may not have
                     times.setdefault(prefix + label, []).append(run_once(root, argv))
-            refs["map"].append(reference_map())
-            refs["sweep"].append(reference_sweep(tumble_file(Path(tmp), args.samples)))
+            for kind in {row[3] for row in rows}:
+                refs[kind].append(
+                    reference_map() if kind == "map" else reference_sweep(tumble_file(Path(tmp), args.samples))
+                )
             print(f"round {r + 1} of {args.repeats}, load {os.getloadavg()[0]:.1f}", file=sys.stderr)
-    ref = {k: statistics.median(v) for k, v in refs.items()}
-    print(f"reference per map point {ref['map'] * 1e3:.1f} ms, per sweep sample {ref['sweep'] * 1e3:.1f} ms")
+    ref = {k: statistics.median(v) for k, v in refs.items() if v}
+    print(", ".join(f"reference per {k} item {v * 1e3:.1f} ms" for k, v in ref.items()))
     print("| command | wall (median) | CPU (median) | x ref |")
     print("|---|---:|---:|---:|")
     for label, _, items, kind in rows:
         for prefix, _ in roots:
+            if prefix + label not in times:
+                continue
             walls, cpus = zip(*times[prefix + label])
             wall = statistics.median(walls)
             print(

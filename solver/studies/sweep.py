@@ -33,8 +33,9 @@ from solver.errors import ScenarioError
 from solver.exact.warm import WarmStart
 from solver.io.plan_file import Choice, PlanStatus
 from solver.io.scenario import load_scenario, load_varied, parse_scenario_json, read_scenario_file
+from solver.mechanics.model import GraspModel, build_model
 from solver.modes import Mode
-from solver.planning import plan
+from solver.planning import plan_model
 from solver.studies import schedule as sch
 from solver.tolerances import DEFAULT, Tolerances
 
@@ -336,13 +337,20 @@ class _Invalid:
 
 
 def solve_sample(
-    scenario: Any, index: int = 0, tol: Tolerances = DEFAULT, warm: WarmStart | None = None
+    scenario: Any,
+    index: int = 0,
+    tol: Tolerances = DEFAULT,
+    warm: WarmStart | None = None,
+    model: GraspModel | None = None,
 ) -> SampleResult:
     """Plan one sample's scenario with the exhaustive search; the admissible combinations in search order.
 
-    Without ``warm`` the result is exactly ``solver.plan(scenario, exhaustive=True)``'s.
+    Without ``warm`` the result is exactly ``solver.plan(scenario, exhaustive=True)``'s.  ``model``: the
+    scenario's ``build_model``, when built already.
     """
-    p = plan(scenario, exhaustive=True, tol=tol, warm=warm)
+    if model is None:
+        model = build_model(scenario, tol)
+    p = plan_model(scenario, model, exhaustive=True, tol=tol, warm=warm)
     adm = tuple(Choice(c.modes, c.f_com, c.stability) for c in p.combinations if not c.internal_force)
     best = p.best if p.stable else Choice(p.best.modes, p.best.f_com, None)
     return SampleResult(index, p.status, best, adm)
@@ -351,26 +359,42 @@ def solve_sample(
 def solve_chunk(item: tuple[list[tuple[int, dict[str, Any]]], str | None, Tolerances, bool]) -> list[Any]:
     """Executor task: solve a chunk of (index, scenario dict); a bad sample comes back as ``_Invalid``.
 
-    The dicts are one sweep's samples (``Sweep.scenario_data``): the same keys and lists, numbers at the
-    varied keys, so after the first read the others are read by ``load_varied``.
-
     With ``warm`` (the item's last entry) one ``WarmStart`` runs along the chunk.
     """
     chunk, base_dir, tol, use_warm = item
     warm = WarmStart() if use_warm else None
     out: list[Any] = []
-    read_one = False  # the chunk's samples share one shape: once one is read, the value walks hold for all
     for k, data in chunk:
         try:
-            if read_one:
-                scenario = load_varied(data, base_dir=base_dir, tol=tol)
-            else:
-                scenario = load_scenario(data, base_dir=base_dir, tol=tol)
+            scenario = load_scenario(data, base_dir=base_dir, tol=tol)
         except ScenarioError as exc:
             out.append(_Invalid(k, exc.key, exc.reason))
             continue
-        read_one = True
         out.append(solve_sample(scenario, k, tol, warm))
+    return out
+
+
+def solve_path(item: tuple[list[tuple[int, dict[str, Any]]], str | None, Tolerances, bool, bool]) -> list[Any]:
+    """``sweep``'s executor task: ``solve_chunk`` of one sweep's samples, in order along its path.
+
+    The samples share one shape (``Sweep.scenario_data``: the same keys and lists, numbers at the varied
+    keys), so once one is read the others are read by ``load_varied``; with the last entry true (every
+    varied key a finger's) each model is built from the previous sample's (``build_model(base=...)``).
+    Either way each answer is exactly its own scenario's ``solve_sample``.
+    """
+    chunk, base_dir, tol, use_warm, fingers_only = item
+    warm = WarmStart() if use_warm else None
+    out: list[Any] = []
+    model: GraspModel | None = None
+    for k, data in chunk:
+        try:
+            read = load_scenario if model is None else load_varied
+            scenario = read(data, base_dir=base_dir, tol=tol)
+        except ScenarioError as exc:
+            out.append(_Invalid(k, exc.key, exc.reason))
+            continue
+        model = build_model(scenario, tol, base=model if fingers_only else None)
+        out.append(solve_sample(scenario, k, tol, warm, model))
     return out
 
 
@@ -477,7 +501,7 @@ def _run_chunks(
     results: list[SampleResult | None] = [None] * samples
     invalid: list[_Invalid] = []
     done = 0
-    for outcome in ex.map(solve_chunk, items):
+    for outcome in ex.map(solve_path, items):
         if outcome.error is not None:
             raise SweepError("samples", f"a task failed: {outcome.error}")
         for r in outcome.value or []:
@@ -523,8 +547,9 @@ def sweep(
     base = None if sw.base_dir is None else str(sw.base_dir)
     if chunk < 1:
         raise ValueError(f"chunk: must be 1 or more, got {chunk}")
+    fingers_only = all(v.path[0] == "fingers" for v in sw.vary)
     items = [
-        ([(k, sw.scenario_data(k)) for k in range(a, min(a + chunk, sw.samples))], base, tol, warm)
+        ([(k, sw.scenario_data(k)) for k in range(a, min(a + chunk, sw.samples))], base, tol, warm, fingers_only)
         for a in range(0, sw.samples, chunk)
     ]
     own = executor is None

@@ -10,7 +10,7 @@ import pytest
 
 from app.cli.main import main
 from solver.io.scenario import load_scenario, load_varied
-from solver.studies.sweep import Sweep, SweepResult, read_sweep, solve_chunk, sweep
+from solver.studies.sweep import Sweep, SweepResult, read_sweep, solve_path, solve_sample, sweep
 from solver.tolerances import DEFAULT
 from tests.helpers import ROOT, SCENARIOS
 
@@ -46,13 +46,16 @@ def test_a_varied_sample_reads_as_load_scenario_reads_it(cold: SweepResult) -> N
             assert np.array_equal(fa.point, fb.point) and np.array_equal(fa.normal, fb.normal)
 
 
-def test_a_chunk_read_from_one_shape_still_reports_a_bad_sample() -> None:
+@pytest.mark.parametrize("fingers_only", [False, True])
+def test_a_chunk_along_the_path_answers_each_sample_as_alone(fingers_only: bool) -> None:
     sw = shipped("slide")
-    chunk = [(k, sw.scenario_data(k)) for k in range(3)]
-    chunk[1][1]["fingers"][0]["point"] = [0.0, 1.4, 0.0]  # off the surface: a section check, never skipped
-    out = solve_chunk((chunk, str(sw.base_dir), DEFAULT, False))
-    assert [type(r).__name__ for r in out] == ["SampleResult", "_Invalid", "SampleResult"]
-    assert out[1].key == "fingers[0].point" and "off the object's surface" in out[1].reason
+    chunk = [(k, sw.scenario_data(k)) for k in range(0, 40, 8)]
+    chunk[2][1]["fingers"][0]["point"] = [0.0, 1.4, 0.0]  # off the surface: a section check, never skipped
+    out = solve_path((chunk, str(sw.base_dir), DEFAULT, False, fingers_only))
+    assert [type(r).__name__ for r in out] == ["SampleResult"] * 2 + ["_Invalid"] + ["SampleResult"] * 2
+    assert out[2].key == "fingers[0].point" and "off the object's surface" in out[2].reason
+    for r in out[:2] + out[3:]:
+        assert r == solve_sample(sw.scenario(r.index), r.index)  # f_com and z to the last bit
 
 
 @pytest.mark.parametrize("chunk", [16, 1_000])
