@@ -31,6 +31,7 @@ from numpy.typing import NDArray
 
 from solver.analysis import (
     AnalysisSettings,
+    PlanAnalysis,
     StabilityBracket,
     Witness,
     f_com_band,
@@ -272,6 +273,27 @@ class AnalysisState:
         """Whether ``plan`` is on screen without its cheap parts (a drag skipped them)."""
         with self.lock:
             return self._plan is plan and self._cheap is None
+
+    def plan_analysis(self, plan: Plan) -> PlanAnalysis | None:
+        """Return what has been computed of ``plan``'s analysis, as a plan file writes it.
+
+        None when ``plan`` is not the plan these answers belong to (an older or a
+        newer one) or nothing of it has been computed yet: an export never carries
+        another plan's analysis.
+        """
+        with self.lock:
+            if self._plan is not plan or (self._cheap is None and self._bracket is None):
+                return None
+            cheap, bracket = self._cheap, self._bracket
+        seconds = (0.0 if cheap is None else cheap.seconds) + (0.0 if bracket is None else bracket.seconds)
+        return PlanAnalysis(
+            band_fraction=self.settings.band_fraction if cheap is None else cheap.band_fraction,
+            f_com_band=None if cheap is None else cheap.band,
+            bracket=bracket,
+            limiting_disturbance=None if cheap is None else cheap.limiting,
+            witnesses=() if cheap is None else tuple(sorted(cheap.witnesses.items())),
+            seconds=seconds,
+        )
 
     def view(self) -> AnalysisView:
         """Return what is known of the plan on screen."""

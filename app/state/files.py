@@ -18,6 +18,7 @@ from app.state.scenario_edits import MAX_FINGERS
 from app.state.solving import Solved
 from app.state.uploads import MESH_TYPES, check_upload_size, confine_mesh_path, file_stem
 from solver import Scenario, ScenarioError
+from solver.analysis import PlanAnalysis, analysis_keys
 from solver.io.scenario import load_mesh_bytes, parse_scenario_json
 
 
@@ -85,9 +86,16 @@ def scenario_file(good: Solved) -> tuple[str, bytes]:
     return f"{good.name}.json", _json_bytes(standalone(good.scenario.to_dict(), good.scenario))
 
 
-def plan_file(good: Solved) -> tuple[str, bytes]:
-    """Return ``NAME.plan.json``: the plan on screen (graspless-plan/1)."""
+def plan_file(good: Solved, analysis: PlanAnalysis | None = None) -> tuple[str, bytes]:
+    """Return ``NAME.plan.json``: the plan on screen (graspless-plan/1).
+
+    ``analysis``: what the panel computed of this plan (band, bracket, limiting
+    disturbance, witnesses), written as the plan file's optional analysis keys;
+    the caller makes sure it belongs to ``good.plan``.
+    """
     d = good.plan.to_dict()
+    if analysis is not None and good.plan.analysis is None:
+        analysis_keys(d, analysis)
     d["scenario"] = standalone(d["scenario"], good.scenario)
     return f"{good.name}.plan.json", _json_bytes(d)
 

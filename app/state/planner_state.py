@@ -32,6 +32,7 @@ from app.state.solving import Solved, copy_data, solve_data, tumble_allowed
 from app.state.upload_folder import UploadFolder
 from app.state.uploads import check_upload_size, file_stem, preset_paths
 from solver import ScenarioError
+from solver.analysis import PlanAnalysis
 
 FloatArray = NDArray[np.float64]
 #: What a solve reads of the state: version, the desired dict, its mesh folder, normal hints, name, upload.
@@ -322,9 +323,13 @@ class PlannerState:
         """Return ``NAME.json``: the scenario on screen, as edited, defaults filled in."""
         return F.scenario_file(self.require_good())
 
-    def plan_file(self) -> tuple[str, bytes]:
-        """Return ``NAME.plan.json``: the plan on screen (graspless-plan/1)."""
-        return F.plan_file(self.require_good())
+    def plan_file(self, analysis_of: Callable[[solver.Plan], PlanAnalysis | None] | None = None) -> tuple[str, bytes]:
+        """Return ``NAME.plan.json``: the plan on screen (graspless-plan/1).
+
+        ``analysis_of(plan)``: the analysis computed of that plan, if any (written into the file).
+        """
+        good = self.require_good()
+        return F.plan_file(good, None if analysis_of is None else analysis_of(good.plan))
 
 
 __all__ = ["PlannerState", "Snapshot"]

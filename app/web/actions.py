@@ -18,7 +18,7 @@ from app.state.planner_state import PlannerState
 from app.web import fields
 from app.web.camera import reset_view
 from app.web.dialogs import Dialogs
-from app.web.hosts import BrowserHost, HasUi
+from app.web.hosts import BrowserHost, HasAnalysis, HasUi
 from app.web.in_flight import put
 from app.web.inputs import number, numbers
 from app.web.panel import LABEL_TO_MOTION, SENSES, SHAPES, TOOLS, Panel
@@ -30,7 +30,7 @@ from solver import ScenarioError
 from solver.mechanics.geometry import MAX_COORDINATE
 
 
-class ActionsHost(BrowserHost, HasUi, Protocol):
+class ActionsHost(BrowserHost, HasUi, HasAnalysis, Protocol):
     """What the panel's actions use of their browser's session."""
 
 
@@ -78,7 +78,7 @@ class Actions:
         w.on(p.finger_point, self._type_finger_point)
         w.click(p.add_finger, self._add_finger)
         w.click(p.remove_finger, self._remove_finger)
-        w.click(p.export_plan, lambda: self._download(*self.state.plan_file()))
+        w.click(p.export_plan, lambda: self._download(*self.state.plan_file(self.host.plan_analysis)))
         w.click(p.save_scenario, lambda: self._download(*self.state.scenario_file()))
         w.click(p.reset_view, self._reset_view)
         w.upload(p.upload_scenario, self._upload_scenario)

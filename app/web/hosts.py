@@ -17,6 +17,8 @@ from app.web.notifier import NoteColor
 from app.web.request import Request
 from app.web.scene import SceneView
 from app.web.ui_state import UiState
+from solver import Plan
+from solver.analysis import PlanAnalysis
 
 
 class BrowserHost(Protocol):
@@ -57,6 +59,14 @@ class HasUi(Protocol):
     @property
     def ui(self) -> UiState:
         """The selected and dragged finger, the motion menu, the floor edges on screen."""
+        ...
+
+
+class HasAnalysis(Protocol):
+    """The analysis the panel computed."""
+
+    def plan_analysis(self, plan: Plan) -> PlanAnalysis | None:
+        """Return what has been computed of ``plan``'s analysis (None: nothing, or not that plan's)."""
         ...
 
 

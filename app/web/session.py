@@ -48,6 +48,8 @@ from app.web.simulate_tab import SimulateTab
 from app.web.ui_state import UiState
 from app.web.uploads import MessageGuard
 from app.web.wiring import Wiring
+from solver import Plan
+from solver.analysis import PlanAnalysis
 
 if TYPE_CHECKING:
     from app.web.server import Planner
@@ -144,6 +146,10 @@ class ClientSession:
     def closed(self) -> bool:
         """Whether the browser has left (nothing is solved or drawn for it then)."""
         return self._closed
+
+    def plan_analysis(self, plan: Plan) -> PlanAnalysis | None:
+        """Return what the analysis folder has computed of ``plan`` (None: nothing, or another plan's)."""
+        return self.analysis.state.plan_analysis(plan)
 
     def request(self, req: Request) -> None:
         """Solve the state again, for ``req`` (merged with a pending one)."""
