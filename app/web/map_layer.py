@@ -1,15 +1,18 @@
 """The planner's "Map" layer: the selected finger's stability map painted on the faces.
 
 Each map point is a small disc on its face, coloured by the best stability z
-there (a colour bar with the scale in the panel), grey where no combination
-is stable, pale where the best modes differ from the current ones.  The map
+there (a colour bar with ticks in the panel), grey where no combination
+is stable, pale where the best modes differ from the current ones.  The discs
+are one unlit image per face (``app.web.map_draw``: exactly the bar's colours),
+and the object is drawn opaque while they show (the faces behind stay hidden).  The map
 is computed on a thread of its own (``solver.stability_map``, newest request
 only, a stale computation gives up at its next chunk), so dragging never
 waits for it; it is recomputed when anything but the selected finger changes.
-A click on a disc moves the selected finger there.  The Map folder's
+A click on a disc moves the selected finger there and shows the disc's z and
+modes (viser 1.1 sends clicks, not hover, to the server).  The Map folder's
 placements are ``app.web.placements``.
 
-Scene path: ``/object/map/discs``.  The layer only reads frozen results
+Scene paths: ``/object/map/faces/F``.  The layer only reads frozen results
 (``Solved``, ``StabilityMap``) and draws inside ``client.atomic()``; the
 session calls ``on_plan`` after each plan it draws.
 """
@@ -29,10 +32,19 @@ import viser
 from numpy.typing import NDArray
 
 import solver
-from app.state.rotations import wxyz_turning_z_to
 from app.state.solving import Solved
-from app.web.hosts import BrowserHost, CanRequest, HasUi
+from app.web import view as V
+from app.web.hosts import BrowserHost, CanRequest, HasUi, HasView
 from app.web.in_flight import put
+from app.web.map_draw import (
+    Sheet,
+    colorbar_html,
+    colorbar_image,
+    disc_colors,
+    mode_letters,
+    sheet_image,
+    sheets,
+)
 from app.web.request import Request
 from app.web.worker import LatestOnly
 from solver.mechanics.faces import faces_of
@@ -40,46 +52,19 @@ from solver.mechanics.faces import faces_of
 log = logging.getLogger(__name__)
 FloatArray = NDArray[np.float64]
 
-#: Colour of discs where no combination is stable.
-GREY = (150, 150, 150)
-#: Viridis at 0, 0.25, 0.5, 0.75, 1.
-STOPS = np.array([[68, 1, 84], [59, 82, 139], [33, 145, 140], [94, 201, 98], [253, 231, 37]], dtype=float)
-#: How much of a disc's colour turns to white where its modes differ from the current ones.
-PALE = 0.45
 #: Map points per executor chunk: a stale map gives up after at most this many solves.
 CHUNK = 16
 DEFAULT_SAMPLES = 300
 DEFAULT_BUDGET = 300
 
 
-def colormap(t: FloatArray) -> NDArray[np.uint8]:
-    """(N,) values in [0, 1] -> (N, 3) viridis colours."""
-    t = np.clip(np.asarray(t, dtype=float), 0.0, 1.0) * (len(STOPS) - 1)
-    k = np.minimum(t.astype(int), len(STOPS) - 2)
-    f = (t - k)[:, None]
-    return np.asarray(np.round(STOPS[k] * (1 - f) + STOPS[k + 1] * f), dtype=np.uint8)
-
-
-def disc_colors(
-    z: FloatArray, modes: list[tuple[str, ...] | None], current: tuple[str, ...] | None, z_range: tuple[float, float]
-) -> NDArray[np.uint8]:
-    """(N, 3) colours: by z over ``z_range``, grey where z is NaN, pale where modes differ from ``current``."""
-    lo, hi = z_range
-    c = colormap((np.nan_to_num(z, nan=lo) - lo) / max(hi - lo, 1e-12)).astype(float)
-    differs = np.array([m is not None and current is not None and m != current for m in modes], dtype=bool)
-    c[differs] = c[differs] * (1 - PALE) + 255.0 * PALE
-    c[np.isnan(z)] = GREY
-    return np.asarray(np.round(c), dtype=np.uint8)
-
-
-def colorbar_image(width: int = 256, height: int = 14) -> NDArray[np.uint8]:
-    """Return the colour bar image (height, width, 3)."""
-    row = colormap(np.linspace(0.0, 1.0, width))
-    return np.repeat(row[None, :, :], height, axis=0)
-
-
 def pick(points: FloatArray, origin: FloatArray, direction: FloatArray, radius: float) -> int | None:
-    """Return the map point (index into ``points`` (N, 3)) a ray hits first, within ``radius``; None if none."""
+    """Return the map point (index into ``points`` (N, 3)) a ray hits, within ``radius``; None if none.
+
+    Of the points near the ray, those on the first surface it meets (within ``2 radius`` of the
+    nearest along it), and of these the one nearest the ray: a click on a disc's centre picks
+    that disc, not a neighbour a little closer to the camera.
+    """
     d = direction / max(float(np.linalg.norm(direction)), 1e-300)
     rel = points - origin[None, :]
     t = rel @ d
@@ -87,15 +72,8 @@ def pick(points: FloatArray, origin: FloatArray, direction: FloatArray, radius: 
     near = np.flatnonzero((off <= radius) & (t > 0))
     if len(near) == 0:
         return None
-    return int(near[np.argmin(t[near])])
-
-
-def disc_mesh(sides: int = 8) -> tuple[FloatArray, NDArray[np.int64]]:
-    """Return a unit disc in the xy plane facing +z: (sides + 1, 3) vertices and (sides, 3) faces."""
-    t = np.linspace(0.0, 2 * math.pi, sides, endpoint=False)
-    v = np.concatenate([[[0.0, 0.0, 0.0]], np.stack([np.cos(t), np.sin(t), np.zeros(sides)], axis=1)])
-    f = np.array([[0, 1 + k, 1 + (k + 1) % sides] for k in range(sides)], dtype=np.int64)
-    return v, f
+    front = near[t[near] <= float(np.min(t[near])) + 2.0 * radius]
+    return int(front[np.argmin(off[front])])
 
 
 def map_key(solved: Solved, finger: int, samples: int) -> str:
@@ -106,7 +84,7 @@ def map_key(solved: Solved, finger: int, samples: int) -> str:
     return json.dumps([data, finger, samples, str(solved.base_dir)], sort_keys=True)
 
 
-class MapHost(BrowserHost, HasUi, CanRequest, Protocol):
+class MapHost(BrowserHost, HasUi, HasView, CanRequest, Protocol):
     """What the Map folder (map and placements) uses of its browser's session."""
 
 
@@ -149,15 +127,21 @@ class MapLayer:
         self.key: str | None = None  # of the newest map asked for
         self.map: solver.StabilityMap | None = None  # the map on screen
         self.map_solved: Solved | None = None
-        self.discs: Any = None
+        #: the discs on screen: one image per face (``map_draw``), by face
+        self.discs: dict[int, Any] = {}
+        self._sheets: list[Sheet] = []
+        self._sheets_of: solver.StabilityMap | None = None  # the map ``_sheets`` were laid out for
+        self._drawn: tuple[solver.StabilityMap, bytes] | None = None  # the map and colours on screen
         self.maps_drawn = 0
         self.radius = 0.0
         self.show = gui.add_checkbox(
             "Show map", initial_value=False, hint="paint the selected finger's best stability over the faces"
         )
         self.samples = gui.add_slider("Map points", min=50, max=1000, step=50, initial_value=DEFAULT_SAMPLES)
-        self.bar = gui.add_image(colorbar_image(), label="z")
+        self.bar = gui.add_html(colorbar_html(None))
         self.scale = gui.add_markdown("Map off.")
+        #: what the last clicked disc holds (viser sends no hover events: a click tells)
+        self.picked = gui.add_markdown("", visible=False)
         #: the folder's progress bar (the placements' too)
         self.progress = gui.add_progress_bar(0.0, visible=False, animated=True)
         self.show.on_update(guarded(host, "Map", self._toggle))
@@ -195,10 +179,11 @@ class MapLayer:
         if not self.show.value:
             self.key = None
             with self.client.atomic():
-                if self.discs is not None:
-                    self.discs.remove()
-                    self.discs = None
+                self._remove_discs()
+                self.host.view.set_object_opacity(V.OBJECT_OPACITY)
                 self.scale.content = "Map off."
+                self.bar.content = colorbar_html(None)
+                self.picked.visible = False
             return
         self._refresh()
 
@@ -247,6 +232,11 @@ class MapLayer:
             f"finger {m.finger} there."
         )
 
+    def _remove_discs(self) -> None:
+        for handle in self.discs.values():
+            handle.remove()
+        self.discs, self._drawn = {}, None
+
     def _draw(self, current: Solved) -> None:
         m = self.map
         if m is None:
@@ -256,34 +246,58 @@ class MapLayer:
         lo, hi = (float(np.min(z[ok])), float(np.max(z[ok]))) if ok.any() else (0.0, 1.0)
         cur = tuple(x.value for x in current.plan.best.modes) if current.plan.stable else None
         colors = disc_colors(z, [r.modes for r in m.results], cur, (lo, hi))
-        body = m.scenario.body
-        self.radius = 0.45 * math.sqrt(sum(f.area for f in faces_of(body)) / max(len(z), 1))
-        pos = m.surface.points + 0.004 * body.extent * m.surface.normal
-        wxyz = wxyz_turning_z_to(m.surface.normal)
+        if self._sheets_of is not m:
+            body = m.scenario.body
+            self.radius = 0.45 * math.sqrt(sum(f.area for f in faces_of(body)) / max(len(z), 1))
+            lift = 0.004 * body.extent
+            self._sheets = sheets(faces_of(body), m.surface.points, m.surface.face, self.radius, lift)
+            self._sheets_of = m
         with self.client.atomic():
-            if self.discs is None or len(self.discs.batched_positions) != len(pos):
-                if self.discs is not None:
-                    self.discs.remove()
-                v, f = disc_mesh()
-                self.discs = self.client.scene.add_batched_meshes_simple(
-                    "/object/map/discs",
-                    v * self.radius,
-                    f,
-                    wxyz,
-                    pos,
-                    batched_colors=colors,
-                    lod="off",
-                    cast_shadow=False,
-                    receive_shadow=False,
-                    side="double",
-                )
-                self.discs.on_click(self._on_click)
-            else:
-                self.discs.batched_wxyzs, self.discs.batched_positions = wxyz, pos
-                self.discs.batched_colors = colors
+            if self._drawn is None or self._drawn[0] is not m or self._drawn[1] != colors.tobytes():
+                self._paint(colors)  # only when the colours changed: a drag of the mapped finger sends nothing
+                self._drawn = (m, colors.tobytes())
+            self.host.view.set_object_opacity(None)  # opaque: the discs behind the object stay hidden
             self.scale.content = self._scale_text(m, lo, hi)
+            self.bar.content = colorbar_html((lo, hi) if ok.any() else None)
         self.client.flush()
         self.maps_drawn += 1
+
+    def _paint(self, colors: Any) -> None:
+        """Send each face's image of discs (the same nodes updated in place while their size stays)."""
+        keep = {sh.face for sh in self._sheets}
+        for f in [f for f in self.discs if f not in keep]:
+            self.discs.pop(f).remove()
+        for sh in self._sheets:
+            img = sheet_image(sh, colors)
+            handle = self.discs.get(sh.face)
+            if handle is not None and handle.image.shape == img.shape:
+                handle.position, handle.wxyz = sh.centre, sh.wxyz
+                handle.image = img
+                continue
+            if handle is not None:
+                handle.remove()
+            handle = self.client.scene.add_image(
+                f"/object/map/faces/{sh.face}",
+                img,
+                sh.width,
+                sh.height,
+                format="png",
+                cast_shadow=False,
+                receive_shadow=False,
+                wxyz=sh.wxyz,
+                position=sh.centre,
+            )
+            handle.on_click(self._on_click)
+            self.discs[sh.face] = handle
+
+    def disc_text(self, k: int) -> str:
+        """Return what map point ``k`` holds: where it is, its best z and modes."""
+        m = self.map
+        assert m is not None
+        r = m.results[k]
+        p = ", ".join(f"{round(float(v), 3) + 0.0:g}" for v in m.surface.points[k])
+        z = "no stable mode" if r.stability is None else f"z = {r.stability:.3g}"
+        return f"Disc at ({p}) [m]: **{z}**, modes {mode_letters(r.modes)}."
 
     def _on_click(self, event: Any) -> None:
         try:
@@ -302,9 +316,11 @@ class MapLayer:
         k = pick(m.surface.points, origin, direction, 1.5 * self.radius)
         if k is None:
             return None
+        self.picked.content = self.disc_text(k)
+        self.picked.visible = True
         self.host.state.move_finger(m.finger, m.surface.points[k], -m.surface.normal[k])
         self.host.request(Request("edit"))
         return k
 
 
-__all__ = ["MapHost", "MapLayer", "colorbar_image", "disc_colors", "disc_mesh", "guarded", "map_key", "pick"]
+__all__ = ["MapHost", "MapLayer", "colorbar_image", "disc_colors", "guarded", "map_key", "pick"]

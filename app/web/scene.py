@@ -4,7 +4,7 @@
 ``/object`` through a ``Retained`` (nodes updated in place, those not drawn
 again removed):
 
-- ``/object/mesh/K`` (one translucent node per facet), ``/object/edges``, ``/object/com``,
+- ``/object/mesh/K`` (one translucent node per facet; opaque while the map shows: ``set_object_opacity``), ``/object/edges``, ``/object/com``,
   ``/object/gravity`` and ``/object/gravity/label``, ``/object/axes`` (the object frame: points are
   typed in it)
 - the contacts, fingers and motion of ``app.web.scene_parts`` (``/object/contacts/...``,
@@ -52,6 +52,8 @@ class SceneView:
         self._drag_callback = drag_callback
         self._sizes: V.Sizes | None = None
         self._mesh_cache: tuple[FloatArray, IntArray, FloatArray, list[Any]] | None = None
+        #: the object's opacity (None: opaque), ``set_object_opacity``
+        self.object_opacity: float | None = V.OBJECT_OPACITY
 
     def _mesh_parts(self, vertices: FloatArray, faces: IntArray) -> tuple[FloatArray, list[Any]]:
         """Return the mesh's feature edges and facet meshes (kept while the mesh stays the same)."""
@@ -92,6 +94,18 @@ class SceneView:
         finally:
             self.lock.release()
 
+    def set_object_opacity(self, opacity: float | None) -> None:
+        """Draw the object with ``opacity`` (None: opaque) from now on, at once (call inside ``client.atomic()``)."""
+        with self.lock:
+            self.object_opacity = opacity
+            if self._mesh_cache is not None and self.retained.handle("/object/mesh/0") is not None:
+                self._draw_object(self._mesh_cache[3])
+
+    def _draw_object(self, facets: list[Any]) -> None:
+        """The object, one node per facet (``view.facet_groups``)."""
+        for k, (fv, ff) in enumerate(facets):
+            self.retained.mesh(f"/object/mesh/{k}", fv, ff, V.OBJECT_COLOR, opacity=self.object_opacity, side="front")
+
     def draw(self, solved: Solved, dragging: int | None = None) -> None:
         """Draw the whole scene for ``solved`` (call inside ``client.atomic()``)."""
         with self.lock:
@@ -121,8 +135,7 @@ class SceneView:
         P.draw_contacts(R, solved.plan, S, per_newton, dragging)
         P.draw_fingers(R, solved, S, per_newton, dragging, self._register_drag)
         P.draw_motion(R, solved, S)
-        for k, (fv, ff) in enumerate(facets):  # the translucent object, one node per facet (view.facet_groups)
-            R.mesh(f"/object/mesh/{k}", fv, ff, V.OBJECT_COLOR, opacity=0.4, side="front")
+        self._draw_object(facets)
 
 
 __all__ = ["DragCallback", "HasScene", "SceneView"]

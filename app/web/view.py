@@ -33,6 +33,9 @@ NOMINAL_COLOR: Color = (35, 35, 35)  # near black: nominal forces
 MOTION_COLOR: Color = (100, 60, 200)  # violet: desired motion
 GRAVITY_COLOR: Color = (140, 86, 75)  # brown
 OBJECT_COLOR: Color = (176, 190, 208)
+#: The object is see-through (the cones and the centre of mass inside show), but opaque while the
+#: stability map is painted on it (the discs of the faces behind would show through).
+OBJECT_OPACITY = 0.4
 EDGE_COLOR: Color = (70, 80, 95)
 FMAX_COLOR: Color = (150, 150, 150)
 

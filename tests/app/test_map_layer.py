@@ -8,9 +8,13 @@ from typing import Any
 
 import numpy as np
 import pytest
+from viser.transforms import SO3
 
 import solver
+from app.web import view as V
+from app.web.map_draw import colorbar_html, colorbar_image, mode_letters, sheet_image, sheets, tick_values
 from app.web.map_layer import disc_colors, pick
+from solver.mechanics.faces import faces_of
 from tests.app_harness import PINCH, connect, fire, on_screen, running_planner
 from tests.helpers import wait_until
 
@@ -28,6 +32,9 @@ def test_colours_and_picking() -> None:
     pts = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0]])
     assert pick(pts, np.array([0.0, 0.0, 5.0]), np.array([0.0, 0.0, -1.0]), 0.1) == 0  # the first one along
     assert pick(pts, np.array([0.5, 3.0, 5.0]), np.array([0.0, 0.0, -1.0]), 0.1) is None
+    # a click on a disc's centre picks that disc, not its neighbour a little nearer the camera
+    tilted = np.array([[0.0, 0.0, 0.0], [0.12, 0.0, 0.05]])
+    assert pick(tilted, np.array([0.0, 0.0, 5.0]), np.array([0.0, 0.0, -1.0]), 0.15) == 0
 
 
 def test_map_layer_in_process() -> None:
@@ -38,7 +45,7 @@ def test_map_layer_in_process() -> None:
         fire(s, layer.show, True)
         _wait(lambda: layer.maps_drawn >= 1)
         m = layer.map
-        assert m.finger == 0 and len(m.results) == 50 and layer.discs is not None
+        assert m.finger == 0 and len(m.results) == 50 and layer.discs
         assert "points stable" in layer.scale.content
         # another finger moves: the map is computed again, in the background
         first = m
@@ -87,4 +94,76 @@ def test_selecting_another_finger_maps_it() -> None:
         _wait(lambda: layer.map.finger == 1)
         assert s.ui.selected == 1
         fire(s, layer.show, False)
-        assert layer.discs is None and layer.scale.content == "Map off."
+        assert not layer.discs and layer.scale.content == "Map off."
+
+
+def test_disc_colours_are_the_bars_at_the_same_z() -> None:
+    """Each disc's colour, and the pixel at its centre in its face's image, is the bar's colour at its z."""
+    rng = np.random.default_rng(3)
+    lo, hi = 0.7, 3.1
+    z = rng.uniform(lo, hi, 200)
+    z[[0, 1]] = lo, hi
+    c = disc_colors(z, [("force",)] * len(z), ("force",), (lo, hi))
+    bar = colorbar_image(width=1024)[0]
+    col = np.round((z - lo) / (hi - lo) * (len(bar) - 1)).astype(int)
+    assert np.abs(c.astype(int) - bar[col].astype(int)).max() <= 1  # the bar's own pixel at that z
+    body = solver.load_scenario(PINCH).body
+    faces = faces_of(body)
+    pts = np.array([[0.3, -0.2, 0.5], [-0.6, 0.4, 0.5], [1.0, 0.1, 0.0]])  # two on the top face, one on x = 1
+    face_of = np.array(
+        [next(f.index for f in faces if np.allclose(f.normal, n)) for n in ([0, 0, 1],) * 2 + ([1, 0, 0],)]
+    )
+    for sh in sheets(faces, pts, face_of, 0.1, 0.004):
+        img = sheet_image(sh, c[: len(pts)])
+        for k, (cx, cy) in zip(sh.points, sh.pixels, strict=True):
+            assert tuple(img[round(cy), round(cx)]) == (*c[k], 255)  # unlit: the very colour, opaque
+            # the pixel lies on the map point, just outside the face (viser: x right, y down the rows)
+            w, h = sh.width, sh.height
+            local = np.array([-w / 2 + (cx + 0.5) * w / sh.shape[1], -h / 2 + (cy + 0.5) * h / sh.shape[0], 0.0])
+            rot = SO3(np.asarray(sh.wxyz)).as_matrix()
+            np.testing.assert_allclose(sh.centre + rot @ local, pts[k] + 0.004 * faces[sh.face].normal, atol=1e-9)
+
+
+def test_the_colour_bar_has_ticks() -> None:
+    assert tick_values(1.0, 3.0) == [1.0, 1.5, 2.0, 2.5, 3.0]
+    page = colorbar_html((1.0, 3.0))
+    ticks = [t.split("</div>")[1] for t in page.split('class="graspless-tick"')[1:]]
+    assert ticks == ["1", "1.5", "2", "2.5", "3"]
+    assert "left:0%" in page and "left:50%" in page and "left:100%" in page
+    near_zero = colorbar_html((-1e-4, 2.372))
+    assert "-0<" not in near_zero and ">2.37<" in near_zero
+    assert "graspless-tick" not in colorbar_html(None)  # no map: the bar alone
+    assert mode_letters(("force", "position")) == "F P" and mode_letters(None) == "none"
+
+
+def test_the_object_is_opaque_while_the_map_shows_and_a_click_tells_z_and_modes() -> None:
+    with running_planner(PINCH) as planner:
+        _, (s,) = connect(planner, 1)
+        layer: Any = s.map_layer  # its map, once drawn
+        mesh = lambda: s.view.retained.handle("/object/mesh/0")  # noqa: E731
+        assert s.view.object_opacity == V.OBJECT_OPACITY and mesh().opacity == V.OBJECT_OPACITY
+        fire(s, layer.samples, 50)
+        fire(s, layer.show, True)
+        _wait(lambda: layer.maps_drawn >= 1)
+        assert s.view.object_opacity is None and mesh().opacity is None  # opaque: no discs through the box
+        assert layer.bar.content.count("graspless-tick") == 5
+        # a new plan (another finger moved) keeps the object opaque
+        s.state.move_finger(1, np.array([0.3, -1.0, 0.1]))
+        from app.web.request import Request
+
+        s.request(Request("edit"))
+        _wait(lambda: layer.maps_drawn >= 2)
+        assert s.wait_idle(120) and mesh().opacity is None
+        m, good = layer.map, on_screen(s)
+        k = int(np.nanargmax(m.stability))
+        p, n = m.surface.points[k], m.surface.normal[k]
+        origin = good.pose.to_world(p + 3.0 * n)
+        assert not layer.picked.visible
+        assert layer.click(origin, good.pose.to_world(p) - origin) == k
+        r = m.results[k]
+        assert layer.picked.visible and f"z = {r.stability:.3g}" in layer.picked.content
+        assert f"modes {mode_letters(r.modes)}." in layer.picked.content and r.modes is not None
+        assert s.wait_idle(120)
+        fire(s, layer.show, False)
+        assert s.view.object_opacity == V.OBJECT_OPACITY and mesh().opacity == V.OBJECT_OPACITY
+        assert not layer.discs and not layer.picked.visible
