@@ -4,9 +4,9 @@
 ``/object`` through a ``Retained`` (nodes updated in place, those not drawn
 again removed):
 
-- ``/object/mesh/K`` (one translucent node per facet; opaque while the map shows: ``set_object_opacity``), ``/object/edges``, ``/object/com``,
-  ``/object/gravity`` and ``/object/gravity/label``, ``/object/axes`` (the object frame: points are
-  typed in it)
+- ``/object/mesh/K`` (one translucent node per facet; opaque while the map shows:
+  ``set_object_opacity``), ``/object/edges``, ``/object/com``, ``/object/gravity`` and
+  ``/object/gravity/label``, ``/object/axes`` (the object frame: points are typed in it)
 - the contacts, fingers and motion of ``app.web.scene_parts`` (``/object/contacts/...``,
   ``/object/fingers/...``, ``/object/motion/...``, ``/object/drag_point``)
 - ``/floor`` and ``/world/...`` in the world frame
@@ -102,7 +102,7 @@ class SceneView:
                 self._draw_object(self._mesh_cache[3])
 
     def _draw_object(self, facets: list[Any]) -> None:
-        """The object, one node per facet (``view.facet_groups``)."""
+        """Draw the object, one node per facet (``view.facet_groups``)."""
         for k, (fv, ff) in enumerate(facets):
             self.retained.mesh(f"/object/mesh/{k}", fv, ff, V.OBJECT_COLOR, opacity=self.object_opacity, side="front")
 
