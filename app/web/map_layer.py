@@ -22,6 +22,7 @@ from __future__ import annotations
 import json
 import logging
 import math
+import threading
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -124,6 +125,9 @@ class MapLayer:
         gui = self.client.gui
         self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="graspless-map")
         self.worker: LatestOnly[_Job] = LatestOnly(self._pool, self._compute)
+        #: re-dims the discs for a new plan on the map's thread (painting faces costs a drag update too much)
+        self.painter: LatestOnly[Solved] = LatestOnly(self._pool, self._draw)
+        self._draw_lock = threading.Lock()  # a draw and "Show map" off, one at a time
         self.key: str | None = None  # of the newest map asked for
         self.map: solver.StabilityMap | None = None  # the map on screen
         self.map_solved: Solved | None = None
@@ -153,11 +157,12 @@ class MapLayer:
         """Stop computing (a running chunk gives up)."""
         self.key = None
         self.worker.close()
+        self.painter.close()
         self._pool.shutdown(wait=False, cancel_futures=True)
 
     def wait_idle(self, timeout: float = 60.0) -> bool:
-        """Block until no map is being computed (tests)."""
-        return self.worker.wait_idle(timeout)
+        """Block until no map is being computed or painted (tests)."""
+        return self.worker.wait_idle(timeout) and self.painter.wait_idle(timeout)
 
     # ---- the map
 
@@ -173,12 +178,12 @@ class MapLayer:
             self.key = key
             self.worker.submit(_Job(solved, finger, int(self.samples.value), key))
         elif self.map is not None:
-            self._draw(solved)
+            self.painter.submit(solved)
 
     def _toggle(self) -> None:
         if not self.show.value:
             self.key = None
-            with self.client.atomic():
+            with self._draw_lock, self.client.atomic():
                 self._remove_discs()
                 self.host.view.set_object_opacity(V.OBJECT_OPACITY)
                 self.scale.content = "Map off."
@@ -238,9 +243,11 @@ class MapLayer:
         self.discs, self._drawn = {}, None
 
     def _draw(self, current: Solved) -> None:
-        m = self.map
-        if m is None:
-            return
+        with self._draw_lock:
+            if self.map is not None and self.show.value and not self.host.closed:
+                self._draw_map(self.map, current)
+
+    def _draw_map(self, m: solver.StabilityMap, current: Solved) -> None:
         z = m.stability
         ok = ~np.isnan(z)
         lo, hi = (float(np.min(z[ok])), float(np.max(z[ok]))) if ok.any() else (0.0, 1.0)

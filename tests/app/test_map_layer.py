@@ -167,3 +167,39 @@ def test_the_object_is_opaque_while_the_map_shows_and_a_click_tells_z_and_modes(
         fire(s, layer.show, False)
         assert s.view.object_opacity == V.OBJECT_OPACITY and mesh().opacity == V.OBJECT_OPACITY
         assert not layer.discs and not layer.picked.visible
+
+
+def test_a_new_plan_repaints_on_the_maps_thread_and_only_new_colours() -> None:
+    """Re-dimming for a plan of the mapped finger never runs in the plan's thread; same colours send nothing."""
+    import threading
+
+    with running_planner(PINCH) as planner:
+        _, (s,) = connect(planner, 1)
+        layer: Any = s.map_layer  # its map, once drawn
+        fire(s, layer.samples, 50)
+        fire(s, layer.show, True)
+        _wait(lambda: layer.maps_drawn >= 1)
+        assert layer.wait_idle(120)
+        painted: list[int] = []
+        paint = layer._paint
+
+        def counted(colors: Any) -> None:
+            painted.append(1)
+            paint(colors)
+
+        layer._paint = counted
+        release, entered = threading.Event(), threading.Event()
+        draw_map = layer._draw_map
+
+        def held(m: Any, current: Any) -> None:
+            entered.set()
+            assert release.wait(60)
+            draw_map(m, current)
+
+        layer._draw_map = held
+        drawn = layer.maps_drawn
+        layer.on_plan(on_screen(s))  # the same map (only the mapped finger could differ): a re-dim ...
+        assert entered.wait(60) and layer.maps_drawn == drawn  # ... returned while the map's thread paints
+        release.set()
+        assert layer.wait_idle(120) and layer.maps_drawn == drawn + 1
+        assert painted == []  # the same modes on screen: the same colours, no image sent again
