@@ -1,12 +1,12 @@
 """How the Map layer looks: the colour scale, its bar with ticks, and the discs painted on each face.
 
-The discs are drawn as one image per face (``/object/map/faces/F``), lying on
+The discs are drawn as images on each face (``/object/map/faces/F-T``), lying on
 the face just outside it.  viser draws a scene image unlit and without tone
 mapping (a basic material), and its pixels reach the screen as they are sent,
 so a disc shows exactly the colour of the bar at its z.  Shaded meshes would
 not: their per-instance colours are lit, tone mapped and taken as linear
-values (dark viridis turned magenta).  An image covers its face's extent only
-(its transparent corners would hide what lies behind them).
+values (dark viridis turned magenta).  An image lies inside its face only (``Sheet.tiles``): a transparent
+corner hanging beyond it would hide what is drawn behind it later (the floor).
 
 An image's pixel (row i, column j) lies at ``x = -W/2 + (j + 1/2) p``,
 ``y = -H/2 + (i + 1/2) p`` in its own frame (p the pixel size, W x H the
@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 from viser.transforms import SO3
 
-from solver.mechanics.faces import Face
+from solver.mechanics.faces import Face, segment_distance
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -114,22 +114,41 @@ def mode_letters(modes: tuple[str, ...] | None) -> str:
     return " ".join("F" if m == "force" else "P" for m in modes)
 
 
+#: A face is cut into at most about this many strips of rows (a triangle: one tile per strip).
+MAX_STRIPS = 48
+#: A tile holds whole rows of pixels of its face: (first row, end row, first column, end column).
+Tile = tuple[int, int, int, int]
+
+
 @dataclass(frozen=True)
 class Sheet:
-    """Where one face's image of discs lies (object frame) and which map points are on it.
+    """Where one face's image of discs lies (object frame), which map points are on it, how it is cut.
 
     ``points``: indices into the map's points; ``pixels`` (k, 2): their (column, row) in the image.
+    ``tiles``: rectangles of the image lying inside the face, together covering it (a rectangular
+    face is one tile; a triangle is cut into strips, so that no transparent corner hangs beyond it).
     """
 
     face: int
     centre: FloatArray
     wxyz: FloatArray
+    u: FloatArray
+    v: FloatArray
     width: float
     height: float
     shape: tuple[int, int]
     points: IntArray
     pixels: FloatArray
     radius_px: float
+    tiles: tuple[Tile, ...]
+
+    def tile_place(self, tile: Tile) -> tuple[FloatArray, float, float]:
+        """Return a tile's centre (object frame) and its width and height [m]."""
+        i0, i1, j0, j1 = tile
+        px = self.width / self.shape[1]
+        x = -self.width / 2 + 0.5 * (j0 + j1) * px
+        y = -self.height / 2 + 0.5 * (i0 + i1) * px
+        return self.centre + x * self.u + y * self.v, (j1 - j0) * px, (i1 - i0) * px
 
 
 def _axes(normal: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -146,6 +165,46 @@ def _frame(u: FloatArray, v: FloatArray, n: FloatArray) -> FloatArray:
     return np.asarray(SO3.from_matrix(np.stack([u, v, n], axis=1)).wxyz, dtype=float)
 
 
+def _inside(triangles_uv: FloatArray, pu: FloatArray, pv: FloatArray, eps: float) -> NDArray[np.bool_]:
+    """Whether each point (pu, pv) lies in one of the triangles (k, 3, 2), within ``eps``."""
+    inside = np.zeros(pu.shape, dtype=bool)
+    for a, b, c in triangles_uv:
+        e = [(b, a), (c, b), (a, c)]
+        sides = [(q[0] - p[0]) * (pv - p[1]) - (q[1] - p[1]) * (pu - p[0]) for q, p in e]
+        area = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+        sign = 1.0 if area >= 0 else -1.0
+        inside |= np.all([sign * sd >= -eps for sd in sides], axis=0)
+    return inside
+
+
+def _tiles(mask: NDArray[np.bool_], strip: int) -> tuple[Tile, ...]:
+    """Cut the True pixels into rectangles: per strip of rows, the runs of columns inside on all of them.
+
+    A run continuing one of the strip above (same columns) extends that rectangle.
+    """
+    used = np.flatnonzero(mask.any(axis=1))
+    if len(used) == 0:
+        return ()
+    first, end = int(used[0]), int(used[-1]) + 1
+    done: list[list[int]] = []
+    open_: dict[tuple[int, int], list[int]] = {}
+    for i0 in range(first, end, strip):
+        i1 = min(i0 + strip, end)
+        full = np.concatenate([[False], mask[i0:i1].all(axis=0), [False]])
+        edges = np.flatnonzero(np.diff(full.astype(np.int8)))
+        runs = list(zip(edges[::2].tolist(), edges[1::2].tolist(), strict=True))
+        now: dict[tuple[int, int], list[int]] = {}
+        for j0, j1 in runs:
+            rect = open_.pop((j0, j1), None)
+            if rect is None:
+                rect = [i0, i1, j0, j1]
+                done.append(rect)
+            rect[1] = i1
+            now[(j0, j1)] = rect
+        open_ = now
+    return tuple((a, b, c, d) for a, b, c, d in done)
+
+
 def sheets(faces: Sequence[Face], points: FloatArray, face_of: IntArray, radius: float, lift: float) -> list[Sheet]:
     """Return one sheet per face holding map points: the face's extent, ``lift`` outside it."""
     out = []
@@ -153,9 +212,10 @@ def sheets(faces: Sequence[Face], points: FloatArray, face_of: IntArray, radius:
         face = faces[f]
         n = np.asarray(face.normal, float)
         u, v = _axes(n)
+        plane = np.stack([u, v], axis=1)
         corners = face.triangles.reshape(-1, 3)
         origin = corners[0]
-        uv = (corners - origin) @ np.stack([u, v], axis=1)
+        uv = (corners - origin) @ plane
         lo, hi = uv.min(axis=0), uv.max(axis=0)
         px = max(radius / DISC_PIXELS, float(np.max(hi - lo)) / MAX_SHEET_PIXELS)
         cols, rows = (math.ceil(float(s) / px) for s in hi - lo)
@@ -163,9 +223,17 @@ def sheets(faces: Sequence[Face], points: FloatArray, face_of: IntArray, radius:
         mid = lo + np.array([width, height]) / 2.0
         centre = origin + mid[0] * u + mid[1] * v + lift * n
         idx = np.flatnonzero(face_of == f)
-        puv = (points[idx] - origin) @ np.stack([u, v], axis=1)
-        pixels = (puv - lo) / px - 0.5
-        out.append(Sheet(f, centre, _frame(u, v, n), width, height, (rows, cols), idx, pixels, radius / px))
+        pixels = ((points[idx] - origin) @ plane - lo) / px - 0.5
+        jj, ii = np.meshgrid(np.arange(cols), np.arange(rows))
+        tri_uv = (face.triangles - origin) @ plane
+        pu, pv = lo[0] + (jj + 0.5) * px, lo[1] + (ii + 0.5) * px
+        mask = _inside(tri_uv, pu, pv, 1e-9 * px)  # pixels whose whole square is on the face:
+        on = origin + pu.reshape(-1, 1) * u + pv.reshape(-1, 1) * v
+        mask &= (segment_distance(on, face.edges) >= math.sqrt(0.5) * px).reshape(mask.shape)
+        tiles = _tiles(mask, max(2, math.ceil(0.5 * radius / px), math.ceil(rows / MAX_STRIPS)))
+        out.append(
+            Sheet(f, centre, _frame(u, v, n), u, v, width, height, (rows, cols), idx, pixels, radius / px, tiles)
+        )
     return out
 
 
@@ -200,6 +268,7 @@ __all__ = [
     "STOPS",
     "TICKS",
     "Sheet",
+    "Tile",
     "colorbar_html",
     "colorbar_image",
     "colormap",

@@ -3,7 +3,7 @@
 Each map point is a small disc on its face, coloured by the best stability z
 there (a colour bar with ticks in the panel), grey where no combination
 is stable, pale where the best modes differ from the current ones.  The discs
-are one unlit image per face (``app.web.map_draw``: exactly the bar's colours),
+are unlit images lying inside each face (``app.web.map_draw``: exactly the bar's colours),
 and the object is drawn opaque while they show (the faces behind stay hidden).  The map
 is computed on a thread of its own (``solver.stability_map``, newest request
 only, a stale computation gives up at its next chunk), so dragging never
@@ -12,7 +12,7 @@ A click on a disc moves the selected finger there and shows the disc's z and
 modes (viser 1.1 sends clicks, not hover, to the server).  The Map folder's
 placements are ``app.web.placements``.
 
-Scene paths: ``/object/map/faces/F``.  The layer only reads frozen results
+Scene paths: ``/object/map/faces/F-T`` (face F's tile T).  The layer only reads frozen results
 (``Solved``, ``StabilityMap``) and draws inside ``client.atomic()``; the
 session calls ``on_plan`` after each plan it draws.
 """
@@ -131,8 +131,8 @@ class MapLayer:
         self.key: str | None = None  # of the newest map asked for
         self.map: solver.StabilityMap | None = None  # the map on screen
         self.map_solved: Solved | None = None
-        #: the discs on screen: one image per face (``map_draw``), by face
-        self.discs: dict[int, Any] = {}
+        #: the discs on screen: images lying inside the faces (``map_draw``), by (face, tile)
+        self.discs: dict[tuple[int, int], Any] = {}
         self._sheets: list[Sheet] = []
         self._sheets_of: solver.StabilityMap | None = None  # the map ``_sheets`` were laid out for
         self._drawn: tuple[solver.StabilityMap, bytes] | None = None  # the map and colours on screen
@@ -270,32 +270,34 @@ class MapLayer:
         self.maps_drawn += 1
 
     def _paint(self, colors: Any) -> None:
-        """Send each face's image of discs (the same nodes updated in place while their size stays)."""
-        keep = {sh.face for sh in self._sheets}
-        for f in [f for f in self.discs if f not in keep]:
-            self.discs.pop(f).remove()
-        for sh in self._sheets:
-            img = sheet_image(sh, colors)
-            handle = self.discs.get(sh.face)
+        """Send the faces' images of discs (the same nodes updated in place while their size stays)."""
+        want = {(sh.face, t): (sh, tile) for sh in self._sheets for t, tile in enumerate(sh.tiles)}
+        for key in [key for key in self.discs if key not in want]:
+            self.discs.pop(key).remove()
+        images = {sh.face: sheet_image(sh, colors) for sh in self._sheets}
+        for (f, t), (sh, (i0, i1, j0, j1)) in want.items():
+            img = np.ascontiguousarray(images[f][i0:i1, j0:j1])
+            centre, width, height = sh.tile_place((i0, i1, j0, j1))
+            handle = self.discs.get((f, t))
             if handle is not None and handle.image.shape == img.shape:
-                handle.position, handle.wxyz = sh.centre, sh.wxyz
+                handle.position, handle.wxyz = centre, sh.wxyz
                 handle.image = img
                 continue
             if handle is not None:
                 handle.remove()
             handle = self.client.scene.add_image(
-                f"/object/map/faces/{sh.face}",
+                f"/object/map/faces/{f}-{t}",
                 img,
-                sh.width,
-                sh.height,
+                width,
+                height,
                 format="png",
                 cast_shadow=False,
                 receive_shadow=False,
                 wxyz=sh.wxyz,
-                position=sh.centre,
+                position=centre,
             )
             handle.on_click(self._on_click)
-            self.discs[sh.face] = handle
+            self.discs[(f, t)] = handle
 
     def disc_text(self, k: int) -> str:
         """Return what map point ``k`` holds: where it is, its best z and modes."""

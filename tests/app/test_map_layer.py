@@ -124,6 +124,37 @@ def test_disc_colours_are_the_bars_at_the_same_z() -> None:
             np.testing.assert_allclose(sh.centre + rot @ local, pts[k] + 0.004 * faces[sh.face].normal, atol=1e-9)
 
 
+def test_the_images_lie_inside_their_faces() -> None:
+    """A wedge's triangles are cut into strips inside them; each rectangle is one tile; discs are covered."""
+    from solver.studies.surface_points import surface_points
+    from tests.app_harness import SCEN
+
+    body = solver.load_scenario(SCEN / "mesh-wedge.json").body
+    faces = faces_of(body)
+    sp = surface_points(body, 300, None, 0, None)
+    found = sheets(faces, sp.points, sp.face, 0.1, 0.0)
+    assert sorted(len(sh.tiles) > 1 for sh in found) == [False, False, False, True, True]  # 2 triangles
+    covered = 0
+    for sh in found:
+        face = faces[sh.face]
+        px = sh.width / sh.shape[1]
+        for tile in sh.tiles:
+            centre, w, h = sh.tile_place(tile)
+            for sx, sy in ((-1, -1), (-1, 1), (1, -1), (1, 1)):
+                corner = centre + sx * w / 2 * sh.u + sy * h / 2 * sh.v
+                on_face = any(_in_triangle(corner, t) for t in face.triangles)
+                assert on_face or float(face.edge_distance(corner[None, :])[0]) < 1e-6 + px * 1e-3, corner
+        for cx, cy in sh.pixels:
+            covered += any(i0 <= cy < i1 and j0 <= cx < j1 for i0, i1, j0, j1 in sh.tiles)
+    assert covered == len(sp.points)  # every disc centre is drawn (and clickable)
+
+
+def _in_triangle(p: np.ndarray, tri: np.ndarray) -> bool:
+    a, b, c = tri
+    n = np.cross(b - a, c - a)
+    return all(float(np.cross(q - o, p - o) @ n) >= -1e-12 for o, q in ((a, b), (b, c), (c, a)))
+
+
 def test_the_colour_bar_has_ticks() -> None:
     assert tick_values(1.0, 3.0) == [1.0, 1.5, 2.0, 2.5, 3.0]
     page = colorbar_html((1.0, 3.0))
