@@ -164,6 +164,10 @@ def test_the_colour_bar_has_ticks() -> None:
     near_zero = colorbar_html((-1e-4, 2.372))
     assert "-0<" not in near_zero and ">2.37<" in near_zero
     assert "graspless-tick" not in colorbar_html(None)  # no map: the bar alone
+    # the bar is the discs' scale: viridis' stops at 0, 25, 50, 75 and 100 %, interpolated linearly in sRGB
+    bar = colorbar_image(width=5)[0]
+    for k, pct in enumerate((0, 25, 50, 75, 100)):
+        assert f"rgb({bar[k][0]},{bar[k][1]},{bar[k][2]}) {pct}%" in page
     assert mode_letters(("force", "position")) == "F P" and mode_letters(None) == "none"
 
 
