@@ -94,3 +94,35 @@ def test_a_stale_analysis_is_not_exported() -> None:
     # once the new plan is on screen, the old answers are dropped
     a.on_solved(new.plan, dragging=False)
     assert a.plan_analysis(old.plan) is None
+
+
+def test_export_after_a_new_plan_has_only_its_analysis(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The bracket of the plan before an edit is not exported with the new plan while its own is computing."""
+    import threading
+
+    from app.web.request import Request
+
+    with running_planner(PINCH) as planner:
+        _, (s,) = connect(planner, 1)
+        wait_until(lambda: s.analysis.state.view().bracket is not None, 120, "the bracket computed")
+        old = s.analysis.state.view()
+        gate = threading.Event()
+        planner.analysis_executor.submit(gate.wait, 60)  # the new plan's bracket waits behind this
+        try:
+            s.state.move_finger(1, np.array([0.3, -1.0, 0.1]))
+            s.request(Request("edit"))
+            assert s.wait_idle(120)
+            view = s.analysis.state.view()
+            assert view.plan is on_screen(s).plan and view.plan is not old.plan
+            assert view.bracket is None and view.pending  # the new plan's bracket: not yet
+            doc = _exported(s, monkeypatch)
+        finally:
+            gate.set()
+    validate(doc, "plan")
+    assert doc["scenario"]["fingers"][1]["point"] == [0.3, -1.0, 0.1]
+    assert "stability_bracket" not in doc["best"]  # the old plan's bracket is not this plan's
+    assert view.cheap is not None and view.cheap.band is not None  # the cheap parts came with the solve ...
+    got = doc["best"]["f_com_band"]
+    assert [b is None for b in got] == [b is None for b in view.cheap.band]  # ... and are its own
+    for g, b in zip(got, view.cheap.band, strict=True):
+        assert b is None or g == pytest.approx(list(b), rel=1e-12)
