@@ -4,8 +4,9 @@ The file (``docs/guide/file-formats.md``; its vocabulary and reading: ``solver.i
 read (defaults filled in), the status, ``best`` and its ``equivalent`` choices, every combination of the
 search in search order (a compact listing says where each stands in the order, and counts the rest), the
 contacts with the best's modes and nominal forces, the solver's counts, and the objective and analysis
-where the plan has them.  Numbers are strict JSON (``plan_file.number``: no NaN, no infinity, no negative
-zero).
+where the plan has them, and the fingers no fingertip can reach where there are any
+(``unreachable_fingers``: ``solver.mechanics.reach``).  Numbers are strict JSON (``plan_file.number``: no
+NaN, no infinity, no negative zero).
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from solver.io.plan_file import PLAN_FORMAT, number
+from solver.mechanics.reach import unreachable_fingers
 
 if TYPE_CHECKING:
     from solver.formulation.search import Combination, CombinationSummary
@@ -125,6 +127,9 @@ def plan_to_dict(plan: Plan) -> dict[str, Any]:
         from solver.analysis import analysis_keys
 
         analysis_keys(out, plan.analysis)
+    unreachable = unreachable_fingers(plan.scenario, tol=plan.tol)
+    if unreachable:  # a fingertip cannot get under the table: the plan says so, its numbers as they are
+        out["unreachable_fingers"] = [u.to_dict() for u in unreachable]
     if plan.nominal is not None:
         out["nominal_forces"] = {
             "status": plan.nominal.status.value,

@@ -28,6 +28,11 @@ class Tolerances:
     floor_height : float
         Hull vertices within this height of the lowest one, relative to the
         largest extent, are floor contacts.
+    against_face : float
+        An environment contact presses a face flat (the face lies against the
+        environment, ``mechanics.reach``) when its normal is opposite the
+        face's outward normal to this (1 - cos of the angle between them) and
+        the face's corners lie within ``on_surface`` of the contact's plane.
     velocity : float
         A contact velocity component below this, relative to the motion's
         scale (|linear| + |angular| * extent), counts as zero.
@@ -119,6 +124,7 @@ class Tolerances:
     on_surface: float = 1e-3
     on_face: float = 1e-6
     floor_height: float = 1e-6
+    against_face: float = 1e-6
     velocity: float = 1e-9
     unit_normal: float = 1e-3
     tie: float = 1e-6

@@ -13,6 +13,7 @@ from app.cli.study_options import (
     add_common,
     check_workers,
     fail,
+    int_list,
     progress_bar,
     study_error_message,
     where,
@@ -32,6 +33,9 @@ def configure(p: argparse.ArgumentParser) -> None:
         metavar="N",
         help=f"number of points (default 500; at most {MAX_SAMPLES})",
     )
+    p.add_argument(
+        "--allow-faces", metavar="0,3,...", help="faces the points may lie on (default: every face a fingertip reaches)"
+    )
     p.add_argument("--plot", metavar="F.html|F.png", help="also write a 3D plot of the map (plotly)")
     add_common(p)
 
@@ -39,6 +43,7 @@ def configure(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Compute and write the map (and its plot); the exit status."""
     import solver
+    from solver.mechanics.reach import reach_of
     from solver.studies.stability_map import check_finger, stability_map
     from solver.studies.surface_points import StudyError, surface_points
     from solver.studies.where import MAP_POINT_SECONDS
@@ -47,9 +52,11 @@ def run(args: argparse.Namespace) -> int:
         check_workers(args)
         if args.plot is not None and Path(args.plot).suffix.lower() not in (".html", ".png"):
             raise OptionError(f"--plot: must end in .html or .png, got {args.plot!r}")
+        faces = int_list(args.allow_faces, "--allow-faces")
         scenario = solver.load_scenario(input_path(args.scenario))
         check_finger(scenario, args.finger)
-        surface_points(scenario.body, args.samples, args.margin, args.seed)  # bad margin/samples before any work
+        reach = reach_of(scenario, args.margin)
+        surface_points(scenario.body, args.samples, args.margin, args.seed, faces, reach)  # bad options before work
     except OptionError as exc:
         return fail("map", str(exc))
     except StudyError as exc:
@@ -61,7 +68,14 @@ def run(args: argparse.Namespace) -> int:
     try:
         with choice.executor() as ex:
             result = stability_map(
-                scenario, args.finger, args.samples, args.margin, args.seed, executor=ex, progress=update
+                scenario,
+                args.finger,
+                args.samples,
+                args.margin,
+                args.seed,
+                allow_faces=faces,
+                executor=ex,
+                progress=update,
             )
     finally:
         close()

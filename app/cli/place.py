@@ -52,7 +52,10 @@ def run(args: argparse.Namespace) -> int:
         margin = default_margin(scenario.body) if args.margin is None else args.margin
         if not margin >= 0.0:
             raise StudyError("margin", f"must be 0 or more, got {args.margin}")
-        candidates(scenario.body, 64, margin, np.random.default_rng(0), faces)  # room on the faces?
+        from solver.mechanics.reach import reach_of
+
+        reach = reach_of(scenario, margin)
+        candidates(scenario.body, 64, margin, np.random.default_rng(0), faces, reach)  # room on the faces?
     except OptionError as exc:
         return fail("place", str(exc))
     except StudyError as exc:

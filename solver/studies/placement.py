@@ -48,6 +48,7 @@ from numpy.typing import NDArray
 from solver.io.scenario import Scenario
 from solver.mechanics.contacts import tangent_basis
 from solver.mechanics.faces import Face, faces_of
+from solver.mechanics.reach import reach_over
 from solver.studies.along import Along, solve_along, spread_order
 from solver.studies.cma_es import spread, strategy
 from solver.studies.executor import Executor
@@ -165,7 +166,8 @@ class _Search:
         self.plans = 0
         self.rng = np.random.default_rng(seed)
         self.faces = faces_of(scenario.body)
-        self.pool = candidates(scenario.body, POOL, margin, self.rng, allow_faces)
+        self.reach = reach_over(self.along or (scenario,), margin)  # never under the table, at any sample
+        self.pool = candidates(scenario.body, POOL, margin, self.rng, allow_faces, self.reach)
         if clearance is not None:
             self.pool = _clear_of_floor(self.pool, self.heights(self.pool.points) >= clearance)
         self.allowed = set(int(f) for f in np.unique(self.pool.face))
@@ -180,10 +182,11 @@ class _Search:
         return self.budget - self.solves
 
     def valid(self, P: FloatArray) -> bool:
-        """No two fingers (moved or fixed) closer than ``sep``; with a clearance, none nearer the floor."""
+        """No two fingers closer than ``sep``, none nearer the environment than the margin (or the clearance)."""
         allp = np.concatenate([P, self.fixed])
         d = np.linalg.norm(allp[:, None, :] - allp[None, :, :], axis=2)
         apart = bool(np.all(d[np.triu_indices(len(allp), 1)] >= self.sep))
+        apart = apart and bool(np.all(self.reach.heights(P) >= self.reach.margin))
         return apart and (self.clearance is None or bool(np.all(self.heights(P) >= self.clearance)))
 
     def heights(self, P: FloatArray) -> FloatArray:
@@ -505,8 +508,9 @@ def place(  # noqa: PLR0913  (the public API's options, all but the first five k
     """Return the best distinct placements of ``fingers`` (None: all) found with at most ``budget`` solves.
 
     ``allow_faces``: face indices (as in the map file) the fingers may go on
-    (None: every face).  ``margin`` [m] from the edges (None: 2 % of the
-    extent); fingers stay twice the margin apart.  ``executor`` runs the
+    (None: every face).  Faces lying against the environment, and points
+    nearer it than the margin, are never offered (``solver.mechanics.reach``).
+    ``margin`` [m] from the edges (None: 2 % of the extent); fingers stay twice the margin apart.  ``executor`` runs the
     global stage's solves; ``progress(solves, budget)`` reports.  Raises
     ``StudyError`` naming ``fingers``, ``budget``, ``margin`` or ``allow_faces``.
 

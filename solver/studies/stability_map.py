@@ -1,9 +1,9 @@
 """Stability maps: the best stability with one finger at each of many points of the surface.
 
 ``stability_map(scenario, finger)`` spreads points evenly by area over the
-faces (``surface_points``), moves finger i to each (its normal from the face,
-the other fingers where they are) and records the plan's status, best z and
-modes: the ``graspless-map/1`` file.  The points go to the studies' Dask
+faces a fingertip can reach (``surface_points``, ``solver.mechanics.reach``),
+moves finger i to each (its normal from the face, the other fingers where they
+are) and records the plan's status, best z and modes: the ``graspless-map/1`` file.  The points go to the studies' Dask
 executor in a few large tasks, one per worker thread for a map of a few
 hundred points, each dealt points from all over the surface so that the tasks
 cost alike (``task_points``).  A worker reads
@@ -43,6 +43,7 @@ from solver.io.fields import normalised
 from solver.io.plan_file import PlanStatus
 from solver.io.scenario import Finger, Scenario, load_scenario
 from solver.mechanics.model import GraspModel, build_model, model_with_fingers
+from solver.mechanics.reach import reach_of
 from solver.planning import plan_model
 from solver.studies.executor import Executor
 from solver.studies.surface_points import StudyError, SurfacePoints, surface_points
@@ -311,11 +312,14 @@ def stability_map(  # noqa: PLR0913 - the public API: every option a keyword, ea
 
     ``executor``: an entered ``Executor`` (None: in this process).  ``warm``
     True warm-starts each point of a chunk from the one before.  ``progress(done, total)`` is called as
-    chunks finish.  Raises ``StudyError`` for a bad finger, samples or margin.
+    chunks finish.  Only points a fingertip can reach (``solver.mechanics.reach``): none on a face lying
+    against the environment, none nearer it than the margin.  ``allow_faces``: the face indices the
+    points may lie on (None: every reachable face).  Raises ``StudyError`` for a bad finger, samples,
+    margin or faces.
     """
     i = check_finger(scenario, finger)
     t0 = time.perf_counter()
-    sp = surface_points(scenario.body, samples, margin, seed, allow_faces)
+    sp = surface_points(scenario.body, samples, margin, seed, allow_faces, reach_of(scenario, margin))
     res = solve_many(
         scenario,
         [i],

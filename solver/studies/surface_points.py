@@ -5,6 +5,8 @@ area on the faces (``solver.mechanics.faces``), keeps those at least
 ``margin`` from their face's boundary, and picks ``n`` of them by farthest-point
 sampling, so that the points are spread evenly and each face gets a share
 proportional to its usable area.  The same seed gives the same points.
+Given a ``Reach`` (``solver.mechanics.reach``), the faces lying against the
+environment get no points, nor does anything nearer it than the reach's margin.
 """
 
 from __future__ import annotations
@@ -18,11 +20,10 @@ from numpy.typing import NDArray
 from solver.errors import GrasplessError
 from solver.mechanics.faces import Face, faces_of
 from solver.mechanics.geometry import Body
+from solver.mechanics.reach import DEFAULT_MARGIN, Reach
 
 FloatArray = NDArray[np.float64]
 
-#: The default margin from the edges, relative to the object's largest extent (spec: 2 %).
-DEFAULT_MARGIN = 0.02
 #: Candidates drawn per requested point before the farthest-point selection.
 OVERSAMPLE = 8
 
@@ -68,22 +69,33 @@ def _uniform_on(face: Face, k: int, rng: np.random.Generator) -> FloatArray:
 
 
 def candidates(
-    body: Body, k: int, margin: float, rng: np.random.Generator, allow_faces: Sequence[int] | None = None
+    body: Body,
+    k: int,
+    margin: float,
+    rng: np.random.Generator,
+    allow_faces: Sequence[int] | None = None,
+    reach: Reach | None = None,
 ) -> SurfacePoints:
     """About ``k`` points uniform by area over the usable part of the (allowed) faces.
 
-    Raises ``StudyError`` (key ``margin``) when no allowed face has any point
-    ``margin`` from its edges, and (key ``allow_faces``) for a face index out of range.
+    ``reach`` (``solver.mechanics.reach``): its blocked faces are left out and
+    its points nearer the environment than its margin are not drawn.  Raises
+    ``StudyError`` (key ``margin``) when no allowed face has any point
+    ``margin`` from its edges, and (key ``allow_faces``) for a face index out
+    of range or when every allowed face lies against the environment.
     """
     faces = faces_of(body)
-    chosen = _allowed(faces, allow_faces)
+    chosen = _reachable(_allowed(faces, allow_faces), reach)
     areas = np.array([faces[f].area for f in chosen])
     pts, ids = [], []
     for f, share in zip(chosen, areas / areas.sum()):
         want = max(int(np.ceil(k * share)), 1)
         for _ in range(8):  # draw until the face's share of usable points is reached (or it has none)
             p = _uniform_on(faces[f], 4 * want, rng)
-            keep = p[faces[f].edge_distance(p) >= margin]
+            usable = faces[f].edge_distance(p) >= margin
+            if reach is not None:
+                usable &= reach.heights(p) >= reach.margin
+            keep = p[usable]
             if len(keep) or _ == 7:
                 break
         # the usable fraction scales the share, so the density is the same on every face
@@ -113,17 +125,36 @@ def _allowed(faces: tuple[Face, ...], allow_faces: Sequence[int] | None) -> list
     return sorted({int(f) for f in allow_faces})
 
 
+def _reachable(chosen: list[int], reach: Reach | None) -> list[int]:
+    """Return the chosen faces less those lying against the environment; ``StudyError`` when none is left."""
+    if reach is None:
+        return chosen
+    left = [f for f in chosen if f not in reach.blocked]
+    if not left:
+        raise StudyError(
+            "allow_faces",
+            f"every allowed face ({chosen}) lies against the environment: no fingertip reaches it",
+        )
+    return left
+
+
 def _inradius_guess(face: Face, rng: np.random.Generator) -> float:
     p = _uniform_on(face, 2000, rng)
     return float(face.edge_distance(p).max())
 
 
 def surface_points(
-    body: Body, n: int, margin: float | None = None, seed: int = 0, allow_faces: Sequence[int] | None = None
+    body: Body,
+    n: int,
+    margin: float | None = None,
+    seed: int = 0,
+    allow_faces: Sequence[int] | None = None,
+    reach: Reach | None = None,
 ) -> SurfacePoints:
     """``n`` points spread evenly by area over the faces, each at least ``margin`` [m] from its face's edges.
 
     ``margin`` None: 2 % of the largest extent.  Deterministic for a seed.
+    ``reach``: only points a fingertip can reach (``candidates``).
     The points come ordered face by face, along a nearest-neighbour path
     within each face (so that neighbouring solves are alike).
     """
@@ -133,7 +164,7 @@ def surface_points(
     if not m >= 0.0:
         raise StudyError("margin", f"must be 0 or more, got {margin}")
     rng = np.random.default_rng(seed)
-    pool = candidates(body, max(OVERSAMPLE * n, 256), m, rng, allow_faces)
+    pool = candidates(body, max(OVERSAMPLE * n, 256), m, rng, allow_faces, reach)
     pick = farthest_points(pool.points, n)
     pick = _path_order(pool, pick)
     return SurfacePoints(pool.points[pick], pool.face[pick], pool.normal[pick], m)

@@ -145,17 +145,18 @@ def test_cli_place_errors_exit_2_and_write_nothing(tmp_path: Path, args: list[st
 
 
 def test_the_global_stage_covers_every_combination_of_faces_alike() -> None:
-    """Two fingers on a box: six faces, 36 combinations; 72 draws put two on each (the valid ones)."""
+    """Two fingers on a box: five faces off the floor, 25 combinations; 50 draws put two on each (the valid ones)."""
     from solver.studies.placement import _Search
 
     sc = solver.load_scenario(SCENARIOS / "ex1-pinch.json")
     s = _Search(sc, (0, 1), 100, 0.04, None, 0, None, None)
-    configs = s.stratified_configs(72)
+    configs = s.stratified_configs(50)
     counts: dict[tuple[int, int], int] = {}
     for P, F in configs:
         assert s.valid(P)
         counts[(int(F[0]), int(F[1]))] = counts.get((int(F[0]), int(F[1])), 0) + 1
-    assert len(counts) == 36 and set(counts.values()) == {2}
+    assert len(counts) == 25 and set(counts.values()) == {2}
+    assert all(2 not in combo for combo in counts)  # the face on the floor is never offered
     assert len(s.stratified_configs(20)) == 20  # fewer draws than combinations: uniform random
 
 
