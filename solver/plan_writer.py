@@ -18,7 +18,6 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from solver.io.plan_file import PLAN_FORMAT, number
-from solver.mechanics.reach import unreachable_fingers
 
 if TYPE_CHECKING:
     from solver.formulation.search import Combination, CombinationSummary
@@ -127,9 +126,8 @@ def plan_to_dict(plan: Plan) -> dict[str, Any]:
         from solver.analysis import analysis_keys
 
         analysis_keys(out, plan.analysis)
-    unreachable = unreachable_fingers(plan.scenario, tol=plan.tol)
-    if unreachable:  # a fingertip cannot get under the table: the plan says so, its numbers as they are
-        out["unreachable_fingers"] = [u.to_dict() for u in unreachable]
+    if plan.unreachable:  # a fingertip cannot get under the table: the plan says so, its numbers as they are
+        out["unreachable_fingers"] = [u.to_dict() for u in plan.unreachable]
     if plan.nominal is not None:
         out["nominal_forces"] = {
             "status": plan.nominal.status.value,

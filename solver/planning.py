@@ -24,6 +24,7 @@ from solver.formulation.search import Combination, CombinationSummary, SearchSta
 from solver.io.plan_file import PLAN_FORMAT, Choice, PlanStatus, read_plan
 from solver.io.scenario import Scenario
 from solver.mechanics.model import GraspModel, build_model
+from solver.mechanics.reach import Unreachable, unreachable_fingers
 from solver.methods import DEFAULT_METHOD, search
 from solver.modes import Mode, mask_of
 from solver.plan_writer import plan_to_dict, plan_to_json
@@ -80,6 +81,11 @@ class Plan:
         b = self.combinations[self.best_index]
         f = np.array([np.nan if v is None else v for v in b.f_com], dtype=float)
         return nominal_forces(self.model, mask_of(b.modes), f, self.tol)
+
+    @cached_property
+    def unreachable(self) -> tuple[Unreachable, ...]:
+        """The fingers no fingertip can reach (on a face against the environment, or nearer it than 2 %)."""
+        return unreachable_fingers(self.scenario, tol=self.tol)
 
     @property
     def stable(self) -> bool:

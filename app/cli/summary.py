@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 
 from solver import Plan
-from solver.mechanics.reach import unreachable_fingers
 
 
 def _fmt(x: float | None, digits: int = 3) -> str:
@@ -71,7 +70,7 @@ def summary(plan: Plan, label: str = "") -> str:
         lines.append(
             f"  {i:<7}{_point(f.point):<24}{plan.best.modes[i].value:<10}{_fmt(plan.best.f_com[i]):>10}{f.f_max:>10.3g}"
         )
-    for u in unreachable_fingers(plan.scenario, tol=plan.tol):
+    for u in plan.unreachable:
         lines.append(f"  finger {u.finger} unreachable: {u.reason} (no fingertip gets under the table)")
     lines.extend(_analysis_lines(plan))
     for e in plan.equivalent:

@@ -135,6 +135,7 @@ class _Job:
     finger: int
     samples: int
     key: str
+    faces: tuple[int, ...] | None = None  # the faces allowed (None: all)
 
 
 class MapLayer:
@@ -152,6 +153,8 @@ class MapLayer:
         self.discs: Any = None
         self.maps_drawn = 0
         self.radius = 0.0
+        #: the faces the map may use ("Faces allowed", ``app.web.face_choice``; None: every face)
+        self.faces: Callable[[], tuple[int, ...] | None] = lambda: None
         self.show = gui.add_checkbox(
             "Show map", initial_value=False, hint="paint the selected finger's best stability over the faces"
         )
@@ -184,10 +187,11 @@ class MapLayer:
         finger = min(int(self.host.ui.selected) if finger is None else finger, solved.scenario.n - 1)
         if finger < 0:
             return
-        key = map_key(solved, finger, int(self.samples.value))
+        faces = self.faces()
+        key = map_key(solved, finger, int(self.samples.value)) + f"|faces={faces}"
         if key != self.key:
             self.key = key
-            self.worker.submit(_Job(solved, finger, int(self.samples.value), key))
+            self.worker.submit(_Job(solved, finger, int(self.samples.value), key, faces))
         elif self.map is not None:
             self._draw(solved)
 
@@ -222,7 +226,9 @@ class MapLayer:
         put(self.progress, 0.0)
         self.scale.content = f"Computing the map of finger {job.finger} ({job.samples} points)..."
         try:
-            m = solver.stability_map(job.solved.scenario, job.finger, job.samples, chunk=CHUNK, progress=progress)
+            m = solver.stability_map(
+                job.solved.scenario, job.finger, job.samples, allow_faces=job.faces, chunk=CHUNK, progress=progress
+            )
         except _Stale:
             return
         except solver.GrasplessError as exc:

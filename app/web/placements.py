@@ -8,6 +8,7 @@ fingers there.  Everything drawn comes from the frozen ``solver.Placement``.
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from typing import Any, Protocol
 
@@ -49,6 +50,8 @@ class Placements:
         self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="graspless-place")
         self.placement: solver.Placement | None = None
         self.ghosts: list[Any] = []
+        #: the faces the fingers may go on ("Faces allowed", ``app.web.face_choice``; None: every face)
+        self.faces: Callable[[], tuple[int, ...] | None] = lambda: None
         self.budget = gui.add_number("Place: budget", initial_value=DEFAULT_BUDGET, min=10, max=20000, step=10)
         self.place = gui.add_button("Place")
         self.choices = gui.add_dropdown("Top placements", options=["(none yet)"])
@@ -67,16 +70,19 @@ class Placements:
         if good is None:
             return
         self.place.disabled = True
-        self._pool.submit(self._run, good, int(self.budget.value))
+        self._pool.submit(self._run, good, int(self.budget.value), self.faces())
 
-    def _run(self, solved: Solved, budget: int) -> None:
+    def _run(self, solved: Solved, budget: int, faces: tuple[int, ...] | None = None) -> None:
         def progress(done: int, total: int) -> None:
             put(self.progress, 100.0 * done / max(total, 1))
 
         try:
             self.progress.visible = True
             put(self.progress, 0.0)
-            res = solver.place(solved.scenario, budget=budget, progress=progress)
+            res = solver.place(solved.scenario, budget=budget, allow_faces=faces, progress=progress)
+        except solver.GrasplessError as exc:  # no room on the faces allowed: said in words
+            self.host.notify("Placement", str(exc), "red")
+            return
         except Exception as exc:
             log.exception("placement failed")
             self.host.notify("Placement", f"{type(exc).__name__}: {exc}", "red")

@@ -92,6 +92,11 @@ def results_html(solved: Solved, note: str = "") -> str:
             f'<td {_TD}><span data-testid="point-{i}">{fmt_point(f.point)}</span></td></tr>'
         )
     parts.append("</table>")
+    for u in plan.unreachable:  # the plan's numbers stand, but no hand gets a fingertip there
+        parts.append(
+            f'<div style="color:#a02;font-size:0.85em;margin-top:0.2em" data-testid="unreachable-{u.finger}">'
+            f"{TIMES} finger {u.finger} unreachable: {html.escape(u.reason)}</div>"
+        )
     if plan.equivalent:
         eq = "; ".join("/".join(m.value for m in e.modes) for e in plan.equivalent)
         parts.append(f'<div style="font-size:0.82em;color:#556;margin-top:0.2em">equivalent: {html.escape(eq)}</div>')
@@ -194,6 +199,7 @@ def legend_html() -> str:
             "fingertip, <b>force</b>-controlled; the thick arrow is f_com, the grey bar behind it f_max",
         ),
         (_chip(V.UNSTABLE_COLOR), "fingertip, <b>no stable combination</b>"),
+        (f"<b>{TIMES}</b> ", "fingertip no hand can reach (on a face lying against the environment)"),
         (_chip(V.STATIC_COLOR, "square"), "static contact: friction cone"),
         (_chip(V.SLIDING_COLOR, "square"), "sliding contact: its single cone edge c\N{PRIME}"),
         (_chip(V.DROPPED_COLOR), "dropped contact (separates)"),

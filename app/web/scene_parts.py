@@ -3,7 +3,8 @@
 - ``draw_contacts``: ``/object/contacts/K/point``, ``.../cone`` (static), ``.../cone_edges``,
   ``.../edge`` (sliding c'), ``.../force``
 - ``draw_fingers``: ``/object/fingers/I/sphere``, ``.../cone``, ``.../cone_edges``, ``.../command``,
-  ``.../f_max``, ``.../force``, ``.../label``
+  ``.../f_max``, ``.../force``, ``.../label``, ``.../unreachable`` (a cross on a fingertip no hand can reach:
+  on a face lying against the environment, or nearer it than the margin)
 - ``draw_motion``: ``/object/motion/linear`` or ``/object/motion/axis``, ``.../direction``, ``.../arc``,
   ``.../arc_head``, and ``.../label``
 - ``draw_world_axes``: ``/world/axes`` with ``/world/axes/{x,y,z}`` and ``/world/scale`` (world frame)
@@ -26,7 +27,7 @@ from app.state.solving import Solved
 from app.web import view as V
 from app.web.retained import Retained
 from solver import Mode, Plan, Scenario
-from solver.mechanics.contacts import ContactState
+from solver.mechanics.contacts import ContactState, tangent_basis
 
 FloatArray = NDArray[np.float64]
 #: A fingertip sphere's creation hook, by finger (the drag handler is attached there).
@@ -44,7 +45,14 @@ def finger_color(solved: Solved, i: int) -> V.Color:
 
 
 def finger_label(solved: Solved, i: int) -> str:
-    """Return finger ``i``'s label: its mode and, for a force finger, its command."""
+    """Return finger ``i``'s label: its mode and, for a force finger, its command; "unreachable" if so."""
+    text = _mode_label(solved, i)
+    if any(u.finger == i for u in solved.plan.unreachable):
+        return f"{text} \N{MULTIPLICATION SIGN} unreachable"
+    return text
+
+
+def _mode_label(solved: Solved, i: int) -> str:
     if not solved.plan.stable:
         return f"F{i}"
     f = solved.plan.best.f_com[i]
@@ -154,10 +162,21 @@ def draw_fingers(
         R.lines(f"{base}/cone_edges", V.cone_outline(fc.point, fc.edges, S.cone), color, thickness=1.5)
         _draw_command(R, base, plan, i, S)
         R.label(f"{base}/label", finger_label(solved, i), centre + 1.5 * S.finger_radius * up)
+        if any(u.finger == i for u in plan.unreachable):
+            cross = unreachable_cross(centre, n, 1.6 * S.finger_radius)
+            R.lines(f"{base}/unreachable", cross, V.UNREACHABLE_COLOR, thickness=4.0)
         if plan.nominal is not None:
             f = plan.nominal.fingers[i]
             if np.linalg.norm(f) * per_newton > 0.02 * S.L:
                 R.arrows(f"{base}/force", np.array([[fc.point, fc.point + per_newton * f]]), V.NOMINAL_COLOR, **thin)
+
+
+def unreachable_cross(centre: FloatArray, normal: FloatArray, half: float) -> FloatArray:
+    """Return the two segments (2, 2, 3) of a cross ``half`` [m] each way across ``centre``, facing ``normal``."""
+    t1, t2 = tangent_basis(np.asarray(normal, float))
+    c = np.asarray(centre, float)
+    a, b = half * (t1 + t2) / math.sqrt(2.0), half * (t1 - t2) / math.sqrt(2.0)
+    return np.array([[c - a, c + a], [c - b, c + b]])
 
 
 def _draw_rotation(R: Retained, sc: Scenario, S: V.Sizes) -> FloatArray:
@@ -240,4 +259,5 @@ __all__ = [
     "finger_label",
     "metres_per_newton",
     "pointer_label",
+    "unreachable_cross",
 ]

@@ -32,6 +32,7 @@ from app.web.analysis_view import AnalysisSession
 from app.web.debounce import Debouncer
 from app.web.dialogs import Dialogs
 from app.web.drag import DragPipeline
+from app.web.face_choice import FaceChoice
 from app.web.in_flight import InputsInFlight
 from app.web.map_layer import MapLayer
 from app.web.metrics import Metrics
@@ -84,7 +85,10 @@ class ClientSession:
         with client.gui.add_folder("Map", expand_by_default=False):
             self.map_layer = MapLayer(self, self.panel.finger)
             self.placements = Placements(self, self.map_layer.progress)
+            self.faces = FaceChoice(self, self._faces_changed)
+        self.map_layer.faces = self.placements.faces = lambda: self.faces.allowed
         self.screen.listeners.append(self.map_layer.on_plan)
+        self.screen.listeners.append(self.faces.on_plan)
         self.request(Request("load", camera=True, preset_label=self.state.name))
 
     def _wire_panel(self, planner: Planner) -> None:
@@ -105,6 +109,12 @@ class ClientSession:
         pools = (planner.executor, planner.slow_executor)
         self.replanner = Replanner(self, self.screen, self.analysis, self.notifier, self.resync, pools)
         self.worker = self.replanner.worker
+
+    def _faces_changed(self) -> None:
+        """Another choice of faces: the map (if shown) follows it."""
+        good = self.state.good
+        if good is not None:
+            self.map_layer.on_plan(good)
 
     # ---- what the tests and the benchmarks read (kept in ``metrics`` and ``notifier``)
 

@@ -35,6 +35,7 @@ GRAVITY_COLOR: Color = (140, 86, 75)  # brown
 OBJECT_COLOR: Color = (176, 190, 208)
 EDGE_COLOR: Color = (70, 80, 95)
 FMAX_COLOR: Color = (150, 150, 150)
+UNREACHABLE_COLOR: Color = (20, 20, 20)  # near black: the cross on a fingertip no hand can reach
 
 
 def hex_color(c: Color) -> str:
