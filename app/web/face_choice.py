@@ -85,10 +85,11 @@ def face_centres(body: Body) -> tuple[FloatArray, FloatArray]:
 
 def face_labels(solved: Solved) -> list[str]:
     """Return each face's label: ``face K``, and where no fingertip goes, why ("on the floor")."""
-    sc = solved.scenario
-    blocked = set(reach_of(sc).blocked)
-    where = "on the floor" if "floor" in sc.data.get("environment", {}) else "against the environment"
-    return [f"face {f.index}" + (f" ({where})" if f.index in blocked else "") for f in faces_of(sc.body)]
+    reach = reach_of(solved.scenario)
+    return [
+        f"face {f.index}" + (f" ({reach.against})" if f.index in reach.blocked else "")
+        for f in faces_of(solved.scenario.body)
+    ]
 
 
 class FaceChoice:

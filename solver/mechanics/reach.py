@@ -49,12 +49,15 @@ class Reach:
         Each plane's unit normal pointing from the environment into the object.
     margin : float
         Least height [m] above every plane a reachable point keeps.
+    against : str
+        Where a blocked face lies, in words: ``"on the floor"`` or ``"against the environment"``.
     """
 
     blocked: tuple[int, ...]
     planes: FloatArray
     normals: FloatArray
     margin: float
+    against: str = "against the environment"
 
     def heights(self, points: FloatArray) -> FloatArray:
         """(N,) the least height [m] of each of ``points`` (N, 3) above the planes (inf with no planes)."""
@@ -73,7 +76,7 @@ class Reach:
         """Why a fingertip at ``point`` (3,) on ``faces`` (the faces it lies on) cannot be there; None if it can."""
         touched = [f for f in faces if f in self.blocked]
         if touched:
-            return f"on face {touched[0]}, which lies against the environment"
+            return f"on face {touched[0]}, which lies {self.against}"
         h = float(self.heights(np.asarray(point, dtype=float))[0])
         if h < self.margin:
             return f"{max(h, 0.0):.3g} m above the environment, nearer than the margin {self.margin:.3g} m"
@@ -117,7 +120,8 @@ def reach_of(scenario: Scenario, margin: float | None = None, tol: Tolerances = 
     planes, normals = _planes(scenario, tol)
     near = tol.on_surface * scenario.body.extent
     blocked = tuple(f.index for f in faces_of(scenario.body) if _touches(f, planes, normals, near, tol))
-    return Reach(blocked, planes, normals, m)
+    against = "on the floor" if "floor" in scenario.data.get("environment", {}) else "against the environment"
+    return Reach(blocked, planes, normals, m, against)
 
 
 def reach_over(scenarios: Sequence[Scenario], margin: float | None = None, tol: Tolerances = DEFAULT) -> Reach:
@@ -129,7 +133,7 @@ def reach_over(scenarios: Sequence[Scenario], margin: float | None = None, tol: 
     blocked = tuple(sorted({f for r in each for f in r.blocked}))
     planes = np.concatenate([r.planes for r in each]).reshape(-1, 3)
     normals = np.concatenate([r.normals for r in each]).reshape(-1, 3)
-    return Reach(blocked, planes, normals, each[0].margin)
+    return Reach(blocked, planes, normals, each[0].margin, each[0].against)
 
 
 def faces_at(scenario: Scenario, point: FloatArray, tol: Tolerances = DEFAULT) -> tuple[int, ...]:

@@ -96,7 +96,7 @@ def test_a_face_against_an_explicit_contact_is_blocked() -> None:
 def test_a_finger_on_the_floor_face_is_named_in_the_plan() -> None:
     sc = _with_finger_under([0.3, 0.2, -0.5])
     (u,) = unreachable_fingers(sc)
-    assert (u.finger, u.faces) == (0, (FLOOR_FACE,)) and "environment" in u.reason
+    assert (u.finger, u.faces) == (0, (FLOOR_FACE,)) and u.reason == "on face 2, which lies on the floor"
     plan = solver.plan(sc).to_dict()
     assert plan["unreachable_fingers"] == [u.to_dict()]
     validate(plan, "plan")
