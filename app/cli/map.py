@@ -43,9 +43,8 @@ def configure(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Compute and write the map (and its plot); the exit status."""
     import solver
-    from solver.mechanics.reach import reach_of
     from solver.studies.stability_map import check_finger, stability_map
-    from solver.studies.surface_points import StudyError, surface_points
+    from solver.studies.surface_points import StudyError, reach_of, surface_points
     from solver.studies.where import MAP_POINT_SECONDS
 
     try:

@@ -37,7 +37,7 @@ def run(args: argparse.Namespace) -> int:
     import solver
     from solver.studies.executor import Executor
     from solver.studies.placement import _check, place
-    from solver.studies.surface_points import StudyError, candidates
+    from solver.studies.surface_points import StudyError, candidates, reach_of
 
     try:
         check_workers(args)
@@ -52,8 +52,6 @@ def run(args: argparse.Namespace) -> int:
         margin = default_margin(scenario.body) if args.margin is None else args.margin
         if not margin >= 0.0:
             raise StudyError("margin", f"must be 0 or more, got {args.margin}")
-        from solver.mechanics.reach import reach_of
-
         reach = reach_of(scenario, margin)
         candidates(scenario.body, 64, margin, np.random.default_rng(0), faces, reach)  # room on the faces?
     except OptionError as exc:

@@ -3,6 +3,8 @@
 - ``geometry``: the object's polyhedron (``Body``) and its mass properties, closest faces;
 - ``solids``: boxes and pyramids in closed form, without a mesh library;
 - ``faces``: the object's faces as planar polygons (coplanar triangles merged), for placing fingers;
+- ``reach``: where a fingertip can go (not on a face lying against the environment, nor nearer it than
+  a margin), for the maps, the placements and the plan's ``unreachable_fingers``;
 - ``contacts``: environment and finger contacts, their states under the desired motion, friction cones
   (eq. 1, 2);
 - ``model``: ``GraspModel``, the matrices of Section II-B (W_env, C_env, W_rob, C_rob, N_rob, Q_known,

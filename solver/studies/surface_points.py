@@ -21,6 +21,7 @@ from solver.errors import GrasplessError
 from solver.mechanics.faces import Face, faces_of
 from solver.mechanics.geometry import Body
 from solver.mechanics.reach import DEFAULT_MARGIN, Reach
+from solver.mechanics.reach import reach_of as reach_of  # the studies' callers (the CLI) take it from here
 
 FloatArray = NDArray[np.float64]
 

@@ -41,6 +41,11 @@ def test_face_labels_and_the_unreachable_finger_show(serve: Any, open_planner: A
     names.dispatch_event("click")
     wait_until(lambda: bool(s.faces.names.value) and len(s.faces.labels) == 6, 60, "the faces named")
     assert [h.text for h in s.faces.labels][2] == "face 2 (on the floor)"
-    wait_until(lambda: (frames(page, 2), page.screenshot(clip=clip))[1] != before, 60, "the label 'face 3' drawn")
+
+    def label_drawn() -> bool:
+        frames(page, 2)
+        return bool(page.screenshot(clip=clip) != before)
+
+    wait_until(label_drawn, 60, "the label 'face 3' drawn")
     ARTIFACTS.mkdir(parents=True, exist_ok=True)
     page.screenshot(path=str(ARTIFACTS / "faces-named.png"))
