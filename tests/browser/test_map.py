@@ -44,6 +44,8 @@ def test_map_layer_in_a_real_browser(serve: Any, open_planner: Any) -> None:
     top = [k for k in range(len(m.results)) if m.surface.normal[k][2] > 0.5 and m.results[k].stability is not None]
     assert top, "some stable points on the top face"
     faces = faces_of(m.scenario.body)
+    # not at the face's centre either: the object's axes pierce it there, and a click would hit the z arrow
+    top = [k for k in top if float(np.linalg.norm(m.surface.points[k][:2])) > 0.05 * m.scenario.body.extent] or top
     k = max(top, key=lambda j: float(faces[m.surface.face[j]].edge_distance(m.surface.points[[j]])[0]))
     x, y = project(cam, good.pose.to_world(m.surface.points[k]))
     assert 0 < x < cam.image_width and 0 < y < cam.image_height
