@@ -20,12 +20,14 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import NDArray
 
 from solver.io.scenario import Scenario
-from solver.mechanics.faces import Face, faces_of
+from solver.mechanics.faces import faces_of
+from solver.mechanics.geometry import Body
 from solver.tolerances import DEFAULT, Tolerances
 
 FloatArray = NDArray[np.float64]
@@ -100,26 +102,36 @@ def _planes(scenario: Scenario, tol: Tolerances) -> tuple[FloatArray, FloatArray
     return np.array(pts, dtype=float).reshape(-1, 3), np.array(nrm, dtype=float).reshape(-1, 3)
 
 
-def _touches(face: Face, planes: FloatArray, normals: FloatArray, near: float, tol: Tolerances) -> bool:
-    """Tell whether the face lies in one of the planes, its outward normal opposite the plane's."""
-    for q, n in zip(planes, normals):
-        if 1.0 + float(face.normal @ n) <= tol.against_face:
-            corners = face.triangles.reshape(-1, 3)
-            if float(np.max(np.abs((corners - q) @ n))) <= near:
-                return True
-    return False
+@lru_cache(maxsize=32)
+def _face_normals(body: Body) -> FloatArray:
+    """(F, 3) the outward unit normals of ``faces_of(body)`` (cached per body, as the faces are)."""
+    return np.array([f.normal for f in faces_of(body)], dtype=float).reshape(-1, 3)
+
+
+def _touching(body: Body, planes: FloatArray, normals: FloatArray, near: float, tol: Tolerances) -> tuple[int, ...]:
+    """Return the faces lying in one of the planes, each outward normal opposite its plane's (ascending).
+
+    The normals are compared for every face at once; only the few facing a plane have their corners checked.
+    """
+    faces, out = faces_of(body), set()
+    facing = 1.0 + _face_normals(body) @ normals.T <= tol.against_face  # (F, K)
+    for f, k in zip(*np.nonzero(facing)):
+        corners = faces[int(f)].triangles.reshape(-1, 3)
+        if float(np.max(np.abs((corners - planes[k]) @ normals[k]))) <= near:
+            out.add(int(f))
+    return tuple(sorted(out))
 
 
 def reach_of(scenario: Scenario, margin: float | None = None, tol: Tolerances = DEFAULT) -> Reach:
     """Return what a fingertip can reach on ``scenario``'s object: ``margin`` [m] (None: 2 % of the extent).
 
-    A face is blocked when it lies in an environment contact's plane facing it (``_touches``); the heights
+    A face is blocked when it lies in an environment contact's plane facing it (``_touching``); the heights
     are measured from every distinct contact plane.
     """
     m = DEFAULT_MARGIN * scenario.body.extent if margin is None else float(margin)
     planes, normals = _planes(scenario, tol)
     near = tol.on_surface * scenario.body.extent
-    blocked = tuple(f.index for f in faces_of(scenario.body) if _touches(f, planes, normals, near, tol))
+    blocked = _touching(scenario.body, planes, normals, near, tol)
     against = "on the floor" if "floor" in scenario.data.get("environment", {}) else "against the environment"
     return Reach(blocked, planes, normals, m, against)
 
@@ -136,12 +148,18 @@ def reach_over(scenarios: Sequence[Scenario], margin: float | None = None, tol: 
     return Reach(blocked, planes, normals, each[0].margin, each[0].against)
 
 
-def faces_at(scenario: Scenario, point: FloatArray, tol: Tolerances = DEFAULT) -> tuple[int, ...]:
-    """Return the faces (indices, ascending) whose polygon holds ``point`` (3,) [m] to within ``on_surface``."""
+def faces_at(
+    scenario: Scenario, point: FloatArray, tol: Tolerances = DEFAULT, among: Sequence[int] | None = None
+) -> tuple[int, ...]:
+    """Return the faces (indices, ascending) whose polygon holds ``point`` (3,) [m] to within ``on_surface``.
+
+    ``among``: only these faces are looked at (None: every face).
+    """
     p = np.asarray(point, dtype=float)
     near = tol.on_surface * scenario.body.extent
+    faces = faces_of(scenario.body)
     out = []
-    for face in faces_of(scenario.body):
+    for face in faces if among is None else [faces[int(f)] for f in among]:
         tri = face.triangles
         if abs(float((p - tri[0, 0]) @ face.normal)) > near:
             continue
@@ -153,7 +171,7 @@ def faces_at(scenario: Scenario, point: FloatArray, tol: Tolerances = DEFAULT) -
         inside = bool(np.any((b1 >= 0) & (b2 >= 0) & (b1 + b2 <= 1)))
         if inside or float(face.edge_distance(p[None, :])[0]) <= near:
             out.append(face.index)
-    return tuple(out)
+    return tuple(sorted(out))
 
 
 @dataclass(frozen=True)
@@ -172,14 +190,25 @@ class Unreachable:
 def unreachable_fingers(
     scenario: Scenario, margin: float | None = None, tol: Tolerances = DEFAULT
 ) -> tuple[Unreachable, ...]:
-    """Return the fingers on a face against the environment or nearer it than ``margin`` (None: 2 %)."""
+    """Return the fingers on a face against the environment or nearer it than ``margin`` (None: 2 %).
+
+    A point of a blocked face is 0 high, so with a positive margin a finger at least the margin high is
+    reachable without a look at the faces (a plan of a large mesh pays next to nothing); else only the
+    blocked faces are searched for it, and every face only for a finger found unreachable (to name them).
+    """
     if not scenario.fingers:
+        return ()
+    m = DEFAULT_MARGIN * scenario.body.extent if margin is None else float(margin)
+    points = np.array([f.point for f in scenario.fingers])
+    low = Reach((), *_planes(scenario, tol), m).heights(points) < m
+    if m > 0.0 and not np.any(low):
         return ()
     reach = reach_of(scenario, margin, tol)
     out = []
     for i, f in enumerate(scenario.fingers):
-        on = faces_at(scenario, f.point, tol)
-        why = reach.why_not(f.point, on)
-        if why is not None:
-            out.append(Unreachable(i, on, why))
+        if low[i] or faces_at(scenario, f.point, tol, among=reach.blocked):
+            on = faces_at(scenario, f.point, tol)
+            why = reach.why_not(f.point, on)
+            if why is not None:
+                out.append(Unreachable(i, on, why))
     return tuple(out)

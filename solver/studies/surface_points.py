@@ -106,8 +106,9 @@ def candidates(
     allp = np.concatenate(pts)
     if len(allp) == 0:
         widest = max(_inradius_guess(faces[f], rng) for f in chosen)
+        off = "" if reach is None else " (away from its edges and from the environment)"
         raise StudyError(
-            "margin", f"{margin:.3g} m leaves no room on any face (the widest face allows about {widest:.3g} m)"
+            "margin", f"{margin:.3g} m leaves no room on any face{off} (the widest face allows about {widest:.3g} m)"
         )
     face = np.concatenate(ids)
     normal = np.array([faces[f].normal for f in face]).reshape(-1, 3)

@@ -100,6 +100,7 @@ def test_a_finger_on_the_floor_face_is_named_in_the_plan() -> None:
     plan = solver.plan(sc).to_dict()
     assert plan["unreachable_fingers"] == [u.to_dict()]
     validate(plan, "plan")
+    assert [x.finger for x in unreachable_fingers(sc, margin=0.0)] == [0]  # no margin: the face itself
     low = unreachable_fingers(_with_finger_under([0.0, 1.0, -0.49]))  # on a side face, 1 cm above the floor
     assert [x.finger for x in low] == [0] and "margin" in low[0].reason
 
