@@ -8,8 +8,10 @@ stands alone: a mesh file the scenario names is inlined as vertices and faces.
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import json
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -19,6 +21,15 @@ from app.state.solving import Solved
 from app.state.uploads import MESH_TYPES, check_upload_size, confine_mesh_path, file_stem
 from solver import Scenario, ScenarioError
 from solver.io.scenario import load_mesh_bytes, parse_scenario_json
+
+
+@contextlib.contextmanager
+def naming(filename: str) -> Iterator[None]:
+    """Name the uploaded file in a ``ScenarioError`` raised inside (``not valid JSON ... (in 'a.txt')``)."""
+    try:
+        yield
+    except ScenarioError as exc:
+        raise ScenarioError(exc.key, f"{exc.reason} (in {str(filename)[:80]!r})") from None
 
 
 def read_scenario_upload(filename: str, content: bytes, upload_dir: Path) -> tuple[dict[str, Any], Path, str]:

@@ -296,17 +296,19 @@ class PlannerState:
     # ---- files
 
     def upload_scenario(self, filename: str, content: bytes) -> int:
-        """Open a scenario (or plan) file from the browser (see ``app.state.files``)."""
-        check_upload_size("file", "scenario file", len(content))
-        with self.uploads.slot():
-            data, base, stem = F.read_scenario_upload(filename, content, self.uploads.path)
-            return self.replace(data, base, stem, fresh=True)
+        """Open a scenario (or plan) file from the browser (see ``app.state.files``); errors name the file."""
+        with F.naming(filename):
+            check_upload_size("file", "scenario file", len(content))
+            with self.uploads.slot():
+                data, base, stem = F.read_scenario_upload(filename, content, self.uploads.path)
+                return self.replace(data, base, stem, fresh=True)
 
     def upload_mesh(self, filename: str, content: bytes) -> int:
         """Make a mesh file (STL, OBJ, PLY) the object; fingers are carried over onto it."""
         ext = F.mesh_type(filename, len(content))
         with self.uploads.slot():
-            faces = F.mesh_faces(content, ext)
+            with F.naming(filename):
+                faces = F.mesh_faces(content, ext)
             safe = self.uploads.store(filename, ext, content)
             try:
                 v = self._set_shape({"mesh": safe}, self.uploads.path, (safe, faces))

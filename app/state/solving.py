@@ -141,6 +141,6 @@ def no_stable_reason(plan: Plan) -> str:
         )
     zmax = max(c.stability for c in solved if c.stability is not None)
     return (
-        f"the best admissible combination has stability z = {zmax:.4g} <= 0: "
+        f"the best admissible combination has stability z = {zmax + 0.0:.4g} <= 0: "
         "it cannot resist every disturbance direction"
     )

@@ -21,7 +21,7 @@ from app.web.dialogs import Dialogs
 from app.web.hosts import BrowserHost, HasUi
 from app.web.in_flight import put
 from app.web.inputs import number, numbers
-from app.web.panel import LABEL_TO_MOTION, SENSES, SHAPES, TOOLS, Panel
+from app.web.panel import LABEL_TO_MOTION, SENSES, SHAPES, Panel
 from app.web.panel_writer import PanelWriter
 from app.web.presets import Presets
 from app.web.request import Request
@@ -56,7 +56,9 @@ class Actions:
     def wire(self) -> None:
         """Connect every panel handle to its action: the parse of its value, then the state's edit."""
         p, w, st = self.panel, self.wiring, self.state
-        w.click(p.tools, self._tool)
+        w.click(p.undo, lambda: self.presets.undo())
+        w.click(p.redo, lambda: self.presets.undo(redo=True))
+        w.click(p.help, self.dialogs.open_help)
         w.pick(p.preset, self.presets.choose)
         w.pick(p.shape, self._choose_shape)
         w.on(p.box, lambda: st.set_shape({"box": list(fields.BOX.check_all(p.box.value, 3))}))
@@ -83,15 +85,6 @@ class Actions:
         w.click(p.reset_view, self._reset_view)
         w.upload(p.upload_scenario, self._upload_scenario)
         w.upload(p.upload_mesh, self._upload_mesh)
-
-    def _tool(self) -> Request | None:
-        """Run the top row's button: Undo, Redo, Help."""
-        value = self.panel.tools.value
-        if value == TOOLS[2]:
-            self.dialogs.open_help()
-        elif value in TOOLS[:2]:
-            return self.presets.undo(redo=value == TOOLS[1])
-        return None
 
     def _choose_shape(self) -> int | None:
         good = self.state.good

@@ -38,7 +38,7 @@ from app.state.analysis_state import MAX_MIN_STABILITY, AnalysisState, AnalysisV
 from app.state.solving import Solved
 from app.web import view as V
 from app.web.hosts import BrowserHost, HasView
-from app.web.plan_html import DASH
+from app.web.plan_html import DASH, fmt_z
 from app.web.request import Request
 from app.web.retained import Retained
 from app.web.view import Sizes
@@ -82,7 +82,7 @@ def bracket_text(z: float | None, view: AnalysisView) -> str:
     """``z = 2.372 (true 2.5-2.6)``, or what is happening instead of the bracket."""
     if z is None:
         return f"z = {DASH}"
-    head = "z = unbounded" if z == math.inf else f"z = {z:.4g}"
+    head = f"z = {fmt_z(z)}"
     b = view.bracket
     if b is not None:
         if b.lower == math.inf:
@@ -201,9 +201,11 @@ class AnalysisPanel:
                 initial_value=NO_HIGHLIGHT,
                 hint="a combination with internal force: its squeezing contacts and fingers turn yellow in the scene",
             )
-            self.goal = gui.add_button_group(
+            # a menu, not a row of buttons: it shows which objective is in force
+            self.goal = gui.add_dropdown(
                 "Objective",
                 list(GOALS),
+                initial_value=GOAL_LABELS["max-stability"],
                 hint="max stability (the paper), or the least total finger force keeping z ≥ Z (Section IV-D)",
             )
             self.min_stability = gui.add_slider(
@@ -344,7 +346,7 @@ class AnalysisSession:
         self.worker: LatestOnly[Solved] = LatestOnly(executor, self._complete)
         wiring.pick(self.panel.highlight, self._choose_highlight)
         wiring.pick(self.panel.min_stability, self._set_goal)
-        wiring.click(self.panel.goal, self._set_goal)
+        wiring.pick(self.panel.goal, self._set_goal)
 
     # ---- actions (run by ``Wiring.safe``: errors become notifications)
 

@@ -125,6 +125,11 @@ class Debouncer:
             self._cond.notify_all()
         return keys
 
+    def waiting(self) -> int:
+        """Return how many typed values wait for their input delay (an undo would take them back)."""
+        with self._cond:
+            return len(self._pending)
+
     def pending(self) -> int:
         """Return how many values wait or are being applied."""
         with self._cond:

@@ -100,7 +100,7 @@ BOX = Field("Box a, b, c [m]", lo=0.0, above=True, hi=lambda lim: lim.max_coordi
 BASE = Field("Base a, b [m]", lo=0.0, above=True, hi=lambda lim: lim.max_coordinate)
 HEIGHT = Field("Height h [m]", lo=0.0, above=True, hi=lambda lim: lim.max_coordinate)
 TILT_AXIS = Field("Tilt axis", lo=lambda lim: -lim.max_coordinate, hi=lambda lim: lim.max_coordinate)
-POINT = Field("Point (object frame)", lo=lambda lim: -lim.max_coordinate, hi=lambda lim: lim.max_coordinate)
+POINT = Field("Point [m] (object frame)", lo=lambda lim: -lim.max_coordinate, hi=lambda lim: lim.max_coordinate)
 SWEEP_FINGER = Field("Finger", lo=0, hi=MAX_FINGERS - 1, whole=True)
 PAGE = Field("Page", lo=1, whole=True)
 

@@ -13,13 +13,14 @@ then refuses -- the planner reports the outcome itself.
 from __future__ import annotations
 
 import html
+import re
 
 HELP_MARKDOWN = """
 **What the planner does.** For a part pushed or tumbled over the floor by
 robot fingers (no grasp), it chooses for every finger whether it is
 *position*-controlled or *force*-controlled, so that the manipulation stays
-stable (Maeda & Arai, *Planning of graspless manipulation by multiple robot
-fingers*).
+stable (Maeda & Arai, *Automatic Determination of Finger Control Modes for
+Graspless Manipulation*).
 
 **Stability z.** The best combination maximises z, the margin by which the
 part resists a disturbance in every direction: z > 0 is stable, z <= 0 is
@@ -36,6 +37,22 @@ brown: gravity at the centre of mass (black dot).
 points, motion and tumble edges are typed in that frame. The labelled x, y, z
 arrows on the floor in front of the object are the *world* frame; the grid's cell size is
 written next to them.
+
+**Reading the plan** (folder below the combinations): the certified bracket
+on the true stability, each force finger's band of commands, the limiting
+disturbance (red arrow at the centre of mass), the contacts a combination with
+internal force squeezes (yellow), and the **Objective**: max stability, or the
+least total finger force keeping z >= Z.
+
+**Sweep** (tab): solves a family of scenarios along one motion or parameter
+(a tilt, a finger sliding over its face, a friction or load ramp) and plots z
+of every combination and the mode schedule with the fewest switches; the
+slider shows one sample in the scene. **Simulate** executes the plan in
+MuJoCo; **Task** plans a whole manipulation to a goal pose.
+
+**Map** (folder): paints over the faces where one finger keeps the plan
+stable (colour: its z) and, with **Place**, searches finger placements to
+preview (cyan ghosts) and apply.
 
 **Dragging.** Press on a fingertip sphere (the cursor becomes a hand) and
 move: the finger slides over the surface, staying on its own face and
@@ -165,10 +182,26 @@ canvas[style*="cursor: pointer"]:active { cursor: grabbing !important; }
 """
 
 
-def page_extras_html() -> str:
-    """Return a ``<style>`` and a one-off script (run by an image's ``onerror``: innerHTML runs no ``<script>``)."""
+def row_style(uuids: tuple[str, ...]) -> str:
+    """Return CSS that puts the panel's buttons of ``uuids`` (consecutive, each in its own block) on one row."""
+    if not uuids or not all(re.fullmatch(r"[A-Za-z0-9_-]+", u) for u in uuids):
+        return ""  # ids as viser makes them only: a style's text is not escaped
+    boxes = ", ".join(f'div:has(> [id="{u}"])' for u in uuids)
     return (
-        f"<style>{_STYLE}</style>"
+        f"{boxes} {{ display: inline-block; vertical-align: top; box-sizing: border-box; "
+        "margin-inline: 0 !important; "
+        f"width: calc((100% - 2 * var(--mantine-spacing-xs)) / {len(uuids)}); padding-inline: 0.2em; }}"
+        f'div:has(> [id="{uuids[0]}"]) {{ margin-left: var(--mantine-spacing-xs) !important; }}'
+    )
+
+
+def page_extras_html(row: tuple[str, ...] = ()) -> str:
+    """Return a ``<style>`` and a one-off script (run by an image's ``onerror``: innerHTML runs no ``<script>``).
+
+    ``row``: the ids of buttons shown side by side (viser gives each button a row of its own).
+    """
+    return (
+        f"<style>{_STYLE}{row_style(row)}</style>"
         f'<img alt="" src="data:,x" style="display:none" data-testid="page-extras" '
         f'onerror="{html.escape(" ".join(_KEYS_JS.split()), quote=True)}">'
     )

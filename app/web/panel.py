@@ -1,7 +1,7 @@
 """The control panel of one browser: every GUI handle of the planner's panel is created here.
 
 ``Panel`` only creates the handles, in the order the page shows them: the
-title and the Undo / Redo / Help row, the preset menu, the plan, the tabs of
+title, the Undo / Redo / Help buttons, the preset menu, the plan, the tabs of
 parameters (Object, Motion, Friction, Fingers, Files), the combinations table,
 the message log and the legend.  What the handles do is the action table's
 (``app.web.actions``); what they show is written by ``app.web.panel_writer``.
@@ -17,6 +17,7 @@ from app.web.fields import keep_typed
 from app.web.help import page_extras_html
 from app.web.messages import log_html
 from app.web.plan_html import COMBO_FILTERS, legend_html, title_markdown
+from app.web.viser_adapter import element_id
 
 MOTION_LABELS = {
     "slide": "slide along the floor",
@@ -28,7 +29,7 @@ LABEL_TO_MOTION = {v: k for k, v in MOTION_LABELS.items()}
 SHAPES = ("box", "pyramid", "mesh")
 SENSES = ("+ (a \N{RIGHTWARDS ARROW} b)", "\N{MINUS SIGN} (b \N{RIGHTWARDS ARROW} a)")
 NO_EDGE = "(no edge: fewer than two contacts)"
-#: Buttons of the top row (their labels are what the page's Ctrl+Z / Ctrl+Shift+Z keys look for).
+#: Buttons at the top (their labels are what the page's Ctrl+Z / Ctrl+Shift+Z keys look for).
 TOOLS = ("Undo", "Redo", "Help")
 
 
@@ -40,8 +41,19 @@ class Panel:
         #: the preset menu's entries (assets/scenarios), before any "uploaded: ..." entry
         self.presets = list(presets)
         self.title = gui.add_markdown(title_markdown(initial_preset))
-        gui.add_html(page_extras_html())
-        self.tools = gui.add_button_group("Edit", TOOLS, hint="Ctrl+Z / Ctrl+Shift+Z undo and redo")
+        extras = gui.add_html("")
+        # buttons of their own, not a button group: a group cannot grey out one of its buttons, and Undo and
+        # Redo are greyed out while there is nothing to undo or redo (``PanelWriter.show_history``); the
+        # page's style puts the three on one row
+        self.undo = gui.add_button(
+            TOOLS[0], icon=viser.Icon.ARROW_BACK_UP, disabled=True, hint="Ctrl+Z: take back the last edit"
+        )
+        self.redo = gui.add_button(
+            TOOLS[1], icon=viser.Icon.ARROW_FORWARD_UP, disabled=True, hint="Ctrl+Shift+Z or Ctrl+Y"
+        )
+        self.help = gui.add_button(TOOLS[2], icon=viser.Icon.HELP)
+        ids = [element_id(b) for b in (self.undo, self.redo, self.help)]
+        extras.content = page_extras_html(tuple(i for i in ids if i is not None) if None not in ids else ())
         options = self.presets + ([initial_preset] if initial_preset not in self.presets else [])
         self.preset = gui.add_dropdown(
             "Preset", options, initial_value=initial_preset, hint="the paper's examples (assets/scenarios)"
@@ -136,7 +148,10 @@ class Panel:
         self.finger = gui.add_dropdown("Finger", ["0", "1"], initial_value="0")
         # step 0.001: the input shows 3 decimals, as the plan table does
         self.finger_point = gui.add_vector3(
-            "Point (object frame)", (0.0, 0.0, 0.0), step=0.001, hint="type a point on the surface, or drag the sphere"
+            "Point [m] (object frame)",
+            (0.0, 0.0, 0.0),
+            step=0.001,
+            hint="type a point on the surface, or drag the sphere",
         )
         self.remove_finger = gui.add_button("Remove selected finger", icon=viser.Icon.TRASH, color="red")
 

@@ -72,6 +72,14 @@ class PanelWriter:
             put(p.combo_page, page)
         p.combinations.content = combinations_html(solved, which, page)
 
+    def show_history(self, can_undo: bool, can_redo: bool) -> None:
+        """Grey out Undo / Redo when there is nothing to undo / redo."""
+        p = self.panel
+        if p.undo.disabled == can_undo:
+            p.undo.disabled = not can_undo
+        if p.redo.disabled == can_redo:
+            p.redo.disabled = not can_redo
+
     def set_preset_label(self, label: str) -> None:
         """Show ``label`` in the preset menu (an "uploaded: NAME" entry is added when needed)."""
         p = self.panel

@@ -15,6 +15,7 @@ import numpy as np
 
 import solver
 from app.state.solving import Solved
+from app.web import view as V
 from app.web.in_flight import put
 from app.web.map_layer import DEFAULT_BUDGET, MapHost, guarded
 from app.web.request import Request
@@ -22,8 +23,8 @@ from solver.studies.placement import Placed
 
 log = logging.getLogger(__name__)
 
-#: Colour and opacity of a previewed fingertip.
-GHOST_COLOR = (255, 140, 0)
+#: Colour and opacity of a previewed fingertip (not a mode's colour: a ghost is no finger's mode).
+GHOST_COLOR = V.PREVIEW_COLOR
 GHOST_OPACITY = 0.6
 
 
@@ -130,7 +131,7 @@ class Placements:
         self.host.notify(
             "Preview",
             f"z = {p.result.stability:.4g} with modes "
-            f"{', '.join(p.result.modes or ())} (orange: where the fingers would go)",
+            f"{', '.join(p.result.modes or ())} (cyan: where the fingers would go)",
             "blue",
         )
 

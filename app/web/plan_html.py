@@ -31,7 +31,7 @@ def fmt_z(z: float | None) -> str:
         return DASH
     if z == math.inf:
         return "unbounded"
-    return f"{z:.4g}"
+    return f"{z + 0.0:.4g}"  # + 0.0: a z of -0.0 reads 0, not -0
 
 
 def fmt_point(p: Any) -> str:
@@ -50,6 +50,17 @@ def _chip(color: V.Color, shape: str = "circle") -> str:
 _TABLE = 'style="width:100%;border-collapse:collapse;font-size:0.82em;margin-top:0.3em"'
 _TH = 'style="text-align:left;border-bottom:1px solid #ccd;padding:2px 4px;font-weight:600"'
 _TD = 'style="padding:2px 4px;border-bottom:1px solid #eef"'
+#: The plan's cells and lines never wrap: the box keeps its height while a drag changes the numbers.
+_ONE_LINE = "white-space:nowrap;overflow:hidden;text-overflow:ellipsis"
+_TDN = 'style="padding:2px 4px;border-bottom:1px solid #eef;white-space:nowrap"'
+#: Lines the plan keeps for why there is no stable mode (or, for a stable plan, its equivalent combinations),
+#: whether or not there is anything to say: the box, and the tabs below it, do not jump when a plan loses
+#: its stable mode in the middle of a drag.  A longer reason is cut (its whole text is the tooltip).
+DETAIL_LINES = 3
+_DETAIL = (
+    f"font-size:0.82em;line-height:1.35;height:{DETAIL_LINES * 1.35:g}em;margin-top:0.2em;overflow:hidden;"
+    f"display:-webkit-box;-webkit-box-orient:vertical;-webkit-line-clamp:{DETAIL_LINES}"
+)
 
 
 def results_html(solved: Solved, note: str = "") -> str:
@@ -71,13 +82,10 @@ def results_html(solved: Solved, note: str = "") -> str:
         f'<span>stability z = <b data-testid="stability" style="font-size:1.25em">{fmt_z(plan.best.stability)}</b>'
         "</span></div>",
     ]
-    if not plan.stable:
-        parts.append(
-            f'<div style="color:#a02;margin-top:0.3em" data-testid="reason">{html.escape(no_stable_reason(plan))}</div>'
-        )
+    parts.append(_detail_html(solved))
     parts.append(
         f"<table {_TABLE}><tr><th {_TH}>finger</th><th {_TH}>mode</th><th {_TH}>f_com / f_max [N]</th>"
-        f"<th {_TH}>point</th></tr>"
+        f"<th {_TH}>point [m]</th></tr>"
     )
     for i, f in enumerate(plan.model.fingers):
         mode = plan.best.modes[i] if plan.stable else None
@@ -86,26 +94,44 @@ def results_html(solved: Solved, note: str = "") -> str:
         fc = plan.best.f_com[i] if plan.stable else None
         force = f"{fc:.3f} / {f.f_max:g}" if fc is not None else f"{DASH} / {f.f_max:g}"
         parts.append(
-            f"<tr><td {_TD}>{_chip(color)}{i}</td>"
-            f'<td {_TD}><span data-testid="mode-{i}">{mode_text}</span></td>'
-            f'<td {_TD}><span data-testid="fcom-{i}">{force}</span></td>'
-            f'<td {_TD}><span data-testid="point-{i}">{fmt_point(f.point)}</span></td></tr>'
+            f"<tr><td {_TDN}>{_chip(color)}{i}</td>"
+            f'<td {_TDN}><span data-testid="mode-{i}">{mode_text}</span></td>'
+            f'<td {_TDN}><span data-testid="fcom-{i}">{force}</span></td>'
+            f'<td {_TDN}><span data-testid="point-{i}">{fmt_point(f.point)}</span></td></tr>'
         )
     parts.append("</table>")
-    if plan.equivalent:
-        eq = "; ".join("/".join(m.value for m in e.modes) for e in plan.equivalent)
-        parts.append(f'<div style="font-size:0.82em;color:#556;margin-top:0.2em">equivalent: {html.escape(eq)}</div>')
+    parts.append(_footer_html(solved, note))
+    return "".join(parts)
+
+
+def _detail_html(solved: Solved) -> str:
+    """Return the plan's ``DETAIL_LINES`` lines: why it has no stable mode, its equivalent combinations, or blank."""
+    plan = solved.plan
+    if not plan.stable:
+        text = no_stable_reason(plan)
+        inner = f'<span style="color:#a02" data-testid="reason">{html.escape(text)}</span>'
+    elif plan.equivalent:
+        text = "equivalent: " + "; ".join("/".join(m.value for m in e.modes) for e in plan.equivalent)
+        inner = f'<span style="color:#556">{html.escape(text)}</span>'
+    else:
+        text = inner = ""
+    return f'<div data-testid="plan-detail" title="{html.escape(text)}" style="{_DETAIL}">{inner}</div>'
+
+
+def _footer_html(solved: Solved, note: str) -> str:
+    """Return the plan's last three lines, one line each whatever they say (the note's line also when empty)."""
+    plan = solved.plan
     counts = {s: sum(c.state is s for c in plan.model.env) for s in ContactState}
     env = ", ".join(f"{counts[s]} {s.value}" for s in ContactState if counts[s])
     st = plan.stats
-    parts.append(
-        f'<div style="font-size:0.8em;color:#556;margin-top:0.35em">environment contacts: {env or "none"}<br>'
+    solve = (
         f'<span data-testid="solve-time">solve {st.seconds * 1e3:.1f} ms</span> '
         f"(problems decided: {st.lp8_solved} {TIMES} (8), {st.lp5_solved} {TIMES} (5); "
         f"load + plan {solved.seconds * 1e3:.1f} ms)"
-        f"{'<br>' + html.escape(note) if note else ''}</div></div>"
     )
-    return "".join(parts)
+    lines = [f"environment contacts: {env or 'none'}", solve, html.escape(note) if note else "&nbsp;"]
+    rows = "".join(f'<div style="{_ONE_LINE}">{line}</div>' for line in lines)
+    return f'<div style="font-size:0.8em;color:#556;margin-top:0.35em" title="{html.escape(note)}">{rows}</div></div>'
 
 
 def _combo_row(solved: Solved, k: int) -> str:
@@ -194,6 +220,7 @@ def legend_html() -> str:
             "fingertip, <b>force</b>-controlled; the thick arrow is f_com, the grey bar behind it f_max",
         ),
         (_chip(V.UNSTABLE_COLOR), "fingertip, <b>no stable combination</b>"),
+        (_chip(V.PREVIEW_COLOR), "previewed placement (Map folder): where the fingers would go"),
         (_chip(V.STATIC_COLOR, "square"), "static contact: friction cone"),
         (_chip(V.SLIDING_COLOR, "square"), "sliding contact: its single cone edge c\N{PRIME}"),
         (_chip(V.DROPPED_COLOR), "dropped contact (separates)"),

@@ -53,6 +53,10 @@ class ReplanHost(Protocol):
         """Whether the browser has left (nothing is drawn then)."""
         ...
 
+    def show_history(self) -> None:
+        """Grey out Undo / Redo or show them again, as the history now allows."""
+        ...
+
 
 class Replanner:
     """Solves one browser's newest request and hands the result to its ``Screen``."""
@@ -118,6 +122,7 @@ class Replanner:
         self.last_error = None
         if version == h.state.version and not dragging:  # one undo takes back a whole drag
             h.history.record(entry_of(h.state, load=req.kind == "load"))
+            h.show_history()
         t_solved = time.perf_counter()
         try:
             self.screen.draw(solved, req, current=version == h.state.version)

@@ -75,7 +75,7 @@ def metres_per_newton(solved: Solved, S: V.Sizes) -> float:
 def pointer_label(R: Retained, S: V.Sizes, point: FloatArray, normal: FloatArray) -> None:
     """Draw the point under the pointer (object frame) next to the dragged sphere."""
     p = np.asarray(point, float)
-    text = "(" + ", ".join(f"{round(float(v), 3) + 0.0:g}" for v in p) + ")"
+    text = "(" + ", ".join(f"{round(float(v), 3) + 0.0:g}" for v in p) + ") m"
     R.label("/object/drag_point", text, p - 3.2 * S.finger_radius * np.asarray(normal, float), anchor="center-left")
 
 
@@ -225,9 +225,9 @@ def draw_world_axes(R: Retained, cell: float, S: V.Sizes) -> None:
         tip = np.zeros(3)
         tip[k] = 1.12 * length
         R.label(f"/world/axes/{name}", name, tip, anchor="center-center")
-    R.label(
-        "/world/scale", f"world · grid {cell:g} m", corner + np.array([0.0, -0.3 * length, 0.0]), anchor="top-center"
-    )
+    # from the frame's origin to the right, towards the object: centred on the origin, the label's left half
+    # lay beyond the left edge of a narrow window (1024 px)
+    R.label("/world/scale", f"world · grid {cell:g} m", corner + np.array([0.0, -0.3 * length, 0.0]), anchor="top-left")
 
 
 __all__ = [

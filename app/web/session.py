@@ -18,6 +18,7 @@ protocol of it (``...Host``), never the session's class.
 from __future__ import annotations
 
 import shutil
+import threading
 import time
 from typing import TYPE_CHECKING
 
@@ -65,6 +66,7 @@ class ClientSession:
         self.metrics = Metrics()
         self.ui = UiState()
         self.history = History()
+        self._history_lock = threading.Lock()
         self.in_flight = InputsInFlight()
         self.drag = DragPipeline(self, planner.pointer_executor)
         try:
@@ -152,6 +154,11 @@ class ClientSession:
     def notify(self, title: str, body: str, color: NoteColor = "red") -> None:
         """Show a notification (and keep it in the panel's message log)."""
         self.notifier.notify(title, body, color)
+
+    def show_history(self) -> None:
+        """Grey out Undo / Redo when there is nothing to undo / redo (a value still being typed can be undone)."""
+        with self._history_lock:  # read and shown together: a slower thread never shows an older state
+            self.writer.show_history(self.history.can_undo or self.inputs.waiting() > 0, self.history.can_redo)
 
     def wait_idle(self, timeout: float = 10.0) -> bool:
         """Block until no typed value, drag event or solve is pending (the pointer jobs request solves)."""

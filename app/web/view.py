@@ -35,6 +35,7 @@ GRAVITY_COLOR: Color = (140, 86, 75)  # brown
 OBJECT_COLOR: Color = (176, 190, 208)
 EDGE_COLOR: Color = (70, 80, 95)
 FMAX_COLOR: Color = (150, 150, 150)
+PREVIEW_COLOR: Color = (0, 220, 255)  # bright cyan: a placement previewed from the Map folder (no mode's colour)
 
 
 def hex_color(c: Color) -> str:

@@ -9,7 +9,8 @@ offer publicly, and the planner needs:
 - the state of a file transfer in progress (bytes so far): viser keeps it
   private until ``on_upload`` fires (``upload_states``);
 - the GUI handle a message names (by uuid): viser has no public lookup
-  (``input_handle``);
+  (``input_handle``), and a handle's uuid, which is its element's id in the
+  page (``element_id``: the page's style puts three buttons on one row);
 - options of the websocket server (origin check, message size limit): viser
   passes none through (``serve_keywords``).
 
@@ -66,6 +67,15 @@ def input_handle(gui: Any, uuid: str) -> Any:
     """
     handles = getattr(gui, "_gui_input_handle_from_uuid", None)
     return handles.get(uuid) if isinstance(handles, dict) else None
+
+
+def element_id(handle: Any) -> str | None:
+    """Return the id of a GUI handle's element in the page (its uuid; None if viser changed).
+
+    (``handle._impl.uuid``: viser renders a button as ``<button id=UUID>`` and has no public accessor.)
+    """
+    uuid = getattr(getattr(handle, "_impl", None), "uuid", None)
+    return uuid if isinstance(uuid, str) else None
 
 
 def wrap_incoming(client: Any, wrappers: dict[str, Wrapper]) -> list[str] | None:
@@ -214,6 +224,7 @@ __all__ = [
     "Handler",
     "Wrapper",
     "close_connection",
+    "element_id",
     "input_handle",
     "message_kinds",
     "serve_keywords",

@@ -48,6 +48,10 @@ class WiringHost(Protocol):
         """Show a notification."""
         ...
 
+    def show_history(self) -> None:
+        """Grey out Undo / Redo or show them again, as the history and the typing now allow."""
+        ...
+
 
 class Resync(Protocol):
     """Puts the panel back to the scenario on screen (after a refused edit)."""
@@ -111,6 +115,8 @@ class Wiring:
             self.in_flight.typing(handle)
             if not self.inputs.touch(id(handle), lambda: self.safe(action, handle)):
                 self.in_flight.release(handle)  # held once already, by the value it replaces
+            else:
+                self.host.show_history()  # the typing can be taken back: Undo is on
 
         handle.on_update(typed)
 
@@ -159,6 +165,7 @@ class Wiring:
         finally:
             if held:
                 self.in_flight.release(handle)
+            self.host.show_history()  # an undo, a dropped or refused value: Undo / Redo may change
 
 
 __all__ = ["Action", "Resync", "Wiring", "WiringHost"]

@@ -329,18 +329,18 @@ def test_undo_and_redo_step_through_edits_and_drags():
         fire(s, s.panel.mass, 2.0)
         assert s.wait_idle(60)
         assert s.history.dirty and s.history.can_undo
-        fire(s, s.panel.tools, "Undo")
+        fire(s, s.panel.undo)
         assert s.wait_idle(60)
         assert on_screen(s).scenario.body.mass == 1.0 and s.panel.mass.value == 1.0
-        fire(s, s.panel.tools, "Undo")
+        fire(s, s.panel.undo)
         assert s.wait_idle(60)
         assert on_screen(s).data["environment"]["floor"]["mu"] == pytest.approx(0.2)
         assert not s.history.dirty and not s.history.can_undo
-        fire(s, s.panel.tools, "Redo")
-        fire(s, s.panel.tools, "Redo")
+        fire(s, s.panel.redo)
+        fire(s, s.panel.redo)
         assert s.wait_idle(60)
         assert on_screen(s).scenario.body.mass == 2.0 and s.history.index == 2
-        fire(s, s.panel.tools, "Redo")  # nothing more: a note, no change
+        fire(s, s.panel.redo)  # nothing more: a note, no change
         assert s.wait_idle(60)
         assert s.notifications[-1][0] == "Nothing to redo"
         c.close()
@@ -364,8 +364,8 @@ def test_a_preset_switch_that_would_discard_edits_asks_first():
         fire(s, s.panel.preset, "ex1-pinch")  # nothing edited: no question
         assert s.wait_idle(60)
         assert len(asked) == 1 and s.state.name == "ex1-pinch"
-        fire(s, s.panel.tools, "Undo")  # the discarded edits come back
-        fire(s, s.panel.tools, "Undo")
+        fire(s, s.panel.undo)  # the discarded edits come back
+        fire(s, s.panel.undo)
         assert s.wait_idle(60)
         assert s.state.name == "ex1-pinch" and on_screen(s).scenario.body.mass == 2.0
         c.close()
@@ -404,7 +404,7 @@ def test_while_dragging_the_point_is_shown_and_cones_are_outlines():
         drag_on_loop(planner, s, 1, "start", good.pose.to_world(np.array([0.0, -1.0, 0.0])))
         drag_on_loop(planner, s, 1, "update", good.pose.to_world(np.array([0.3, -1.0, 0.1])))
         assert s.wait_idle(60)
-        assert nodes["/object/drag_point"].values["text"] == "(0.3, -1, 0.1)"
+        assert nodes["/object/drag_point"].values["text"] == "(0.3, -1, 0.1) m"
         assert "/object/fingers/1/cone" not in nodes and "/object/fingers/1/cone_edges" in nodes
         drag_on_loop(planner, s, 1, "end", good.pose.to_world(np.array([0.3, -1.0, 0.1])))
         assert s.wait_idle(60)
@@ -420,7 +420,7 @@ def test_while_dragging_the_point_is_shown_and_cones_are_outlines():
 def test_help_is_one_click_away():
     with running_planner() as planner:
         (c,), (s,) = connect(planner)
-        fire(s, s.panel.tools, "Help")
+        fire(s, s.panel.help)
         assert s.dialogs.help_modals == 1
         from app.web.help import HELP_MARKDOWN, page_extras_html
 
@@ -504,11 +504,11 @@ def test_undo_while_a_value_is_being_typed_takes_the_typing_back_and_applies_non
         assert s.wait_idle(60) and on_screen(s).scenario.gravity == 9.5
         with s.inputs.held():
             type_value(s, s.panel.finger_mu, 0.8)  # still waiting for the input delay
-            fire(s, s.panel.tools, "Undo")
+            fire(s, s.panel.undo)
         assert s.wait_idle(60)
         assert on_screen(s).scenario.fingers[0].mu == 0.5, "a typed value was applied after the undo"
         assert on_screen(s).scenario.gravity == 9.5, "the undo took back more than the typing"
         assert s.panel.finger_mu.value == 0.5, "the field still shows the dropped value"
-        fire(s, s.panel.tools, "Undo")  # nothing typed now: the last edit is undone
+        fire(s, s.panel.undo)  # nothing typed now: the last edit is undone
         assert s.wait_idle(60) and on_screen(s).scenario.gravity == 9.8
         c.close()

@@ -1,4 +1,4 @@
-"""Reading a plan in a real headless Chromium: the band and bracket texts, the highlight, the min-force toggle.
+"""Reading a plan in a real headless Chromium: the band and bracket texts, the highlight, the objective menu.
 
 The pinch example (Example 1): the page must show finger 0's command with its band,
 "6.48 N (6.03-6.83)", the bracket "z = 2.372 (true 3.03-3.03)" (after the background
@@ -61,8 +61,12 @@ def test_reading_a_plan_in_a_real_browser(serve: Any, open_planner: Any) -> None
     ARTIFACTS.mkdir(parents=True, exist_ok=True)
     page.screenshot(path=str(ARTIFACTS / "analysis.png"))  # docs/analysis.png is a chosen copy of it
 
-    # 4. min force at z >= Z (Z = 1 from the slider's initial value)
-    page.get_by_role("button", name="min force at z ≥ Z").click()
+    # 4. min force at z >= Z (Z = 1 from the slider's initial value), chosen in the Objective menu, which shows it
+    goal = session.analysis.panel.goal
+    box = page.locator(f'[id="{goal._impl.uuid}"]')
+    assert box.input_value() == "max stability"
+    box.click()
+    page.get_by_role("option", name="min force at z ≥ Z").click()
     objective = wait_text(page, "objective", "least total force")
     least = solver.plan(solver.load_scenario(SCEN), objective="min-force", min_stability=1.0)
     total = sum(f for f in least.best.f_com if f is not None)
@@ -71,4 +75,5 @@ def test_reading_a_plan_in_a_real_browser(serve: Any, open_planner: Any) -> None
     good = session.state.good
     assert good is not None and good.plan.objective.kind == "min-force"
     assert wait_text(page, "bracket", "z = 1 ").startswith("z = 1 ")
+    assert box.input_value() == "min force at z ≥ Z"  # the menu shows the objective in force
     print(f"page: {objective!r}")

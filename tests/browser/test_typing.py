@@ -11,6 +11,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from playwright.sync_api import expect
+
 from tests.app_harness import PINCH, on_screen
 from tests.browser.pages import TIMEOUT_MS, wait_text
 from tests.browser.test_ui import _number_field, _tab
@@ -56,6 +58,7 @@ def test_typed_numbers_mean_what_was_typed(serve: Any, open_planner: Any) -> Non
     assert on_screen(session).scenario.gravity == 9.8125
 
     # Ctrl+Z in a focused field undoes the planner's last edit (the gravity), never a half value
+    expect(page.get_by_role("button", name="Undo")).to_be_enabled(timeout=TIMEOUT_MS)  # the page knows of it
     field.press("Control+z")
     wait_until(lambda: on_screen(session).scenario.gravity == 9.8, WAIT_S, "Ctrl+Z to undo the gravity")
     assert session.wait_idle(WAIT_S)
@@ -68,6 +71,8 @@ def test_typed_numbers_mean_what_was_typed(serve: Any, open_planner: Any) -> Non
         field.press("Control+a")
         field.press_sequentially("0.8")
         wait_until(lambda: session.panel.finger_mu.value == 0.8, WAIT_S, "0.8 on the server")
+        # nothing is left to undo but the typing, which Undo takes back: it is on again (greyed out before)
+        expect(page.get_by_role("button", name="Undo")).to_be_enabled(timeout=TIMEOUT_MS)
         field.press("Control+z")
         wait_until(lambda: session.inputs.pending() == 0, WAIT_S, "the typing taken back")
     assert session.wait_idle(WAIT_S)

@@ -163,8 +163,12 @@ def test_the_planner_as_people_use_it(serve: Any, open_planner: Any) -> None:
 
     # Ctrl+Z takes the drag back, Ctrl+Shift+Z redoes it (the page's keys click Undo / Redo)
     page.mouse.click(5, VIEWPORT["height"] - 5)  # focus on the page, not on a field
+    undo, redo = page.get_by_role("button", name="Undo"), page.get_by_role("button", name="Redo")
+    expect(undo).to_be_enabled(timeout=WAIT_MS)  # the drag is undoable, and the page has been told
+    expect(redo).to_be_disabled(timeout=WAIT_MS)  # nothing to redo yet: greyed out
     page.keyboard.press("Control+z")
     wait_until(lambda: on_screen(session).scenario.fingers[0].point == pytest.approx([0, 1, 0]), 120, "Ctrl+Z to undo")
+    expect(redo).to_be_enabled(timeout=WAIT_MS)
     page.keyboard.press("Control+Shift+z")
     wait_until(lambda: on_screen(session).scenario.fingers[0].point == pytest.approx(p0), 120, "Ctrl+Shift+Z to redo")
     step("undo / redo by keys")
@@ -234,3 +238,75 @@ def test_the_planner_as_people_use_it(serve: Any, open_planner: Any) -> None:
     page2.close()
     step("screenshot")
     print(f"browser test wall time {time.perf_counter() - t_start:.1f} s")
+
+
+# ---- the layout at 1024 x 700: the Plan box keeps its height, the world-axes label stays in the window
+
+NARROW = {"width": 1024, "height": 700}
+#: Where the Plan box ends: the top of the tabs below it, and its own height [px].
+PLAN_LAYOUT = """
+() => {
+  const root = document.querySelector('[data-testid="scenario-name"]').parentElement;
+  const tab = Array.from(document.querySelectorAll('[role="tab"]')).find((t) => t.textContent.trim() === 'Object');
+  return [root.getBoundingClientRect().height, tab.getBoundingClientRect().top];
+}
+"""
+#: A scene label's text width [px] as viser lays it out (its glyphs are measured in this font, 12 px x scale).
+LABEL_WIDTH = """
+([text, px]) => {
+  const ctx = document.createElement('canvas').getContext('2d');
+  ctx.font = px + 'px -apple-system, BlinkMacSystemFont, "Segoe UI", "Roboto", "Helvetica Neue", Arial, sans-serif';
+  return ctx.measureText(text).width;
+}
+"""
+
+
+def _plan_layout(page: Any, status: str) -> tuple[float, float]:
+    page.wait_for_selector(f'[data-testid="status"][data-status="{status}"]', state="attached", timeout=WAIT_MS)
+    frames(page, 2)
+    height, tabs_top = page.evaluate(PLAN_LAYOUT)
+    return float(height), float(tabs_top)
+
+
+def _label_box(page: Any, session: Any, path: str) -> tuple[float, float, float, float]:
+    """The screen box (left, top, right, bottom) [px] of a world-frame scene label, from where viser puts it."""
+    label = session.view.retained.nodes[path].handle
+    em = 12.0 * float(label.font_screen_scale)
+    width = float(page.evaluate(LABEL_WIDTH, [label.text, em]))
+    pad = 0.2 * 1.2 * em  # viser's background padding: 0.2 of the line height, on each side
+    sx, sy = project(session.client.camera, np.asarray(label.position, dtype=float))
+    vertical, horizontal = str(label.anchor).split("-")
+    left = {"left": sx, "center": sx - 0.5 * width, "right": sx - width}[horizontal] - pad
+    top = {"top": sy, "center": sy - 0.6 * em, "bottom": sy - 1.2 * em}[vertical] - pad
+    return left, top, left + width + 2 * pad, top + 1.2 * em + 2 * pad
+
+
+def test_the_plan_box_keeps_its_height_and_the_world_label_fits_at_1024x700(serve: Any, open_planner: Any) -> None:
+    from app.web.request import Request
+
+    planner = serve(PINCH)
+    page, session = open_planner(planner, NARROW)
+    hide_software_toast(page)
+    expect_plan(page, on_screen(session).plan)
+    stable = _plan_layout(page, "stable")
+
+    # mid-drag (as the pointer jobs do it), F1 goes where no combination is stable, then comes back
+    for point, status, final in (([0.9, -1.0, 0.45], "no-stable-mode", False), ([0.5, -1.0, 0.45], "stable", True)):
+        session.state.move_finger(1, np.array(point))
+        session.request(Request("drag-end" if final else "drag", t_event=time.perf_counter(), final=final))
+        assert session.wait_idle(120)
+        got = _plan_layout(page, status)
+        print(f"Plan box at {NARROW}: {status} {got[0]:.1f} px high, tabs at {got[1]:.1f} px (stable {stable})")
+        assert got == pytest.approx(stable, abs=0.5), f"{status}: the Plan box {got} moved from {stable}"
+        if not final:
+            _shot(page, "ui-no-stable-1024x700.png")
+
+    # the world frame's label ("world · grid 0.5 m") is inside the window, left of the floating panel
+    wait_until(lambda: session.client.camera.image_width == NARROW["width"], 120, "the page's size")
+    panel_left = float(page.locator('[data-testid="scenario-name"]').first.bounding_box()["x"])
+    left, top, right, bottom = _label_box(page, session, "/world/scale")
+    print(
+        f"world label at {NARROW}: x {left:.0f}..{right:.0f}, y {top:.0f}..{bottom:.0f} (panel from {panel_left:.0f})"
+    )
+    assert left >= 0 and top >= 0, f"the world label is cut off: x {left:.0f}, y {top:.0f}"
+    assert right <= panel_left and bottom <= NARROW["height"], (right, bottom, panel_left)
