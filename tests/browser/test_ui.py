@@ -2,7 +2,9 @@
 
 One page goes through: the custom twist's inputs, a number typed key by key, a drag of the fingertip seen
 through the object, a refused upload, the help, Ctrl+Z / Ctrl+Shift+Z, and the browser-side drag latency
-(pointermove -> the panel's text changed), which is printed, not asserted.  Screenshots go to
+(pointermove -> the panel's text changed), which is printed, not asserted.  A second page, 1024 x 700:
+the Plan box keeps its height when the plan loses its stable mode mid-drag, the Undo / Redo / Help
+buttons are on one row (greyed out after a load), and the world-axes label lies inside the window.  Screenshots go to
 tests/artifacts/ (docs/ takes its pictures from there, chosen by hand).
 
 Needs Debian's chromium and playwright (tests/browser/conftest.py: skipped outside CI when missing).
@@ -289,6 +291,12 @@ def test_the_plan_box_keeps_its_height_and_the_world_label_fits_at_1024x700(serv
     hide_software_toast(page)
     expect_plan(page, on_screen(session).plan)
     stable = _plan_layout(page, "stable")
+
+    # Undo, Redo and Help on one row (buttons of their own, so Undo and Redo can be greyed out: a fresh load)
+    tops = [page.get_by_role("button", name=n).first.bounding_box()["y"] for n in ("Undo", "Redo", "Help")]
+    assert max(tops) - min(tops) < 1, f"the top buttons are not on one row: {tops}"
+    expect(page.get_by_role("button", name="Undo")).to_be_disabled(timeout=WAIT_MS)
+    expect(page.get_by_role("button", name="Redo")).to_be_disabled(timeout=WAIT_MS)
 
     # mid-drag (as the pointer jobs do it), F1 goes where no combination is stable, then comes back
     for point, status, final in (([0.9, -1.0, 0.45], "no-stable-mode", False), ([0.5, -1.0, 0.45], "stable", True)):
