@@ -39,6 +39,7 @@ OBJECT_OPACITY = 0.4
 EDGE_COLOR: Color = (70, 80, 95)
 FMAX_COLOR: Color = (150, 150, 150)
 UNREACHABLE_COLOR: Color = (20, 20, 20)  # near black: the cross on a fingertip no hand can reach
+PREVIEW_COLOR: Color = (0, 220, 255)  # bright cyan: a placement previewed from the Map folder (no mode's colour)
 
 
 def hex_color(c: Color) -> str:
