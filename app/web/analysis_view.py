@@ -34,7 +34,13 @@ import numpy as np
 import viser
 from numpy.typing import NDArray
 
-from app.state.analysis_state import MAX_MIN_STABILITY, AnalysisState, AnalysisView
+from app.state.analysis_state import (
+    MAX_MIN_STABILITY,
+    AnalysisState,
+    AnalysisView,
+    CheapAnalysis,
+    cheap_analysis,
+)
 from app.state.solving import Solved
 from app.web import view as V
 from app.web.hosts import BrowserHost, HasView
@@ -342,6 +348,8 @@ class AnalysisSession:
         self.panel = AnalysisPanel(host.client.gui, order)
         self.layer = Retained(host.client.scene)
         self.worker: LatestOnly[Solved] = LatestOnly(executor, self._complete)
+        #: another plan than the one being edited is on screen (``draw_other``)
+        self.other = False
         wiring.pick(self.panel.highlight, self._choose_highlight)
         wiring.pick(self.panel.min_stability, self._set_goal)
         wiring.click(self.panel.goal, self._set_goal)
@@ -379,7 +387,26 @@ class AnalysisSession:
 
     def draw(self, solved: Solved) -> None:
         """Draw the text and scene layer of ``solved`` (inside ``client.atomic()`` and the view's lock)."""
-        view = self.state.view()
+        self.other = False
+        self._draw_view(solved, self.state.view())
+
+    def draw_other(self, solved: Solved, cheap: CheapAnalysis | None) -> None:
+        """Draw the analysis of a plan that is not the one being edited (a sweep's sample), from its ``cheap`` parts.
+
+        Until the next ``draw``, the background work of the plan being edited draws nothing.
+        """
+        self.other = True
+        self._draw_view(solved, AnalysisView(solved.plan, cheap, None, False, None, self.state.goal))
+
+    def cheap_of(self, solved: Solved) -> CheapAnalysis | None:
+        """Return the cheap parts of another plan's analysis (band, limiting disturbance), None if they fail."""
+        try:
+            return cheap_analysis(solved.plan, self.state.settings)
+        except Exception:  # a bug in the numerics must not stop the planner
+            log.exception("analysis failed")
+            return None
+
+    def _draw_view(self, solved: Solved, view: AnalysisView) -> None:
         self.panel.show(solved, view)
         results = self.results  # the Plan table: bands beside the commands
         if isinstance(results.content, str):
@@ -415,6 +442,8 @@ class AnalysisSession:
             self._redraw(solved)
 
     def _redraw(self, solved: Solved) -> None:
+        if self.other:
+            return
         try:
             with self.host.view.lock, self.host.client.atomic():
                 self.draw(solved)

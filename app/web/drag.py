@@ -93,6 +93,10 @@ class DragPipeline:
         #: fingers whose drag began on their sphere: they stay on their own face (``PlannerState.drag_ray``)
         self.grabbed: dict[int, bool] = {}
         self.worker: LatestOnly[bool] = LatestOnly(executor, self.process)
+        #: asked at each press on a fingertip: True when it only brought the plan back on screen (a sweep's
+        #: sample was shown), and that drag then moves nothing (its spheres stood where the sample put them)
+        self.on_press: Callable[[], bool] = lambda: False
+        self._presses_taken: set[int] = set()
 
     def callback(self, i: int) -> DragCallback:
         """Return the ``on_drag`` handler of finger ``i``'s sphere."""
@@ -119,15 +123,23 @@ class DragPipeline:
         if s.closed:
             return
         if event.phase == "start":
+            if self.on_press():
+                self._presses_taken.add(i)
+                return
+            self._presses_taken.discard(i)
             s.ui.dragging = i
             s.ui.selected = i
             # pressed on the sphere (every drag in a browser): the finger stays on its own face
             origin, through = finite_point(event.client.camera.position), finite_point(event.end_position)
             self.grabbed[i] = origin is not None and through is not None and s.state.grabs(i, origin, through)
             return
+        final = event.phase == "end"
+        if i in self._presses_taken:
+            if final:
+                self._presses_taken.discard(i)
+            return
         m = s.metrics
         m.drag_events += 1
-        final = event.phase == "end"
         if not final and not self.limit.allow():
             m.dropped_drags += 1
             return

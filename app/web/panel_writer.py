@@ -9,6 +9,7 @@ changing is left alone.  Values set here reach the callbacks with
 
 from __future__ import annotations
 
+import html
 import threading
 from typing import Any
 
@@ -25,6 +26,16 @@ def shape_kind(shape: dict[str, Any]) -> str:
     return "box" if "box" in shape else "pyramid" if "pyramid" in shape else "mesh"
 
 
+def caption_html(caption: str) -> str:
+    """Return the Plan box's line saying what it shows when that is not the plan being edited ("" for none)."""
+    if not caption:
+        return ""
+    return (
+        '<div data-testid="plan-caption" style="font-size:0.85em;background:#fff3bf;border-radius:4px;'
+        f'padding:2px 6px;margin-bottom:0.3em">{html.escape(caption)}</div>'
+    )
+
+
 class PanelWriter:
     """Writes the panel of one browser (thread-safe: the table is redrawn from the last plan shown)."""
 
@@ -39,13 +50,17 @@ class PanelWriter:
 
     # ---- the plan
 
-    def show(self, solved: Solved, note: str = "") -> None:
-        """Write the plan of ``solved``: results, the table (for a new plan), the title."""
+    def show(self, solved: Solved, note: str = "", caption: str = "") -> None:
+        """Write the plan of ``solved``: results, the table (for a new plan), the title.
+
+        ``caption``: a line above the results saying what they are when they are not the
+        plan of the scenario being edited (a sweep's sample).
+        """
         p = self.panel
         with self._lock:
             new_plan = self._last is None or self._last.plan is not solved.plan
             self._last = solved
-            p.results.content = results_html(solved, note)
+            p.results.content = caption_html(caption) + results_html(solved, note)
             if new_plan:
                 self._show_table(solved)
         p.title.content = title_markdown(solved.scenario.name or solved.name, solved.uploaded_mesh)
@@ -163,4 +178,4 @@ class PanelWriter:
         p.linear.visible = p.angular.visible = p.about.visible = kind == "custom"
 
 
-__all__ = ["PanelWriter", "shape_kind"]
+__all__ = ["PanelWriter", "caption_html", "shape_kind"]

@@ -2,7 +2,9 @@
 
 ``Screen.draw`` writes a ``Solved`` (and the analysis of its plan) into the
 scene and the panel inside ``client.atomic()``, flushes, then tells the
-listeners (the map layer) and records the drag latency.  ``PanelResync`` puts
+listeners (the map layer) and records the drag latency.  ``show_other`` draws a plan that is
+not the one being edited (a sweep's sample, captioned in the Plan box) and
+``show_plan`` puts the plan being edited back.  ``PanelResync`` puts
 the panel back to the scenario on screen after a refused edit.
 """
 
@@ -15,6 +17,7 @@ from collections.abc import Callable
 from concurrent.futures import Executor
 from typing import Protocol
 
+from app.state.analysis_state import CheapAnalysis
 from app.state.motion import classify_motion, floor_edges
 from app.state.solving import Solved
 from app.web.analysis_view import AnalysisSession
@@ -117,6 +120,31 @@ class Screen:
         if current:
             for listener in self.listeners:
                 listener(solved)
+
+    def show_other(self, solved: Solved, caption: str, cheap: CheapAnalysis | None) -> None:
+        """Draw a plan that is not the scenario being edited (a sweep's sample): scene, Plan box, analysis.
+
+        ``caption`` heads the Plan box (what is shown); ``cheap``: the analysis of that plan.
+        The next ``draw`` or ``show_plan`` puts the plan being edited back.
+        """
+        h = self.host
+        with self.view.lock, h.client.atomic():
+            self.view.draw(solved)
+            self.writer.show(solved, caption=caption)
+            self.analysis.draw_other(solved, cheap)
+        h.client.flush()
+
+    def show_plan(self) -> None:
+        """Draw the scenario being edited again, as it stands (after ``show_other``)."""
+        h = self.host
+        good = h.state.good
+        if good is None or h.closed:
+            return
+        with self.view.lock, h.client.atomic():
+            self.view.draw(good, dragging=h.ui.dragging)
+            self.writer.show(good, self._note())
+            self.analysis.draw(good)
+        h.client.flush()
 
 
 __all__ = ["PanelResync", "Screen", "ScreenHost"]

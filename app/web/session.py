@@ -78,7 +78,8 @@ class ClientSession:
         self._wire_panel(planner)
         self.guard = MessageGuard(client, planner.upload_budget, lambda t, b: self.notify(t, b, "red"))
         self.guard.install()
-        self.sweep_tab = sweep_tab.attach(self, self.panel.tabs)
+        self.sweep_tab = sweep_tab.attach(self, self.panel.tabs, self.screen.listeners)
+        self.drag.on_press = self.sweep_tab.press  # a press on a fingertip while a sample is shown: the plan
         self.simulate_tab = SimulateTab.attach(self, self.panel.tabs, self.screen.listeners)
         self.task_tab = task_tab.attach(self, self.panel.tabs)
         with client.gui.add_folder("Map", expand_by_default=False):
@@ -176,6 +177,7 @@ class ClientSession:
         self.map_layer.close()
         self.placements.close()
         self.simulate_tab.close()
+        self.sweep_tab.close()
         self.inputs.close()
         self.drag.worker.close()
         self.worker.close()

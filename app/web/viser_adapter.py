@@ -11,7 +11,10 @@ offer publicly, and the planner needs:
 - the GUI handle a message names (by uuid): viser has no public lookup
   (``input_handle``);
 - options of the websocket server (origin check, message size limit): viser
-  passes none through (``serve_keywords``).
+  passes none through (``serve_keywords``);
+- a recording of one browser's scene (a ``.viser`` file for viser's static
+  viewer): viser records only the scene shared by every browser
+  (``client_scene_serializer``).
 
 If viser changes any of these, the functions return None / False and the
 planner logs a warning (``app.web.uploads``) or keeps viser's defaults.
@@ -100,6 +103,31 @@ def wrap_incoming(client: Any, wrappers: dict[str, Wrapper]) -> list[str] | None
             continue
         cbs[k] = wrappers[name](cbs[k])
     return missing
+
+
+def client_scene_serializer(client: Any) -> Any:
+    """Start recording one browser's scene; its serializer (``insert_sleep``, ``serialize``), None if viser changed.
+
+    (``ViserServer.get_scene_serializer`` records the shared scene only; this is the
+    same on the browser's own connection, ``ClientHandle._websock_connection``: its
+    message serializer, started with the browser's scene as it stands, the shared
+    scene's first.)
+    """
+    conn = getattr(client, "_websock_connection", None)
+    server = getattr(getattr(client, "_viser_server", None), "_websock_server", None)
+    start = getattr(conn, "get_message_serializer", None)
+    lock = getattr(conn, "_record_lock", None)
+    if conn is None or start is None or lock is None:
+        return None
+    buffers = [b for b in (getattr(server, "_broadcast_buffer", None), conn.get_message_buffer()) if b is not None]
+    with lock:
+        serializer = start(filter=lambda message: bool(getattr(message, "include_in_scene_serialization", False)))
+        for buffer in buffers:
+            with buffer.buffer_lock:
+                messages = list(buffer.message_from_id.values())
+            for message in messages:
+                serializer._insert_message(message)
+    return serializer
 
 
 def close_connection(server: Any, client_id: int, code: int, reason: str, timeout: float = 5.0) -> bool:

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 from pathlib import Path
 from typing import Any
 
@@ -44,12 +45,35 @@ def mode_color(modes: tuple[Mode, ...]) -> str:
     return MIXED[code % len(MIXED)]
 
 
+#: Words (with units) for the keys a sweep varies, matched whole; ``{i}`` is a finger's or contact's index.
+KEY_WORDS = (
+    (r"pose\.rotation\.angle_deg", "tilt: rotation angle of the pose [deg]"),
+    (r"fingers\[(\d+)\]\.mu", "finger {0} \N{GREEK SMALL LETTER MU}"),
+    (r"fingers\[(\d+)\]\.f_max", "finger {0} f_max [N]"),
+    (r"finger_defaults\.mu", "finger \N{GREEK SMALL LETTER MU}"),
+    (r"finger_defaults\.f_max", "finger f_max [N]"),
+    (r"gravity", "gravity g [m/s\N{SUPERSCRIPT TWO}]"),
+    (r"environment\.floor\.mu", "floor \N{GREEK SMALL LETTER MU}"),
+    (r"environment\.contacts\[(\d+)\]\.mu", "contact {0} \N{GREEK SMALL LETTER MU}"),
+    (r"object\.mass", "mass [kg]"),
+)
+
+
+def key_words(key: str) -> str:
+    """Return a varied key in words with its unit (``fingers[0].mu`` -> ``finger 0 μ``); others as they are."""
+    for pattern, words in KEY_WORDS:
+        m = re.fullmatch(pattern, key)
+        if m is not None:
+            return words.format(*m.groups())
+    return key
+
+
 def x_axis(result: SweepResult) -> tuple[list[float], str]:
-    """Return the first varied key when it is a number (the tilt angle, mu, ...), else t."""
+    """Return the first varied key when it is a number (the tilt angle, mu, ...), in words, else t."""
     v = result.sweep.vary[0]
     if all(isinstance(x, float) for x in v.values):
-        return [float(x) for x in v.values], v.key
-    return [result.sweep.t(k) for k in range(result.sweep.samples)], "t (along the path)"
+        return [float(x) for x in v.values], key_words(v.key)
+    return [result.sweep.t(k) for k in range(result.sweep.samples)], "t (along the path, 0 to 1)"
 
 
 def _z(z: float | None) -> float | None:
@@ -145,11 +169,13 @@ def _shade_gaps(fig: Any, result: SweepResult, xs: list[float]) -> None:
         k += 1
 
 
-def figure(result: SweepResult) -> Any:
-    """Return the plotly figure of a solved sweep."""
+def figure(result: SweepResult, x: tuple[list[float], str] | None = None) -> Any:
+    """Return the plotly figure of a solved sweep; ``x``: the x values (one per sample) and axis title to use."""
     import plotly.graph_objects as go
 
-    xs, xlabel = x_axis(result)
+    xs, xlabel = x_axis(result) if x is None else x
+    if len(xs) != len(result.samples):
+        raise ValueError(f"x: one value per sample ({len(result.samples)}), got {len(xs)}")
     fig = go.Figure()
     sched = [None if c is None else _z(c.stability) for c in result.scheduled]
     # drawing order: the threshold band, the schedule under the combinations, then the switches

@@ -1,16 +1,20 @@
-"""The planner's Sweep tab in process (fake browsers): runs, scrubs with the scheduled colours, cancels, refuses."""
+"""The planner's Sweep tab in process (fake browsers): runs, scrubs with the scheduled colours, cancels, refuses;
+a sample shown is the Plan box's (captioned) until the plan comes back; results belong to their scenario;
+playback, the plot's marker and the recording."""
 
 from __future__ import annotations
 
 import math
+import time
 from typing import Any
 
+import numpy as np
 import pytest
 
 import solver
 from app.web import view as V
 from app.web.sweep_tab import KINDS
-from tests.app_harness import SCEN, connect, fire, running_planner
+from tests.app_harness import SCEN, choose_preset, connect, drag_event, fire, running_planner, stability_on_page
 from tests.helpers import wait_until
 
 
@@ -80,6 +84,8 @@ def test_bad_requests_notify_and_a_long_sweep_blocks_no_one_and_cancels() -> Non
     with running_planner(SCEN / "ex1-pinch.json") as planner:
         clients, (s, other) = connect(planner, 2)
         tab = s.sweep_tab
+        assert tab.kind.value == KINDS["mu"]  # a sliding box: its tilt is no sweep, finger mu is offered
+        fire(s, tab.kind, KINDS["tilt"])
         fire(s, tab.run)  # tilt on a sliding box: not a tumble
         assert s.notifications and "tumble" in s.notifications[-1][1]
         fire(s, tab.kind, KINDS["path"])
@@ -115,3 +121,129 @@ def test_bad_requests_notify_and_a_long_sweep_blocks_no_one_and_cancels() -> Non
         assert not tab.run.disabled
         for c in clients:
             c.close()
+
+
+def tilt_sweep(s: Any, samples: int = 7) -> Any:
+    """Run the tilt sweep -30 .. 30 degrees from ex2-pinch's pose (30 degrees): 0 .. 60 from the floor."""
+    tab = s.sweep_tab
+    fire(s, tab.range, (-30.0, 30.0))
+    fire(s, tab.samples, samples)
+    fire(s, tab.run)
+    wait_done(tab)
+    assert tab.result is not None, tab.status.content
+    return tab
+
+
+def test_a_sample_shown_is_the_plan_boxs_until_the_plan_comes_back() -> None:
+    with running_planner(SCEN / "ex2-pinch.json") as planner:
+        clients, (s,) = connect(planner, 1)
+        plan = s.state.good
+        assert plan is not None and plan.plan.stable
+        plan_z = stability_on_page(s.panel.results.content)
+        point0 = list(plan.scenario.fingers[0].point)
+        tab = tilt_sweep(s)
+        r = tab.result
+        fire(s, tab.slider, 6)  # 60 degrees from the floor
+        results = s.panel.results.content
+        assert 'data-testid="plan-caption"' in results
+        assert "Sweep sample 7 of 7 (tilt +30° from the current pose)" in results
+        c = r.scheduled[6]
+        assert c is not None and stability_on_page(results) == f"{c.stability:.4g}" != plan_z
+        # the analysis is the sample's: its limiting disturbance, not the plan's
+        sample, cheap = tab.viewer._drawn[6]
+        assert cheap is not None and cheap.limiting is not None
+        text = s.analysis.panel.text.content
+        assert f"|F| {float(np.linalg.norm(cheap.limiting[:3])):.3g} N" in text, text
+        assert tab.back.visible
+        # a press on a fingertip: the plan comes back, and that drag moves nothing
+        events = s.metrics.drag_events
+        s.drag.on_event(0, drag_event(s, "start", (0.0, 0.0, 0.0)), time.perf_counter())
+        wait_until(lambda: tab.viewer.shown is None, 30, "the plan back on screen")
+        results = s.panel.results.content
+        assert "plan-caption" not in results and stability_on_page(results) == plan_z
+        assert s.ui.dragging is None
+        s.drag.on_event(0, drag_event(s, "update", (5.0, 5.0, 5.0)), time.perf_counter())
+        s.drag.on_event(0, drag_event(s, "end", (5.0, 5.0, 5.0)), time.perf_counter())
+        assert s.wait_idle(30) and s.metrics.drag_events == events
+        assert s.state.good is plan and list(s.state.good.scenario.fingers[0].point) == point0
+        assert not tab.back.visible and tab.result is r  # the sweep stays: the scenario is the same
+        # "Show the plan" (the page presses it when another tab is chosen) does the same
+        fire(s, tab.slider, 2)
+        assert "Sweep sample 3 of 7" in s.panel.results.content
+        fire(s, tab.back)
+        assert tab.viewer.shown is None and "plan-caption" not in s.panel.results.content
+        assert stability_on_page(s.panel.results.content) == plan_z
+        for cl in clients:
+            cl.close()
+
+
+def test_results_belong_to_their_scenario_and_ranges_are_in_the_users_frame() -> None:
+    with running_planner(SCEN / "ex2-pinch.json") as planner:
+        clients, (s,) = connect(planner, 1)
+        assert s.sweep_tab.kind.value == KINDS["tilt"]  # a tumble: its tilt
+        tab = tilt_sweep(s)
+        fig = tab.plot.figure
+        # the x axis: what was typed (-30 .. 30, relative to the pose), in words
+        assert fig.layout.xaxis.title.text == "tilt relative to the current pose [deg]"
+        best = next(t for t in fig.data if t.name == "per-sample best")
+        assert list(best.x) == pytest.approx([-30, -20, -10, 0, 10, 20, 30])
+        assert not tab.export.disabled and tab.plot.visible
+        choose_preset(s, "ex1-pinch")
+        assert s.wait_idle(60)
+        assert tab.result is None and not tab.plot.visible and not tab.slider.visible
+        assert tab.export.disabled and tab.export_recording.disabled
+        assert "cleared" in tab.status.content
+        # a slide: the finger mu is offered, from the scenario's own mu, and runs
+        assert tab.kind.value == KINDS["mu"] and tuple(tab.range.value) == pytest.approx((0.5, 1.0))
+        fire(s, tab.samples, 3)
+        fire(s, tab.run)
+        wait_done(tab)
+        assert tab.result is not None and 'data-state="done"' in tab.status.content, tab.status.content
+        assert tab.plot.figure.layout.xaxis.title.text == "finger \N{GREEK SMALL LETTER MU} (every finger)"
+        # an edit of the scenario clears it too
+        fire(s, s.panel.mass, 1.5)
+        assert s.wait_idle(60)
+        assert tab.result is None and tab.export.disabled
+        for cl in clients:
+            cl.close()
+
+
+def marker_x(tab: Any) -> list[float]:
+    return [float(sh.x0) for sh in tab.plot.figure.layout.shapes if sh.name == "sample shown"]
+
+
+def test_play_marks_the_plot_and_a_recording_has_one_frame_per_sample(monkeypatch: pytest.MonkeyPatch) -> None:
+    from app.web.sweep_player import PLAY_PERIOD, recording_frames
+
+    with running_planner(SCEN / "ex2-pinch.json") as planner:
+        clients, (s,) = connect(planner, 1)
+        tab = tilt_sweep(s, samples=5)
+        assert marker_x(tab) == pytest.approx([-30.0])  # sample 0 on screen, marked on the plot
+        fire(s, tab.slider, 2)
+        assert marker_x(tab) == pytest.approx([0.0])
+        fire(s, tab.play)
+        assert tab.pause.visible and not tab.play.visible
+        wait_until(lambda: not tab.viewer.player.playing, 60, "the playback to end")
+        assert tab.viewer.shown == 4 and int(tab.slider.value) == 4 and marker_x(tab) == pytest.approx([30.0])
+        wait_until(lambda: tab.play.visible, 10, "Play offered again")
+        # Play at the last sample starts from the first; Pause stops it at once (the thread has ended)
+        fire(s, tab.play)
+        fire(s, tab.pause)
+        assert not tab.viewer.player.playing and tab.viewer.player._thread is not None and not tab.viewer.player._thread.is_alive()
+        # leaving the sample (Show the plan) stops a playback too
+        fire(s, tab.play)
+        fire(s, tab.back)
+        assert not tab.viewer.player.playing and tab.viewer.shown is None and marker_x(tab) == []
+        # the recording: one frame per sample, PLAY_PERIOD apart
+        sent: list[tuple[str, bytes]] = []
+        monkeypatch.setattr(s.client, "send_file_download", lambda name, data, **kw: sent.append((name, data)))
+        fire(s, tab.export_recording)
+        wait_until(lambda: bool(sent), 120, "the recording")
+        ((name, data),) = sent
+        assert name == "sweep.viser" and len(data) > 1000
+        duration, times = recording_frames(data)
+        assert duration == pytest.approx(5 * PLAY_PERIOD)
+        assert times == pytest.approx([k * PLAY_PERIOD for k in range(5)])
+        assert tab.viewer.shown is None and "plan-caption" not in s.panel.results.content  # the plan, as before
+        for cl in clients:
+            cl.close()
