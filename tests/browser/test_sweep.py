@@ -1,4 +1,5 @@
-"""The Sweep tab in a real headless Chromium: run a tumble sweep, see the plot, scrub the sample slider.
+"""The Sweep tab in a real headless Chromium: run a tumble sweep, see the plot, scrub the sample slider; while a
+sample is shown the Plan box is the sample's, and leaving the tab brings the plan back.
 
 Needs Debian's chromium and playwright (tests/browser/conftest.py: skipped without them, failing with CI set).
 """
@@ -8,6 +9,7 @@ from __future__ import annotations
 from typing import Any
 
 from app.web import view as V
+from app.web.plan_html import fmt_z
 from tests.browser.conftest import ARTIFACTS
 from tests.helpers import ROOT, wait_until
 
@@ -39,8 +41,42 @@ def test_sweep_tab_in_a_real_browser(serve: Any, open_planner: Any) -> None:
     page.wait_for_selector('[data-testid="sweep-sample"][data-k="3"]')
     wait_until(lambda: int(tab.slider.value) == 3, 120, "the slider at sample 3 on the server")
     info = page.inner_text('[data-testid="sweep-sample"]')
-    assert "angle_deg = 30" in info and "F P" in info
+    assert "tilt +0° from the current pose" in info and "F P" in info
     node = session.view.retained.nodes["/object/fingers/0/sphere"]
     assert tuple(node.values["color"]) == V.FORCE_COLOR  # the scheduled mode of finger 0
     ARTIFACTS.mkdir(parents=True, exist_ok=True)
     page.screenshot(path=str(ARTIFACTS / "sweep-tab.png"))
+
+
+def test_the_plan_box_shows_the_sample_and_the_plan_again_after_leaving_the_tab(serve: Any, open_planner: Any) -> None:
+    planner = serve(SCEN)
+    page, session = open_planner(planner)
+    tab: Any = session.sweep_tab
+    plan_z = page.inner_text('[data-testid="stability"]')
+    page.get_by_role("tab", name="Sweep").click()
+    page.wait_for_selector('[data-testid="sweep-status"][data-state="idle"]')
+    tab.range.value = (0.0, 30.0)  # 30 .. 60 degrees from the floor
+    tab.samples.value = 4
+    page.get_by_role("button", name="Run sweep").click()
+    page.wait_for_selector('[data-testid="sweep-status"][data-state="done"]')
+    r = tab.result
+    assert r is not None and r.scheduled[0] is not None
+    # sample 1 is shown: the Plan box says so and shows its z
+    caption = page.wait_for_selector('[data-testid="plan-caption"]')
+    assert caption is not None and "Sweep sample 1 of 4 (tilt +0° from the current pose)" in caption.inner_text()
+    thumb = page.locator('[role="slider"][aria-valuemax="3"]').first
+    thumb.focus()
+    for _ in range(3):
+        thumb.press("ArrowRight")
+    page.wait_for_selector('[data-testid="plan-caption"]:has-text("Sweep sample 4 of 4")')
+    c = r.scheduled[3]
+    want = fmt_z(None if c is None else c.stability)
+    wait_until(lambda: page.inner_text('[data-testid="stability"]') == want, 60, "the sample's z in the Plan box")
+    assert want != plan_z
+    # another tab: the plan is back, in the Plan box and on the server
+    page.get_by_role("tab", name="Object").click()
+    page.wait_for_selector('[data-testid="plan-caption"]', state="detached")
+    wait_until(lambda: page.inner_text('[data-testid="stability"]') == plan_z, 60, "the plan's z in the Plan box")
+    assert tab.viewer.shown is None
+    ARTIFACTS.mkdir(parents=True, exist_ok=True)
+    page.screenshot(path=str(ARTIFACTS / "sweep-left.png"))
