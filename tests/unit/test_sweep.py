@@ -314,3 +314,11 @@ def test_cli_unreachable_scheduler_fails_cleanly(tmp_path: Path, capsys: pytest.
     code = main(["sweep", str(src), "-o", str(tmp_path / "o.json"), "-q", "--scheduler", "tcp://127.0.0.1:9"])
     assert code == 1 and not (tmp_path / "o.json").exists()
     assert "graspless sweep:" in capsys.readouterr().err
+
+
+def test_the_plots_x_axis_names_the_varied_key_in_words() -> None:
+    assert sweep_plot.key_words("pose.rotation.angle_deg") == "tilt: rotation angle of the pose [deg]"
+    assert sweep_plot.key_words("fingers[1].mu") == "finger 1 \N{GREEK SMALL LETTER MU}"
+    assert sweep_plot.key_words("fingers[0].f_max") == "finger 0 f_max [N]"
+    assert sweep_plot.key_words("gravity") == "gravity g [m/s²]"
+    assert sweep_plot.key_words("some.other[2].key") == "some.other[2].key"  # as it is, rather than wrong
