@@ -10,7 +10,7 @@ Waits are on an event, so a pause takes effect at once.
 records it (``app.web.viser_adapter.client_scene_serializer``), one
 ``PLAY_PERIOD`` apart: the bytes are a ``.viser`` file that viser's static
 viewer plays back (``viser-client --playback-path``, see docs/guide/sweeps.md).
-``recording_frames`` reads such a file back (its message times), for tests.
+``recording_messages`` / ``recording_frames`` read such a file back (its messages' times), for tests.
 """
 
 from __future__ import annotations
@@ -110,8 +110,8 @@ def record(client: Any, show: Callable[[int], bool], count: int) -> bytes:
     return data
 
 
-def recording_frames(data: bytes) -> tuple[float, list[float]]:
-    """Read a ``.viser`` file: its duration [s] and the distinct times of its messages, in order (viser 1.1)."""
+def recording_messages(data: bytes) -> tuple[float, list[tuple[float, str]]]:
+    """Read a ``.viser`` file (viser 1.1's layout): its duration [s] and its messages' (time, type), in order."""
     import msgspec
     import zstandard
 
@@ -119,8 +119,13 @@ def recording_frames(data: bytes) -> tuple[float, list[float]]:
     inner = zstandard.ZstdDecompressor().decompress(data[8:], max_output_size=inner_size)
     n = int.from_bytes(inner[:8], "little")
     payload = msgspec.msgpack.decode(inner[8 : 8 + n])
-    times = sorted({float(t) for t, _ in payload["messages"]})
-    return float(payload["durationSeconds"]), times
+    return float(payload["durationSeconds"]), [(float(t), str(m.get("type", ""))) for t, m in payload["messages"]]
 
 
-__all__ = ["PLAY_PERIOD", "SweepPlayer", "record", "recording_frames"]
+def recording_frames(data: bytes) -> tuple[float, list[float]]:
+    """Read a ``.viser`` file: its duration [s] and the distinct times of its messages, in order."""
+    duration, messages = recording_messages(data)
+    return duration, sorted({t for t, _ in messages})
+
+
+__all__ = ["PLAY_PERIOD", "SweepPlayer", "record", "recording_frames", "recording_messages"]

@@ -127,7 +127,29 @@ def client_scene_serializer(client: Any) -> Any:
                 messages = list(buffer.message_from_id.values())
             for message in messages:
                 serializer._insert_message(message)
+        _record_camera(client, serializer)
     return serializer
+
+
+def _vec3(v: Any) -> tuple[float, float, float]:
+    return (float(v[0]), float(v[1]), float(v[2]))
+
+
+def _record_camera(client: Any, serializer: Any) -> None:
+    """Record the browser's camera, not sent again (the recording opens on the user's view; when it is known).
+
+    (``viser._messages.SetCamera*Message``: the camera a ``.viser`` file starts with.)
+    """
+    from viser import _messages as M
+
+    cam = client.camera
+    try:
+        position, look_at, up = (_vec3(x) for x in (cam.position, cam.look_at, cam.up_direction))
+    except AssertionError:  # the browser has not reported its camera yet: the static viewer's own then
+        return
+    serializer._insert_message(M.SetCameraUpDirectionMessage(up))
+    serializer._insert_message(M.SetCameraLookAtMessage(look_at))
+    serializer._insert_message(M.SetCameraPositionMessage(position))
 
 
 def close_connection(server: Any, client_id: int, code: int, reason: str, timeout: float = 5.0) -> bool:

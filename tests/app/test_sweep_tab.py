@@ -213,7 +213,7 @@ def marker_x(tab: Any) -> list[float]:
 
 
 def test_play_marks_the_plot_and_a_recording_has_one_frame_per_sample(monkeypatch: pytest.MonkeyPatch) -> None:
-    from app.web.sweep_player import PLAY_PERIOD, recording_frames
+    from app.web.sweep_player import PLAY_PERIOD, recording_frames, recording_messages
 
     with running_planner(SCEN / "ex2-pinch.json") as planner:
         clients, (s,) = connect(planner, 1)
@@ -244,6 +244,9 @@ def test_play_marks_the_plot_and_a_recording_has_one_frame_per_sample(monkeypatc
         duration, times = recording_frames(data)
         assert duration == pytest.approx(5 * PLAY_PERIOD)
         assert times == pytest.approx([k * PLAY_PERIOD for k in range(5)])
+        types = {kind for _, kind in recording_messages(data)[1]}
+        assert {"MeshMessage", "IcosphereMessage", "ArrowMessage"} <= types  # the object, the fingertips, forces
+        assert "SetCameraLookAtMessage" in types  # it opens on the browser's view
         assert tab.viewer.shown is None and "plan-caption" not in s.panel.results.content  # the plan, as before
         for cl in clients:
             cl.close()
