@@ -59,6 +59,8 @@ class Retained:
         self.scene = scene
         self.nodes: dict[str, Node] = {}
         self._touched: set[str] = set()
+        #: nodes to create anew, under the same name, at their next draw (``renew``)
+        self._renew: set[str] = set()
         #: nodes created and properties sent since this object was made
         self.created = 0
         self.updated = 0
@@ -84,12 +86,21 @@ class Retained:
             for child in [p for p in self.nodes if p.startswith(path + "/")]:
                 del self.nodes[child]
 
+    def renew(self) -> None:
+        """Create every node anew at its next draw, under its name (viser replaces it in place, children kept).
+
+        A scene recording started now then holds the creation of every node drawn.
+        """
+        self._renew = set(self.nodes)
+
     def _get(self, path: str, kind: str, key: tuple[Any, ...], create: Callable[[], Any]) -> tuple[Node, bool]:
         self._touched.add(path)
         node = self.nodes.get(path)
-        if node is not None and node.kind == kind and node.key == key:
+        renewed = path in self._renew
+        self._renew.discard(path)
+        if node is not None and node.kind == kind and node.key == key and not renewed:
             return node, False
-        if node is not None:
+        if node is not None and not renewed:
             self.remove(path)
             self._touched.add(path)
         node = Node(kind, key, create())

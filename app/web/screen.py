@@ -134,6 +134,12 @@ class Screen:
             self.analysis.draw_other(solved, cheap)
         h.client.flush()
 
+    def renew(self) -> None:
+        """Create the scene's and the analysis layer's nodes anew at the next draw (a recording gets them all)."""
+        with self.view.lock:
+            self.view.retained.renew()
+            self.analysis.layer.renew()
+
     def show_plan(self) -> None:
         """Draw the scenario being edited again, as it stands (after ``show_other``)."""
         h = self.host

@@ -91,15 +91,18 @@ class SweepPlayer:
             t.join()
 
 
-def record(client: Any, show: Callable[[int], bool], count: int) -> bytes:
+def record(client: Any, show: Callable[[int], bool], count: int, renew: Callable[[], None]) -> bytes:
     """Draw samples ``0 .. count - 1`` into ``client``'s scene, recorded ``PLAY_PERIOD`` apart; the ``.viser`` bytes.
 
-    Raises ``ValueError`` when this viser cannot record a browser's scene.
+    ``renew()`` makes the next draw create every node anew (viser keeps no copy of
+    a browser's own scene: the recording must see each node created).  Raises
+    ``ValueError`` when this viser cannot record a browser's scene.
     """
     serializer = client_scene_serializer(client)
     if serializer is None:
         raise ValueError("Export recording: this version of viser cannot record a browser's scene")
     try:
+        renew()
         for k in range(count):
             show(k)
             client.flush()

@@ -252,7 +252,7 @@ class SweepViewer:
                 r, was = self.result, self.shown
                 if r is None:
                     return
-                data = record(self.client, self.show, len(r.samples))
+                data = record(self.client, self.show, len(r.samples), self.host.screen.renew)
                 if was is None:
                     self._plan_back()
                 else:

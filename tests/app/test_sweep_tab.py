@@ -150,7 +150,7 @@ def test_a_sample_shown_is_the_plan_boxs_until_the_plan_comes_back() -> None:
         c = r.scheduled[6]
         assert c is not None and stability_on_page(results) == f"{c.stability:.4g}" != plan_z
         # the analysis is the sample's: its limiting disturbance, not the plan's
-        sample, cheap = tab.viewer._drawn[6]
+        _, cheap = tab.viewer._drawn[6]
         assert cheap is not None and cheap.limiting is not None
         text = s.analysis.panel.text.content
         assert f"|F| {float(np.linalg.norm(cheap.limiting[:3])):.3g} N" in text, text
@@ -229,12 +229,18 @@ def test_play_marks_the_plot_and_a_recording_has_one_frame_per_sample(monkeypatc
         # Play at the last sample starts from the first; Pause stops it at once (the thread has ended)
         fire(s, tab.play)
         fire(s, tab.pause)
-        assert not tab.viewer.player.playing and tab.viewer.player._thread is not None and not tab.viewer.player._thread.is_alive()
+        assert (
+            not tab.viewer.player.playing
+            and tab.viewer.player._thread is not None
+            and not tab.viewer.player._thread.is_alive()
+        )
         # leaving the sample (Show the plan) stops a playback too
         fire(s, tab.play)
         fire(s, tab.back)
         assert not tab.viewer.player.playing and tab.viewer.shown is None and marker_x(tab) == []
-        # the recording: one frame per sample, PLAY_PERIOD apart
+        # the recording: one frame per sample, PLAY_PERIOD apart, the first with the whole scene (also when
+        # sample 0 is on screen already: viser keeps no copy of a browser's own scene)
+        fire(s, tab.slider, 0)
         sent: list[tuple[str, bytes]] = []
         monkeypatch.setattr(s.client, "send_file_download", lambda name, data, **kw: sent.append((name, data)))
         fire(s, tab.export_recording)
@@ -244,9 +250,11 @@ def test_play_marks_the_plot_and_a_recording_has_one_frame_per_sample(monkeypatc
         duration, times = recording_frames(data)
         assert duration == pytest.approx(5 * PLAY_PERIOD)
         assert times == pytest.approx([k * PLAY_PERIOD for k in range(5)])
+        first = {kind for t, kind in recording_messages(data)[1] if t == 0.0}
+        assert {"MeshMessage", "IcosphereMessage", "ArrowMessage", "LineSegmentsMessage"} <= first, first
         types = {kind for _, kind in recording_messages(data)[1]}
         assert {"MeshMessage", "IcosphereMessage", "ArrowMessage"} <= types  # the object, the fingertips, forces
         assert "SetCameraLookAtMessage" in types  # it opens on the browser's view
-        assert tab.viewer.shown is None and "plan-caption" not in s.panel.results.content  # the plan, as before
+        assert tab.viewer.shown == 0 and "Sweep sample 1 of 5" in s.panel.results.content  # as before
         for cl in clients:
             cl.close()
