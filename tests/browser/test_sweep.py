@@ -6,6 +6,11 @@ Needs Debian's chromium and playwright (tests/browser/conftest.py: skipped witho
 
 from __future__ import annotations
 
+import functools
+import http.server
+import shutil
+import threading
+from pathlib import Path
 from typing import Any
 
 from app.web import view as V
@@ -80,3 +85,48 @@ def test_the_plan_box_shows_the_sample_and_the_plan_again_after_leaving_the_tab(
     assert tab.viewer.shown is None
     ARTIFACTS.mkdir(parents=True, exist_ok=True)
     page.screenshot(path=str(ARTIFACTS / "sweep-left.png"))
+
+
+def test_the_exported_recording_plays_in_visers_static_viewer(
+    serve: Any, open_planner: Any, new_page: Any, tmp_path: Path
+) -> None:
+    import viser
+
+    from app.web.sweep_player import PLAY_PERIOD, recording_frames, recording_messages
+
+    planner = serve(SCEN)
+    page, session = open_planner(planner)
+    tab: Any = session.sweep_tab
+    page.get_by_role("tab", name="Sweep").click()
+    tab.range.value = (-30.0, 30.0)
+    tab.samples.value = 5
+    page.get_by_role("button", name="Run sweep").click()
+    page.wait_for_selector('[data-testid="sweep-status"][data-state="done"]')
+    # the download, as the browser receives it
+    with page.expect_download() as download:
+        page.get_by_role("button", name="Export recording").click()
+    site = tmp_path / "site"
+    site.mkdir()
+    shutil.copy(Path(viser.__file__).parent / "client" / "build" / "index.html", site / "index.html")
+    download.value.save_as(site / "sweep.viser")
+    assert download.value.suggested_filename == "sweep.viser"
+    duration, times = recording_frames((site / "sweep.viser").read_bytes())
+    assert len(times) == 5 and duration == 5 * PLAY_PERIOD
+    first = {kind for t, kind in recording_messages((site / "sweep.viser").read_bytes())[1] if t == 0.0}
+    assert {"MeshMessage", "IcosphereMessage", "SetCameraPositionMessage"} <= first  # the scene from the start
+    handler = functools.partial(http.server.SimpleHTTPRequestHandler, directory=str(site))
+    httpd = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
+    threading.Thread(target=httpd.serve_forever, daemon=True).start()
+    try:
+        viewer = new_page()
+        viewer.goto(f"http://127.0.0.1:{httpd.server_address[1]}/?playbackPath=sweep.viser")
+        # the viewer's timeline spans the five samples, and plays
+        timeline = viewer.wait_for_selector(f'[role="slider"][aria-valuemax="{duration:g}"]', state="attached")
+        assert timeline is not None
+        viewer.wait_for_function(
+            "() => Number(document.querySelector('[role=\"slider\"]').getAttribute('aria-valuenow')) > 0"
+        )
+        ARTIFACTS.mkdir(parents=True, exist_ok=True)
+        viewer.screenshot(path=str(ARTIFACTS / "sweep-recording.png"))
+    finally:
+        httpd.shutdown()
