@@ -204,9 +204,10 @@ class SweepTab:
 
     def _offer_kind(self, solved: Solved) -> None:
         kind = LABEL_TO_KIND.get(self.kind.value, "tilt")
-        tumble = has_tumble(solved.scenario.to_dict())
+        motion = {"motion": {"angular": [float(w) for w in solved.scenario.angular]}}  # cheap: at every draw
+        tumble = has_tumble(motion)
         if (kind == "tilt" and not tumble) or (not self._user_kind and kind != "tilt" and tumble):
-            want = default_kind(solved.scenario.to_dict())
+            want = default_kind(motion)
             if want != kind:
                 put(self.kind, KINDS[want])
                 self._kind_changed()
