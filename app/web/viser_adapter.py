@@ -12,7 +12,10 @@ offer publicly, and the planner needs:
   (``input_handle``), and a handle's uuid, which is its element's id in the
   page (``element_id``: the page's style puts three buttons on one row);
 - options of the websocket server (origin check, message size limit): viser
-  passes none through (``serve_keywords``).
+  passes none through (``serve_keywords``);
+- a recording of one browser's scene (a ``.viser`` file for viser's static
+  viewer): viser records only the scene shared by every browser
+  (``client_scene_serializer``).
 
 If viser changes any of these, the functions return None / False and the
 planner logs a warning (``app.web.uploads``) or keeps viser's defaults.
@@ -110,6 +113,53 @@ def wrap_incoming(client: Any, wrappers: dict[str, Wrapper]) -> list[str] | None
             continue
         cbs[k] = wrappers[name](cbs[k])
     return missing
+
+
+def client_scene_serializer(client: Any) -> Any:
+    """Start recording one browser's scene; its serializer (``insert_sleep``, ``serialize``), None if viser changed.
+
+    (``ViserServer.get_scene_serializer`` records the shared scene only; this is the
+    same on the browser's own connection, ``ClientHandle._websock_connection``: its
+    message serializer, started with the browser's scene as it stands, the shared
+    scene's first.)
+    """
+    conn = getattr(client, "_websock_connection", None)
+    server = getattr(getattr(client, "_viser_server", None), "_websock_server", None)
+    start = getattr(conn, "get_message_serializer", None)
+    lock = getattr(conn, "_record_lock", None)
+    if conn is None or start is None or lock is None:
+        return None
+    buffers = [b for b in (getattr(server, "_broadcast_buffer", None), conn.get_message_buffer()) if b is not None]
+    with lock:
+        serializer = start(filter=lambda message: bool(getattr(message, "include_in_scene_serialization", False)))
+        for buffer in buffers:
+            with buffer.buffer_lock:
+                messages = list(buffer.message_from_id.values())
+            for message in messages:
+                serializer._insert_message(message)
+        _record_camera(client, serializer)
+    return serializer
+
+
+def _vec3(v: Any) -> tuple[float, float, float]:
+    return (float(v[0]), float(v[1]), float(v[2]))
+
+
+def _record_camera(client: Any, serializer: Any) -> None:
+    """Record the browser's camera, not sent again (the recording opens on the user's view; when it is known).
+
+    (``viser._messages.SetCamera*Message``: the camera a ``.viser`` file starts with.)
+    """
+    from viser import _messages as M
+
+    cam = client.camera
+    try:
+        position, look_at, up = (_vec3(x) for x in (cam.position, cam.look_at, cam.up_direction))
+    except AssertionError:  # the browser has not reported its camera yet: the static viewer's own then
+        return
+    serializer._insert_message(M.SetCameraUpDirectionMessage(up))
+    serializer._insert_message(M.SetCameraLookAtMessage(look_at))
+    serializer._insert_message(M.SetCameraPositionMessage(position))
 
 
 def close_connection(server: Any, client_id: int, code: int, reason: str, timeout: float = 5.0) -> bool:
