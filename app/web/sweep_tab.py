@@ -29,16 +29,14 @@ import threading
 import time
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
-from typing import Any, Protocol
+from typing import Any
 
 import viser
 
 from app.state.solving import Solved
 from app.web.fields import SWEEP_FINGER, Field, keep_typed
 from app.web.guards import tab_action
-from app.web.hosts import BrowserHost, HasView
 from app.web.in_flight import put
-from app.web.screen import Screen
 from app.web.sweep_choice import (
     KINDS,
     LABEL_TO_KIND,
@@ -51,7 +49,7 @@ from app.web.sweep_choice import (
     sweep_file,
     with_schedule,
 )
-from app.web.sweep_viewer import SHOW_PLAN, SweepViewer
+from app.web.sweep_viewer import SHOW_PLAN, SweepHost, SweepViewer
 from solver import GrasplessError, SweepResult
 from solver.studies.sweep import Sweep, SweepCancelled, read_sweep, sweep
 
@@ -74,15 +72,6 @@ _LEAVE_JS = (
     f" return x.textContent.trim() === '{SHOW_PLAN}'; }}); if (b) b.click(); }} }}); }})"
     ".observe(document.body, {subtree: true, attributes: true, attributeFilter: ['aria-selected']}); }"
 )
-
-
-class SweepHost(BrowserHost, HasView, Protocol):
-    """What the Sweep tab uses of its browser's session: also its screen (to show a sample, and the plan)."""
-
-    @property
-    def screen(self) -> Screen:
-        """What the browser sees of a solve."""
-        ...
 
 
 class SweepTab:

@@ -18,7 +18,7 @@ import logging
 import threading
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
-from typing import Any
+from typing import Any, Protocol
 
 import plotly.graph_objects as go
 import viser
@@ -26,7 +26,9 @@ import viser
 from app.state.analysis_state import CheapAnalysis
 from app.state.solving import Solved, solve_data
 from app.web.guards import tab_action
+from app.web.hosts import BrowserHost, HasView
 from app.web.in_flight import put
+from app.web.screen import Screen
 from app.web.sweep_choice import SweepChoice, sample_words, with_schedule, x_values
 from app.web.sweep_player import SweepPlayer, record
 from solver import GrasplessError, SweepResult
@@ -40,6 +42,15 @@ SHOW_PLAN = "Show the plan"
 KEPT_SAMPLES = 64
 
 
+class SweepHost(BrowserHost, HasView, Protocol):
+    """What the Sweep tab uses of its browser's session: also its screen (to show a sample, and the plan)."""
+
+    @property
+    def screen(self) -> Screen:
+        """What the browser sees of a solve."""
+        ...
+
+
 class SweepViewer:
     """One browser's sweep results on screen (see the module's docstring); handles created in the current container.
 
@@ -49,7 +60,7 @@ class SweepViewer:
 
     def __init__(
         self,
-        host: Any,
+        host: SweepHost,
         gui: viser.GuiApi,
         say: Callable[[str, str], None],
         submit: Callable[[Callable[[], None]], None],

@@ -120,8 +120,11 @@ def client_scene_serializer(client: Any) -> Any:
 
     (``ViserServer.get_scene_serializer`` records the shared scene only; this is the
     same on the browser's own connection, ``ClientHandle._websock_connection``: its
-    message serializer, started with the browser's scene as it stands, the shared
-    scene's first.)
+    message serializer, started under the connection's ``_record_lock`` with the
+    browser's scene as it stands, the shared scene's first: the messages of the
+    server's ``_websock_server._broadcast_buffer`` (reached through
+    ``ClientHandle._viser_server``) and of the connection's own buffer, each put in
+    with the serializer's ``_insert_message``, as viser's own serializer starts.)
     """
     conn = getattr(client, "_websock_connection", None)
     server = getattr(getattr(client, "_viser_server", None), "_websock_server", None)
@@ -148,7 +151,8 @@ def _vec3(v: Any) -> tuple[float, float, float]:
 def _record_camera(client: Any, serializer: Any) -> None:
     """Record the browser's camera, not sent again (the recording opens on the user's view; when it is known).
 
-    (``viser._messages.SetCamera*Message``: the camera a ``.viser`` file starts with.)
+    (``viser._messages.SetCamera*Message``: the camera a ``.viser`` file starts with, put in with the
+    serializer's ``_insert_message``, which sends nothing to the browser.)
     """
     from viser import _messages as M
 

@@ -14,7 +14,8 @@
 
 May import: ``solver.errors``, ``solver.tolerances``, ``solver.modes``, and of ``solver.mechanics`` (the
 same layer: a scenario holds its object's geometry) only ``mechanics.geometry`` and ``mechanics.solids``
-(the body a scenario describes) and ``mechanics.contacts`` (the size of the LPs a scenario would give).
+(the body a scenario describes), ``mechanics.rotation`` (the pose's rotation) and ``mechanics.contacts``
+(the size of the LPs a scenario would give).
 Never ``formulation``, ``exact``, ``backends``, ``analysis``, ``studies``, ``planning`` or ``app``:
 writing a plan is ``solver.plan_writer``'s.
 """

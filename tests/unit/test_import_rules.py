@@ -49,7 +49,9 @@ PLANNING = ("planning", "plan_writer")
 
 RULES: dict[str, Rule] = {
     **{core: _rule() for core in CORE},
-    "solver.io": _rule("io", modules=("mechanics.geometry", "mechanics.solids", "mechanics.contacts")),
+    "solver.io": _rule(
+        "io", modules=("mechanics.geometry", "mechanics.solids", "mechanics.contacts", "mechanics.rotation")
+    ),
     "solver.mechanics": _rule("mechanics", modules=("io.limits", "io.scenario")),
     "solver.formulation": _rule("mechanics", "formulation", modules=("backends.highs",)),
     "solver.backends": _rule("mechanics", "backends", modules=("formulation.lp",)),
