@@ -72,11 +72,13 @@ def progress_bar(
 ) -> tuple[Callable[[int, int], None], Callable[[], None]]:
     """Open a tqdm bar on stderr (silent when ``quiet``): ``(update(done, total), close())``.
 
-    ``desc``: the words before the bar (where the work runs and why).
+    ``desc``: the words before the bar (where the work runs and why).  Quiet: no bar, and no tqdm import.
     """
+    if quiet:
+        return (lambda _done, _total: None), (lambda: None)
     from tqdm import tqdm
 
-    bar = tqdm(total=total, unit=unit, disable=quiet, file=sys.stderr, desc=desc)
+    bar = tqdm(total=total, unit=unit, file=sys.stderr, desc=desc)
 
     def update(done: int, _total: int) -> None:
         bar.update(max(done - bar.n, 0))

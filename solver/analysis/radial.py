@@ -24,7 +24,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse as sp
 from numpy.typing import NDArray
 
 from solver.formulation.lp import LinearProgram
@@ -61,6 +60,8 @@ def build_radial_lp(
     Maximise sum_j t_j, 0 <= t_j <= ``cap`` (a direction in which S is unbounded
     gets ``cap``; any point of S serves the bounds built on these values).
     """
+    import scipy.sparse as sp  # here: a plan that never asks for radial values never loads it (a slow import)
+
     N = len(U)
     d = direction_scale(model, U)
     B = sp.csr_matrix(stability_block(model, d))  # (6 + n, w)

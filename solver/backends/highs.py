@@ -15,7 +15,6 @@ import time
 
 import highspy
 import numpy as np
-import scipy.sparse as sp
 
 from solver.errors import SolverError
 from solver.formulation.lp import DenseLP, LinearProgram, LPAppend, LPResult, LPStatus
@@ -254,6 +253,8 @@ class HighsSession:
 
 def _pass_model(h: highspy.Highs, lp: LinearProgram) -> None:
     """Load ``lp`` into ``h`` through the array interface (no per-element conversion)."""
+    import scipy.sparse as sp  # here: the default method never needs it, and its import is slow
+
     A = lp.A if isinstance(lp.A, sp.csc_matrix) else sp.csc_matrix(lp.A)
     if not A.has_sorted_indices:
         A = A.sorted_indices()

@@ -16,38 +16,21 @@ imported only when needed.
 
 from __future__ import annotations
 
-import importlib.machinery
-import importlib.util
 from collections.abc import Callable
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+
+from solver.backends.scipy_ext import load_extension
 
 FloatArray = NDArray[np.float64]
 
 
 def _load_routine() -> Callable[..., Any] | None:
     """Load scipy >= 1.15's compiled ``nnls`` (``scipy/optimize/_slsqplib``) alone; None if absent."""
-    spec = importlib.util.find_spec("scipy")
-    if spec is None or spec.origin is None:  # pragma: no cover - scipy is a dependency
-        return None
-    folder = Path(spec.origin).parent / "optimize"
-    for suffix in importlib.machinery.EXTENSION_SUFFIXES:
-        path = folder / f"_slsqplib{suffix}"
-        if path.is_file():
-            loader = importlib.machinery.ExtensionFileLoader("_slsqplib", str(path))
-            module_spec = importlib.util.spec_from_file_location("_slsqplib", str(path), loader=loader)
-            if module_spec is None:  # pragma: no cover
-                return None
-            try:
-                module = importlib.util.module_from_spec(module_spec)
-                loader.exec_module(module)
-            except ImportError:  # pragma: no cover - a scipy built otherwise
-                return None
-            return getattr(module, "nnls", None)
-    return None  # pragma: no cover - older scipy
+    module = load_extension("optimize", "_slsqplib")
+    return None if module is None else getattr(module, "nnls", None)
 
 
 _routine = _load_routine()

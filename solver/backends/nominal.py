@@ -16,13 +16,16 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import scipy.sparse as sp
 from numpy.typing import NDArray
 
 from solver.mechanics.model import GraspModel
 from solver.tolerances import DEFAULT, Tolerances
+
+if TYPE_CHECKING:
+    import scipy.sparse as sp
 
 FloatArray = NDArray[np.float64]
 
@@ -54,6 +57,8 @@ def build_nominal_qp(
     model: GraspModel, force: NDArray[np.bool_], f_com: FloatArray, eps: float = DEFAULT.qp_regularisation
 ) -> tuple[sp.csc_matrix, FloatArray, sp.csc_matrix, FloatArray, FloatArray]:
     """OSQP data (P, q, A, l, u) of the nominal-force QP; ``f_com : (n,)`` (ignored for position fingers)."""
+    import scipy.sparse as sp  # here: a study that computes no nominal forces never loads it (a slow import)
+
     m_k, n, s = model.m_k, model.n, model.s
     cols = m_k + n * s
     C = np.zeros((3 * (len(_active(model)) + n), cols))

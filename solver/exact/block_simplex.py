@@ -17,8 +17,8 @@ from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.linalg import lapack
 
+from solver.backends import lapack
 from solver.backends.nnls import nnls
 from solver.errors import SolverError
 from solver.exact.blocks import block_generators

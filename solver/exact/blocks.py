@@ -17,15 +17,18 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import scipy.sparse as sp
 from numpy.typing import NDArray
 
 from solver.formulation.lp import LinearProgram, LPAppend
 from solver.formulation.stability import stability_block, wrench_row_scale
 from solver.mechanics.model import GraspModel
 from solver.tolerances import DEFAULT
+
+if TYPE_CHECKING:
+    import scipy.sparse as sp
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -69,6 +72,8 @@ def _no_rows(cols: int) -> sp.csc_matrix:
 
     Nobody edits it.
     """
+    import scipy.sparse as sp  # here: the default method never needs it, and its import is slow
+
     return sp.csc_matrix((0, cols))
 
 

@@ -25,7 +25,6 @@ b^T k = 1.
 from __future__ import annotations
 
 import numpy as np
-import scipy.sparse as sp
 from numpy.typing import NDArray
 
 from solver.formulation.lp import LinearProgram
@@ -68,6 +67,8 @@ def build_internal_force_lp(model: GraspModel, force: NDArray[np.bool_]) -> Line
 
     Feasible <=> excessive internal force is possible for this combination.
     """
+    import scipy.sparse as sp  # here: the default method never needs it, and its import is slow
+
     rows = scaled_internal_force_rows(model)
     cols = rows.shape[1]
     A = sp.csc_matrix(rows)

@@ -10,12 +10,15 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
-import scipy.sparse as sp
 from numpy.typing import NDArray
 
 from solver.tolerances import DEFAULT
+
+if TYPE_CHECKING:
+    import scipy.sparse as sp
 
 FloatArray = NDArray[np.float64]
 
@@ -58,6 +61,8 @@ class LinearProgram:
         cross product, a denormal sliding direction); HiGHS would drop them
         anyway, with a warning.
         """
+        import scipy.sparse as sp  # here: the default method never needs it, and its import is slow
+
         A = sp.csc_matrix(self.A, copy=True)
         if A.nnz:
             A.data[np.abs(A.data) <= rel * np.abs(A.data).max()] = 0.0
@@ -122,11 +127,15 @@ class LPAppend:
 
     def rows_matrix(self, n_existing: int) -> sp.csr_matrix:
         """(n_rows, n_existing) the new rows' entries in the existing columns."""
+        import scipy.sparse as sp  # here: the default method never needs it, and its import is slow
+
         starts = np.concatenate([self.row_starts, [len(self.row_index)]])
         return sp.csr_matrix((self.row_value, self.row_index, starts), shape=(self.n_rows, n_existing))
 
     def cols_matrix(self) -> sp.csc_matrix:
         """(first_row + n_rows, n_cols) the new columns."""
+        import scipy.sparse as sp  # here: the default method never needs it, and its import is slow
+
         starts = np.concatenate([self.col_starts, [len(self.col_index)]])
         shape = (self.first_row + self.n_rows, self.n_cols)
         return sp.csc_matrix((self.col_value, self.col_index, starts), shape=shape)

@@ -28,13 +28,16 @@ which made it end in "unknown" on such LPs.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import scipy.sparse as sp
 from numpy.typing import NDArray
 
 from solver.formulation.lp import LinearProgram
 from solver.mechanics.model import GraspModel
+
+if TYPE_CHECKING:
+    import scipy.sparse as sp
 
 FloatArray = NDArray[np.float64]
 
@@ -145,6 +148,8 @@ def stability_bounds(
 
 def stability_matrix(model: GraspModel) -> sp.csc_matrix:
     """Return the constraint matrix of problem (5), assembled column by column in numpy."""
+    import scipy.sparse as sp  # here: the default method never needs it, and its import is slow
+
     lay = layout_of(model)
     n, N, rb, w = model.n, lay.N, lay.rows_per_block, lay.width
     B = stability_block(model)

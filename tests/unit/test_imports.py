@@ -13,10 +13,18 @@ import pytest
 from tests.helpers import ROOT, SCENARIOS, modules_after
 
 HEAVY = ("numpy", "scipy", "trimesh", "highspy", "osqp", "viser", "dask", "distributed", "plotly", "tqdm")
+#: scipy's packages that the default method never needs: their imports (scipy._lib's array-API layer
+#: pulls in numpy.f2py and numpy.testing) cost more than a small study.
+SLOW_SCIPY = ("scipy.sparse", "scipy.linalg", "scipy._lib._util", "scipy.optimize")
 
 
 def top_level(modules: set[str]) -> set[str]:
     return {m.split(".")[0] for m in modules}
+
+
+def slow_scipy(modules: set[str]) -> set[str]:
+    """The modules of ``SLOW_SCIPY`` (or under them) among ``modules``."""
+    return {m for m in modules if any(m == s or m.startswith(s + ".") for s in SLOW_SCIPY)}
 
 
 def cli(*args: str) -> str:
@@ -64,11 +72,35 @@ def test_plan_of_a_box_or_pyramid_imports_no_trimesh_nor_scipy_optimize(name: st
     assert not top_level(mods) & {"viser", "dask", "distributed", "plotly", "rtree"}
 
 
+@pytest.mark.parametrize("name", ["ex1-pinch", "ex3-pinch-x"])
+def test_a_plan_by_the_default_method_imports_no_scipy_sparse_nor_linalg(name: str) -> None:
+    """The fast method builds no sparse matrix here, and its LAPACK routines come without scipy.linalg."""
+    mods = modules_after(
+        "import solver\n"
+        f"p = solver.plan(solver.load_scenario({str(SCENARIOS / (name + '.json'))!r}))\n"
+        "assert p.status is solver.PlanStatus.STABLE\n"
+    )
+    assert "solver.exact.block_simplex" in mods and "solver.backends.lapack" in mods  # the path that needs LAPACK
+    assert not slow_scipy(mods), sorted(slow_scipy(mods))
+
+
+def test_the_reference_method_still_loads_scipy_sparse() -> None:
+    """The lazy imports are where the sparse matrices are built: the reference's LPs (so the test above can fail)."""
+    mods = modules_after(
+        "import solver\n"
+        f"p = solver.plan(solver.load_scenario({str(SCENARIOS / 'ex1-pinch.json')!r}), method='reference')\n"
+        "assert p.status is solver.PlanStatus.STABLE\n"
+    )
+    assert "scipy.sparse" in mods
+
+
 def test_cli_solve_of_a_box_imports_no_trimesh(tmp_path) -> None:
+    """No trimesh nor scipy.linalg; scipy.sparse comes with OSQP (the plan file's nominal forces need it)."""
     out = tmp_path / "p.json"
     mods = modules_after(cli("solve", str(SCENARIOS / "ex1-pinch.json"), "-o", str(out), "-q"))
     assert json.loads(out.read_text())["status"] == "stable"
     assert "trimesh" not in mods and "scipy.optimize" not in mods
+    assert "osqp" in mods and not {m for m in mods if m == "scipy.linalg" or m.startswith("scipy.linalg.")}
 
 
 def test_map_and_sweep_of_a_box_import_no_trimesh_nor_osqp(tmp_path) -> None:
@@ -82,6 +114,19 @@ def test_map_and_sweep_of_a_box_import_no_trimesh_nor_osqp(tmp_path) -> None:
     mods = modules_after(cli("sweep", str(sweep), "-o", str(tmp_path / "s.json"), "-q", "--workers", "0"))
     assert json.loads((tmp_path / "s.json").read_text())["format"] == "graspless-schedule/1"
     assert not top_level(mods) & {"trimesh", "osqp", "jinja2", "distributed"}
+
+
+@pytest.mark.parametrize("extra", [[], ["--workers", "0"]])
+def test_quiet_map_and_sweep_of_a_box_import_no_slow_scipy_nor_tqdm(tmp_path, extra: list[str]) -> None:
+    """As typed (default options, ``-q``): no scipy.sparse, scipy.linalg nor tqdm before the answer."""
+    out = tmp_path / "m.json"
+    mods = modules_after(cli("map", str(SCENARIOS / "ex1-pinch.json"), "--finger", "0", "-o", str(out), "-q", *extra))
+    assert len(json.loads(out.read_text())["points"]) > 0
+    assert not slow_scipy(mods) and "tqdm" not in mods, sorted(slow_scipy(mods) | ({"tqdm"} & mods))
+    sweep = ROOT / "assets" / "sweeps" / "ex2-tumble.json"
+    mods = modules_after(cli("sweep", str(sweep), "-o", str(tmp_path / "s.json"), "-q", *extra))
+    assert json.loads((tmp_path / "s.json").read_text())["format"] == "graspless-schedule/1"
+    assert not slow_scipy(mods) and "tqdm" not in mods, sorted(slow_scipy(mods) | ({"tqdm"} & mods))
 
 
 def test_a_mesh_scenario_still_loads_trimesh() -> None:
