@@ -41,6 +41,21 @@ def test_version_and_help_import_nothing_heavy(args: list[str]) -> None:
     assert {m for m in mods if m.startswith("solver")} <= {"solver", "solver._version", "solver.io", "solver.io.atomic"}
 
 
+@pytest.mark.parametrize("command", ["solve", "map", "sweep"])
+def test_a_subcommand_builds_its_own_parser_alone(command: str) -> None:
+    """``graspless map ...`` imports no other subcommand's module (``serve``'s pulls in the planner's admission)."""
+    mods = modules_after(cli(command, "--help"))
+    assert f"app.cli.{command}" in mods
+    others = {f"app.cli.{c}" for c in ("solve", "serve", "sweep", "map", "place", "batch", "task", "simulate")}
+    assert not (others - {f"app.cli.{command}"}) & mods, sorted((others - {f"app.cli.{command}"}) & mods)
+    assert "app.web.admission" not in mods
+
+
+def test_version_builds_no_subcommand_parser() -> None:
+    mods = modules_after(cli("--version"))
+    assert not {m for m in mods if m.startswith("app.cli.") and m not in ("app.cli.main",)}, sorted(mods)
+
+
 def test_import_solver_is_cheap_and_complete() -> None:
     """``import solver`` loads no numpy; every public name is still there, and ``solver.plan`` is the function."""
     mods = modules_after("import solver")
