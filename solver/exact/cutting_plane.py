@@ -42,7 +42,7 @@ first round *probes* at a large z (every block infeasible, at most
 the master starts bounded.  A warm start (``warm.FastStore``) carries the blocks' final bases
 to the next search of a model of the same dimensions (a drag); the cuts are
 the model's own and are not carried.  Whatever the method cannot settle (a block
-neither certified nor cut after ``PIVOTS`` pivots and NNLS, a master without
+neither certified nor cut after its pivots (``cutting_run.check_pivots``) and NNLS, a master without
 a cut bounding z or without an exact vertex, ``ROUNDS`` rounds, a numerically
 singular basis) ends in a status other than OPTIMAL, and the caller solves the combination by
 ``vertex_generation`` instead.  So an OPTIMAL answer here always carries its

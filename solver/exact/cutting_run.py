@@ -44,6 +44,17 @@ PROBE_ROWS = 10
 PROBE_ENOUGH: tuple[int, float] = (1, 0.7)
 
 
+#: Above ``PROBE_ROWS`` rows a check at the master's point pivots CHECK_ROWS times as often as B has rows:
+#: a block of 12 fingers and more seldom ends within ``PIVOTS`` pivots, and every block left open costs an
+#: NNLS call (some 130 µs at 16 fingers, the cost of about ten pivot rounds of all blocks together).
+CHECK_ROWS = 2
+
+
+def check_pivots(rows: int) -> int:
+    """Pivots per block at a check of blocks of ``rows`` rows at the master's point."""
+    return PIVOTS if rows <= PROBE_ROWS else max(PIVOTS, CHECK_ROWS * rows)
+
+
 def probe_pivots(rows: int) -> int:
     """Pivots per block at a probe of blocks of ``rows`` rows."""
     return PROBE_PIVOTS if rows <= PROBE_ROWS else max(PROBE_PIVOTS, rows)
@@ -145,7 +156,7 @@ class MaskRun:
         scale = np.maximum(1.0, ab[np.arange(self.N), ab.argmax(axis=1)])
         if self.probing:  # the probe's bases are a poor start near the optimum: not kept
             return CheckRequest(self.bases, b, scale, probe_pivots(self.bases.rows), False, PROBE_ENOUGH)
-        return CheckRequest(self.bases, b, scale, PIVOTS, True)
+        return CheckRequest(self.bases, b, scale, check_pivots(self.bases.rows), True)
 
     def settle(self, ask: CheckRequest, answer: BlockAnswer) -> list[FloatArray]:
         """Send the blocks the pivots left open to NNLS (in place in ``answer``); return the new cuts' rays.
@@ -239,6 +250,7 @@ class MaskRun:
 
 
 __all__ = [
+    "CHECK_ROWS",
     "PROBE",
     "PROBE_ENOUGH",
     "PROBE_PIVOTS",
@@ -248,5 +260,6 @@ __all__ = [
     "Infeasible",
     "MaskRun",
     "Unsettled",
+    "check_pivots",
     "probe_pivots",
 ]
