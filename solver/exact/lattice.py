@@ -69,7 +69,7 @@ def add_witness(transversals: list[int], witness: int) -> list[int]:
     arr = np.array(transversals, dtype=np.int64)
     hits = (arr & witness) != 0
     kept, missing = arr[hits], arr[~hits]
-    out = [int(t) for t in kept]
+    out: list[int] = kept.tolist()  # Python integers, as the small path returns
     grown: set[int] = set()
     for v in fingers_of(witness):
         bit = np.int64(1 << v)
@@ -78,7 +78,7 @@ def add_witness(transversals: list[int], witness: int) -> list[int]:
         if holders.size:
             covered = ((holders[None, :] & ~cand[:, None]) == 0).any(axis=1)
             cand = cand[~covered]
-        grown.update(int(c) for c in cand)
+        grown.update(cand.tolist())
     return out + sorted(grown)
 
 
@@ -126,14 +126,19 @@ class InternalForceLattice:
             out |= 1 << int(i)
         return out
 
-    def decide(self, position: int) -> Decision:
-        """Problem (8) for the position fingers ``position`` (bit mask)."""
+    def decide(self, position: int, witnesses: int | None = None) -> Decision:
+        """Problem (8) for the position fingers ``position`` (bit mask).
+
+        ``witnesses``: test only the first that many known witnesses (the frontier's sets miss every
+        witness it found itself: a transversal meets each, so its position set holds none).
+        """
         if position in self.decided:
             return self.decided[position]
         for c in self.stats.refutations:
             if position & ~c == 0:
                 return Decision(False, LPStatus.INFEASIBLE, DecidedBy.REFUTATION)
-        for w in self.stats.witnesses:
+        known = self.stats.witnesses if witnesses is None else self.stats.witnesses[:witnesses]
+        for w in known:
             if w & ~position == 0:
                 return Decision(True, LPStatus.OPTIMAL, DecidedBy.WITNESS)
         decision = self._settle(position)
@@ -196,11 +201,12 @@ class InternalForceLattice:
         key = self.order_key
         heap = [(key(0), 0)]
         confirmed: dict[int, Decision] = {}
+        before = len(self.stats.witnesses)  # those found here join the transversals' family
         while heap:
             _, t = heapq.heappop(heap)
             if t not in family or t in confirmed:
                 continue
-            d = self.decide(self.full & ~t)
+            d = self.decide(self.full & ~t, before)
             if not d.internal:
                 confirmed[t] = d
                 continue

@@ -1,15 +1,22 @@
 """Plans of many fingers: the work the exact method does on large blocks and a large lattice.
 
-Counted, not timed: what a 12-finger box's plan leaves to NNLS after the pivots.
+Counted, not timed: what a 12-finger box's plan leaves to NNLS after the pivots, and how often the
+frontier tests its sets against witnesses a transversal meets by construction.
 """
 
 from __future__ import annotations
+
+import functools
+from collections.abc import Iterator
 
 import pytest
 
 import solver
 import solver.exact.cutting_run as cutting_run
 from solver.exact.cutting_run import PROBE_ROWS, check_pivots
+from solver.exact.lattice import InternalForceLattice
+from solver.methods import method_for
+from solver.modes import search_rank
 from tests.helpers import box_with
 
 
@@ -32,3 +39,30 @@ def test_check_pivots_grow_with_large_blocks() -> None:
     """Small blocks (the paper's cases) keep ``PIVOTS``; larger ones pivot twice their rows."""
     assert check_pivots(PROBE_ROWS) == cutting_run.PIVOTS
     assert check_pivots(22) == cutting_run.CHECK_ROWS * 22
+
+
+class _Scans(list[int]):
+    """A witness list that counts the scans over it."""
+
+    scans = 0
+
+    def __iter__(self) -> Iterator[int]:
+        type(self).scans += 1
+        return super().__iter__()
+
+
+def test_frontier_skips_its_own_witnesses() -> None:
+    """The frontier's sets meet every witness it found: none is scanned for them; the frontier is unchanged."""
+    model = solver.plan(solver.load_scenario(box_with(10, 0))).model
+    method = method_for("fast", model)
+    plain = method.admissibility()
+    assert isinstance(plain, InternalForceLattice)
+    rank = functools.cache(lambda b: search_rank(b, model.n))
+    expected = [t for t, _ in plain.frontier(rank)]
+    counted = method_for("fast", model).admissibility()
+    assert isinstance(counted, InternalForceLattice)
+    counted.stats.witnesses = _Scans()
+    _Scans.scans = 0
+    assert [t for t, _ in counted.frontier(rank)] == expected
+    assert _Scans.scans == 0
+    assert len(counted.stats.witnesses) > 10
