@@ -70,16 +70,13 @@ def add_witness(transversals: list[int], witness: int) -> list[int]:
     hits = (arr & witness) != 0
     kept, missing = arr[hits], arr[~hits]
     out: list[int] = kept.tolist()  # Python integers, as the small path returns
-    grown: set[int] = set()
-    for v in fingers_of(witness):
-        bit = np.int64(1 << v)
-        cand = missing | bit
-        holders = kept[(kept & bit) != 0]
-        if holders.size:
-            covered = ((holders[None, :] & ~cand[:, None]) == 0).any(axis=1)
-            cand = cand[~covered]
-        grown.update(cand.tolist())
-    return out + sorted(grown)
+    bits = np.array([1 << v for v in fingers_of(witness)], dtype=np.int64)
+    # every (missing T, kept h) at once: h lies in T + {v} iff h - T is the one finger v (h - T is never
+    # empty: h meets the witness, T does not); ``covered`` per T: the fingers v for which some h does
+    rest = kept[None, :] & ~missing[:, None]
+    covered = np.bitwise_or.reduce(np.where(rest & (rest - 1) == 0, rest, 0), axis=1)
+    grow = (covered[:, None] & bits[None, :]) == 0
+    return out + sorted(set((missing[:, None] | bits[None, :])[grow].tolist()))
 
 
 class InternalForceLattice:

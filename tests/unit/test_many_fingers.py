@@ -1,7 +1,8 @@
 """Plans of many fingers: the work the exact method does on large blocks and a large lattice.
 
-Counted, not timed: what a 12-finger box's plan leaves to NNLS after the pivots, and how often the
-frontier tests its sets against witnesses a transversal meets by construction.
+Counted, not timed: what a 12-finger box's plan leaves to NNLS after the pivots, how often the
+frontier tests its sets against witnesses a transversal meets by construction; and the transversals of
+large families (numpy) the same as of small ones.
 """
 
 from __future__ import annotations
@@ -10,11 +11,14 @@ import functools
 from collections.abc import Iterator
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import solver
 import solver.exact.cutting_run as cutting_run
+from solver.exact import lattice
 from solver.exact.cutting_run import PROBE_ROWS, check_pivots
-from solver.exact.lattice import InternalForceLattice
+from solver.exact.lattice import InternalForceLattice, add_witness
 from solver.methods import method_for
 from solver.modes import search_rank
 from tests.helpers import box_with
@@ -66,3 +70,20 @@ def test_frontier_skips_its_own_witnesses() -> None:
     assert [t for t, _ in counted.frontier(rank)] == expected
     assert _Scans.scans == 0
     assert len(counted.stats.witnesses) > 10
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(1, 9).flatmap(lambda n: st.tuples(st.just(n), st.lists(st.integers(1, 2**n - 1), max_size=9))))
+def test_large_families_grow_as_small_ones(case: tuple[int, list[int]]) -> None:
+    """The transversals of many sets (numpy) are those of few (Python integers), in the same order."""
+    n, family = case
+    small, large = [0], [0]
+    for w in family:
+        small = add_witness(small, w)
+        with pytest.MonkeyPatch.context() as patch:
+            patch.setattr(lattice, "SMALL_FAMILY", -1)  # every family on the numpy path
+            large = add_witness(large, w)
+        assert large == small
+        assert all(type(t) is int for t in large)
+    hitting = [t for t in range(1 << n) if all(t & w for w in family)]
+    assert sorted(large) == sorted(t for t in hitting if not any(u != t and u & ~t == 0 for u in hitting))
