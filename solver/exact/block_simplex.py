@@ -326,6 +326,7 @@ class _Ended:
         self.keep_inverses = keep
         self.blocks: list[IntArray] = []
         self.inverses: list[FloatArray] = []
+        self.pivoted: list[IntArray] = []  # the blocks whose inverses ``inverses`` holds
         self.rounds: list[int] = []
         self.certified: list[IntArray] = []
         self.solutions: list[FloatArray] = []
@@ -338,14 +339,19 @@ class _Ended:
         if len(active.index):
             self.blocks.append(active.index)
             self.inverses.append(active.inverse)
+            self.pivoted.append(active.index)
             self.rounds.append(rnd)
 
     def leave(self, active: _Active, which: IntArray, rnd: int) -> IntArray:
-        """Blocks at positions ``which`` end in round ``rnd``: keep their inverses; their indices."""
+        """Blocks at positions ``which`` end in round ``rnd``: keep their inverses; their indices.
+
+        Those of round 0 had no pivot: their inverses are still the stack's own.
+        """
         gone = active.index.take(which)
         self.blocks.append(gone)
-        if self.keep_inverses:
+        if self.keep_inverses and rnd:
             self.inverses.append(active.inverse.take(which, axis=0))
+            self.pivoted.append(gone)
         self.rounds.append(rnd)
         return gone
 
@@ -358,45 +364,30 @@ def _pivot(stack: _Stack, tol: Tolerances, pivots: int, keep: bool, enough: tupl
     those that raise x_p (alpha_q < 0); none below ``ray_floor`` max|y|: a ray (a cut).  ``enough``
     (pivots, share): after that many pivots, a group with at most that share of its blocks still open
     ends (a probe's early end).  Written for numpy's per-call cost: no reduction along a short axis (an
-    argmax and a gather instead).
+    argmax and a gather instead), and the blocks that stay taken out once a round.
     """
     active, ended = _Active(stack, tol), _Ended(keep)
     last = pivots  # the round the blocks still open end in
     positions = np.arange(len(stack.rhs))  # positions[: len(active.index)]: the blocks in the loop
     for rnd in range(pivots + 1):
-        a = positions[: len(active.index)]
         x = (active.inverse @ active.rhs[:, :, None])[:, :, 0]
         p = x.argmin(axis=1)
-        done = x[a, p] >= active.floor
+        done = x[positions[: len(x)], p] >= active.floor
+        stay: IntArray | None = None  # the positions in ``active`` that stay this round (None: all)
         if np.count_nonzero(done):
             leaving, stay = done.nonzero()[0], (~done).nonzero()[0]
             ended.certified.append(ended.leave(active, leaving, rnd))
             ended.solutions.append(x.take(leaving, axis=0))
-            active.keep(stay)
             p = p.take(stay)
-            if not len(active.index):
-                break
-            a = positions[: len(active.index)]
-        y = active.inverse[a, p]  # (a, rows): row p of each basis inverse
-        alpha = _tableau_row(stack, active, y)
-        q = alpha.argmin(axis=1)
-        pivot = alpha[a, q]
-        # first screened with the largest |y| of all (a superset of the rays; the exact test only if any)
-        ay = np.abs(y)
-        ray = pivot >= active.ray_floor * float(np.maximum.reduce(ay, axis=None, initial=0.0))
-        if np.count_nonzero(ray):
-            ray = pivot >= active.ray_floor * ay[a, ay.argmax(axis=1)]
-        if np.count_nonzero(ray):
-            leaving, stay = ray.nonzero()[0], (~ray).nonzero()[0]
-            ended.cut.append(ended.leave(active, leaving, rnd))
-            ended.rows_y.append(y.take(leaving, axis=0))
+        if stay is None or len(stay):
+            stay, (p, q, y, pivot) = _rays(stack, active, ended, rnd, stay, p)
+        if stay is not None:
             active.keep(stay)
-            p, q, y, pivot = p.take(stay), q.take(stay), y.take(stay, axis=0), pivot.take(stay)
-            if not len(active.index):
-                break
-            a = positions[: len(active.index)]
+        if not len(active.index):
+            break
         if rnd == pivots:
             break
+        a = positions[: len(active.index)]
         if enough is not None and rnd >= enough[0]:  # groups whose blocks have answered enough end
             stop, (p, q, y, pivot) = _early_end(stack, active, ended, enough[1], rnd, (p, q, y, pivot))
             if stop:
@@ -413,11 +404,44 @@ def _pivot(stack: _Stack, tol: Tolerances, pivots: int, keep: bool, enough: tupl
     return ended
 
 
-def _tableau_row(stack: _Stack, active: _Active, y: FloatArray) -> FloatArray:
-    """Return (a, W) row p of each block's tableau, y P, +inf on the columns its group's B lacks."""
+def _rays(
+    stack: _Stack, active: _Active, ended: _Ended, rnd: int, stay: IntArray | None, p: IntArray
+) -> tuple[IntArray | None, tuple[IntArray, IntArray, FloatArray, FloatArray]]:
+    """End as cut the blocks at positions ``stay`` of ``active`` (None: all) whose leaving row ``p`` is a ray.
+
+    Returns the positions that stay (None: all) and their (p, q, y, pivot): row p of each basis inverse y,
+    the entering column q and its pivot.
+    """
+    at = np.arange(len(p))
+    y = active.inverse[at if stay is None else stay, p]  # (a, rows): row p of each basis inverse
+    owner = active.owner if stay is None or active.owner is None else active.owner.take(stay)
+    alpha = _tableau_row(stack, owner, y)
+    q = alpha.argmin(axis=1)
+    pivot = alpha[at, q]
+    floor = active.ray_floor if stay is None or active.owner is None else np.asarray(active.ray_floor).take(stay)
+    # first screened with the largest |y| of all (a superset of the rays; the exact test only if any)
+    ay = np.abs(y)
+    ray = pivot >= floor * float(np.maximum.reduce(ay, axis=None, initial=0.0))
+    if np.count_nonzero(ray):
+        ray = pivot >= floor * ay[at, ay.argmax(axis=1)]
+    if not np.count_nonzero(ray):
+        return stay, (p, q, y, pivot)
+    cut, left = ray.nonzero()[0], (~ray).nonzero()[0]
+    ended.cut.append(ended.leave(active, cut if stay is None else stay.take(cut), rnd))
+    ended.rows_y.append(y.take(cut, axis=0))
+    return (left if stay is None else stay.take(left)), (
+        p.take(left),
+        q.take(left),
+        y.take(left, axis=0),
+        pivot.take(left),
+    )
+
+
+def _tableau_row(stack: _Stack, owner: IntArray | None, y: FloatArray) -> FloatArray:
+    """Return (a, W) row p of each block's tableau, y P, +inf on the columns its group (``owner``) lacks."""
     alpha = y @ stack.P
-    if active.owner is not None and stack.barred is not None:
-        alpha += stack.barred[active.owner]  # never a column of another group
+    if owner is not None and stack.barred is not None:
+        alpha += stack.barred[owner]  # never a column of another group
     return np.asarray(alpha)
 
 
@@ -502,7 +526,7 @@ def check_groups(
     ended = _pivot(stack, first.tol, pivots, keep, enough)
     left = np.concatenate(ended.blocks) if ended.blocks else np.zeros(0, dtype=np.int64)
     if keep and ended.inverses:  # else the bases stay as they were
-        stack.inverse[left] = np.concatenate(ended.inverses)
+        stack.inverse[np.concatenate(ended.pivoted)] = np.concatenate(ended.inverses)
     ok, K, rays, cut = _answers(stack, ended, first.tol)
     if stack.owner is None:
         first.pivots += ended.pivots
