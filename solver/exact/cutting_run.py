@@ -45,8 +45,8 @@ PROBE_ENOUGH: tuple[int, float] = (1, 0.7)
 
 
 #: Above ``PROBE_ROWS`` rows a check at the master's point pivots CHECK_ROWS times as often as B has rows:
-#: a block of 12 fingers and more seldom ends within ``PIVOTS`` pivots, and every block left open costs an
-#: NNLS call (some 130 µs at 16 fingers, the cost of about ten pivot rounds of all blocks together).
+#: a block of many fingers seldom ends within ``PIVOTS`` pivots, and every block left open costs an
+#: NNLS call (some 130 µs at 16 fingers) and gives a weaker cut than a ray.
 CHECK_ROWS = 2
 
 
