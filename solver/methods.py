@@ -18,7 +18,7 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import NDArray
 
-from solver.backends.blas import one_thread
+from solver.backends.blas import for_fingers
 from solver.errors import MethodError
 from solver.exact.fast import FastMethod
 from solver.exact.warm import WarmStart
@@ -72,7 +72,7 @@ def search(
     learnt (see ``WarmStart``); without it every search starts cold.  ``exhaustive``, ``all_combinations``:
     as ``formulation.search.search_combinations``.
     """
-    with one_thread():
+    with for_fingers(model.n):
         return search_combinations(
             method_for(method, model, tol, warm), exhaustive=exhaustive, all_combinations=all_combinations
         )

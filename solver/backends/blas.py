@@ -8,6 +8,10 @@ solver plans and restores their setting when the last caller leaves; nested and 
 one limit.  With OpenBLAS's pthreads build the limit set so reaches the calls of the thread that set it
 and of those started later, not threads already running: a program that plans on several threads sets
 ``OPENBLAS_NUM_THREADS=1`` before numpy loads, as the ``graspless`` command and planner do (``app``).
+
+``for_fingers(n)`` is the limit a plan of ``n`` fingers takes: none below ``FROM_FINGERS`` (the products
+are then too small for OpenBLAS to thread, and setting the limit costs about 20 µs of a 0.5 ms plan), and
+none when every BLAS library already runs one thread (the command and the planner).
 """
 
 from __future__ import annotations
@@ -15,13 +19,17 @@ from __future__ import annotations
 import os
 import threading
 from collections.abc import Iterator
-from contextlib import contextmanager
+from contextlib import AbstractContextManager, contextmanager, nullcontext
 from typing import Any
 
 _lock = threading.Lock()
 _depth = 0
 _controller: Any = None
 _limiter: Any = None
+#: whether every BLAS library ran one thread when the controller was made (then no limit is needed)
+_single = False
+#: Fewest fingers whose plans take the limit (docs/dev/performance.md, "One BLAS thread").
+FROM_FINGERS = 6
 
 
 def _reset_in_child() -> None:
@@ -40,13 +48,21 @@ def _new_controller() -> Any:
 
 
 def _enter() -> None:
-    global _depth, _controller, _limiter
+    global _depth, _controller, _limiter, _single
     with _lock:
         if _depth == 0:
             if _controller is None:
                 _controller = _new_controller()
-            _limiter = _controller.limit(limits=1, user_api="blas")
+                _single = _all_single(_controller)
+            if not _single:
+                _limiter = _controller.limit(limits=1, user_api="blas")
         _depth += 1
+
+
+def _all_single(controller: Any) -> bool:
+    """Whether every BLAS library of ``controller`` runs one thread already."""
+    libs = [c for c in getattr(controller, "lib_controllers", []) if getattr(c, "user_api", None) == "blas"]
+    return bool(libs) and all(getattr(c, "num_threads", 0) == 1 for c in libs)
 
 
 def _leave() -> None:
@@ -66,6 +82,11 @@ def one_thread() -> Iterator[None]:
         yield
     finally:
         _leave()
+
+
+def for_fingers(n: int) -> AbstractContextManager[None]:
+    """Return the limit a plan of ``n`` fingers runs under: ``one_thread()``, or none (module docstring)."""
+    return one_thread() if n >= FROM_FINGERS else nullcontext()
 
 
 def blas_threads() -> list[int]:

@@ -15,13 +15,13 @@ from threadpoolctl import threadpool_limits
 import solver
 import solver.backends.blas as blas
 import solver.formulation.search as search_module
-from tests.helpers import ROOT, SCENARIOS
+from tests.helpers import ROOT, SCENARIOS, box_with
 
 needs_blas = pytest.mark.skipif(not blas.blas_threads(), reason="numpy loaded no BLAS that threadpoolctl knows")
 
 
-@needs_blas
-def test_a_plan_runs_on_one_blas_thread_and_restores_the_setting(monkeypatch: pytest.MonkeyPatch) -> None:
+def _spy(monkeypatch: pytest.MonkeyPatch) -> list[list[int]]:
+    """Record the BLAS thread counts each search runs with (a fresh controller, as a new process has)."""
     seen: list[list[int]] = []
     inner = search_module.search_combinations
 
@@ -30,19 +30,45 @@ def test_a_plan_runs_on_one_blas_thread_and_restores_the_setting(monkeypatch: py
         return inner(*args, **kwargs)
 
     monkeypatch.setattr("solver.methods.search_combinations", spy)
+    monkeypatch.setattr(blas, "_controller", None)
+    monkeypatch.setattr(blas, "_single", False)
+    return seen
+
+
+@needs_blas
+def test_a_plan_of_many_fingers_runs_on_one_blas_thread_and_restores_the_setting(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    seen = _spy(monkeypatch)
     with threadpool_limits(limits=2, user_api="blas"):
-        solver.plan(solver.load_scenario(SCENARIOS / "ex1-pinch.json"))
+        solver.plan(solver.load_scenario(box_with(blas.FROM_FINGERS, 0)))
         after = blas.blas_threads()
     assert seen and all(n == [1] * len(n) for n in seen)
     assert after == [2] * len(after)
 
 
+@needs_blas
+def test_a_plan_of_few_fingers_sets_no_limit(monkeypatch: pytest.MonkeyPatch) -> None:
+    seen = _spy(monkeypatch)
+    with threadpool_limits(limits=2, user_api="blas"):
+        solver.plan(solver.load_scenario(SCENARIOS / "ex1-pinch.json"))
+    assert seen and all(n == [2] * len(n) for n in seen)
+
+
+class _Lib:
+    user_api = "blas"
+
+    def __init__(self, threads: int) -> None:
+        self.num_threads = threads
+
+
 class _Controller:
     """Stands in for threadpoolctl's controller: counts the limits set and restored."""
 
-    def __init__(self) -> None:
+    def __init__(self, threads: int = 2) -> None:
         self.set = 0
         self.restored = 0
+        self.lib_controllers = [_Lib(threads)]
 
     def limit(self, limits: int, user_api: str) -> Any:
         assert (limits, user_api) == (1, "blas")
@@ -59,6 +85,7 @@ class _Controller:
 def test_concurrent_and_nested_uses_share_one_limit(monkeypatch: pytest.MonkeyPatch) -> None:
     fake = _Controller()
     monkeypatch.setattr(blas, "_controller", fake)
+    monkeypatch.setattr(blas, "_single", False)
     a_in, b_in, a_out = threading.Event(), threading.Event(), threading.Event()
     during: dict[str, tuple[int, int]] = {}
 
@@ -84,6 +111,15 @@ def test_concurrent_and_nested_uses_share_one_limit(monkeypatch: pytest.MonkeyPa
         t.join(20)
     assert during == {"after a left": (1, 0), "nested": (1, 0)}
     assert (fake.set, fake.restored) == (1, 1)
+
+
+def test_no_limit_is_set_where_blas_runs_one_thread_already(monkeypatch: pytest.MonkeyPatch) -> None:
+    fake = _Controller(threads=1)
+    monkeypatch.setattr(blas, "_controller", None)
+    monkeypatch.setattr(blas, "_new_controller", lambda: fake)
+    with blas.one_thread():
+        pass
+    assert (fake.set, fake.restored) == (0, 0)
 
 
 def test_the_command_starts_with_one_blas_thread_unless_the_user_set_one() -> None:
