@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import enum
+import functools
 import itertools
 import math
 from collections.abc import Iterator
@@ -53,12 +54,11 @@ def force_bits(mask: tuple[bool, ...]) -> int:
 
 def fingers_of(bits: int) -> list[int]:
     """Return the fingers (indices) set in the bit mask ``bits``, in increasing order."""
-    out, i = [], 0
+    out = []
     while bits:
-        if bits & 1:
-            out.append(i)
-        bits >>= 1
-        i += 1
+        low = bits & -bits  # the lowest set bit
+        out.append(low.bit_length() - 1)
+        bits ^= low
     return out
 
 
@@ -67,18 +67,25 @@ def mask_of_bits(bits: int, n: int) -> tuple[bool, ...]:
     return tuple(bool((bits >> i) & 1) for i in range(n))
 
 
+@functools.cache
+def _level_start(n: int, k: int) -> int:
+    """Return how many combinations of n fingers have fewer than k force fingers."""
+    return sum(math.comb(n, j) for j in range(k))
+
+
 def search_rank(bits: int, n: int) -> int:
     """Return the position of the combination with force fingers ``bits`` in ``search_order(n)``.
 
     The levels before its own, then the lexicographic rank of its k-subset
-    among the k-subsets of n (combinatorial number system).
+    among the k-subsets of n (combinatorial number system): the subsets whose
+    finger at position ``pos`` is any skipped one before its own, each run of
+    skipped fingers summed in one step (hockey stick: the sum of
+    C(n - 1 - s, m) over s = a .. b is C(n - a, m + 1) - C(n - 1 - b, m + 1)).
     """
     k = bits.bit_count()
-    before = sum(math.comb(n, j) for j in range(k))
+    before = _level_start(n, k)
     rank, prev = 0, -1
-    idx = [i for i in range(n) if (bits >> i) & 1]
-    for pos, c in enumerate(idx):
-        for skipped in range(prev + 1, c):
-            rank += math.comb(n - 1 - skipped, k - 1 - pos)
+    for pos, c in enumerate(fingers_of(bits)):
+        rank += math.comb(n - 1 - prev, k - pos) - math.comb(n - c, k - pos)
         prev = c
     return before + rank

@@ -364,7 +364,8 @@ def _pivot(stack: _Stack, tol: Tolerances, pivots: int, keep: bool, enough: tupl
     those that raise x_p (alpha_q < 0); none below ``ray_floor`` max|y|: a ray (a cut).  ``enough``
     (pivots, share): after that many pivots, a group with at most that share of its blocks still open
     ends (a probe's early end).  Written for numpy's per-call cost: no reduction along a short axis (an
-    argmax and a gather instead), and the blocks that stay taken out once a round.
+    argmax and a gather instead), the blocks that stay taken out once a round, and gathers by ``take``
+    (fancy indexing costs two to three times as much on these arrays).
     """
     active, ended = _Active(stack, tol), _Ended(keep)
     last = pivots  # the round the blocks still open end in
@@ -395,7 +396,7 @@ def _pivot(stack: _Stack, tol: Tolerances, pivots: int, keep: bool, enough: tupl
                 break
             a = positions[: len(active.index)]
         stack.basis[active.index, p] = q
-        entering = (active.inverse @ stack.PT[q])[:, :, 0]
+        entering = (active.inverse @ stack.PT.take(q, axis=0))[:, :, 0]
         row = y / pivot[:, None]
         active.inverse -= np.einsum("ni,nj->nij", entering, row)
         active.inverse[a, p] = row
@@ -413,7 +414,8 @@ def _rays(
     the entering column q and its pivot.
     """
     at = np.arange(len(p))
-    y = active.inverse[at if stay is None else stay, p]  # (a, rows): row p of each basis inverse
+    rows = active.inverse.shape[-1]  # row p of each basis inverse, (a, rows): a take on the rows of all of them
+    y = active.inverse.reshape(-1, rows).take((at if stay is None else stay) * rows + p, axis=0)
     owner = active.owner if stay is None or active.owner is None else active.owner.take(stay)
     alpha = _tableau_row(stack, owner, y)
     q = alpha.argmin(axis=1)
@@ -441,7 +443,7 @@ def _tableau_row(stack: _Stack, owner: IntArray | None, y: FloatArray) -> FloatA
     """Return (a, W) row p of each block's tableau, y P, +inf on the columns its group (``owner``) lacks."""
     alpha = y @ stack.P
     if owner is not None and stack.barred is not None:
-        alpha += stack.barred[owner]  # never a column of another group
+        alpha += stack.barred.take(owner, axis=0)  # never a column of another group
     return np.asarray(alpha)
 
 

@@ -55,6 +55,17 @@ def add_witness(transversals: list[int], witness: int) -> list[int]:
     T, a transversal of the old family missing the witness); grown sets never
     contain one another.  ``transversals`` must be an antichain.
     """
+    kept, _, grown = grow_transversals(transversals, witness)
+    return kept + grown
+
+
+def grow_transversals(transversals: list[int], witness: int) -> tuple[list[int], list[int], list[int]]:
+    """Return ``add_witness`` in parts: (kept, missing, grown).
+
+    The transversals that meet ``witness``, in order; those that miss it (no longer transversals); the new
+    ones, sorted.  None of the grown is among the old (each contains one that missed the witness, and the
+    old ones are an antichain).
+    """
     if len(transversals) <= SMALL_FAMILY:  # plain integers: numpy's overhead dominates a few sets
         kept_small = [t for t in transversals if t & witness]
         missing_small = [t for t in transversals if not t & witness]
@@ -65,18 +76,18 @@ def add_witness(transversals: list[int], witness: int) -> list[int]:
             for t in missing_small:
                 if not any(r & ~t == 0 for r in rest):
                     grown_small.add(t | b)
-        return kept_small + sorted(grown_small)
+        return kept_small, missing_small, sorted(grown_small)
     arr = np.array(transversals, dtype=np.int64)
     hits = (arr & witness) != 0
     kept, missing = arr[hits], arr[~hits]
-    out: list[int] = kept.tolist()  # Python integers, as the small path returns
     bits = np.array([1 << v for v in fingers_of(witness)], dtype=np.int64)
     # every (missing T, kept h) at once: h lies in T + {v} iff h - T is the one finger v (h - T is never
     # empty: h meets the witness, T does not); ``covered`` per T: the fingers v for which some h does
     rest = kept[None, :] & ~missing[:, None]
     covered = np.bitwise_or.reduce(np.where(rest & (rest - 1) == 0, rest, 0), axis=1)
     grow = (covered[:, None] & bits[None, :]) == 0
-    return out + sorted(set((missing[:, None] | bits[None, :])[grow].tolist()))
+    # Python integers, as the small path returns
+    return kept.tolist(), missing.tolist(), sorted(set((missing[:, None] | bits[None, :])[grow].tolist()))
 
 
 class InternalForceLattice:
@@ -95,7 +106,7 @@ class InternalForceLattice:
         self.rows = scaled_internal_force_rows(model)
         m_k, s = model.m_k, model.s
         self._env_columns = np.arange(m_k, dtype=np.int64)
-        self._finger_columns = [np.arange(m_k + i * s, m_k + (i + 1) * s, dtype=np.int64) for i in range(self.n)]
+        self._finger_columns = np.arange(m_k, m_k + self.n * s, dtype=np.int64).reshape(self.n, s)  # row i: finger i's
         self._finger_rows = self.rows[:, m_k:]
         self._e = np.zeros(self.rows.shape[0])
         self._e[-1] = 1.0
@@ -103,7 +114,7 @@ class InternalForceLattice:
         self.decided: dict[int, Decision] = {}  # position mask -> its own decision
 
     def _columns(self, position: int) -> NDArray[np.int64]:
-        return np.concatenate([self._env_columns, *(self._finger_columns[i] for i in fingers_of(position))])
+        return np.concatenate([self._env_columns, self._finger_columns[fingers_of(position)].ravel()])
 
     def _support(self, k: FloatArray, columns: NDArray[np.int64]) -> int:
         """Return the position fingers carrying force in a solution k of problem (8) (over ``columns``)."""
@@ -192,16 +203,18 @@ class InternalForceLattice:
         """Return the minimal admissible force sets (bit masks) in the order of ``rank``, with their decisions.
 
         The transversals wait in a heap in the order of ``rank`` (kept by ``order_key``, cheaper); one
-        that a new witness replaced is skipped when it comes up (``family`` holds the current ones).
+        that a new witness replaced is skipped when it comes up (``retired`` holds those: a set that
+        misses a witness is never a transversal again).
         """
-        transversals, family = [0], {0}
+        transversals: list[int] = [0]
+        retired: set[int] = set()  # transversals a witness replaced: never transversals again
         key = self.order_key
         heap = [(key(0), 0)]
         confirmed: dict[int, Decision] = {}
         before = len(self.stats.witnesses)  # those found here join the transversals' family
         while heap:
             _, t = heapq.heappop(heap)
-            if t not in family or t in confirmed:
+            if t in retired or t in confirmed:
                 continue
             d = self.decide(self.full & ~t, before)
             if not d.internal:
@@ -209,10 +222,9 @@ class InternalForceLattice:
                 continue
             witness = self.stats.witnesses[-1] if d.by is not DecidedBy.WITNESS else None
             assert witness is not None and witness & t == 0, "a transversal's position set met a known witness"
-            transversals = add_witness(transversals, witness)
-            grown = set(transversals)
-            new = grown - family
-            family = grown
-            for g in new:
+            kept, missing, grown = grow_transversals(transversals, witness)
+            transversals = kept + grown
+            retired.update(missing)
+            for g in grown:
                 heapq.heappush(heap, (key(g), g))
         return sorted(((t, confirmed[t]) for t in transversals), key=lambda td: rank(td[0]))

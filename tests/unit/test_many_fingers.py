@@ -18,7 +18,7 @@ import solver
 import solver.exact.cutting_run as cutting_run
 from solver.exact import lattice
 from solver.exact.cutting_run import PROBE_ROWS, check_pivots
-from solver.exact.lattice import InternalForceLattice, add_witness
+from solver.exact.lattice import InternalForceLattice, add_witness, grow_transversals
 from solver.methods import method_for
 from solver.modes import search_rank
 from tests.helpers import box_with
@@ -87,3 +87,23 @@ def test_large_families_grow_as_small_ones(case: tuple[int, list[int]]) -> None:
         assert all(type(t) is int for t in large)
     hitting = [t for t in range(1 << n) if all(t & w for w in family)]
     assert sorted(large) == sorted(t for t in hitting if not any(u != t and u & ~t == 0 for u in hitting))
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(1, 9).flatmap(lambda n: st.tuples(st.just(n), st.lists(st.integers(1, 2**n - 1), max_size=9))))
+def test_grown_transversals_are_new_and_retired_ones_never_return(case: tuple[int, list[int]]) -> None:
+    """``grow_transversals``'s parts: kept + grown is ``add_witness``; the grown are none of the old, and a set
+    that missed a witness is never a transversal again (the frontier skips those it retired on that)."""
+    _, family = case
+    for small_family in (lattice.SMALL_FAMILY, -1):  # Python integers and numpy
+        with pytest.MonkeyPatch.context() as patch:
+            patch.setattr(lattice, "SMALL_FAMILY", small_family)
+            transversals, retired = [0], set()
+            for w in family:
+                kept, missing, grown = grow_transversals(transversals, w)
+                assert kept + grown == add_witness(transversals, w)
+                assert sorted(kept + missing) == sorted(transversals)
+                assert not set(grown) & set(transversals)
+                retired.update(missing)
+                transversals = kept + grown
+                assert not retired & set(transversals)
