@@ -108,6 +108,8 @@ class InternalForceLattice:
         self._env_columns = np.arange(m_k, dtype=np.int64)
         self._finger_columns = np.arange(m_k, m_k + self.n * s, dtype=np.int64).reshape(self.n, s)  # row i: finger i's
         self._finger_rows = self.rows[:, m_k:]
+        # each column's finger (n: the environment's), for the supports of solutions
+        self._finger_of = np.concatenate([np.full(m_k, self.n), np.arange(self.n).repeat(s)])
         self._e = np.zeros(self.rows.shape[0])
         self._e[-1] = 1.0
         self.stats = LatticeStats()
@@ -118,12 +120,13 @@ class InternalForceLattice:
 
     def _support(self, k: FloatArray, columns: NDArray[np.int64]) -> int:
         """Return the position fingers carrying force in a solution k of problem (8) (over ``columns``)."""
-        m_k, s = self.model.m_k, self.model.s
         top = float(k.max(initial=0.0))
         used = columns[k > self.tol.support * max(top, 1.0)]
+        carrying = np.zeros(self.n + 1, dtype=bool)
+        carrying[self._finger_of.take(used)] = True
         out = 0
-        for i in set(((used[used >= m_k] - m_k) // s).tolist()):
-            out |= 1 << int(i)
+        for i in carrying[: self.n].nonzero()[0].tolist():
+            out |= 1 << i
         return out
 
     def _refuted_set(self, y: FloatArray, bound: float) -> int:
