@@ -89,8 +89,12 @@ def read_plan(page: Any, n: int) -> tuple[float | None, list[str]]:
     return (None if z in (NO_VALUE, "") else float(z)), modes
 
 
-def expect_plan(page: Any, plan: solver.Plan, timeout_ms: float = TIMEOUT_MS) -> None:
-    """Wait until the page shows ``plan``'s stability and modes (AssertionError with what it shows)."""
+def expect_plan(page: Any, plan: solver.Plan, timeout_ms: float = TIMEOUT_MS, session: Any = None) -> None:
+    """Wait until the page shows ``plan``'s stability and modes (AssertionError with what it shows).
+
+    With ``session``, the message also says what the server wrote into the Plan box and holds as the plan
+    on screen: whether a stale page is the server's or the browser's.
+    """
     want_z = plan.best.stability
     want_modes = [m.value for m in plan.best.modes] if plan.stable else [NO_VALUE] * plan.model.n
     try:
@@ -98,6 +102,16 @@ def expect_plan(page: Any, plan: solver.Plan, timeout_ms: float = TIMEOUT_MS) ->
     except Exception as exc:
         got = read_plan(page, plan.model.n)
         msg = f"page shows z={got[0]} modes={got[1]}, solver says z={want_z} modes={want_modes}"
+        if session is not None:
+            import re
+
+            written = re.search(r'data-testid="stability"[^>]*>([^<]*)<', str(session.panel.results.content))
+            good = session.state.good
+            msg += (
+                f"; the server's Plan box says z={written.group(1) if written else None}, its plan on screen"
+                f" z={None if good is None else good.plan.best.stability}, closed={session.closed},"
+                f" draws={session.metrics.draws}"
+            )
         raise AssertionError(msg) from exc
 
 

@@ -106,7 +106,7 @@ def test_planner_in_a_real_browser(tmp_path: Path, serve: Any, open_planner: Any
     assert np.linalg.norm(p1 - target_obj) < 0.15
     np.testing.assert_allclose(moved.scenario.fingers[1].normal, [-1.0, 0.0, 0.0], atol=1e-12)
     direct = solver.plan(solver.load_scenario(SCEN).with_finger(1, p1))
-    expect_plan(page, direct)
+    expect_plan(page, direct, session=session)
     assert moved.plan.best.modes == direct.best.modes
     assert page.inner_text('[data-testid="point-1"]').startswith("(1,")
 
