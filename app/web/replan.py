@@ -125,16 +125,10 @@ class Replanner:
             h.show_history()
         t_solved = time.perf_counter()
         try:
-            # two solver threads (the fast and the slow pool) can finish out of order: an older result
-            # checked as the newest above must not be drawn over a newer one drawn since
-            drawn = self.screen.draw(
-                solved, req, current=version == h.state.version, newest=lambda: h.state.good is solved
-            )
+            self.screen.draw(solved, req, current=version == h.state.version)
         except Exception as exc:  # the viewer must survive a drawing bug
             log.exception("drawing failed")
             self.notifier.notify("Display error", f"{type(exc).__name__}: {exc}", "red")
-            return
-        if not drawn:
             return
         if req.t_event is not None:
             keep(self.metrics.breakdown, (t_start - req.t_event, t_solved - t_start, time.perf_counter() - t_solved))

@@ -96,22 +96,13 @@ class Screen:
             f"p95 {self.metrics.drag_latency_p95() * 1e3:.0f} ms over {len(lat)}"
         )
 
-    def draw(
-        self, solved: Solved, req: Request, *, current: bool, note: str = "", newest: Callable[[], bool] | None = None
-    ) -> bool:
-        """Draw ``solved`` for ``req``; ``current``: it is the scenario being edited (its inputs are synced).
-
-        ``newest``: asked under the drawing lock; False (a newer solve was accepted meanwhile, on another
-        solver thread, and is drawn or about to be) draws nothing.  Returns whether ``solved`` was drawn.
-        """
+    def draw(self, solved: Solved, req: Request, *, current: bool, note: str = "") -> None:
+        """Draw ``solved`` for ``req``; ``current``: it is the scenario being edited (its inputs are synced)."""
         h, ui = self.host, self.host.ui
-        edges = floor_edges(solved.scenario, solved.pose)
-        motion = classify_motion(solved.scenario, solved.pose, edges)
+        ui.edges = floor_edges(solved.scenario, solved.pose)
+        motion = classify_motion(solved.scenario, solved.pose, ui.edges)
         note = note or self._note()
         with self.view.lock, h.client.atomic():
-            if newest is not None and not newest():
-                return False
-            ui.edges = edges
             self.view.draw(solved, dragging=ui.dragging)
             self.writer.show(solved, note)
             if current:
@@ -129,7 +120,6 @@ class Screen:
         if current:
             for listener in self.listeners:
                 listener(solved)
-        return True
 
     def show_other(self, solved: Solved, caption: str, cheap: CheapAnalysis | None) -> None:
         """Draw a plan that is not the scenario being edited (a sweep's sample): scene, Plan box, analysis.

@@ -34,7 +34,6 @@ from tests.app_harness import (
     on_screen,
     point_on_page,
     running_planner,
-    stability_on_page,
 )
 from tests.helpers import wait_until
 from tests.viser_client import ViserWsClient
@@ -283,26 +282,4 @@ def test_an_edit_is_not_lost_to_a_redraw_before_its_callback_runs():
         assert s.wait_idle(WAIT)  # the input delay passes and the value is applied
         assert on_screen(s).scenario.body.mass == 2.0 and mass.value == 2.0
         assert not s.in_flight.held
-        c.close()
-
-
-def test_an_older_solve_finishing_last_is_not_drawn_over_a_newer_one():
-    """The fast and the slow solver pools can finish out of order: a solve checked as the newest, then
-    overtaken by a newer one drawn before it, must leave the newer plan on screen."""
-    from app.web.request import Request
-
-    with running_planner() as planner:
-        (c,), (s,) = connect(planner)
-        assert s.wait_idle(WAIT)
-        older = on_screen(s)
-        # a newer edit, solved and drawn (as the other pool's thread would), while ``older`` was being drawn
-        s.state.move_finger(0, np.array([0.0, 1.0, 0.25]))
-        version, newer = s.state.solve_current()
-        s.state.accept(version, newer)
-        s.replanner._show(newer, Request("drag", final=True), version, 0.0)
-        shown = stability_on_page(s.panel.results.content)
-        assert shown == fmt_z(newer.plan.best.stability) != fmt_z(older.plan.best.stability)
-        # the older thread resumes: it had found its result the newest, before the newer one came
-        s.replanner._show(older, Request("drag", final=True), version - 1, 0.0)
-        assert stability_on_page(s.panel.results.content) == shown, "an older plan was drawn over the newer"
         c.close()
