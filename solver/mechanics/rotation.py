@@ -1,9 +1,9 @@
 """Rotations by an axis and an angle (Rodrigues' formula), the one copy solver/ uses.
 
 scipy's ``Rotation`` would do the same, but importing ``scipy.spatial`` costs
-about half a second that ``graspless solve`` otherwise never pays (the start-up
-budget of ``tests/unit/test_imports.py``); the app, which imports it anyway,
-uses scipy's (``app/state/rotations.py``).
+about 0.15-0.18 s on an idle machine (0.6 s on a busy one) that ``graspless solve``
+otherwise never pays (the start-up budget of ``tests/unit/test_imports.py``);
+the app, which imports it anyway, uses scipy's (``app/state/rotations.py``).
 """
 
 from __future__ import annotations
