@@ -51,6 +51,19 @@ class Face:
         """(P,) distance [m] from each of ``points`` (P, 3) to the nearest boundary edge."""
         return segment_distance(points, self.edges)
 
+    def covers(self, point: FloatArray, slack: float = 0.0) -> bool:
+        """Whether ``point`` (3,) [m], projected on the face's plane, lies in one of its triangles.
+
+        Barycentric coordinates of each triangle, each allowed ``slack`` beyond [0, 1].
+        """
+        tri = self.triangles
+        v0, v1, v2 = tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0], point[None, :] - tri[:, 0]
+        d00, d01, d11 = np.sum(v0 * v0, 1), np.sum(v0 * v1, 1), np.sum(v1 * v1, 1)
+        d20, d21 = np.sum(v2 * v0, 1), np.sum(v2 * v1, 1)
+        den = d00 * d11 - d01 * d01
+        b1, b2 = (d11 * d20 - d01 * d21) / den, (d00 * d21 - d01 * d20) / den
+        return bool(np.any((b1 >= -slack) & (b2 >= -slack) & (b1 + b2 <= 1 + slack)))
+
 
 def segment_distance(points: FloatArray, segments: FloatArray) -> FloatArray:
     """(P,) distance from points (P, 3) to the nearest of the segments (E, 2, 3).

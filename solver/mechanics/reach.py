@@ -160,16 +160,9 @@ def faces_at(
     faces = faces_of(scenario.body)
     out = []
     for face in faces if among is None else [faces[int(f)] for f in among]:
-        tri = face.triangles
-        if abs(float((p - tri[0, 0]) @ face.normal)) > near:
+        if abs(float((p - face.triangles[0, 0]) @ face.normal)) > near:
             continue
-        v0, v1, v2 = tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0], p[None, :] - tri[:, 0]
-        d00, d01, d11 = np.sum(v0 * v0, 1), np.sum(v0 * v1, 1), np.sum(v1 * v1, 1)
-        d20, d21 = np.sum(v2 * v0, 1), np.sum(v2 * v1, 1)
-        den = d00 * d11 - d01 * d01
-        b1, b2 = (d11 * d20 - d01 * d21) / den, (d00 * d21 - d01 * d20) / den
-        inside = bool(np.any((b1 >= 0) & (b2 >= 0) & (b1 + b2 <= 1)))
-        if inside or float(face.edge_distance(p[None, :])[0]) <= near:
+        if face.covers(p) or float(face.edge_distance(p[None, :])[0]) <= near:
             out.append(face.index)
     return tuple(sorted(out))
 

@@ -291,14 +291,7 @@ def _clear_of_floor(pool: SurfacePoints, keep: NDArray[np.bool_]) -> SurfacePoin
 
 def _in_face(face: Face, p: FloatArray, margin: float) -> bool:
     """``p`` (3,), in the face's plane, lies inside the face at least ``margin`` from its edges."""
-    tri = face.triangles
-    v0, v1, v2 = tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0], p[None, :] - tri[:, 0]
-    d00, d01, d11 = np.sum(v0 * v0, 1), np.sum(v0 * v1, 1), np.sum(v1 * v1, 1)
-    d20, d21 = np.sum(v2 * v0, 1), np.sum(v2 * v1, 1)
-    den = d00 * d11 - d01 * d01
-    b1, b2 = (d11 * d20 - d01 * d21) / den, (d00 * d21 - d01 * d20) / den
-    inside = bool(np.any((b1 >= 0) & (b2 >= 0) & (b1 + b2 <= 1)))
-    return inside and float(face.edge_distance(p[None, :])[0]) >= margin
+    return face.covers(p) and float(face.edge_distance(p[None, :])[0]) >= margin
 
 
 def _axes(normal: FloatArray) -> tuple[FloatArray, FloatArray]:

@@ -80,15 +80,7 @@ def grasp_from_points(body: Body, points: FloatArray) -> Grasp:
 
 def _in_face(face: Any, p: FloatArray) -> bool:
     """``p`` projected on the face's plane lies in one of its triangles (and near the plane)."""
-    tri = face.triangles
-    v0, v1 = tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]
-    v2 = p[None, :] - tri[:, 0]
-    d00, d01, d11 = np.sum(v0 * v0, 1), np.sum(v0 * v1, 1), np.sum(v1 * v1, 1)
-    d20, d21 = np.sum(v2 * v0, 1), np.sum(v2 * v1, 1)
-    den = d00 * d11 - d01 * d01
-    b1, b2 = (d11 * d20 - d01 * d21) / den, (d00 * d21 - d01 * d20) / den
-    eps = 1e-9
-    return bool(np.any((b1 >= -eps) & (b2 >= -eps) & (b1 + b2 <= 1 + eps)))
+    return bool(face.covers(p, slack=1e-9))
 
 
 def finger_entries(fingers: Sequence[Mapping[str, Any]], grasp: Grasp, present: Sequence[int]) -> list[dict[str, Any]]:
