@@ -20,7 +20,10 @@ the witnesses known so far (T = {} first: all position); decide problem (8)
 for it; admissible, it is on the frontier (every proper subset misses a known
 witness); not, its witness joins the family and the transversals are updated.
 When every minimal transversal is decided admissible they are the frontier:
-each LP either confirms a frontier set or finds a new witness.
+each LP either confirms a frontier set or finds a new witness.  With many
+fingers each new witness is first shrunk to a minimal one (a finger dropped
+while the rest still squeeze the object): NNLS supports hold more fingers
+than needed, and a smaller witness is met by fewer transversals.
 """
 
 from __future__ import annotations
@@ -44,6 +47,10 @@ FloatArray = NDArray[np.float64]
 
 #: Up to this many transversals ``add_witness`` works on Python integers, above on numpy arrays.
 SMALL_FAMILY = 32
+
+#: From this many fingers the frontier shrinks each witness it finds to a minimal one (fewer fingers: the
+#: frontier is a handful of problems (8), and the shrinking's own problems cost about what they save).
+MINIMAL_WITNESSES_FROM = 6
 
 
 def add_witness(transversals: list[int], witness: int) -> list[int]:
@@ -194,6 +201,27 @@ class InternalForceLattice:
         self.stats.refutations.append(position)
         return Decision(False, res.status, DecidedBy.LP)
 
+    def _least_witness(self, start: int) -> int:
+        """Shrink the witness at ``start`` (the last one) to a minimal one; keep only it of those found since.
+
+        Each finger in turn is dropped where the rest still squeeze the object (their own problem (8), a
+        witness within them).  A minimal witness is met by fewer transversals, so the frontier needs
+        fewer problems (8) (a 12-finger box's NNLS supports hold three to five fingers where one or two
+        would do).  Every witness found on the way contains the final one, which replaces them; no
+        known witness lies in a subset of the frontier's position set (it meets none), so only the
+        refutations are scanned.
+        """
+        witnesses = self.stats.witnesses
+        w = witnesses[start]
+        for i in fingers_of(w):
+            if not (w >> i) & 1:
+                continue  # gone with an earlier finger
+            smaller, found = w & ~(1 << i), len(witnesses)
+            if self.decide(smaller, 0).internal:
+                w = witnesses[-1] if len(witnesses) > found else smaller
+        witnesses[start:] = [w]
+        return w
+
     def order_key(self, mask: int) -> tuple[int, int]:
         """Return a key that sorts force sets as ``modes.search_order`` does.
 
@@ -223,8 +251,11 @@ class InternalForceLattice:
             if not d.internal:
                 confirmed[t] = d
                 continue
-            witness = self.stats.witnesses[-1] if d.by is not DecidedBy.WITNESS else None
-            assert witness is not None and witness & t == 0, "a transversal's position set met a known witness"
+            assert d.by is not DecidedBy.WITNESS, "a transversal's position set met a known witness"
+            witness = self.stats.witnesses[-1]
+            if self.n >= MINIMAL_WITNESSES_FROM:
+                witness = self._least_witness(len(self.stats.witnesses) - 1)
+            assert witness & t == 0, "a witness outside the transversal's position set"
             kept, missing, grown = grow_transversals(transversals, witness)
             transversals = kept + grown
             retired.update(missing)

@@ -1,8 +1,8 @@
 """Plans of many fingers: the work the exact method does on large blocks and a large lattice.
 
 Counted, not timed: what a 12-finger box's plan leaves to NNLS after the pivots, how often the
-frontier tests its sets against witnesses a transversal meets by construction; and the transversals of
-large families (numpy) the same as of small ones.
+frontier tests its sets against witnesses a transversal meets by construction, and how minimal the
+witnesses it keeps are; and the transversals of large families (numpy) the same as of small ones.
 """
 
 from __future__ import annotations
@@ -10,6 +10,7 @@ from __future__ import annotations
 import functools
 from collections.abc import Iterator
 
+import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -69,7 +70,7 @@ def test_frontier_skips_its_own_witnesses() -> None:
     _Scans.scans = 0
     assert [t for t, _ in counted.frontier(rank)] == expected
     assert _Scans.scans == 0
-    assert len(counted.stats.witnesses) > 10
+    assert len(counted.stats.witnesses) > 5  # witnesses enough that a scan would have been counted
 
 
 @settings(max_examples=200, deadline=None)
@@ -107,3 +108,19 @@ def test_grown_transversals_are_new_and_retired_ones_never_return(case: tuple[in
                 retired.update(missing)
                 transversals = kept + grown
                 assert not retired & set(transversals)
+
+
+def test_many_finger_witnesses_are_minimal() -> None:
+    """A 12-finger box's frontier keeps minimal witnesses only: without any one finger a witness no longer
+    squeezes the object (by the LP of problem (8)); so it needs far fewer problems (8) (157 with the NNLS
+    supports as they came), the same frontier as before (``test_lattice``: as one by one)."""
+    plan = solver.plan(solver.load_scenario(box_with(12, 2)))
+    assert plan.summary is not None
+    witnesses = plan.summary.witnesses
+    assert 5 < len(witnesses) and plan.stats.lp8_solved < 80
+    lps = method_for("fast", plan.model)
+    for w in witnesses:
+        assert lps.internal_force(np.array([i not in w for i in range(12)])).ok
+        for drop in w:
+            rest = set(w) - {drop}
+            assert not lps.internal_force(np.array([i not in rest for i in range(12)])).ok, (w, drop)
