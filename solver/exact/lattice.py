@@ -217,7 +217,8 @@ class InternalForceLattice:
             if not (w >> i) & 1:
                 continue  # gone with an earlier finger
             smaller, found = w & ~(1 << i), len(witnesses)
-            if self.decide(smaller, 0).internal:
+            d = self.decide(smaller, 0)
+            if d.internal and d.status is LPStatus.OPTIMAL:  # shown (a time limit's guess does not shrink it)
                 w = witnesses[-1] if len(witnesses) > found else smaller
         witnesses[start:] = [w]
         return w

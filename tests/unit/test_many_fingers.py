@@ -20,6 +20,7 @@ import solver.exact.cutting_run as cutting_run
 from solver.exact import lattice
 from solver.exact.cutting_run import PROBE_ROWS, check_pivots
 from solver.exact.lattice import InternalForceLattice, add_witness, grow_transversals
+from solver.formulation.lp import LPResult, LPStatus
 from solver.methods import method_for
 from solver.modes import search_rank
 from tests.helpers import box_with
@@ -124,3 +125,17 @@ def test_many_finger_witnesses_are_minimal() -> None:
         for drop in w:
             rest = set(w) - {drop}
             assert not lps.internal_force(np.array([i not in rest for i in range(12)])).ok, (w, drop)
+
+
+def test_a_time_limit_does_not_shrink_a_witness(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A subset whose problem (8) stopped at its time limit is guessed internal, not shown: the witness stays."""
+    model = solver.plan(solver.load_scenario(box_with(6, 0))).model
+
+    def unsettled(*args: object, **kwargs: object) -> object:
+        raise RuntimeError("Maximum number of iterations reached.")
+
+    monkeypatch.setattr(lattice, "nnls", unsettled)  # every problem (8) goes to its LP
+    timed_out = InternalForceLattice(model, lambda force: LPResult(LPStatus.TIME_LIMIT, np.zeros(0), float("nan")))
+    timed_out.stats.witnesses.append(0b111)
+    assert timed_out._least_witness(0) == 0b111
+    assert timed_out.stats.witnesses == [0b111] and timed_out.stats.timed_out
