@@ -11,6 +11,8 @@ from __future__ import annotations
 import enum
 import functools
 import math
+import threading
+from collections import OrderedDict
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -152,5 +154,29 @@ def finger_contacts(scenario: Scenario) -> tuple[FingerContact, ...]:
 
 
 def finger_contact(f: Finger, s: int, phase_deg: float) -> FingerContact:
-    """One fingertip's contact: its friction cone of ``s`` edges (eq. 2)."""
-    return FingerContact(f.point, f.normal, f.mu, f.f_max, cone_edges(f.normal, f.mu, s, phase_deg))
+    """One fingertip's contact: its friction cone of ``s`` edges (eq. 2).
+
+    The last ``FINGER_CACHE_SIZE`` contacts are kept (read-only, shared) by what they are computed from: a
+    drag moves one finger and plans the others where they were.
+    """
+    key = (f.point.tobytes() + f.normal.tobytes(), f.mu, type(f.mu), f.f_max, type(f.f_max), s, phase_deg)
+    with _FINGERS_LOCK:
+        known = _FINGERS.get(key)
+        if known is not None:
+            _FINGERS.move_to_end(key)
+            return known
+    edges = cone_edges(f.normal, f.mu, s, phase_deg)
+    edges.setflags(write=False)
+    contact = FingerContact(f.point, f.normal, f.mu, f.f_max, edges)
+    with _FINGERS_LOCK:
+        _FINGERS[key] = contact
+        while len(_FINGERS) > FINGER_CACHE_SIZE:
+            _FINGERS.popitem(last=False)
+    return contact
+
+
+#: How many finger contacts ``finger_contact`` keeps.
+FINGER_CACHE_SIZE = 256
+
+_FINGERS: OrderedDict[tuple[object, ...], FingerContact] = OrderedDict()
+_FINGERS_LOCK = threading.Lock()

@@ -15,6 +15,8 @@ Built once per scenario; the LP builders read it.  Shapes:
 from __future__ import annotations
 
 import functools
+import threading
+from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -171,16 +173,56 @@ def build_model(scenario: Scenario, tol: Tolerances = DEFAULT, base: GraspModel 
     """
     if base is not None:
         return model_with_fingers(scenario, base, scenario.fingers)
+    env, env_blocks, Q_known = _environment(scenario, tol)
+    fingers = finger_contacts(scenario)
+    return _assemble(scenario, env, fingers, env_blocks, Q_known, scaling_half(scenario))
+
+
+#: How many environments ``_environment`` keeps (their contacts, blocks and known wrench).
+ENV_CACHE_SIZE = 32
+
+_Environment = tuple[tuple[EnvContact, ...], tuple[FloatArray, FloatArray, FloatArray], FloatArray]
+_ENVIRONMENTS: OrderedDict[tuple[object, ...], _Environment] = OrderedDict()
+_ENVIRONMENTS_LOCK = threading.Lock()
+
+
+def _environment_key(scenario: Scenario, tol: Tolerances) -> tuple[object, ...]:
+    """Everything the environment's part of the model is computed from, as bytes and numbers."""
+    sc, body = scenario, scenario.body
+    arrays = [sc.linear, sc.angular, sc.about, body.com, sc.rotation, sc.external_wrench]
+    arrays += [a for c in sc.env for a in (c.point, c.normal)]
+    numbers = (body.extent, body.mass, sc.gravity, tol.velocity, sc.model.cone_edges, sc.model.cone_phase_deg)
+    return (b"".join(np.asarray(a, dtype=np.float64).tobytes() for a in arrays), numbers, tuple(c.mu for c in sc.env))
+
+
+def _environment(scenario: Scenario, tol: Tolerances) -> _Environment:
+    """Return the environment's contacts, (W_env, C_env, G_env) and Q_known (read-only, shared).
+
+    Kept for the last ``ENV_CACHE_SIZE`` environments: a drag, a map or a placement moves only fingers, and
+    plans the same environment again and again.
+    """
+    key = _environment_key(scenario, tol)
+    with _ENVIRONMENTS_LOCK:
+        known = _ENVIRONMENTS.get(key)
+        if known is not None:
+            _ENVIRONMENTS.move_to_end(key)
+            return known
     env = env_contacts(scenario, tol)
     active = [c for c in env if c.edges.shape[1] > 0]
-    fingers = finger_contacts(scenario)
     com = scenario.body.com
     W_env = wrench_matrix(np.array([c.point - com for c in active]).reshape(-1, 3))
     C_env = block_diag([c.edges for c in active]) if active else np.zeros((0, 0))
     G_env = W_env @ C_env if active else np.zeros((6, 0))
     weight = scenario.rotation.T @ np.array([0.0, 0.0, -scenario.body.mass * scenario.gravity])
     Q_known = np.concatenate([weight, np.zeros(3)]) + scenario.external_wrench
-    return _assemble(scenario, env, fingers, (W_env, C_env, G_env), Q_known, scaling_half(scenario))
+    for a in (W_env, C_env, G_env, Q_known, *(c.edges for c in env), *(c.velocity for c in env)):
+        a.setflags(write=False)
+    found: _Environment = (env, (W_env, C_env, G_env), Q_known)
+    with _ENVIRONMENTS_LOCK:
+        _ENVIRONMENTS[key] = found
+        while len(_ENVIRONMENTS) > ENV_CACHE_SIZE:
+            _ENVIRONMENTS.popitem(last=False)
+    return found
 
 
 def model_with_fingers(scenario: Scenario, base: GraspModel, fingers: Sequence[Finger]) -> GraspModel:

@@ -1,0 +1,51 @@
+"""What a plan reuses from the plans before it: the environment's part of the model, the finger contacts.
+
+Each is kept by what it is computed from, so a scenario that differs in any of those gets its own.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+import solver
+from solver.mechanics.model import build_model
+
+SCENARIOS = Path(__file__).resolve().parents[2] / "assets" / "scenarios"
+
+
+def _pinch() -> solver.Scenario:
+    return solver.load_scenario(SCENARIOS / "ex1-pinch.json")
+
+
+def test_a_moved_finger_keeps_the_environment_and_the_other_finger() -> None:
+    sc = _pinch()
+    moved = sc.with_finger(0, sc.fingers[0].point + np.array([0.0, 0.0, 0.001]))
+    a, b = build_model(sc), build_model(moved)
+    assert a.W_env is b.W_env and a.G_env is b.G_env and a.env is b.env
+    assert a.fingers[1] is b.fingers[1]
+    assert a.fingers[0] is not b.fingers[0]
+    assert not a.G_env.flags.writeable and not a.fingers[1].edges.flags.writeable
+
+
+def test_another_motion_gets_its_own_environment() -> None:
+    sc = _pinch()
+    data = sc.to_dict()
+    data["motion"] = {"linear": [0.0, 1.0, 0.0]}
+    other = solver.load_scenario(data, base_dir=sc.base_dir)
+    a, b = build_model(sc), build_model(other)
+    assert a.env is not b.env
+    assert [c.state for c in b.env] == [c.state for c in solver.mechanics.contacts.env_contacts(other)]
+
+
+def test_the_kept_parts_are_those_built_from_scratch() -> None:
+    from solver.mechanics import contacts, model
+
+    sc = _pinch()
+    kept = build_model(sc)
+    model._ENVIRONMENTS.clear()
+    contacts._FINGERS.clear()
+    fresh = build_model(sc)
+    for name in ("W_env", "C_env", "G_env", "Q_known", "W_rob", "C_rob", "G_rob", "R_half_G"):
+        assert np.array_equal(getattr(kept, name), getattr(fresh, name)), name
