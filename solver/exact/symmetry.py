@@ -218,17 +218,42 @@ def verify(
     W0 = m_k + n * s  # the block's columns: the environment's, then each finger's s
     Pm = np.empty((len(P), W0))
     Pm[rows] = P[:, :W0] * signs[:, None]  # the image of every column
-    group = np.concatenate([np.full(m_k, -1), np.arange(n).repeat(s)])  # -1: the environment's
-    image = np.concatenate([[-1], pi])[group + 1]  # the group a column's image must lie in
     gap = np.abs(Pm[:, :, None] - P[:, None, :W0]).max(axis=0)  # (W0, W0)
-    gap[image[:, None] != group[None, :]] = np.inf
+    gap[_foreign_columns(m_k, s, candidate.fingers)] = np.inf
     onto = gap.argmin(axis=1)  # column c onto column onto[c]
     if float(gap.min(axis=1).max(initial=0.0)) > room or len(set(onto.tolist())) != W0:
         return None
-    # T l_j: the sphere vertices' signs and axes permuted (exact in float), found by their sign patterns
-    lm = model.l[:, perm] * sign
-    vertices = _sign_lookup(model.l.tobytes(), model.l.shape)[(np.sign(lm).astype(np.int64) % 3) @ _DIGITS]
-    if int(vertices.min()) < 0 or not np.array_equal(lm, model.l[vertices]):
+    vertices = _vertex_map(model.l.tobytes(), model.l.shape, candidate.index)
+    if vertices is None:
         return None
     columns = np.concatenate([onto, W0 + pi])  # a slack column onto its finger's image's (both unit columns)
     return Symmetry(pi, rows, signs, columns.astype(np.int64), vertices)
+
+
+@functools.lru_cache(maxsize=64)
+def _foreign_columns(m_k: int, s: int, fingers: tuple[int, ...]) -> NDArray[np.bool_]:
+    """(W0, W0): where column c's image cannot lie, column c' outside the group c maps onto (read-only).
+
+    The groups: the environment's m_k columns, then each finger's s; finger i's go onto finger ``fingers[i]``'s.
+    """
+    group = np.concatenate([np.full(m_k, -1), np.arange(len(fingers)).repeat(s)])  # -1: the environment's
+    image = np.concatenate([[-1], np.array(fingers, dtype=np.int64)])[group + 1]  # the group a column's image lies in
+    out = image[:, None] != group[None, :]
+    out.setflags(write=False)
+    return out
+
+
+@functools.lru_cache(maxsize=64)
+def _vertex_map(l_bytes: bytes, shape: tuple[int, int], index: int) -> IntArray | None:
+    """(N,): the vertex T l_j is, for the axis map ``index`` (None where T does not map the vertices onto themselves).
+
+    T l_j: the sphere vertices' signs and axes permuted (exact in float), found by their sign patterns.
+    """
+    l = np.frombuffer(l_bytes).reshape(shape)
+    _, _, perm_all, sign_all = _stacked()
+    lm = l[:, perm_all[index]] * sign_all[index]
+    vertices = _sign_lookup(l_bytes, shape)[(np.sign(lm).astype(np.int64) % 3) @ _DIGITS]
+    if int(vertices.min()) < 0 or not np.array_equal(lm, l[vertices]):
+        return None
+    vertices.setflags(write=False)
+    return vertices

@@ -49,3 +49,26 @@ def test_the_kept_parts_are_those_built_from_scratch() -> None:
     fresh = build_model(sc)
     for name in ("W_env", "C_env", "G_env", "Q_known", "W_rob", "C_rob", "G_rob", "R_half_G"):
         assert np.array_equal(getattr(kept, name), getattr(fresh, name)), name
+
+
+def test_a_symmetry_maps_the_sphere_vertices_once_per_axis_map() -> None:
+    from solver.exact.shared_block import prepared
+    from solver.exact.symmetry import candidates, verify
+
+    sc = solver.load_scenario(SCENARIOS / "ex2-pinch.json")
+    found = []
+    for _ in range(2):
+        m = build_model(sc)
+        prep = prepared(m)
+        (c,) = candidates(m)
+        sym = verify(m, prep.P, prep.d, c)
+        assert sym is not None
+        found.append(sym)
+    a, b = found
+    assert a.vertices is b.vertices and not a.vertices.flags.writeable
+    # T l_j is the vertex l_vertices[j]: the axis map permutes and signs the vertices' coordinates
+    from solver.exact.symmetry import _stacked
+
+    _, _, perm, sign = _stacked()
+    l = build_model(sc).l
+    assert np.array_equal(l[:, perm[c.index]] * sign[c.index], l[a.vertices])
