@@ -19,6 +19,7 @@ import threading
 from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -285,6 +286,47 @@ def finger_terms(r_cross: FloatArray, f: FingerContact) -> tuple[FloatArray, Flo
     return G, np.asarray(f.normal @ E)
 
 
+class _FingerPart(NamedTuple):
+    """One finger's columns of the model: skew(p - com) (3, 3), G_i (6, s), n_i^T C_rob_i (s,), R^(1/2) G_i (6, s)."""
+
+    r_cross: FloatArray
+    G: FloatArray
+    normal_parts: FloatArray
+    RG: FloatArray
+
+
+#: How many fingers' columns ``_finger_part`` keeps.
+FINGER_PART_CACHE_SIZE = 256
+
+_FINGER_PARTS: OrderedDict[bytes, _FingerPart] = OrderedDict()
+_FINGER_PARTS_LOCK = threading.Lock()
+
+
+def _finger_part(f: FingerContact, com: FloatArray, R_half: FloatArray) -> _FingerPart:
+    """Return finger contact ``f``'s columns of the model (read-only, shared).
+
+    Kept for the last ``FINGER_PART_CACHE_SIZE`` fingers by what they are computed from (contact point, normal and
+    cone edges, centre of mass, R^(1/2)): a drag moves one finger and plans the others where they were.  The
+    numbers are those of the model built finger by finger (``finger_terms``, ``weighted``).
+    """
+    key = b"".join(np.asarray(a, dtype=np.float64).tobytes() for a in (f.point, f.normal, f.edges, com, R_half))
+    with _FINGER_PARTS_LOCK:
+        known = _FINGER_PARTS.get(key)
+        if known is not None:
+            _FINGER_PARTS.move_to_end(key)
+            return known
+    r_cross = skew(f.point - com)
+    G, normal_parts = finger_terms(r_cross, f)
+    part = _FingerPart(r_cross, G, normal_parts, weighted(R_half, G))
+    for a in part:
+        a.setflags(write=False)
+    with _FINGER_PARTS_LOCK:
+        _FINGER_PARTS[key] = part
+        while len(_FINGER_PARTS) > FINGER_PART_CACHE_SIZE:
+            _FINGER_PARTS.popitem(last=False)
+    return part
+
+
 def _assemble(
     scenario: Scenario,
     env: tuple[EnvContact, ...],
@@ -303,30 +345,31 @@ def _assemble(
     com = scenario.body.com
     n, s, m_k = len(fingers), scenario.model.cone_edges, G_env.shape[1]
     if base is None:
-        W_rob = wrench_matrix(np.array([f.point - com for f in fingers]).reshape(-1, 3))
-        C_rob = block_diag([f.edges for f in fingers]) if fingers else np.zeros((0, 0))
-        N_rob = block_diag([f.normal[:, None] for f in fingers]) if fingers else np.zeros((0, 0))
-        G_rob, normal_parts = np.empty((6, n * s)), np.empty((n, s))
         todo = list(range(n))
     else:
-        W_rob, C_rob, N_rob = base.W_rob.copy(), base.C_rob.copy(), base.N_rob.copy()
-        G_rob, normal_parts = base.G_rob.copy(), base.rob_edges_normal.copy()
         todo = [i for i, (f, old) in enumerate(zip(fingers, base.fingers)) if f is not old]
-    for i in todo:
-        f, cols = fingers[i], slice(i * s, (i + 1) * s)
-        r_cross = skew(f.point - com)
-        G_rob[:, cols], normal_parts[i] = finger_terms(r_cross, f)
-        if base is not None:
-            W_rob[3:, 3 * i : 3 * i + 3] = r_cross
+    parts = [_finger_part(fingers[i], com, R_half) for i in todo]
+    if base is None:
+        W_rob = np.zeros((6, 3 * n))
+        W_rob[:3].reshape(3, n, 3)[...] = _EYE3[:, None, :]  # I3 ... I3
+        C_rob = block_diag([f.edges for f in fingers]) if fingers else np.zeros((0, 0))
+        N_rob = block_diag([f.normal[:, None] for f in fingers]) if fingers else np.zeros((0, 0))
+        G_rob = np.concatenate([p.G for p in parts], axis=1) if parts else np.empty((6, 0))
+        normal_parts = np.array([p.normal_parts for p in parts]).reshape(n, s)
+        RG = np.concatenate([weighted(R_half, G_env), *(p.RG for p in parts)], axis=1)
+        for i, part in zip(todo, parts):
+            W_rob[3:, 3 * i : 3 * i + 3] = part.r_cross
+    else:
+        W_rob, C_rob, N_rob = base.W_rob.copy(), base.C_rob.copy(), base.N_rob.copy()
+        G_rob, normal_parts, RG = base.G_rob.copy(), base.rob_edges_normal.copy(), base.R_half_G.copy()
+        for i, part in zip(todo, parts):
+            f, cols = fingers[i], slice(i * s, (i + 1) * s)
+            G_rob[:, cols], normal_parts[i] = part.G, part.normal_parts
+            W_rob[3:, 3 * i : 3 * i + 3] = part.r_cross
             C_rob[3 * i : 3 * i + 3] = 0.0
             C_rob[3 * i : 3 * i + 3, cols] = f.edges
             N_rob[3 * i : 3 * i + 3, i] = f.normal
-    if base is None:
-        RG = weighted_model(R_half, G_env, G_rob, s)
-    else:  # the base's columns, the moved fingers' computed as ``weighted_model`` does
-        RG = base.R_half_G.copy()
-        for i in todo:
-            RG[:, m_k + i * s : m_k + (i + 1) * s] = weighted(R_half, G_rob[:, i * s : (i + 1) * s])
+            RG[:, m_k + i * s : m_k + (i + 1) * s] = part.RG
     model = GraspModel(
         env=env,
         fingers=fingers,

@@ -1,4 +1,4 @@
-"""What a plan reuses from the plans before it: the environment's part of the model, the finger contacts.
+"""What a plan reuses from the plans before it: the environment's part of the model, the finger contacts and columns.
 
 Each is kept by what it is computed from, so a scenario that differs in any of those gets its own.
 """
@@ -46,9 +46,15 @@ def test_the_kept_parts_are_those_built_from_scratch() -> None:
     kept = build_model(sc)
     model._ENVIRONMENTS.clear()
     contacts._FINGERS.clear()
+    model._FINGER_PARTS.clear()
     fresh = build_model(sc)
-    for name in ("W_env", "C_env", "G_env", "Q_known", "W_rob", "C_rob", "G_rob", "R_half_G"):
-        assert np.array_equal(getattr(kept, name), getattr(fresh, name)), name
+    moved = sc.with_finger(1, sc.fingers[1].point + np.array([0.0, 0.0, 0.001]))
+    based = build_model(moved, base=fresh)
+    model._FINGER_PARTS.clear()
+    for a, b in ((kept, fresh), (based, build_model(moved))):
+        for name in ("W_env", "C_env", "G_env", "Q_known", "W_rob", "C_rob", "N_rob", "G_rob", "R_half_G"):
+            assert getattr(a, name).tobytes() == getattr(b, name).tobytes(), name
+        assert a.rob_edges_normal.tobytes() == b.rob_edges_normal.tobytes()
 
 
 def test_a_symmetry_maps_the_sphere_vertices_once_per_axis_map() -> None:
