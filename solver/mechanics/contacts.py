@@ -118,8 +118,42 @@ def env_contacts(scenario: Scenario, tol: Tolerances = DEFAULT) -> tuple[EnvCont
     """Classify every environment contact as static, sliding or dropped.
 
     Raises ``ScenarioError`` (key ``motion``) when the motion pushes into the
-    environment.
+    environment.  The last ``ENV_CACHE_SIZE`` answers are kept (read-only, shared) by what they are computed
+    from: reading a scenario classifies its contacts (``io.scenario``), and its plan asks again; a drag
+    or a map moves only fingers.
     """
+    sc = scenario
+    arrays = (sc.linear, sc.angular, sc.about, *(a for c in sc.env for a in (c.point, c.normal)))
+    key = (
+        b"".join(np.asarray(a, dtype=np.float64).tobytes() for a in arrays),
+        (sc.body.extent, tol.velocity, sc.model.cone_edges, sc.model.cone_phase_deg),
+        tuple(c.mu for c in sc.env),
+    )
+    with _ENV_LOCK:
+        known = _ENV.get(key)
+        if known is not None:
+            _ENV.move_to_end(key)
+            return known
+    found = _classified(scenario, tol)
+    for c in found:
+        c.edges.setflags(write=False)
+        c.velocity.setflags(write=False)
+    with _ENV_LOCK:
+        _ENV[key] = found
+        while len(_ENV) > ENV_CACHE_SIZE:
+            _ENV.popitem(last=False)
+    return found
+
+
+#: How many environments' contacts ``env_contacts`` keeps.
+ENV_CACHE_SIZE = 32
+
+_ENV: OrderedDict[tuple[object, ...], tuple[EnvContact, ...]] = OrderedDict()
+_ENV_LOCK = threading.Lock()
+
+
+def _classified(scenario: Scenario, tol: Tolerances) -> tuple[EnvContact, ...]:
+    """``env_contacts`` computed."""
     s, phase = scenario.model.cone_edges, scenario.model.cone_phase_deg
     scale = robust_norm(scenario.linear) + robust_norm(scenario.angular) * scenario.body.extent
     eps = tol.velocity * scale

@@ -216,7 +216,7 @@ def _environment(scenario: Scenario, tol: Tolerances) -> _Environment:
     G_env = W_env @ C_env if active else np.zeros((6, 0))
     weight = scenario.rotation.T @ np.array([0.0, 0.0, -scenario.body.mass * scenario.gravity])
     Q_known = np.concatenate([weight, np.zeros(3)]) + scenario.external_wrench
-    for a in (W_env, C_env, G_env, Q_known, *(c.edges for c in env), *(c.velocity for c in env)):
+    for a in (W_env, C_env, G_env, Q_known):
         a.setflags(write=False)
     found: _Environment = (env, (W_env, C_env, G_env), Q_known)
     with _ENVIRONMENTS_LOCK:

@@ -29,6 +29,15 @@ def test_a_moved_finger_keeps_the_environment_and_the_other_finger() -> None:
     assert not a.G_env.flags.writeable and not a.fingers[1].edges.flags.writeable
 
 
+def test_a_tilted_scenario_plans_the_contacts_its_reading_classified() -> None:
+    from solver.mechanics.contacts import env_contacts
+
+    data = solver.load_scenario(SCENARIOS / "ex2-pinch.json").to_dict()
+    data["pose"]["rotation"]["angle_deg"] = 37.0  # a pose no other test plans
+    sc = solver.load_scenario(data, base_dir=SCENARIOS)
+    assert build_model(sc).env is env_contacts(sc)
+
+
 def test_another_motion_gets_its_own_environment() -> None:
     sc = _pinch()
     data = sc.to_dict()
@@ -45,6 +54,7 @@ def test_the_kept_parts_are_those_built_from_scratch() -> None:
     sc = _pinch()
     kept = build_model(sc)
     model._ENVIRONMENTS.clear()
+    contacts._ENV.clear()
     contacts._FINGERS.clear()
     model._FINGER_PARTS.clear()
     fresh = build_model(sc)
