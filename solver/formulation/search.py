@@ -28,7 +28,6 @@ listed with ``pruned`` naming A.  So only the minimal admissible sets (the front
 
 from __future__ import annotations
 
-import functools
 import itertools
 import time
 from collections.abc import Callable
@@ -155,7 +154,7 @@ def search_combinations(
     t0 = time.perf_counter()
     n = method.model.n
     lattice = method.admissibility()
-    rank = functools.cache(lambda b: search_rank(b, n))
+    rank = _ranks(n)
     front = [b for b, _ in lattice.frontier(rank)]
     if exhaustive:
         solve5 = sorted((b for b in range(1 << n) if any(f & ~b == 0 for f in front)), key=rank)
@@ -179,6 +178,22 @@ def search_combinations(
         lp8_by_lp=lattice.stats.by_lp,
     )
     return SearchResult(combos, stats, summary)
+
+
+def _ranks(n: int) -> Callable[[int], int]:
+    """Return ``search_rank(b, n)`` of force sets ``b``, each computed once.
+
+    A plain dict: ``functools.cache`` costs more to set up than a small search asks of it.
+    """
+    known: dict[int, int] = {}
+
+    def rank(b: int) -> int:
+        r = known.get(b)
+        if r is None:
+            r = known[b] = search_rank(b, n)
+        return r
+
+    return rank
 
 
 def _stabilities(method: Method, solve5: list[int], n: int, exhaustive: bool) -> dict[int, Stability]:
