@@ -134,15 +134,23 @@ def env_contacts(scenario: Scenario, tol: Tolerances = DEFAULT) -> tuple[EnvCont
         if known is not None:
             _ENV.move_to_end(key)
             return known
-    found = _classified(scenario, tol)
-    for c in found:
-        c.edges.setflags(write=False)
-        c.velocity.setflags(write=False)
+    # the kept contacts hold copies of their points and normals: the caller's arrays may change later
+    found = tuple(
+        EnvContact(_frozen(c.point), _frozen(c.normal), c.mu, c.state, _frozen(c.velocity), _frozen(c.edges))
+        for c in _classified(scenario, tol)
+    )
     with _ENV_LOCK:
         _ENV[key] = found
         while len(_ENV) > ENV_CACHE_SIZE:
             _ENV.popitem(last=False)
     return found
+
+
+def _frozen(a: FloatArray) -> FloatArray:
+    """Return a read-only copy of ``a``."""
+    out = np.array(a)
+    out.setflags(write=False)
+    return out
 
 
 #: How many environments' contacts ``env_contacts`` keeps.
@@ -199,9 +207,10 @@ def finger_contact(f: Finger, s: int, phase_deg: float) -> FingerContact:
         if known is not None:
             _FINGERS.move_to_end(key)
             return known
+    # the kept contact holds copies of the point and normal: the caller's arrays may change later
     edges = cone_edges(f.normal, f.mu, s, phase_deg)
     edges.setflags(write=False)
-    contact = FingerContact(f.point, f.normal, f.mu, f.f_max, edges)
+    contact = FingerContact(_frozen(f.point), _frozen(f.normal), f.mu, f.f_max, edges)
     with _FINGERS_LOCK:
         _FINGERS[key] = contact
         while len(_FINGERS) > FINGER_CACHE_SIZE:

@@ -88,3 +88,14 @@ def test_a_symmetry_maps_the_sphere_vertices_once_per_axis_map() -> None:
     _, _, perm, sign = _stacked()
     l = build_model(sc).l
     assert np.array_equal(l[:, perm[c.index]] * sign[c.index], l[a.vertices])
+
+
+def test_a_kept_contact_does_not_follow_its_callers_arrays() -> None:
+    from solver.io.scenario import Finger
+    from solver.mechanics.contacts import finger_contact
+
+    point, normal = np.array([0.123, 0.0, 0.0]), np.array([-1.0, 0.0, 0.0])
+    first = finger_contact(Finger(point, normal, 0.5, 10.0), 6, 0.0)
+    point[0] = 0.456  # the caller reuses its array for another finger
+    again = finger_contact(Finger(np.array([0.123, 0.0, 0.0]), normal.copy(), 0.5, 10.0), 6, 0.0)
+    assert again is first and again.point[0] == 0.123 and not again.point.flags.writeable
