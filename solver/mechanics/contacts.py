@@ -11,6 +11,8 @@ from __future__ import annotations
 import enum
 import functools
 import math
+import threading
+from collections import OrderedDict
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -116,8 +118,50 @@ def env_contacts(scenario: Scenario, tol: Tolerances = DEFAULT) -> tuple[EnvCont
     """Classify every environment contact as static, sliding or dropped.
 
     Raises ``ScenarioError`` (key ``motion``) when the motion pushes into the
-    environment.
+    environment.  The last ``ENV_CACHE_SIZE`` answers are kept (read-only, shared) by what they are computed
+    from: reading a scenario classifies its contacts (``io.scenario``), and its plan asks again; a drag
+    or a map moves only fingers.
     """
+    sc = scenario
+    arrays = (sc.linear, sc.angular, sc.about, *(a for c in sc.env for a in (c.point, c.normal)))
+    key = (
+        b"".join(np.asarray(a, dtype=np.float64).tobytes() for a in arrays),
+        (sc.body.extent, tol.velocity, sc.model.cone_edges, sc.model.cone_phase_deg),
+        tuple(c.mu for c in sc.env),
+    )
+    with _ENV_LOCK:
+        known = _ENV.get(key)
+        if known is not None:
+            _ENV.move_to_end(key)
+            return known
+    # the kept contacts hold copies of their points and normals: the caller's arrays may change later
+    found = tuple(
+        EnvContact(_frozen(c.point), _frozen(c.normal), c.mu, c.state, _frozen(c.velocity), _frozen(c.edges))
+        for c in _classified(scenario, tol)
+    )
+    with _ENV_LOCK:
+        _ENV[key] = found
+        while len(_ENV) > ENV_CACHE_SIZE:
+            _ENV.popitem(last=False)
+    return found
+
+
+def _frozen(a: FloatArray) -> FloatArray:
+    """Return a read-only copy of ``a``."""
+    out = np.array(a)
+    out.setflags(write=False)
+    return out
+
+
+#: How many environments' contacts ``env_contacts`` keeps.
+ENV_CACHE_SIZE = 32
+
+_ENV: OrderedDict[tuple[object, ...], tuple[EnvContact, ...]] = OrderedDict()
+_ENV_LOCK = threading.Lock()
+
+
+def _classified(scenario: Scenario, tol: Tolerances) -> tuple[EnvContact, ...]:
+    """``env_contacts`` computed."""
     s, phase = scenario.model.cone_edges, scenario.model.cone_phase_deg
     scale = robust_norm(scenario.linear) + robust_norm(scenario.angular) * scenario.body.extent
     eps = tol.velocity * scale
@@ -152,5 +196,30 @@ def finger_contacts(scenario: Scenario) -> tuple[FingerContact, ...]:
 
 
 def finger_contact(f: Finger, s: int, phase_deg: float) -> FingerContact:
-    """One fingertip's contact: its friction cone of ``s`` edges (eq. 2)."""
-    return FingerContact(f.point, f.normal, f.mu, f.f_max, cone_edges(f.normal, f.mu, s, phase_deg))
+    """One fingertip's contact: its friction cone of ``s`` edges (eq. 2).
+
+    The last ``FINGER_CACHE_SIZE`` contacts are kept (read-only, shared) by what they are computed from: a
+    drag moves one finger and plans the others where they were.
+    """
+    key = (f.point.tobytes() + f.normal.tobytes(), f.mu, type(f.mu), f.f_max, type(f.f_max), s, phase_deg)
+    with _FINGERS_LOCK:
+        known = _FINGERS.get(key)
+        if known is not None:
+            _FINGERS.move_to_end(key)
+            return known
+    # the kept contact holds copies of the point and normal: the caller's arrays may change later
+    edges = cone_edges(f.normal, f.mu, s, phase_deg)
+    edges.setflags(write=False)
+    contact = FingerContact(_frozen(f.point), _frozen(f.normal), f.mu, f.f_max, edges)
+    with _FINGERS_LOCK:
+        _FINGERS[key] = contact
+        while len(_FINGERS) > FINGER_CACHE_SIZE:
+            _FINGERS.popitem(last=False)
+    return contact
+
+
+#: How many finger contacts ``finger_contact`` keeps.
+FINGER_CACHE_SIZE = 256
+
+_FINGERS: OrderedDict[tuple[object, ...], FingerContact] = OrderedDict()
+_FINGERS_LOCK = threading.Lock()
