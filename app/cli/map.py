@@ -55,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
         scenario = solver.load_scenario(input_path(args.scenario))
         check_finger(scenario, args.finger)
         reach = reach_of(scenario, args.margin)
-        surface_points(scenario.body, args.samples, args.margin, args.seed, faces, reach)  # bad options before work
+        surface = surface_points(scenario.body, args.samples, args.margin, args.seed, faces, reach)  # before work
     except OptionError as exc:
         return fail("map", str(exc))
     except StudyError as exc:
@@ -75,6 +75,7 @@ def run(args: argparse.Namespace) -> int:
                 allow_faces=faces,
                 executor=ex,
                 progress=update,
+                surface=surface,
             )
     finally:
         close()

@@ -8,31 +8,25 @@ answer: the LP is solved again without presolve, which tells the two apart.
 from __future__ import annotations
 
 import enum
+import functools
 import os
 import sys
 import threading
 import time
+from types import ModuleType
+from typing import TYPE_CHECKING
 
-import highspy
 import numpy as np
 
 from solver.errors import SolverError
 from solver.formulation.lp import DenseLP, LinearProgram, LPAppend, LPResult, LPStatus
 from solver.tolerances import DEFAULT, Tolerances
 
-_MS = highspy.HighsModelStatus
-_STATUS = {
-    _MS.kOptimal: LPStatus.OPTIMAL,
-    _MS.kInfeasible: LPStatus.INFEASIBLE,
-    _MS.kUnbounded: LPStatus.UNBOUNDED,
-    _MS.kTimeLimit: LPStatus.TIME_LIMIT,
-    _MS.kIterationLimit: LPStatus.ITERATION_LIMIT,
-    _MS.kInterrupt: LPStatus.TIME_LIMIT,
-}
+if TYPE_CHECKING:
+    import highspy
 
-
-Basis = highspy.HighsBasis
-"""An optimal basis HiGHS gives back, to start a later solve of an LP of the same shape from."""
+    Basis = highspy.HighsBasis
+    """An optimal basis HiGHS gives back, to start a later solve of an LP of the same shape from."""
 
 
 class BasisStatus(enum.IntEnum):
@@ -45,13 +39,35 @@ class BasisStatus(enum.IntEnum):
     NONBASIC = 4
 
 
-_BS = highspy.HighsBasisStatus
-if [int(_BS.kLower), int(_BS.kBasic), int(_BS.kUpper), int(_BS.kZero), int(_BS.kNonbasic)] != list(BasisStatus):
-    raise ImportError("highspy's basis statuses are not BasisStatus's codes")  # they are passed through as they are
+@functools.cache
+def _highspy() -> ModuleType:
+    """Import ``highspy`` at the first LP (a plan that never reaches HiGHS never loads it) and check it.
+
+    Its basis statuses are passed through as ``BasisStatus`` codes and bounds as they are, so
+    ``BasisStatus`` must be its codes and +-inf its infinity.
+    """
+    import highspy
+
+    bs = highspy.HighsBasisStatus
+    if [int(bs.kLower), int(bs.kBasic), int(bs.kUpper), int(bs.kZero), int(bs.kNonbasic)] != list(BasisStatus):
+        raise ImportError("highspy's basis statuses are not BasisStatus's codes")
+    if highspy.kHighsInf != float("inf"):
+        raise ImportError(f"highspy's infinity is {highspy.kHighsInf}, not IEEE inf")
+    return highspy
 
 
-if highspy.kHighsInf != float("inf"):  # bounds are passed as they are: +-inf must be HiGHS's infinity
-    raise ImportError(f"highspy's infinity is {highspy.kHighsInf}, not IEEE inf")
+@functools.cache
+def _statuses() -> dict[object, LPStatus]:
+    """HiGHS's model statuses that are answers, as ``LPStatus``."""
+    ms = _highspy().HighsModelStatus
+    return {
+        ms.kOptimal: LPStatus.OPTIMAL,
+        ms.kInfeasible: LPStatus.INFEASIBLE,
+        ms.kUnbounded: LPStatus.UNBOUNDED,
+        ms.kTimeLimit: LPStatus.TIME_LIMIT,
+        ms.kIterationLimit: LPStatus.ITERATION_LIMIT,
+        ms.kInterrupt: LPStatus.TIME_LIMIT,
+    }
 
 
 def _f64(a: np.ndarray) -> np.ndarray:
@@ -73,13 +89,13 @@ def _quiet_highs() -> highspy.Highs:
     global _banner_done
     with _banner_lock:
         if _banner_done:
-            return highspy.Highs()
+            return _highspy().Highs()
         sys.stdout.flush()
         saved = os.dup(1)
         devnull = os.open(os.devnull, os.O_WRONLY)
         try:
             os.dup2(devnull, 1)
-            h = highspy.Highs()
+            h = _highspy().Highs()
         finally:
             os.dup2(saved, 1)
             os.close(saved)
@@ -174,7 +190,7 @@ class HighsSession:
             blocks.row_index,
             blocks.row_value,
         )
-        if status != highspy.HighsStatus.kError:
+        if status != _highspy().HighsStatus.kError:
             status = h.addCols(
                 blocks.n_cols,
                 np.zeros(blocks.n_cols),
@@ -185,7 +201,7 @@ class HighsSession:
                 blocks.col_index,
                 blocks.col_value,
             )
-        if status == highspy.HighsStatus.kError:
+        if status == _highspy().HighsStatus.kError:
             raise SolverError("HiGHS rejected the appended rows or columns")
         self._row = (np.concatenate([self._row[0], blocks.row_lower]), np.concatenate([self._row[1], blocks.row_upper]))
         self._col = (np.concatenate([self._col[0], blocks.col_lower]), np.concatenate([self._col[1], blocks.col_upper]))
@@ -258,12 +274,13 @@ def _pass_model(h: highspy.Highs, lp: LinearProgram) -> None:
     A = lp.A if isinstance(lp.A, sp.csc_matrix) else sp.csc_matrix(lp.A)
     if not A.has_sorted_indices:
         A = A.sorted_indices()
-    sense = highspy.ObjSense.kMaximize if lp.maximize else highspy.ObjSense.kMinimize
+    hs = _highspy()
+    sense = hs.ObjSense.kMaximize if lp.maximize else hs.ObjSense.kMinimize
     status = h.passModel(
         int(A.shape[1]),
         int(A.shape[0]),
         int(A.nnz),
-        int(highspy.MatrixFormat.kColwise),
+        int(hs.MatrixFormat.kColwise),
         int(sense),
         0.0,
         np.ascontiguousarray(lp.c, dtype=np.float64),
@@ -276,7 +293,7 @@ def _pass_model(h: highspy.Highs, lp: LinearProgram) -> None:
         A.data.astype(np.float64, copy=False),
         np.zeros(A.shape[1], dtype=np.int32),
     )
-    if status == highspy.HighsStatus.kError:
+    if status == hs.HighsStatus.kError:
         raise SolverError("HiGHS rejected the LP data")
 
 
@@ -313,9 +330,10 @@ def _timed_run(h: highspy.Highs, seconds: float) -> None:
 
 
 def _run(h: highspy.Highs, shape: tuple[int, int], t0: float, seconds: float) -> LPResult:
+    statuses, undecided = _statuses(), _highspy().HighsModelStatus.kUnboundedOrInfeasible
     _timed_run(h, seconds)
     ms = h.getModelStatus()
-    if ms not in _STATUS and ms != _MS.kUnboundedOrInfeasible:
+    if ms not in statuses and ms != undecided:
         # Numerical trouble ("unknown", a solve error): solve again from
         # scratch, with presolve, then with the interior-point solver (which
         # settles the nearly degenerate infeasible LPs simplex gives up on).
@@ -343,19 +361,19 @@ def _run(h: highspy.Highs, shape: tuple[int, int], t0: float, seconds: float) ->
             h.clearSolver()
             _timed_run(h, seconds)
             ms = h.getModelStatus()
-            if ms in _STATUS:
+            if ms in statuses:
                 break
         for name, value in defaults.items():
             h.setOptionValue(name, value)
-    if ms == _MS.kUnboundedOrInfeasible:
+    if ms == undecided:
         _, presolve = h.getOptionValue("presolve")
         h.setOptionValue("presolve", "off")
         h.clearSolver()
         _timed_run(h, seconds)
         h.setOptionValue("presolve", presolve)
         ms = h.getModelStatus()
-    status = _STATUS.get(ms, LPStatus.ERROR)
-    if ms == _MS.kUnboundedOrInfeasible:  # still undecided: say so, do not guess
+    status = statuses.get(ms, LPStatus.ERROR)
+    if ms == undecided:  # still undecided: say so, do not guess
         status = LPStatus.ERROR
     info = h.getInfo()
     seconds = time.perf_counter() - t0

@@ -104,7 +104,7 @@ def _sign_lookup(l_bytes: bytes, shape: tuple[int, int]) -> IntArray:
     """
     codes = (np.sign(np.frombuffer(l_bytes).reshape(shape)).astype(np.int64) % 3) @ _DIGITS
     out = np.full(3**6, -1, dtype=np.int64)
-    if len(np.unique(codes)) == len(codes):
+    if len(set(codes.tolist())) == len(codes):  # distinct (np.unique would import numpy.ma: 4 ms of a start)
         out[codes] = np.arange(len(codes))
     out.setflags(write=False)
     return out

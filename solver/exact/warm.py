@@ -12,12 +12,13 @@ reported.  Not thread-safe: one per session.
 from __future__ import annotations
 
 from collections.abc import Hashable
-from typing import Generic, TypeVar
+from typing import TYPE_CHECKING, Generic, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
 
-from solver.backends.highs import Basis
+if TYPE_CHECKING:  # a type only: highspy is imported at the first LP HiGHS solves
+    from solver.backends.highs import Basis
 
 IntArray = NDArray[np.int64]
 

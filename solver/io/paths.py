@@ -16,7 +16,6 @@ import os
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -37,17 +36,20 @@ def assets_dir() -> Path:
     """Return the assets folder: ``$GRASPLESS_ASSETS`` when set, else ``assets/`` beside the package.
 
     In order: ``$GRASPLESS_ASSETS`` when set; the copy an installed wheel
-    carries (``solver/assets``, found through ``importlib.resources``); the
-    checkout's top-level ``assets/`` (the one source the wheel is built from,
-    used by an editable install and by code run from a checkout).
+    carries (``solver/assets``, beside the package's files: what
+    ``importlib.resources.files`` gives for a package on disk, without the
+    import of ``importlib.resources`` and ``zipfile``, 1-2 ms of every command's
+    start); the checkout's top-level ``assets/`` (the one source the wheel is
+    built from, used by an editable install and by code run from a checkout).
     """
     env = os.environ.get(ASSETS_ENV, "").strip()
     if env:
         return Path(env).expanduser().resolve()
-    packaged = resources.files("solver") / "assets"
-    if isinstance(packaged, Path) and packaged.is_dir():
-        return packaged.resolve()
-    return Path(__file__).resolve().parents[2] / "assets"
+    here = Path(__file__).resolve()
+    packaged = here.parents[1] / "assets"
+    if packaged.is_dir():
+        return packaged
+    return here.parents[2] / "assets"
 
 
 #: Where mesh files may live besides the scenario's own folder (read once, at import).

@@ -40,7 +40,6 @@ threads (:func:`auto_chunk_size`).  Outcomes are still one per item.
 
 from __future__ import annotations
 
-import logging
 import math
 import os
 import sys
@@ -175,6 +174,8 @@ class Executor:
 
             self._pool = ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("fork"))
         elif self.workers > 0:
+            import logging
+
             import dask.config
             from distributed import Client, LocalCluster
 
@@ -228,13 +229,17 @@ class Executor:
 
     def close(self) -> None:
         """Close the client and the local cluster, quietly (an existing cluster keeps running)."""
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
+        if self._client is None and self._cluster is None:
+            return  # this process or a pool: no Dask, so no logging to quieten (nor to import)
+        import logging
+
         log = logging.getLogger("distributed")
         level = log.level
         if self._cluster is not None:
             log.setLevel(logging.ERROR)  # the local cluster's own silencing ends before its closing messages
-        if self._pool is not None:
-            self._pool.shutdown(wait=True, cancel_futures=True)
-            self._pool = None
         try:
             if self._client is not None:
                 self._client.close()

@@ -307,6 +307,7 @@ def stability_map(  # noqa: PLR0913 - the public API: every option a keyword, ea
     warm: bool = False,
     chunk: int | None = None,
     progress: Callable[[int, int], None] | None = None,
+    surface: SurfacePoints | None = None,
 ) -> StabilityMap:
     """Return the stability map of ``finger``: ``samples`` points, ``margin`` [m] from edges (None: 2 % of the extent).
 
@@ -315,11 +316,15 @@ def stability_map(  # noqa: PLR0913 - the public API: every option a keyword, ea
     chunks finish.  Only points a fingertip can reach (``solver.mechanics.reach``): none on a face lying
     against the environment, none nearer it than the margin.  ``allow_faces``: the face indices the
     points may lie on (None: every reachable face).  Raises ``StudyError`` for a bad finger, samples,
-    margin or faces.
+    margin or faces.  ``surface``: the points ``surface_points`` draws for these arguments, when the caller
+    has them already (the command line draws them to check its options before any work starts); they are
+    not drawn again, nor checked against the arguments.
     """
     i = check_finger(scenario, finger)
     t0 = time.perf_counter()
-    sp = surface_points(scenario.body, samples, margin, seed, allow_faces, reach_of(scenario, margin))
+    sp = surface
+    if sp is None:
+        sp = surface_points(scenario.body, samples, margin, seed, allow_faces, reach_of(scenario, margin))
     res = solve_many(
         scenario,
         [i],

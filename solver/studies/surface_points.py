@@ -202,7 +202,8 @@ def farthest_points(points: FloatArray, n: int) -> NDArray[np.int64]:
 def _path_order(pool: SurfacePoints, pick: NDArray[np.int64]) -> NDArray[np.int64]:
     """``pick`` reordered by face, then greedily nearest-next within each face (ties: the earlier pick)."""
     out: list[int] = []
-    for f in np.unique(pool.face[pick]):
+    # the faces in ascending order; not np.unique, which (numpy 2.4) imports numpy.ma, 4 ms of a command's start
+    for f in sorted(set(pool.face[pick].tolist())):
         rest = pick[pool.face[pick] == f]
         p = pool.points[rest]
         d2 = ((p[:, None, :] - p[None, :, :]) ** 2).sum(axis=2)

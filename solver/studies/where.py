@@ -24,7 +24,6 @@ threads is unsafe) the forked pool is replaced by this process for medium work.
 
 from __future__ import annotations
 
-import multiprocessing
 import os
 import sys
 from dataclasses import dataclass
@@ -86,6 +85,8 @@ def cores() -> int:
 
 def can_fork() -> bool:
     """Whether forked local processes are safe here (Linux and the like; not Windows nor macOS)."""
+    import multiprocessing  # here: a study run in this process (``--workers 0``) needs none of it
+
     return "fork" in multiprocessing.get_all_start_methods() and sys.platform != "darwin"
 
 
@@ -112,9 +113,9 @@ def choose(  # noqa: PLR0911 - one return per place, each with its reason
         return Choice("address", 0, scheduler, "asked for")
     total = max(items, 0) * seconds_per_item
     n = cores() if n_cores is None else n_cores
-    forks = can_fork() if fork is None else fork
     if workers == 0:
         return Choice("process", 0, None, "asked for")
+    forks = can_fork() if fork is None else fork
     if workers is not None:
         if total >= LARGE_SECONDS or not forks:
             return Choice("cluster", workers, None, f"asked for; {_seconds(total)}")

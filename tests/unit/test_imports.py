@@ -81,7 +81,7 @@ def test_plan_of_a_box_or_pyramid_imports_no_trimesh_nor_scipy_optimize(name: st
         "assert p.status is solver.PlanStatus.STABLE\n"
         "p.to_json()\n"
     )
-    assert "numpy" in mods and "highspy" in mods  # the case really solved
+    assert "numpy" in mods and "solver.exact.block_simplex" in mods  # the case really solved
     assert "trimesh" not in mods
     assert not {m for m in mods if m == "scipy.optimize" or m.startswith("scipy.optimize.")}
     assert not top_level(mods) & {"viser", "dask", "distributed", "plotly", "rtree"}
@@ -142,6 +142,43 @@ def test_quiet_map_and_sweep_of_a_box_import_no_slow_scipy_nor_tqdm(tmp_path, ex
     mods = modules_after(cli("sweep", str(sweep), "-o", str(tmp_path / "s.json"), "-q", *extra))
     assert json.loads((tmp_path / "s.json").read_text())["format"] == "graspless-schedule/1"
     assert not slow_scipy(mods) and "tqdm" not in mods, sorted(slow_scipy(mods) | ({"tqdm"} & mods))
+
+
+#: What the study commands of a box need on none of their paths: HiGHS (the block simplex and the master
+#: problem's own dual simplex settle every LP of these maps and sweeps; HiGHS is the fallback), numpy.ma
+#: (numpy 2.4's ``np.unique`` imports it), and ``importlib.resources`` with ``zipfile`` (the assets folder).
+NOT_FOR_STUDIES = ("highspy", "numpy.ma", "importlib.resources", "zipfile")
+#: What a study in this process (``--workers 0``) needs besides: nothing of the local processes.
+NOT_IN_PROCESS = ("multiprocessing", "concurrent.futures", "logging")
+
+
+@pytest.mark.parametrize("extra", [[], ["--workers", "0"]])
+def test_map_and_sweep_of_a_box_import_no_highs_nor_numpy_ma(tmp_path, extra: list[str]) -> None:
+    """As typed (``-q``): nothing of ``NOT_FOR_STUDIES``; with ``--workers 0`` nothing of ``NOT_IN_PROCESS``."""
+    unwanted = set(NOT_FOR_STUDIES) | (set(NOT_IN_PROCESS) if extra else set())
+    out = tmp_path / "m.json"
+    mods = modules_after(cli("map", str(SCENARIOS / "ex1-pinch.json"), "--finger", "0", "-o", str(out), "-q", *extra))
+    assert sum(p["status"] == "stable" for p in json.loads(out.read_text())["points"]) > 0  # plans were made
+    assert not mods & unwanted, sorted(mods & unwanted)
+    sweep = ROOT / "assets" / "sweeps" / "ex2-tumble.json"
+    mods = modules_after(cli("sweep", str(sweep), "-o", str(tmp_path / "s.json"), "-q", *extra))
+    assert json.loads((tmp_path / "s.json").read_text())["status"] != "no-stable-mode"
+    assert not mods & unwanted, sorted(mods & unwanted)
+
+
+def test_highspy_is_imported_at_the_first_lp_highs_solves() -> None:
+    """The lazy import is where it is needed (so the test above can fail): an LP through the HiGHS backend."""
+    mods = modules_after("import solver.backends.highs, solver.exact.warm, solver.planning\n")
+    assert "highspy" not in mods
+    mods = modules_after(
+        "import numpy as np, scipy.sparse as sp\n"
+        "from solver.backends import highs\n"
+        "from solver.formulation.lp import LinearProgram, LPStatus\n"
+        "lp = LinearProgram(np.ones(2), sp.csc_matrix(np.array([[1.0, 2.0]])), np.array([2.0]),\n"
+        "    np.array([np.inf]), np.zeros(2), np.full(2, np.inf), False)\n"
+        "assert highs.solve(lp).status is LPStatus.OPTIMAL\n"
+    )
+    assert "highspy" in mods
 
 
 def test_a_mesh_scenario_still_loads_trimesh() -> None:

@@ -190,6 +190,31 @@ def test_cli_map_writes_the_file_and_a_plot(tmp_path: Path) -> None:
     assert r.stderr == ""  # -q: no progress bar
 
 
+def test_cli_map_draws_its_points_once(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The command draws the points to check its options, and the map is made of those (not drawn again)."""
+    from app.cli.main import main
+    from solver.studies import stability_map as sm
+    from solver.studies import surface_points as points
+
+    drawn = []
+
+    def counted(*args: object, **kwargs: object) -> object:
+        drawn.append(args)
+        return surface_points(*args, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(points, "surface_points", counted)
+    monkeypatch.setattr(sm, "surface_points", counted)
+    out = tmp_path / "m.json"
+    args = ["map", str(SCENARIOS / "ex1-pinch.json"), "--finger", "0", "--samples", "30", "-q", "--workers", "0"]
+    assert main([*args, "-o", str(out)]) == 0
+    assert len(drawn) == 1
+    sc = solver.load_scenario(SCENARIOS / "ex1-pinch.json")
+    again = stability_map(sc, 0, samples=30).to_dict()
+    data = json.loads(out.read_text())
+    assert [p["point"] for p in data["points"]] == [p["point"] for p in again["points"]]
+    assert [p["stability"] for p in data["points"]] == [p["stability"] for p in again["points"]]
+
+
 @pytest.mark.parametrize(
     ("args", "option"),
     [
