@@ -12,6 +12,13 @@ that over the command's median wall time.  ``--root`` also runs every
 command from another checkout (``python -m app`` there), in the same rounds:
 before against after.  Not a test: the machine is shared; only ratios
 measured together mean something.
+
+By default the commands run with ``PYTHONDONTWRITEBYTECODE=1``: every module
+of a checkout is compiled from its source at every start (about 45 ms of a
+study command's start on the EPYC).  ``--bytecode`` runs them as an installed
+wheel does (pip compiles the modules when it installs them): the bytecode of
+both checkouts is written once, by a first run of each command before the
+rounds, into a temporary ``PYTHONPYCACHEPREFIX``, and read from there.
 """
 
 from __future__ import annotations
@@ -77,9 +84,15 @@ def commands(folder: Path, samples: int) -> list[tuple[str, list[str], int, str]
     ]
 
 
-def run_once(root: Path, args: list[str]) -> tuple[float, float]:
-    """Run ``python -m app ARGS`` from checkout ``root``: (wall s, CPU s of it and its children)."""
+def run_once(root: Path, args: list[str], pycache: Path | None = None) -> tuple[float, float]:
+    """Run ``python -m app ARGS`` from checkout ``root``: (wall s, CPU s of it and its children).
+
+    ``pycache``: the folder of the modules' bytecode (written there when missing); None: none written.
+    """
     env = dict(os.environ, PYTHONPATH=str(root), PYTHONDONTWRITEBYTECODE="1")
+    if pycache is not None:
+        del env["PYTHONDONTWRITEBYTECODE"]
+        env["PYTHONPYCACHEPREFIX"] = str(pycache)
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t = time.perf_counter()
     r = subprocess.run([sys.executable, "-m", "app", *args], cwd=root, env=env, capture_output=True, text=True)
@@ -116,6 +129,14 @@ def reference_sweep(path: Path, count: int = 20) -> float:
     return statistics.fmean(times)
 
 
+def compile_once(rows: list[tuple[str, list[str], int, str]], roots: list[tuple[str, Path]], pycache: Path) -> None:
+    """Run each command once from each checkout, untimed: it writes the bytecode of what it imports."""
+    for _, argv, _, _ in rows:
+        for prefix, root in roots:
+            if not (prefix and "--warm" in argv):  # an option the other checkout may not have
+                run_once(root, argv, pycache)
+
+
 def main() -> None:
     """Run the rounds and print the table."""
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
@@ -123,11 +144,15 @@ def main() -> None:
     ap.add_argument("--samples", type=int, default=200, help="samples of the tumble (default 200)")
     ap.add_argument("--root", type=Path, help="another checkout to run the same commands from")
     ap.add_argument("--only", choices=("map", "sweep"), help="only the rows of maps, or of the sweep")
+    ap.add_argument("--bytecode", action="store_true", help="read the modules' bytecode, as an installed wheel")
     args = ap.parse_args()
     print(machine())
     roots = [("", ROOT)] + ([("before: ", args.root.resolve())] if args.root else [])
     with tempfile.TemporaryDirectory() as tmp:
         rows = [row for row in commands(Path(tmp), args.samples) if args.only in (None, row[3])]
+        pycache = Path(tmp) / "pycache" if args.bytecode else None
+        if pycache is not None:
+            compile_once(rows, roots, pycache)
         times: dict[str, list[tuple[float, float]]] = {}
         refs: dict[str, list[float]] = {"map": [], "sweep": []}
         for r in range(args.repeats):
@@ -135,7 +160,7 @@ def main() -> None:
                 for prefix, root in roots if r % 2 == 0 else roots[::-1]:
                     if prefix and "--warm" in argv:
                         continue  # an option the other checkout may not have
-                    times.setdefault(prefix + label, []).append(run_once(root, argv))
+                    times.setdefault(prefix + label, []).append(run_once(root, argv, pycache))
             for kind in {row[3] for row in rows}:
                 refs[kind].append(
                     reference_map() if kind == "map" else reference_sweep(tumble_file(Path(tmp), args.samples))

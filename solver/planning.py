@@ -17,7 +17,6 @@ from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 
-from solver.backends.nominal import NominalForces, nominal_forces
 from solver.errors import ScenarioError
 from solver.exact.warm import WarmStart
 from solver.formulation.search import Combination, CombinationSummary, SearchStats
@@ -27,11 +26,11 @@ from solver.mechanics.model import GraspModel, build_model
 from solver.mechanics.reach import Unreachable, unreachable_fingers
 from solver.methods import DEFAULT_METHOD, search
 from solver.modes import Mode, mask_of
-from solver.plan_writer import plan_to_dict, plan_to_json
 from solver.tolerances import DEFAULT, Tolerances
 
 if TYPE_CHECKING:
     from solver.analysis import AnalysisSettings, PlanAnalysis
+    from solver.backends.nominal import NominalForces
 
 #: What a plan optimises: the paper's max-stability, or Section IV-D's least force at z >= Z.
 ObjectiveKind = Literal["max-stability", "min-force"]
@@ -78,6 +77,8 @@ class Plan:
         """Nominal contact forces of ``best`` (``solver.nominal``), None unless a stable best exists."""
         if self.best_index is None:
             return None
+        from solver.backends.nominal import nominal_forces  # here: studies' plans never ask for them
+
         b = self.combinations[self.best_index]
         f = np.array([np.nan if v is None else v for v in b.f_com], dtype=float)
         return nominal_forces(self.model, mask_of(b.modes), f, self.tol)
@@ -94,10 +95,14 @@ class Plan:
 
     def to_dict(self) -> dict[str, Any]:
         """Return the plan file, ``graspless-plan/1`` (``solver.plan_writer``)."""
+        from solver.plan_writer import plan_to_dict  # here: studies write their own files, not plans
+
         return plan_to_dict(self)
 
     def to_json(self, indent: int | None = 2) -> str:
         """Return the plan file as JSON text (strict JSON: no NaN or Infinity)."""
+        from solver.plan_writer import plan_to_json
+
         return plan_to_json(self, indent)
 
 

@@ -146,8 +146,16 @@ def test_quiet_map_and_sweep_of_a_box_import_no_slow_scipy_nor_tqdm(tmp_path, ex
 
 #: What the study commands of a box need on none of their paths: HiGHS (the block simplex and the master
 #: problem's own dual simplex settle every LP of these maps and sweeps; HiGHS is the fallback), numpy.ma
-#: (numpy 2.4's ``np.unique`` imports it), and ``importlib.resources`` with ``zipfile`` (the assets folder).
-NOT_FOR_STUDIES = ("highspy", "numpy.ma", "importlib.resources", "zipfile")
+#: (numpy 2.4's ``np.unique`` imports it), ``importlib.resources`` with ``zipfile`` (the assets folder), and
+#: what only a plan file needs (its writer, the nominal forces).
+NOT_FOR_STUDIES = (
+    "highspy",
+    "numpy.ma",
+    "importlib.resources",
+    "zipfile",
+    "solver.plan_writer",
+    "solver.backends.nominal",
+)
 #: What a study in this process (``--workers 0``) needs besides: nothing of the local processes.
 NOT_IN_PROCESS = ("multiprocessing", "concurrent.futures", "logging")
 
