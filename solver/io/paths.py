@@ -48,7 +48,7 @@ def assets_dir() -> Path:
     here = Path(__file__).resolve()
     packaged = here.parents[1] / "assets"
     if packaged.is_dir():
-        return packaged
+        return packaged.resolve()
     return here.parents[2] / "assets"
 
 
