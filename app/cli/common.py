@@ -6,6 +6,8 @@ Light on purpose: ``graspless --help`` imports this module, and of the solver on
 
 from __future__ import annotations
 
+import sys
+from collections.abc import Sequence
 from pathlib import Path
 
 from solver.io.atomic import atomic_write as atomic_write  # the one atomic write (re-exported for the subcommands)
@@ -22,6 +24,14 @@ def bad_path_name(path: Path) -> str | None:
     except UnicodeEncodeError:
         return f"{str(path)!a}: the file name is not valid UTF-8 (it holds a lone surrogate); rename the file"
     return None
+
+
+def warn_skipped_keys(source: object, keys: Sequence[str]) -> None:
+    """Print ``skipped_keys_text`` for ``source`` (a file or a preset's name) on stderr, if there are any."""
+    if keys:
+        from solver.io.known_keys import skipped_keys_text
+
+        print(f"graspless: warning: {source}: {skipped_keys_text(keys)}", file=sys.stderr)
 
 
 def result_name(input_path: Path, kind: str) -> str:

@@ -7,7 +7,7 @@ import json
 from pathlib import Path
 
 from app.cli.bounds import MAX_SAMPLES, SAMPLES
-from app.cli.common import atomic_write, input_path
+from app.cli.common import atomic_write, input_path, warn_skipped_keys
 from app.cli.study_options import (
     OptionError,
     add_common,
@@ -53,6 +53,7 @@ def run(args: argparse.Namespace) -> int:
             raise OptionError(f"--plot: must end in .html or .png, got {args.plot!r}")
         faces = int_list(args.allow_faces, "--allow-faces")
         scenario = solver.load_scenario(input_path(args.scenario))
+        warn_skipped_keys(args.scenario, scenario.unknown_keys)
         check_finger(scenario, args.finger)
         reach = reach_of(scenario, args.margin)
         surface_points(scenario.body, args.samples, args.margin, args.seed, faces, reach)  # bad options before work

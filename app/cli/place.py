@@ -7,7 +7,7 @@ import json
 from pathlib import Path
 
 from app.cli.bounds import BUDGET, MAX_BUDGET
-from app.cli.common import atomic_write, input_path
+from app.cli.common import atomic_write, input_path, warn_skipped_keys
 from app.cli.study_options import (
     OptionError,
     add_common,
@@ -44,6 +44,7 @@ def run(args: argparse.Namespace) -> int:
         fingers = int_list(args.fingers, "--fingers")
         faces = int_list(args.allow_faces, "--allow-faces")
         scenario = solver.load_scenario(input_path(args.scenario))
+        warn_skipped_keys(args.scenario, scenario.unknown_keys)
         _check(scenario, fingers, args.budget)
         import numpy as np
 

@@ -10,7 +10,7 @@ import threading
 from pathlib import Path
 
 from app.cli.bounds import MAX_PORT, PORT, Bounded
-from app.cli.common import input_path
+from app.cli.common import input_path, warn_skipped_keys
 from app.web.admission import MAX_SESSIONS, MAX_SESSIONS_LIMIT, Admission
 
 HELP = "start the web planner"
@@ -57,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
 
     scenario = input_path(args.scenario) if args.scenario else ASSETS_DIR / "scenarios" / "ex1-pinch.json"
     try:
-        solver.load_scenario(scenario)
+        warn_skipped_keys(scenario, solver.load_scenario(scenario).unknown_keys)
     except ScenarioError as exc:
         print(f"{scenario}: {exc}", file=sys.stderr)
         return 2

@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from app.cli.bounds import MAX_SEED, MAX_WORKERS, SEED, WORKERS
-from app.cli.common import atomic_write
+from app.cli.common import atomic_write, warn_skipped_keys
 from app.cli.study_options import OptionError, check_workers, fail, progress_bar
 
 HELP = "execute a plan in MuJoCo: does it work, and how much disturbance does it take?"
@@ -73,6 +73,7 @@ def _prepare(args: argparse.Namespace) -> Any:
     if args.plot is not None and Path(args.plot).suffix.lower() not in (".html", ".png"):
         raise OptionError(f"--plot: must end in .html or .png, got {args.plot!r}")
     scenario = solver.load_scenario(args.scenario)
+    warn_skipped_keys(args.scenario, scenario.unknown_keys)
     plan_file = _read_plan(args.plan) if args.plan is not None else None
     options = SimOptions(args.disturbances, args.seconds, not args.no_compare, args.seed, Path(args.scenario).stem)
     settings = solver.SimSettings(cone=args.cone)

@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from app.cli.common import atomic_write, bad_path_name, input_path, plan_name
+from app.cli.common import atomic_write, bad_path_name, input_path, plan_name, warn_skipped_keys
 
 if TYPE_CHECKING:
     from solver import Plan, Scenario
@@ -113,6 +113,7 @@ def _scenarios(paths: list[Path]) -> list[tuple[Path, Scenario]]:
     for p in paths:
         try:
             scenarios.append((p, solver.load_scenario(p)))
+            warn_skipped_keys(p, scenarios[-1][1].unknown_keys)
         except ScenarioError as exc:
             errors.append(f"{p}: {exc}")
     if errors:

@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from app.cli.bounds import WORKERS, workers_help
-from app.cli.common import atomic_write, input_path
+from app.cli.common import atomic_write, input_path, warn_skipped_keys
 
 HELP = "solve a sweep along a manipulation and schedule the modes with the fewest switches"
 
@@ -98,6 +98,7 @@ def _solve(args: argparse.Namespace, sw: Any) -> Any:
 
 def run(args: argparse.Namespace) -> int:
     """Solve the sweep and write its schedule (and plot); the exit status."""
+    from solver.io.known_keys import unknown_keys
     from solver.studies.sweep import SweepError, read_sweep
 
     plot = Path(args.plot) if args.plot else None
@@ -107,6 +108,7 @@ def run(args: argparse.Namespace) -> int:
         return 2
     try:
         sw = read_sweep(input_path(args.sweep, "sweep"))
+        warn_skipped_keys(args.sweep, [f"scenario.{k}" for k in unknown_keys(sw.read)])
     except SweepError as exc:
         print(f"{args.sweep}: {exc}", file=sys.stderr)
         return 2

@@ -33,6 +33,7 @@ from app.state.upload_folder import UploadFolder
 from app.state.uploads import check_upload_size, file_stem, preset_paths
 from solver import ScenarioError
 from solver.analysis import PlanAnalysis
+from solver.io.known_keys import unknown_keys
 
 FloatArray = NDArray[np.float64]
 #: What a solve reads of the state: version, the desired dict, its mesh folder, normal hints, name, upload.
@@ -62,6 +63,8 @@ class PlannerState:
         #: LP bases of earlier solves of this browser; only one solve at a time uses it
         self.warm = solver.WarmStart()
         self.uploads = UploadFolder(upload_dir)
+        #: keys of the last uploaded file this version does not know (skipped): a misspelt key keeps its default
+        self.skipped_keys: tuple[str, ...] = ()
 
     @classmethod
     def from_file(cls, path: Path, upload_dir: Path | None = None) -> Self:
@@ -302,6 +305,7 @@ class PlannerState:
             check_upload_size("file", "scenario file", len(content))
             with self.uploads.slot():
                 data, base, stem = F.read_scenario_upload(filename, content, self.uploads.path)
+                self.skipped_keys = unknown_keys(data)
                 return self.replace(data, base, stem, fresh=True)
 
     def upload_mesh(self, filename: str, content: bytes) -> int:

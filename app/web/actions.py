@@ -27,6 +27,7 @@ from app.web.presets import Presets
 from app.web.request import Request
 from app.web.wiring import Wiring
 from solver import ScenarioError
+from solver.io.known_keys import skipped_keys_text
 from solver.mechanics.geometry import MAX_COORDINATE
 
 
@@ -208,7 +209,13 @@ class Actions:
         self.state.upload_scenario(str(f.name), bytes(f.content))  # size-checked before parsing
         self.host.ui.selected = 0
         self.host.ui.custom_motion = False
-        self.host.notify("Scenario uploaded", f"{str(f.name)[:80]!r} opened", "green")
+        name = str(f.name)[:80]
+        skipped = self.state.skipped_keys
+        if skipped:
+            body = f"{name!r} opened; {skipped_keys_text(skipped)}"
+            self.host.notify("Scenario uploaded, keys skipped", body, "yellow")
+        else:
+            self.host.notify("Scenario uploaded", f"{name!r} opened", "green")
         return Request("load", camera=True, preset_label=f"uploaded: {self.state.name}")
 
     def _upload_mesh(self) -> Request:

@@ -54,6 +54,7 @@ from numpy.typing import NDArray
 
 from solver.errors import ScenarioError
 from solver.io.fields import brief, check_json_data, friction, mapping, number, point, unit, vector
+from solver.io.known_keys import unknown_keys
 from solver.io.limits import (
     MAX_BLOCK_COLUMNS,
     MAX_CONE_EDGES,
@@ -192,6 +193,11 @@ class Scenario:
     def n(self) -> int:
         """Number of fingers."""
         return len(self.fingers)
+
+    @property
+    def unknown_keys(self) -> tuple[str, ...]:
+        """Paths of the file's keys this version does not know, skipped but kept (``("pose.axis",)``)."""
+        return unknown_keys(self.data)
 
     def to_dict(self) -> dict[str, Any]:
         """Return the scenario as read, defaults filled in (a fresh deep copy)."""
