@@ -13,12 +13,14 @@ command from another checkout (``python -m app`` there), in the same rounds:
 before against after.  Not a test: the machine is shared; only ratios
 measured together mean something.
 
-By default the commands run with ``PYTHONDONTWRITEBYTECODE=1``: every module
-of a checkout is compiled from its source at every start (about 45 ms of a
-study command's start on the EPYC).  ``--bytecode`` runs them as an installed
-wheel does (pip compiles the modules when it installs them): the bytecode of
-both checkouts is written once, by a first run of each command before the
-rounds, into a temporary ``PYTHONPYCACHEPREFIX``, and read from there.
+By default the commands run as from an installed wheel (pip compiles the
+modules when it installs them) or a checkout where Python keeps its
+``__pycache__``: the bytecode of both checkouts is written once, by a first
+run of each command before the rounds, into a temporary
+``PYTHONPYCACHEPREFIX``, and read from there.  ``--source`` runs them with
+``PYTHONDONTWRITEBYTECODE=1`` (as this machine's shell sets it): every module
+compiled from its source at every start, about 45 ms of a study command's
+start on the EPYC.
 """
 
 from __future__ import annotations
@@ -144,13 +146,15 @@ def main() -> None:
     ap.add_argument("--samples", type=int, default=200, help="samples of the tumble (default 200)")
     ap.add_argument("--root", type=Path, help="another checkout to run the same commands from")
     ap.add_argument("--only", choices=("map", "sweep"), help="only the rows of maps, or of the sweep")
-    ap.add_argument("--bytecode", action="store_true", help="read the modules' bytecode, as an installed wheel")
+    ap.add_argument(
+        "--source", action="store_true", help="compile every module from its source at each start (no bytecode)"
+    )
     args = ap.parse_args()
     print(machine())
     roots = [("", ROOT)] + ([("before: ", args.root.resolve())] if args.root else [])
     with tempfile.TemporaryDirectory() as tmp:
         rows = [row for row in commands(Path(tmp), args.samples) if args.only in (None, row[3])]
-        pycache = Path(tmp) / "pycache" if args.bytecode else None
+        pycache = None if args.source else Path(tmp) / "pycache"
         if pycache is not None:
             compile_once(rows, roots, pycache)
         times: dict[str, list[tuple[float, float]]] = {}
