@@ -7,6 +7,7 @@
 - ``paths``: where a mesh file may be read from (the one confinement check);
 - ``presets``: the presets shipped in the assets folder (scenarios, sweeps, meshes), by name;
 - ``limits``: the sizes and magnitudes a scenario may have, in one object;
+- ``known_keys``: the keys a scenario may hold, and those of a file this version skips (by path);
 - ``value_count``: the cap on the values outside a scenario's mesh arrays, checked before the full walk;
 - ``plan_file``: the ``graspless-plan/1`` file's vocabulary (``PlanStatus``, ``Choice``) and
   ``read_plan``, which returns a typed, frozen ``PlanFile``;
