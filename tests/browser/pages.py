@@ -29,16 +29,36 @@ IDLE_FRAME_DELAY_MS = 100
 #: A page that draws nothing until its delay is lowered again (the other pages while a new one loads).
 PAUSED_FRAME_DELAY_MS = 3_600_000
 #: Every page's first script: ``window.__frameDelay`` [ms] delays the page's animation frames; a deferred
-#: frame looks at the delay again every 50 ms, so lowering it takes effect at once.
+#: frame looks at the delay again every 50 ms, so lowering it takes effect at once.  Every frame asked for
+#: gets an id of the script's own, and ``cancelAnimationFrame`` with it cancels that frame (its timer or
+#: its browser frame) and no other: the page's render loop cancels the frame it asked for when it has
+#: nothing more to draw, and a browser frame id and a timer id are different counters with the same values.
 THROTTLE = """(() => {
   const raf = window.requestAnimationFrame.bind(window);
+  const caf = window.cancelAnimationFrame.bind(window);
+  const asked = new Map();  // id -> {timer, frame}: the frame's pending timer or browser frame
+  let last = 0;
   window.__frameDelay = 0;
   window.requestAnimationFrame = (cb) => {
-    if (!(window.__frameDelay > 0)) return raf(cb);
-    const asked = performance.now();
-    const later = () =>
-      performance.now() - asked < window.__frameDelay ? setTimeout(later, Math.min(50, window.__frameDelay)) : raf(cb);
-    return setTimeout(later, Math.min(50, window.__frameDelay));
+    const id = ++last, since = performance.now(), wait = { timer: 0, frame: 0 };
+    const run = (t) => { asked.delete(id); cb(t); };
+    const defer = () => { wait.timer = setTimeout(later, Math.min(50, window.__frameDelay)); };
+    const later = () => {
+      wait.timer = 0;
+      if (performance.now() - since < window.__frameDelay) defer();
+      else wait.frame = raf(run);
+    };
+    asked.set(id, wait);
+    if (window.__frameDelay > 0) defer();
+    else wait.frame = raf(run);
+    return id;
+  };
+  window.cancelAnimationFrame = (id) => {
+    const wait = asked.get(id);
+    if (wait === undefined) return;
+    asked.delete(id);
+    if (wait.timer) clearTimeout(wait.timer);
+    if (wait.frame) caf(wait.frame);
   };
 })();"""
 
