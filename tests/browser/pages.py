@@ -32,7 +32,7 @@ PAUSED_FRAME_DELAY_MS = 3_600_000
 #: frame looks at the delay again every 50 ms, so lowering it takes effect at once.  Every frame asked for
 #: gets an id of the script's own, and ``cancelAnimationFrame`` with it cancels that frame (its timer or
 #: its browser frame) and no other: the page's render loop cancels the frame it asked for when it has
-#: nothing more to draw, and a browser frame id and a timer id are different counters with the same values.
+#: nothing more to draw, and timer ids and browser frame ids are counted apart (the same number names both).
 THROTTLE = """(() => {
   const raf = window.requestAnimationFrame.bind(window);
   const caf = window.cancelAnimationFrame.bind(window);
@@ -126,13 +126,25 @@ def expect_plan(page: Any, plan: solver.Plan, timeout_ms: float = TIMEOUT_MS, se
             import re
 
             written = re.search(r'data-testid="stability"[^>]*>([^<]*)<', str(session.panel.results.content))
+            server_z = written.group(1).strip() if written else None
             good = session.state.good
+            behind = "the browser" if server_z is not None and _same_z(server_z, want_z) else "the server"
             msg += (
-                f"; the server's Plan box says z={written.group(1) if written else None}, its plan on screen"
+                f"; the server's Plan box says z={server_z}, its plan on screen"
                 f" z={None if good is None else good.plan.best.stability}, closed={session.closed},"
-                f" draws={session.metrics.draws}"
+                f" draws={session.metrics.draws}: {behind} is behind"
             )
         raise AssertionError(msg) from exc
+
+
+def _same_z(shown: str, z: float | None) -> bool:
+    """Whether a stability as the Plan box writes it is ``z`` (None: no stable mode), as ``_SHOWS_PLAN`` compares."""
+    if z is None:
+        return shown in (NO_VALUE, "")
+    try:
+        return abs(float(shown) - z) <= 5e-4 * max(1.0, abs(z))
+    except ValueError:
+        return False
 
 
 def text_of(page: Any, testid: str) -> str:
