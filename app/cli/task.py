@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from app.cli.bounds import MAX_WORKERS, WORKERS
-from app.cli.common import atomic_write
+from app.cli.common import atomic_write, warn_skipped_keys
 
 HELP = "plan a whole manipulation from a start pose to a goal pose (slides, tumbles, pivots, regrasps)"
 
@@ -105,6 +105,7 @@ def run(args: argparse.Namespace) -> int:
     except TaskError as exc:
         _say(f"{args.task}: {exc}")
         return 2
+    warn_skipped_keys(args.task, [f"scenario.{k}" for k in task.scenario.unknown_keys])
     bar = None
     if not args.quiet:
         from tqdm import tqdm

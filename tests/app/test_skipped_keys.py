@@ -64,3 +64,13 @@ def test_the_session_says_which_keys_of_an_upload_it_skipped(tmp_path):
         assert title == "Scenario uploaded, keys skipped" and "'typo.json'" in body, (title, body)
         assert "pose.rotation.angle" in body, body
         c.close()
+
+
+def test_task_warns_of_a_misspelt_key_of_its_scenario(tmp_path, capsys):
+    task = json.loads((ROOT / "assets" / "tasks" / "ex1-slide.json").read_text())
+    task["scenario"] = _misspelt(tmp_path).name
+    path, out = tmp_path / "t.json", tmp_path / "m.json"
+    path.write_text(json.dumps(task))
+    assert main(["task", str(path), "-o", str(out), "-q"]) == 0
+    assert "scenario.pose.rotation.angle" in capsys.readouterr().err
+    assert out.exists()
