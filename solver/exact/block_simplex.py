@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Sequence
-from typing import NamedTuple
+from typing import NamedTuple, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -28,6 +28,7 @@ from solver.tolerances import DEFAULT, Tolerances
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 BoolArray = NDArray[np.bool_]
+_T = TypeVar("_T", bound=np.generic)
 
 #: Dual simplex pivots per block and check before the block is left to NNLS.
 PIVOTS = 12
@@ -302,7 +303,7 @@ class _Active:
     def __init__(self, stack: _Stack, tol: Tolerances) -> None:
         self.index = np.arange(len(stack.rhs))
         self.inverse = stack.inverse
-        self.rhs = stack.rhs
+        self.rhs = stack.rhs[:, :, None]  # (a, rows, 1): the right-hand sides as columns for the batched product
         self.floor = -tol.support * stack.scale  # basic values above this count as non-negative
         self.owner = stack.owner
         self.ray_floor = stack.ray_floor
@@ -371,7 +372,7 @@ def _pivot(stack: _Stack, tol: Tolerances, pivots: int, keep: bool, enough: tupl
     last = pivots  # the round the blocks still open end in
     positions = np.arange(len(stack.rhs))  # positions[: len(active.index)]: the blocks in the loop
     for rnd in range(pivots + 1):
-        x = (active.inverse @ active.rhs[:, :, None])[:, :, 0]
+        x = (active.inverse @ active.rhs)[:, :, 0]
         p = x.argmin(axis=1)
         done = x[positions[: len(x)], p] >= active.floor
         stay: IntArray | None = None  # the positions in ``active`` that stay this round (None: all)
@@ -381,7 +382,7 @@ def _pivot(stack: _Stack, tol: Tolerances, pivots: int, keep: bool, enough: tupl
             ended.solutions.append(x.take(leaving, axis=0))
             p = p.take(stay)
         if stay is None or len(stay):
-            stay, (p, q, y, pivot) = _rays(stack, active, ended, rnd, stay, p)
+            stay, (p, q, y, pivot) = _rays(stack, active, ended, (rnd, positions), stay, p)
         if stay is not None:
             active.keep(stay)
         if not len(active.index):
@@ -406,14 +407,21 @@ def _pivot(stack: _Stack, tol: Tolerances, pivots: int, keep: bool, enough: tupl
 
 
 def _rays(
-    stack: _Stack, active: _Active, ended: _Ended, rnd: int, stay: IntArray | None, p: IntArray
+    stack: _Stack,
+    active: _Active,
+    ended: _Ended,
+    rnd_positions: tuple[int, IntArray],
+    stay: IntArray | None,
+    p: IntArray,
 ) -> tuple[IntArray | None, tuple[IntArray, IntArray, FloatArray, FloatArray]]:
     """End as cut the blocks at positions ``stay`` of ``active`` (None: all) whose leaving row ``p`` is a ray.
 
+    ``rnd_positions``: the round, and 0, 1, ... for every block of the check (a slice of it indexes the rows).
     Returns the positions that stay (None: all) and their (p, q, y, pivot): row p of each basis inverse y,
     the entering column q and its pivot.
     """
-    at = np.arange(len(p))
+    rnd, positions = rnd_positions
+    at = positions[: len(p)]
     rows = active.inverse.shape[-1]  # row p of each basis inverse, (a, rows): a take on the rows of all of them
     y = active.inverse.reshape(-1, rows).take((at if stay is None else stay) * rows + p, axis=0)
     owner = active.owner if stay is None or active.owner is None else active.owner.take(stay)
@@ -481,28 +489,34 @@ def _enough(stack: _Stack, active: _Active, share: float) -> BoolArray | None:
     return done[active.owner] if done.any() else None
 
 
+def _one(parts: Sequence[NDArray[_T]]) -> NDArray[_T]:
+    """Return the parts joined (the part itself when there is one: no copy)."""
+    return parts[0] if len(parts) == 1 else np.concatenate(parts)
+
+
 def _answers(stack: _Stack, ended: _Ended, tol: Tolerances) -> tuple[BoolArray, FloatArray, FloatArray, BoolArray]:
     """(ok, K, rays, cut) of every block of the loop.
 
     A certified block must also pass the residual test |B K_j - b_j| <= ``tol.certificate`` scale_j (else it is left
-    to the caller, NNLS).
+    to the caller, NNLS: its row of K is zero again).  The coefficients are written into K at once and the residual
+    taken from K's rows of the certified blocks (the same rows in the same order as a matrix of their own).
     """
     N, W, rows = len(stack.rhs), stack.P.shape[1], stack.P.shape[0]
     ok, cut = np.zeros(N, dtype=bool), np.zeros(N, dtype=bool)
     K, rays = np.zeros((N, W)), np.zeros((N, rows))
     if ended.cut:
-        got = np.concatenate(ended.cut)
-        rays[got] = -np.concatenate(ended.rows_y)
+        got = _one(ended.cut)
+        rays[got] = -_one(ended.rows_y)
         cut[got] = True
     if ended.certified:
-        g = np.concatenate(ended.certified)
-        Kg = np.zeros((len(g), W))
-        Kg[np.arange(len(g))[:, None], stack.basis[g]] = np.maximum(np.concatenate(ended.solutions), 0.0)
-        err = np.abs(Kg @ stack.P.T - stack.rhs[g])
-        residual = err[np.arange(len(g)), err.argmax(axis=1)]
-        fine = (residual <= tol.certificate * stack.scale[g]).nonzero()[0]  # NaN compares false
-        ok[g.take(fine)] = True
-        K[g.take(fine)] = Kg.take(fine, axis=0)
+        g = _one(ended.certified)
+        at = np.arange(len(g))
+        K[g[:, None], stack.basis.take(g, axis=0)] = np.maximum(_one(ended.solutions), 0.0)
+        err = np.abs(K.take(g, axis=0) @ stack.P.T - stack.rhs.take(g, axis=0))
+        fine = err[at, err.argmax(axis=1)] <= tol.certificate * stack.scale.take(g)  # NaN compares false
+        ok[g] = fine
+        if np.count_nonzero(fine) < len(g):
+            K[g.take((~fine).nonzero()[0])] = 0.0
     return ok, K, rays, cut
 
 
@@ -526,13 +540,13 @@ def check_groups(
     first = groups[0]
     stack = _stack(groups, bs, scales, keep)
     ended = _pivot(stack, first.tol, pivots, keep, enough)
-    left = np.concatenate(ended.blocks) if ended.blocks else np.zeros(0, dtype=np.int64)
     if keep and ended.inverses:  # else the bases stay as they were
-        stack.inverse[np.concatenate(ended.pivoted)] = np.concatenate(ended.inverses)
+        stack.inverse[_one(ended.pivoted)] = _one(ended.inverses)
     ok, K, rays, cut = _answers(stack, ended, first.tol)
     if stack.owner is None:
         first.pivots += ended.pivots
         return [BlockAnswer(ok, K, rays, cut, None)]
+    left = np.concatenate(ended.blocks) if ended.blocks else np.zeros(0, dtype=np.int64)
     per_block = np.array(ended.rounds).repeat([len(e) for e in ended.blocks])  # a block ended in round r: r pivots
     per_group = np.bincount(stack.owner[left], weights=per_block, minlength=len(groups))
     out: list[BlockAnswer] = []
