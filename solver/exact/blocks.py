@@ -56,11 +56,17 @@ def block_generators(
 
 
 def block_rhs(
-    model: GraspModel, force: NDArray[np.bool_], z: float, f_com: FloatArray, d: FloatArray, vertices: IntArray
+    model: GraspModel,
+    force: NDArray[np.bool_],
+    z: float,
+    f_com: FloatArray,
+    d: FloatArray,
+    vertices: IntArray | None = None,
 ) -> FloatArray:
-    """(len(vertices), 6 + n) float: b_j of each vertex block at (z, f_com)."""
-    out = np.empty((len(vertices), 6 + model.n))
-    np.multiply(model.l[vertices], d * z, out=out[:, :6])
+    """(len(vertices), 6 + n) float: b_j of each vertex block at (z, f_com); ``vertices`` None: every block."""
+    l = model.l if vertices is None else model.l[vertices]  # (every block: without a copy of the vertices)
+    out = np.empty((len(l), 6 + model.n))
+    np.multiply(l, d * z, out=out[:, :6])
     out[:, :6] -= d * (model.R_half @ model.Q_known)
     out[:, 6:] = np.where(force, f_com, model.f_max)
     return out

@@ -28,6 +28,7 @@ than needed, and a smaller witness is met by fewer transversals.
 
 from __future__ import annotations
 
+import functools
 import heapq
 from collections.abc import Callable
 
@@ -97,6 +98,26 @@ def grow_transversals(transversals: list[int], witness: int) -> tuple[list[int],
     return kept.tolist(), missing.tolist(), sorted(set((missing[:, None] | bits[None, :])[grow].tolist()))
 
 
+@functools.lru_cache(maxsize=64)
+def _finger_of(m_k: int, n: int, s: int) -> NDArray[np.int64]:
+    """(m_k + n s,): each column's finger (n: the environment's), for the supports of solutions (read-only)."""
+    out = np.concatenate([np.full(m_k, n), np.arange(n).repeat(s)])
+    out.setflags(write=False)
+    return out
+
+
+@functools.lru_cache(maxsize=4096)
+def _position_columns(m_k: int, n: int, s: int, position: int) -> NDArray[np.int64]:
+    """Return problem (8)'s columns of the position fingers ``position`` (bit mask), read-only.
+
+    The environment's, then each of those fingers' s, in order.
+    """
+    fingers = np.arange(m_k, m_k + n * s, dtype=np.int64).reshape(n, s)  # row i: finger i's
+    out = np.concatenate([np.arange(m_k, dtype=np.int64), fingers[fingers_of(position)].ravel()])
+    out.setflags(write=False)
+    return out
+
+
 class InternalForceLattice:
     """Decides problem (8) for the whole lattice of one model; ``frontier()`` the minimal admissible F.
 
@@ -112,18 +133,16 @@ class InternalForceLattice:
         self.full = (1 << self.n) - 1
         self.rows = scaled_internal_force_rows(model)
         m_k, s = model.m_k, model.s
-        self._env_columns = np.arange(m_k, dtype=np.int64)
-        self._finger_columns = np.arange(m_k, m_k + self.n * s, dtype=np.int64).reshape(self.n, s)  # row i: finger i's
+        self._dims = (m_k, self.n, s)
         self._finger_rows = self.rows[:, m_k:]
-        # each column's finger (n: the environment's), for the supports of solutions
-        self._finger_of = np.concatenate([np.full(m_k, self.n), np.arange(self.n).repeat(s)])
+        self._finger_of = _finger_of(m_k, self.n, s)
         self._e = np.zeros(self.rows.shape[0])
         self._e[-1] = 1.0
         self.stats = LatticeStats()
         self.decided: dict[int, Decision] = {}  # position mask -> its own decision
 
     def _columns(self, position: int) -> NDArray[np.int64]:
-        return np.concatenate([self._env_columns, self._finger_columns[fingers_of(position)].ravel()])
+        return _position_columns(*self._dims, position)
 
     def _support(self, k: FloatArray, columns: NDArray[np.int64]) -> int:
         """Return the position fingers carrying force in a solution k of problem (8) (over ``columns``)."""

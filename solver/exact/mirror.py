@@ -83,14 +83,14 @@ class Mirrors:
         n, w, first, N = m.n, lay.width, lay.first, lay.N
         f = np.empty(n)
         f[sym.fingers] = answer.x[1 : 1 + n]
-        K = np.empty((N, w))
-        K[:, sym.columns[:w]] = answer.x[first:].reshape(N, w)  # the block columns map onto themselves
-        K = K.take(sym.back_vertices, axis=0)  # block vertices[j] is block j's image
+        # block vertices[j] is block j's image, column columns[c] its column c (the block columns map onto
+        # themselves): two gathers
+        K = answer.x[first:].reshape(N, w).take(sym.back_vertices, axis=0).take(sym.back_columns, axis=1)
         z = float(answer.x[0])
-        b = block_rhs(m, image, z, f, self.d, np.arange(N))
+        b = block_rhs(m, image, z, f, self.d)
         left = b - K @ self.block.T  # (N, rows): what B K leaves of b_j
         ab = np.abs(b)
-        room = tol.certificate * np.maximum(1.0, ab[np.arange(N), ab.argmax(axis=1)])
+        room = tol.certificate * np.maximum(1.0, ab[np.arange(N), ab.argmax(axis=1)])  # (quicker than a max)
         equal = np.concatenate([np.ones(6, dtype=bool), image])  # wrench and force rows: =; position rows: <=
         if (np.abs(left[:, equal]) > room[:, None]).any() or (left[:, ~equal] < -room[:, None]).any():
             return None

@@ -63,6 +63,11 @@ class Prepared(NamedTuple):
     c_position: FloatArray
 
 
+#: The first vertex block (every block's right-hand side is one at z = 0).
+_FIRST = np.zeros(1, dtype=np.int64)
+_FIRST.setflags(write=False)
+
+
 def prepared(model: GraspModel) -> Prepared:
     """Return ``Prepared`` of ``model``, built once per model (kept while the model lives)."""
     known = _PREPARED.get(model)
@@ -71,7 +76,7 @@ def prepared(model: GraspModel) -> Prepared:
         block = stability_block(model, d)
         position = np.zeros(model.n, dtype=bool)
         P = block_generators(model, position, d, block)
-        c = block_rhs(model, position, 0.0, np.zeros(model.n), d, np.zeros(1, dtype=np.int64))[0]
+        c = block_rhs(model, position, 0.0, np.zeros(model.n), d, _FIRST)[0]
         for a in (d, block, P, c):
             a.setflags(write=False)  # shared by every cutting plane of the model
         known = _PREPARED[model] = Prepared(d, block, P, c)

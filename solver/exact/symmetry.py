@@ -59,11 +59,17 @@ class Symmetry:
     signs: FloatArray
     columns: IntArray
     vertices: IntArray
+    known_back: IntArray | None = None  # the inverse of ``vertices`` where known (``_vertex_map`` keeps it)
 
     @functools.cached_property
     def back_vertices(self) -> IntArray:
         """(N,): the inverse of ``vertices``."""
-        return np.argsort(self.vertices)
+        return np.argsort(self.vertices) if self.known_back is None else self.known_back
+
+    @functools.cached_property
+    def back_columns(self) -> IntArray:
+        """(m_k + n s,): the inverse of ``columns`` on the block's columns (which map onto themselves)."""
+        return np.argsort(self.columns[: len(self.columns) - len(self.fingers)])
 
     def mask(self, force: NDArray[np.bool_]) -> NDArray[np.bool_]:
         """(n,) bool: the image of mode mask ``force`` (finger ``fingers[i]`` has finger i's mode)."""
@@ -128,6 +134,14 @@ def _stacked() -> tuple[FloatArray, FloatArray, IntArray, FloatArray]:
     return S, T0, perm, sign
 
 
+@functools.lru_cache(maxsize=64)
+def _point_entries(n: int, width: int) -> IntArray:
+    """(n, 3): where finger i's contact point lies in W_rob (6, ``width``) read flat: skew(p) in its moment rows."""
+    out = _SKEW_ROWS[None, :] * width + 3 * np.arange(n)[:, None] + _SKEW_COLS[None, :]
+    out.setflags(write=False)
+    return out
+
+
 @dataclass(frozen=True)
 class Candidate:
     """An axis map S (index ``index`` into the 47) that maps the fingers' contact points onto each other.
@@ -156,7 +170,7 @@ def candidates(model: GraspModel, tol: Tolerances = DEFAULT) -> tuple[Candidate,
     if n < 2:
         return ()
     # the fingers' contact points relative to the centre of mass, from W_rob's moment rows (skew(p))
-    p = model.W_rob[_SKEW_ROWS[None, :], 3 * np.arange(n)[:, None] + _SKEW_COLS[None, :]]  # (n, 3)
+    p = model.W_rob.take(_point_entries(n, model.W_rob.shape[1]))  # (n, 3)
     # what a signed permutation keeps of a point: its sorted |coordinates| (plain floats: a few fingers)
     keys = [sorted(map(abs, q)) for q in p.tolist()]
     reach = tol.symmetry * max(1.0, max(k[2] for k in keys))
@@ -227,7 +241,7 @@ def verify(
     if vertices is None:
         return None
     columns = np.concatenate([onto, W0 + pi])  # a slack column onto its finger's image's (both unit columns)
-    return Symmetry(pi, rows, signs, columns.astype(np.int64), vertices)
+    return Symmetry(pi, rows, signs, columns.astype(np.int64), *vertices)
 
 
 @functools.lru_cache(maxsize=64)
@@ -244,10 +258,11 @@ def _foreign_columns(m_k: int, s: int, fingers: tuple[int, ...]) -> NDArray[np.b
 
 
 @functools.lru_cache(maxsize=64)
-def _vertex_map(l_bytes: bytes, shape: tuple[int, int], index: int) -> IntArray | None:
-    """(N,): the vertex T l_j is, for the axis map ``index`` (None where T does not map the vertices onto themselves).
+def _vertex_map(l_bytes: bytes, shape: tuple[int, int], index: int) -> tuple[IntArray, IntArray] | None:
+    """(N,): the vertex T l_j is, for the axis map ``index``, and its inverse (read-only).
 
-    T l_j: the sphere vertices' signs and axes permuted (exact in float), found by their sign patterns.
+    None where T does not map the vertices onto themselves.  T l_j: the sphere vertices' signs and axes
+    permuted (exact in float), found by their sign patterns.
     """
     l = np.frombuffer(l_bytes).reshape(shape)
     _, _, perm_all, sign_all = _stacked()
@@ -255,5 +270,7 @@ def _vertex_map(l_bytes: bytes, shape: tuple[int, int], index: int) -> IntArray 
     vertices = _sign_lookup(l_bytes, shape)[(np.sign(lm).astype(np.int64) % 3) @ _DIGITS]
     if int(vertices.min()) < 0 or not np.array_equal(lm, l[vertices]):
         return None
-    vertices.setflags(write=False)
-    return vertices
+    back = np.argsort(vertices)
+    for a in (vertices, back):
+        a.setflags(write=False)
+    return vertices, back

@@ -56,10 +56,15 @@ def scaled_internal_force_rows(model: GraspModel) -> FloatArray:
 
     The wrench rows scaled to a largest coefficient of 1, then b^T k (all ones).
     """
-    G = internal_force_columns(model)
+    m_k = model.m_k
+    out = np.empty((7, m_k + model.G_rob.shape[1]))
+    G = out[:6]  # ``internal_force_columns`` written in place
+    G[:, :m_k] = model.G_env
+    G[:, m_k:] = model.G_rob
     big = np.abs(G).max(axis=1, initial=0.0)
-    G = G / np.where(big > 0.0, big, 1.0)[:, None]
-    return np.vstack([G, np.ones((1, G.shape[1]))])
+    np.divide(G, np.where(big > 0.0, big, 1.0)[:, None], out=G)
+    out[6] = 1.0
+    return out
 
 
 def build_internal_force_lp(model: GraspModel, force: NDArray[np.bool_]) -> LinearProgram:
