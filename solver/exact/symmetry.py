@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import functools
 import itertools
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -172,7 +173,8 @@ def candidates(model: GraspModel, tol: Tolerances = DEFAULT) -> tuple[Candidate,
     # the fingers' contact points relative to the centre of mass, from W_rob's moment rows (skew(p))
     p = model.W_rob.take(_point_entries(n, model.W_rob.shape[1]))  # (n, 3)
     # what a signed permutation keeps of a point: its sorted |coordinates| (plain floats: a few fingers)
-    keys = [sorted(map(abs, q)) for q in p.tolist()]
+    points = p.tolist()
+    keys = [sorted(map(abs, q)) for q in points]
     reach = tol.symmetry * max(1.0, max(k[2] for k in keys))
     if not any(max(abs(a - b) for a, b in zip(keys[i], keys[j])) <= reach for i in range(n) for j in range(i + 1, n)):
         return ()  # no two fingers alike: every map keeps every finger
@@ -187,12 +189,49 @@ def candidates(model: GraspModel, tol: Tolerances = DEFAULT) -> tuple[Candidate,
     keep = (np.abs(T0_all @ sums - sums).max(axis=(1, 2)) <= room).nonzero()[0]
     if not len(keep):
         return ()
+    if len(keep) * n * n <= FEW_POINT_GAPS and all(math.isfinite(v) for q in points for v in q):
+        return _point_candidates(keep.tolist(), points, reach)
     gap = np.abs((S_all[keep] @ p.T)[:, :, :, None] - p.T[None, :, None, :]).max(axis=1)  # (c, n, n)
     image = gap.argmin(axis=2)  # (c, n): finger i onto image[i]
     close = (gap.min(axis=2).max(axis=1) <= reach) & (image != np.arange(n)).any(axis=1)
     return tuple(
         Candidate(a, tuple(pi)) for a, pi in zip(keep[close].tolist(), image[close].tolist()) if len(set(pi)) == n
     )
+
+
+#: Up to how many (map, finger, finger) gaps ``candidates`` computes in plain floats (a pinch's one or two maps).
+FEW_POINT_GAPS = 64
+
+
+@functools.lru_cache(maxsize=1)
+def _axis_perms() -> tuple[tuple[tuple[int, int, int], tuple[float, float, float]], ...]:
+    """``_axis_maps`` as signed permutations: (S p)[r] = signs[r] p[perm[r]], as plain numbers."""
+    out = []
+    for S in _axis_maps():
+        perm = np.abs(S).argmax(axis=1)
+        out.append((tuple(perm.tolist()), tuple(S[np.arange(3), perm].tolist())))
+    return tuple(out)
+
+
+def _point_candidates(keep: list[int], points: list[list[float]], reach: float) -> tuple[Candidate, ...]:
+    """``candidates``' test of the contact points for the axis maps ``keep``, in plain floats.
+
+    The numbers of the array test: S p of a signed permutation S is exact (+-p[perm], the sign of a zero
+    aside, which no |S p - q| sees), the gaps' maxima and minima exact, the first of equal gaps taken.
+    """
+    n, perms, out = len(points), _axis_perms(), []
+    for a in keep:
+        perm, signs = perms[a]
+        image, worst = [], 0.0
+        for q in points:
+            mapped = [signs[r] * q[perm[r]] for r in range(3)]
+            gaps = [max(abs(u - v) for u, v in zip(mapped, other)) for other in points]
+            least = min(gaps)
+            image.append(gaps.index(least))
+            worst = max(worst, least)
+        if worst <= reach and image != list(range(n)) and len(set(image)) == n:
+            out.append(Candidate(a, tuple(image)))
+    return tuple(out)
 
 
 def symmetries(model: GraspModel, P: FloatArray, d: FloatArray, tol: Tolerances = DEFAULT) -> tuple[Symmetry, ...]:

@@ -182,3 +182,34 @@ def test_a_mirrored_answer_leaves_warm_bases() -> None:
     cold = cp.CuttingPlane(model, STRICT).solve(masks[1])
     assert again.ok and math.isclose(again.objective, cold.objective, rel_tol=1e-9)
     assert again.iterations < cold.iterations
+
+
+def _array_candidates(model: solver.GraspModel) -> tuple[symmetry.Candidate, ...]:
+    """``symmetry.candidates`` with every contact-point test on arrays (none in plain floats)."""
+    few = symmetry.FEW_POINT_GAPS
+    symmetry.FEW_POINT_GAPS = 0
+    try:
+        return symmetry.candidates(model)
+    finally:
+        symmetry.FEW_POINT_GAPS = few
+
+
+@pytest.mark.parametrize("name", MIRRORED + UNMIRRORED)
+def test_point_candidates_are_the_array_tests(name: str) -> None:
+    """The contact points' test in plain floats (a few maps) gives the candidates of the test on arrays."""
+    model = _model(SCENARIOS / f"{name}.json")
+    assert symmetry.candidates(model) == _array_candidates(model)
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(mirrored_scenarios())
+def test_point_candidates_of_mirrored_grasps(data: dict[str, Any]) -> None:
+    """Generated mirror-image grasps, and a finger moved off its image by a little or by a lot: the same
+    candidates both ways."""
+    model = _model(data)
+    found = symmetry.candidates(model)
+    assert found and found == _array_candidates(model)
+    for step in (1e-13, 1e-3):
+        data["fingers"][1]["point"][0] += step
+        moved = _model(data)
+        assert symmetry.candidates(moved) == _array_candidates(moved)
