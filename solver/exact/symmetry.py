@@ -254,14 +254,8 @@ def verify(
     kept (so the vertices D l_j map as the l_j, found by their sign patterns).
     """
     n, s, m_k = model.n, model.s, model.m_k
-    pi = np.array(candidate.fingers, dtype=np.int64)
-    _, _, perm_all, sign_all = _stacked()
-    perm, sign = perm_all[candidate.index], sign_all[candidate.index]
-    rows = np.empty(6 + n, dtype=np.int64)  # v'[rows[r]] = signs[r] v[r]
-    rows[perm] = np.arange(6)
-    rows[6:] = 6 + pi
-    signs = np.ones(6 + n)
-    signs[perm] = sign
+    pi, rows, signs = _row_map(candidate.index, candidate.fingers)
+    perm = _stacked()[2][candidate.index]
     room = tol.symmetry * max(1.0, float(np.abs(P).max()))
     c0 = np.concatenate([d * (model.R_half @ model.Q_known), model.f_max])
     if np.abs(c0 * signs - c0[rows]).max() > tol.symmetry * max(1.0, float(np.abs(c0).max())) or np.abs(
@@ -281,6 +275,22 @@ def verify(
         return None
     columns = np.concatenate([onto, W0 + pi])  # a slack column onto its finger's image's (both unit columns)
     return Symmetry(pi, rows, signs, columns.astype(np.int64), *vertices)
+
+
+@functools.lru_cache(maxsize=64)
+def _row_map(index: int, fingers: tuple[int, ...]) -> tuple[IntArray, IntArray, FloatArray]:
+    """``Symmetry``'s fingers, rows and signs of axis map ``index`` with the fingers' map ``fingers`` (read-only)."""
+    pi = np.array(fingers, dtype=np.int64)
+    _, _, perm_all, sign_all = _stacked()
+    perm, sign = perm_all[index], sign_all[index]
+    rows = np.empty(6 + len(fingers), dtype=np.int64)  # v'[rows[r]] = signs[r] v[r]
+    rows[perm] = np.arange(6)
+    rows[6:] = 6 + pi
+    signs = np.ones(6 + len(fingers))
+    signs[perm] = sign
+    for a in (pi, rows, signs):
+        a.setflags(write=False)
+    return pi, rows, signs
 
 
 @functools.lru_cache(maxsize=64)
