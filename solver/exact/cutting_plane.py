@@ -114,11 +114,21 @@ class CuttingPlane:
         self._mirrors = Mirrors(model, self._columns, self.d, self.block, tol)
         self._no_equilibrium: bool | None = None  # computed on the first solve with free commands
 
-    def bases_for(self, force: BoolArray, B: FloatArray, b_eq: FloatArray) -> BlockBases | None:
-        """Return the blocks' bases of mask ``force``: kept from the last call, else warm, else from a start basis."""
+    def generators(self, force: BoolArray) -> tuple[FloatArray, tuple[Columns, IntArray]]:
+        """Mask ``force``'s B (``block_generators``' numbers, P's columns) and where it lies in P (``Columns.of``)."""
+        within = self._columns.of(force)
+        return self._columns.P.take(within[1], axis=1), within
+
+    def bases_for(
+        self, force: BoolArray, B: FloatArray, b_eq: FloatArray, within: tuple[Columns, IntArray] | None = None
+    ) -> BlockBases | None:
+        """Return the blocks' bases of mask ``force``: kept from the last call, else warm, else from a start basis.
+
+        ``within``: B's columns of P (``generators``), when known.
+        """
         key = mask_key(force)
         if key not in self._bases:
-            within = self._columns.of(force)
+            within = self._columns.of(force) if within is None else within
             stored = self.warm.block_bases.get((self._dims, key)) if self.warm is not None else None
             warm = None if stored is None or len(stored) != self.N else BlockBases.stored(B, stored, self.tol, within)
             if warm is not None:  # every block warm: no start basis needed

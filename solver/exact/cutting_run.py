@@ -17,7 +17,6 @@ from numpy.typing import NDArray
 from solver.backends.nnls import nnls
 from solver.exact import master
 from solver.exact.block_simplex import PIVOTS, BlockAnswer, BlockBases
-from solver.exact.blocks import block_generators
 from solver.formulation.lp import LPResult, LPStatus
 
 if TYPE_CHECKING:
@@ -103,7 +102,7 @@ class MaskRun:
         fixed = f_com is not None
         self.f = np.where(force, np.nan_to_num(np.asarray(f_com, dtype=float)) if fixed else m.f_max / 2.0, 0.0)
         self.free = force.nonzero()[0] if not fixed else np.zeros(0, dtype=np.int64)
-        self.B = block_generators(m, force, plane.d, plane.block)
+        self.B, within = plane.generators(force)  # ``block_generators``' B, taken from the model's P
         c0 = plane.c_position.copy()
         c0[6:][force] = 0.0  # a force finger's row: its command, in F f
         self.A = plane.A
@@ -118,7 +117,7 @@ class MaskRun:
             terms[6 + np.flatnonzero(force), width + N] -= self.f[force]
         terms[6 + self.free, width + N + 1 + np.arange(len(self.free))] = 1.0
         self.cut_terms = terms
-        bases = plane.bases_for(force, self.B, self.c_f.copy())  # the blocks' z = 0 right-hand side
+        bases = plane.bases_for(force, self.B, self.c_f.copy(), within)  # the blocks' z = 0 right-hand side
         if bases is None:
             raise Unsettled(LPStatus.ERROR, "no regular basis")
         self.bases, self.pivots0 = bases, bases.pivots
