@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import functools
 import itertools
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -59,11 +60,17 @@ class Symmetry:
     signs: FloatArray
     columns: IntArray
     vertices: IntArray
+    known_back: IntArray | None = None  # the inverse of ``vertices`` where known (``_vertex_map`` keeps it)
 
     @functools.cached_property
     def back_vertices(self) -> IntArray:
         """(N,): the inverse of ``vertices``."""
-        return np.argsort(self.vertices)
+        return np.argsort(self.vertices) if self.known_back is None else self.known_back
+
+    @functools.cached_property
+    def back_columns(self) -> IntArray:
+        """(m_k + n s,): the inverse of ``columns`` on the block's columns (which map onto themselves)."""
+        return np.argsort(self.columns[: len(self.columns) - len(self.fingers)])
 
     def mask(self, force: NDArray[np.bool_]) -> NDArray[np.bool_]:
         """(n,) bool: the image of mode mask ``force`` (finger ``fingers[i]`` has finger i's mode)."""
@@ -128,6 +135,14 @@ def _stacked() -> tuple[FloatArray, FloatArray, IntArray, FloatArray]:
     return S, T0, perm, sign
 
 
+@functools.lru_cache(maxsize=64)
+def _point_entries(n: int, width: int) -> IntArray:
+    """(n, 3): where finger i's contact point lies in W_rob (6, ``width``) read flat: skew(p) in its moment rows."""
+    out = _SKEW_ROWS[None, :] * width + 3 * np.arange(n)[:, None] + _SKEW_COLS[None, :]
+    out.setflags(write=False)
+    return out
+
+
 @dataclass(frozen=True)
 class Candidate:
     """An axis map S (index ``index`` into the 47) that maps the fingers' contact points onto each other.
@@ -156,9 +171,10 @@ def candidates(model: GraspModel, tol: Tolerances = DEFAULT) -> tuple[Candidate,
     if n < 2:
         return ()
     # the fingers' contact points relative to the centre of mass, from W_rob's moment rows (skew(p))
-    p = model.W_rob[_SKEW_ROWS[None, :], 3 * np.arange(n)[:, None] + _SKEW_COLS[None, :]]  # (n, 3)
+    p = model.W_rob.take(_point_entries(n, model.W_rob.shape[1]))  # (n, 3)
     # what a signed permutation keeps of a point: its sorted |coordinates| (plain floats: a few fingers)
-    keys = [sorted(map(abs, q)) for q in p.tolist()]
+    points = p.tolist()
+    keys = [sorted(map(abs, q)) for q in points]
     reach = tol.symmetry * max(1.0, max(k[2] for k in keys))
     if not any(max(abs(a - b) for a, b in zip(keys[i], keys[j])) <= reach for i in range(n) for j in range(i + 1, n)):
         return ()  # no two fingers alike: every map keeps every finger
@@ -173,12 +189,49 @@ def candidates(model: GraspModel, tol: Tolerances = DEFAULT) -> tuple[Candidate,
     keep = (np.abs(T0_all @ sums - sums).max(axis=(1, 2)) <= room).nonzero()[0]
     if not len(keep):
         return ()
+    if len(keep) * n * n <= FEW_POINT_GAPS and all(math.isfinite(v) for q in points for v in q):
+        return _point_candidates(keep.tolist(), points, reach)
     gap = np.abs((S_all[keep] @ p.T)[:, :, :, None] - p.T[None, :, None, :]).max(axis=1)  # (c, n, n)
     image = gap.argmin(axis=2)  # (c, n): finger i onto image[i]
     close = (gap.min(axis=2).max(axis=1) <= reach) & (image != np.arange(n)).any(axis=1)
     return tuple(
         Candidate(a, tuple(pi)) for a, pi in zip(keep[close].tolist(), image[close].tolist()) if len(set(pi)) == n
     )
+
+
+#: Up to how many (map, finger, finger) gaps ``candidates`` computes in plain floats (a pinch's one or two maps).
+FEW_POINT_GAPS = 64
+
+
+@functools.lru_cache(maxsize=1)
+def _axis_perms() -> tuple[tuple[tuple[int, int, int], tuple[float, float, float]], ...]:
+    """``_axis_maps`` as signed permutations: (S p)[r] = signs[r] p[perm[r]], as plain numbers."""
+    out = []
+    for S in _axis_maps():
+        perm = np.abs(S).argmax(axis=1)
+        out.append((tuple(perm.tolist()), tuple(S[np.arange(3), perm].tolist())))
+    return tuple(out)
+
+
+def _point_candidates(keep: list[int], points: list[list[float]], reach: float) -> tuple[Candidate, ...]:
+    """``candidates``' test of the contact points for the axis maps ``keep``, in plain floats.
+
+    The numbers of the array test: S p of a signed permutation S is exact (+-p[perm], the sign of a zero
+    aside, which no |S p - q| sees), the gaps' maxima and minima exact, the first of equal gaps taken.
+    """
+    n, perms, out = len(points), _axis_perms(), []
+    for a in keep:
+        perm, signs = perms[a]
+        image, worst = [], 0.0
+        for q in points:
+            mapped = [signs[r] * q[perm[r]] for r in range(3)]
+            gaps = [max(abs(u - v) for u, v in zip(mapped, other)) for other in points]
+            least = min(gaps)
+            image.append(gaps.index(least))
+            worst = max(worst, least)
+        if worst <= reach and image != list(range(n)) and len(set(image)) == n:
+            out.append(Candidate(a, tuple(image)))
+    return tuple(out)
 
 
 def symmetries(model: GraspModel, P: FloatArray, d: FloatArray, tol: Tolerances = DEFAULT) -> tuple[Symmetry, ...]:
@@ -201,14 +254,8 @@ def verify(
     kept (so the vertices D l_j map as the l_j, found by their sign patterns).
     """
     n, s, m_k = model.n, model.s, model.m_k
-    pi = np.array(candidate.fingers, dtype=np.int64)
-    _, _, perm_all, sign_all = _stacked()
-    perm, sign = perm_all[candidate.index], sign_all[candidate.index]
-    rows = np.empty(6 + n, dtype=np.int64)  # v'[rows[r]] = signs[r] v[r]
-    rows[perm] = np.arange(6)
-    rows[6:] = 6 + pi
-    signs = np.ones(6 + n)
-    signs[perm] = sign
+    pi, rows, signs = _row_map(candidate.index, candidate.fingers)
+    perm = _stacked()[2][candidate.index]
     room = tol.symmetry * max(1.0, float(np.abs(P).max()))
     c0 = np.concatenate([d * (model.R_half @ model.Q_known), model.f_max])
     if np.abs(c0 * signs - c0[rows]).max() > tol.symmetry * max(1.0, float(np.abs(c0).max())) or np.abs(
@@ -227,7 +274,23 @@ def verify(
     if vertices is None:
         return None
     columns = np.concatenate([onto, W0 + pi])  # a slack column onto its finger's image's (both unit columns)
-    return Symmetry(pi, rows, signs, columns.astype(np.int64), vertices)
+    return Symmetry(pi, rows, signs, columns.astype(np.int64), *vertices)
+
+
+@functools.lru_cache(maxsize=64)
+def _row_map(index: int, fingers: tuple[int, ...]) -> tuple[IntArray, IntArray, FloatArray]:
+    """``Symmetry``'s fingers, rows and signs of axis map ``index`` with the fingers' map ``fingers`` (read-only)."""
+    pi = np.array(fingers, dtype=np.int64)
+    _, _, perm_all, sign_all = _stacked()
+    perm, sign = perm_all[index], sign_all[index]
+    rows = np.empty(6 + len(fingers), dtype=np.int64)  # v'[rows[r]] = signs[r] v[r]
+    rows[perm] = np.arange(6)
+    rows[6:] = 6 + pi
+    signs = np.ones(6 + len(fingers))
+    signs[perm] = sign
+    for a in (pi, rows, signs):
+        a.setflags(write=False)
+    return pi, rows, signs
 
 
 @functools.lru_cache(maxsize=64)
@@ -244,10 +307,11 @@ def _foreign_columns(m_k: int, s: int, fingers: tuple[int, ...]) -> NDArray[np.b
 
 
 @functools.lru_cache(maxsize=64)
-def _vertex_map(l_bytes: bytes, shape: tuple[int, int], index: int) -> IntArray | None:
-    """(N,): the vertex T l_j is, for the axis map ``index`` (None where T does not map the vertices onto themselves).
+def _vertex_map(l_bytes: bytes, shape: tuple[int, int], index: int) -> tuple[IntArray, IntArray] | None:
+    """(N,): the vertex T l_j is, for the axis map ``index``, and its inverse (read-only).
 
-    T l_j: the sphere vertices' signs and axes permuted (exact in float), found by their sign patterns.
+    None where T does not map the vertices onto themselves.  T l_j: the sphere vertices' signs and axes
+    permuted (exact in float), found by their sign patterns.
     """
     l = np.frombuffer(l_bytes).reshape(shape)
     _, _, perm_all, sign_all = _stacked()
@@ -255,5 +319,7 @@ def _vertex_map(l_bytes: bytes, shape: tuple[int, int], index: int) -> IntArray 
     vertices = _sign_lookup(l_bytes, shape)[(np.sign(lm).astype(np.int64) % 3) @ _DIGITS]
     if int(vertices.min()) < 0 or not np.array_equal(lm, l[vertices]):
         return None
-    vertices.setflags(write=False)
-    return vertices
+    back = np.argsort(vertices)
+    for a in (vertices, back):
+        a.setflags(write=False)
+    return vertices, back
