@@ -209,7 +209,8 @@ def test_point_candidates_of_mirrored_grasps(data: dict[str, Any]) -> None:
     model = _model(data)
     found = symmetry.candidates(model)
     assert found and found == _array_candidates(model)
+    side = next(f for f in data["fingers"] if f["point"][1] != 0.0)  # on a +-y face: x is along the face
     for step in (1e-13, 1e-3):
-        data["fingers"][1]["point"][0] += step
+        side["point"][0] += step
         moved = _model(data)
         assert symmetry.candidates(moved) == _array_candidates(moved)
