@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from app.cli.bounds import MAX_WORKERS, WORKERS
+from app.cli.common import warn_skipped_keys
 
 HELP = "solve many scenario / sweep files (or folders of them) on a local or existing Dask cluster"
 
@@ -84,6 +85,25 @@ def _report(report: Any, description: str) -> None:
     )
 
 
+#: How many files' skipped keys ``_warn_skipped_keys`` names one by one (then a count of the rest).
+SKIPPED_FILES_SHOWN = 10
+
+
+def _warn_skipped_keys(inputs: list[Any]) -> None:
+    """Warn of the scenario files' keys this version does not know (the first files by name, then a count)."""
+    from solver.io.known_keys import unknown_keys
+    from solver.studies.batch import SCENARIO
+
+    found = [(inp.path, keys) for inp in inputs if inp.kind == SCENARIO and (keys := unknown_keys(inp.data or {}))]
+    for path, keys in found[:SKIPPED_FILES_SHOWN]:
+        warn_skipped_keys(path, keys)
+    if len(found) > SKIPPED_FILES_SHOWN:
+        print(
+            f"graspless: warning: {len(found) - SKIPPED_FILES_SHOWN} more files hold keys this version does not know",
+            file=sys.stderr,
+        )
+
+
 def run(args: argparse.Namespace) -> int:
     """Solve the inputs on Dask; the exit status (2 if any failed)."""
     from tqdm import tqdm
@@ -101,6 +121,7 @@ def run(args: argparse.Namespace) -> int:
     if not inputs:
         print("graspless batch: no scenario or sweep files among the inputs", file=sys.stderr)
         return 2
+    _warn_skipped_keys(inputs)
     bar: Any = None
 
     def ready(n: int) -> None:

@@ -74,3 +74,18 @@ def test_task_warns_of_a_misspelt_key_of_its_scenario(tmp_path, capsys):
     assert main(["task", str(path), "-o", str(out), "-q"]) == 0
     assert "scenario.pose.rotation.angle" in capsys.readouterr().err
     assert out.exists()
+
+
+def test_batch_warns_of_the_files_with_skipped_keys_and_counts_the_rest(tmp_path, capsys):
+    from app.cli import batch
+    from solver.studies.batch import collect_inputs
+
+    folder = tmp_path / "in"
+    folder.mkdir()
+    (folder / "fine.json").write_text(PINCH.read_text())
+    for i in range(batch.SKIPPED_FILES_SHOWN + 2):
+        _misspelt(tmp_path).rename(folder / f"typo{i:02d}.json")
+    batch._warn_skipped_keys(collect_inputs([folder]))
+    err = capsys.readouterr().err
+    assert err.count("pose.rotation.angle") == batch.SKIPPED_FILES_SHOWN and "fine.json" not in err, err
+    assert "2 more files hold keys this version does not know" in err, err
