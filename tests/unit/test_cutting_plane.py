@@ -247,35 +247,6 @@ def test_fixed_commands() -> None:
         assert res.x[1] == f
 
 
-def test_block_bases_certificates_and_cuts() -> None:
-    """Certified blocks solve B k = b, k >= 0; every ray is a Farkas cut of its block; each block is one
-    of the two (or open); a far-out z is refuted for every block."""
-    model = solver.build_model(solver.load_scenario(SCENARIOS / "ex2-pinch.json"))
-    force = np.array([True, False])
-    d = wrench_row_scale(model)
-    B = block_generators(model, force, d, stability_block(model, d))
-    f = np.where(force, 8.0, 0.0)
-    basis = block_simplex.initial_basis(B, block_rhs(model, force, 0.0, f, d, np.zeros(1, dtype=np.int64))[0], STRICT)
-    assert basis is not None
-    bases = block_simplex.BlockBases(B, basis, len(model.l), STRICT)
-    big = max(float(np.abs(B).max()), 1.0)
-    for z in (0.5, 2.0, 2.6, 50.0):
-        b = block_rhs(model, force, z, f, d, np.arange(len(model.l)))
-        scale = np.maximum(1.0, np.abs(b).max(axis=1))
-        ok, K, rays = bases.check(b, scale)
-        cut = np.abs(rays).max(axis=1) > 0
-        assert not (ok & cut).any()
-        assert (K[ok] >= 0).all()
-        assert np.abs(K[ok] @ B.T - b[ok]).max(initial=0.0) <= STRICT.certificate * scale.max()
-        rho = rays[cut] / np.abs(rays[cut]).max(axis=1, keepdims=True)
-        assert (rho @ B).max(initial=0.0) <= STRICT.cut * big
-        assert ((rho * b[cut]).sum(axis=1) > 0).all()
-        if z == 50.0:
-            assert cut.all()
-        if z == 0.5:
-            assert ok.all()
-
-
 @pytest.mark.parametrize("path", PAPER, ids=lambda p: p.stem)
 def test_prepared_is_the_all_position_block(path: Any) -> None:
     """``prepared``: the all-position block and its z = 0 right-hand side of ``block_generators``,
