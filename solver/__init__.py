@@ -15,8 +15,9 @@ without trimesh.
 The packages and modules, lowest layer first (each package's docstring lists its modules and what it may
 import; ``tests/unit/test_import_rules.py`` pins the rules):
 
-- ``errors``, ``tolerances``, ``modes``, ``_version``: the exceptions, the one tolerance object, finger
-  modes and the search order, the version string; they import nothing else of the solver;
+- ``errors``, ``tolerances``, ``modes``, ``kept``, ``_version``: the exceptions, the one tolerance object,
+  finger modes and the search order, the bounded cache shared by threads, the version string; they import
+  nothing else of the solver;
 - ``io`` (scenario files in, plan files read back, atomic writes) and ``mechanics`` (geometry, contacts,
   the model of Section II): one layer;
 - ``formulation``: the paper's problems (8) and (5) as LP data, the search, the checks, the reference

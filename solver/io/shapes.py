@@ -11,8 +11,6 @@ from __future__ import annotations
 import io
 import json
 import re
-import threading
-from collections import OrderedDict
 from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -26,6 +24,7 @@ from solver.io.limits import limit_text, limits
 from solver.io.paths import MESH_TYPES as MESH_FILE_TYPES
 from solver.io.paths import scenario_mesh_path
 from solver.io.reading import read_bounded
+from solver.kept import Kept
 from solver.mechanics.geometry import Body, body_from_mesh
 from solver.mechanics.solids import box_body, pyramid_body
 from solver.tolerances import Tolerances
@@ -37,8 +36,7 @@ FloatArray = NDArray[np.float64]
 KEY = "object.shape"
 #: Bodies kept for reuse.
 BODY_CACHE_SIZE = 16
-_BODY_CACHE: OrderedDict[str, Body] = OrderedDict()
-_BODY_CACHE_LOCK = threading.Lock()
+_BODY_CACHE: Kept[str, Body] = Kept(BODY_CACHE_SIZE)
 #: The keys each kind of shape uses (the first names the kind); any other key is refused.
 SHAPE_KEYS: dict[str, tuple[str, ...]] = {
     "box": ("box",),
@@ -192,14 +190,7 @@ def cached_body(
     key = "|".join(
         [text, file_part, repr(mass), repr(None if inertia is None else inertia.tolist()), repr(tol), repr(limits())]
     )
-    with _BODY_CACHE_LOCK:
-        body = _BODY_CACHE.get(key)
-        if body is not None:
-            _BODY_CACHE.move_to_end(key)
-            return body
-    body = shape_body(shape, base, mass, inertia, tol)
-    with _BODY_CACHE_LOCK:
-        _BODY_CACHE[key] = body
-        while len(_BODY_CACHE) > BODY_CACHE_SIZE:
-            _BODY_CACHE.popitem(last=False)
-    return body
+    body = _BODY_CACHE.get(key)
+    if body is not None:
+        return body
+    return _BODY_CACHE.put(key, shape_body(shape, base, mass, inertia, tol))

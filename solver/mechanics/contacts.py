@@ -11,8 +11,6 @@ from __future__ import annotations
 import enum
 import functools
 import math
-import threading
-from collections import OrderedDict
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -20,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from solver.errors import ScenarioError
+from solver.kept import Kept
 from solver.mechanics.geometry import cross3, robust_norm
 from solver.tolerances import DEFAULT, Tolerances
 
@@ -129,21 +128,15 @@ def env_contacts(scenario: Scenario, tol: Tolerances = DEFAULT) -> tuple[EnvCont
         (sc.body.extent, tol.velocity, sc.model.cone_edges, sc.model.cone_phase_deg),
         tuple(c.mu for c in sc.env),
     )
-    with _ENV_LOCK:
-        known = _ENV.get(key)
-        if known is not None:
-            _ENV.move_to_end(key)
-            return known
+    known = _ENV.get(key)
+    if known is not None:
+        return known
     # the kept contacts hold copies of their points and normals: the caller's arrays may change later
     found = tuple(
         EnvContact(_frozen(c.point), _frozen(c.normal), c.mu, c.state, _frozen(c.velocity), _frozen(c.edges))
         for c in _classified(scenario, tol)
     )
-    with _ENV_LOCK:
-        _ENV[key] = found
-        while len(_ENV) > ENV_CACHE_SIZE:
-            _ENV.popitem(last=False)
-    return found
+    return _ENV.put(key, found)
 
 
 def _frozen(a: FloatArray) -> FloatArray:
@@ -156,8 +149,7 @@ def _frozen(a: FloatArray) -> FloatArray:
 #: How many environments' contacts ``env_contacts`` keeps.
 ENV_CACHE_SIZE = 32
 
-_ENV: OrderedDict[tuple[object, ...], tuple[EnvContact, ...]] = OrderedDict()
-_ENV_LOCK = threading.Lock()
+_ENV: Kept[tuple[object, ...], tuple[EnvContact, ...]] = Kept(ENV_CACHE_SIZE)
 
 
 def _classified(scenario: Scenario, tol: Tolerances) -> tuple[EnvContact, ...]:
@@ -202,24 +194,17 @@ def finger_contact(f: Finger, s: int, phase_deg: float) -> FingerContact:
     drag moves one finger and plans the others where they were.
     """
     key = (f.point.tobytes() + f.normal.tobytes(), f.mu, type(f.mu), f.f_max, type(f.f_max), s, phase_deg)
-    with _FINGERS_LOCK:
-        known = _FINGERS.get(key)
-        if known is not None:
-            _FINGERS.move_to_end(key)
-            return known
+    known = _FINGERS.get(key)
+    if known is not None:
+        return known
     # the kept contact holds copies of the point and normal: the caller's arrays may change later
     edges = cone_edges(f.normal, f.mu, s, phase_deg)
     edges.setflags(write=False)
     contact = FingerContact(_frozen(f.point), _frozen(f.normal), f.mu, f.f_max, edges)
-    with _FINGERS_LOCK:
-        _FINGERS[key] = contact
-        while len(_FINGERS) > FINGER_CACHE_SIZE:
-            _FINGERS.popitem(last=False)
-    return contact
+    return _FINGERS.put(key, contact)
 
 
 #: How many finger contacts ``finger_contact`` keeps.
 FINGER_CACHE_SIZE = 256
 
-_FINGERS: OrderedDict[tuple[object, ...], FingerContact] = OrderedDict()
-_FINGERS_LOCK = threading.Lock()
+_FINGERS: Kept[tuple[object, ...], FingerContact] = Kept(FINGER_CACHE_SIZE)

@@ -15,8 +15,6 @@ Built once per scenario; the LP builders read it.  Shapes:
 from __future__ import annotations
 
 import functools
-import threading
-from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -26,6 +24,7 @@ from numpy.typing import NDArray
 
 from solver.errors import ScenarioError
 from solver.io.scenario import Finger, Scenario
+from solver.kept import Kept
 from solver.mechanics.contacts import EnvContact, FingerContact, env_contacts, finger_contact, finger_contacts
 from solver.tolerances import DEFAULT, Tolerances
 
@@ -183,8 +182,7 @@ def build_model(scenario: Scenario, tol: Tolerances = DEFAULT, base: GraspModel 
 ENV_CACHE_SIZE = 32
 
 _Environment = tuple[tuple[EnvContact, ...], tuple[FloatArray, FloatArray, FloatArray], FloatArray]
-_ENVIRONMENTS: OrderedDict[tuple[object, ...], _Environment] = OrderedDict()
-_ENVIRONMENTS_LOCK = threading.Lock()
+_ENVIRONMENTS: Kept[tuple[object, ...], _Environment] = Kept(ENV_CACHE_SIZE)
 
 
 def _environment_key(scenario: Scenario, tol: Tolerances) -> tuple[object, ...]:
@@ -203,11 +201,9 @@ def _environment(scenario: Scenario, tol: Tolerances) -> _Environment:
     plans the same environment again and again.
     """
     key = _environment_key(scenario, tol)
-    with _ENVIRONMENTS_LOCK:
-        known = _ENVIRONMENTS.get(key)
-        if known is not None:
-            _ENVIRONMENTS.move_to_end(key)
-            return known
+    known = _ENVIRONMENTS.get(key)
+    if known is not None:
+        return known
     env = env_contacts(scenario, tol)
     active = [c for c in env if c.edges.shape[1] > 0]
     com = scenario.body.com
@@ -218,12 +214,7 @@ def _environment(scenario: Scenario, tol: Tolerances) -> _Environment:
     Q_known = np.concatenate([weight, np.zeros(3)]) + scenario.external_wrench
     for a in (W_env, C_env, G_env, Q_known):
         a.setflags(write=False)
-    found: _Environment = (env, (W_env, C_env, G_env), Q_known)
-    with _ENVIRONMENTS_LOCK:
-        _ENVIRONMENTS[key] = found
-        while len(_ENVIRONMENTS) > ENV_CACHE_SIZE:
-            _ENVIRONMENTS.popitem(last=False)
-    return found
+    return _ENVIRONMENTS.put(key, (env, (W_env, C_env, G_env), Q_known))
 
 
 def model_with_fingers(scenario: Scenario, base: GraspModel, fingers: Sequence[Finger]) -> GraspModel:
@@ -298,8 +289,7 @@ class _FingerPart(NamedTuple):
 #: How many fingers' columns ``_finger_part`` keeps.
 FINGER_PART_CACHE_SIZE = 256
 
-_FINGER_PARTS: OrderedDict[bytes, _FingerPart] = OrderedDict()
-_FINGER_PARTS_LOCK = threading.Lock()
+_FINGER_PARTS: Kept[bytes, _FingerPart] = Kept(FINGER_PART_CACHE_SIZE)
 
 
 def _finger_part(f: FingerContact, com: FloatArray, R_half: FloatArray) -> _FingerPart:
@@ -310,21 +300,15 @@ def _finger_part(f: FingerContact, com: FloatArray, R_half: FloatArray) -> _Fing
     numbers are those of the model built finger by finger (``finger_terms``, ``weighted``).
     """
     key = b"".join(np.asarray(a, dtype=np.float64).tobytes() for a in (f.point, f.normal, f.edges, com, R_half))
-    with _FINGER_PARTS_LOCK:
-        known = _FINGER_PARTS.get(key)
-        if known is not None:
-            _FINGER_PARTS.move_to_end(key)
-            return known
+    known = _FINGER_PARTS.get(key)
+    if known is not None:
+        return known
     r_cross = skew(f.point - com)
     G, normal_parts = finger_terms(r_cross, f)
     part = _FingerPart(r_cross, G, normal_parts, weighted(R_half, G))
     for a in part:
         a.setflags(write=False)
-    with _FINGER_PARTS_LOCK:
-        _FINGER_PARTS[key] = part
-        while len(_FINGER_PARTS) > FINGER_PART_CACHE_SIZE:
-            _FINGER_PARTS.popitem(last=False)
-    return part
+    return _FINGER_PARTS.put(key, part)
 
 
 def _assemble(

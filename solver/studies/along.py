@@ -25,8 +25,6 @@ savings, both optional:
 from __future__ import annotations
 
 import math
-import threading
-from collections import OrderedDict
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -39,6 +37,7 @@ from solver.errors import SolverError
 from solver.exact.warm import WarmStart
 from solver.io.plan_file import PlanStatus
 from solver.io.scenario import Scenario, load_scenario
+from solver.kept import Kept
 from solver.mechanics.model import GraspModel, build_model
 from solver.studies.executor import Executor
 from solver.studies.stability_map import CHUNK, PointResult, _digest, point_result
@@ -47,8 +46,7 @@ FloatArray = NDArray[np.float64]
 
 #: Families of samples a worker process keeps read (with their models), by digest.
 _KEEP = 4
-_READ: OrderedDict[str, tuple[tuple[Scenario, GraspModel], ...]] = OrderedDict()
-_LOCK = threading.Lock()
+_READ: Kept[str, tuple[tuple[Scenario, GraspModel], ...]] = Kept(_KEEP)
 
 
 @dataclass(frozen=True)
@@ -68,21 +66,16 @@ class _AlongChunk:
 
 def _read(task: _AlongChunk) -> tuple[tuple[Scenario, GraspModel], ...]:
     """Return the chunk's sample scenarios and their models, read and built once per worker process."""
-    with _LOCK:
-        if task.key in _READ:
-            _READ.move_to_end(task.key)
-            return _READ[task.key]
+    known = _READ.get(task.key)
+    if known is not None:
+        return known
     base = Path(task.base_dir) if task.base_dir else None
     read = []
     for data in task.samples:
         scenario = load_scenario(data, base_dir=base)
         read.append((scenario, build_model(scenario)))
     out = tuple(read)
-    with _LOCK:
-        _READ[task.key] = out
-        while len(_READ) > _KEEP:
-            _READ.popitem(last=False)
-    return out
+    return _READ.put(task.key, out)
 
 
 def least_along(

@@ -25,9 +25,7 @@ import dataclasses
 import hashlib
 import json
 import math
-import threading
 import time
-from collections import OrderedDict
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -42,6 +40,7 @@ from solver.exact.warm import WarmStart
 from solver.io.fields import normalised
 from solver.io.plan_file import PlanStatus
 from solver.io.scenario import Finger, Scenario, load_scenario
+from solver.kept import Kept
 from solver.mechanics.model import GraspModel, build_model, model_with_fingers
 from solver.mechanics.reach import reach_of
 from solver.planning import plan_model
@@ -139,9 +138,8 @@ class _Chunk:
 
 
 #: Scenarios a worker process has read (with their models), by digest: the last few.
-_READ: OrderedDict[str, tuple[Scenario, GraspModel]] = OrderedDict()
 _READ_KEEP = 4
-_READ_LOCK = threading.Lock()
+_READ: Kept[str, tuple[Scenario, GraspModel]] = Kept(_READ_KEEP)  # the planner's map runs in a thread of its own
 
 
 def _digest(data: dict[str, Any], base_dir: str | None) -> str:
@@ -150,17 +148,12 @@ def _digest(data: dict[str, Any], base_dir: str | None) -> str:
 
 def _read(task: _Chunk) -> tuple[Scenario, GraspModel]:
     """Return the chunk's scenario and its model, read and built once per worker process."""
-    with _READ_LOCK:  # (the planner's map runs in a thread of its own)
-        if task.key in _READ:
-            _READ.move_to_end(task.key)
-            return _READ[task.key]
+    known = _READ.get(task.key)
+    if known is not None:
+        return known
     base = load_scenario(task.scenario, base_dir=Path(task.base_dir) if task.base_dir else None)
     read = (base, build_model(base))  # moving fingers leaves the environment's contacts and blocks as they are
-    with _READ_LOCK:
-        _READ[task.key] = read
-        while len(_READ) > _READ_KEEP:
-            _READ.popitem(last=False)
-    return read
+    return _READ.put(task.key, read)
 
 
 def solve_chunk(task: _Chunk) -> list[PointResult]:

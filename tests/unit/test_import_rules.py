@@ -3,7 +3,7 @@
 Every import counts: at the top of a module, inside a function, under ``if TYPE_CHECKING:``.  The rules
 (each package's docstring says the same in words), lowest layer first:
 
-- core (``solver._version``, ``errors``, ``tolerances``, ``modes``): nothing else of the solver;
+- core (``solver._version``, ``errors``, ``tolerances``, ``modes``, ``kept``): nothing else of the solver;
 - ``io`` and ``mechanics``, one layer (a scenario holds its object's geometry, a model is built from a
   scenario): core and each other, through the named modules only;
 - ``formulation`` (the paper): core, ``mechanics``, and of ``backends`` the one LP interface
@@ -29,7 +29,7 @@ import pytest
 
 from tests.helpers import ROOT
 
-CORE = frozenset({"solver._version", "solver.errors", "solver.tolerances", "solver.modes"})
+CORE = frozenset({"solver._version", "solver.errors", "solver.tolerances", "solver.modes", "solver.kept"})
 
 
 @dataclass(frozen=True)
